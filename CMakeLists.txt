@@ -1,0 +1,94 @@
+cmake_minimum_required(VERSION 3.25)
+project(strata VERSION 0.1.0 DESCRIPTION "OpenCL compute compositor: transparency and reflection on CPUs" LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BUILD_SHARED_LIBS "Build strata as a shared library" ON)
+option(STRATA_BUILD_CLI "Build the strata command-line tool" ON)
+option(STRATA_BUILD_TESTS "Build the test suite (GoogleTest, runs on PoCL)" ON)
+option(STRATA_BUILD_BENCH "Build strata-bench and the micro-benchmarks" ON)
+option(STRATA_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(OpenCL 1.2 REQUIRED)
+find_package(OpenCLHeaders REQUIRED)
+find_package(OpenCLHeadersCpp REQUIRED)
+find_package(glm REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(assimp REQUIRED)
+# Debian's OpenImageIO CMake config names OpenCV paths that only exist with libopencv-dev;
+# its pkg-config file is exact.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+
+set(STRATA_WARNING_FLAGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(STRATA_WARNINGS_AS_ERRORS)
+  list(APPEND STRATA_WARNING_FLAGS -Werror)
+endif()
+
+# --- kernels: plain OpenCL C embedded into the library ------------------------------------------
+set(STRATA_KERNEL_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/include/strata/shared.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/common.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/scan.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/setup.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/binning.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shade.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raster.cl
+)
+set(STRATA_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
+add_custom_command(
+  OUTPUT ${STRATA_EMBEDDED}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${STRATA_EMBEDDED} "-DFILES=${STRATA_KERNEL_FILES}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${STRATA_KERNEL_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  COMMENT "Embedding OpenCL kernels"
+  VERBATIM)
+
+# --- the library --------------------------------------------------------------------------------
+add_library(strata)
+add_library(strata::strata ALIAS strata)
+target_sources(strata PRIVATE ${STRATA_EMBEDDED})
+add_subdirectory(host)
+add_subdirectory(scene)
+target_include_directories(strata
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR}/scene)
+target_compile_definitions(strata PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
+  CL_TARGET_OPENCL_VERSION=120 STRATA_VERSION="${PROJECT_VERSION}")
+target_compile_options(strata PRIVATE ${STRATA_WARNING_FLAGS})
+target_link_libraries(strata PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp glm::glm nlohmann_json::nlohmann_json
+  PkgConfig::OIIO assimp::assimp)
+set_target_properties(strata PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME strata)
+
+if(STRATA_BUILD_CLI)
+  add_subdirectory(cli)
+endif()
+if(STRATA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(STRATA_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# --- install and package config -----------------------------------------------------------------
+install(TARGETS strata EXPORT strataTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/strata DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT strataTargets NAMESPACE strata:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/strata)
+configure_package_config_file(cmake/strataConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/strataConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/strata)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/strataConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/strataConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/strataConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/strata)

@@ -1,0 +1,172 @@
+// strata — command-line front end: render, methods, devices.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <regex>
+
+#include "strata/error.hpp"
+#include "strata/renderer.hpp"
+#include "strata/scene.hpp"
+
+namespace {
+
+struct Summary {
+  double median = 0, min = 0, max = 0;
+};
+
+Summary summarize(std::vector<double> v) {
+  if (v.empty()) return {};
+  std::sort(v.begin(), v.end());
+  size_t n = v.size();
+  double med = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  return {med, v.front(), v.back()};
+}
+
+void parse_size(const std::string& s, int& w, int& h) {
+  std::smatch m;
+  static const std::regex re(R"(^(\d{1,5})[xX](\d{1,5})$)");
+  if (!std::regex_match(s, m, re)) throw strata::Error("--size '" + s + "': expected WxH, e.g. 1024x768");
+  w = std::stoi(m[1]);
+  h = std::stoi(m[2]);
+}
+
+nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>& frame_ms, const strata::Context& ctx,
+                          const strata::Renderer& r, double warmup_ms, const std::string& scene) {
+  nlohmann::json j;
+  Summary ms = summarize(frame_ms);
+  j["scene"] = scene;
+  j["method"] = s.method;
+  j["device"] = s.device;
+  j["driver"] = ctx.device().driver;
+  j["width"] = s.width;
+  j["height"] = s.height;
+  j["triangles"] = s.triangles;
+  j["setup_triangles"] = s.setup_triangles;
+  j["clipped"] = s.clipped;
+  j["culled"] = s.culled;
+  j["degenerate"] = s.degenerate;
+  j["nan"] = s.nan;
+  j["bin_entries"] = s.bin_entries;
+  j["fragments"] = s.fragments;
+  j["max_depth_complexity"] = s.max_depth_complexity;
+  j["mean_depth_complexity"] = s.mean_depth_complexity;
+  j["passes"] = s.passes;
+  j["repeats"] = frame_ms.size();
+  j["ms"] = {{"median", ms.median}, {"min", ms.min}, {"max", ms.max}};
+  j["ms_all"] = frame_ms;
+  j["fragments_per_second"] = ms.median > 0 ? double(s.fragments) / (ms.median * 1e-3) : 0.0;
+  nlohmann::json stages = nlohmann::json::object();
+  for (const auto& st : s.stages) stages[st.name] = {{"ms", st.ms}, {"launches", st.launches}};
+  j["stages_last_frame"] = stages;
+  j["one_time"] = {{"program_build_ms", ctx.program_build_ms()},
+                   {"scene_upload_ms", r.upload_ms()},
+                   {"warmup_frame_ms", warmup_ms}};
+  j["readback_ms"] = s.readback_ms;
+  j["device_bytes"] = s.device_bytes;
+  return j;
+}
+
+int run_render(const std::string& scene_path, const std::string& method, int layers, const std::string& size,
+               const std::string& out, const std::string& stats_path, int repeat, const std::string& device) {
+  strata::Scene scene = scene_path.empty() ? strata::default_scene() : strata::load_scene(scene_path);
+  strata::RenderOptions opt;
+  opt.method = method;
+  if (!size.empty()) parse_size(size, opt.width, opt.height);
+  if (layers != 0) throw strata::Error("--layers: method '" + method + "' does not take a layer count");
+  if (repeat < 1) throw strata::Error("--repeat must be at least 1");
+  if (!out.empty()) {
+    // fail before rendering if the output can't be written
+    std::ofstream probe(out, std::ios::app);
+    if (!probe) throw strata::Error(out + ": cannot open for writing");
+  }
+
+  strata::Context ctx(device);
+  strata::Renderer renderer(ctx, scene);
+  strata::Frame warm = renderer.render(opt);  // untimed: first launches pay one-time costs
+  std::vector<double> times;
+  strata::Frame f;
+  for (int i = 0; i < repeat; ++i) {
+    f = renderer.render(opt);
+    times.push_back(f.stats.frame_ms);
+  }
+  Summary ms = summarize(times);
+  const auto& s = f.stats;
+  std::printf("strata render: %s, method %s, %dx%d on %s (%s)\n", scene.source.c_str(), s.method.c_str(), s.width,
+              s.height, s.device.c_str(), ctx.device().driver.c_str());
+  std::printf("  triangles %u -> %u after setup (clipped %u, culled %u, degenerate %u, nan %u), %llu bin entries\n",
+              s.triangles, s.setup_triangles, s.clipped, s.culled, s.degenerate, s.nan,
+              static_cast<unsigned long long>(s.bin_entries));
+  std::printf("  fragments %llu, depth complexity max %u mean %.2f, passes %u\n",
+              static_cast<unsigned long long>(s.fragments), s.max_depth_complexity, s.mean_depth_complexity, s.passes);
+  std::printf("  frame ms: median %.3f, min %.3f, max %.3f over %d repeats (%.1f M fragments/s)\n", ms.median, ms.min,
+              ms.max, repeat, ms.median > 0 ? double(s.fragments) / (ms.median * 1e3) : 0.0);
+  std::printf("  stages (last frame):");
+  for (const auto& st : s.stages) std::printf(" %s %.3f ms;", st.name.c_str(), st.ms);
+  std::printf("\n  one-time: program build %.0f ms, scene upload %.1f ms, warm-up frame %.1f ms; read-back %.1f ms\n",
+              ctx.program_build_ms(), renderer.upload_ms(), warm.stats.frame_ms, s.readback_ms);
+  if (!out.empty()) {
+    strata::write_image(f.image, out);
+    std::printf("  wrote %s\n", out.c_str());
+  }
+  if (!stats_path.empty()) {
+    std::ofstream js(stats_path);
+    if (!js) throw strata::Error(stats_path + ": cannot open for writing");
+    js << stats_json(s, times, ctx, renderer, warm.stats.frame_ms, scene.source).dump(2) << "\n";
+    std::printf("  wrote %s\n", stats_path.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"strata: transparency and reflection on CPUs through OpenCL"};
+  app.require_subcommand(1);
+  std::string device;
+  app.add_option("--device", device, "OpenCL device: P:D or a name substring (default: STRATA_DEVICE, else PoCL CPU)");
+
+  auto* render = app.add_subcommand("render", "render a scene (the built-in demo scene when none is given)");
+  std::string scene_path, method = "opaque", size, out, stats;
+  int layers = 0, repeat = 1;
+  render->add_option("scene", scene_path, "scene file (JSON, docs/scene-format.md)");
+  render->add_option("--method", method, "method name (see `strata methods`)");
+  render->add_option("--layers", layers, "layer count, for the methods that take one");
+  render->add_option("--size", size, "image size WxH, overriding the scene's");
+  render->add_option("-o,--output", out, "output image: .exr (float, linear) or .png (8-bit sRGB)");
+  render->add_option("--stats", stats, "write statistics as JSON");
+  render->add_option("--repeat", repeat, "timed repeats after one untimed warm-up");
+
+  app.add_subcommand("methods", "list the rendering methods");
+  app.add_subcommand("devices", "list OpenCL devices");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (render->parsed()) return run_render(scene_path, method, layers, size, out, stats, repeat, device);
+    if (app.got_subcommand("methods")) {
+      for (const auto& m : strata::methods()) std::printf("%-14s %s\n", m.name.c_str(), m.summary.c_str());
+      return 0;
+    }
+    if (app.got_subcommand("devices")) {
+      for (const auto& d : strata::list_devices())
+        std::printf("%d:%d  %s  [%s, %s, %u compute units, %.1f GiB]  %s\n", d.platform_index, d.device_index,
+                    d.name.c_str(), d.type.c_str(), d.version.c_str(), d.compute_units,
+                    double(d.global_memory) / double(1ull << 30), d.platform.c_str());
+      return 0;
+    }
+  } catch (const strata::Error& e) {
+    std::fprintf(stderr, "strata: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "strata: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,224 @@
+#include "pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <glm/gtc/matrix_transform.hpp>
+
+namespace strata::detail {
+
+static_assert(sizeof(StSetupTri) == 128, "StSetupTri must match its OpenCL C layout");
+static_assert(sizeof(StMaterial) == 48, "StMaterial must match its OpenCL C layout");
+static_assert(sizeof(StLight) == 32, "StLight must match its OpenCL C layout");
+
+namespace {
+
+constexpr size_t kLocal1D = 64;  // elementwise kernels
+constexpr size_t kLocalTile = 1; // one work-item per tile or per chunk: one group each
+
+template <typename T>
+cl::Buffer upload(Runtime& rt, const std::vector<T>& v, const char* what, size_t& total) {
+  cl_int err = CL_SUCCESS;
+  size_t bytes = std::max<size_t>(v.size() * sizeof(T), 16);
+  total += bytes;
+  cl::Buffer b(rt.context(), CL_MEM_READ_ONLY, bytes, nullptr, &err);
+  cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
+  if (!v.empty())
+    cl_check(rt.queue().enqueueWriteBuffer(b, CL_FALSE, 0, v.size() * sizeof(T), v.data()),
+             (std::string("clEnqueueWriteBuffer(") + what + ")").c_str());
+  return b;
+}
+
+template <typename T>
+T read_one(Runtime& rt, cl::Buffer& b, size_t index) {
+  T v{};
+  cl_check(rt.queue().enqueueReadBuffer(b, CL_TRUE, index * sizeof(T), sizeof(T), &v), "clEnqueueReadBuffer");
+  return v;
+}
+
+glm::dvec3 d3(const Vec3& v) { return {v.x, v.y, v.z}; }
+
+}  // namespace
+
+glm::mat4 view_projection(const Camera& camera, int width, int height) {
+  glm::dmat4 view = glm::lookAt(d3(camera.eye), d3(camera.target), d3(camera.up));
+  glm::dmat4 proj = glm::perspective(glm::radians(double(camera.fov_y_deg)), double(width) / double(height),
+                                     double(camera.near), double(camera.far));
+  return glm::mat4(proj * view);
+}
+
+Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene)) {
+  const Scene& sc = scene_;
+  auto t0 = std::chrono::steady_clock::now();
+  triangles_ = sc.triangle_count();
+  if (sc.positions.size() != size_t(triangles_) * 3 || sc.normals.size() != size_t(triangles_) * 3)
+    throw Error(sc.source + ": scene has " + std::to_string(triangles_) + " triangles but " +
+                std::to_string(sc.positions.size()) + " positions and " + std::to_string(sc.normals.size()) +
+                " normals (want 3 per triangle)");
+  for (uint32_t m : sc.triangle_material)
+    if (m >= sc.materials.size())
+      throw Error(sc.source + ": a triangle refers to material " + std::to_string(m) + " of " +
+                  std::to_string(sc.materials.size()));
+  static_assert(sizeof(Vec3) == 12);
+  positions_ = upload(rt, sc.positions, "positions", scene_bytes_);
+  normals_ = upload(rt, sc.normals, "normals", scene_bytes_);
+  tri_material_ = upload(rt, sc.triangle_material, "triangle materials", scene_bytes_);
+  std::vector<StMaterial> mats;
+  for (const Material& m : sc.materials)
+    mats.push_back({m.color.x, m.color.y, m.color.z, m.alpha, m.ambient, m.diffuse, m.specular, m.shininess,
+                    m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT, 0, 0});
+  materials_ = upload(rt, mats, "materials", scene_bytes_);
+  std::vector<StLight> lights;
+  for (const Light& l : sc.lights) {
+    const Vec3& v = l.type == LightType::Point ? l.position : l.direction;
+    lights.push_back({v.x, v.y, v.z, l.color.x, l.color.y, l.color.z,
+                      l.type == LightType::Point ? ST_LIGHT_POINT : ST_LIGHT_DIRECTIONAL, 0});
+  }
+  light_count_ = uint32_t(lights.size());
+  lights_ = upload(rt, lights, "lights", scene_bytes_);
+  cl_check(rt.queue().finish(), "clFinish");
+  upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out) {
+  if (n == 0) {
+    uint32_t zero = 0;
+    cl_check(rt_.queue().enqueueWriteBuffer(out, CL_TRUE, 0, sizeof zero, &zero), "clEnqueueWriteBuffer(scan)");
+    return 0;
+  }
+  // ~4096 blocks at most: the middle pass is one sequential work-item over the block sums.
+  uint32_t block = std::max<uint32_t>(256, (n + 4095) / 4096);
+  uint32_t nblocks = (n + block - 1) / block;
+  cl::Buffer& sums = rt_.buffer(stage + ".sums", (size_t(nblocks) + 1) * sizeof(uint32_t));
+  cl::Kernel a = rt_.kernel("scan_block_sums"), b = rt_.kernel("scan_sums"), c = rt_.kernel("scan_apply");
+  set_args(a, in, n, block, sums);
+  rt_.launch(stage, a, nblocks, kLocal1D);
+  set_args(b, sums, nblocks);
+  rt_.launch(stage, b, 1, kLocalTile);
+  set_args(c, in, n, block, sums, out);
+  rt_.launch(stage, c, nblocks, kLocal1D);
+  return read_one<uint32_t>(rt_, out, n);
+}
+
+Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int height) {
+  Geometry g;
+  g.width = width;
+  g.height = height;
+  g.tiles_x = uint32_t(width + ST_TILE - 1) / ST_TILE;
+  g.tiles_y = uint32_t(height + ST_TILE - 1) / ST_TILE;
+  g.tiles = g.tiles_x * g.tiles_y;
+
+  cl::Buffer& mvp = rt_.buffer("mvp", sizeof(float) * 16);
+  cl_check(rt_.queue().enqueueWriteBuffer(mvp, CL_FALSE, 0, sizeof(float) * 16, &m[0][0]), "clEnqueueWriteBuffer(mvp)");
+  cl::Buffer& stats = rt_.buffer("setup.stats", sizeof(uint32_t) * ST_STAT_COUNT);
+  cl_check(rt_.queue().enqueueFillBuffer(stats, uint32_t(0), 0, sizeof(uint32_t) * ST_STAT_COUNT), "clEnqueueFillBuffer");
+
+  // Setup: count, scan, emit — the output is exactly the accepted triangles, in primitive order.
+  cl::Buffer& counts = rt_.buffer("setup.counts", size_t(triangles_) * sizeof(uint32_t));
+  cl::Buffer& offsets = rt_.buffer("setup.offsets", (size_t(triangles_) + 1) * sizeof(uint32_t));
+  cl::Kernel k = rt_.kernel("setup_count");
+  set_args(k, positions_, triangles_, mvp, width, height, counts, stats);
+  rt_.launch("setup.count", k, triangles_, kLocal1D);
+  uint64_t total = scan("setup.scan", counts, triangles_, offsets);
+  g.setup_triangles = uint32_t(total);
+  cl::Buffer& tris = rt_.buffer("setup.triangles", size_t(total) * sizeof(StSetupTri));
+  k = rt_.kernel("setup_emit");
+  set_args(k, positions_, triangles_, mvp, width, height, offsets, tris);
+  rt_.launch("setup.emit", k, triangles_, kLocal1D);
+  cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof g.counters, g.counters), "clEnqueueReadBuffer");
+
+  // Binning: contiguous chunks of triangles, one work-item each, so tile lists keep primitive
+  // order with no atomics. 64+ triangles a chunk; at most 64 chunks (counters are chunks × tiles).
+  uint32_t chunks = std::clamp<uint32_t>((g.setup_triangles + 63) / 64, 1, 64);
+  uint32_t chunk = (g.setup_triangles + chunks - 1) / chunks;
+  size_t cells = size_t(chunks) * g.tiles;
+  cl::Buffer& bin_counts = rt_.buffer("bin.counts", cells * sizeof(uint32_t));
+  cl_check(rt_.queue().enqueueFillBuffer(bin_counts, uint32_t(0), 0, cells * sizeof(uint32_t)), "clEnqueueFillBuffer");
+  cl::Buffer& totals = rt_.buffer("bin.totals", size_t(g.tiles) * sizeof(uint32_t));
+  cl::Buffer& tile_start = rt_.buffer("bin.tile_start", (size_t(g.tiles) + 1) * sizeof(uint32_t));
+  k = rt_.kernel("bin_count");
+  set_args(k, tris, g.setup_triangles, chunk, g.tiles_x, g.tiles, bin_counts);
+  rt_.launch("bin.count", k, g.setup_triangles ? chunks : 0, kLocalTile);
+  k = rt_.kernel("bin_offsets");
+  set_args(k, bin_counts, chunks, g.tiles, totals);
+  rt_.launch("bin.offsets", k, g.tiles, kLocal1D);
+  g.bin_entries = scan("bin.scan", totals, g.tiles, tile_start);
+  cl::Buffer& bins = rt_.buffer("bin.entries", size_t(g.bin_entries) * sizeof(uint32_t));
+  k = rt_.kernel("bin_fill");
+  set_args(k, tris, g.setup_triangles, chunk, g.tiles_x, g.tiles, bin_counts, tile_start, bins);
+  rt_.launch("bin.fill", k, g.setup_triangles ? chunks : 0, kLocalTile);
+  return g;
+}
+
+void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first) {
+  const Vec3& e = scene_.camera.eye;
+  StShadeParams params{e.x, e.y, e.z, light_count_};
+  cl_uint i = first;
+  for (cl::Buffer* b : {&positions_, &normals_, &tri_material_, &materials_, &lights_})
+    cl_check(k.setArg(i++, *b), "clSetKernelArg(shade inputs)");
+  cl_check(k.setArg(i, params), "clSetKernelArg(shade params)");
+}
+
+Pipeline::Coverage Pipeline::coverage_stats(uint32_t tiles) {
+  std::vector<uint32_t> s(size_t(tiles) * 3);
+  cl_check(rt_.queue().enqueueReadBuffer(rt_.buffer("raster.tile_stats", s.size() * 4), CL_TRUE, 0, s.size() * 4, s.data()),
+           "clEnqueueReadBuffer(tile stats)");
+  Coverage c;
+  for (uint32_t t = 0; t < tiles; ++t) {
+    c.fragments += s[3 * t];
+    c.max_depth_complexity = std::max(c.max_depth_complexity, s[3 * t + 1]);
+    c.covered_pixels += s[3 * t + 2];
+  }
+  return c;
+}
+
+Pipeline::Coverage Pipeline::raster_nearest(const Geometry& g) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  cl::Buffer& image = rt_.buffer("image", pixels * sizeof(cl_float4));
+  cl::Buffer& keys = rt_.buffer("nearest_key", pixels * sizeof(uint64_t));
+  cl::Buffer& tile_stats = rt_.buffer("raster.tile_stats", size_t(g.tiles) * 3 * sizeof(uint32_t));
+  const Vec4& bg = scene_.background;
+  cl_float4 background = {{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
+  cl::Kernel k = rt_.kernel("raster_nearest");
+  set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
+           g.tiles_x, g.width, g.height);
+  set_shade_args(k, 6);
+  cl_check(k.setArg(12, background), "clSetKernelArg(background)");
+  cl_check(k.setArg(13, image), "clSetKernelArg(image)");
+  cl_check(k.setArg(14, keys), "clSetKernelArg(nearest_key)");
+  cl_check(k.setArg(15, tile_stats), "clSetKernelArg(tile_stats)");
+  rt_.launch("raster.nearest", k, g.tiles, kLocalTile);
+  return coverage_stats(g.tiles);
+}
+
+Pipeline::Coverage Pipeline::raster_fragments(const Geometry& g) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  cl::Buffer& tris = rt_.buffer("setup.triangles", 0);
+  cl::Buffer& bins = rt_.buffer("bin.entries", 0);
+  cl::Buffer& tile_start = rt_.buffer("bin.tile_start", 0);
+  cl::Buffer& pixel_count = rt_.buffer("pixel_count", pixels * sizeof(uint32_t));
+  cl::Buffer& tile_count = rt_.buffer("frag.tile_count", size_t(g.tiles) * sizeof(uint32_t));
+  cl::Buffer& tile_frag_start = rt_.buffer("frag.tile_start", (size_t(g.tiles) + 1) * sizeof(uint32_t));
+  cl::Buffer& tile_stats = rt_.buffer("raster.tile_stats", size_t(g.tiles) * 3 * sizeof(uint32_t));
+  cl::Kernel k = rt_.kernel("raster_count");
+  set_args(k, tris, bins, tile_start, g.tiles_x, g.width, g.height, pixel_count, tile_count, tile_stats);
+  rt_.launch("raster.count", k, g.tiles, kLocalTile);
+  uint64_t fragments = scan("frag.scan", tile_count, g.tiles, tile_frag_start);
+  cl::Buffer& pixel_offset = rt_.buffer("pixel_offset", pixels * sizeof(uint32_t));
+  cl::Buffer& frag_key = rt_.buffer("frag_key", size_t(fragments) * sizeof(uint64_t));
+  cl::Buffer& frag_color = rt_.buffer("frag_color", size_t(fragments) * sizeof(cl_float4));
+  k = rt_.kernel("raster_fill");
+  set_args(k, tris, bins, tile_start, g.tiles_x, g.width, g.height);
+  set_shade_args(k, 6);
+  cl_check(k.setArg(12, pixel_count), "clSetKernelArg");
+  cl_check(k.setArg(13, tile_frag_start), "clSetKernelArg");
+  cl_check(k.setArg(14, pixel_offset), "clSetKernelArg");
+  cl_check(k.setArg(15, frag_key), "clSetKernelArg");
+  cl_check(k.setArg(16, frag_color), "clSetKernelArg");
+  rt_.launch("raster.fill", k, g.tiles, kLocalTile);
+  Coverage c = coverage_stats(g.tiles);
+  if (c.fragments != fragments) throw Error("internal: fragment count pass and scan disagree");
+  return c;
+}
+
+}  // namespace strata::detail

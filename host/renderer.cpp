@@ -1,0 +1,138 @@
+// strata — the public entry points: Context, Renderer and the method registry.
+#include "strata/renderer.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "pipeline.hpp"
+
+namespace strata {
+
+Context::Context(const std::string& device_spec) : runtime_(std::make_unique<detail::Runtime>(device_spec)) {}
+Context::~Context() = default;
+const DeviceInfo& Context::device() const { return runtime_->info(); }
+double Context::program_build_ms() const { return runtime_->build_ms(); }
+
+const std::vector<MethodInfo>& methods() {
+  static const std::vector<MethodInfo> m = {
+      {"opaque", "nearest fragment per pixel by the (depth, id) key, Phong or unlit; alpha ignored"},
+  };
+  return m;
+}
+
+namespace {
+
+const MethodInfo& find_method(const std::string& name) {
+  for (const auto& m : methods())
+    if (m.name == name) return m;
+  std::string known;
+  for (const auto& m : methods()) known += (known.empty() ? "" : ", ") + m.name;
+  throw Error("unknown method '" + name + "' (known: " + known + ")");
+}
+
+void resolve_size(const Scene& scene, const RenderOptions& o, int& w, int& h) {
+  w = o.width > 0 ? o.width : scene.width;
+  h = o.height > 0 ? o.height : scene.height;
+  if (w < 1 || h < 1 || w > ST_MAX_IMAGE_SIDE || h > ST_MAX_IMAGE_SIDE)
+    throw Error("image size " + std::to_string(w) + "x" + std::to_string(h) + " is outside 1.." +
+                std::to_string(ST_MAX_IMAGE_SIDE) + " per side");
+}
+
+glm::mat4 clip_matrix(const Scene& scene, const RenderOptions& o, int w, int h) {
+  if (!o.use_view_projection) return detail::view_projection(scene.camera, w, h);
+  glm::mat4 m;
+  for (int i = 0; i < 16; ++i) m[i / 4][i % 4] = o.view_projection[i];
+  return m;
+}
+
+void fill_geometry_stats(FrameStats& s, const detail::Pipeline::Geometry& g) {
+  s.width = g.width;
+  s.height = g.height;
+  s.setup_triangles = g.setup_triangles;
+  s.clipped = g.counters[ST_STAT_CLIPPED];
+  s.culled = g.counters[ST_STAT_CULLED];
+  s.degenerate = g.counters[ST_STAT_DEGENERATE];
+  s.nan = g.counters[ST_STAT_NAN];
+  s.bin_entries = g.bin_entries;
+}
+
+void fill_coverage_stats(FrameStats& s, const detail::Pipeline::Coverage& c) {
+  s.fragments = c.fragments;
+  s.max_depth_complexity = c.max_depth_complexity;
+  s.mean_depth_complexity = c.covered_pixels ? double(c.fragments) / double(c.covered_pixels) : 0.0;
+}
+
+template <typename T>
+std::vector<T> read_buffer(detail::Runtime& rt, const std::string& name, size_t count) {
+  std::vector<T> v(count);
+  if (count)
+    detail::cl_check(rt.queue().enqueueReadBuffer(rt.buffer(name, 0), CL_TRUE, 0, count * sizeof(T), v.data()),
+                     ("clEnqueueReadBuffer(" + name + ")").c_str());
+  return v;
+}
+
+}  // namespace
+
+Renderer::Renderer(Context& context, const Scene& scene)
+    : pipeline_(std::make_unique<detail::Pipeline>(context.runtime(), scene)) {}
+Renderer::~Renderer() = default;
+double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
+
+Frame Renderer::render(const RenderOptions& options) {
+  find_method(options.method);
+  detail::Pipeline& p = *pipeline_;
+  detail::Runtime& rt = p.runtime();
+  int w = 0, h = 0;
+  resolve_size(p.scene(), options, w, h);
+  rt.kernel("raster_nearest");  // one-time program build stays out of the frame time
+  rt.take_stage_times();
+
+  Frame f;
+  auto t0 = std::chrono::steady_clock::now();
+  auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
+  auto cov = p.raster_nearest(g);
+  f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
+  f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+  f.stats.method = options.method;
+  f.stats.device = rt.info().name;
+  f.stats.triangles = p.scene().triangle_count();
+  f.stats.passes = 1;
+  fill_geometry_stats(f.stats, g);
+  fill_coverage_stats(f.stats, cov);
+  f.stats.device_bytes = rt.peak_device_bytes() + p.scene_bytes();
+  f.image.width = w;
+  f.image.height = h;
+  auto t1 = std::chrono::steady_clock::now();
+  f.image.rgba = read_buffer<float>(rt, "image", size_t(w) * h * 4);
+  if (options.read_nearest_keys) f.nearest_key = read_buffer<uint64_t>(rt, "nearest_key", size_t(w) * h);
+  f.stats.readback_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+  return f;
+}
+
+Fragments Renderer::fragments(const RenderOptions& options) {
+  detail::Pipeline& p = *pipeline_;
+  detail::Runtime& rt = p.runtime();
+  int w = 0, h = 0;
+  resolve_size(p.scene(), options, w, h);
+  auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
+  auto cov = p.raster_fragments(g);
+  Fragments out;
+  out.stats.stages = rt.take_stage_times();
+  out.stats.method = "fragments";
+  out.stats.device = rt.info().name;
+  out.stats.triangles = p.scene().triangle_count();
+  out.stats.passes = 1;
+  fill_geometry_stats(out.stats, g);
+  fill_coverage_stats(out.stats, cov);
+  out.width = w;
+  out.height = h;
+  size_t pixels = size_t(w) * h;
+  out.count = read_buffer<uint32_t>(rt, "pixel_count", pixels);
+  out.offset = read_buffer<uint32_t>(rt, "pixel_offset", pixels);
+  out.key = read_buffer<uint64_t>(rt, "frag_key", cov.fragments);
+  out.rgba = read_buffer<float>(rt, "frag_color", cov.fragments * 4);
+  return out;
+}
+
+}  // namespace strata

@@ -1,0 +1,264 @@
+#include "runtime.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cstdlib>
+#include <functional>
+#include <set>
+#include <sstream>
+
+namespace strata::detail {
+
+const char* cl_error_name(cl_int code) {
+  switch (code) {
+#define E(x) \
+  case x: return #x;
+    E(CL_SUCCESS) E(CL_DEVICE_NOT_FOUND) E(CL_DEVICE_NOT_AVAILABLE) E(CL_COMPILER_NOT_AVAILABLE)
+    E(CL_MEM_OBJECT_ALLOCATION_FAILURE) E(CL_OUT_OF_RESOURCES) E(CL_OUT_OF_HOST_MEMORY)
+    E(CL_PROFILING_INFO_NOT_AVAILABLE) E(CL_MEM_COPY_OVERLAP) E(CL_IMAGE_FORMAT_MISMATCH)
+    E(CL_IMAGE_FORMAT_NOT_SUPPORTED) E(CL_BUILD_PROGRAM_FAILURE) E(CL_MAP_FAILURE)
+    E(CL_MISALIGNED_SUB_BUFFER_OFFSET) E(CL_EXEC_STATUS_ERROR_FOR_EVENTS_IN_WAIT_LIST)
+    E(CL_COMPILE_PROGRAM_FAILURE) E(CL_LINKER_NOT_AVAILABLE) E(CL_LINK_PROGRAM_FAILURE)
+    E(CL_DEVICE_PARTITION_FAILED) E(CL_KERNEL_ARG_INFO_NOT_AVAILABLE) E(CL_INVALID_VALUE)
+    E(CL_INVALID_DEVICE_TYPE) E(CL_INVALID_PLATFORM) E(CL_INVALID_DEVICE) E(CL_INVALID_CONTEXT)
+    E(CL_INVALID_QUEUE_PROPERTIES) E(CL_INVALID_COMMAND_QUEUE) E(CL_INVALID_HOST_PTR)
+    E(CL_INVALID_MEM_OBJECT) E(CL_INVALID_IMAGE_FORMAT_DESCRIPTOR) E(CL_INVALID_IMAGE_SIZE)
+    E(CL_INVALID_SAMPLER) E(CL_INVALID_BINARY) E(CL_INVALID_BUILD_OPTIONS) E(CL_INVALID_PROGRAM)
+    E(CL_INVALID_PROGRAM_EXECUTABLE) E(CL_INVALID_KERNEL_NAME) E(CL_INVALID_KERNEL_DEFINITION)
+    E(CL_INVALID_KERNEL) E(CL_INVALID_ARG_INDEX) E(CL_INVALID_ARG_VALUE) E(CL_INVALID_ARG_SIZE)
+    E(CL_INVALID_KERNEL_ARGS) E(CL_INVALID_WORK_DIMENSION) E(CL_INVALID_WORK_GROUP_SIZE)
+    E(CL_INVALID_WORK_ITEM_SIZE) E(CL_INVALID_GLOBAL_OFFSET) E(CL_INVALID_EVENT_WAIT_LIST)
+    E(CL_INVALID_EVENT) E(CL_INVALID_OPERATION) E(CL_INVALID_GL_OBJECT) E(CL_INVALID_BUFFER_SIZE)
+    E(CL_INVALID_MIP_LEVEL) E(CL_INVALID_GLOBAL_WORK_SIZE) E(CL_INVALID_PROPERTY)
+    E(CL_INVALID_IMAGE_DESCRIPTOR) E(CL_INVALID_COMPILER_OPTIONS) E(CL_INVALID_LINKER_OPTIONS)
+    E(CL_INVALID_DEVICE_PARTITION_COUNT)
+#undef E
+    case -1001: return "CL_PLATFORM_NOT_FOUND_KHR";
+    default: return "unknown OpenCL error";
+  }
+}
+
+void cl_check(cl_int code, const char* call) {
+  if (code == CL_SUCCESS) return;
+  std::ostringstream s;
+  s << call << " failed: " << cl_error_name(code) << " (" << code << ")";
+  throw Error(s.str());
+}
+
+namespace {
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+std::vector<cl::Platform> platforms_or_throw() {
+  std::vector<cl::Platform> platforms;
+  cl_int err = cl::Platform::get(&platforms);
+  if (err == -1001 || (err == CL_SUCCESS && platforms.empty()))
+    throw Error("no OpenCL platform found: install PoCL's CPU device (apt-get install pocl-opencl-icd)");
+  cl_check(err, "clGetPlatformIDs");
+  return platforms;
+}
+
+DeviceInfo describe(const cl::Platform& p, const cl::Device& d, int pi, int di) {
+  DeviceInfo info;
+  info.platform_index = pi;
+  info.device_index = di;
+  info.platform = p.getInfo<CL_PLATFORM_NAME>();
+  info.name = d.getInfo<CL_DEVICE_NAME>();
+  info.version = d.getInfo<CL_DEVICE_VERSION>();
+  info.driver = d.getInfo<CL_DRIVER_VERSION>();
+  cl_device_type t = d.getInfo<CL_DEVICE_TYPE>();
+  info.type = (t & CL_DEVICE_TYPE_CPU) ? "cpu" : (t & CL_DEVICE_TYPE_GPU) ? "gpu"
+            : (t & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator" : "other";
+  info.compute_units = d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
+  info.global_memory = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+  // strip trailing NULs some drivers leave in strings
+  for (std::string* s : {&info.platform, &info.name, &info.version, &info.driver})
+    while (!s->empty() && s->back() == '\0') s->pop_back();
+  return info;
+}
+
+struct Found {
+  cl::Platform platform;
+  cl::Device device;
+  DeviceInfo info;
+};
+
+std::vector<Found> all_devices() {
+  std::vector<Found> out;
+  auto platforms = platforms_or_throw();
+  for (size_t pi = 0; pi < platforms.size(); ++pi) {
+    std::vector<cl::Device> devices;
+    cl_int err = platforms[pi].getDevices(CL_DEVICE_TYPE_ALL, &devices);
+    if (err == CL_DEVICE_NOT_FOUND) continue;
+    cl_check(err, "clGetDeviceIDs");
+    for (size_t di = 0; di < devices.size(); ++di)
+      out.push_back({platforms[pi], devices[di], describe(platforms[pi], devices[di], int(pi), int(di))});
+  }
+  return out;
+}
+
+Found select_device(std::string spec) {
+  if (spec.empty())
+    if (const char* env = std::getenv("STRATA_DEVICE")) spec = env;
+  auto devices = all_devices();
+  if (devices.empty())
+    throw Error("no OpenCL device found: install PoCL's CPU device (apt-get install pocl-opencl-icd)");
+  if (spec.empty()) {
+    for (auto& f : devices)
+      if (lower(f.info.platform).find("portable computing language") != std::string::npos && f.info.type == "cpu")
+        return f;
+    for (auto& f : devices)
+      if (f.info.type == "cpu") return f;
+    return devices.front();
+  }
+  int p = -1, d = -1;
+  char tail = 0;
+  if (std::sscanf(spec.c_str(), "%d:%d%c", &p, &d, &tail) == 2) {
+    for (auto& f : devices)
+      if (f.info.platform_index == p && f.info.device_index == d) return f;
+    throw Error("no OpenCL device " + spec + " (see `strata devices`)");
+  }
+  for (auto& f : devices)
+    if (lower(f.info.name).find(lower(spec)) != std::string::npos ||
+        lower(f.info.platform).find(lower(spec)) != std::string::npos)
+      return f;
+  throw Error("no OpenCL device matches '" + spec + "' (see `strata devices`)");
+}
+
+// Expands `#include "name"` lines from the embedded kernel files, each file once, so kernels
+// stay plain OpenCL C files that also compile on their own with -I include -I kernels.
+void expand(std::string_view name, std::set<std::string>& seen, std::string& out) {
+  std::string base(name.substr(name.find_last_of('/') == std::string_view::npos ? 0 : name.find_last_of('/') + 1));
+  if (!seen.insert(base).second) return;
+  std::string_view text = embedded_kernel(base);
+  if (text.empty()) throw Error("internal: kernel file '" + base + "' is not embedded");
+  size_t pos = 0, line_no = 1;
+  out += "#line 1 \"" + base + "\"\n";
+  while (pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(pos, end - pos);
+    std::string_view trimmed = line.substr(std::min(line.find_first_not_of(" \t"), line.size()));
+    size_t a = trimmed.find('"'), b = trimmed.rfind('"');
+    if (trimmed.substr(0, 8) == "#include" && a != std::string_view::npos && b > a) {
+      expand(trimmed.substr(a + 1, b - a - 1), seen, out);
+      out += "#line " + std::to_string(line_no + 1) + " \"" + base + "\"\n";
+    } else {
+      out.append(line);
+      out += '\n';
+    }
+    pos = end + 1;
+    ++line_no;
+  }
+}
+
+const char* kKernelFiles[] = {"scan.cl", "setup.cl", "binning.cl", "raster.cl"};
+
+}  // namespace
+
+Runtime::Runtime(const std::string& device_spec) {
+  Found f = select_device(device_spec);
+  info_ = f.info;
+  device_ = f.device;
+  cl_int err = CL_SUCCESS;
+  context_ = cl::Context(device_, nullptr, nullptr, nullptr, &err);
+  cl_check(err, "clCreateContext");
+  queue_ = cl::CommandQueue(context_, device_, CL_QUEUE_PROFILING_ENABLE, &err);
+  cl_check(err, "clCreateCommandQueue");
+}
+
+void Runtime::build_program() {
+  std::string source;
+  std::set<std::string> seen;
+  for (const char* f : kKernelFiles) expand(f, seen, source);
+  const std::string options = "-cl-std=CL1.2";
+  auto t0 = std::chrono::steady_clock::now();
+  cl_int err = CL_SUCCESS;
+  program_ = cl::Program(context_, source, false, &err);
+  cl_check(err, "clCreateProgramWithSource");
+  err = program_.build({device_}, options.c_str());
+  build_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (err != CL_SUCCESS) {
+    std::string log;
+    program_.getBuildInfo(device_, CL_PROGRAM_BUILD_LOG, &log);
+    std::ostringstream s;
+    s << "clBuildProgram failed: " << cl_error_name(err) << " (" << err << ") with options '" << options
+      << "' on " << info_.name << "; build log:\n"
+      << log;
+    throw Error(s.str());
+  }
+  built_ = true;
+}
+
+cl::Kernel Runtime::kernel(const std::string& name) {
+  if (!built_) build_program();
+  auto it = kernels_.find(name);
+  if (it != kernels_.end()) return it->second;
+  cl_int err = CL_SUCCESS;
+  cl::Kernel k(program_, name.c_str(), &err);
+  cl_check(err, ("clCreateKernel(" + name + ")").c_str());
+  kernels_.emplace(name, k);
+  return k;
+}
+
+void Runtime::launch(const std::string& stage, cl::Kernel& k, size_t global, size_t local) {
+  if (global == 0) return;
+  if (local) global = (global + local - 1) / local * local;
+  cl::Event ev;
+  cl_int err = queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(global),
+                                           local ? cl::NDRange(local) : cl::NullRange, nullptr, &ev);
+  cl_check(err, ("clEnqueueNDRangeKernel(" + stage + ")").c_str());
+  auto it = std::find_if(stages_.begin(), stages_.end(), [&](const StageClock& s) { return s.name == stage; });
+  if (it == stages_.end()) {
+    stages_.push_back({stage, {}});
+    it = stages_.end() - 1;
+  }
+  it->events.push_back(ev);
+}
+
+std::vector<StageTiming> Runtime::take_stage_times() {
+  cl_check(queue_.finish(), "clFinish");
+  std::vector<StageTiming> out;
+  for (auto& s : stages_) {
+    StageTiming t{s.name, 0.0, int(s.events.size())};
+    for (auto& ev : s.events) {
+      cl_ulong a = 0, b = 0;
+      cl_check(ev.getProfilingInfo(CL_PROFILING_COMMAND_START, &a), "clGetEventProfilingInfo");
+      cl_check(ev.getProfilingInfo(CL_PROFILING_COMMAND_END, &b), "clGetEventProfilingInfo");
+      t.ms += double(b - a) * 1e-6;
+    }
+    out.push_back(t);
+  }
+  stages_.clear();
+  return out;
+}
+
+cl::Buffer& Runtime::buffer(const std::string& name, size_t bytes) {
+  bytes = std::max<size_t>(bytes, 16);
+  auto& b = buffers_[name];
+  if (b.bytes < bytes) {
+    device_bytes_ -= b.bytes;
+    b.buffer = cl::Buffer();  // release before allocating the larger one
+    cl_int err = CL_SUCCESS;
+    b.buffer = cl::Buffer(context_, CL_MEM_READ_WRITE, bytes, nullptr, &err);
+    cl_check(err, ("clCreateBuffer(" + name + ", " + std::to_string(bytes) + " bytes)").c_str());
+    b.bytes = bytes;
+    device_bytes_ += bytes;
+    peak_device_bytes_ = std::max(peak_device_bytes_, device_bytes_);
+  }
+  return b.buffer;
+}
+
+}  // namespace strata::detail
+
+namespace strata {
+std::vector<DeviceInfo> list_devices() {
+  std::vector<DeviceInfo> out;
+  for (auto& f : detail::all_devices()) out.push_back(f.info);
+  return out;
+}
+}  // namespace strata

@@ -1,0 +1,89 @@
+// strata — the OpenCL runtime: device selection, checked calls, the program cache and named,
+// profiled kernel launches. Everything OpenCL in strata goes through here.
+#pragma once
+
+#include <CL/opencl.hpp>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "strata/error.hpp"
+#include "strata/renderer.hpp"
+
+namespace strata::detail {
+
+const char* cl_error_name(cl_int code);
+
+// Throws strata::Error "CALL failed: CL_ERROR_NAME (code)" unless code is CL_SUCCESS.
+void cl_check(cl_int code, const char* call);
+#define STRATA_CL_CHECK(expr) ::strata::detail::cl_check((expr), #expr)
+
+std::string_view embedded_kernel(std::string_view name);
+
+// One kernel's accumulated device time in the current frame.
+struct StageClock {
+  std::string name;
+  std::vector<cl::Event> events;
+};
+
+class Runtime {
+ public:
+  explicit Runtime(const std::string& device_spec);
+
+  const DeviceInfo& info() const { return info_; }
+  cl::Context& context() { return context_; }
+  cl::CommandQueue& queue() { return queue_; }
+  cl::Device& device() { return device_; }
+
+  // The program of all embedded kernels, built on first use, once per Runtime (one device,
+  // fixed options); PoCL's kernel cache (POCL_CACHE_DIR, default ~/.cache/pocl) keys it by
+  // source and options, so later processes load it instead of compiling. Failures throw with
+  // the options and the build log.
+  cl::Kernel kernel(const std::string& name);
+  double build_ms() const { return build_ms_; }
+
+  // Launches a 1-D kernel named `stage` over `global` work-items in groups of `local`
+  // (0 lets the runtime choose); its profiling event is kept until take_stage_times().
+  void launch(const std::string& stage, cl::Kernel& k, size_t global, size_t local);
+
+  // Device time per stage since the last call (waits for the queue).
+  std::vector<StageTiming> take_stage_times();
+
+  // Device buffers, reused across frames and grown only when a frame needs more.
+  cl::Buffer& buffer(const std::string& name, size_t bytes);
+  size_t device_bytes() const { return device_bytes_; }
+  size_t peak_device_bytes() const { return peak_device_bytes_; }
+
+ private:
+  void build_program();
+
+  DeviceInfo info_;
+  cl::Device device_;
+  cl::Context context_;
+  cl::CommandQueue queue_;
+  cl::Program program_;
+  bool built_ = false;
+  double build_ms_ = 0;
+  std::map<std::string, cl::Kernel> kernels_;
+  std::vector<StageClock> stages_;
+  struct Sized {
+    cl::Buffer buffer;
+    size_t bytes = 0;
+  };
+  std::map<std::string, Sized> buffers_;
+  size_t device_bytes_ = 0;
+  size_t peak_device_bytes_ = 0;
+};
+
+// Sets kernel arguments in order, checking each.
+template <typename... Args>
+void set_args(cl::Kernel& k, const Args&... args) {
+  cl_uint i = 0;
+  (cl_check(k.setArg(i++, args), "clSetKernelArg"), ...);
+}
+
+}  // namespace strata::detail

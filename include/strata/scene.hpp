@@ -1,0 +1,95 @@
+// strata — scenes: camera, image, lights, materials and a world-space triangle soup.
+//
+// A Scene is what every method renders. Loaders (JSON scene files, OBJ/MTL and glTF meshes,
+// built-in primitives) flatten objects into one triangle list in world space, in a fixed order:
+// objects in file order, each object's triangles in mesh order. The triangle index is the
+// primitive id of the depth key (depth, id), so that order is part of the contract.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace strata {
+
+struct Vec3 {
+  float x = 0, y = 0, z = 0;
+};
+struct Vec4 {
+  float x = 0, y = 0, z = 0, w = 0;
+};
+
+struct Camera {
+  Vec3 eye{0, 0, 5};
+  Vec3 target{0, 0, 0};
+  Vec3 up{0, 1, 0};
+  float fov_y_deg = 45.0f;  // vertical field of view
+  float near = 0.1f;
+  float far = 100.0f;
+};
+
+enum class ShadingModel : uint32_t { Unlit = 0, Phong = 1 };
+
+// Straight (non-premultiplied) linear colour; alpha is opacity.
+struct Material {
+  std::string name;
+  ShadingModel model = ShadingModel::Phong;
+  Vec3 color{0.8f, 0.8f, 0.8f};
+  float alpha = 1.0f;
+  float ambient = 0.1f;     // k_a: times the colour
+  float diffuse = 0.9f;     // k_d: times the colour
+  float specular = 0.0f;    // k_s: white highlight
+  float shininess = 32.0f;  // Phong exponent
+  float reflectivity = 0.0f;
+};
+
+enum class LightType : uint32_t { Directional = 0, Point = 1 };
+
+struct Light {
+  LightType type = LightType::Directional;
+  Vec3 direction{0, 0, -1};  // directional: the direction light travels (towards the scene)
+  Vec3 position{0, 0, 0};    // point
+  Vec3 color{1, 1, 1};
+};
+
+struct Object {
+  std::string name;
+  uint32_t first_triangle = 0;
+  uint32_t triangle_count = 0;
+};
+
+struct Scene {
+  std::string source = "<memory>";  // file the scene came from, for messages
+  Camera camera;
+  int width = 1024;
+  int height = 768;
+  Vec4 background{0, 0, 0, 0};  // straight linear RGBA
+  std::vector<Light> lights;
+  std::vector<Material> materials;
+  std::vector<Object> objects;
+
+  // Triangle soup in world space: triangle t has vertices 3t, 3t+1, 3t+2 (counter-clockwise
+  // seen from its front side), one normal per vertex, one material index.
+  std::vector<Vec3> positions;
+  std::vector<Vec3> normals;
+  std::vector<uint32_t> triangle_material;
+
+  uint32_t triangle_count() const { return static_cast<uint32_t>(triangle_material.size()); }
+};
+
+// Loads a JSON scene file (docs/scene-format.md). Meshes are resolved relative to the file.
+// Throws strata::Error naming the file and the place (line:column) of the problem.
+Scene load_scene(const std::string& path);
+
+// Parses a JSON scene from text; `origin` names it in messages and `base_dir` resolves meshes.
+Scene parse_scene(const std::string& json_text, const std::string& origin,
+                  const std::string& base_dir);
+
+// The built-in demo scene: overlapping and intersecting transparent objects on an opaque floor.
+// Needs no files.
+Scene default_scene();
+
+// The JSON text of the built-in demo scene (what `default_scene()` parses).
+const char* default_scene_json();
+
+}  // namespace strata

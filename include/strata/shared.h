@@ -1,0 +1,87 @@
+/* strata — definitions shared by the OpenCL kernels and the host.
+ *
+ * Plain C, included by kernels/ (OpenCL C) and host/ (C++). Structs hold only 32- and 64-bit
+ * scalars, ordered so that both compilers lay them out identically (checked by static_assert
+ * on the host). See docs/rasterization.md for what the fields mean. */
+#ifndef STRATA_SHARED_H
+#define STRATA_SHARED_H
+
+#ifdef __OPENCL_C_VERSION__
+typedef int st_i32;
+typedef uint st_u32;
+typedef long st_i64;
+typedef ulong st_u64;
+#else
+#include <cstdint>
+typedef int32_t st_i32;
+typedef uint32_t st_u32;
+typedef int64_t st_i64;
+typedef uint64_t st_u64;
+#endif
+
+/* Screen tiles: each owns 16×16 pixels; a tile row is one 16-wide vector in the kernels. */
+#define ST_TILE 16
+#define ST_TILE_SHIFT 4
+
+/* Fixed point: 8 sub-pixel bits; guard band ±16384 pixels around the image centre. */
+#define ST_SUBPIXEL_BITS 8
+#define ST_GUARD_BAND_PX 16384.0f
+#define ST_MAX_IMAGE_SIDE 8192
+#define ST_MAX_CLIP_TRIANGLES 7
+#define ST_MAX_CLIP_VERTICES 9
+
+/* Per-pixel "no fragment" marker for setup indices. */
+#define ST_NONE 0xFFFFFFFFu
+
+/* Setup counters (one st_u32 each in the stats buffer). */
+#define ST_STAT_CLIPPED 0
+#define ST_STAT_CULLED 1
+#define ST_STAT_DEGENERATE 2
+#define ST_STAT_NAN 3
+#define ST_STAT_COUNT 4
+
+/* Setup flags. */
+#define ST_FLAG_BACK_FACING 1u
+
+/* One accepted triangle after clipping, snapping and orientation (128 bytes). */
+typedef struct {
+  st_i64 K[3];           /* edge constants at pixel (0, 0): covered iff A*i + B*j + K >= 0 */
+  st_i32 A[3];           /* per-pixel step in x (dy) */
+  st_i32 B[3];           /* per-pixel step in y (-dx) */
+  st_i32 bbox[4];        /* min x, min y, max x, max y: inclusive pixels, clamped to the image */
+  float ox, oy;          /* vertex 0 in pixels: the planes' origin */
+  float z0, zx, zy;      /* window depth plane */
+  float w0, wx, wy;      /* 1/w plane */
+  float u0, ux, uy;      /* u/w plane (source-triangle barycentric) */
+  float v0, vx, vy;      /* v/w plane */
+  st_u32 prim;           /* source triangle (primitive id of the depth key) */
+  st_u32 flags;          /* ST_FLAG_* */
+} StSetupTri;
+
+/* Material as the kernels see it: straight linear colour. */
+#define ST_MODEL_UNLIT 0u
+#define ST_MODEL_PHONG 1u
+typedef struct {
+  float r, g, b, a;
+  float ambient, diffuse, specular, shininess;
+  float reflectivity;
+  st_u32 model;
+  st_u32 pad0, pad1;
+} StMaterial;
+
+#define ST_LIGHT_DIRECTIONAL 0u
+#define ST_LIGHT_POINT 1u
+typedef struct {
+  float x, y, z;         /* direction the light travels (directional) or position (point) */
+  float r, g, b;
+  st_u32 type;
+  st_u32 pad0;
+} StLight;
+
+/* Per-frame constants of the shading stage. */
+typedef struct {
+  float eye_x, eye_y, eye_z;
+  st_u32 light_count;
+} StShadeParams;
+
+#endif /* STRATA_SHARED_H */

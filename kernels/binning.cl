@@ -1,0 +1,81 @@
+/* strata — binning of setup triangles into 16×16 screen tiles, in primitive order, without
+ * atomics: the triangles are cut into contiguous chunks, one work-item per chunk.
+ *
+ * bin_count:  counts[chunk][tile] = how many of the chunk's triangles touch the tile;
+ * bin_offsets: per tile, turns the column counts[·][tile] into exclusive prefixes and writes the
+ *             tile's total (the host then scans totals into tile starts);
+ * bin_fill:   each chunk writes its triangles from tile_start[tile] + prefix[chunk][tile] on.
+ * Within a tile, chunks come in order and each chunk in order: primitive order. */
+#include "common.cl"
+
+/* Is any pixel centre of the tile's part of the bounding box inside all three edges?
+ * (Exact 64-bit test at the box corners that maximise each edge function.) */
+inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, int y1) {
+  for (int e = 0; e < 3; ++e) {
+    long A = t->A[e], B = t->B[e];
+    long best = t->K[e] + A * (A > 0 ? x1 : x0) + B * (B > 0 ? y1 : y0);
+    if (best < 0) return 0;
+  }
+  return 1;
+}
+
+/* Calls BODY(tile index) for every tile the triangle touches, in row-major order. */
+#define FOR_EACH_TOUCHED_TILE(t, tiles_x, BODY)                                  \
+  {                                                                             \
+    int tx0_ = (t)->bbox[0] >> ST_TILE_SHIFT, ty0_ = (t)->bbox[1] >> ST_TILE_SHIFT; \
+    int tx1_ = (t)->bbox[2] >> ST_TILE_SHIFT, ty1_ = (t)->bbox[3] >> ST_TILE_SHIFT; \
+    int single_ = (tx0_ == tx1_ && ty0_ == ty1_);                               \
+    for (int ty_ = ty0_; ty_ <= ty1_; ++ty_)                                    \
+      for (int tx_ = tx0_; tx_ <= tx1_; ++tx_) {                                \
+        int px0_ = max((t)->bbox[0], tx_ * ST_TILE);                             \
+        int py0_ = max((t)->bbox[1], ty_ * ST_TILE);                             \
+        int px1_ = min((t)->bbox[2], tx_ * ST_TILE + ST_TILE - 1);               \
+        int py1_ = min((t)->bbox[3], ty_ * ST_TILE + ST_TILE - 1);               \
+        if (single_ || tile_touched((t), px0_, py0_, px1_, py1_)) {             \
+          uint tile_ = (uint)(ty_ * (tiles_x) + tx_);                           \
+          BODY;                                                                 \
+        }                                                                       \
+      }                                                                         \
+  }
+
+__kernel void bin_count(__global const StSetupTri* tris, uint count, uint chunk, uint tiles_x,
+                        uint tiles, __global uint* counts) {
+  uint c = get_global_id(0);
+  uint begin = c * chunk;
+  if (begin >= count) return;
+  uint end = min(begin + chunk, count);
+  __global uint* row = counts + (size_t)c * tiles;
+  for (uint i = begin; i < end; ++i) {
+    __global const StSetupTri* t = tris + i;
+    FOR_EACH_TOUCHED_TILE(t, tiles_x, row[tile_] += 1);
+  }
+}
+
+__kernel void bin_offsets(__global uint* counts, uint chunks, uint tiles, __global uint* totals) {
+  uint tile = get_global_id(0);
+  if (tile >= tiles) return;
+  uint acc = 0;
+  for (uint c = 0; c < chunks; ++c) {
+    size_t k = (size_t)c * tiles + tile;
+    uint n = counts[k];
+    counts[k] = acc;
+    acc += n;
+  }
+  totals[tile] = acc;
+}
+
+__kernel void bin_fill(__global const StSetupTri* tris, uint count, uint chunk, uint tiles_x,
+                       uint tiles, __global uint* prefix, __global const uint* tile_start,
+                       __global uint* bins) {
+  uint c = get_global_id(0);
+  uint begin = c * chunk;
+  if (begin >= count) return;
+  uint end = min(begin + chunk, count);
+  __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
+  for (uint i = begin; i < end; ++i) {
+    __global const StSetupTri* t = tris + i;
+    FOR_EACH_TOUCHED_TILE(t, tiles_x, {
+      bins[tile_start[tile_] + cursor[tile_]++] = i;
+    });
+  }
+}

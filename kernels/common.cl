@@ -1,0 +1,24 @@
+/* strata — helpers shared by every kernel. */
+#ifndef STRATA_COMMON_CL
+#define STRATA_COMMON_CL
+
+#include "strata/shared.h"
+
+/* Results must match the scalar reference bit for bit: no contraction into fma. */
+#pragma OPENCL FP_CONTRACT OFF
+
+/* Floor division by a positive divisor (C's '/' truncates towards zero). */
+inline long floor_div_l(long a, long d) {
+  long q = a / d;
+  return (a % d != 0 && a < 0) ? q - 1 : q;
+}
+
+/* The depth key of docs/rasterization.md §6: depth bits, then primitive id. */
+inline ulong depth_key(float z, uint prim) { return ((ulong)as_uint(z) << 32) | (ulong)prim; }
+
+/* Window depth clamped to [0, 1], NaN to 0, so its bits order like its value. */
+inline float clamp_depth(float z) { return z > 0.0f ? fmin(z, 1.0f) : 0.0f; }
+
+#define LANES16 ((int16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
+
+#endif

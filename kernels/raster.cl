@@ -1,0 +1,211 @@
+/* strata — per-tile rasterization. One work-item owns one 16×16 tile: it walks the tile's bin
+ * (primitive order) and evaluates each row of 16 pixels as one int16/float16 vector, with
+ * select instead of branches, so PoCL emits wide SIMD code (docs/rasterization.md §4).
+ *
+ * raster_nearest: the opaque method; nearest fragment per pixel by the key, then shading.
+ * raster_count:   fragments per pixel and per tile (the count pass of the fragment buffer).
+ * raster_fill:    every fragment's key and shaded colour, per pixel in primitive order, at
+ *                 offsets from the scanned counts: storage is exactly the scene's fragments. */
+#include "shade.cl"
+
+/* One triangle's coverage of one tile: per edge the row-start value and the per-lane steps.
+ * Edges that contain the whole tile are replaced by an always-true edge, so every value kept
+ * here fits in 32 bits (an edge crossing the tile is within 15·(|A|+|B|) < 2^29 of zero). */
+typedef struct {
+  int16 ea[3];
+  int erow[3];
+  int eb[3];
+  int16 colmask;
+  int j0, j1;
+} TileCover;
+
+inline int tile_cover(__global const StSetupTri* t, int tx0, int ty0, TileCover* c) {
+  int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
+  c->j0 = max(t->bbox[1] - ty0, 0);
+  c->j1 = min(t->bbox[3] - ty0, ST_TILE - 1);
+  if (x0 > x1 || c->j0 > c->j1) return 0;
+  c->colmask = (LANES16 >= x0) & (LANES16 <= x1);
+  long rows = c->j1 - c->j0;
+  for (int e = 0; e < 3; ++e) {
+    long A = t->A[e], B = t->B[e];
+    long k = t->K[e] + A * tx0 + B * (ty0 + c->j0);
+    long kmin = k + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows;
+    long kmax = k + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows;
+    if (kmax < 0) return 0;
+    if (kmin >= 0) {
+      c->ea[e] = (int16)0;
+      c->erow[e] = 0;
+      c->eb[e] = 0;
+    } else {
+      c->ea[e] = (int)A * LANES16;
+      c->erow[e] = (int)k;
+      c->eb[e] = (int)B;
+    }
+  }
+  return 1;
+}
+
+/* Coverage mask of the next row (all ones where covered); advances to the row below. */
+inline int16 cover_row(TileCover* c) {
+  int16 m = c->colmask & ((int16)c->erow[0] + c->ea[0] >= 0) & ((int16)c->erow[1] + c->ea[1] >= 0) &
+            ((int16)c->erow[2] + c->ea[2] >= 0);
+  c->erow[0] += c->eb[0];
+  c->erow[1] += c->eb[1];
+  c->erow[2] += c->eb[2];
+  return m;
+}
+
+/* Window depth of one tile row for the lanes' pixel centres. */
+inline float16 depth_row(__global const StSetupTri* t, float16 zcol, int py) {
+  float16 z = zcol + t->zy * (((float)py + 0.5f) - t->oy);
+  return select((float16)0.0f, fmin(z, 1.0f), isgreater(z, 0.0f));
+}
+
+/* z0 + zx·(x − ox) for the tile's 16 pixel-centre columns. */
+inline float16 depth_columns(__global const StSetupTri* t, int tx0) {
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  return t->z0 + t->zx * (px - t->ox);
+}
+
+/* Per tile: fragments, the largest per-pixel count, pixels with a fragment. Lanes outside the
+ * image never count (the bounding boxes are clamped to it). */
+inline void write_tile_stats(const int16* cnt, __global uint* out) {
+  int16 sum = (int16)0, mx = (int16)0, covered = (int16)0;
+  for (int j = 0; j < ST_TILE; ++j) {
+    sum += cnt[j];
+    mx = max(mx, cnt[j]);
+    covered -= cnt[j] > 0;
+  }
+  uint s = 0, m = 0, c = 0;
+  for (int i = 0; i < ST_TILE; ++i) {
+    s += (uint)((const int*)&sum)[i];
+    m = max(m, (uint)((const int*)&mx)[i]);
+    c += (uint)((const int*)&covered)[i];
+  }
+  out[0] = s;
+  out[1] = m;
+  out[2] = c;
+}
+
+#define SHADE_INPUT_ARGS                                                                        \
+  __global const float *positions, __global const float *normals, __global const uint *tri_material, \
+      __global const StMaterial *materials, __global const StLight *lights, StShadeParams params
+#define SHADE_INPUTS_INIT {positions, normals, tri_material, materials, lights, params}
+
+__kernel void raster_nearest(__global const StSetupTri* tris, __global const uint* bins,
+                             __global const uint* tile_start, uint tiles_x, int width, int height,
+                             SHADE_INPUT_ARGS, float4 background, __global float4* image,
+                             __global ulong* nearest_key, __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  float zbuf[ST_TILE * ST_TILE];
+  uint ibuf[ST_TILE * ST_TILE];
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) {
+    vstore16((float16)2.0f, j, zbuf); /* farther than any clamped depth */
+    vstore16((uint16)ST_NONE, j, ibuf);
+    cnt[j] = (int16)0;
+  }
+  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+    uint ti = bins[b];
+    __global const StSetupTri* t = tris + ti;
+    TileCover c;
+    if (!tile_cover(t, tx0, ty0, &c)) continue;
+    float16 zcol = depth_columns(t, tx0);
+    for (int j = c.j0; j <= c.j1; ++j) {
+      int16 m = cover_row(&c);
+      if (!any(m)) continue;
+      cnt[j] -= m; /* mask lanes are −1 */
+      float16 z = depth_row(t, zcol, ty0 + j);
+      float16 zb = vload16(j, zbuf);
+      /* strict less in primitive order is the key order: a later primitive at equal depth
+       * has the larger id */
+      int16 pass = m & isless(z, zb);
+      vstore16(select(zb, z, pass), j, zbuf);
+      vstore16(select(vload16(j, ibuf), (uint16)ti, pass), j, ibuf);
+    }
+  }
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  for (int j = 0; j < ST_TILE; ++j) {
+    int y = ty0 + j;
+    if (y >= height) break;
+    for (int i = 0; i < ST_TILE; ++i) {
+      int x = tx0 + i;
+      if (x >= width) break;
+      size_t p = (size_t)y * width + x;
+      uint ti = ibuf[j * ST_TILE + i];
+      if (ti == ST_NONE) {
+        image[p] = background;
+        nearest_key[p] = ~0UL;
+      } else {
+        __global const StSetupTri* t = tris + ti;
+        float4 col = shade_fragment(t, (float)x + 0.5f, (float)y + 0.5f, &in);
+        image[p] = (float4)(col.xyz, 1.0f); /* the opaque method ignores alpha */
+        nearest_key[p] = depth_key(zbuf[j * ST_TILE + i], t->prim);
+      }
+    }
+  }
+  write_tile_stats(cnt, tile_stats + 3 * tile);
+}
+
+__kernel void raster_count(__global const StSetupTri* tris, __global const uint* bins,
+                           __global const uint* tile_start, uint tiles_x, int width, int height,
+                           __global uint* pixel_count, __global uint* tile_count,
+                           __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) cnt[j] = (int16)0;
+  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+    __global const StSetupTri* t = tris + bins[b];
+    TileCover c;
+    if (!tile_cover(t, tx0, ty0, &c)) continue;
+    for (int j = c.j0; j <= c.j1; ++j) cnt[j] -= cover_row(&c); /* mask lanes are −1 */
+  }
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+      pixel_count[(size_t)(ty0 + j) * width + tx0 + i] = (uint)((int*)&cnt[j])[i];
+  write_tile_stats(cnt, tile_stats + 3 * tile);
+  tile_count[tile] = tile_stats[3 * tile];
+}
+
+__kernel void raster_fill(__global const StSetupTri* tris, __global const uint* bins,
+                          __global const uint* tile_start, uint tiles_x, int width, int height,
+                          SHADE_INPUT_ARGS, __global const uint* pixel_count,
+                          __global const uint* tile_frag_start, __global uint* pixel_offset,
+                          __global ulong* frag_key, __global float4* frag_color) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  uint cursor[ST_TILE * ST_TILE];
+  uint acc = tile_frag_start[tile];
+  for (int j = 0; j < ST_TILE; ++j) {
+    for (int i = 0; i < ST_TILE; ++i) {
+      int x = tx0 + i, y = ty0 + j;
+      cursor[j * ST_TILE + i] = acc;
+      if (x < width && y < height) {
+        size_t p = (size_t)y * width + x;
+        pixel_offset[p] = acc;
+        acc += pixel_count[p];
+      }
+    }
+  }
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+    __global const StSetupTri* t = tris + bins[b];
+    TileCover c;
+    if (!tile_cover(t, tx0, ty0, &c)) continue;
+    float16 zcol = depth_columns(t, tx0);
+    for (int j = c.j0; j <= c.j1; ++j) {
+      int16 m = cover_row(&c);
+      if (!any(m)) continue;
+      float16 z = depth_row(t, zcol, ty0 + j);
+      for (int i = 0; i < ST_TILE; ++i) {
+        if (((int*)&m)[i] == 0) continue;
+        uint slot = cursor[j * ST_TILE + i]++;
+        frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
+        float4 col = shade_fragment(t, (float)(tx0 + i) + 0.5f, (float)(ty0 + j) + 0.5f, &in);
+        frag_color[slot] = (float4)(col.xyz * col.w, col.w); /* premultiplied */
+      }
+    }
+  }
+}

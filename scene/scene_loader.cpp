@@ -1,0 +1,539 @@
+// JSON scene files: parsing, validation with source positions, assembly into a Scene.
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <iomanip>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <regex>
+#include <sstream>
+
+#include "json_positions.hpp"
+#include "mesh_data.hpp"
+#include "strata/error.hpp"
+#include "strata/scene.hpp"
+
+namespace strata {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using Keys = std::initializer_list<std::string_view>;
+
+struct Node {
+  const json& j;
+  std::string ptr;
+};
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string describe(const json& j) {
+  if (j.is_object() || j.is_array()) return std::string(j.is_object() ? "an object" : "an array");
+  std::string v = j.dump();
+  if (v.size() > 40) v = v.substr(0, 37) + "...";
+  return std::string(j.type_name()) + " " + v;
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s << std::setprecision(12) << v;
+  return s.str();
+}
+
+Vec3 to_vec(glm::vec3 v) { return {v.x, v.y, v.z}; }
+glm::vec3 to_glm(Vec3 v) { return {v.x, v.y, v.z}; }
+
+bool same(const Material& a, const Material& b) {
+  return a.name == b.name && a.model == b.model && a.color.x == b.color.x && a.color.y == b.color.y &&
+         a.color.z == b.color.z && a.alpha == b.alpha && a.ambient == b.ambient && a.diffuse == b.diffuse &&
+         a.specular == b.specular && a.shininess == b.shininess && a.reflectivity == b.reflectivity;
+}
+
+// Only the keys an object's "material" names; applied over each face material of its mesh.
+struct MaterialOverride {
+  std::optional<std::string> name;
+  std::optional<ShadingModel> model;
+  std::optional<Vec3> color;
+  std::optional<float> alpha, ambient, diffuse, specular, shininess, reflectivity;
+
+  Material apply(Material m) const {
+    if (name) m.name = *name;
+    if (model) m.model = *model;
+    if (color) m.color = *color;
+    if (alpha) m.alpha = *alpha;
+    if (ambient) m.ambient = *ambient;
+    if (diffuse) m.diffuse = *diffuse;
+    if (specular) m.specular = *specular;
+    if (shininess) m.shininess = *shininess;
+    if (reflectivity) m.reflectivity = *reflectivity;
+    return m;
+  }
+};
+
+class Reader {
+ public:
+  Reader(const std::string& origin, const std::string& base_dir, const JsonPositions& pos)
+      : origin_(origin), base_dir_(base_dir), pos_(pos) {}
+
+  Scene scene(const json& root);
+
+ private:
+  [[noreturn]] void fail(const std::string& ptr, const std::string& what, bool at_key = false) const {
+    JsonPos p = at_key ? pos_.key(ptr) : pos_.value(ptr);
+    std::string msg = origin_ + ":" + std::to_string(p.line) + ":" + std::to_string(p.column) + ": " + what +
+                      " (at " + (ptr.empty() ? std::string("the top level") : ptr) + ")";
+    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    throw Error(msg);
+  }
+
+  std::optional<Node> member(const Node& obj, std::string_view key) const {
+    auto it = obj.j.find(key);
+    if (it == obj.j.end()) return std::nullopt;
+    return Node{*it, json_pointer_child(obj.ptr, key)};
+  }
+
+  void object(const Node& n, const std::string& what, Keys allowed) const {
+    if (!n.j.is_object()) fail(n.ptr, what + " must be an object, got " + describe(n.j));
+    for (const auto& [key, value] : n.j.items()) {
+      if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+      std::string best;
+      std::size_t best_d = 3;
+      for (std::string_view k : allowed) {
+        std::size_t d = edit_distance(key, k);
+        if (d < best_d && d < k.size()) best_d = d, best = k;
+      }
+      std::string hint;
+      if (!best.empty()) {
+        hint = "; did you mean '" + best + "'?";
+      } else {
+        for (std::string_view k : allowed) hint += (hint.empty() ? "; expected one of: " : ", ") + std::string(k);
+      }
+      fail(json_pointer_child(n.ptr, key), "unknown key '" + key + "' in " + what + hint, true);
+    }
+  }
+
+  double number(const Node& n, const std::string& what) const {
+    if (!n.j.is_number()) fail(n.ptr, what + " must be a number, got " + describe(n.j));
+    double v = n.j.get<double>();
+    if (!std::isfinite(v)) fail(n.ptr, what + " must be finite");
+    return v;
+  }
+
+  float number_in(const Node& n, const std::string& what, double lo, double hi, bool lo_open = false,
+                  bool hi_open = false) const {
+    double v = number(n, what);
+    if (v < lo || v > hi || (lo_open && v == lo) || (hi_open && v == hi)) {
+      std::string range = std::isinf(hi) ? (lo_open ? "> " : ">= ") + fmt(lo)
+                                         : std::string(lo_open ? "(" : "[") + fmt(lo) + ", " + fmt(hi) + (hi_open ? ")" : "]");
+      fail(n.ptr, what + " must be " + (std::isinf(hi) ? "" : "in ") + range + ", got " + n.j.dump());
+    }
+    if (std::fabs(v) > 3.0e38) fail(n.ptr, what + " is too large for a float, got " + n.j.dump());
+    return static_cast<float>(v);
+  }
+
+  int integer_in(const Node& n, const std::string& what, int lo, int hi) const {
+    double v = number(n, what);
+    if (v != std::floor(v)) fail(n.ptr, what + " must be an integer, got " + n.j.dump());
+    if (v < lo || v > hi)
+      fail(n.ptr, what + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + n.j.dump());
+    return static_cast<int>(v);
+  }
+
+  std::string string(const Node& n, const std::string& what) const {
+    if (!n.j.is_string()) fail(n.ptr, what + " must be a string, got " + describe(n.j));
+    return n.j.get<std::string>();
+  }
+
+  // An array of `count` numbers (or of `alt_count` when that is non-zero).
+  std::vector<float> numbers(const Node& n, const std::string& what, std::size_t count, std::size_t alt_count,
+                             double lo, double hi) const {
+    std::string shape = std::to_string(count) + (alt_count ? " or " + std::to_string(alt_count) : "") + " numbers";
+    if (!n.j.is_array() || (n.j.size() != count && (alt_count == 0 || n.j.size() != alt_count)))
+      fail(n.ptr, what + " must be an array of " + shape + ", got " +
+                      (n.j.is_array() ? "an array of " + std::to_string(n.j.size()) : describe(n.j)));
+    std::vector<float> v;
+    for (std::size_t i = 0; i < n.j.size(); ++i)
+      v.push_back(number_in(Node{n.j[i], json_pointer_child(n.ptr, i)}, what + "[" + std::to_string(i) + "]", lo, hi));
+    return v;
+  }
+
+  Vec3 vec3(const Node& n, const std::string& what, double lo = -INFINITY, double hi = INFINITY) const {
+    auto v = numbers(n, what, 3, 0, lo, hi);
+    return {v[0], v[1], v[2]};
+  }
+
+  // A number applies to every component.
+  std::vector<float> number_or_array(const Node& n, const std::string& what, std::size_t count, double lo,
+                                     bool lo_open) const {
+    if (n.j.is_number()) return std::vector<float>(count, number_in(n, what, lo, INFINITY, lo_open));
+    if (!n.j.is_array() || n.j.size() != count)
+      fail(n.ptr, what + " must be a number or an array of " + std::to_string(count) + " numbers, got " +
+                      (n.j.is_array() ? "an array of " + std::to_string(n.j.size()) : describe(n.j)));
+    std::vector<float> v;
+    for (std::size_t i = 0; i < count; ++i)
+      v.push_back(number_in(Node{n.j[i], json_pointer_child(n.ptr, i)}, what + "[" + std::to_string(i) + "]", lo,
+                            INFINITY, lo_open));
+    return v;
+  }
+
+  std::vector<int> counts(const Node& n, const std::string& what, std::size_t count, int lo, int hi) const {
+    if (n.j.is_number()) return std::vector<int>(count, integer_in(n, what, lo, hi));
+    if (!n.j.is_array() || n.j.size() != count)
+      fail(n.ptr, what + " must be an integer or an array of " + std::to_string(count) + " integers, got " +
+                      (n.j.is_array() ? "an array of " + std::to_string(n.j.size()) : describe(n.j)));
+    std::vector<int> v;
+    for (std::size_t i = 0; i < count; ++i)
+      v.push_back(integer_in(Node{n.j[i], json_pointer_child(n.ptr, i)}, what + "[" + std::to_string(i) + "]", lo, hi));
+    return v;
+  }
+
+  void camera(const Node& n, Camera& c) const;
+  void image(const Node& n, Scene& s) const;
+  Light light(const Node& n, const std::string& what) const;
+  glm::mat4 transform(const Node& n, const std::string& what) const;
+  MaterialOverride material(const Node& n, const std::string& what) const;
+  MeshData primitive(const Node& n, const std::string& what) const;
+  void add_object(const Node& n, std::size_t index, Scene& s);
+
+  const std::string& origin_;
+  const std::string& base_dir_;
+  const JsonPositions& pos_;
+  std::map<std::string, MeshData> meshes_;  // a file used by several objects is read once
+};
+
+void Reader::camera(const Node& n, Camera& c) const {
+  object(n, "camera", {"eye", "target", "up", "fov_y_deg", "near", "far"});
+  if (auto m = member(n, "eye")) c.eye = vec3(*m, "camera eye");
+  if (auto m = member(n, "target")) c.target = vec3(*m, "camera target");
+  if (auto m = member(n, "up")) c.up = vec3(*m, "camera up");
+  if (auto m = member(n, "fov_y_deg")) c.fov_y_deg = number_in(*m, "fov_y_deg", 0, 180, true, true);
+  if (auto m = member(n, "near")) c.near = number_in(*m, "near", 0, INFINITY, true);
+  if (auto m = member(n, "far")) c.far = number_in(*m, "far", 0, INFINITY, true);
+  auto at = [&](const char* key) { return json_pointer_child(n.ptr, key); };
+  if (!(c.far > c.near))
+    fail(at(member(n, "far") ? "far" : "near"), "far must be greater than near, got near " + fmt(c.near) + ", far " + fmt(c.far));
+  const glm::vec3 up = to_glm(c.up), dir = to_glm(c.target) - to_glm(c.eye);
+  if (glm::length(up) == 0.0f) fail(at("up"), "camera up must not be the zero vector");
+  if (glm::length(dir) == 0.0f) fail(at(member(n, "target") ? "target" : "eye"), "camera eye and target must differ");
+  if (glm::length(glm::cross(glm::normalize(up), glm::normalize(dir))) < 1e-6f)
+    fail(at(member(n, "up") ? "up" : "target"), "camera up must not be parallel to the view direction");
+}
+
+void Reader::image(const Node& n, Scene& s) const {
+  object(n, "image", {"width", "height", "background"});
+  if (auto m = member(n, "width")) s.width = integer_in(*m, "image width", 1, 8192);
+  if (auto m = member(n, "height")) s.height = integer_in(*m, "image height", 1, 8192);
+  if (auto m = member(n, "background")) {
+    auto v = numbers(*m, "background", 4, 3, 0, INFINITY);
+    if (v.size() == 4 && v[3] > 1) fail(json_pointer_child(m->ptr, std::size_t{3}), "background alpha must be in [0, 1], got " + fmt(v[3]));
+    s.background = {v[0], v[1], v[2], v.size() == 4 ? v[3] : 1.0f};
+  }
+}
+
+Light Reader::light(const Node& n, const std::string& what) const {
+  object(n, what, {"type", "direction", "position", "color", "intensity"});
+  Light l;
+  if (auto m = member(n, "type")) {
+    std::string t = string(*m, what + " type");
+    if (t == "point") l.type = LightType::Point;
+    else if (t != "directional") fail(m->ptr, what + " type must be \"directional\" or \"point\", got \"" + t + "\"");
+  }
+  const bool point = l.type == LightType::Point;
+  if (auto m = member(n, point ? "direction" : "position"))
+    fail(m->ptr, std::string(point ? "'direction' is for directional lights; a point light takes 'position'"
+                                   : "'position' is for point lights; a directional light takes 'direction'"), true);
+  if (auto m = member(n, "position")) l.position = vec3(*m, what + " position");
+  if (auto m = member(n, "direction")) {
+    glm::vec3 d = to_glm(vec3(*m, what + " direction"));
+    if (glm::length(d) == 0.0f) fail(m->ptr, what + " direction must not be the zero vector");
+    l.direction = to_vec(glm::normalize(d));
+  }
+  if (auto m = member(n, "color")) l.color = vec3(*m, what + " color", 0);
+  if (auto m = member(n, "intensity")) {
+    float k = number_in(*m, what + " intensity", 0, INFINITY);
+    l.color = {l.color.x * k, l.color.y * k, l.color.z * k};
+  }
+  return l;
+}
+
+glm::mat4 Reader::transform(const Node& n, const std::string& what) const {
+  object(n, what, {"translate", "rotate_deg", "scale", "matrix"});
+  if (auto m = member(n, "matrix")) {
+    for (const char* other : {"translate", "rotate_deg", "scale"})
+      if (auto o = member(n, other)) fail(o->ptr, "'matrix' cannot be combined with '" + std::string(other) + "' in " + what, true);
+    auto v = numbers(*m, what + " matrix", 16, 0, -INFINITY, INFINITY);
+    glm::mat4 mat;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) mat[c][r] = v[std::size_t(c * 4 + r)];
+    if (v[3] != 0 || v[7] != 0 || v[11] != 0 || v[15] != 1)
+      fail(m->ptr, what + " matrix must be affine: elements 3, 7, 11, 15 (the last row) must be 0, 0, 0, 1");
+    if (std::fabs(glm::determinant(glm::mat3(mat))) < 1e-12f) fail(m->ptr, what + " matrix is singular");
+    return mat;
+  }
+  glm::vec3 t(0), r(0), s(1);
+  if (auto m = member(n, "translate")) t = to_glm(vec3(*m, what + " translate"));
+  if (auto m = member(n, "rotate_deg")) r = to_glm(vec3(*m, what + " rotate_deg"));
+  if (auto m = member(n, "scale")) {
+    auto v = number_or_array(*m, what + " scale", 3, -INFINITY, false);
+    s = {v[0], v[1], v[2]};
+    if (s.x == 0 || s.y == 0 || s.z == 0) fail(m->ptr, what + " scale must not be zero (negative mirrors)");
+  }
+  // p' = T * Rz * Ry * Rx * S * p: scale, then rotate about X, Y, Z in that order, then translate.
+  glm::mat4 mat = glm::translate(glm::mat4(1), t);
+  mat = glm::rotate(mat, glm::radians(r.z), {0, 0, 1});
+  mat = glm::rotate(mat, glm::radians(r.y), {0, 1, 0});
+  mat = glm::rotate(mat, glm::radians(r.x), {1, 0, 0});
+  return glm::scale(mat, s);
+}
+
+MaterialOverride Reader::material(const Node& n, const std::string& what) const {
+  object(n, what, {"name", "model", "color", "alpha", "ambient", "diffuse", "specular", "shininess", "reflectivity"});
+  MaterialOverride o;
+  if (auto m = member(n, "name")) o.name = string(*m, what + " name");
+  if (auto m = member(n, "model")) {
+    std::string v = string(*m, what + " model");
+    if (v == "unlit") o.model = ShadingModel::Unlit;
+    else if (v == "phong") o.model = ShadingModel::Phong;
+    else fail(m->ptr, what + " model must be \"unlit\" or \"phong\", got \"" + v + "\"");
+  }
+  if (auto m = member(n, "color")) o.color = vec3(*m, what + " color", 0);
+  if (auto m = member(n, "alpha")) o.alpha = number_in(*m, "alpha", 0, 1);
+  if (auto m = member(n, "ambient")) o.ambient = number_in(*m, "ambient", 0, INFINITY);
+  if (auto m = member(n, "diffuse")) o.diffuse = number_in(*m, "diffuse", 0, INFINITY);
+  if (auto m = member(n, "specular")) o.specular = number_in(*m, "specular", 0, INFINITY);
+  if (auto m = member(n, "shininess")) o.shininess = number_in(*m, "shininess", 0, INFINITY);
+  if (auto m = member(n, "reflectivity")) o.reflectivity = number_in(*m, "reflectivity", 0, 1);
+  return o;
+}
+
+MeshData Reader::primitive(const Node& n, const std::string& what) const {
+  if (!n.j.is_object()) fail(n.ptr, what + " must be an object, got " + describe(n.j));
+  auto type_node = member(n, "type");
+  if (!type_node) {
+    for (const auto& [key, value] : n.j.items())  // a misspelt "type" is the likelier mistake
+      if (edit_distance(key, "type") <= 2)
+        fail(json_pointer_child(n.ptr, key), "unknown key '" + key + "' in " + what + "; did you mean 'type'?", true);
+    fail(n.ptr, what + " needs a \"type\": plane, quad, box, sphere or torus");
+  }
+  const std::string type = string(*type_node, what + " type");
+  const std::string in = what + " (" + type + ")";
+  constexpr int kMaxSegments = 4096;
+  constexpr double kMaxTriangles = 1 << 24;
+  auto too_many = [&](const std::optional<Node>& at, double triangles) {
+    if (triangles > kMaxTriangles)
+      fail(at ? at->ptr : n.ptr, in + " would have " + fmt(triangles) + " triangles; the limit is " + fmt(kMaxTriangles));
+  };
+  if (type == "plane" || type == "quad") {
+    object(n, in, {"type", "size", "segments"});
+    std::vector<float> size = type == "plane" ? std::vector<float>{10, 10} : std::vector<float>{1, 1};
+    std::vector<int> seg{1, 1};
+    if (auto m = member(n, "size")) size = number_or_array(*m, in + " size", 2, 0, true);
+    auto sm = member(n, "segments");
+    if (sm) seg = counts(*sm, in + " segments", 2, 1, kMaxSegments);
+    too_many(sm, 2.0 * seg[0] * seg[1]);
+    return type == "plane" ? make_plane(size[0], size[1], seg[0], seg[1]) : make_quad(size[0], size[1], seg[0], seg[1]);
+  }
+  if (type == "box") {
+    object(n, in, {"type", "size"});
+    std::vector<float> size{1, 1, 1};
+    if (auto m = member(n, "size")) size = number_or_array(*m, in + " size", 3, 0, true);
+    return make_box({size[0], size[1], size[2]});
+  }
+  if (type == "sphere") {
+    object(n, in, {"type", "radius", "segments", "rings"});
+    float radius = 0.5f;
+    int seg = 32, rings = 16;
+    if (auto m = member(n, "radius")) radius = number_in(*m, in + " radius", 0, INFINITY, true);
+    auto sm = member(n, "segments"), rm = member(n, "rings");
+    if (sm) seg = integer_in(*sm, in + " segments", 3, kMaxSegments);
+    if (rm) rings = integer_in(*rm, in + " rings", 2, kMaxSegments);
+    too_many(sm ? sm : rm, 2.0 * seg * (rings - 1));
+    return make_sphere(radius, seg, rings);
+  }
+  if (type == "torus") {
+    object(n, in, {"type", "major_radius", "minor_radius", "segments", "rings"});
+    float major = 0.5f, minor = 0.2f;
+    int seg = 48, rings = 24;
+    auto mm = member(n, "major_radius"), nm = member(n, "minor_radius");
+    if (mm) major = number_in(*mm, in + " major_radius", 0, INFINITY, true);
+    if (nm) minor = number_in(*nm, in + " minor_radius", 0, INFINITY, true);
+    if (!(minor < major))
+      fail(nm ? nm->ptr : mm->ptr, in + " minor_radius must be less than major_radius, got " + fmt(minor) + " and " + fmt(major));
+    auto sm = member(n, "segments"), rm = member(n, "rings");
+    if (sm) seg = integer_in(*sm, in + " segments", 3, kMaxSegments);
+    if (rm) rings = integer_in(*rm, in + " rings", 3, kMaxSegments);
+    too_many(sm ? sm : rm, 2.0 * seg * rings);
+    return make_torus(major, minor, seg, rings);
+  }
+  fail(type_node->ptr, what + " type must be plane, quad, box, sphere or torus, got \"" + type + "\"");
+}
+
+void Reader::add_object(const Node& n, std::size_t index, Scene& s) {
+  const std::string what = "object " + std::to_string(index);
+  object(n, what, {"name", "mesh", "primitive", "transform", "material"});
+  auto mesh_node = member(n, "mesh"), prim_node = member(n, "primitive");
+  if (mesh_node && prim_node) fail(prim_node->ptr, what + " has both 'mesh' and 'primitive'; give one", true);
+  if (!mesh_node && !prim_node) fail(n.ptr, what + " needs a 'mesh' (file name) or a 'primitive'");
+
+  Object obj;
+  const MeshData* mesh = nullptr;
+  MeshData prim;
+  if (mesh_node) {
+    const std::string file = string(*mesh_node, what + " mesh");
+    if (file.empty()) fail(mesh_node->ptr, what + " mesh must not be empty");
+    fs::path p(file);
+    if (p.is_relative() && !base_dir_.empty()) p = fs::path(base_dir_) / p;
+    const std::string resolved = p.lexically_normal().string();
+    auto it = meshes_.find(resolved);
+    if (it == meshes_.end()) {
+      try {
+        it = meshes_.emplace(resolved, import_mesh(resolved)).first;
+      } catch (const Error& e) {
+        fail(mesh_node->ptr, e.what());
+      }
+    }
+    mesh = &it->second;
+    obj.name = fs::path(file).filename().string();
+  } else {
+    prim = primitive(*prim_node, what + " primitive");
+    mesh = &prim;
+    obj.name = prim_node->j.at("type").get<std::string>();
+  }
+  if (auto m = member(n, "name")) obj.name = string(*m, what + " name");
+  const glm::mat4 xf = [&] {
+    auto m = member(n, "transform");
+    return m ? transform(*m, what + " transform") : glm::mat4(1);
+  }();
+  MaterialOverride over;
+  if (auto m = member(n, "material")) over = material(*m, what + " material");
+
+  const glm::mat3 nxf = glm::transpose(glm::inverse(glm::mat3(xf)));
+  const bool mirrored = glm::determinant(glm::mat3(xf)) < 0;  // swap two vertices: front stays outside
+  std::vector<int64_t> remap(mesh->materials.size(), -1);
+  obj.first_triangle = s.triangle_count();
+  obj.triangle_count = static_cast<uint32_t>(mesh->triangle_count());
+  if (uint64_t(obj.first_triangle) + obj.triangle_count > UINT32_MAX / 3) fail(n.ptr, "the scene has too many triangles");
+  s.positions.reserve(s.positions.size() + mesh->positions.size());
+  s.normals.reserve(s.normals.size() + mesh->normals.size());
+  for (std::size_t t = 0; t < mesh->triangle_count(); ++t) {
+    const uint32_t src = mesh->triangle_material[t];
+    if (remap[src] < 0) {
+      Material m = mesh->materials[src];
+      if (m.name.empty()) m.name = obj.name;
+      m = over.apply(m);
+      auto found = std::find_if(s.materials.begin(), s.materials.end(), [&](const Material& o) { return same(o, m); });
+      remap[src] = found - s.materials.begin();
+      if (found == s.materials.end()) s.materials.push_back(m);
+    }
+    s.triangle_material.push_back(static_cast<uint32_t>(remap[src]));
+    static constexpr int kOrder[2][3] = {{0, 1, 2}, {0, 2, 1}};
+    for (int k : kOrder[mirrored]) {
+      const Vec3 p = mesh->positions[3 * t + std::size_t(k)], nn = mesh->normals[3 * t + std::size_t(k)];
+      s.positions.push_back(to_vec(glm::vec3(xf * glm::vec4(p.x, p.y, p.z, 1))));
+      glm::vec3 tn = nxf * to_glm(nn);
+      float len = glm::length(tn);
+      s.normals.push_back(to_vec(len > 0 && std::isfinite(len) ? tn / len : to_glm(nn)));
+    }
+  }
+  s.objects.push_back(obj);
+}
+
+Scene Reader::scene(const json& root) {
+  Scene s;
+  s.source = origin_;
+  const Node top{root, ""};
+  object(top, "the scene", {"camera", "image", "lights", "objects", "mirrors", "environment"});
+  for (const char* reserved : {"mirrors", "environment"})
+    if (auto m = member(top, reserved))
+      fail(m->ptr, "'" + std::string(reserved) + "' is not supported yet (reserved for " +
+                       (std::string(reserved) == "mirrors" ? "planar mirrors" : "environment maps") +
+                       " in a later version); remove the key", true);
+  if (auto m = member(top, "camera")) camera(*m, s.camera);
+  if (auto m = member(top, "image")) image(*m, s);
+  if (auto m = member(top, "lights")) {
+    if (!m->j.is_array()) fail(m->ptr, "lights must be an array, got " + describe(m->j));
+    for (std::size_t i = 0; i < m->j.size(); ++i)
+      s.lights.push_back(light(Node{m->j[i], json_pointer_child(m->ptr, i)}, "light " + std::to_string(i)));
+  } else {
+    Light head;  // no "lights" key: a white headlight along the view direction
+    head.direction = to_vec(glm::normalize(to_glm(s.camera.target) - to_glm(s.camera.eye)));
+    s.lights.push_back(head);
+  }
+  if (auto m = member(top, "objects")) {
+    if (!m->j.is_array()) fail(m->ptr, "objects must be an array, got " + describe(m->j));
+    for (std::size_t i = 0; i < m->j.size(); ++i) add_object(Node{m->j[i], json_pointer_child(m->ptr, i)}, i, s);
+  }
+  return s;
+}
+
+std::string position_prefix(const std::string& origin, std::size_t line, std::size_t column) {
+  return origin + ":" + std::to_string(line) + ":" + std::to_string(column) + ": ";
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& json_text, const std::string& origin, const std::string& base_dir) {
+  json root;
+  try {
+    root = json::parse(json_text, nullptr, true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    static const std::regex where(R"(line (\d+), column (\d+): (.*))");
+    std::smatch m;
+    const std::string what = e.what();
+    std::string msg;
+    if (std::regex_search(what, m, where)) {
+      msg = position_prefix(origin, std::stoul(m[1]), std::stoul(m[2])) + m[3].str();
+    } else {  // no line/column in the message: derive them from the byte offset
+      std::size_t line = 1, col = 1;
+      for (std::size_t i = 0; i + 1 < e.byte && i < json_text.size(); ++i) json_text[i] == '\n' ? (++line, col = 1) : ++col;
+      msg = position_prefix(origin, line, col) + what.substr(what.find(']') + 2);
+    }
+    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    throw Error(msg);
+  } catch (const json::exception& e) {  // number overflow: nlohmann gives no position
+    JsonPositions pos(json_text);
+    JsonPos p = pos.has_overflow() ? pos.overflow() : JsonPos{};
+    throw Error(position_prefix(origin, std::size_t(p.line), std::size_t(p.column)) +
+                (pos.has_overflow() ? std::string("number is too large for a double") : std::string(e.what())));
+  }
+  const JsonPositions pos(json_text);
+  if (!pos.duplicate().empty()) {
+    JsonPos p = pos.key(pos.duplicate());
+    const std::string& d = pos.duplicate();
+    throw Error(position_prefix(origin, std::size_t(p.line), std::size_t(p.column)) + "duplicate key '" +
+                d.substr(d.rfind('/') + 1) + "' (at " + d + ")");
+  }
+  return Reader(origin, base_dir, pos).scene(root);
+}
+
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open scene file: " + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw Error(path + ": cannot read scene file");
+  return parse_scene(text.str(), path, fs::path(path).parent_path().string());
+}
+
+Scene default_scene() { return parse_scene(default_scene_json(), "<default scene>", ""); }
+
+}  // namespace strata

@@ -1,0 +1,304 @@
+// The device rasterizer against the scalar reference of docs/rasterization.md, and the
+// properties every method relies on: watertight coverage, the fill rule, clipping, rejection.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+
+#include "reference_raster.hpp"
+#include "test_support.hpp"
+
+namespace strata {
+namespace {
+
+using test::context;
+
+Fragments device_fragments(const Scene& s, const glm::mat4& m) {
+  Renderer r(context(), s);
+  return r.fragments(test::with_matrix(m));
+}
+
+// Per pixel, the device's primitive ids in storage order.
+std::vector<uint32_t> prims_at(const Fragments& f, size_t p) {
+  std::vector<uint32_t> out;
+  for (uint32_t k = 0; k < f.count[p]; ++k) out.push_back(uint32_t(f.key[f.offset[p] + k] & 0xffffffffu));
+  return out;
+}
+
+float key_depth(uint64_t key) {
+  uint32_t bits = uint32_t(key >> 32);
+  float z;
+  std::memcpy(&z, &bits, 4);
+  return z;
+}
+
+// Depth tolerance: kernel and reference evaluate the same binary32 formula in the same order
+// without contraction, so they agree bit for bit; 1e-6 (a few ulps at depth ~0.9) only leaves
+// room for a device compiler that reassociates.
+constexpr float kDepthTolerance = 1e-6f;
+
+struct Comparison {
+  size_t pixels_differing_coverage = 0;
+  float max_depth_error = 0;
+};
+
+Comparison compare_with_reference(const std::vector<Vec3>& positions, const glm::mat4& m, int w, int h,
+                                  ref::RefStats* ref_stats, FrameStats* dev_stats) {
+  Scene s = test::triangle_scene(positions, w, h);
+  Fragments f = device_fragments(s, m);
+  ref::RefOptions opt;
+  opt.clip = ref::ClipInterpolation::FromInside;
+  auto rf = ref::rasterize(positions, m, w, h, ref_stats, opt);
+  std::vector<std::vector<std::pair<uint32_t, float>>> per_pixel(size_t(w) * h);
+  for (const auto& fr : rf) per_pixel[size_t(fr.y) * w + fr.x].push_back({fr.prim, fr.z});
+  Comparison c;
+  for (size_t p = 0; p < per_pixel.size(); ++p) {
+    auto& want = per_pixel[p];
+    // reference order within a primitive is by fan triangle; the device's is the same per pixel
+    // (a pixel belongs to one fan triangle of a primitive), so compare sequences directly
+    auto got = prims_at(f, p);
+    bool same = got.size() == want.size();
+    for (size_t k = 0; same && k < got.size(); ++k) same = got[k] == want[k].first;
+    if (!same) {
+      ++c.pixels_differing_coverage;
+      continue;
+    }
+    for (size_t k = 0; k < got.size(); ++k)
+      c.max_depth_error = std::max(c.max_depth_error, std::abs(key_depth(f.key[f.offset[p] + k]) - want[k].second));
+  }
+  if (dev_stats) *dev_stats = f.stats;
+  return c;
+}
+
+TEST(Raster, MatchesReferenceOnRandomScenes) {
+  const int w = 320, h = 240;
+  for (uint32_t seed : {1u, 2u, 3u}) {
+    auto pos = test::random_triangles(seed, 300);
+    auto m = ref::view_projection(test::camera_for_random(), w, h);
+    ref::RefStats rs;
+    FrameStats ds;
+    Comparison c = compare_with_reference(pos, m, w, h, &rs, &ds);
+    EXPECT_EQ(c.pixels_differing_coverage, 0u) << "seed " << seed;
+    EXPECT_LE(c.max_depth_error, kDepthTolerance) << "seed " << seed;
+    EXPECT_EQ(ds.clipped, rs.clipped);
+    EXPECT_EQ(ds.culled, rs.culled);
+    EXPECT_EQ(ds.degenerate, rs.degenerate);
+    EXPECT_GT(ds.clipped + ds.culled, 0u) << "the random scene should exercise clipping";
+  }
+}
+
+TEST(Raster, MatchesReferenceAtOddSizesAndTileEdges) {
+  // sizes that are not multiples of the 16-pixel tile, and one tile wide
+  for (auto [w, h] : {std::pair{97, 61}, std::pair{16, 16}, std::pair{1, 1}, std::pair{513, 17}}) {
+    auto pos = test::random_triangles(7, 120);
+    auto m = ref::view_projection(test::camera_for_random(), w, h);
+    Comparison c = compare_with_reference(pos, m, w, h, nullptr, nullptr);
+    EXPECT_EQ(c.pixels_differing_coverage, 0u) << w << "x" << h;
+    EXPECT_LE(c.max_depth_error, kDepthTolerance);
+  }
+}
+
+// A fan of triangles around a centre at odd sub-pixel offsets: every pixel inside the fan's
+// outline is covered exactly once, none outside.
+TEST(Raster, FanIsWatertight) {
+  const int w = 256, h = 256;
+  const float cx = 100.37f, cy = 80.61f;
+  std::vector<Vec3> pos;
+  const int n = 13;
+  for (int k = 0; k < n; ++k) {
+    int k1 = (k + 1) % n;  // the last triangle closes the fan on the first one's vertex, bit for bit
+    float a0 = 6.2831853f * float(k) / n, a1 = 6.2831853f * float(k1) / n;
+    float r0 = 60.0f + 7.3f * float(k % 3), r1 = 60.0f + 7.3f * float(k1 % 3);
+    // winding is irrelevant: back-facing triangles are re-oriented in setup
+    pos.push_back({cx, cy, 0.5f});
+    pos.push_back({cx + r0 * std::cos(a0), cy + r0 * std::sin(a0), 0.5f});
+    pos.push_back({cx + r1 * std::cos(a1), cy + r1 * std::sin(a1), 0.5f});
+  }
+  Scene s = test::triangle_scene(pos, w, h);
+  Fragments f = device_fragments(s, ref::pixel_matrix(w, h));
+  auto rf = ref::rasterize(pos, ref::pixel_matrix(w, h), w, h);
+  auto rc = ref::pixel_counts(rf, w, h);
+  size_t inside = 0;
+  for (size_t p = 0; p < f.count.size(); ++p) {
+    ASSERT_LE(f.count[p], 1u) << "double coverage at pixel " << p % w << "," << p / w;
+    ASSERT_EQ(f.count[p], rc[p]);
+    int x = int(p % w), y = int(p / w);
+    float dx = float(x) + 0.5f - cx, dy = float(y) + 0.5f - cy;
+    // well inside the smallest radius: must be covered (a crack would show as 0)
+    if (dx * dx + dy * dy < 55.0f * 55.0f) {
+      EXPECT_EQ(f.count[p], 1u) << "crack at " << x << "," << y;
+      ++inside;
+    }
+  }
+  EXPECT_GT(inside, 9000u);
+}
+
+// A closed convex mesh seen from outside: every pixel of its silhouette has one front and one
+// back fragment — 0 or 2 fragments, never 1 or 3.
+TEST(Raster, ClosedMeshCoversEachPixelTwice) {
+  Scene s = parse_scene(R"({"camera":{"eye":[0.31,0.43,4.1],"target":[0,0,0],"fov_y_deg":40,"near":0.5,"far":20},
+    "image":{"width":200,"height":150},
+    "objects":[{"primitive":{"type":"sphere","radius":1.2,"segments":24,"rings":16},"material":{"model":"unlit"}}]})",
+                        "closed-mesh", ".");
+  Renderer r(context(), s);
+  Fragments f = r.fragments({});
+  size_t covered = 0;
+  for (size_t p = 0; p < f.count.size(); ++p) {
+    ASSERT_TRUE(f.count[p] == 0 || f.count[p] == 2) << "pixel " << p % 200 << "," << p / 200 << " has "
+                                                   << f.count[p];
+    covered += f.count[p] == 2;
+  }
+  EXPECT_GT(covered, 5000u);
+}
+
+// Pixel centres exactly on edges: covered on top and left edges only (docs §4).
+TEST(Raster, TopLeftRule) {
+  const int w = 16, h = 16;
+  auto m = ref::pixel_matrix(w, h);
+  // Axis-aligned right triangle with legs through pixel centres: x = 2.5 (left edge), y = 3.5
+  // (top edge), hypotenuse from (12.5, 3.5) to (2.5, 13.5).
+  std::vector<Vec3> pos = {{2.5f, 3.5f, 0.5f}, {2.5f, 13.5f, 0.5f}, {12.5f, 3.5f, 0.5f}};
+  Scene s = test::triangle_scene(pos, w, h);
+  Fragments f = device_fragments(s, m);
+  auto at = [&](int x, int y) { return f.count[size_t(y) * w + x]; };
+  EXPECT_EQ(at(2, 3), 1u) << "top-left corner: on the top and the left edge";
+  EXPECT_EQ(at(5, 3), 1u) << "on the top edge";
+  EXPECT_EQ(at(2, 8), 1u) << "on the left edge";
+  EXPECT_EQ(at(1, 8), 0u);
+  EXPECT_EQ(at(5, 2), 0u);
+  EXPECT_EQ(at(7, 8), 0u) << "on the hypotenuse (a right/bottom edge): not covered";
+  EXPECT_EQ(at(6, 8), 1u);
+  // the mirrored triangle: its vertical edge at x = 12.5 is a right edge, its horizontal edge at
+  // y = 13.5 a bottom edge
+  std::vector<Vec3> mir = {{12.5f, 13.5f, 0.5f}, {12.5f, 3.5f, 0.5f}, {2.5f, 13.5f, 0.5f}};
+  Fragments g = device_fragments(test::triangle_scene(mir, w, h), m);
+  auto at2 = [&](int x, int y) { return g.count[size_t(y) * w + x]; };
+  EXPECT_EQ(at2(12, 8), 0u) << "on the right edge";
+  EXPECT_EQ(at2(8, 13), 0u) << "on the bottom edge";
+  EXPECT_EQ(at2(11, 12), 1u);
+  EXPECT_EQ(at2(7, 8), 1u) << "the shared hypotenuse belongs to this triangle";
+  // together: every pixel of the square [2..12] x [3..13] exactly once, except the right and
+  // bottom borders
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      uint32_t want = (x >= 2 && x <= 11 && y >= 3 && y <= 12) ? 1u : 0u;
+      EXPECT_EQ(at(x, y) + at2(x, y), want) << x << "," << y;
+    }
+}
+
+TEST(Raster, SubPixelSnapping) {
+  // A vertex snaps to the nearest 1/256 pixel: a triangle whose left edge lies at x = 3.5 − 1/1024
+  // snaps onto the pixel centre (3.5) and covers it; at 3.5 + 1/256 it does not.
+  const int w = 16, h = 16;
+  auto m = ref::pixel_matrix(w, h);
+  for (auto [x, covered] : {std::pair{3.5f - 1.0f / 1024, 1u}, std::pair{3.5f + 1.0f / 256, 0u}}) {
+    std::vector<Vec3> pos = {{x, 1.0f, 0.5f}, {x, 14.0f, 0.5f}, {12.0f, 1.0f, 0.5f}};
+    Fragments f = device_fragments(test::triangle_scene(pos, w, h), m);
+    EXPECT_EQ(f.count[size_t(5) * w + 3], covered) << "left edge at x = " << x;
+  }
+}
+
+Camera front_camera() {
+  Camera c;
+  c.eye = {0, 0, 0};
+  c.target = {0, 0, -1};
+  c.near = 1.0f;
+  c.far = 10.0f;
+  c.fov_y_deg = 60;
+  return c;
+}
+
+TEST(Raster, NearPlaneClippingAndBehindCamera) {
+  const int w = 64, h = 48;
+  Camera cam = front_camera();
+  auto m = ref::view_projection(cam, w, h);
+  // crosses the near plane (z = −1): one vertex behind the eye
+  std::vector<Vec3> crossing = {{-1, -1, -3}, {1, -1, -3}, {0, 0.5f, 2}};
+  // entirely behind the camera
+  std::vector<Vec3> behind = {{-1, -1, 2}, {1, -1, 2}, {0, 1, 2}};
+  std::vector<Vec3> both = crossing;
+  both.insert(both.end(), behind.begin(), behind.end());
+  ref::RefStats rs;
+  FrameStats ds;
+  Comparison c = compare_with_reference(both, m, w, h, &rs, &ds);
+  EXPECT_EQ(c.pixels_differing_coverage, 0u);
+  EXPECT_EQ(ds.clipped, 1u);
+  EXPECT_EQ(ds.culled, 1u);
+  EXPECT_GE(ds.setup_triangles, 1u);
+  Fragments f = device_fragments(test::triangle_scene(both, w, h), m);
+  EXPECT_GT(f.key.size(), 0u);
+  for (uint64_t k : f.key) {
+    EXPECT_EQ(k & 0xffffffffu, 0u) << "only the crossing triangle may produce fragments";
+    float z = key_depth(k);
+    EXPECT_GE(z, 0.0f);
+    EXPECT_LE(z, 1.0f);
+  }
+}
+
+TEST(Raster, GuardBandClipsHugeTriangles) {
+  // Two triangles 10^6 pixels across sharing a diagonal, in front of the camera: guard-band
+  // clipping keeps the fixed point in range and the image is covered exactly once per pixel.
+  const int w = 128, h = 96;
+  Camera cam = front_camera();
+  auto m = ref::view_projection(cam, w, h);
+  float s = 5000.0f;
+  std::vector<Vec3> pos = {{-s, -s, -5}, {s, -s, -5}, {s, s, -5}, {-s, -s, -5}, {s, s, -5}, {-s, s, -5}};
+  ref::RefStats rs;
+  FrameStats ds;
+  Comparison c = compare_with_reference(pos, m, w, h, &rs, &ds);
+  EXPECT_EQ(c.pixels_differing_coverage, 0u);
+  EXPECT_EQ(ds.clipped, 2u);
+  Fragments f = device_fragments(test::triangle_scene(pos, w, h), m);
+  for (uint32_t n : f.count) ASSERT_EQ(n, 1u);
+}
+
+TEST(Raster, DegenerateAndNanTrianglesAreRejectedAndCounted) {
+  const int w = 32, h = 32;
+  auto m = ref::pixel_matrix(w, h);
+  float nan = std::nanf("");
+  std::vector<Vec3> pos = {
+      {2, 2, 0.5f},  {20, 20, 0.5f}, {11, 11, 0.5f},  // collinear
+      {5, 5, 0.5f},  {5, 5, 0.5f},   {5, 5, 0.5f},    // a point
+      {1, 1, 0.5f},  {nan, 3, 0.5f}, {9, 30, 0.5f},   // NaN
+      {1, 1, 0.5f},  {30, 2, 0.5f},  {3, 30, 0.5f},   // a good one
+  };
+  Fragments f = device_fragments(test::triangle_scene(pos, w, h), m);
+  EXPECT_EQ(f.stats.degenerate, 2u);
+  EXPECT_EQ(f.stats.nan, 1u);
+  EXPECT_EQ(f.stats.setup_triangles, 1u);
+  for (uint64_t k : f.key) EXPECT_EQ(k & 0xffffffffu, 3u);
+}
+
+TEST(Raster, OpaqueKeepsTheNearestKey) {
+  const int w = 160, h = 120;
+  auto pos = test::random_triangles(11, 200);
+  auto m = ref::view_projection(test::camera_for_random(), w, h);
+  Scene s = test::triangle_scene(pos, w, h);
+  Renderer r(context(), s);
+  RenderOptions o = test::with_matrix(m);
+  o.read_nearest_keys = true;
+  Frame fr = r.render(o);
+  ref::RefOptions ro;
+  ro.clip = ref::ClipInterpolation::FromInside;
+  auto want = ref::nearest_keys(ref::rasterize(pos, m, w, h, nullptr, ro), w, h);
+  ASSERT_EQ(fr.nearest_key.size(), want.size());
+  size_t differ = 0;
+  for (size_t p = 0; p < want.size(); ++p) differ += fr.nearest_key[p] != want[p];
+  EXPECT_EQ(differ, 0u);
+}
+
+TEST(Raster, SameBitsOnEveryRun) {
+  auto pos = test::random_triangles(5, 400);
+  Scene s = test::triangle_scene(pos, 200, 150);
+  s.camera = test::camera_for_random();
+  Renderer r(context(), s);
+  Fragments a = r.fragments({}), b = r.fragments({});
+  EXPECT_EQ(a.key, b.key);
+  EXPECT_EQ(a.rgba, b.rgba);
+  EXPECT_EQ(a.count, b.count);
+}
+
+}  // namespace
+}  // namespace strata

@@ -1,0 +1,70 @@
+// strata tests — one OpenCL context per test process and small scene builders.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <random>
+#include <vector>
+
+#include "strata/renderer.hpp"
+#include "strata/scene.hpp"
+
+namespace strata::test {
+
+// Built once per process: the program build is the slow part of a test's start.
+inline Context& context() {
+  static Context ctx;
+  return ctx;
+}
+
+// A scene of bare triangles with one unlit material (colour and alpha as given).
+inline Scene triangle_scene(const std::vector<Vec3>& positions, int width, int height, Vec3 color = {1, 1, 1},
+                            float alpha = 1.0f) {
+  Scene s;
+  s.width = width;
+  s.height = height;
+  s.positions = positions;
+  s.normals.assign(positions.size(), Vec3{0, 0, 1});
+  Material m;
+  m.model = ShadingModel::Unlit;
+  m.color = color;
+  m.alpha = alpha;
+  s.materials.push_back(m);
+  s.triangle_material.assign(positions.size() / 3, 0);
+  s.objects.push_back({"triangles", 0, uint32_t(positions.size() / 3)});
+  return s;
+}
+
+inline RenderOptions with_matrix(const glm::mat4& m) {
+  RenderOptions o;
+  o.use_view_projection = true;
+  for (int i = 0; i < 16; ++i) o.view_projection[i] = m[i / 4][i % 4];
+  return o;
+}
+
+// Random triangles in a box in front of the camera of `camera_for_random()`: sizes from tiny to
+// large, many intersecting, some crossing the near plane, some behind the camera.
+inline std::vector<Vec3> random_triangles(uint32_t seed, int count, float spread = 4.0f, float size = 1.5f) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> c(-spread, spread), d(-size, size), z(-spread, spread * 0.5f);
+  std::vector<Vec3> p;
+  for (int t = 0; t < count; ++t) {
+    Vec3 o{c(rng), c(rng) * 0.75f, z(rng)};
+    float s = (t % 7 == 0) ? 3.0f : (t % 3 == 0 ? 0.05f : 1.0f);
+    for (int k = 0; k < 3; ++k) p.push_back({o.x + s * d(rng), o.y + s * d(rng), o.z + s * d(rng)});
+  }
+  return p;
+}
+
+inline Camera camera_for_random() {
+  Camera c;
+  c.eye = {0.3f, 0.7f, 5.0f};
+  c.target = {0, 0, 0};
+  c.up = {0, 1, 0};
+  c.fov_y_deg = 50;
+  c.near = 0.5f;
+  c.far = 30;
+  return c;
+}
+
+}  // namespace strata::test
