@@ -72,12 +72,14 @@ set_target_properties(strata PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${P
 if(STRATA_BUILD_CLI)
   add_subdirectory(cli)
 endif()
+# The OpenGL baseline (Mesa llvmpipe) serves both the benchmarks and the coverage tests.
+include(bench/gl_baseline.cmake)
+if(STRATA_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 if(STRATA_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
-endif()
-if(STRATA_BUILD_BENCH)
-  add_subdirectory(bench)
 endif()
 
 # --- install and package config -----------------------------------------------------------------

@@ -13,6 +13,13 @@ Context::~Context() = default;
 const DeviceInfo& Context::device() const { return runtime_->info(); }
 double Context::program_build_ms() const { return runtime_->build_ms(); }
 
+std::array<float, 16> view_projection(const Camera& camera, int width, int height) {
+  glm::mat4 m = detail::view_projection(camera, width, height);
+  std::array<float, 16> out{};
+  for (int i = 0; i < 16; ++i) out[size_t(i)] = m[i / 4][i % 4];
+  return out;
+}
+
 const std::vector<MethodInfo>& methods() {
   static const std::vector<MethodInfo> m = {
       {"opaque", "nearest fragment per pixel by the (depth, id) key, Phong or unlit; alpha ignored"},

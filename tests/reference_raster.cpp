@@ -27,6 +27,16 @@ int64_t floor_div(int64_t a, int64_t b) {
   return q;
 }
 
+bool fp_contract_is_off() {
+  // (1 + 2⁻¹²)² = 1 + 2⁻¹¹ + 2⁻²⁴ rounds (ties to even) to 1 + 2⁻¹¹; fused, the 2⁻²⁴ survives.
+  volatile float va = 1.0f + 0x1p-12f;
+  volatile float vc = 1.0f + 0x1p-11f;
+  const float a = va;
+  const float c = vc;
+  const float r = a * a - c;
+  return r == 0.0f;
+}
+
 // ---- §1 ----------------------------------------------------------------------------------------
 
 glm::mat4 view_projection(const strata::Camera& camera, int width, int height) {

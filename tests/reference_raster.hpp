@@ -140,6 +140,10 @@ std::vector<uint64_t> nearest_keys(const std::vector<RefFragment>& fragments, in
 // Per pixel (row-major) number of fragments.
 std::vector<uint32_t> pixel_counts(const std::vector<RefFragment>& fragments, int width, int height);
 
+// True when this translation unit does not fuse a·b − c into one rounding (a self-check that the
+// build passes -ffp-contract=off; a contracted build would disagree with the contract).
+bool fp_contract_is_off();
+
 // Floor division of a by a positive b (64-bit).
 int64_t floor_div(int64_t a, int64_t b);
 

@@ -90,6 +90,11 @@ std::vector<Vec3> reversed(std::vector<Vec3> p) {
 
 glm::dvec3 dv(const Vec3& v) { return {v.x, v.y, v.z}; }
 float fl(int k) { return static_cast<float>(k); }
+// a·b rounded to float on its own, whatever -ffp-contract this file is compiled with.
+float rmul(float a, float b) {
+  volatile float r = a * b;
+  return r;
+}
 
 struct Hit {
   bool ok = false;
@@ -141,6 +146,10 @@ size_t check_against_rays(const std::vector<Vec3>& pos, const glm::mat4& m, int 
     EXPECT_NEAR(f.z, zw, z_tol) << "pixel " << f.x << "," << f.y << " prim " << f.prim;
   }
   return frags.size();
+}
+
+TEST(ReferenceRaster, BuiltWithoutFpContraction) {
+  EXPECT_TRUE(R::fp_contract_is_off()) << "compile tests/reference_raster.cpp with -ffp-contract=off";
 }
 
 // ---- §1 ----------------------------------------------------------------------------------------
@@ -686,17 +695,17 @@ TEST(ReferenceRaster, SutherlandHodgmanOrderAndBarycentrics) {
   // 2→0 (emit v2, I20): [I01, v1, v2, I20].
   ASSERT_EQ(out.size(), 4u);
   const float t01 = -488.0f / (-488.0f - 512.0f);
-  EXPECT_EQ(out[0].c.x, -1000.0f + t01 * 1000.0f);
-  EXPECT_EQ(out[0].c.y, t01 * 100.0f);
+  EXPECT_EQ(out[0].c.x, -1000.0f + rmul(t01, 1000.0f));
+  EXPECT_EQ(out[0].c.y, rmul(t01, 100.0f));
   EXPECT_EQ(out[0].u, t01);
   EXPECT_EQ(out[0].v, 0.0f);
   EXPECT_EQ(out[1].c.y, 100.0f);
   EXPECT_EQ(out[2].c.y, -100.0f);
   const float t20 = 512.0f / (512.0f + 488.0f);
-  EXPECT_EQ(out[3].c.x, 0.0f + t20 * -1000.0f);
-  EXPECT_EQ(out[3].c.y, -100.0f + t20 * 100.0f);
+  EXPECT_EQ(out[3].c.x, rmul(t20, -1000.0f));
+  EXPECT_EQ(out[3].c.y, -100.0f + rmul(t20, 100.0f));
   EXPECT_EQ(out[3].u, 0.0f);
-  EXPECT_EQ(out[3].v, 1.0f + t20 * -1.0f);
+  EXPECT_EQ(out[3].v, 1.0f - t20);
   EXPECT_NEAR(out[0].c.x, -512.0, 1e-3);
   EXPECT_NEAR(out[3].c.x, -512.0, 1e-3);
 
@@ -923,6 +932,34 @@ TEST(ReferenceRaster, DegenerateAndNonFinite) {
   EXPECT_EQ(st.clipped + st.culled, 0u);
   ASSERT_FALSE(frags.empty());
   for (const auto& f : frags) EXPECT_EQ(f.prim, 4u);
+}
+
+// Documents a weakness of §5 as written: D is computed in float from the snapped vertices, so for a
+// long sliver the two products can round to the same value and D == 0 although area2 (exact) is
+// not. The planes are then non-finite: depth NaN → 0 (the nearest possible key) and u, v NaN.
+// Computing D from area2 (D = area2 / 65536, exact to a rounding) would avoid it.
+TEST(ReferenceRaster, SliverWithZeroFloatAreaFollowsTheLetter) {
+  const int W = 256, H = 256;
+  const glm::mat4 m = R::pixel_matrix(W, H);
+  std::vector<Vec3> p;
+  add_px(p, -64498 / 256.0f, 7052 / 256.0f, 29758 / 256.0f, 42330 / 256.0f, -13210 / 256.0f, 26248 / 256.0f);
+  R::RefStats st;
+  const auto tris = R::setup(p, m, W, H, &st);
+  ASSERT_EQ(tris.size(), 1u);
+  EXPECT_EQ(st.degenerate, 0u);
+  EXPECT_LT(tris[0].area2, 0);  // not degenerate in exact arithmetic ...
+  // ... but in float: the exact products (in double) differ and round to the same float.
+  const auto& v = tris[0].vtx;
+  auto d = [](int32_t a, int32_t b) { return static_cast<double>(a - b) / 256.0; };
+  const double p1 = d(v[1].X, v[0].X) * d(v[2].Y, v[0].Y), p2 = d(v[2].X, v[0].X) * d(v[1].Y, v[0].Y);
+  EXPECT_NE(p1, p2);
+  EXPECT_EQ(static_cast<float>(p1), static_cast<float>(p2));
+  const auto frags = R::rasterize(p, m, W, H, nullptr);
+  ASSERT_EQ(frags.size(), 1u);
+  EXPECT_EQ(frags[0].x, 44);
+  EXPECT_EQ(frags[0].y, 138);
+  EXPECT_EQ(frags[0].z, 0.0f);
+  EXPECT_TRUE(std::isnan(frags[0].u));
 }
 
 // ---- §5: depth and perspective-correct barycentrics ---------------------------------------------

@@ -6,6 +6,7 @@
 //   strata::write_image(f.image, "out.png");
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -120,6 +121,10 @@ struct Fragments {
   std::vector<float> rgba;  // 4 per fragment
   FrameStats stats;         // setup counters and coverage of this frame
 };
+
+// The camera's view-projection as strata uses it (docs/rasterization.md §1): column-major,
+// OpenGL conventions (clip z in [-w, w]), computed in double and rounded to float.
+std::array<float, 16> view_projection(const Camera& camera, int width, int height);
 
 struct MethodInfo {
   std::string name;

@@ -1,0 +1,178 @@
+// strata-raster-bench — the front-most-fragment pass against Mesa llvmpipe's single-layer render
+// of the same triangles, same camera, same resolution, timed the same way in the same run.
+//
+//   strata-raster-bench [--repeat R] [--size WxH] [--json FILE]
+//
+// Scenes: 64 large overlapping quads, 4000 small triangles (~18 pixels each), and both together.
+// strata runs the opaque method with unlit materials (llvmpipe draws flat per-vertex colour) and
+// again with Phong shading for reference. Times are medians over R repeats after a warm-up, with
+// min and max; strata's frame is camera to finished image in device memory, llvmpipe's is clear
+// + draw + glFinish.
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <nlohmann/json.hpp>
+
+#include "gl_baseline.hpp"
+#include "strata/error.hpp"
+#include "strata/renderer.hpp"
+
+namespace {
+
+struct Stats {
+  double median = 0, min = 0, max = 0;
+};
+Stats summarize(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  size_t n = v.size();
+  return {n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front(), v.back()};
+}
+
+void add_triangle(strata::Scene& s, glm::vec3 a, glm::vec3 b, glm::vec3 c, uint32_t material) {
+  glm::vec3 n = glm::normalize(glm::cross(b - a, c - a));
+  for (glm::vec3 p : {a, b, c}) {
+    s.positions.push_back({p.x, p.y, p.z});
+    s.normals.push_back({n.x, n.y, n.z});
+  }
+  s.triangle_material.push_back(material);
+}
+
+// Large quads: 1.5–3 units across, tilted, overlapping in the middle of the view.
+void add_quads(strata::Scene& s, int count, std::mt19937& rng) {
+  std::uniform_real_distribution<float> c(-1.5f, 1.5f), z(-2.0f, 1.0f), size(1.5f, 3.0f), tilt(-0.6f, 0.6f);
+  for (int q = 0; q < count; ++q) {
+    glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng));
+    float hw = size(rng) * 0.5f, hh = size(rng) * 0.5f;
+    glm::mat3 r = glm::mat3(glm::rotate(glm::mat4(1), tilt(rng), glm::vec3(1, 0, 0)) *
+                            glm::rotate(glm::mat4(1), tilt(rng), glm::vec3(0, 1, 0)));
+    glm::vec3 p[4] = {o + r * glm::vec3(-hw, -hh, 0), o + r * glm::vec3(hw, -hh, 0), o + r * glm::vec3(hw, hh, 0),
+                      o + r * glm::vec3(-hw, hh, 0)};
+    uint32_t m = uint32_t(q % s.materials.size());
+    add_triangle(s, p[0], p[1], p[2], m);
+    add_triangle(s, p[0], p[2], p[3], m);
+  }
+}
+
+// Small triangles of about 18 pixels at 1024x768 (sides ~0.04 units at the scene's distance).
+void add_small(strata::Scene& s, int count, std::mt19937& rng) {
+  std::uniform_real_distribution<float> c(-3.0f, 3.0f), z(-2.0f, 2.0f), d(-0.035f, 0.035f);
+  for (int t = 0; t < count; ++t) {
+    glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng));
+    add_triangle(s, o + glm::vec3(d(rng), d(rng), d(rng)), o + glm::vec3(d(rng), d(rng), d(rng)),
+                 o + glm::vec3(d(rng), d(rng), d(rng)), uint32_t(t % s.materials.size()));
+  }
+}
+
+strata::Scene make_scene(int quads, int small, int w, int h, bool phong) {
+  strata::Scene s;
+  s.source = std::to_string(quads) + " quads + " + std::to_string(small) + " small triangles";
+  s.width = w;
+  s.height = h;
+  s.camera.eye = {0, 0, 6};
+  s.camera.target = {0, 0, 0};
+  s.camera.near = 0.5f;
+  s.camera.far = 20;
+  s.lights.push_back({strata::LightType::Directional, {-0.3f, -0.5f, -1.0f}, {}, {1, 1, 1}});
+  for (int i = 0; i < 8; ++i) {
+    strata::Material m;
+    m.model = phong ? strata::ShadingModel::Phong : strata::ShadingModel::Unlit;
+    m.color = {0.2f + 0.1f * float(i), 0.9f - 0.1f * float(i), 0.5f};
+    m.specular = phong ? 0.4f : 0.0f;
+    s.materials.push_back(m);
+  }
+  std::mt19937 rng(20241213);
+  add_quads(s, quads, rng);
+  add_small(s, small, rng);
+  s.objects.push_back({"generated", 0, s.triangle_count()});
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int repeat = 15, w = 1024, h = 768;
+  std::string json_path;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--size" && i + 1 < argc && std::sscanf(argv[++i], "%dx%d", &w, &h) == 2) {}
+    else if (a == "--json" && i + 1 < argc) json_path = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: strata-raster-bench [--repeat R] [--size WxH] [--json FILE]\n");
+      return 2;
+    }
+  }
+  try {
+    strata::Context ctx;
+    std::string why;
+    auto gl = strata::gl::Baseline::create(&why);
+    std::printf("strata-raster-bench: %dx%d, %d repeats; strata on %s (%s)", w, h, repeat, ctx.device().name.c_str(),
+                ctx.device().driver.c_str());
+    if (gl) std::printf("; baseline %s\n", gl->renderer().c_str());
+    else std::printf("; baseline unavailable: %s\n", why.c_str());
+    std::printf("%-34s %-7s %9s %9s %9s %11s %13s %9s\n", "scene", "shading", "median", "min", "max", "Mfrag/s",
+                "llvmpipe med", "ratio");
+    nlohmann::json out = nlohmann::json::array();
+    struct Case {
+      int quads, small;
+    };
+    for (Case c : {Case{64, 0}, Case{0, 4000}, Case{64, 4000}}) {
+      double gl_median = 0;
+      std::vector<double> gl_ms;
+      for (bool phong : {false, true}) {
+        strata::Scene s = make_scene(c.quads, c.small, w, h, phong);
+        if (gl && !phong) {
+          std::vector<float> pos;
+          for (auto& v : s.positions) pos.insert(pos.end(), {v.x, v.y, v.z});
+          auto m = strata::view_projection(s.camera, w, h);
+          gl_median = gl->time_single_layer(pos, m.data(), w, h, repeat, &gl_ms);
+        }
+        strata::Renderer r(ctx, s);
+        strata::RenderOptions o;
+        o.width = w;
+        o.height = h;
+        r.render(o);  // warm-up
+        std::vector<double> ms;
+        strata::FrameStats last;
+        for (int i = 0; i < repeat; ++i) {
+          auto f = r.render(o);
+          ms.push_back(f.stats.frame_ms);
+          last = f.stats;
+        }
+        Stats st = summarize(ms);
+        double ratio = gl_median > 0 ? gl_median / st.median : 0;
+        std::printf("%-34s %-7s %9.3f %9.3f %9.3f %11.1f %13.3f %8.2fx\n", s.source.c_str(), phong ? "phong" : "unlit",
+                    st.median, st.min, st.max, double(last.fragments) / (st.median * 1e3), gl_median, ratio);
+        nlohmann::json j = {{"scene", s.source},
+                            {"shading", phong ? "phong" : "unlit"},
+                            {"triangles", s.triangle_count()},
+                            {"fragments", last.fragments},
+                            {"max_depth_complexity", last.max_depth_complexity},
+                            {"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}},
+                            {"llvmpipe_single_layer_ms", gl_median},
+                            {"llvmpipe_over_strata", ratio}};
+        if (!gl_ms.empty()) {
+          Stats g = summarize(gl_ms);
+          j["llvmpipe_ms"] = {{"median", g.median}, {"min", g.min}, {"max", g.max}};
+        }
+        for (auto& stg : last.stages) j["stages"][stg.name] = stg.ms;
+        out.push_back(j);
+      }
+    }
+    if (!json_path.empty()) {
+      std::ofstream f(json_path);
+      f << out.dump(2) << "\n";
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "strata-raster-bench: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
