@@ -125,24 +125,36 @@ __kernel void raster_nearest(__global const StSetupTri* tris, __global const uin
       vstore16(select(vload16(j, ibuf), (uint16)ti, pass), j, ibuf);
     }
   }
+  /* Deferred shading, one row at a time: each distinct triangle of the row is shaded once for
+   * all 16 lanes and its covered lanes are kept. */
   ShadeInputs in = SHADE_INPUTS_INIT;
-  for (int j = 0; j < ST_TILE; ++j) {
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
     int y = ty0 + j;
-    if (y >= height) break;
-    for (int i = 0; i < ST_TILE; ++i) {
-      int x = tx0 + i;
-      if (x >= width) break;
-      size_t p = (size_t)y * width + x;
-      uint ti = ibuf[j * ST_TILE + i];
-      if (ti == ST_NONE) {
-        image[p] = background;
-        nearest_key[p] = ~0UL;
-      } else {
-        __global const StSetupTri* t = tris + ti;
-        float4 col = shade_fragment(t, (float)x + 0.5f, (float)y + 0.5f, &in);
-        image[p] = (float4)(col.xyz, 1.0f); /* the opaque method ignores alpha */
-        nearest_key[p] = depth_key(zbuf[j * ST_TILE + i], t->prim);
-      }
+    uint16 ids = vload16(j, ibuf);
+    Rgba16 c = {(float16)background.x, (float16)background.y, (float16)background.z, (float16)background.w};
+    uint16 prim = (uint16)ST_NONE;
+    int16 remaining = ids != (uint16)ST_NONE;
+    while (any(remaining)) {
+      uint id = ST_NONE;
+      for (int i = 0; i < ST_TILE && id == ST_NONE; ++i)
+        if (((int*)&remaining)[i]) id = ((uint*)&ids)[i];
+      int16 lanes = remaining & (ids == (uint16)id);
+      __global const StSetupTri* t = tris + id;
+      Rgba16 s = shade_row(t, px, (float)y + 0.5f, &in);
+      c.r = select(c.r, s.r, lanes);
+      c.g = select(c.g, s.g, lanes);
+      c.b = select(c.b, s.b, lanes);
+      c.a = select(c.a, (float16)1.0f, lanes); /* the opaque method ignores alpha */
+      prim = select(prim, (uint16)t->prim, lanes);
+      remaining &= ~lanes;
+    }
+    float16 z = vload16(j, zbuf);
+    size_t row = (size_t)y * width + tx0;
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      image[row + i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+      uint pr = ((uint*)&prim)[i];
+      nearest_key[row + i] = pr == ST_NONE ? ~0UL : depth_key(((float*)&z)[i], pr);
     }
   }
   write_tile_stats(cnt, tile_stats + 3 * tile);
@@ -190,6 +202,7 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
     }
   }
   ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
     __global const StSetupTri* t = tris + bins[b];
     TileCover c;
@@ -199,12 +212,15 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
       int16 m = cover_row(&c);
       if (!any(m)) continue;
       float16 z = depth_row(t, zcol, ty0 + j);
+      Rgba16 c = shade_row(t, px, (float)(ty0 + j) + 0.5f, &in);
+      c.r *= c.a; /* premultiplied */
+      c.g *= c.a;
+      c.b *= c.a;
       for (int i = 0; i < ST_TILE; ++i) {
         if (((int*)&m)[i] == 0) continue;
         uint slot = cursor[j * ST_TILE + i]++;
         frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
-        float4 col = shade_fragment(t, (float)(tx0 + i) + 0.5f, (float)(ty0 + j) + 0.5f, &in);
-        frag_color[slot] = (float4)(col.xyz * col.w, col.w); /* premultiplied */
+        frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
       }
     }
   }

@@ -56,9 +56,12 @@ inline int clip_polygon(ClipVert* poly, float gx, float gy, int* needed_clip) {
     int m = 0;
     for (int i = 0; i < n; ++i) {
       int j = (i + 1 == n) ? 0 : i + 1;
-      if (d[i] >= 0.0f) tmp[m++] = poly[i];
+      /* a convex polygon gains at most one vertex per plane (9 after six planes); rounding
+       * could in principle break convexity, so the capacity is enforced, never overrun */
+      if (d[i] >= 0.0f && m < ST_MAX_CLIP_VERTICES) tmp[m++] = poly[i];
       /* interpolate from the inside end, so an edge two triangles share (walked in opposite
        * directions) gets the same point in both: no crack along a clipped shared edge */
+      if (m == ST_MAX_CLIP_VERTICES) continue;
       if (d[i] >= 0.0f && d[j] < 0.0f) tmp[m++] = clip_lerp(poly[i], poly[j], d[i] / (d[i] - d[j]));
       if (d[i] < 0.0f && d[j] >= 0.0f) tmp[m++] = clip_lerp(poly[j], poly[i], d[j] / (d[j] - d[i]));
     }
@@ -81,8 +84,8 @@ inline ScreenVert project(ClipVert a, float half_w, float half_h) {
   s.Y = (int)rint(y_px * 256.0f);
   s.z = (a.c.z / a.c.w) * 0.5f + 0.5f;
   s.iw = 1.0f / a.c.w;
-  s.uw = a.u * s.iw;
-  s.vw = a.v * s.iw;
+  s.uw = a.u / a.c.w;
+  s.vw = a.v / a.c.w;
   return s;
 }
 
@@ -109,6 +112,7 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
     ScreenVert s = v1;
     v1 = v2;
     v2 = s;
+    area2 = -area2;
     flags |= ST_FLAG_BACK_FACING;
   }
   int minX = min(v0.X, min(v1.X, v2.X)), maxX = max(v0.X, max(v1.X, v2.X));
@@ -139,7 +143,7 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
   float x0 = (float)v0.X / 256.0f, y0 = (float)v0.Y / 256.0f;
   float x10 = (float)v1.X / 256.0f - x0, y10 = (float)v1.Y / 256.0f - y0;
   float x20 = (float)v2.X / 256.0f - x0, y20 = (float)v2.Y / 256.0f - y0;
-  float D = x10 * y20 - x20 * y10;
+  float D = (float)area2 * (1.0f / 65536.0f); /* exact area: float products cancel on slivers */
   float3 pz = plane_of(v0.z, v1.z, v2.z, x10, y10, x20, y20, D);
   float3 pw = plane_of(v0.iw, v1.iw, v2.iw, x10, y10, x20, y20, D);
   float3 pu = plane_of(v0.uw, v1.uw, v2.uw, x10, y10, x20, y20, D);

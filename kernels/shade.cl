@@ -1,6 +1,10 @@
-/* strata — local illumination of one fragment: Phong (ambient, diffuse, specular; directional
- * and point lights, no attenuation) or unlit. Two-sided: a back-facing fragment is lit with its
- * normal flipped. Returns straight linear RGBA (colour, material alpha). */
+/* strata — local illumination: Phong (ambient, diffuse, specular; directional and point lights,
+ * no attenuation) or unlit (the material colour). Two-sided: a back-facing fragment is lit with
+ * its normal flipped.
+ *
+ * Shading works on one tile row at a time: 16 pixel centres of ONE triangle as float16 lanes, so
+ * PoCL emits wide SIMD code for the whole illumination model. Rows covered by several triangles
+ * are shaded once per distinct triangle (see raster.cl). */
 #ifndef STRATA_SHADE_CL
 #define STRATA_SHADE_CL
 #include "common.cl"
@@ -14,55 +18,93 @@ typedef struct {
   StShadeParams params;
 } ShadeInputs;
 
-/* Perspective-correct source barycentrics at pixel centre (px, py) (docs/rasterization.md §5). */
-inline float2 source_barycentrics(__global const StSetupTri* t, float px, float py) {
-  float dx = px - t->ox, dy = py - t->oy;
-  float iw = (t->w0 + t->wx * dx) + t->wy * dy;
-  float uw = (t->u0 + t->ux * dx) + t->uy * dy;
-  float vw = (t->v0 + t->vx * dx) + t->vy * dy;
-  return (float2)(uw / iw, vw / iw);
+/* Straight linear RGBA of 16 lanes. */
+typedef struct {
+  float16 r, g, b, a;
+} Rgba16;
+
+typedef struct {
+  float16 x, y, z;
+} Vec16;
+
+inline float16 dot16(Vec16 a, Vec16 b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+
+inline Vec16 normalize16(Vec16 v) {
+  float16 len = sqrt(dot16(v, v));
+  float16 inv = select((float16)0.0f, 1.0f / len, isgreater(len, 0.0f));
+  Vec16 r = {v.x * inv, v.y * inv, v.z * inv};
+  return r;
 }
 
-inline float3 attribute3(__global const float* a, uint prim, float2 uv) {
+/* a0 + u·(a1 − a0) + v·(a2 − a0) for the source triangle's vertex attribute `a`. */
+inline Vec16 attribute16(__global const float* a, uint prim, float16 u, float16 v) {
   __global const float* p = a + 9 * (size_t)prim;
-  float3 a0 = (float3)(p[0], p[1], p[2]), a1 = (float3)(p[3], p[4], p[5]), a2 = (float3)(p[6], p[7], p[8]);
-  return a0 + uv.x * (a1 - a0) + uv.y * (a2 - a0);
+  Vec16 r;
+  r.x = (p[0] + u * (p[3] - p[0])) + v * (p[6] - p[0]);
+  r.y = (p[1] + u * (p[4] - p[1])) + v * (p[7] - p[1]);
+  r.z = (p[2] + u * (p[5] - p[2])) + v * (p[8] - p[2]);
+  return r;
 }
 
-inline float3 phong(StMaterial m, float3 P, float3 N, const ShadeInputs* in) {
-  float3 base = (float3)(m.r, m.g, m.b);
-  float3 eye = (float3)(in->params.eye_x, in->params.eye_y, in->params.eye_z);
-  float3 V = normalize(eye - P);
-  float3 c = m.ambient * base;
+/* Shades triangle t at the pixel centres (px[lane], py). Lanes outside the triangle get values
+ * too (finite: the barycentrics extrapolate); callers select the covered ones. */
+inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, const ShadeInputs* in) {
+  StMaterial m = in->materials[in->tri_material[t->prim]];
+  Rgba16 out;
+  out.a = (float16)m.a;
+  if (m.model != ST_MODEL_PHONG) {
+    out.r = (float16)m.r;
+    out.g = (float16)m.g;
+    out.b = (float16)m.b;
+    return out;
+  }
+  /* perspective-correct source barycentrics (docs/rasterization.md §5) */
+  float16 dx = px - t->ox;
+  float dy = py - t->oy;
+  float16 iw = (t->w0 + t->wx * dx) + t->wy * dy;
+  float16 u = ((t->u0 + t->ux * dx) + t->uy * dy) / iw;
+  float16 v = ((t->v0 + t->vx * dx) + t->vy * dy) / iw;
+  Vec16 P = attribute16(in->positions, t->prim, u, v);
+  Vec16 N = normalize16(attribute16(in->normals, t->prim, u, v));
+  if (t->flags & ST_FLAG_BACK_FACING) {
+    N.x = -N.x;
+    N.y = -N.y;
+    N.z = -N.z;
+  }
+  Vec16 toeye = {in->params.eye_x - P.x, in->params.eye_y - P.y, in->params.eye_z - P.z};
+  Vec16 V = normalize16(toeye);
+  float16 cr = (float16)(m.ambient * m.r), cg = (float16)(m.ambient * m.g), cb = (float16)(m.ambient * m.b);
   for (uint i = 0; i < in->params.light_count; ++i) {
     StLight l = in->lights[i];
-    float3 lc = (float3)(l.r, l.g, l.b);
-    float3 L = l.type == ST_LIGHT_POINT ? normalize((float3)(l.x, l.y, l.z) - P)
-                                        : -normalize((float3)(l.x, l.y, l.z));
-    float ndl = dot(N, L);
-    if (ndl <= 0.0f) continue;
-    c += (m.diffuse * ndl) * base * lc;
-    if (m.specular > 0.0f) {
-      float3 R = 2.0f * ndl * N - L; /* the law of reflection */
-      float rv = dot(R, V);
-      if (rv > 0.0f) c += (m.specular * native_powr(rv, m.shininess)) * lc; /* pow: 5x slower on PoCL */
+    Vec16 L;
+    if (l.type == ST_LIGHT_POINT) {
+      Vec16 d = {l.x - P.x, l.y - P.y, l.z - P.z};
+      L = normalize16(d);
+    } else {
+      float3 dir = -normalize((float3)(l.x, l.y, l.z));
+      L.x = (float16)dir.x;
+      L.y = (float16)dir.y;
+      L.z = (float16)dir.z;
     }
+    float16 ndl = dot16(N, L);
+    int16 lit = isgreater(ndl, 0.0f);
+    float16 diff = select((float16)0.0f, m.diffuse * ndl, lit);
+    float16 spec = (float16)0.0f;
+    if (m.specular > 0.0f) {
+      /* the law of reflection: R = 2 (N·L) N − L */
+      Vec16 R = {2.0f * ndl * N.x - L.x, 2.0f * ndl * N.y - L.y, 2.0f * ndl * N.z - L.z};
+      float16 rv = dot16(R, V);
+      int16 hit = lit & isgreater(rv, 0.0f);
+      /* native_powr: PoCL's pow is 5x slower; rv > 0 here, as powr requires */
+      spec = select((float16)0.0f, m.specular * native_powr(select((float16)1.0f, rv, hit), m.shininess), hit);
+    }
+    cr += (diff * m.r + spec) * l.r;
+    cg += (diff * m.g + spec) * l.g;
+    cb += (diff * m.b + spec) * l.b;
   }
-  return c;
-}
-
-inline float4 shade_fragment(__global const StSetupTri* t, float px, float py, const ShadeInputs* in) {
-  StMaterial m = in->materials[in->tri_material[t->prim]];
-  float3 c = (float3)(m.r, m.g, m.b);
-  if (m.model == ST_MODEL_PHONG) {
-    float2 uv = source_barycentrics(t, px, py);
-    float3 P = attribute3(in->positions, t->prim, uv);
-    float3 N = attribute3(in->normals, t->prim, uv);
-    float len = length(N);
-    N = len > 0.0f ? N / len : (float3)(0.0f, 0.0f, 1.0f);
-    if (t->flags & ST_FLAG_BACK_FACING) N = -N;
-    c = phong(m, P, N, in);
-  }
-  return (float4)(c, m.a);
+  out.r = cr;
+  out.g = cg;
+  out.b = cb;
+  return out;
 }
 #endif

@@ -271,6 +271,21 @@ TEST(Raster, DegenerateAndNanTrianglesAreRejectedAndCounted) {
   for (uint64_t k : f.key) EXPECT_EQ(k & 0xffffffffu, 3u);
 }
 
+// A long sliver whose float area products cancel: the device must give it a finite depth inside
+// its range (D comes from the integer area), never the NaN → 0 depth that would put it in front
+// of everything.
+TEST(Raster, SliverKeepsItsDepth) {
+  const int w = 256, h = 256;
+  auto m = ref::pixel_matrix(w, h);
+  std::vector<Vec3> pos = {{-64498 / 256.0f, 7052 / 256.0f, 0.5f},
+                           {29758 / 256.0f, 42330 / 256.0f, 0.5f},
+                           {-13210 / 256.0f, 26248 / 256.0f, 0.5f}};
+  Fragments f = device_fragments(test::triangle_scene(pos, w, h), m);
+  ASSERT_EQ(f.key.size(), 1u);
+  EXPECT_NEAR(key_depth(f.key[0]), 0.5f, 1e-3f);
+  EXPECT_EQ(f.count[size_t(138) * w + 44], 1u);
+}
+
 TEST(Raster, OpaqueKeepsTheNearestKey) {
   const int w = 160, h = 120;
   auto pos = test::random_triangles(11, 200);

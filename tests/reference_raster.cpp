@@ -126,10 +126,12 @@ ClipOutcome clip_triangle(const ClipVertex (&tri)[3], float gx, float gy, std::v
       const float db = plane_distance(p, b.c, gx, gy);
       const bool ina = da >= 0.0f;
       const bool inb = db >= 0.0f;
-      if (ina) next.push_back(a);
+      // §2: at most 9 vertices are held; more could only come from rounding
+      if (ina && next.size() < 9) next.push_back(a);
+      if (next.size() == 9) continue;
       if (ina != inb) {
-        // AsWritten: from a towards b. FromInside: from the inside vertex towards the outside one.
-        const bool from_a = mode == ClipInterpolation::AsWritten || ina;
+        // FromInside: from the inside vertex towards the outside one. AlongWalk: from a towards b.
+        const bool from_a = mode == ClipInterpolation::AlongWalk || ina;
         const ClipVertex& s0 = from_a ? a : b;
         const ClipVertex& s1 = from_a ? b : a;
         const float d0 = from_a ? da : db;
@@ -202,9 +204,10 @@ PlaneGeom plane_geometry(const ScreenVertex (&v)[3]) {
   g.y10 = y1 - y0;
   g.x20 = x2 - x0;
   g.y20 = y2 - y0;
-  const float p1 = g.x10 * g.y20;
-  const float p2 = g.x20 * g.y10;
-  g.D = p1 - p2;
+  // §5: D from the exact integer area (float products can cancel to 0 for slivers)
+  const int64_t area2 = (int64_t(v[1].X) - v[0].X) * (int64_t(v[2].Y) - v[0].Y) -
+                        (int64_t(v[2].X) - v[0].X) * (int64_t(v[1].Y) - v[0].Y);
+  g.D = static_cast<float>(area2) * (1.0f / 65536.0f);
   return g;
 }
 
@@ -241,7 +244,7 @@ bool screen_vertex_finite(const ScreenVertex& s) {
          std::fabs(s.y_px) < 4.0e6f;
 }
 
-enum class SetupResult { Accepted, Degenerate, NonFinite };
+enum class SetupResult { Accepted, Degenerate, Empty, NonFinite };
 
 SetupResult setup_one(const ScreenVertex (&in)[3], uint32_t prim, int width, int height, RefTriangle& t) {
   for (const ScreenVertex& s : in)
@@ -280,16 +283,18 @@ SetupResult setup_one(const ScreenVertex (&in)[3], uint32_t prim, int width, int
     minY = std::min<int64_t>(minY, a.Y);
     maxY = std::max<int64_t>(maxY, a.Y);
   }
-  // Pixels whose centres can lie in [minX, maxX]: a superset of the covered ones (the coverage test
-  // below is exact, so only a too-small box could matter).
-  const int64_t i0 = std::max<int64_t>(0, floor_div(minX, 256));
-  const int64_t j0 = std::max<int64_t>(0, floor_div(minY, 256));
-  const int64_t i1 = std::min<int64_t>(width - 1, floor_div(maxX, 256));
-  const int64_t j1 = std::min<int64_t>(height - 1, floor_div(maxY, 256));
+  // The pixels whose centres 256·i + 128 lie in [minX, maxX] (and likewise j), clamped to the image:
+  // i from ceil((minX − 128) / 256) to floor((maxX − 128) / 256). Covered centres lie in the closed
+  // triangle, hence in this box, so the box never cuts coverage; an empty box drops the triangle.
+  const int64_t i0 = std::max<int64_t>(0, -floor_div(128 - minX, 256));
+  const int64_t j0 = std::max<int64_t>(0, -floor_div(128 - minY, 256));
+  const int64_t i1 = std::min<int64_t>(width - 1, floor_div(maxX - 128, 256));
+  const int64_t j1 = std::min<int64_t>(height - 1, floor_div(maxY - 128, 256));
+  if (i0 > i1 || j0 > j1) return SetupResult::Empty;
   t.bbox[0] = static_cast<int>(i0);
   t.bbox[1] = static_cast<int>(j0);
-  t.bbox[2] = static_cast<int>(std::max<int64_t>(i1, i0 - 1));
-  t.bbox[3] = static_cast<int>(std::max<int64_t>(j1, j0 - 1));
+  t.bbox[2] = static_cast<int>(i1);
+  t.bbox[3] = static_cast<int>(j1);
 
   const PlaneGeom g = plane_geometry(t.vtx);
   t.x0 = g.x0;
@@ -341,8 +346,11 @@ std::vector<RefTriangle> setup(const std::vector<strata::Vec3>& positions, const
       ++st.culled;
       continue;
     }
+    if (poly.size() < 3) {  // clipping removed it entirely (§7: culled)
+      ++st.culled;
+      continue;
+    }
     if (oc == ClipOutcome::Clipped) ++st.clipped;
-    if (poly.size() < 3) continue;
     std::vector<ScreenVertex> sv(poly.size());
     for (size_t k = 0; k < poly.size(); ++k) sv[k] = project(poly[k], width, height);
     bool nonfinite_counted = false;
@@ -356,6 +364,8 @@ std::vector<RefTriangle> setup(const std::vector<strata::Vec3>& positions, const
           break;
         case SetupResult::Degenerate:
           ++st.degenerate;
+          break;
+        case SetupResult::Empty:  // no pixel centre in its (clamped) box: dropped, not counted
           break;
         case SetupResult::NonFinite:
           if (!nonfinite_counted) ++st.nan;  // unreachable for sane matrices; see the report

@@ -49,23 +49,22 @@ float guard_band_y(int height);  // G_y = 2·L/H (float)
 enum class ClipOutcome { Inside, Clipped, Culled };
 
 // How a Sutherland–Hodgman intersection is computed.
-//  AsWritten (the contract, §2): for the edge a → b, a + t·(b − a) with t = d(a) / (d(a) − d(b)).
-//    The point depends on the walk direction, so two triangles that share a clipped edge (which
-//    they walk in opposite directions) can get different intersection points, and the shared
-//    edge is then not covered exactly once (see the report / ClippedSharedEdge tests).
-//  FromInside (a proposed fix): in + t·(out − in) with t = d(in) / (d(in) − d(out)), which depends
-//    only on the unordered edge, so clipped shared edges stay bit-identical.
-enum class ClipInterpolation { AsWritten, FromInside };
+//  FromInside (the contract, §2): in + t·(out − in) with t = d(in) / (d(in) − d(out)). The point
+//    depends only on the unordered edge, so clipped shared edges stay bit-identical.
+//  AlongWalk (superseded first draft of §2, kept only to demonstrate why): for the edge a → b,
+//    a + t·(b − a) with t = d(a) / (d(a) − d(b)). The point depends on the walk direction, so two
+//    triangles sharing a clipped edge can snap it differently and cover pixels on it twice.
+enum class ClipInterpolation { FromInside, AlongWalk };
 
 struct RefOptions {
-  ClipInterpolation clip = ClipInterpolation::AsWritten;
+  ClipInterpolation clip = ClipInterpolation::FromInside;
 };
 
 // §2: clips a source triangle (three finite clip-space vertices). Inside: `out` is the triangle
 // unchanged. Culled: all three vertices are outside one plane; `out` is empty. Clipped: `out` is the
 // Sutherland–Hodgman polygon (possibly with fewer than 3 vertices, i.e. vanished).
 ClipOutcome clip_triangle(const ClipVertex (&tri)[3], float gx, float gy, std::vector<ClipVertex>& out,
-                          ClipInterpolation mode = ClipInterpolation::AsWritten);
+                          ClipInterpolation mode = ClipInterpolation::FromInside);
 
 // §3: one projected and snapped vertex with the per-vertex values of the §5 planes.
 struct ScreenVertex {
@@ -91,7 +90,8 @@ struct RefTriangle {
   int64_t area2 = 0;         // of the oriented triangle: always < 0
   int64_t A[3]{}, B[3]{}, K[3]{};  // covered(i, j) iff A·i + B·j + K >= 0 for all three edges
   int32_t bias[3]{};         // 0 for top-left edges, 1 otherwise
-  int bbox[4]{};             // min i, min j, max i, max j (inclusive, clamped; empty if min > max)
+  int bbox[4]{};             // min i, min j, max i, max j: inclusive pixels whose centres lie in
+                             // the snapped vertices' box, clamped to the image (never empty)
   float x0 = 0, y0 = 0;      // planes' origin: vertex 0 in pixels (X0/256, Y0/256)
   Plane z, inv_w, u_w, v_w;
 };
@@ -110,7 +110,7 @@ struct RefStats {
   uint32_t culled = 0;           // source triangles with all three vertices outside one plane
   uint32_t degenerate = 0;       // post-clip triangles with area2 == 0 after snapping
   uint32_t nan = 0;              // source triangles with a non-finite clip coordinate
-  uint32_t setup_triangles = 0;  // accepted triangles after clipping (may have an empty bbox)
+  uint32_t setup_triangles = 0;  // accepted triangles after clipping whose box holds a pixel centre
 };
 
 // §2–§5 up to the accepted triangles, in primitive order (and fan order within a primitive).

@@ -692,12 +692,13 @@ TEST(ReferenceRaster, SutherlandHodgmanOrderAndBarycentrics) {
   std::vector<R::ClipVertex> out;
   ASSERT_EQ(R::clip_triangle(tri, gx, gy, out), R::ClipOutcome::Clipped);
   // Left plane d = x + 512: d0 = −488, d1 = d2 = 512. Walk 0→1 (emit I01), 1→2 (emit v1),
-  // 2→0 (emit v2, I20): [I01, v1, v2, I20].
+  // 2→0 (emit v2, I20): [I01, v1, v2, I20]. Each intersection is interpolated from its inside end:
+  // I01 = v1 + t10·(v0 − v1), t10 = d1/(d1 − d0); I20 = v2 + t20·(v0 − v2), t20 = d2/(d2 − d0).
   ASSERT_EQ(out.size(), 4u);
-  const float t01 = -488.0f / (-488.0f - 512.0f);
-  EXPECT_EQ(out[0].c.x, -1000.0f + rmul(t01, 1000.0f));
-  EXPECT_EQ(out[0].c.y, rmul(t01, 100.0f));
-  EXPECT_EQ(out[0].u, t01);
+  const float t10 = 512.0f / (512.0f + 488.0f);
+  EXPECT_EQ(out[0].c.x, rmul(t10, -1000.0f));
+  EXPECT_EQ(out[0].c.y, 100.0f + rmul(t10, -100.0f));
+  EXPECT_EQ(out[0].u, 1.0f - t10);
   EXPECT_EQ(out[0].v, 0.0f);
   EXPECT_EQ(out[1].c.y, 100.0f);
   EXPECT_EQ(out[2].c.y, -100.0f);
@@ -706,6 +707,15 @@ TEST(ReferenceRaster, SutherlandHodgmanOrderAndBarycentrics) {
   EXPECT_EQ(out[3].c.y, -100.0f + rmul(t20, 100.0f));
   EXPECT_EQ(out[3].u, 0.0f);
   EXPECT_EQ(out[3].v, 1.0f - t20);
+  // The superseded walk-direction rule computes I01 from v0 instead.
+  std::vector<R::ClipVertex> walk;
+  ASSERT_EQ(R::clip_triangle(tri, gx, gy, walk, R::ClipInterpolation::AlongWalk), R::ClipOutcome::Clipped);
+  ASSERT_EQ(walk.size(), 4u);
+  const float t01 = -488.0f / (-488.0f - 512.0f);
+  EXPECT_EQ(walk[0].c.x, -1000.0f + rmul(t01, 1000.0f));
+  EXPECT_EQ(walk[0].c.y, rmul(t01, 100.0f));
+  EXPECT_EQ(walk[0].u, t01);
+  EXPECT_EQ(walk[3].c.x, out[3].c.x);  // I20 is walked from its inside end anyway
   EXPECT_NEAR(out[0].c.x, -512.0, 1e-3);
   EXPECT_NEAR(out[3].c.x, -512.0, 1e-3);
 
@@ -798,49 +808,39 @@ std::vector<Vec3> huge_quad() {
 TEST(ReferenceRaster, HugeTrianglesAreGuardBandClipped) {
   const int W = 64, H = 48;
   const glm::mat4 m = R::pixel_matrix(W, H);
-  for (const R::ClipInterpolation mode : {R::ClipInterpolation::AsWritten, R::ClipInterpolation::FromInside}) {
-    const R::RefOptions opt{mode};
-    const std::vector<Vec3> p = huge_quad();
-    R::RefStats st;
-    const auto frags = R::rasterize(p, m, W, H, &st, opt);
-    EXPECT_EQ(st.clipped, 2u);
-    EXPECT_EQ(st.culled, 0u);
-    for (const auto& t : R::setup(p, m, W, H, nullptr, opt))
-      for (const auto& v : t.vtx) {
-        EXPECT_LE(std::fabs(v.x_px - 0.5f * fl(W)), 16384.0f * (1.0f + 1e-5f));
-        EXPECT_LE(std::fabs(v.y_px - 0.5f * fl(H)), 16384.0f * (1.0f + 1e-5f));
-      }
-    const auto counts = R::pixel_counts(frags, W, H);
-    for (int j = 0; j < H; ++j)
-      for (int i = 0; i < W; ++i) {
-        // Off the shared diagonal the quad covers every pixel once under either rule; on it only
-        // the FromInside rule is watertight (see ClippedSharedEdgeDependsOnWalkDirection).
-        if (i != j || mode == R::ClipInterpolation::FromInside) {
-          EXPECT_EQ(count_at(counts, W, i, j), 1u) << i << "," << j;
-        }
-      }
-    // One single triangle far beyond the screen on all sides covers each pixel exactly once.
-    std::vector<Vec3> q;
-    add_px(q, -3.0e5f, -2.0e5f, 2.0e5f, 4.0e5f, 3.0e5f, -3.0e5f, 0.3f);
-    const auto fq = R::rasterize(q, m, W, H, &st, opt);
-    EXPECT_EQ(st.clipped, 1u);
-    for (uint32_t c : R::pixel_counts(fq, W, H)) EXPECT_EQ(c, 1u);
-    for (const auto& f : fq) EXPECT_NEAR(f.z, 0.3f, 1e-6f);
-  }
+  const std::vector<Vec3> p = huge_quad();
+  R::RefStats st;
+  const auto frags = R::rasterize(p, m, W, H, &st);
+  EXPECT_EQ(st.clipped, 2u);
+  EXPECT_EQ(st.culled, 0u);
+  for (const auto& t : R::setup(p, m, W, H, nullptr))
+    for (const auto& v : t.vtx) {
+      EXPECT_LE(std::fabs(v.x_px - 0.5f * fl(W)), 16384.0f * (1.0f + 1e-5f));
+      EXPECT_LE(std::fabs(v.y_px - 0.5f * fl(H)), 16384.0f * (1.0f + 1e-5f));
+    }
+  const auto counts = R::pixel_counts(frags, W, H);
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) EXPECT_EQ(count_at(counts, W, i, j), 1u) << i << "," << j;
+  // One single triangle far beyond the screen on all sides covers each pixel exactly once.
+  std::vector<Vec3> q;
+  add_px(q, -3.0e5f, -2.0e5f, 2.0e5f, 4.0e5f, 3.0e5f, -3.0e5f, 0.3f);
+  const auto fq = R::rasterize(q, m, W, H, &st);
+  EXPECT_EQ(st.clipped, 1u);
+  for (uint32_t c : R::pixel_counts(fq, W, H)) EXPECT_EQ(c, 1u);
+  for (const auto& f : fq) EXPECT_NEAR(f.z, 0.3f, 1e-6f);
 }
 
-// Documents a defect of docs/rasterization.md §2 as written: the intersection a + t·(b − a),
-// t = d(a)/(d(a) − d(b)), depends on the direction the edge is walked. Two triangles sharing a
-// clipped edge walk it in opposite directions, get intersection points that differ by an ulp,
-// snap them to different fixed-point positions, and the "shared" edge covers some pixels twice
-// (or none). Computing the point from the inside vertex (ClipInterpolation::FromInside) fixes it.
-// When §2 is changed, flip the default of RefOptions::clip and this test together.
-TEST(ReferenceRaster, ClippedSharedEdgeDependsOnWalkDirection) {
+// Why §2 interpolates from the inside end: with the walk-direction rule a + t·(b − a),
+// t = d(a)/(d(a) − d(b)) (an earlier draft), the two triangles of the huge quad walk the shared
+// diagonal in opposite directions, get intersection points an ulp apart, snap them differently,
+// and every pixel centre on the diagonal is covered twice. From the inside end they are identical.
+TEST(ReferenceRaster, ClippedSharedEdgeIsIndependentOfWalkDirection) {
   const int W = 64, H = 48;
   const glm::mat4 m = R::pixel_matrix(W, H);
   const std::vector<Vec3> p = huge_quad();
-  const auto literal = R::setup(p, m, W, H, nullptr, R::RefOptions{R::ClipInterpolation::AsWritten});
-  const auto fixed = R::setup(p, m, W, H, nullptr, R::RefOptions{R::ClipInterpolation::FromInside});
+  const R::RefOptions along{R::ClipInterpolation::AlongWalk};
+  const auto contract = R::setup(p, m, W, H, nullptr);
+  const auto walk = R::setup(p, m, W, H, nullptr, along);
   // The diagonal's clipped end points as seen by each source triangle.
   auto diagonal_ends = [](const std::vector<R::RefTriangle>& tris, uint32_t prim) {
     std::set<std::pair<int32_t, int32_t>> ends;
@@ -850,15 +850,16 @@ TEST(ReferenceRaster, ClippedSharedEdgeDependsOnWalkDirection) {
           if (std::fabs(v.x_px - v.y_px) < 0.5f) ends.insert({v.X, v.Y});
     return ends;
   };
-  EXPECT_NE(diagonal_ends(literal, 0), diagonal_ends(literal, 1));
-  EXPECT_EQ(diagonal_ends(fixed, 0), diagonal_ends(fixed, 1));
+  EXPECT_EQ(diagonal_ends(contract, 0), diagonal_ends(contract, 1));
+  EXPECT_EQ(diagonal_ends(contract, 0).size(), 2u);
+  EXPECT_NE(diagonal_ends(walk, 0), diagonal_ends(walk, 1));
   size_t twice = 0;
-  for (uint32_t c : R::pixel_counts(R::rasterize(p, m, W, H, nullptr), W, H)) twice += c == 2;
-  EXPECT_GT(twice, 0u);  // the contract as written is not watertight here
+  for (uint32_t c : R::pixel_counts(R::rasterize(p, m, W, H, nullptr, along), W, H)) twice += c == 2;
+  EXPECT_GT(twice, 0u);
 }
 
 // A floor under the camera that extends behind it: many triangles cross the near plane and share
-// clipped edges. With the FromInside rule every pixel of the floor is covered exactly once.
+// clipped edges; every pixel of the floor is covered exactly once.
 TEST(ReferenceRaster, FloorCrossingTheNearPlane) {
   strata::Camera cam;
   cam.eye = {0.13f, 1.0f, 0.07f};
@@ -878,23 +879,56 @@ TEST(ReferenceRaster, FloorCrossingTheNearPlane) {
       add_world(p, v00, v01, v11);  // counter-clockwise seen from above (+y)
       add_world(p, v00, v11, v10);
     }
-  for (const R::ClipInterpolation mode : {R::ClipInterpolation::AsWritten, R::ClipInterpolation::FromInside}) {
+  R::RefStats st;
+  const auto frags = R::rasterize(p, m, W, H, &st);
+  EXPECT_GT(st.clipped, 10u);
+  EXPECT_GT(st.culled, 10u);
+  for (const auto& f : frags) EXPECT_FALSE(f.back_facing);
+  const auto counts = R::pixel_counts(frags, W, H);
+  for (uint32_t c : counts) EXPECT_LE(c, 1u);
+  for (int j = H / 2 + 10; j < H; ++j)  // well below the horizon: all floor
+    for (int i = 0; i < W; ++i) EXPECT_EQ(count_at(counts, W, i, j), 1u) << i << "," << j;
+}
+
+TEST(ReferenceRaster, BoundingBoxAndDroppedTriangles) {
+  const int W = 64, H = 64;
+  const glm::mat4 m = R::pixel_matrix(W, H);
+  {  // box of pixel centres: vertices at x ∈ [2.5, 9.5], y ∈ [3.2, 7.9] → i ∈ [2, 9], j ∈ [3, 7]
+    std::vector<Vec3> p;
+    add_px(p, 2.5f, 3.2f, 9.5f, 5.0f, 4.0f, 7.9f);
     R::RefStats st;
-    const auto frags = R::rasterize(p, m, W, H, &st, R::RefOptions{mode});
-    EXPECT_GT(st.clipped, 10u);
-    EXPECT_GT(st.culled, 10u);
-    for (const auto& f : frags) EXPECT_FALSE(f.back_facing);
-    const auto counts = R::pixel_counts(frags, W, H);
-    size_t bad = 0;
-    for (int j = H / 2 + 10; j < H; ++j)  // well below the horizon: all floor
-      for (int i = 0; i < W; ++i) bad += count_at(counts, W, i, j) != 1u;
-    for (uint32_t c : counts) bad += c > 1;
-    if (mode == R::ClipInterpolation::FromInside) {
-      EXPECT_EQ(bad, 0u);
-    } else {
-      RecordProperty("as_written_bad_pixels", static_cast<int>(bad));
-      std::printf("floor, clipping as written: %zu pixels not covered exactly once\n", bad);
-    }
+    const auto tris = R::setup(p, m, W, H, &st);
+    ASSERT_EQ(tris.size(), 1u);
+    EXPECT_EQ(st.setup_triangles, 1u);
+    EXPECT_EQ(tris[0].bbox[0], 2);
+    EXPECT_EQ(tris[0].bbox[1], 3);
+    EXPECT_EQ(tris[0].bbox[2], 9);
+    EXPECT_EQ(tris[0].bbox[3], 7);
+  }
+  {  // clamped to the image
+    std::vector<Vec3> p;
+    add_px(p, -20.0f, -30.0f, 100.0f, 5.0f, 4.0f, 90.0f);
+    const auto tris = R::setup(p, m, W, H, nullptr);
+    ASSERT_EQ(tris.size(), 1u);
+    EXPECT_EQ(tris[0].bbox[0], 0);
+    EXPECT_EQ(tris[0].bbox[1], 0);
+    EXPECT_EQ(tris[0].bbox[2], W - 1);
+    EXPECT_EQ(tris[0].bbox[3], H - 1);
+  }
+  {  // a small triangle between pixel centres: its box holds no centre, it is dropped uncounted
+    std::vector<Vec3> p;
+    add_px(p, 10.6f, 10.6f, 11.4f, 10.7f, 10.8f, 11.45f);
+    R::RefStats st;
+    EXPECT_TRUE(R::setup(p, m, W, H, &st).empty());
+    EXPECT_EQ(st.setup_triangles, 0u);
+    EXPECT_EQ(st.degenerate, 0u);
+  }
+  {  // a degenerate triangle counts as degenerate even when its box is empty too
+    std::vector<Vec3> p;
+    add_px(p, 10.6f, 10.6f, 10.8f, 10.8f, 11.0f, 11.0f);
+    R::RefStats st;
+    EXPECT_TRUE(R::setup(p, m, W, H, &st).empty());
+    EXPECT_EQ(st.degenerate, 1u);
   }
 }
 
@@ -907,7 +941,7 @@ TEST(ReferenceRaster, OffscreenTriangleInsideTheGuardBand) {
   const auto frags = R::rasterize(p, m, W, H, &st);
   EXPECT_TRUE(frags.empty());
   EXPECT_EQ(st.clipped + st.culled + st.degenerate, 0u);
-  EXPECT_EQ(st.setup_triangles, 1u);  // accepted by setup; its clamped box is empty
+  EXPECT_EQ(st.setup_triangles, 0u);  // its clamped box holds no pixel centre: dropped
 }
 
 // ---- degenerate and non-finite input -----------------------------------------------------------
@@ -934,11 +968,10 @@ TEST(ReferenceRaster, DegenerateAndNonFinite) {
   for (const auto& f : frags) EXPECT_EQ(f.prim, 4u);
 }
 
-// Documents a weakness of §5 as written: D is computed in float from the snapped vertices, so for a
-// long sliver the two products can round to the same value and D == 0 although area2 (exact) is
-// not. The planes are then non-finite: depth NaN → 0 (the nearest possible key) and u, v NaN.
-// Computing D from area2 (D = area2 / 65536, exact to a rounding) would avoid it.
-TEST(ReferenceRaster, SliverWithZeroFloatAreaFollowsTheLetter) {
+// §5: on a long sliver the float products (x1 − x0)(y2 − y0) and (x2 − x0)(y1 − y0) can round to
+// the same value although the exact area is not 0. D therefore comes from the integer area2, and
+// the sliver gets finite planes: a depth inside the triangle's depth range, finite u, v.
+TEST(ReferenceRaster, SliverWithCancellingFloatProductsHasFinitePlanes) {
   const int W = 256, H = 256;
   const glm::mat4 m = R::pixel_matrix(W, H);
   std::vector<Vec3> p;
@@ -947,8 +980,8 @@ TEST(ReferenceRaster, SliverWithZeroFloatAreaFollowsTheLetter) {
   const auto tris = R::setup(p, m, W, H, &st);
   ASSERT_EQ(tris.size(), 1u);
   EXPECT_EQ(st.degenerate, 0u);
-  EXPECT_LT(tris[0].area2, 0);  // not degenerate in exact arithmetic ...
-  // ... but in float: the exact products (in double) differ and round to the same float.
+  EXPECT_LT(tris[0].area2, 0);
+  // the products in double differ but round to the same float: the cancellation D avoids
   const auto& v = tris[0].vtx;
   auto d = [](int32_t a, int32_t b) { return static_cast<double>(a - b) / 256.0; };
   const double p1 = d(v[1].X, v[0].X) * d(v[2].Y, v[0].Y), p2 = d(v[2].X, v[0].X) * d(v[1].Y, v[0].Y);
@@ -958,8 +991,10 @@ TEST(ReferenceRaster, SliverWithZeroFloatAreaFollowsTheLetter) {
   ASSERT_EQ(frags.size(), 1u);
   EXPECT_EQ(frags[0].x, 44);
   EXPECT_EQ(frags[0].y, 138);
-  EXPECT_EQ(frags[0].z, 0.0f);
-  EXPECT_TRUE(std::isnan(frags[0].u));
+  // add_px puts every vertex at window depth 0.5: the plane must reproduce it, not NaN → 0
+  EXPECT_NEAR(frags[0].z, 0.5f, 1e-3f);
+  EXPECT_TRUE(std::isfinite(frags[0].u));
+  EXPECT_TRUE(std::isfinite(frags[0].v));
 }
 
 // ---- §5: depth and perspective-correct barycentrics ---------------------------------------------
