@@ -15,6 +15,7 @@ namespace {
 
 constexpr size_t kLocal1D = 64;  // elementwise kernels
 constexpr size_t kLocalTile = 1; // one work-item per tile or per chunk: one group each
+constexpr uint32_t kSmallScan = 1u << 15; // below this, one sequential work-item beats 3 launches
 
 template <typename T>
 cl::Buffer upload(Runtime& rt, const std::vector<T>& v, const char* what, size_t& total) {
@@ -86,6 +87,12 @@ uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl
     cl_check(rt_.queue().enqueueWriteBuffer(out, CL_TRUE, 0, sizeof zero, &zero), "clEnqueueWriteBuffer(scan)");
     return 0;
   }
+  if (n <= kSmallScan) {
+    cl::Kernel k = rt_.kernel("scan_small");
+    set_args(k, in, n, out);
+    rt_.launch(stage, k, 1, kLocalTile);
+    return read_one<uint32_t>(rt_, out, n);
+  }
   // ~4096 blocks at most: the middle pass is one sequential work-item over the block sums.
   uint32_t block = std::max<uint32_t>(256, (n + 4095) / 4096);
   uint32_t nblocks = (n + block - 1) / block;
@@ -111,7 +118,8 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& mvp = rt_.buffer("mvp", sizeof(float) * 16);
   cl_check(rt_.queue().enqueueWriteBuffer(mvp, CL_FALSE, 0, sizeof(float) * 16, &m[0][0]), "clEnqueueWriteBuffer(mvp)");
   cl::Buffer& stats = rt_.buffer("setup.stats", sizeof(uint32_t) * ST_STAT_COUNT);
-  cl_check(rt_.queue().enqueueFillBuffer(stats, uint32_t(0), 0, sizeof(uint32_t) * ST_STAT_COUNT), "clEnqueueFillBuffer");
+  static const uint32_t zeros[ST_STAT_COUNT] = {};
+  cl_check(rt_.queue().enqueueWriteBuffer(stats, CL_FALSE, 0, sizeof zeros, zeros), "clEnqueueWriteBuffer(stats)");
 
   // Setup: count, scan, emit — the output is exactly the accepted triangles, in primitive order.
   cl::Buffer& counts = rt_.buffer("setup.counts", size_t(triangles_) * sizeof(uint32_t));
@@ -128,17 +136,17 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof g.counters, g.counters), "clEnqueueReadBuffer");
 
   // Binning: contiguous chunks of triangles, one work-item each, so tile lists keep primitive
-  // order with no atomics. 64+ triangles a chunk; at most 64 chunks (counters are chunks × tiles).
-  uint32_t chunks = std::clamp<uint32_t>((g.setup_triangles + 63) / 64, 1, 64);
-  uint32_t chunk = (g.setup_triangles + chunks - 1) / chunks;
+  // order with no atomics. 256+ triangles a chunk and at most 16 chunks: enough to balance two
+  // to eight threads, while the chunks × tiles counter matrix stays small.
+  uint32_t chunks = std::clamp<uint32_t>((g.setup_triangles + 255) / 256, 1, 16);
+  uint32_t chunk = std::max<uint32_t>(1, (g.setup_triangles + chunks - 1) / chunks);
   size_t cells = size_t(chunks) * g.tiles;
   cl::Buffer& bin_counts = rt_.buffer("bin.counts", cells * sizeof(uint32_t));
-  cl_check(rt_.queue().enqueueFillBuffer(bin_counts, uint32_t(0), 0, cells * sizeof(uint32_t)), "clEnqueueFillBuffer");
   cl::Buffer& totals = rt_.buffer("bin.totals", size_t(g.tiles) * sizeof(uint32_t));
   cl::Buffer& tile_start = rt_.buffer("bin.tile_start", (size_t(g.tiles) + 1) * sizeof(uint32_t));
   k = rt_.kernel("bin_count");
   set_args(k, tris, g.setup_triangles, chunk, g.tiles_x, g.tiles, bin_counts);
-  rt_.launch("bin.count", k, g.setup_triangles ? chunks : 0, kLocalTile);
+  rt_.launch("bin.count", k, chunks, kLocalTile);  // also zeroes each chunk's counters
   k = rt_.kernel("bin_offsets");
   set_args(k, bin_counts, chunks, g.tiles, totals);
   rt_.launch("bin.offsets", k, g.tiles, kLocal1D);
@@ -172,10 +180,10 @@ Pipeline::Coverage Pipeline::coverage_stats(uint32_t tiles) {
   return c;
 }
 
-Pipeline::Coverage Pipeline::raster_nearest(const Geometry& g) {
+Pipeline::Coverage Pipeline::raster_nearest(const Geometry& g, bool write_keys) {
   size_t pixels = size_t(g.width) * size_t(g.height);
   cl::Buffer& image = rt_.buffer("image", pixels * sizeof(cl_float4));
-  cl::Buffer& keys = rt_.buffer("nearest_key", pixels * sizeof(uint64_t));
+  cl::Buffer& keys = rt_.buffer("nearest_key", write_keys ? pixels * sizeof(uint64_t) : 0);
   cl::Buffer& tile_stats = rt_.buffer("raster.tile_stats", size_t(g.tiles) * 3 * sizeof(uint32_t));
   const Vec4& bg = scene_.background;
   cl_float4 background = {{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
@@ -186,7 +194,8 @@ Pipeline::Coverage Pipeline::raster_nearest(const Geometry& g) {
   cl_check(k.setArg(12, background), "clSetKernelArg(background)");
   cl_check(k.setArg(13, image), "clSetKernelArg(image)");
   cl_check(k.setArg(14, keys), "clSetKernelArg(nearest_key)");
-  cl_check(k.setArg(15, tile_stats), "clSetKernelArg(tile_stats)");
+  cl_check(k.setArg(15, cl_uint(write_keys)), "clSetKernelArg(write_keys)");
+  cl_check(k.setArg(16, tile_stats), "clSetKernelArg(tile_stats)");
   rt_.launch("raster.nearest", k, g.tiles, kLocalTile);
   return coverage_stats(g.tiles);
 }

@@ -27,13 +27,14 @@ class Pipeline {
   };
   Geometry setup_and_bin(const glm::mat4& view_projection, int width, int height);
 
-  // Opaque method: nearest fragment, shaded. Writes "image" (float4) and "nearest_key".
+  // Opaque method: nearest fragment, shaded. Writes "image" (float4) and, when asked,
+  // "nearest_key" (8 bytes a pixel of memory traffic that most frames don't need).
   struct Coverage {
     uint64_t fragments = 0;
     uint32_t max_depth_complexity = 0;
     uint64_t covered_pixels = 0;
   };
-  Coverage raster_nearest(const Geometry& g);
+  Coverage raster_nearest(const Geometry& g, bool write_keys);
 
   // Fragment buffer: count pass, scan, fill. Buffers "pixel_count", "pixel_offset",
   // "frag_key", "frag_color".

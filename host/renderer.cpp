@@ -97,7 +97,7 @@ Frame Renderer::render(const RenderOptions& options) {
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
-  auto cov = p.raster_nearest(g);
+  auto cov = p.raster_nearest(g, options.read_nearest_keys);
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 

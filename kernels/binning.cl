@@ -40,11 +40,12 @@ inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, in
 
 __kernel void bin_count(__global const StSetupTri* tris, uint count, uint chunk, uint tiles_x,
                         uint tiles, __global uint* counts) {
+  /* launched with exactly `chunks` work-items (even when count is 0: the zeroing matters) */
   uint c = get_global_id(0);
-  uint begin = c * chunk;
-  if (begin >= count) return;
-  uint end = min(begin + chunk, count);
   __global uint* row = counts + (size_t)c * tiles;
+  for (uint t = 0; t < tiles; ++t) row[t] = 0;
+  uint begin = c * chunk;
+  uint end = min(begin + chunk, count);
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
     FOR_EACH_TOUCHED_TILE(t, tiles_x, row[tile_] += 1);

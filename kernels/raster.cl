@@ -95,7 +95,7 @@ inline void write_tile_stats(const int16* cnt, __global uint* out) {
 __kernel void raster_nearest(__global const StSetupTri* tris, __global const uint* bins,
                              __global const uint* tile_start, uint tiles_x, int width, int height,
                              SHADE_INPUT_ARGS, float4 background, __global float4* image,
-                             __global ulong* nearest_key, __global uint* tile_stats) {
+                             __global ulong* nearest_key, uint write_keys, __global uint* tile_stats) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   float zbuf[ST_TILE * ST_TILE];
@@ -149,12 +149,15 @@ __kernel void raster_nearest(__global const StSetupTri* tris, __global const uin
       prim = select(prim, (uint16)t->prim, lanes);
       remaining &= ~lanes;
     }
-    float16 z = vload16(j, zbuf);
     size_t row = (size_t)y * width + tx0;
-    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
       image[row + i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
-      uint pr = ((uint*)&prim)[i];
-      nearest_key[row + i] = pr == ST_NONE ? ~0UL : depth_key(((float*)&z)[i], pr);
+    if (write_keys) {
+      float16 z = vload16(j, zbuf);
+      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+        uint pr = ((uint*)&prim)[i];
+        nearest_key[row + i] = pr == ST_NONE ? ~0UL : depth_key(((float*)&z)[i], pr);
+      }
     }
   }
   write_tile_stats(cnt, tile_stats + 3 * tile);

@@ -1,4 +1,4 @@
-/* strata — exclusive prefix sum of uint counts, in three deterministic passes:
+/* strata — exclusive prefix sum of uint counts. Large inputs take three deterministic passes:
  * per-block sums, a scan of the block sums, and each block's rescan from its base.
  * out has n + 1 entries; out[n] is the total (n > 0; the host handles n == 0). */
 #include "common.cl"
@@ -37,4 +37,17 @@ __kernel void scan_apply(__global const uint* in, uint n, uint block, __global c
     acc += c;
   }
   if (end == n) out[n] = acc;
+}
+
+/* Small inputs: one work-item, one launch (each launch costs tens of microseconds on PoCL,
+ * more than scanning a few thousand counts). */
+__kernel void scan_small(__global const uint* in, uint n, __global uint* out) {
+  if (get_global_id(0) != 0) return;
+  uint acc = 0;
+  for (uint i = 0; i < n; ++i) {
+    uint c = in[i];
+    out[i] = acc;
+    acc += c;
+  }
+  out[n] = acc;
 }
