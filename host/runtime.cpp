@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <functional>
+#include <mutex>
 #include <set>
 #include <sstream>
 
@@ -157,6 +158,7 @@ void expand(std::string_view name, std::set<std::string>& seen, std::string& out
 }
 
 const char* kKernelFiles[] = {"scan.cl", "setup.cl", "binning.cl", "raster.cl"};
+const char* kBuildOptions = "-cl-std=CL1.2";
 
 }  // namespace
 
@@ -171,26 +173,83 @@ Runtime::Runtime(const std::string& device_spec) {
   cl_check(err, "clCreateCommandQueue");
 }
 
-void Runtime::build_program() {
+std::string kernel_source() {
   std::string source;
   std::set<std::string> seen;
   for (const char* f : kKernelFiles) expand(f, seen, source);
-  const std::string options = "-cl-std=CL1.2";
-  auto t0 = std::chrono::steady_clock::now();
+  return source;
+}
+
+namespace {
+
+uint64_t fnv1a(std::string_view s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+// Program binaries built in this process, by (device, driver, options, source hash): a second
+// Context on the same device loads the binary instead of compiling again.
+struct BinaryCache {
+  std::mutex mutex;
+  std::map<std::string, std::vector<unsigned char>> binaries;
+  uint64_t compiled = 0;
+};
+BinaryCache& binary_cache() {
+  static BinaryCache c;
+  return c;
+}
+
+[[noreturn]] void throw_build_error(cl_int err, const cl::Program& p, const cl::Device& d, const std::string& options,
+                                    const std::string& device_name) {
+  std::string log;
+  p.getBuildInfo(d, CL_PROGRAM_BUILD_LOG, &log);
+  while (!log.empty() && (log.back() == '\0' || log.back() == '\n')) log.pop_back();
+  std::ostringstream s;
+  s << "clBuildProgram failed: " << cl_error_name(err) << " (" << err << ") with options '" << options << "' on "
+    << device_name << "; build log:\n"
+    << log;
+  throw Error(s.str());
+}
+
+}  // namespace
+
+cl::Program build_program(cl::Context& context, cl::Device& device, const std::string& source,
+                          const std::string& options, const std::string& device_name) {
+  std::string key = device_name + "|" + device.getInfo<CL_DRIVER_VERSION>() + "|" + options + "|" +
+                    std::to_string(fnv1a(source));
+  BinaryCache& cache = binary_cache();
+  std::lock_guard<std::mutex> lock(cache.mutex);
   cl_int err = CL_SUCCESS;
-  program_ = cl::Program(context_, source, false, &err);
-  cl_check(err, "clCreateProgramWithSource");
-  err = program_.build({device_}, options.c_str());
-  build_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  if (err != CL_SUCCESS) {
-    std::string log;
-    program_.getBuildInfo(device_, CL_PROGRAM_BUILD_LOG, &log);
-    std::ostringstream s;
-    s << "clBuildProgram failed: " << cl_error_name(err) << " (" << err << ") with options '" << options
-      << "' on " << info_.name << "; build log:\n"
-      << log;
-    throw Error(s.str());
+  auto it = cache.binaries.find(key);
+  if (it != cache.binaries.end()) {
+    cl::Program::Binaries bins{it->second};
+    cl::Program p(context, {device}, bins, nullptr, &err);
+    cl_check(err, "clCreateProgramWithBinary");
+    err = p.build({device}, options.c_str());
+    if (err != CL_SUCCESS) throw_build_error(err, p, device, options, device_name);
+    return p;
   }
+  cl::Program p(context, source, false, &err);
+  cl_check(err, "clCreateProgramWithSource");
+  err = p.build({device}, options.c_str());
+  if (err != CL_SUCCESS) throw_build_error(err, p, device, options, device_name);
+  ++cache.compiled;
+  cl::Program::Binaries bins;
+  if (p.getInfo(CL_PROGRAM_BINARIES, &bins) == CL_SUCCESS && bins.size() == 1 && !bins[0].empty())
+    cache.binaries.emplace(key, std::move(bins[0]));
+  return p;
+}
+
+uint64_t programs_compiled_from_source() {
+  std::lock_guard<std::mutex> lock(binary_cache().mutex);
+  return binary_cache().compiled;
+}
+
+void Runtime::build_program() {
+  auto t0 = std::chrono::steady_clock::now();
+  program_ = detail::build_program(context_, device_, kernel_source(), kBuildOptions, info_.name);
+  build_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   built_ = true;
 }
 

@@ -24,6 +24,18 @@ void cl_check(cl_int code, const char* call);
 
 std::string_view embedded_kernel(std::string_view name);
 
+// All of strata's kernels as one program source, `#include "..."` lines expanded.
+std::string kernel_source();
+
+// Builds `source` for `device` with `options`, once per (device, driver, options, source hash)
+// in this process: later calls load the binary. Throws strata::Error with the options and the
+// build log on failure.
+cl::Program build_program(cl::Context& context, cl::Device& device, const std::string& source,
+                          const std::string& options, const std::string& device_name);
+
+// How many programs this process compiled from source (cache misses of build_program).
+uint64_t programs_compiled_from_source();
+
 // One kernel's accumulated device time in the current frame.
 struct StageClock {
   std::string name;
@@ -39,10 +51,9 @@ class Runtime {
   cl::CommandQueue& queue() { return queue_; }
   cl::Device& device() { return device_; }
 
-  // The program of all embedded kernels, built on first use, once per Runtime (one device,
-  // fixed options); PoCL's kernel cache (POCL_CACHE_DIR, default ~/.cache/pocl) keys it by
-  // source and options, so later processes load it instead of compiling. Failures throw with
-  // the options and the build log.
+  // The program of all embedded kernels, built on first use through build_program (one
+  // compile per device in a process); PoCL's kernel cache (POCL_CACHE_DIR, default
+  // ~/.cache/pocl) makes later processes fast too.
   cl::Kernel kernel(const std::string& name);
   double build_ms() const { return build_ms_; }
 
