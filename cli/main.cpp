@@ -3,14 +3,19 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <unistd.h>
 #include <fstream>
 #include <iostream>
 #include <regex>
 
 #include "strata/error.hpp"
+#include "strata/reference.hpp"
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
+#include "strata/shared.h"
 
 namespace {
 
@@ -32,6 +37,17 @@ void parse_size(const std::string& s, int& w, int& h) {
   if (!std::regex_match(s, m, re)) throw strata::Error("--size '" + s + "': expected WxH, e.g. 1024x768");
   w = std::stoi(m[1]);
   h = std::stoi(m[2]);
+  if (w < 1 || h < 1 || w > ST_MAX_IMAGE_SIDE || h > ST_MAX_IMAGE_SIDE)
+    throw strata::Error("--size '" + s + "': width and height must be 1.." + std::to_string(ST_MAX_IMAGE_SIDE));
+}
+
+// The file's folder exists and is writable (the file itself is not created).
+void check_writable(const std::string& path) {
+  std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (dir.empty()) dir = ".";
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) throw strata::Error(path + ": folder " + dir.string() + " does not exist");
+  if (::access(dir.c_str(), W_OK) != 0) throw strata::Error(path + ": folder " + dir.string() + " is not writable");
 }
 
 nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>& frame_ms, const strata::Context& ctx,
@@ -71,18 +87,20 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
 }
 
 int run_render(const std::string& scene_path, const std::string& method, int layers, const std::string& size,
-               const std::string& out, const std::string& stats_path, int repeat, const std::string& device) {
+               const std::string& out, const std::string& stats_path, int repeat, const std::string& device,
+               bool reference) {
   strata::Scene scene = scene_path.empty() ? strata::default_scene() : strata::load_scene(scene_path);
   strata::RenderOptions opt;
   opt.method = method;
   if (!size.empty()) parse_size(size, opt.width, opt.height);
   if (layers != 0) throw strata::Error("--layers: method '" + method + "' does not take a layer count");
   if (repeat < 1) throw strata::Error("--repeat must be at least 1");
+  // fail before rendering if an output can't be written, without creating anything
   if (!out.empty()) {
-    // fail before rendering if the output can't be written
-    std::ofstream probe(out, std::ios::app);
-    if (!probe) throw strata::Error(out + ": cannot open for writing");
+    check_writable(out);
+    strata::check_image_format(out);
   }
+  if (!stats_path.empty()) check_writable(stats_path);
 
   strata::Context ctx(device);
   strata::Renderer renderer(ctx, scene);
@@ -108,6 +126,20 @@ int run_render(const std::string& scene_path, const std::string& method, int lay
   for (const auto& st : s.stages) std::printf(" %s %.3f ms;", st.name.c_str(), st.ms);
   std::printf("\n  one-time: program build %.0f ms, scene upload %.1f ms, warm-up frame %.1f ms; read-back %.1f ms\n",
               ctx.program_build_ms(), renderer.upload_ms(), warm.stats.frame_ms, s.readback_ms);
+  nlohmann::json error_json;
+  if (reference) {
+    // accuracy: against every fragment composited in key order in float64 (strata::composite_exact)
+    strata::Image exact = strata::composite_exact(renderer.fragments(opt), scene.background);
+    strata::ImageError e = strata::image_error(f.image, exact);
+    std::printf("  accuracy against the exact composite: RMSE %.5f, PSNR %.2f dB, max abs %.4f, %.2f%% of pixels off by "
+                "more than 1/255\n",
+                e.rmse, e.psnr_db, e.max_abs, 100.0 * e.over_1_255);
+    error_json = {{"reference", "exact composite (float64, key order)"},
+                  {"rmse", e.rmse},
+                  {"psnr_db", std::isfinite(e.psnr_db) ? nlohmann::json(e.psnr_db) : nlohmann::json("inf")},
+                  {"max_abs", e.max_abs},
+                  {"fraction_over_1_255", e.over_1_255}};
+  }
   if (!out.empty()) {
     strata::write_image(f.image, out);
     std::printf("  wrote %s\n", out.c_str());
@@ -115,7 +147,9 @@ int run_render(const std::string& scene_path, const std::string& method, int lay
   if (!stats_path.empty()) {
     std::ofstream js(stats_path);
     if (!js) throw strata::Error(stats_path + ": cannot open for writing");
-    js << stats_json(s, times, ctx, renderer, warm.stats.frame_ms, scene.source).dump(2) << "\n";
+    nlohmann::json j = stats_json(s, times, ctx, renderer, warm.stats.frame_ms, scene.source);
+    if (!error_json.is_null()) j["error"] = error_json;
+    js << j.dump(2) << "\n";
     std::printf("  wrote %s\n", stats_path.c_str());
   }
   return 0;
@@ -133,23 +167,33 @@ int main(int argc, char** argv) {
   std::string scene_path, method = "opaque", size, out, stats;
   int layers = 0, repeat = 1;
   render->add_option("scene", scene_path, "scene file (JSON, docs/scene-format.md)");
+  render->add_option("--device", device, "OpenCL device (as the global --device)");
   render->add_option("--method", method, "method name (see `strata methods`)");
   render->add_option("--layers", layers, "layer count, for the methods that take one");
   render->add_option("--size", size, "image size WxH, overriding the scene's");
   render->add_option("-o,--output", out, "output image: .exr (float, linear) or .png (8-bit sRGB)");
   render->add_option("--stats", stats, "write statistics as JSON");
   render->add_option("--repeat", repeat, "timed repeats after one untimed warm-up");
+  bool no_reference = false;
+  render->add_flag("--no-reference", no_reference,
+                   "skip the accuracy measurement against the exact composite (a fragment pass and a host sort)");
 
   app.add_subcommand("methods", "list the rendering methods");
   app.add_subcommand("devices", "list OpenCL devices");
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // one line, like every other error; usage errors exit with 2
+    std::fprintf(stderr, "strata: %s (see strata --help)\n", e.what());
+    return 2;
   }
   try {
-    if (render->parsed()) return run_render(scene_path, method, layers, size, out, stats, repeat, device);
+    if (render->parsed()) return run_render(scene_path, method, layers, size, out, stats, repeat, device, !no_reference);
     if (app.got_subcommand("methods")) {
       for (const auto& m : strata::methods()) std::printf("%-14s %s\n", m.name.c_str(), m.summary.c_str());
       return 0;

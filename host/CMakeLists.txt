@@ -3,6 +3,7 @@ target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/pipeline.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/renderer.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/image_io.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/reference.cpp
 )
 # The view-projection is part of the rasterization contract: no fused multiply-add.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/pipeline.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

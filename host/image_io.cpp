@@ -29,6 +29,11 @@ std::string extension(const std::string& path) {
 
 }  // namespace
 
+void check_image_format(const std::string& path) {
+  if (!OIIO::ImageOutput::create(path))
+    throw Error(path + ": cannot write this image format (" + OIIO::geterror() + ")");
+}
+
 void write_image(const Image& image, const std::string& path) {
   if (image.width <= 0 || image.height <= 0 || image.rgba.size() != size_t(image.width) * image.height * 4)
     throw Error(path + ": cannot write an empty or inconsistent image");

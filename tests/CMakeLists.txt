@@ -3,6 +3,9 @@ include(GoogleTest)
 add_executable(strata_tests
   scene_test.cpp
   raster_test.cpp
+  shading_test.cpp
+  runtime_test.cpp
+  reference_test.cpp
   gl_coverage_test.cpp
   reference_raster.cpp
   reference_raster_test.cpp
@@ -10,7 +13,35 @@ add_executable(strata_tests
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 # The reference rasterizer must round exactly like the kernels (FP_CONTRACT OFF there).
 set_source_files_properties(reference_raster.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
-target_compile_definitions(strata_tests PRIVATE STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_compile_definitions(strata_tests PRIVATE STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_TARGET_OPENCL_VERSION=120)
 target_include_directories(strata_tests PRIVATE ${PROJECT_SOURCE_DIR}/scene ${PROJECT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(strata_tests PRIVATE strata::strata strata_gl_baseline GTest::gtest_main glm::glm nlohmann_json::nlohmann_json)
+target_link_libraries(strata_tests PRIVATE strata::strata strata_gl_baseline OpenCL::OpenCL OpenCL::HeadersCpp GTest::gtest_main glm::glm nlohmann_json::nlohmann_json)
 gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# --- the command line, run as a child process (cli_test.cpp) -------------------------------------
+if(TARGET strata_cli)
+  target_sources(strata_tests PRIVATE cli_test.cpp)
+  target_compile_definitions(strata_tests PRIVATE STRATA_CLI_PATH="$<TARGET_FILE:strata_cli>")
+  target_link_libraries(strata_tests PRIVATE PkgConfig::OIIO)  # reads the CLI's images as stored
+  add_dependencies(strata_tests strata_cli)
+endif()
+
+# --- the installed package: install this build tree into a scratch prefix, then configure, build
+# and run tests/consumer against it with find_package(strata) -------------------------------------
+add_test(NAME strata_install_consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DSTRATA_BINARY_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-test
+    -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DCMAKE_BUILD_TYPE=$<IF:$<CONFIG:>,Release,$<CONFIG>>
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+set_tests_properties(strata_install_consumer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# --- the example program renders the demo scene end to end ---------------------------------------
+if(TARGET strata-example-render)
+  add_test(NAME strata_example_render
+    COMMAND strata-example-render - opaque ${CMAKE_CURRENT_BINARY_DIR}/strata-example-render.png)
+  set_tests_properties(strata_example_render PROPERTIES TIMEOUT 120)
+endif()

@@ -1,0 +1,368 @@
+// strata-kernel-shapes — the raster inner loop (per-pixel fragment count and nearest depth over
+// the tile bins, no shading) in several kernel shapes, on the same input, in one program.
+//
+//   strata-kernel-shapes [--repeat R] [--size WxH]
+//
+// strata's own setup and binning produce the input ("setup.triangles", "bin.entries",
+// "bin.tile_start"); the shapes in bench/shapes/*.cl are built from the source tree at run time.
+// Every shape must reproduce, bit for bit, the library's raster_count counts and the depth bits
+// of raster_nearest's keys, and shape (c); otherwise the program stops with status 1. Times are
+// device times from profiling events: the checked first launch is the warm-up and is excluded;
+// then R rounds, each launching every shape once (interleaved, so outside load hits all alike),
+// give the median, min and max. Thread count: set POCL_MAX_PTHREAD_COUNT in the environment (docs/kernel-shapes.md).
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "pipeline.hpp"
+#include "runtime.hpp"
+
+#ifndef STRATA_SOURCE_DIR
+#error "STRATA_SOURCE_DIR must name the source tree (bench/CMakeLists.txt sets it)"
+#endif
+
+namespace {
+
+using strata::detail::cl_check;
+using strata::detail::Pipeline;
+using strata::detail::Runtime;
+
+// --- scenes: the generators of bench/raster_bench.cpp (same seed, same draws) --------------------
+
+void add_triangle(strata::Scene& s, glm::vec3 a, glm::vec3 b, glm::vec3 c, uint32_t material) {
+  glm::vec3 n = glm::normalize(glm::cross(b - a, c - a));
+  for (glm::vec3 p : {a, b, c}) {
+    s.positions.push_back({p.x, p.y, p.z});
+    s.normals.push_back({n.x, n.y, n.z});
+  }
+  s.triangle_material.push_back(material);
+}
+
+strata::Scene make_scene(int quads, int small, int w, int h) {
+  strata::Scene s;
+  s.source = std::to_string(quads) + " quads + " + std::to_string(small) + " small";
+  s.width = w;
+  s.height = h;
+  s.camera.eye = {0, 0, 6};
+  s.camera.target = {0, 0, 0};
+  s.camera.near = 0.5f;
+  s.camera.far = 20;
+  s.lights.push_back({strata::LightType::Directional, {-0.3f, -0.5f, -1.0f}, {}, {1, 1, 1}});
+  s.materials.resize(8);  // unlit; raster_nearest shades, the shapes do not
+  std::mt19937 rng(20241213);
+  {  // 64 large quads, 1.5–3 units across, tilted, overlapping in the middle of the view
+    std::uniform_real_distribution<float> c(-1.5f, 1.5f), z(-2.0f, 1.0f), size(1.5f, 3.0f), tilt(-0.6f, 0.6f);
+    for (int q = 0; q < quads; ++q) {
+      glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng));
+      float hw = size(rng) * 0.5f, hh = size(rng) * 0.5f;
+      glm::mat3 r = glm::mat3(glm::rotate(glm::mat4(1), tilt(rng), glm::vec3(1, 0, 0)) *
+                              glm::rotate(glm::mat4(1), tilt(rng), glm::vec3(0, 1, 0)));
+      glm::vec3 p[4] = {o + r * glm::vec3(-hw, -hh, 0), o + r * glm::vec3(hw, -hh, 0),
+                        o + r * glm::vec3(hw, hh, 0), o + r * glm::vec3(-hw, hh, 0)};
+      add_triangle(s, p[0], p[1], p[2], uint32_t(q % 8));
+      add_triangle(s, p[0], p[2], p[3], uint32_t(q % 8));
+    }
+  }
+  {  // small triangles of about 18 pixels at 1024x768
+    std::uniform_real_distribution<float> c(-3.0f, 3.0f), z(-2.0f, 2.0f), d(-0.035f, 0.035f);
+    for (int t = 0; t < small; ++t) {
+      glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng));
+      add_triangle(s, o + glm::vec3(d(rng), d(rng), d(rng)), o + glm::vec3(d(rng), d(rng), d(rng)),
+                   o + glm::vec3(d(rng), d(rng), d(rng)), uint32_t(t % 8));
+    }
+  }
+  s.objects.push_back({"generated", 0, s.triangle_count()});
+  return s;
+}
+
+// --- the shapes ---------------------------------------------------------------------------------
+
+enum class Map { Pixel, Tile, Row };  // work-item per pixel (16×16 groups), per tile, per tile row
+
+struct Shape {
+  const char* key;
+  const char* file;  // in bench/shapes/
+  const char* kernel;
+  Map map;
+  size_t local;  // work-group size (Pixel: always 16×16)
+  const char* what;
+};
+
+const Shape kShapes[] = {
+    {"c", "tile.cl", "tile_v16", Map::Tile, 1, "per tile, rows int16/float16 (strata)"},
+    {"a", "pixel.cl", "pixel_branch", Map::Pixel, 256, "per pixel, 64-bit edges, branches"},
+    {"b", "pixel.cl", "pixel_select", Map::Pixel, 256, "per pixel, 64-bit edges, select"},
+    {"b32", "pixel.cl", "pixel_select32", Map::Pixel, 256, "per pixel, tile setup + 32-bit, select"},
+    {"c/l8", "tile.cl", "tile_v16", Map::Tile, 8, "(c) in groups of 8 tiles"},
+    {"d/l16", "row.cl", "row_v16", Map::Row, 16, "per tile row, int16/float16, groups of 16"},
+    {"d/l1", "row.cl", "row_v16", Map::Row, 1, "per tile row, int16/float16, groups of 1"},
+    {"e", "tile.cl", "tile_v8", Map::Tile, 1, "per tile, rows as two int8/float8"},
+    {"f", "tile.cl", "tile_scalar", Map::Tile, 1, "per tile, scalar loops over the bounding box"},
+};
+
+struct Stats {
+  double median = 0, min = 0, max = 0;
+};
+Stats summarize(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  size_t n = v.size();
+  return {n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front(), v.back()};
+}
+
+double event_ms(const cl::Event& ev) {
+  cl_ulong a = 0, b = 0;
+  cl_check(ev.getProfilingInfo(CL_PROFILING_COMMAND_START, &a), "clGetEventProfilingInfo");
+  cl_check(ev.getProfilingInfo(CL_PROFILING_COMMAND_END, &b), "clGetEventProfilingInfo");
+  return double(b - a) * 1e-6;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw strata::Error("cannot read " + path);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// Programs of bench/shapes/, built once each.
+class Shapes {
+ public:
+  explicit Shapes(Runtime& rt) : rt_(rt) {}
+  cl::Kernel kernel(const Shape& s) {
+    auto it = programs_.find(s.file);
+    if (it == programs_.end()) {
+      std::string root = STRATA_SOURCE_DIR;
+      std::string opts = "-cl-std=CL1.2 -I " + root + "/include -I " + root + "/kernels -I " + root + "/bench/shapes";
+      cl_int err = CL_SUCCESS;
+      cl::Program p(rt_.context(), read_text(root + "/bench/shapes/" + s.file), false, &err);
+      cl_check(err, "clCreateProgramWithSource");
+      auto t0 = std::chrono::steady_clock::now();
+      err = p.build({rt_.device()}, opts.c_str());
+      double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (err != CL_SUCCESS) {
+        std::string log;
+        p.getBuildInfo(rt_.device(), CL_PROGRAM_BUILD_LOG, &log);
+        throw strata::Error(std::string("building bench/shapes/") + s.file + " failed:\n" + log);
+      }
+      std::printf("built bench/shapes/%s in %.0f ms\n", s.file, ms);
+      it = programs_.emplace(s.file, p).first;
+    }
+    cl_int err = CL_SUCCESS;
+    cl::Kernel k(it->second, s.kernel, &err);
+    cl_check(err, "clCreateKernel");
+    return k;
+  }
+
+ private:
+  Runtime& rt_;
+  std::map<std::string, cl::Program> programs_;
+};
+
+struct Result {
+  std::vector<uint32_t> count;
+  std::vector<float> depth;
+};
+
+// First difference between two results, or "".
+std::string compare(const Result& got, const Result& want, int w) {
+  for (size_t p = 0; p < want.count.size(); ++p) {
+    if (got.count[p] != want.count[p] || std::memcmp(&got.depth[p], &want.depth[p], sizeof(float)) != 0) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "pixel (%zu, %zu): count %u depth %.9g, want count %u depth %.9g", p % size_t(w),
+                    p / size_t(w), got.count[p], double(got.depth[p]), want.count[p], double(want.depth[p]));
+      return buf;
+    }
+  }
+  return "";
+}
+
+// The library's answer: raster_count's "pixel_count" and the depth bits of raster_nearest's keys.
+Result library_reference(Pipeline& p, const Pipeline::Geometry& g) {
+  Runtime& rt = p.runtime();
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  p.raster_fragments(g);
+  p.raster_nearest(g, true);
+  rt.take_stage_times();
+  Result r{std::vector<uint32_t>(pixels), std::vector<float>(pixels)};
+  std::vector<uint64_t> keys(pixels);
+  cl_check(rt.queue().enqueueReadBuffer(rt.buffer("pixel_count", 0), CL_TRUE, 0, pixels * 4, r.count.data()),
+           "clEnqueueReadBuffer(pixel_count)");
+  cl_check(rt.queue().enqueueReadBuffer(rt.buffer("nearest_key", 0), CL_TRUE, 0, pixels * 8, keys.data()),
+           "clEnqueueReadBuffer(nearest_key)");
+  for (size_t i = 0; i < pixels; ++i) {
+    uint32_t bits = keys[i] == ~uint64_t(0) ? 0x40000000u : uint32_t(keys[i] >> 32);  // none: 2.0f
+    std::memcpy(&r.depth[i], &bits, sizeof bits);
+  }
+  return r;
+}
+
+// CPU time (seconds) of the whole machine and of this process (PoCL's threads included): their
+// difference over the timed rounds is what other processes took from the two cores.
+struct CpuTimes {
+  double machine = 0, self = 0;
+  std::chrono::steady_clock::time_point at = std::chrono::steady_clock::now();
+};
+CpuTimes cpu_times() {
+  CpuTimes t;
+  const double tick = double(sysconf(_SC_CLK_TCK));
+  std::ifstream st("/proc/stat");
+  std::string cpu;
+  st >> cpu;
+  for (int i = 0; i < 8; ++i) {  // user nice system idle iowait irq softirq steal
+    double v = 0;
+    st >> v;
+    if (i != 3 && i != 4) t.machine += v / tick;
+  }
+  std::ifstream self("/proc/self/stat");
+  std::string line;
+  std::getline(self, line);
+  std::istringstream rest(line.substr(line.rfind(')') + 2));
+  std::string field;
+  for (int i = 3; i <= 15 && rest >> field; ++i)  // fields 14 and 15: utime, stime
+    if (i >= 14) t.self += std::stod(field) / tick;
+  return t;
+}
+double other_cores(const CpuTimes& a, const CpuTimes& b) {
+  double wall = std::chrono::duration<double>(b.at - a.at).count();
+  return wall > 0 ? std::max(0.0, (b.machine - a.machine) - (b.self - a.self)) / wall : 0;
+}
+
+void print_row(const char* key, const char* what, const Stats& s, double edge_tests, double fragments) {
+  std::printf("  %-6s %-44s %8.3f %8.3f %8.3f %9.2f %9.0f\n", key, what, s.median, s.min, s.max,
+              edge_tests / (s.median * 1e6), fragments / (s.median * 1e3));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int repeat = 15, w = 1024, h = 768;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--size" && i + 1 < argc && std::sscanf(argv[++i], "%dx%d", &w, &h) == 2) {}
+    else {
+      std::fprintf(stderr, "usage: strata-kernel-shapes [--repeat R] [--size WxH]\n");
+      return 2;
+    }
+  }
+  try {
+    const char* threads = std::getenv("POCL_MAX_PTHREAD_COUNT");
+    Runtime rt("");
+    cl_uint units = 0;
+    cl_check(rt.device().getInfo(CL_DEVICE_MAX_COMPUTE_UNITS, &units), "clGetDeviceInfo");
+    std::printf("strata-kernel-shapes: %dx%d, %d repeats after 1 warm-up; %s (%s); POCL_MAX_PTHREAD_COUNT=%s, "
+                "%u compute units\n",
+                w, h, repeat, rt.info().name.c_str(), rt.info().driver.c_str(), threads ? threads : "(unset)", units);
+    Shapes shapes(rt);
+    struct Case {
+      int quads, small;
+    };
+    for (Case sc : {Case{64, 0}, Case{0, 4000}, Case{64, 4000}}) {
+      strata::Scene scene = make_scene(sc.quads, sc.small, w, h);
+      std::string name = scene.source;
+      glm::mat4 vp = strata::detail::view_projection(scene.camera, w, h);
+      Pipeline p(rt, std::move(scene));
+      Pipeline::Geometry g = p.setup_and_bin(vp, w, h);
+      rt.take_stage_times();
+      Result ref = library_reference(p, g);
+      uint64_t fragments = 0;
+      uint32_t max_depth = 0;
+      for (uint32_t c : ref.count) {
+        fragments += c;
+        max_depth = std::max(max_depth, c);
+      }
+      // Work measure shared by every shape: each bin entry is a triangle against 256 pixels × 3 edges.
+      double edge_tests = double(g.bin_entries) * ST_TILE * ST_TILE * 3;
+      std::printf("\n%s: %u setup triangles, %llu bin entries, %llu fragments, max %u per pixel\n", name.c_str(),
+                  g.setup_triangles, (unsigned long long)g.bin_entries, (unsigned long long)fragments, max_depth);
+
+      // Check every shape on its first (warm-up) launch, outputs poisoned before.
+      size_t pixels = size_t(w) * size_t(h);
+      cl::Buffer& out_count = rt.buffer("shapes.count", pixels * 4);
+      cl::Buffer& out_depth = rt.buffer("shapes.depth", pixels * 4);
+      struct Launch {
+        cl::Kernel kernel;
+        cl::NDRange global, local;
+        cl::Event run(Runtime& r) {
+          cl::Event ev;
+          cl_check(r.queue().enqueueNDRangeKernel(kernel, cl::NullRange, global, local, nullptr, &ev),
+                   "clEnqueueNDRangeKernel");
+          return ev;
+        }
+      };
+      std::vector<Launch> launches;
+      Result shape_c;
+      for (const Shape& s : kShapes) {
+        Launch l{shapes.kernel(s), {}, {}};
+        strata::detail::set_args(l.kernel, rt.buffer("setup.triangles", 0), rt.buffer("bin.entries", 0),
+                                 rt.buffer("bin.tile_start", 0), g.tiles_x, w, h, out_count, out_depth);
+        size_t n = s.map == Map::Row ? size_t(g.tiles) * ST_TILE : g.tiles;
+        if (s.map != Map::Pixel && n % s.local)
+          throw strata::Error(std::string("shape ") + s.key + ": local size must divide the work-items");
+        l.global = s.map == Map::Pixel ? cl::NDRange(g.tiles_x * ST_TILE, g.tiles_y * ST_TILE) : cl::NDRange(n);
+        l.local = s.map == Map::Pixel ? cl::NDRange(ST_TILE, ST_TILE) : cl::NDRange(s.local);
+        cl_check(rt.queue().enqueueFillBuffer(out_count, uint32_t(0xDEADBEEF), 0, pixels * 4), "clEnqueueFillBuffer");
+        cl_check(rt.queue().enqueueFillBuffer(out_depth, uint32_t(0xDEADBEEF), 0, pixels * 4), "clEnqueueFillBuffer");
+        l.run(rt);
+        Result got{std::vector<uint32_t>(pixels), std::vector<float>(pixels)};
+        cl_check(rt.queue().enqueueReadBuffer(out_count, CL_TRUE, 0, pixels * 4, got.count.data()), "clEnqueueReadBuffer");
+        cl_check(rt.queue().enqueueReadBuffer(out_depth, CL_TRUE, 0, pixels * 4, got.depth.data()), "clEnqueueReadBuffer");
+        std::string diff = compare(got, ref, w);
+        if (diff.empty() && !shape_c.count.empty()) diff = compare(got, shape_c, w);
+        if (!diff.empty()) {
+          std::fprintf(stderr, "strata-kernel-shapes: MISMATCH: shape %s (%s) on %s: %s\n", s.key, s.kernel,
+                       name.c_str(), diff.c_str());
+          return 1;
+        }
+        if (shape_c.count.empty()) shape_c = std::move(got);
+        launches.push_back(l);
+      }
+
+      // Timed rounds: every shape once a round, then the library's two raster kernels, so load
+      // from elsewhere on the machine falls on all of them alike.
+      std::vector<std::vector<double>> ms(launches.size());
+      std::vector<double> lib_count, lib_nearest;
+      auto stage_ms = [&](const char* stage) {
+        for (auto& st : rt.take_stage_times())
+          if (st.name == stage) return st.ms;
+        throw strata::Error(std::string("internal: no stage ") + stage);
+      };
+      CpuTimes before = cpu_times();
+      for (int r = 0; r < repeat; ++r) {
+        std::vector<cl::Event> evs;
+        for (Launch& l : launches) evs.push_back(l.run(rt));
+        cl_check(rt.queue().finish(), "clFinish");
+        for (size_t i = 0; i < evs.size(); ++i) ms[i].push_back(event_ms(evs[i]));
+        p.raster_fragments(g);
+        lib_count.push_back(stage_ms("raster.count"));
+        p.raster_nearest(g, false);
+        lib_nearest.push_back(stage_ms("raster.nearest"));
+      }
+      std::printf("  other processes meanwhile: %.2f cores busy on average\n", other_cores(before, cpu_times()));
+      std::printf("  %-6s %-44s %8s %8s %8s %9s %9s\n", "shape", "", "med ms", "min", "max", "G edge/s", "M frag/s");
+      print_row("lib", "library raster_count (count only)", summarize(lib_count), edge_tests, double(fragments));
+      print_row("lib", "library raster_nearest (+ shading)", summarize(lib_nearest), edge_tests, double(fragments));
+      for (size_t i = 0; i < launches.size(); ++i)
+        print_row(kShapes[i].key, kShapes[i].what, summarize(ms[i]), edge_tests, double(fragments));
+      std::fflush(stdout);
+      std::printf("  all shapes bit-identical to the library's counts and depths\n");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "strata-kernel-shapes: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

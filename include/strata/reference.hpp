@@ -1,0 +1,27 @@
+// strata — the exact reference and image error measures.
+//
+// The exact reference composites every fragment of each pixel in key order (depth, then
+// primitive id) with the premultiplied over operator, in float64 on the host: what every
+// transparency method approximates, and what the speed/accuracy measurements compare against.
+#pragma once
+
+#include "strata/error.hpp"
+#include "strata/renderer.hpp"
+
+namespace strata {
+
+// Front to back over the (straight) background: C = Σ T_i·c_i + T·bg, with T the product of
+// (1 − α) of the fragments in front. Returns premultiplied linear RGBA.
+Image composite_exact(const Fragments& fragments, const Vec4& background);
+
+struct ImageError {
+  double rmse = 0;           // over all RGBA channels
+  double max_abs = 0;        // largest channel difference
+  double psnr_db = 0;        // 20·log10(1 / rmse); infinity for identical images
+  double over_1_255 = 0;     // fraction of pixels with some channel off by more than 1/255
+};
+
+// Differences of two images of the same size (throws strata::Error otherwise).
+ImageError image_error(const Image& test, const Image& reference);
+
+}  // namespace strata

@@ -1,0 +1,352 @@
+// strata tests — the `strata` command line as a user runs it: a child process per invocation,
+// stdout and stderr captured separately, files written under a per-test temporary directory.
+//
+// Contract (docs/cli.md, shared/DESIGN.md): exit code 0 on success; for any bad input a non-zero
+// exit code and exactly one line on stderr naming the problem; the stats JSON keys; PNG is 8-bit
+// sRGB, EXR float linear; output bit-identical for any number of PoCL threads.
+#include <gtest/gtest.h>
+#include <OpenImageIO/imageio.h>
+#include <fcntl.h>
+#include <nlohmann/json.hpp>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "strata/renderer.hpp"
+
+#ifndef STRATA_CLI_PATH
+#error "STRATA_CLI_PATH must name the strata executable (tests/CMakeLists.txt)"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunResult {
+  int exit_code = -1;  // the child's exit status; 128 + signal if it was killed
+  std::string out;
+  std::string err;
+};
+
+// Runs the CLI with `args`; `env` entries NAME=VALUE are added to (or replace those in) the
+// parent's environment. Gives up and kills the child after two minutes.
+RunResult run_cli(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
+  std::vector<std::string> argv_s = {STRATA_CLI_PATH};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  std::vector<std::string> env_s;
+  for (char** e = environ; *e; ++e) {
+    std::string entry = *e;
+    std::string name = entry.substr(0, entry.find('='));
+    bool replaced = std::any_of(env.begin(), env.end(), [&](const std::string& x) { return x.rfind(name + "=", 0) == 0; });
+    if (!replaced) env_s.push_back(entry);
+  }
+  env_s.insert(env_s.end(), env.begin(), env.end());
+  std::vector<char*> envp;
+  for (auto& e : env_s) envp.push_back(e.data());
+  envp.push_back(nullptr);
+
+  RunResult r;
+  int out_pipe[2], err_pipe[2];
+  if (pipe2(out_pipe, O_CLOEXEC) != 0 || pipe2(err_pipe, O_CLOEXEC) != 0) {
+    ADD_FAILURE() << "pipe2: " << std::strerror(errno);
+    return r;
+  }
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, out_pipe[1], STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&fa, err_pipe[1], STDERR_FILENO);
+  pid_t pid = -1;
+  int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
+  posix_spawn_file_actions_destroy(&fa);
+  close(out_pipe[1]);
+  close(err_pipe[1]);
+  if (rc != 0) {
+    close(out_pipe[0]);
+    close(err_pipe[0]);
+    ADD_FAILURE() << "posix_spawn " << argv[0] << ": " << std::strerror(rc);
+    return r;
+  }
+
+  pollfd fds[2] = {{out_pipe[0], POLLIN, 0}, {err_pipe[0], POLLIN, 0}};
+  std::string* sinks[2] = {&r.out, &r.err};
+  int open_fds = 2;
+  bool timed_out = false;
+  while (open_fds > 0) {
+    int n = poll(fds, 2, 120000);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      timed_out = true;
+      kill(pid, SIGKILL);
+      break;
+    }
+    for (int i = 0; i < 2; ++i) {
+      if (fds[i].fd < 0 || !(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      char buf[4096];
+      ssize_t got = read(fds[i].fd, buf, sizeof buf);
+      if (got > 0) {
+        sinks[i]->append(buf, size_t(got));
+      } else if (got == 0 || errno != EINTR) {
+        close(fds[i].fd);
+        fds[i].fd = -1;
+        --open_fds;
+      }
+    }
+  }
+  for (auto& f : fds)
+    if (f.fd >= 0) close(f.fd);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  EXPECT_FALSE(timed_out) << "strata did not finish within 120 s";
+  return r;
+}
+
+std::string describe(const RunResult& r) {
+  return "exit code " + std::to_string(r.exit_code) + "\n--- stdout ---\n" + r.out + "--- stderr ---\n" + r.err;
+}
+
+size_t line_count(const std::string& s) { return size_t(std::count(s.begin(), s.end(), '\n')); }
+
+// A float image as the file holds it (no colour conversion), for bit-exact comparisons.
+struct RawImage {
+  OIIO::ImageSpec spec;
+  std::vector<float> pixels;
+};
+
+RawImage read_raw(const std::string& path) {
+  RawImage img;
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) {
+    ADD_FAILURE() << path << ": " << OIIO::geterror();
+    return img;
+  }
+  img.spec = in->spec();
+  img.pixels.resize(size_t(img.spec.width) * img.spec.height * img.spec.nchannels);
+  EXPECT_TRUE(in->read_image(0, 0, 0, img.spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data())) << in->geterror();
+  return img;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(::testing::TempDir()) /
+           ("strata_cli_" + std::string(info->name()) + "_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    if (!HasFailure()) fs::remove_all(dir_, ec);  // keep the files of a failed test for a look
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string write_file(const std::string& name, const std::string& text) const {
+    std::ofstream(path(name)) << text;
+    return path(name);
+  }
+
+  // A bad input: non-zero exit code and exactly one non-empty line on stderr containing `needle`.
+  void expect_one_line_error(const std::vector<std::string>& args, const std::string& needle) {
+    RunResult r = run_cli(args);
+    std::string cmd = "strata";
+    for (const auto& a : args) cmd += " " + a;
+    EXPECT_NE(r.exit_code, 0) << cmd << "\n" << describe(r);
+    EXPECT_EQ(line_count(r.err), 1u) << cmd << ": expected exactly one line on stderr\n" << describe(r);
+    EXPECT_GT(r.err.size(), 1u) << cmd;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << cmd << ": stderr should name '" << needle << "'\n" << describe(r);
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(Cli, MethodsListsOpaque) {
+  RunResult r = run_cli({"methods"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  bool found = false;
+  size_t start = 0;
+  while (start < r.out.size()) {
+    size_t end = r.out.find('\n', start);
+    std::string line = r.out.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    // "opaque" as the first word, followed by a summary
+    if (line.rfind("opaque", 0) == 0 && line.size() > 7 && std::isspace(static_cast<unsigned char>(line[6])))
+      found = true;
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  EXPECT_TRUE(found) << describe(r);
+  EXPECT_TRUE(r.err.empty()) << describe(r);
+}
+
+TEST_F(Cli, DevicesListsPocl) {
+  RunResult r = run_cli({"devices"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("Portable Computing Language"), std::string::npos) << describe(r);
+  // devices are numbered P:D at the start of a line
+  EXPECT_TRUE(r.out.size() > 3 && std::isdigit(static_cast<unsigned char>(r.out[0])) && r.out.find(':') < 4)
+      << describe(r);
+}
+
+TEST_F(Cli, RenderPngAndStats) {
+  RunResult r = run_cli({"render", "-o", path("x.png"), "--stats", path("s.json"), "--repeat", "3", "--size", "160x120"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_TRUE(r.err.empty()) << describe(r);
+
+  {
+    auto in = OIIO::ImageInput::open(path("x.png"));
+    ASSERT_TRUE(in) << OIIO::geterror();
+    EXPECT_EQ(in->spec().format, OIIO::TypeDesc::UINT8);
+    EXPECT_EQ(in->spec().nchannels, 4);
+  }
+  strata::Image img = strata::read_image(path("x.png"));
+  EXPECT_EQ(img.width, 160);
+  EXPECT_EQ(img.height, 120);
+  size_t covered = 0;
+  for (size_t i = 3; i < img.rgba.size(); i += 4) covered += img.rgba[i] > 0.0f;
+  EXPECT_GT(covered, 0u) << "the demo scene rendered nothing";
+
+  std::ifstream js(path("s.json"));
+  ASSERT_TRUE(js) << "no stats file";
+  nlohmann::json j = nlohmann::json::parse(js, nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << "stats file is not JSON";
+  for (const char* key :
+       {"method", "width", "height", "triangles", "fragments", "max_depth_complexity", "passes", "ms", "device"})
+    ASSERT_TRUE(j.contains(key)) << "stats lack '" << key << "':\n" << j.dump(2);
+  EXPECT_EQ(j["method"], "opaque");
+  EXPECT_EQ(j["width"], 160);
+  EXPECT_EQ(j["height"], 120);
+  EXPECT_GT(j["triangles"].get<double>(), 0);
+  EXPECT_GT(j["fragments"].get<double>(), 0);
+  EXPECT_GE(j["fragments"].get<double>(), double(covered)) << "every covered pixel has a fragment";
+  EXPECT_GE(j["max_depth_complexity"].get<double>(), 1);
+  EXPECT_GE(j["passes"].get<double>(), 1);
+  ASSERT_TRUE(j["device"].is_string());
+  EXPECT_FALSE(j["device"].get<std::string>().empty());
+  const auto& ms = j["ms"];
+  for (const char* key : {"median", "min", "max"}) ASSERT_TRUE(ms.contains(key) && ms[key].is_number()) << ms.dump();
+  double mn = ms["min"], med = ms["median"], mx = ms["max"];
+  EXPECT_GT(mn, 0.0);
+  EXPECT_LE(mn, med);
+  EXPECT_LE(med, mx);
+  EXPECT_LT(mx, 60000.0) << "a 160x120 frame took over a minute";
+  if (j.contains("repeats")) {
+    EXPECT_EQ(j["repeats"], 3);
+  }
+  if (j.contains("ms_all")) {
+    EXPECT_EQ(j["ms_all"].size(), 3u);
+  }
+}
+
+// EXR: float channels, linear values — the same frame as the PNG, without the sRGB encoding.
+TEST_F(Cli, RenderExrIsFloatLinear) {
+  for (const char* name : {"f.exr", "f.png"}) {
+    RunResult r = run_cli({"render", "-o", path(name), "--size", "96x72"});
+    ASSERT_EQ(r.exit_code, 0) << describe(r);
+  }
+  RawImage raw = read_raw(path("f.exr"));
+  EXPECT_EQ(raw.spec.width, 96);
+  EXPECT_EQ(raw.spec.height, 72);
+  EXPECT_EQ(raw.spec.nchannels, 4);
+  EXPECT_EQ(raw.spec.format, OIIO::TypeDesc::FLOAT) << raw.spec.format.c_str();
+  std::string cs = raw.spec.get_string_attribute("oiio:ColorSpace");
+  EXPECT_TRUE(cs.empty() || cs == "Linear" || cs == "linear") << "EXR colour space " << cs;
+
+  // read_image decodes the PNG's sRGB: within 8-bit quantization it must match the EXR values as
+  // stored. If the EXR held sRGB-encoded values, mid tones would differ by up to ~0.3.
+  strata::Image exr = strata::read_image(path("f.exr"));
+  strata::Image png = strata::read_image(path("f.png"));
+  ASSERT_EQ(exr.rgba.size(), png.rgba.size());
+  ASSERT_EQ(exr.rgba.size(), raw.pixels.size());
+  EXPECT_EQ(exr.rgba, raw.pixels) << "read_image must return an EXR's values unchanged";
+  double worst = 0;
+  size_t mid_tones = 0;
+  for (size_t i = 0; i < exr.rgba.size(); ++i) {
+    float e = std::clamp(exr.rgba[i], 0.0f, 1.0f);
+    worst = std::max(worst, double(std::abs(e - png.rgba[i])));
+    if (i % 4 != 3 && e > 0.05f && e < 0.6f) ++mid_tones;
+  }
+  EXPECT_GT(mid_tones, 100u) << "the test needs mid tones to tell linear from sRGB";
+  EXPECT_LT(worst, 0.01) << "EXR and PNG of the same frame disagree beyond 8-bit quantization";
+}
+
+TEST_F(Cli, DeterministicAcrossPoclThreadCounts) {
+  // The variable must reach PoCL (it was renamed in PoCL 4.0): with 1 thread the device has 1
+  // compute unit, else the comparison below would compare a thread count with itself.
+  RunResult dev = run_cli({"devices"}, {"POCL_MAX_PTHREAD_COUNT=1"});
+  ASSERT_EQ(dev.exit_code, 0) << describe(dev);
+  EXPECT_NE(dev.out.find(" 1 compute unit"), std::string::npos)
+      << "POCL_MAX_PTHREAD_COUNT=1 had no visible effect\n" << describe(dev);
+
+  std::vector<RawImage> images;
+  for (const char* threads : {"1", "2"}) {
+    std::string out = path(std::string("t") + threads + ".exr");
+    RunResult r = run_cli({"render", "--size", "256x192", "-o", out}, {std::string("POCL_MAX_PTHREAD_COUNT=") + threads});
+    ASSERT_EQ(r.exit_code, 0) << "POCL_MAX_PTHREAD_COUNT=" << threads << "\n" << describe(r);
+    images.push_back(read_raw(out));
+  }
+  ASSERT_EQ(images[0].spec.width, 256);
+  ASSERT_EQ(images[0].spec.height, 192);
+  ASSERT_EQ(images[0].spec.format, OIIO::TypeDesc::FLOAT);
+  ASSERT_EQ(images[0].pixels.size(), images[1].pixels.size());
+  ASSERT_TRUE(std::any_of(images[0].pixels.begin(), images[0].pixels.end(), [](float v) { return v != 0.0f; }));
+  size_t differing = 0, first = 0;
+  for (size_t i = images[0].pixels.size(); i-- > 0;)
+    if (std::memcmp(&images[0].pixels[i], &images[1].pixels[i], sizeof(float)) != 0) {
+      ++differing;
+      first = i;
+    }
+  EXPECT_EQ(differing, 0u) << "1 vs 2 PoCL threads: " << differing << " float values differ, the first at pixel "
+                           << first / 4 << " channel " << first % 4;
+}
+
+TEST_F(Cli, MissingSceneFile) {
+  expect_one_line_error({"render", path("no_such_scene.json"), "-o", path("x.png")}, "no_such_scene.json");
+}
+
+TEST_F(Cli, SceneSyntaxErrorNamesFileLineColumn) {
+  // the stray second comma is line 3, column 22 (1-based)
+  std::string scene = write_file("broken.json", "{\n  \"camera\": {\n    \"eye\": [0, 0, 5],,\n  }\n}\n");
+  expect_one_line_error({"render", scene, "-o", path("x.png")}, "broken.json:3:22");
+}
+
+TEST_F(Cli, UnknownMethod) {
+  expect_one_line_error({"render", "--method", "no-such-method", "-o", path("x.png")}, "no-such-method");
+}
+
+TEST_F(Cli, BadSizeZero) { expect_one_line_error({"render", "--size", "0x10", "-o", path("x.png")}, "0x10"); }
+TEST_F(Cli, BadSizeTooLarge) { expect_one_line_error({"render", "--size", "9000x10", "-o", path("x.png")}, "9000"); }
+TEST_F(Cli, BadSizeSyntax) { expect_one_line_error({"render", "--size", "abc", "-o", path("x.png")}, "abc"); }
+TEST_F(Cli, BadRepeatZero) { expect_one_line_error({"render", "--repeat", "0", "-o", path("x.png")}, "--repeat"); }
+
+// Errors found by the option parser itself obey the same one-line contract.
+TEST_F(Cli, BadRepeatNotANumber) {
+  expect_one_line_error({"render", "--repeat", "abc", "-o", path("x.png")}, "--repeat");
+}
+TEST_F(Cli, UnknownFlag) { expect_one_line_error({"render", "--no-such-flag", "-o", path("x.png")}, "--no-such-flag"); }
+
+TEST_F(Cli, UnwritableOutput) {
+  expect_one_line_error({"render", "-o", "/nonexistent/dir/x.png", "--size", "32x24"}, "/nonexistent/dir/x.png");
+}
+
+TEST_F(Cli, UnknownImageExtension) {
+  expect_one_line_error({"render", "-o", path("x.notanimage"), "--size", "32x24"}, "x.notanimage");
+}
+
+}  // namespace

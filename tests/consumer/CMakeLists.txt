@@ -1,0 +1,21 @@
+# A downstream project that uses an installed strata through find_package — what a user writes.
+# Driven by run_consumer.cmake (the CTest test strata_install_consumer).
+cmake_minimum_required(VERSION 3.25)
+project(strata_consumer LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(strata 0.1 REQUIRED)
+
+# The test must exercise the installed package, not a build tree that happens to be visible.
+if(DEFINED STRATA_EXPECTED_PREFIX)
+  cmake_path(IS_PREFIX STRATA_EXPECTED_PREFIX "${strata_DIR}" NORMALIZE _strata_from_prefix)
+  if(NOT _strata_from_prefix)
+    message(FATAL_ERROR "strata was found at ${strata_DIR}, not under ${STRATA_EXPECTED_PREFIX}")
+  endif()
+endif()
+message(STATUS "strata ${strata_VERSION} from ${strata_DIR}")
+
+add_executable(strata-consumer main.cpp)
+target_link_libraries(strata-consumer PRIVATE strata::strata)

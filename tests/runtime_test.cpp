@@ -1,0 +1,102 @@
+// The OpenCL runtime: error messages, device selection, the program cache, build failures, and
+// kernel files that compile on their own.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "runtime.hpp"
+#include "test_support.hpp"
+
+namespace strata {
+namespace {
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Runtime, ErrorsNameTheCallAndTheError) {
+  EXPECT_EQ(message_of([] { detail::cl_check(CL_INVALID_VALUE, "clEnqueueFoo(image)"); }),
+            "clEnqueueFoo(image) failed: CL_INVALID_VALUE (-30)");
+  EXPECT_EQ(message_of([] { detail::cl_check(CL_OUT_OF_RESOURCES, "clFinish"); }),
+            "clFinish failed: CL_OUT_OF_RESOURCES (-5)");
+  EXPECT_NO_THROW(detail::cl_check(CL_SUCCESS, "clFinish"));
+}
+
+TEST(Runtime, DefaultDeviceIsPoclCpu) {
+  const DeviceInfo& d = test::context().device();
+  EXPECT_EQ(d.platform, "Portable Computing Language");
+  EXPECT_EQ(d.type, "cpu");
+  EXPECT_NE(d.driver.find("3."), std::string::npos) << d.driver;
+}
+
+TEST(Runtime, DeviceSelection) {
+  EXPECT_EQ(Context("0:0").device().name, test::context().device().name);
+  EXPECT_EQ(Context("pthread").device().name, test::context().device().name);  // name substring
+  EXPECT_NE(message_of([] { Context c("7:3"); }).find("no OpenCL device 7:3"), std::string::npos);
+  EXPECT_NE(message_of([] { Context c("no-such-device-xyz"); }).find("no OpenCL device matches 'no-such-device-xyz'"),
+            std::string::npos);
+  ::setenv("STRATA_DEVICE", "no-such-device-xyz", 1);
+  std::string env_error = message_of([] { Context c; });
+  ::unsetenv("STRATA_DEVICE");
+  EXPECT_NE(env_error.find("no-such-device-xyz"), std::string::npos) << "STRATA_DEVICE must be honoured";
+  ASSERT_FALSE(list_devices().empty());
+}
+
+TEST(Runtime, ProgramIsCompiledOncePerProcess) {
+  Scene s = default_scene();
+  Renderer a(test::context(), s);
+  Frame fa = a.render({.method = "opaque", .width = 64, .height = 48});
+  uint64_t compiled = detail::programs_compiled_from_source();
+  EXPECT_GE(compiled, 1u);
+  Context other;  // a second context on the same device loads the binary
+  Renderer b(other, s);
+  Frame fb = b.render({.method = "opaque", .width = 64, .height = 48});
+  EXPECT_EQ(detail::programs_compiled_from_source(), compiled);
+  EXPECT_EQ(fa.image.rgba, fb.image.rgba);
+}
+
+TEST(Runtime, BuildFailureReportsOptionsAndLog) {
+  detail::Runtime& rt = test::context().runtime();
+  const std::string broken = "__kernel void k(__global float* x) { x[0] = undefined_symbol_q; }\n";
+  std::string msg = message_of([&] {
+    detail::build_program(rt.context(), rt.device(), broken, "-cl-std=CL1.2 -DSTRATA_PROBE=1", rt.info().name);
+  });
+  EXPECT_NE(msg.find("clBuildProgram failed: CL_BUILD_PROGRAM_FAILURE (-11)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("-cl-std=CL1.2 -DSTRATA_PROBE=1"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("undefined_symbol_q"), std::string::npos) << "the build log names the problem: " << msg;
+}
+
+// Each kernel file is plain OpenCL C that builds by itself with -I include -I kernels.
+TEST(Runtime, KernelFilesBuildOnTheirOwn) {
+  detail::Runtime& rt = test::context().runtime();
+  const std::string opts = "-cl-std=CL1.2 -I " STRATA_SOURCE_DIR "/include -I " STRATA_SOURCE_DIR "/kernels";
+  for (const char* f : {"scan.cl", "setup.cl", "binning.cl", "raster.cl"}) {
+    std::string src(detail::embedded_kernel(f));
+    ASSERT_FALSE(src.empty()) << f;
+    EXPECT_NO_THROW(detail::build_program(rt.context(), rt.device(), src, opts, rt.info().name)) << f;
+  }
+}
+
+TEST(Runtime, StageTimesAreNamedAndPositive) {
+  Scene s = default_scene();
+  Renderer r(test::context(), s);
+  Frame f = r.render({.method = "opaque", .width = 128, .height = 96});
+  std::vector<std::string> names;
+  for (const auto& st : f.stats.stages) {
+    names.push_back(st.name);
+    EXPECT_GE(st.ms, 0.0) << st.name;
+    EXPECT_GE(st.launches, 1) << st.name;
+  }
+  for (const char* want : {"setup.count", "setup.emit", "bin.count", "bin.fill", "raster.nearest"})
+    EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
+  EXPECT_GT(f.stats.frame_ms, 0.0);
+  EXPECT_GT(f.stats.device_bytes, 0u);
+}
+
+}  // namespace
+}  // namespace strata
