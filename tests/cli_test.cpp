@@ -350,3 +350,21 @@ TEST_F(Cli, UnknownImageExtension) {
 }
 
 }  // namespace
+
+namespace {
+
+// With no OpenCL platform at all (the ICD loader pointed at an empty vendor folder), the CLI
+// says which package to install, in one line.
+TEST(CliNoPlatform, SaysWhichPackageToInstall) {
+  fs::path empty = fs::path(::testing::TempDir()) / "strata_no_icd_vendors";
+  fs::create_directories(empty);
+  const std::string env = "OCL_ICD_VENDORS=" + empty.string();
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"devices"}, {"render", "--size", "8x8"}}) {
+    RunResult r = run_cli(args, {env});
+    EXPECT_EQ(r.exit_code, 1) << args[0];
+    EXPECT_EQ(line_count(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find("pocl-opencl-icd"), std::string::npos) << r.err;
+  }
+}
+
+}  // namespace
