@@ -136,9 +136,10 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof g.counters, g.counters), "clEnqueueReadBuffer");
 
   // Binning: contiguous chunks of triangles, one work-item each, so tile lists keep primitive
-  // order with no atomics. 256+ triangles a chunk and at most 16 chunks: enough to balance two
-  // to eight threads, while the chunks × tiles counter matrix stays small.
-  uint32_t chunks = std::clamp<uint32_t>((g.setup_triangles + 255) / 256, 1, 16);
+  // order with no atomics. 16 chunks (fewer only for fewer triangles): a few large triangles
+  // can touch thousands of tiles, so even small scenes are spread over the threads, while the
+  // chunks × tiles counter matrix stays small.
+  uint32_t chunks = std::clamp<uint32_t>(g.setup_triangles, 1, 16);
   uint32_t chunk = std::max<uint32_t>(1, (g.setup_triangles + chunks - 1) / chunks);
   size_t cells = size_t(chunks) * g.tiles;
   cl::Buffer& bin_counts = rt_.buffer("bin.counts", cells * sizeof(uint32_t));
