@@ -60,9 +60,9 @@ void add_quads(strata::Scene& s, int count, std::mt19937& rng) {
   }
 }
 
-// Small triangles of about 18 pixels at 1024x768 (sides ~0.04 units at the scene's distance).
+// Small triangles of about 18 pixels at 1024x768.
 void add_small(strata::Scene& s, int count, std::mt19937& rng) {
-  std::uniform_real_distribution<float> c(-3.0f, 3.0f), z(-2.0f, 2.0f), d(-0.035f, 0.035f);
+  std::uniform_real_distribution<float> c(-3.0f, 3.0f), z(-2.0f, 2.0f), d(-0.05f, 0.05f);
   for (int t = 0; t < count; ++t) {
     glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng));
     add_triangle(s, o + glm::vec3(d(rng), d(rng), d(rng)), o + glm::vec3(d(rng), d(rng), d(rng)),
