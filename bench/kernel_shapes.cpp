@@ -27,6 +27,7 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "generated_scenes.hpp"
 #include "pipeline.hpp"
 #include "runtime.hpp"
 
@@ -39,54 +40,6 @@ namespace {
 using strata::detail::cl_check;
 using strata::detail::Pipeline;
 using strata::detail::Runtime;
-
-// --- scenes: the generators of bench/raster_bench.cpp (same seed, same draws) --------------------
-
-void add_triangle(strata::Scene& s, glm::vec3 a, glm::vec3 b, glm::vec3 c, uint32_t material) {
-  glm::vec3 n = glm::normalize(glm::cross(b - a, c - a));
-  for (glm::vec3 p : {a, b, c}) {
-    s.positions.push_back({p.x, p.y, p.z});
-    s.normals.push_back({n.x, n.y, n.z});
-  }
-  s.triangle_material.push_back(material);
-}
-
-strata::Scene make_scene(int quads, int small, int w, int h) {
-  strata::Scene s;
-  s.source = std::to_string(quads) + " quads + " + std::to_string(small) + " small";
-  s.width = w;
-  s.height = h;
-  s.camera.eye = {0, 0, 6};
-  s.camera.target = {0, 0, 0};
-  s.camera.near = 0.5f;
-  s.camera.far = 20;
-  s.lights.push_back({strata::LightType::Directional, {-0.3f, -0.5f, -1.0f}, {}, {1, 1, 1}});
-  s.materials.resize(8);  // unlit; raster_nearest shades, the shapes do not
-  std::mt19937 rng(20241213);
-  {  // 64 large quads, 1.5–3 units across, tilted, overlapping in the middle of the view
-    std::uniform_real_distribution<float> c(-1.5f, 1.5f), z(-2.0f, 1.0f), size(1.5f, 3.0f), tilt(-0.6f, 0.6f);
-    for (int q = 0; q < quads; ++q) {
-      glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng));
-      float hw = size(rng) * 0.5f, hh = size(rng) * 0.5f;
-      glm::mat3 r = glm::mat3(glm::rotate(glm::mat4(1), tilt(rng), glm::vec3(1, 0, 0)) *
-                              glm::rotate(glm::mat4(1), tilt(rng), glm::vec3(0, 1, 0)));
-      glm::vec3 p[4] = {o + r * glm::vec3(-hw, -hh, 0), o + r * glm::vec3(hw, -hh, 0),
-                        o + r * glm::vec3(hw, hh, 0), o + r * glm::vec3(-hw, hh, 0)};
-      add_triangle(s, p[0], p[1], p[2], uint32_t(q % 8));
-      add_triangle(s, p[0], p[2], p[3], uint32_t(q % 8));
-    }
-  }
-  {  // small triangles of about 18 pixels at 1024x768
-    std::uniform_real_distribution<float> c(-3.0f, 3.0f), z(-2.0f, 2.0f), d(-0.035f, 0.035f);
-    for (int t = 0; t < small; ++t) {
-      glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng));
-      add_triangle(s, o + glm::vec3(d(rng), d(rng), d(rng)), o + glm::vec3(d(rng), d(rng), d(rng)),
-                   o + glm::vec3(d(rng), d(rng), d(rng)), uint32_t(t % 8));
-    }
-  }
-  s.objects.push_back({"generated", 0, s.triangle_count()});
-  return s;
-}
 
 // --- the shapes ---------------------------------------------------------------------------------
 
@@ -271,7 +224,7 @@ int main(int argc, char** argv) {
       int quads, small;
     };
     for (Case sc : {Case{64, 0}, Case{0, 4000}, Case{64, 4000}}) {
-      strata::Scene scene = make_scene(sc.quads, sc.small, w, h);
+      strata::Scene scene = strata::bench::quads_and_small(sc.quads, sc.small, w, h, false);
       std::string name = scene.source;
       glm::mat4 vp = strata::detail::view_projection(scene.camera, w, h);
       Pipeline p(rt, std::move(scene));
