@@ -6,7 +6,7 @@
 // strata's own setup and binning produce the input ("setup.triangles", "bin.entries",
 // "bin.tile_start"); the shapes in bench/shapes/*.cl are built from the source tree at run time.
 // Every shape must reproduce, bit for bit, the library's raster_count counts and the depth bits
-// of raster_nearest's keys, and shape (c); otherwise the program stops with status 1. Times are
+// of the opaque raster_layer's keys, and shape (c); otherwise the program stops with status 1. Times are
 // device times from profiling events: the checked first launch is the warm-up and is excluded;
 // then R rounds, each launching every shape once (interleaved, so outside load hits all alike),
 // give the median, min and max. Thread count: set POCL_MAX_PTHREAD_COUNT in the environment (docs/kernel-shapes.md).
@@ -142,12 +142,22 @@ std::string compare(const Result& got, const Result& want, int w) {
   return "";
 }
 
-// The library's answer: raster_count's "pixel_count" and the depth bits of raster_nearest's keys.
+// The library's answer: raster_count's "pixel_count" and the depth bits of the opaque layer's keys.
+StLayerParams opaque_layer(bool keys) {
+  StLayerParams lp{};
+  lp.peel = ST_PEEL_NONE;
+  lp.stipple = ST_STIPPLE_NONE;
+  lp.resolve = ST_RESOLVE_OPAQUE;
+  lp.write_keys = keys ? 1u : 0u;
+  return lp;
+}
+
 Result library_reference(Pipeline& p, const Pipeline::Geometry& g) {
   Runtime& rt = p.runtime();
   size_t pixels = size_t(g.width) * size_t(g.height);
-  p.raster_fragments(g);
-  p.raster_nearest(g, true);
+  std::vector<uint32_t> starts;
+  p.count_fragments(g, starts);
+  p.raster_layer(g, opaque_layer(true), "raster.layer");
   rt.take_stage_times();
   Result r{std::vector<uint32_t>(pixels), std::vector<float>(pixels)};
   std::vector<uint64_t> keys(pixels);
@@ -299,15 +309,16 @@ int main(int argc, char** argv) {
         for (Launch& l : launches) evs.push_back(l.run(rt));
         cl_check(rt.queue().finish(), "clFinish");
         for (size_t i = 0; i < evs.size(); ++i) ms[i].push_back(event_ms(evs[i]));
-        p.raster_fragments(g);
+        std::vector<uint32_t> starts;
+        p.count_fragments(g, starts);
         lib_count.push_back(stage_ms("raster.count"));
-        p.raster_nearest(g, false);
-        lib_nearest.push_back(stage_ms("raster.nearest"));
+        p.raster_layer(g, opaque_layer(false), "raster.layer");
+        lib_nearest.push_back(stage_ms("raster.layer"));
       }
       std::printf("  other processes meanwhile: %.2f cores busy on average\n", other_cores(before, cpu_times()));
       std::printf("  %-6s %-44s %8s %8s %8s %9s %9s\n", "shape", "", "med ms", "min", "max", "G edge/s", "M frag/s");
       print_row("lib", "library raster_count (count only)", summarize(lib_count), edge_tests, double(fragments));
-      print_row("lib", "library raster_nearest (+ shading)", summarize(lib_nearest), edge_tests, double(fragments));
+      print_row("lib", "library raster_layer, opaque (+ shading)", summarize(lib_nearest), edge_tests, double(fragments));
       for (size_t i = 0; i < launches.size(); ++i)
         print_row(kShapes[i].key, kShapes[i].what, summarize(ms[i]), edge_tests, double(fragments));
       std::fflush(stdout);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
 
 namespace strata::detail {
@@ -77,6 +78,12 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   }
   light_count_ = uint32_t(lights.size());
   lights_ = upload(rt, lights, "lights", scene_bytes_);
+  for (const Object& o : sc.objects) {
+    glm::dvec3 sum(0.0);
+    for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count; ++t)
+      for (int k = 0; k < 3; ++k) sum += d3(sc.positions[3 * size_t(t) + size_t(k)]);
+    object_centres_.push_back(o.triangle_count ? glm::vec3(sum / (3.0 * o.triangle_count)) : glm::vec3(0.0f));
+  }
   cl_check(rt.queue().finish(), "clFinish");
   upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -116,7 +123,9 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   g.tiles = g.tiles_x * g.tiles_y;
 
   cl::Buffer& mvp = rt_.buffer("mvp", sizeof(float) * 16);
-  cl_check(rt_.queue().enqueueWriteBuffer(mvp, CL_FALSE, 0, sizeof(float) * 16, &m[0][0]), "clEnqueueWriteBuffer(mvp)");
+  frame_mvp_ = m;  // deferred copies read host memory later: keep it alive in the pipeline
+  cl_check(rt_.queue().enqueueWriteBuffer(mvp, CL_FALSE, 0, sizeof(float) * 16, &frame_mvp_[0][0]),
+           "clEnqueueWriteBuffer(mvp)");
   cl::Buffer& stats = rt_.buffer("setup.stats", sizeof(uint32_t) * ST_STAT_COUNT);
   static const uint32_t zeros[ST_STAT_COUNT] = {};
   cl_check(rt_.queue().enqueueWriteBuffer(stats, CL_FALSE, 0, sizeof zeros, zeros), "clEnqueueWriteBuffer(stats)");
@@ -125,7 +134,8 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& counts = rt_.buffer("setup.counts", size_t(triangles_) * sizeof(uint32_t));
   cl::Buffer& offsets = rt_.buffer("setup.offsets", (size_t(triangles_) + 1) * sizeof(uint32_t));
   cl::Kernel k = rt_.kernel("setup_count");
-  set_args(k, positions_, triangles_, mvp, width, height, counts, stats);
+  set_args(k, positions_, triangles_, mvp, width, height, counts, stats,
+           rt_.buffer("setup.prim_flags", size_t(triangles_) * sizeof(uint32_t)));
   rt_.launch("setup.count", k, triangles_, kLocal1D);
   uint64_t total = scan("setup.scan", counts, triangles_, offsets);
   g.setup_triangles = uint32_t(total);
@@ -133,7 +143,8 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   k = rt_.kernel("setup_emit");
   set_args(k, positions_, triangles_, mvp, width, height, offsets, tris);
   rt_.launch("setup.emit", k, triangles_, kLocal1D);
-  cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof g.counters, g.counters), "clEnqueueReadBuffer");
+  cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
+           "clEnqueueReadBuffer(setup counters)");
 
   // Binning: contiguous chunks of triangles, one work-item each, so tile lists keep primitive
   // order with no atomics. 16 chunks (fewer only for fewer triangles): a few large triangles
@@ -156,6 +167,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   k = rt_.kernel("bin_fill");
   set_args(k, tris, g.setup_triangles, chunk, g.tiles_x, g.tiles, bin_counts, tile_start, bins);
   rt_.launch("bin.fill", k, g.setup_triangles ? chunks : 0, kLocalTile);
+  std::memcpy(g.counters, frame_counters_, sizeof g.counters);  // complete: the bin scan's read waited
   return g;
 }
 
@@ -168,67 +180,122 @@ void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first) {
   cl_check(k.setArg(i, params), "clSetKernelArg(shade params)");
 }
 
-Pipeline::Coverage Pipeline::coverage_stats(uint32_t tiles) {
-  std::vector<uint32_t> s(size_t(tiles) * 3);
-  cl_check(rt_.queue().enqueueReadBuffer(rt_.buffer("raster.tile_stats", s.size() * 4), CL_TRUE, 0, s.size() * 4, s.data()),
+Pipeline::LayerResult Pipeline::tile_results(uint32_t tiles) {
+  std::vector<uint32_t> s(size_t(tiles) * ST_TILE_STATS);
+  cl_check(rt_.queue().enqueueReadBuffer(rt_.buffer("raster.tile_stats", s.size() * 4), CL_TRUE, 0, s.size() * 4,
+                                         s.data()),
            "clEnqueueReadBuffer(tile stats)");
-  Coverage c;
+  LayerResult r;
   for (uint32_t t = 0; t < tiles; ++t) {
-    c.fragments += s[3 * t];
-    c.max_depth_complexity = std::max(c.max_depth_complexity, s[3 * t + 1]);
-    c.covered_pixels += s[3 * t + 2];
+    const uint32_t* ts = &s[size_t(t) * ST_TILE_STATS];
+    r.coverage.fragments += ts[ST_TS_FRAGMENTS];
+    r.coverage.max_depth_complexity = std::max(r.coverage.max_depth_complexity, ts[ST_TS_MAX_COUNT]);
+    r.coverage.covered_pixels += ts[ST_TS_COVERED];
+    r.won += ts[ST_TS_WON];
+    float t_max;
+    std::memcpy(&t_max, &ts[ST_TS_MAX_T], 4);
+    r.max_transmittance = std::max(r.max_transmittance, t_max);
   }
-  return c;
+  return r;
 }
 
-Pipeline::Coverage Pipeline::raster_nearest(const Geometry& g, bool write_keys) {
-  size_t pixels = size_t(g.width) * size_t(g.height);
-  cl::Buffer& image = rt_.buffer("image", pixels * sizeof(cl_float4));
-  cl::Buffer& keys = rt_.buffer("nearest_key", write_keys ? pixels * sizeof(uint64_t) : 0);
-  cl::Buffer& tile_stats = rt_.buffer("raster.tile_stats", size_t(g.tiles) * 3 * sizeof(uint32_t));
+cl_float4 Pipeline::background() const {
   const Vec4& bg = scene_.background;
-  cl_float4 background = {{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
-  cl::Kernel k = rt_.kernel("raster_nearest");
+  return {{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
+}
+
+Pipeline::LayerResult Pipeline::raster_layer(const Geometry& g, const StLayerParams& params, const std::string& stage) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  bool peeling = params.peel != ST_PEEL_NONE, under = params.resolve == ST_RESOLVE_UNDER;
+  StLayerParams lp = params;
+  cl_float4 bg = background();
+  lp.bg_r = bg.s[0];
+  lp.bg_g = bg.s[1];
+  lp.bg_b = bg.s[2];
+  lp.bg_a = bg.s[3];
+  cl::Kernel k = rt_.kernel("raster_layer");
   set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
            g.tiles_x, g.width, g.height);
   set_shade_args(k, 6);
-  cl_check(k.setArg(12, background), "clSetKernelArg(background)");
-  cl_check(k.setArg(13, image), "clSetKernelArg(image)");
-  cl_check(k.setArg(14, keys), "clSetKernelArg(nearest_key)");
-  cl_check(k.setArg(15, cl_uint(write_keys)), "clSetKernelArg(write_keys)");
-  cl_check(k.setArg(16, tile_stats), "clSetKernelArg(tile_stats)");
-  rt_.launch("raster.nearest", k, g.tiles, kLocalTile);
-  return coverage_stats(g.tiles);
+  cl_uint i = 12;
+  cl_check(k.setArg(i++, lp), "clSetKernelArg(layer params)");
+  for (auto [name, bytes] : {std::pair{"image", pixels * sizeof(cl_float4)},
+                             std::pair{"peel.transmittance", under ? pixels * sizeof(float) : 0},
+                             std::pair{"peel.layer_z", peeling ? pixels * sizeof(float) : 0},
+                             std::pair{"peel.layer_prim", peeling ? pixels * sizeof(uint32_t) : 0},
+                             std::pair{"nearest_key", lp.write_keys ? pixels * sizeof(uint64_t) : 0},
+                             std::pair{"raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t)}})
+    cl_check(k.setArg(i++, rt_.buffer(name, bytes)), "clSetKernelArg(raster_layer buffers)");
+  rt_.launch(stage, k, g.tiles, kLocalTile);
+  return tile_results(g.tiles);
 }
 
-Pipeline::Coverage Pipeline::raster_fragments(const Geometry& g) {
+void Pipeline::peel_init(const Geometry& g) {
+  cl_uint pixels = cl_uint(size_t(g.width) * size_t(g.height));
+  cl::Kernel k = rt_.kernel("peel_init");
+  set_args(k, pixels, rt_.buffer("image", pixels * sizeof(cl_float4)),
+           rt_.buffer("peel.transmittance", pixels * sizeof(float)), rt_.buffer("peel.layer_z", pixels * sizeof(float)),
+           rt_.buffer("peel.layer_prim", pixels * sizeof(uint32_t)));
+  rt_.launch("peel.init", k, pixels, kLocal1D);
+}
+
+void Pipeline::finish_under(const Geometry& g) {
+  cl_uint pixels = cl_uint(size_t(g.width) * size_t(g.height));
+  cl::Kernel k = rt_.kernel("finish_under");
+  set_args(k, pixels, rt_.buffer("image", 0), rt_.buffer("peel.transmittance", 0), background());
+  rt_.launch("peel.finish", k, pixels, kLocal1D);
+}
+
+Pipeline::Coverage Pipeline::count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start) {
   size_t pixels = size_t(g.width) * size_t(g.height);
-  cl::Buffer& tris = rt_.buffer("setup.triangles", 0);
-  cl::Buffer& bins = rt_.buffer("bin.entries", 0);
-  cl::Buffer& tile_start = rt_.buffer("bin.tile_start", 0);
   cl::Buffer& pixel_count = rt_.buffer("pixel_count", pixels * sizeof(uint32_t));
   cl::Buffer& tile_count = rt_.buffer("frag.tile_count", size_t(g.tiles) * sizeof(uint32_t));
-  cl::Buffer& tile_frag_start = rt_.buffer("frag.tile_start", (size_t(g.tiles) + 1) * sizeof(uint32_t));
-  cl::Buffer& tile_stats = rt_.buffer("raster.tile_stats", size_t(g.tiles) * 3 * sizeof(uint32_t));
+  cl::Buffer& start = rt_.buffer("frag.tile_start", (size_t(g.tiles) + 1) * sizeof(uint32_t));
+  cl::Buffer& tile_stats = rt_.buffer("raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t));
   cl::Kernel k = rt_.kernel("raster_count");
-  set_args(k, tris, bins, tile_start, g.tiles_x, g.width, g.height, pixel_count, tile_count, tile_stats);
+  set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
+           g.tiles_x, g.width, g.height, pixel_count, tile_count, tile_stats);
   rt_.launch("raster.count", k, g.tiles, kLocalTile);
-  uint64_t fragments = scan("frag.scan", tile_count, g.tiles, tile_frag_start);
-  cl::Buffer& pixel_offset = rt_.buffer("pixel_offset", pixels * sizeof(uint32_t));
-  cl::Buffer& frag_key = rt_.buffer("frag_key", size_t(fragments) * sizeof(uint64_t));
-  cl::Buffer& frag_color = rt_.buffer("frag_color", size_t(fragments) * sizeof(cl_float4));
-  k = rt_.kernel("raster_fill");
-  set_args(k, tris, bins, tile_start, g.tiles_x, g.width, g.height);
-  set_shade_args(k, 6);
-  cl_check(k.setArg(12, pixel_count), "clSetKernelArg");
-  cl_check(k.setArg(13, tile_frag_start), "clSetKernelArg");
-  cl_check(k.setArg(14, pixel_offset), "clSetKernelArg");
-  cl_check(k.setArg(15, frag_key), "clSetKernelArg");
-  cl_check(k.setArg(16, frag_color), "clSetKernelArg");
-  rt_.launch("raster.fill", k, g.tiles, kLocalTile);
-  Coverage c = coverage_stats(g.tiles);
-  if (c.fragments != fragments) throw Error("internal: fragment count pass and scan disagree");
+  uint64_t fragments = scan("frag.scan", tile_count, g.tiles, start);
+  tile_frag_start.resize(size_t(g.tiles) + 1);
+  cl_check(rt_.queue().enqueueReadBuffer(start, CL_TRUE, 0, tile_frag_start.size() * 4, tile_frag_start.data()),
+           "clEnqueueReadBuffer(fragment tile starts)");
+  Coverage c = tile_results(g.tiles).coverage;
+  if (c.fragments != fragments)  // per-tile sums are exact; the device scan is 32-bit
+    throw Error("frame has " + std::to_string(c.fragments) + " fragments, more than the fragment buffer's 2^32 limit");
   return c;
+}
+
+void Pipeline::fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t tiles, uint32_t frag_base,
+                              uint32_t frag_count) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  cl::Kernel k = rt_.kernel("raster_fill");
+  set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
+           g.tiles_x, g.width, g.height);
+  set_shade_args(k, 6);
+  cl_uint i = 12;
+  cl_check(k.setArg(i++, rt_.buffer("pixel_count", 0)), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("frag.tile_start", 0)), "clSetKernelArg");
+  cl_check(k.setArg(i++, tile_first), "clSetKernelArg");
+  cl_check(k.setArg(i++, frag_base), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("pixel_offset", pixels * sizeof(uint32_t))), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("frag_key", size_t(frag_count) * sizeof(uint64_t))), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("frag_color", size_t(frag_count) * sizeof(cl_float4))), "clSetKernelArg");
+  rt_.launch("raster.fill", k, tiles, kLocalTile);
+}
+
+void Pipeline::composite(const Geometry& g, uint32_t tile_first, uint32_t tiles, const std::vector<uint64_t>* order) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  cl::Buffer& table = rt_.buffer("composite.order", order ? order->size() * sizeof(uint64_t) : 0);
+  if (order && tile_first == 0)
+    // blocking: the caller's table may be gone before the queue gets to a deferred copy
+    cl_check(rt_.queue().enqueueWriteBuffer(table, CL_TRUE, 0, order->size() * sizeof(uint64_t), order->data()),
+             "clEnqueueWriteBuffer(draw order)");
+  cl::Kernel k = rt_.kernel("composite_fragments");
+  set_args(k, g.tiles_x, g.width, g.height, tile_first, rt_.buffer("pixel_count", 0), rt_.buffer("pixel_offset", 0),
+           rt_.buffer("frag_key", 0), rt_.buffer("frag_color", 0), cl_uint(order ? 1 : 0), table,
+           rt_.buffer("setup.prim_flags", 0), background(), rt_.buffer("image", pixels * sizeof(cl_float4)));
+  rt_.launch("composite", k, tiles, kLocalTile);
 }
 
 }  // namespace strata::detail

@@ -27,18 +27,32 @@ class Pipeline {
   };
   Geometry setup_and_bin(const glm::mat4& view_projection, int width, int height);
 
-  // Opaque method: nearest fragment, shaded. Writes "image" (float4) and, when asked,
-  // "nearest_key" (8 bytes a pixel of memory traffic that most frames don't need).
   struct Coverage {
     uint64_t fragments = 0;
     uint32_t max_depth_complexity = 0;
     uint64_t covered_pixels = 0;
   };
-  Coverage raster_nearest(const Geometry& g, bool write_keys);
+  struct LayerResult {
+    Coverage coverage;             // of all fragments the pass rasterized
+    uint64_t won = 0;              // pixels that got a fragment in this pass
+    float max_transmittance = 0;   // left where a fragment won (under-compositing)
+  };
 
-  // Fragment buffer: count pass, scan, fill. Buffers "pixel_count", "pixel_offset",
+  // One layer per pixel (kernels/raster.cl raster_layer): opaque, one peel pass, stipple.
+  // Writes "image" (opaque: colour; under: the accumulator) and, when asked, "nearest_key".
+  LayerResult raster_layer(const Geometry& g, const StLayerParams& params, const std::string& stage);
+  void peel_init(const Geometry& g);     // accumulator 0, transmittance 1, no previous layer
+  void finish_under(const Geometry& g);  // image = accumulator + transmittance · background
+
+  // Fragment buffer, count pass: "pixel_count" and the fragments' start per tile (host copy).
+  Coverage count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start);
+  // Fill pass for tiles [tile_first, tile_first + tiles), whose fragments are
+  // [frag_base, frag_base + frag_count) of the frame: "pixel_offset" (relative to frag_base),
   // "frag_key", "frag_color".
-  Coverage raster_fragments(const Geometry& g);
+  void fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t tiles, uint32_t frag_base, uint32_t frag_count);
+  // Sorts and composites the filled tiles into "image": by the depth key, or (order != null) by
+  // the draw order table[2·prim + back_facing].
+  void composite(const Geometry& g, uint32_t tile_first, uint32_t tiles, const std::vector<uint64_t>* order);
 
   // Exclusive scan of n uints from `in` into `out` (n + 1 entries); returns the total.
   uint64_t scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out);
@@ -47,10 +61,13 @@ class Pipeline {
   const Scene& scene() const { return scene_; }
   double upload_ms() const { return upload_ms_; }
   size_t scene_bytes() const { return scene_bytes_; }
+  // Each object's centre: the mean of its vertices (the painter's methods sort by it).
+  const std::vector<glm::vec3>& object_centres() const { return object_centres_; }
 
  private:
   void set_shade_args(cl::Kernel& k, cl_uint first);
-  Coverage coverage_stats(uint32_t tiles);
+  LayerResult tile_results(uint32_t tiles);
+  cl_float4 background() const;
 
   Runtime& rt_;
   Scene scene_;  // owned: frames outlive the caller's scene
@@ -59,6 +76,9 @@ class Pipeline {
   uint32_t light_count_ = 0;
   double upload_ms_ = 0;
   size_t scene_bytes_ = 0;
+  std::vector<glm::vec3> object_centres_;
+  glm::mat4 frame_mvp_{1.0f};
+  uint32_t frame_counters_[ST_STAT_COUNT] = {};
 };
 
 }  // namespace strata::detail

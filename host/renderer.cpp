@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "methods.hpp"
 #include "pipeline.hpp"
 
 namespace strata {
@@ -20,22 +21,7 @@ std::array<float, 16> view_projection(const Camera& camera, int width, int heigh
   return out;
 }
 
-const std::vector<MethodInfo>& methods() {
-  static const std::vector<MethodInfo> m = {
-      {"opaque", "nearest fragment per pixel by the (depth, id) key, Phong or unlit; alpha ignored"},
-  };
-  return m;
-}
-
 namespace {
-
-const MethodInfo& find_method(const std::string& name) {
-  for (const auto& m : methods())
-    if (m.name == name) return m;
-  std::string known;
-  for (const auto& m : methods()) known += (known.empty() ? "" : ", ") + m.name;
-  throw Error("unknown method '" + name + "' (known: " + known + ")");
-}
 
 void resolve_size(const Scene& scene, const RenderOptions& o, int& w, int& h) {
   w = o.width > 0 ? o.width : scene.width;
@@ -63,12 +49,6 @@ void fill_geometry_stats(FrameStats& s, const detail::Pipeline::Geometry& g) {
   s.bin_entries = g.bin_entries;
 }
 
-void fill_coverage_stats(FrameStats& s, const detail::Pipeline::Coverage& c) {
-  s.fragments = c.fragments;
-  s.max_depth_complexity = c.max_depth_complexity;
-  s.mean_depth_complexity = c.covered_pixels ? double(c.fragments) / double(c.covered_pixels) : 0.0;
-}
-
 template <typename T>
 std::vector<T> read_buffer(detail::Runtime& rt, const std::string& name, size_t count) {
   std::vector<T> v(count);
@@ -86,33 +66,35 @@ Renderer::~Renderer() = default;
 double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
 
 Frame Renderer::render(const RenderOptions& options) {
-  find_method(options.method);
+  detail::check_method_options(options);
   detail::Pipeline& p = *pipeline_;
   detail::Runtime& rt = p.runtime();
   int w = 0, h = 0;
   resolve_size(p.scene(), options, w, h);
-  rt.kernel("raster_nearest");  // one-time program build stays out of the frame time
+  rt.kernel("raster_layer");  // one-time program build stays out of the frame time
   rt.take_stage_times();
 
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
-  auto cov = p.raster_nearest(g, options.read_nearest_keys);
+  detail::run_method(p, g, options, f.stats);
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   f.stats.method = options.method;
   f.stats.device = rt.info().name;
   f.stats.triangles = p.scene().triangle_count();
-  f.stats.passes = 1;
   fill_geometry_stats(f.stats, g);
-  fill_coverage_stats(f.stats, cov);
   f.stats.device_bytes = rt.peak_device_bytes() + p.scene_bytes();
   f.image.width = w;
   f.image.height = h;
   auto t1 = std::chrono::steady_clock::now();
   f.image.rgba = read_buffer<float>(rt, "image", size_t(w) * h * 4);
-  if (options.read_nearest_keys) f.nearest_key = read_buffer<uint64_t>(rt, "nearest_key", size_t(w) * h);
+  if (options.read_nearest_keys) {
+    if (options.method != "opaque" && options.method != "stipple")
+      throw Error("read_nearest_keys: method '" + options.method + "' keeps no single nearest fragment");
+    f.nearest_key = read_buffer<uint64_t>(rt, "nearest_key", size_t(w) * h);
+  }
   f.stats.readback_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
   return f;
 }
@@ -123,15 +105,19 @@ Fragments Renderer::fragments(const RenderOptions& options) {
   int w = 0, h = 0;
   resolve_size(p.scene(), options, w, h);
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
-  auto cov = p.raster_fragments(g);
+  std::vector<uint32_t> start;
+  auto cov = p.count_fragments(g, start);
+  p.fill_fragments(g, 0, g.tiles, 0, uint32_t(cov.fragments));
   Fragments out;
   out.stats.stages = rt.take_stage_times();
   out.stats.method = "fragments";
   out.stats.device = rt.info().name;
   out.stats.triangles = p.scene().triangle_count();
-  out.stats.passes = 1;
+  out.stats.passes = 2;
   fill_geometry_stats(out.stats, g);
-  fill_coverage_stats(out.stats, cov);
+  out.stats.fragments = cov.fragments;
+  out.stats.max_depth_complexity = cov.max_depth_complexity;
+  out.stats.mean_depth_complexity = cov.covered_pixels ? double(cov.fragments) / double(cov.covered_pixels) : 0.0;
   out.width = w;
   out.height = h;
   size_t pixels = size_t(w) * h;

@@ -163,8 +163,9 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
  * and returns how many were accepted. Counters go to stats (when stats != 0). */
 inline int setup_source_triangle(__global const float* positions, __constant const float* mvp,
                                  uint prim, int width, int height, __global StSetupTri* out,
-                                 volatile __global uint* stats) {
+                                 volatile __global uint* stats, uint* flags) {
   __global const float* p = positions + 9 * (size_t)prim;
+  *flags = 0;
   ClipVert poly[ST_MAX_CLIP_VERTICES];
   for (int k = 0; k < 3; ++k) {
     poly[k].c = transform_point(mvp, p[3 * k], p[3 * k + 1], p[3 * k + 2]);
@@ -193,6 +194,7 @@ inline int setup_source_triangle(__global const float* positions, __constant con
     int degenerate;
     if (setup_triangle(s[0], s[k], s[k + 1], prim, width, height, &t, &degenerate)) {
       if (out) out[accepted] = t;
+      if (accepted == 0) *flags = t.flags;
       ++accepted;
     } else if (degenerate && stats) {
       atomic_inc(&stats[ST_STAT_DEGENERATE]);
@@ -201,11 +203,16 @@ inline int setup_source_triangle(__global const float* positions, __constant con
   return accepted;
 }
 
+/* prim_flags[prim]: the ST_FLAG_* of the primitive's first accepted triangle (its facing, for
+ * methods that order by face). */
 __kernel void setup_count(__global const float* positions, uint triangles, __constant const float* mvp,
-                          int width, int height, __global uint* counts, volatile __global uint* stats) {
+                          int width, int height, __global uint* counts, volatile __global uint* stats,
+                          __global uint* prim_flags) {
   uint prim = get_global_id(0);
   if (prim >= triangles) return;
-  counts[prim] = (uint)setup_source_triangle(positions, mvp, prim, width, height, 0, stats);
+  uint flags;
+  counts[prim] = (uint)setup_source_triangle(positions, mvp, prim, width, height, 0, stats, &flags);
+  prim_flags[prim] = flags;
 }
 
 __kernel void setup_emit(__global const float* positions, uint triangles, __constant const float* mvp,
@@ -214,5 +221,6 @@ __kernel void setup_emit(__global const float* positions, uint triangles, __cons
   uint prim = get_global_id(0);
   if (prim >= triangles) return;
   if (offsets[prim + 1] == offsets[prim]) return;
-  setup_source_triangle(positions, mvp, prim, width, height, out + offsets[prim], 0);
+  uint flags;
+  setup_source_triangle(positions, mvp, prim, width, height, out + offsets[prim], 0, &flags);
 }

@@ -75,7 +75,7 @@ TEST(Runtime, BuildFailureReportsOptionsAndLog) {
 TEST(Runtime, KernelFilesBuildOnTheirOwn) {
   detail::Runtime& rt = test::context().runtime();
   const std::string opts = "-cl-std=CL1.2 -I " STRATA_SOURCE_DIR "/include -I " STRATA_SOURCE_DIR "/kernels";
-  for (const char* f : {"scan.cl", "setup.cl", "binning.cl", "raster.cl"}) {
+  for (const char* f : {"scan.cl", "setup.cl", "binning.cl", "raster.cl", "composite.cl"}) {
     std::string src(detail::embedded_kernel(f));
     ASSERT_FALSE(src.empty()) << f;
     EXPECT_NO_THROW(detail::build_program(rt.context(), rt.device(), src, opts, rt.info().name)) << f;
@@ -92,7 +92,7 @@ TEST(Runtime, StageTimesAreNamedAndPositive) {
     EXPECT_GE(st.ms, 0.0) << st.name;
     EXPECT_GE(st.launches, 1) << st.name;
   }
-  for (const char* want : {"setup.count", "setup.emit", "bin.count", "bin.fill", "raster.nearest"})
+  for (const char* want : {"setup.count", "setup.emit", "bin.count", "bin.fill", "raster.layer"})
     EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
   EXPECT_GT(f.stats.frame_ms, 0.0);
   EXPECT_GT(f.stats.device_bytes, 0u);

@@ -61,6 +61,17 @@ struct RenderOptions {
   std::string method = "opaque";
   int width = 0;   // 0: the scene's image size
   int height = 0;
+  // peel, peel-classic: at most this many passes (0: until a pass finds no fragment)
+  int layers = 0;
+  // peel, peel-classic: also stop once every pixel's remaining transmittance is below this
+  // (0: off)
+  float tolerance = 0.0f;
+  // stipple: "checker" (3 levels), "bayer4" (17), "bayer8" (65), "random"
+  std::string pattern = "bayer4";
+  // abuffer: the most device memory its fragment storage may take (0: no limit). A frame with
+  // more fragments is composited in batches of tiles; if one tile alone exceeds it, by depth
+  // peeling until done (the same result, in O(pixels) memory).
+  uint64_t memory_budget = 0;
   bool read_nearest_keys = false;  // opaque: also return each pixel's nearest key
   // When set, this column-major OpenGL clip matrix (clip z in [-w, w]) replaces the scene
   // camera's view-projection; shading still uses the camera's eye.
@@ -90,6 +101,9 @@ struct FrameStats {
   uint32_t max_depth_complexity = 0;
   double mean_depth_complexity = 0;  // over pixels with at least one fragment
   uint32_t passes = 0;               // rasterization passes over the scene's triangles
+  uint32_t layers = 0;               // layers composited (peeling: passes that found a fragment)
+  uint32_t batches = 0;              // abuffer: tile batches the memory budget required
+  uint64_t fragment_bytes = 0;       // device memory of the frame's fragment storage
   double frame_ms = 0;               // wall time of the frame (camera to image in device memory)
   std::vector<StageTiming> stages;
   double readback_ms = 0;     // copying the image (and keys) to the host, outside frame_ms

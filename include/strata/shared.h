@@ -78,6 +78,36 @@ typedef struct {
   st_u32 pad0;
 } StLight;
 
+/* raster_layer: which fragments compete for a pixel, and what happens to the winner. */
+#define ST_PEEL_NONE 0u   /* every fragment (opaque, stipple) */
+#define ST_PEEL_KEY 1u    /* only keys after the previous layer's (depth peeling by the key) */
+#define ST_PEEL_DEPTH 2u  /* only depths after the previous layer's (classic: coplanar are lost) */
+
+#define ST_STIPPLE_NONE 0u
+#define ST_STIPPLE_CHECKER 1u  /* 2x2: 3 levels */
+#define ST_STIPPLE_BAYER4 2u   /* 17 levels */
+#define ST_STIPPLE_BAYER8 3u   /* 65 levels */
+#define ST_STIPPLE_RANDOM 4u   /* a hash of (pixel, primitive): no shared pattern */
+
+#define ST_RESOLVE_OPAQUE 0u  /* the winner's colour with alpha 1, background elsewhere */
+#define ST_RESOLVE_UNDER 1u   /* the winner under-composited into (accumulator, transmittance) */
+
+typedef struct {
+  st_u32 peel;
+  st_u32 stipple;
+  st_u32 resolve;
+  st_u32 write_keys;
+  float bg_r, bg_g, bg_b, bg_a; /* premultiplied background (ST_RESOLVE_OPAQUE) */
+} StLayerParams;
+
+/* Per-tile statistics written by the raster kernels (ST_TILE_STATS uints a tile). */
+#define ST_TS_FRAGMENTS 0  /* covered (pixel, triangle) pairs */
+#define ST_TS_MAX_COUNT 1  /* the largest per-pixel count */
+#define ST_TS_COVERED 2    /* pixels with a fragment */
+#define ST_TS_WON 3        /* raster_layer: pixels that got a fragment in this pass */
+#define ST_TS_MAX_T 4      /* raster_layer: largest transmittance left where a fragment won (float bits) */
+#define ST_TILE_STATS 5
+
 /* Per-frame constants of the shading stage. */
 typedef struct {
   float eye_x, eye_y, eye_z;

@@ -1,0 +1,206 @@
+// strata — the rendering methods of the seed, each one function over the pipeline's stages.
+#include "methods.hpp"
+
+#include <algorithm>
+#include <glm/glm.hpp>
+#include <numeric>
+
+namespace strata::detail {
+namespace {
+
+constexpr uint64_t kFragmentBytes = sizeof(uint64_t) + 4 * sizeof(float);  // key + premultiplied RGBA
+
+void record(FrameStats& s, const Pipeline::Coverage& c) {
+  s.fragments = c.fragments;
+  s.max_depth_complexity = c.max_depth_complexity;
+  s.mean_depth_complexity = c.covered_pixels ? double(c.fragments) / double(c.covered_pixels) : 0.0;
+}
+
+StLayerParams layer(uint32_t peel, uint32_t stipple, uint32_t resolve, bool keys) {
+  StLayerParams lp{};
+  lp.peel = peel;
+  lp.stipple = stipple;
+  lp.resolve = resolve;
+  lp.write_keys = keys ? 1u : 0u;
+  return lp;
+}
+
+void opaque(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+  auto r = p.raster_layer(g, layer(ST_PEEL_NONE, ST_STIPPLE_NONE, ST_RESOLVE_OPAQUE, o.read_nearest_keys), "raster.layer");
+  record(s, r.coverage);
+  s.passes = 1;
+  s.layers = 1;
+}
+
+uint32_t stipple_pattern(const std::string& name) {
+  if (name == "checker") return ST_STIPPLE_CHECKER;
+  if (name == "bayer4") return ST_STIPPLE_BAYER4;
+  if (name == "bayer8") return ST_STIPPLE_BAYER8;
+  if (name == "random") return ST_STIPPLE_RANDOM;
+  throw Error("--pattern '" + name + "': expected checker, bayer4, bayer8 or random");
+}
+
+// Screen-door transparency: one opaque pass in which a fragment survives where the pattern's
+// threshold is below its alpha.
+void stipple(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+  auto r = p.raster_layer(g, layer(ST_PEEL_NONE, stipple_pattern(o.pattern), ST_RESOLVE_OPAQUE, o.read_nearest_keys),
+                          "raster.stipple");
+  record(s, r.coverage);
+  s.passes = 1;
+  s.layers = 1;
+}
+
+// Depth peeling (Everitt 2001): one pass per layer, each keeping the nearest fragment behind the
+// previous layer, under-composited front to back. By the key, coplanar fragments are peeled one
+// after the other; `classic` compares depth only and loses all but one of them.
+void depth_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, bool classic) {
+  p.peel_init(g);
+  StLayerParams lp = layer(classic ? ST_PEEL_DEPTH : ST_PEEL_KEY, ST_STIPPLE_NONE, ST_RESOLVE_UNDER, false);
+  for (uint32_t pass = 1;; ++pass) {
+    auto r = p.raster_layer(g, lp, "raster.peel");
+    s.passes = pass;
+    if (pass == 1) record(s, r.coverage);
+    if (r.won == 0) break;  // the occlusion query: nothing left behind the last layer
+    s.layers = pass;
+    if (o.layers > 0 && pass >= uint32_t(o.layers)) break;
+    if (o.tolerance > 0 && r.max_transmittance < o.tolerance) break;
+  }
+  p.finish_under(g);
+}
+
+// Fills and composites the fragment buffer in batches of whole tiles, each within the memory
+// budget. Returns false when one tile alone exceeds it.
+bool fragment_batches(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s,
+                      const std::vector<uint64_t>* order) {
+  std::vector<uint32_t> start;
+  record(s, p.count_fragments(g, start));
+  s.passes = 2;  // count, fill
+  s.layers = s.max_depth_complexity;
+  uint64_t limit = o.memory_budget ? o.memory_budget / kFragmentBytes : ~0ull;
+  for (uint32_t t = 0; t < g.tiles; ++t)
+    if (start[t + 1] - start[t] > limit) return false;
+  uint64_t largest = 0;
+  for (uint32_t first = 0; first < g.tiles;) {
+    uint32_t last = first + 1;
+    while (last < g.tiles && start[last + 1] - start[first] <= limit) ++last;
+    uint32_t count = start[last] - start[first];
+    p.fill_fragments(g, first, last - first, start[first], count);
+    p.composite(g, first, last - first, order);
+    largest = std::max<uint64_t>(largest, count);
+    ++s.batches;
+    first = last;
+  }
+  s.fragment_bytes = largest * kFragmentBytes;
+  return true;
+}
+
+// The exact method: every fragment of each pixel, sorted by the key, composited.
+void abuffer(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+  if (fragment_batches(p, g, o, s, nullptr)) return;
+  // one tile's fragments exceed the budget: peel until done (same order, same arithmetic)
+  FrameStats peel;
+  depth_peeling(p, g, RenderOptions{}, peel, false);
+  s.passes += peel.passes;
+  s.layers = peel.layers;
+  s.batches = 0;
+  s.fragment_bytes = 0;
+}
+
+// The painter's order, front first, as table[2·prim + back_facing]: objects by the distance of
+// their centre from the eye; within an object, later triangles are drawn over earlier ones, and
+// with `faces` (the seed's two passes for convex objects) front faces over back faces.
+std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
+  const Scene& sc = p.scene();
+  const auto& centres = p.object_centres();
+  glm::vec3 eye(sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z);
+  std::vector<uint32_t> objects(sc.objects.size());
+  std::iota(objects.begin(), objects.end(), 0u);
+  std::vector<float> dist(objects.size());
+  for (uint32_t i : objects) dist[i] = glm::length(centres[i] - eye);
+  std::stable_sort(objects.begin(), objects.end(), [&](uint32_t a, uint32_t b) { return dist[a] < dist[b]; });
+  std::vector<uint64_t> table(size_t(sc.triangle_count()) * 2, ~0ull);
+  for (uint32_t rank = 0; rank < objects.size(); ++rank) {
+    const Object& obj = sc.objects[objects[rank]];
+    for (uint32_t t = obj.first_triangle; t < obj.first_triangle + obj.triangle_count; ++t) {
+      uint64_t later_first = 0xFFFFFFFFull - t;
+      uint64_t base = faces ? uint64_t(rank) << 33 : uint64_t(rank) << 32;
+      table[2 * size_t(t)] = base | later_first;                                  // front face
+      table[2 * size_t(t) + 1] = base | (faces ? (1ull << 32) : 0) | later_first;  // back face
+    }
+  }
+  return table;
+}
+
+void painter(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, bool faces) {
+  std::vector<uint64_t> order = painter_order(p, faces);
+  if (!fragment_batches(p, g, o, s, &order))
+    throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments");
+}
+
+struct Method {
+  MethodInfo info;
+  bool takes_layers;
+  void (*run)(Pipeline&, const Pipeline::Geometry&, const RenderOptions&, FrameStats&);
+};
+
+const std::vector<Method>& registry() {
+  static const std::vector<Method> m = {
+      {{"opaque", "nearest fragment per pixel by the (depth, id) key, shaded; alpha ignored"}, false, opaque},
+      {{"abuffer", "exact: every fragment of a pixel, sorted by the key, composited (memory budget: batches)"},
+       false, abuffer},
+      {{"peel", "depth peeling by the (depth, id) key: a pass per layer; --layers N, --tolerance T"}, true,
+       [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+         depth_peeling(p, g, o, s, false);
+       }},
+      {{"peel-classic", "depth peeling comparing depth only: loses coplanar fragments"}, true,
+       [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+         depth_peeling(p, g, o, s, true);
+       }},
+      {{"stipple", "screen-door: one opaque pass through a threshold pattern (--pattern)"}, false, stipple},
+      {{"sorted", "painter's: objects back to front by centre distance, blended in that order"}, false,
+       [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+         painter(p, g, o, s, false);
+       }},
+      {{"convex", "objects sorted, each drawn back faces first, then front faces (exact for convex)"}, false,
+       [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+         painter(p, g, o, s, true);
+       }},
+  };
+  return m;
+}
+
+const Method& find(const std::string& name) {
+  for (const auto& m : registry())
+    if (m.info.name == name) return m;
+  std::string known;
+  for (const auto& m : registry()) known += (known.empty() ? "" : ", ") + m.info.name;
+  throw Error("unknown method '" + name + "' (known: " + known + ")");
+}
+
+}  // namespace
+
+void check_method_options(const RenderOptions& o) {
+  const Method& m = find(o.method);
+  if (o.layers < 0) throw Error("--layers must not be negative");
+  if (o.layers > 0 && !m.takes_layers) throw Error("--layers: method '" + o.method + "' does not take a layer count");
+  if (!(o.tolerance >= 0.0f && o.tolerance < 1.0f)) throw Error("--tolerance must be in [0, 1)");
+  if (o.tolerance > 0 && !m.takes_layers) throw Error("--tolerance: method '" + o.method + "' does not peel");
+  if (o.method == "stipple") stipple_pattern(o.pattern);
+}
+
+void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+  find(o.method).run(p, g, o, s);
+}
+
+}  // namespace strata::detail
+
+namespace strata {
+const std::vector<MethodInfo>& methods() {
+  static const std::vector<MethodInfo> infos = [] {
+    std::vector<MethodInfo> v;
+    for (const auto& m : detail::registry()) v.push_back(m.info);
+    return v;
+  }();
+  return infos;
+}
+}  // namespace strata

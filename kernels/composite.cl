@@ -1,0 +1,73 @@
+/* strata — compositing per pixel.
+ *
+ * composite_fragments: one work-item per tile sorts each pixel's fragments (insertion sort, in
+ *   place) and composites them front to back over the background. The order is the depth key
+ *   (the exact A-buffer) or a draw order from a table (painter's methods: `sorted`, `convex`,
+ *   `bsp`), where table[2·prim + back_facing] gives each fragment's place, front first.
+ * peel_init / finish_under: the accumulator of methods that composite layer by layer. */
+#include "common.cl"
+
+#define ST_ORDER_KEY 0u
+#define ST_ORDER_TABLE 1u
+
+inline ulong order_of(ulong key, uint mode, __global const ulong* table, __global const uint* prim_flags) {
+  if (mode == ST_ORDER_KEY) return key;
+  uint prim = (uint)key;
+  return table[2 * (size_t)prim + (prim_flags[prim] & ST_FLAG_BACK_FACING)];
+}
+
+__kernel void composite_fragments(uint tiles_x, int width, int height, uint tile_first,
+                                  __global const uint* pixel_count, __global const uint* pixel_offset,
+                                  __global ulong* frag_key, __global float4* frag_color, uint mode,
+                                  __global const ulong* table, __global const uint* prim_flags,
+                                  float4 background, __global float4* image) {
+  uint tile = tile_first + get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  for (int y = ty0; y < min(ty0 + ST_TILE, height); ++y) {
+    for (int x = tx0; x < min(tx0 + ST_TILE, width); ++x) {
+      size_t p = (size_t)y * width + x;
+      uint n = pixel_count[p], base = pixel_offset[p];
+      __global ulong* k = frag_key + base;
+      __global float4* c = frag_color + base;
+      for (uint i = 1; i < n; ++i) {
+        ulong ki = k[i];
+        ulong oi = order_of(ki, mode, table, prim_flags);
+        float4 ci = c[i];
+        uint j = i;
+        for (; j > 0 && order_of(k[j - 1], mode, table, prim_flags) > oi; --j) {
+          k[j] = k[j - 1];
+          c[j] = c[j - 1];
+        }
+        k[j] = ki;
+        c[j] = ci;
+      }
+      float4 acc = (float4)(0.0f);
+      float T = 1.0f;
+      for (uint i = 0; i < n; ++i) {
+        float4 col = c[i];
+        acc += T * col;
+        T *= 1.0f - col.w;
+      }
+      image[p] = acc + T * background;
+    }
+  }
+}
+
+/* Empty accumulator, full transmittance, and a previous layer in front of everything. */
+__kernel void peel_init(uint pixels, __global float4* acc, __global float* transmittance, __global float* layer_z,
+                        __global uint* layer_prim) {
+  uint p = get_global_id(0);
+  if (p >= pixels) return;
+  acc[p] = (float4)(0.0f);
+  transmittance[p] = 1.0f;
+  layer_z[p] = -1.0f;
+  layer_prim[p] = 0;
+}
+
+/* What is left to see through goes to the background. */
+__kernel void finish_under(uint pixels, __global float4* acc, __global const float* transmittance,
+                           float4 background) {
+  uint p = get_global_id(0);
+  if (p >= pixels) return;
+  acc[p] += transmittance[p] * background;
+}
