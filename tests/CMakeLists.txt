@@ -6,6 +6,7 @@ add_executable(strata_tests
   shading_test.cpp
   runtime_test.cpp
   reference_test.cpp
+  transparency_test.cpp
   gl_coverage_test.cpp
   reference_raster.cpp
   reference_raster_test.cpp

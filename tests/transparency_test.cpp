@@ -1,0 +1,319 @@
+// The transparency methods: the exact ones agree with each other and with the float64
+// reference; each fragile method is run on a scene built to break it, and its measured error
+// and the sanity of its output are pinned down.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "strata/error.hpp"
+#include "strata/reference.hpp"
+#include "test_support.hpp"
+
+namespace strata {
+namespace {
+
+// float32 front-to-back compositing against the float64 reference: each layer adds a rounding
+// of ~6e-8 relative; 2^-10 is the issue's bar and leaves room for hundreds of layers.
+constexpr double kExactTolerance = 1.0 / 1024;
+
+// Random intersecting triangles, each with its own colour and alpha in [0.2, 0.8], and
+// `duplicates` exact coplanar copies with other colours (equal depths: the key's id decides).
+Scene transparent_triangles(uint32_t seed, int count, int duplicates, int w = 160, int h = 120) {
+  auto pos = test::random_triangles(seed, count);
+  std::mt19937 rng(seed * 7919u);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int d = 0; d < duplicates; ++d) {
+    size_t t = size_t(rng() % uint32_t(count));
+    for (int k = 0; k < 3; ++k) pos.push_back(pos[3 * t + size_t(k)]);
+  }
+  Scene s = test::triangle_scene(pos, w, h);
+  s.camera = test::camera_for_random();
+  s.background = {0.1f, 0.2f, 0.3f, 1.0f};
+  s.materials.clear();
+  for (uint32_t t = 0; t < s.triangle_count(); ++t) {
+    Material m;
+    m.model = ShadingModel::Unlit;
+    m.color = {u(rng), u(rng), u(rng)};
+    m.alpha = 0.2f + 0.6f * u(rng);
+    s.materials.push_back(m);
+    s.triangle_material[t] = t;
+  }
+  return s;
+}
+
+Image render(Renderer& r, const std::string& method, int layers = 0, float tolerance = 0.0f,
+             FrameStats* stats = nullptr) {
+  RenderOptions o;
+  o.method = method;
+  o.layers = layers;
+  o.tolerance = tolerance;
+  Frame f = r.render(o);
+  if (stats) *stats = f.stats;
+  return f.image;
+}
+
+void expect_finite_in_range(const Image& img, const std::string& what) {
+  for (float v : img.rgba) {
+    ASSERT_TRUE(std::isfinite(v)) << what;
+    ASSERT_GE(v, -1e-6f) << what;
+    ASSERT_LE(v, 1.0f + 1e-5f) << what;
+  }
+}
+
+TEST(Transparency, ExactMethodsAgreeWithEachOtherAndTheReference) {
+  for (uint32_t seed : {1u, 2u, 3u}) {
+    Scene s = transparent_triangles(seed, 250, 40);
+    Renderer r(test::context(), s);
+    FrameStats as, ps;
+    Image a = render(r, "abuffer", 0, 0, &as), p = render(r, "peel", 0, 0, &ps);
+    Image exact = composite_exact(r.fragments({}), s.background);
+    EXPECT_EQ(a.rgba, p.rgba) << "abuffer and peel composite with the same operations in the same order";
+    EXPECT_LE(image_error(a, exact).max_abs, kExactTolerance) << "seed " << seed;
+    EXPECT_EQ(ps.passes, as.max_depth_complexity + 1) << "peeling until a pass finds nothing";
+    EXPECT_EQ(ps.layers, as.max_depth_complexity);
+    expect_finite_in_range(a, "abuffer");
+  }
+}
+
+TEST(Transparency, ReversedTriangleOrderChangesNoBit) {
+  // Without coplanar ties the key orders fragments by depth alone, whatever the primitive ids.
+  Scene s = transparent_triangles(4, 300, 0);
+  Scene rev = s;
+  uint32_t n = s.triangle_count();
+  for (uint32_t t = 0; t < n; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      rev.positions[3 * t + k] = s.positions[3 * (n - 1 - t) + k];
+      rev.normals[3 * t + k] = s.normals[3 * (n - 1 - t) + k];
+    }
+    rev.triangle_material[t] = s.triangle_material[n - 1 - t];
+  }
+  Renderer a(test::context(), s), b(test::context(), rev);
+  for (const char* m : {"abuffer", "peel"}) EXPECT_EQ(render(a, m).rgba, render(b, m).rgba) << m;
+}
+
+Scene coplanar_pair() {
+  // Two full-screen coplanar quads: red then green, alpha 0.5 each, over black.
+  return parse_scene(R"({"camera":{"eye":[0,0,3],"target":[0,0,0],"fov_y_deg":40,"near":0.5,"far":10},
+    "image":{"width":64,"height":48,"background":[0,0,0,1]}, "lights": [],
+    "objects":[{"primitive":{"type":"quad","size":[4,4]},"material":{"model":"unlit","color":[1,0,0],"alpha":0.5}},
+               {"primitive":{"type":"quad","size":[4,4]},"material":{"model":"unlit","color":[0,1,0],"alpha":0.5}}]})",
+                     "coplanar", ".");
+}
+
+TEST(Transparency, PeelClassicLosesCoplanarDuplicates) {
+  Scene s = coplanar_pair();
+  Renderer r(test::context(), s);
+  Image exact = render(r, "abuffer"), classic = render(r, "peel-classic"), keyed = render(r, "peel");
+  EXPECT_EQ(keyed.rgba, exact.rgba);
+  // by the key: red (id 0) in front, green behind: R = 0.5, G = 0.25. Classic: the second
+  // coplanar layer is never "behind" the first, so green is lost.
+  EXPECT_FLOAT_EQ(exact.rgba[0], 0.5f);
+  EXPECT_FLOAT_EQ(exact.rgba[1], 0.25f);
+  EXPECT_FLOAT_EQ(classic.rgba[1], 0.0f);
+  ImageError e = image_error(classic, exact);
+  RecordProperty("peel_classic_max_abs_error", std::to_string(e.max_abs));
+  EXPECT_NEAR(e.max_abs, 0.25, 1e-6) << "the lost layer's contribution, on every pixel";
+  EXPECT_DOUBLE_EQ(e.over_1_255, 1.0);
+  expect_finite_in_range(classic, "peel-classic");
+}
+
+TEST(Transparency, PeelTruncationErrorFallsWithEveryLayer) {
+  Scene s = transparent_triangles(5, 250, 20);
+  Renderer r(test::context(), s);
+  FrameStats full;
+  Image exact = render(r, "abuffer", 0, 0, &full);
+  ASSERT_GE(full.max_depth_complexity, 4u);
+  double previous = 1e9;
+  for (uint32_t n = 1; n <= full.max_depth_complexity; ++n) {
+    FrameStats st;
+    Image img = render(r, "peel", int(n), 0, &st);
+    double err = image_error(img, exact).max_abs;
+    EXPECT_LE(err, previous + 1e-7) << "layers " << n;
+    EXPECT_EQ(st.passes, n);
+    expect_finite_in_range(img, "peel --layers");
+    previous = err;
+  }
+  EXPECT_LE(previous, 1e-6) << "all layers peeled: exact";
+}
+
+TEST(Transparency, PeelToleranceBoundsTheError) {
+  Scene s = transparent_triangles(6, 300, 0);
+  Renderer r(test::context(), s);
+  FrameStats full, cut;
+  Image exact = render(r, "peel", 0, 0, &full);
+  const float tol = 0.1f;
+  Image img = render(r, "peel", 0, tol, &cut);
+  EXPECT_LT(cut.passes, full.passes);
+  // what is left unseen is at most the remaining transmittance times a colour of at most 1
+  EXPECT_LE(image_error(img, exact).max_abs, tol);
+}
+
+// A full-screen quad of one alpha over black, 16x16 pixels (one tile holds every pattern
+// period): the stipple coverage, as the fraction of lit pixels.
+double stipple_coverage(Renderer& r, Scene& s, const std::string& pattern) {
+  RenderOptions o;
+  o.method = "stipple";
+  o.pattern = pattern;
+  Frame f = r.render(o);
+  double lit = 0;
+  for (size_t p = 0; p < f.image.rgba.size(); p += 4) lit += f.image.rgba[p];
+  (void)s;
+  return lit / double(f.image.rgba.size() / 4);
+}
+
+TEST(Stipple, TransparencyLevelsAreThePatternSize) {
+  for (auto [pattern, levels] : {std::pair{"checker", 3u}, std::pair{"bayer4", 17u}, std::pair{"bayer8", 65u}}) {
+    std::set<double> seen;
+    for (int i = 0; i <= 256; ++i) {
+      float alpha = float(i) / 256.0f;
+      Scene s = parse_scene(R"({"camera":{"eye":[0,0,3],"target":[0,0,0],"fov_y_deg":40,"near":0.5,"far":10},
+        "image":{"width":16,"height":16,"background":[0,0,0,1]}, "lights": [],
+        "objects":[{"primitive":{"type":"quad","size":[8,8]},"material":{"model":"unlit","color":[1,1,1],"alpha":)" +
+                                std::to_string(alpha) + "}}]}",
+                            "stipple", ".");
+      Renderer r(test::context(), s);
+      double c = stipple_coverage(r, s, pattern);
+      seen.insert(c);
+      // ordered dither: coverage is alpha rounded to the pattern's levels, within half a level
+      EXPECT_NEAR(c, alpha, 0.5 / double(levels - 1) + 1e-9) << pattern << " alpha " << alpha;
+    }
+    EXPECT_EQ(seen.size(), levels) << pattern << ": few levels is the method's known limit";
+  }
+}
+
+TEST(Stipple, EqualAlphaSurfacesHideEachOtherWithAnOrderedPattern) {
+  // red over green, both alpha 0.5, coplanar: the same threshold pattern lets the same pixels of
+  // both through, so the front surface hides the back one entirely (the known failure)
+  Scene s = coplanar_pair();
+  Renderer r(test::context(), s);
+  auto green_pixels = [&](const std::string& pattern) {
+    RenderOptions o;
+    o.method = "stipple";
+    o.pattern = pattern;
+    Frame f = r.render(o);
+    expect_finite_in_range(f.image, pattern);
+    size_t n = 0;
+    for (size_t p = 0; p < f.image.rgba.size(); p += 4) n += f.image.rgba[p + 1] > 0.5f;
+    return double(n) / double(f.image.rgba.size() / 4);
+  };
+  EXPECT_EQ(green_pixels("bayer4"), 0.0);
+  EXPECT_EQ(green_pixels("checker"), 0.0);
+  // a pattern drawn per primitive decorrelates them: about (1 − 0.5)·0.5 of the pixels are green
+  EXPECT_NEAR(green_pixels("random"), 0.25, 0.08);
+}
+
+// Three parallel quads at different depths, seen face on, drawn front first.
+Scene separated_quads() {
+  return parse_scene(R"({"camera":{"eye":[0.3,0.2,4],"target":[0,0,0],"fov_y_deg":45,"near":0.5,"far":20},
+    "image":{"width":96,"height":72,"background":[0.2,0.2,0.2,1]}, "lights": [],
+    "objects":[
+      {"primitive":{"type":"quad","size":[2,2]},"transform":{"translate":[0.3,0,1]},"material":{"model":"unlit","color":[1,0,0],"alpha":0.5}},
+      {"primitive":{"type":"quad","size":[2,2]},"transform":{"translate":[0,0.3,0]},"material":{"model":"unlit","color":[0,1,0],"alpha":0.6}},
+      {"primitive":{"type":"quad","size":[2,2]},"transform":{"translate":[-0.3,0,-1]},"material":{"model":"unlit","color":[0,0,1],"alpha":0.7}}]})",
+                     "separated", ".");
+}
+
+TEST(Painter, SortedIsExactWhenObjectsAreSeparated) {
+  Scene s = separated_quads();
+  Renderer r(test::context(), s);
+  EXPECT_LE(image_error(render(r, "sorted"), render(r, "abuffer")).max_abs, 1e-6);
+}
+
+TEST(Painter, SortedFailsOnInterpenetratingObjects) {
+  // two quads crossing each other: each is in front on one side of the intersection line
+  Scene s = parse_scene(R"({"camera":{"eye":[0,0,4],"target":[0,0,0],"fov_y_deg":45,"near":0.5,"far":20},
+    "image":{"width":96,"height":72,"background":[0,0,0,1]}, "lights": [],
+    "objects":[
+      {"primitive":{"type":"quad","size":[2,2]},"transform":{"rotate_deg":[0,40,0]},"material":{"model":"unlit","color":[1,0,0],"alpha":0.6}},
+      {"primitive":{"type":"quad","size":[2,2]},"transform":{"rotate_deg":[0,-40,0]},"material":{"model":"unlit","color":[0,1,0],"alpha":0.6}}]})",
+                        "crossing", ".");
+  Renderer r(test::context(), s);
+  Image sorted = render(r, "sorted"), exact = render(r, "abuffer");
+  expect_finite_in_range(sorted, "sorted");
+  ImageError e = image_error(sorted, exact);
+  RecordProperty("sorted_interpenetrating_max_abs", std::to_string(e.max_abs));
+  // on one side of the intersection the order is wrong: red over green gives R = 0.6 and
+  // G = 0.4·0.6 = 0.24, the reverse swaps them, so the channels are off by 0.36
+  EXPECT_NEAR(e.max_abs, 0.36, 1e-5);
+  EXPECT_GT(e.over_1_255, 0.05);
+}
+
+TEST(Painter, SortedFailsOnCyclicOverlap) {
+  // three long bars, each over the next and under the previous: no object order is right
+  Scene s = parse_scene(R"({"camera":{"eye":[0,0,5],"target":[0,0,0],"fov_y_deg":45,"near":0.5,"far":20},
+    "image":{"width":96,"height":96,"background":[0,0,0,1]}, "lights": [],
+    "objects":[
+      {"primitive":{"type":"quad","size":[3,0.5]},"transform":{"rotate_deg":[25,0,0],"translate":[0,0.6,0]},"material":{"model":"unlit","color":[1,0,0],"alpha":0.7}},
+      {"primitive":{"type":"quad","size":[3,0.5]},"transform":{"rotate_deg":[25,0,120],"translate":[-0.52,-0.3,0]},"material":{"model":"unlit","color":[0,1,0],"alpha":0.7}},
+      {"primitive":{"type":"quad","size":[3,0.5]},"transform":{"rotate_deg":[25,0,240],"translate":[0.52,-0.3,0]},"material":{"model":"unlit","color":[0,0,1],"alpha":0.7}}]})",
+                        "cyclic", ".");
+  Renderer r(test::context(), s);
+  Image sorted = render(r, "sorted"), exact = render(r, "abuffer");
+  expect_finite_in_range(sorted, "sorted");
+  ImageError e = image_error(sorted, exact);
+  RecordProperty("sorted_cyclic_max_abs", std::to_string(e.max_abs));
+  EXPECT_GT(e.max_abs, 0.1);
+}
+
+Scene two_spheres() {
+  return parse_scene(R"({"camera":{"eye":[0.5,0.4,5],"target":[0,0,0],"fov_y_deg":45,"near":0.5,"far":20},
+    "image":{"width":128,"height":96,"background":[0.1,0.1,0.1,1]},
+    "lights":[{"type":"directional","direction":[-0.3,-0.5,-1],"color":[1,1,1]}],
+    "objects":[
+      {"primitive":{"type":"sphere","radius":0.9,"segments":24,"rings":12},"transform":{"translate":[-0.5,0,-1]},"material":{"color":[0.9,0.2,0.1],"alpha":0.5}},
+      {"primitive":{"type":"sphere","radius":0.7,"segments":24,"rings":12},"transform":{"translate":[0.6,0.2,1]},"material":{"color":[0.1,0.4,0.9],"alpha":0.4}}]})",
+                     "spheres", ".");
+}
+
+TEST(Painter, ConvexTwoPassIsExactForConvexObjects) {
+  Scene s = two_spheres();
+  Renderer r(test::context(), s);
+  Image exact = render(r, "abuffer");
+  EXPECT_LE(image_error(render(r, "convex"), exact).max_abs, 1e-5);
+  // without the two passes, a sphere's own triangles blend in mesh order: wrong where its back
+  // faces come after its front faces
+  ImageError e = image_error(render(r, "sorted"), exact);
+  RecordProperty("sorted_on_spheres_max_abs", std::to_string(e.max_abs));
+  EXPECT_GT(e.max_abs, 0.02);
+}
+
+TEST(ABuffer, MemoryBudgetSplitsIntoBatchesWithTheSameBits) {
+  Scene s = transparent_triangles(8, 300, 10, 200, 150);
+  Renderer r(test::context(), s);
+  Frame whole = r.render({.method = "abuffer"});
+  ASSERT_EQ(whole.stats.batches, 1u);
+  ASSERT_EQ(whole.stats.fragment_bytes, whole.stats.fragments * 24);
+  RenderOptions o;
+  o.method = "abuffer";
+  o.memory_budget = whole.stats.fragment_bytes / 5;
+  Frame batched = r.render(o);
+  EXPECT_GE(batched.stats.batches, 5u);
+  EXPECT_LE(batched.stats.fragment_bytes, o.memory_budget);
+  EXPECT_EQ(batched.image.rgba, whole.image.rgba);
+  o.memory_budget = 24;  // one fragment: below any tile's, so the frame is peeled instead
+  Frame peeled = r.render(o);
+  EXPECT_EQ(peeled.stats.batches, 0u);
+  EXPECT_EQ(peeled.stats.fragment_bytes, 0u);
+  EXPECT_GT(peeled.stats.passes, whole.stats.max_depth_complexity);
+  EXPECT_EQ(peeled.image.rgba, whole.image.rgba);
+}
+
+TEST(Methods, OptionsAreCheckedPerMethod) {
+  Scene s = separated_quads();
+  Renderer r(test::context(), s);
+  EXPECT_THROW(r.render({.method = "abuffer", .layers = 3}), Error);
+  EXPECT_THROW(r.render({.method = "no-such-method"}), Error);
+  RenderOptions o;
+  o.method = "stipple";
+  o.pattern = "plaid";
+  EXPECT_THROW(r.render(o), Error);
+  o.method = "peel";
+  o.pattern = "bayer4";
+  o.tolerance = 1.5f;
+  EXPECT_THROW(r.render(o), Error);
+}
+
+}  // namespace
+}  // namespace strata
