@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -71,6 +72,10 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   j["max_depth_complexity"] = s.max_depth_complexity;
   j["mean_depth_complexity"] = s.mean_depth_complexity;
   j["passes"] = s.passes;
+  j["layers"] = s.layers;
+  j["batches"] = s.batches;
+  j["fragment_bytes"] = s.fragment_bytes;
+  j["bytes_per_fragment"] = s.fragments ? double(s.fragment_bytes) / double(s.fragments) : 0.0;
   j["repeats"] = frame_ms.size();
   j["ms"] = {{"median", ms.median}, {"min", ms.min}, {"max", ms.max}};
   j["ms_all"] = frame_ms;
@@ -86,14 +91,35 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   return j;
 }
 
-int run_render(const std::string& scene_path, const std::string& method, int layers, const std::string& size,
-               const std::string& out, const std::string& stats_path, int repeat, const std::string& device,
-               bool reference) {
-  strata::Scene scene = scene_path.empty() ? strata::default_scene() : strata::load_scene(scene_path);
-  strata::RenderOptions opt;
-  opt.method = method;
-  if (!size.empty()) parse_size(size, opt.width, opt.height);
-  if (layers != 0) throw strata::Error("--layers: method '" + method + "' does not take a layer count");
+struct RenderArgs {
+  std::string scene, size, out, stats, device, budget;
+  strata::RenderOptions options;
+  int repeat = 1;
+  bool reference = true;
+};
+
+// "512M", "2G", "65536": bytes.
+uint64_t parse_bytes(const std::string& s) {
+  std::smatch m;
+  static const std::regex re(R"(^(\d{1,15})([kKmMgG]?)$)");
+  if (!std::regex_match(s, m, re)) throw strata::Error("--memory-budget '" + s + "': expected bytes, e.g. 512M or 2G");
+  uint64_t v = std::stoull(m[1]);
+  switch (m[2].str().empty() ? ' ' : char(std::tolower(m[2].str()[0]))) {
+    case 'k': return v << 10;
+    case 'm': return v << 20;
+    case 'g': return v << 30;
+    default: return v;
+  }
+}
+
+int run_render(RenderArgs a) {
+  const std::string& out = a.out;
+  const std::string& stats_path = a.stats;
+  const int repeat = a.repeat;
+  strata::Scene scene = a.scene.empty() ? strata::default_scene() : strata::load_scene(a.scene);
+  strata::RenderOptions opt = a.options;
+  if (!a.size.empty()) parse_size(a.size, opt.width, opt.height);
+  if (!a.budget.empty()) opt.memory_budget = parse_bytes(a.budget);
   if (repeat < 1) throw strata::Error("--repeat must be at least 1");
   // fail before rendering if an output can't be written, without creating anything
   if (!out.empty()) {
@@ -102,7 +128,7 @@ int run_render(const std::string& scene_path, const std::string& method, int lay
   }
   if (!stats_path.empty()) check_writable(stats_path);
 
-  strata::Context ctx(device);
+  strata::Context ctx(a.device);
   strata::Renderer renderer(ctx, scene);
   strata::Frame warm = renderer.render(opt);  // untimed: first launches pay one-time costs
   std::vector<double> times;
@@ -118,8 +144,9 @@ int run_render(const std::string& scene_path, const std::string& method, int lay
   std::printf("  triangles %u -> %u after setup (clipped %u, culled %u, degenerate %u, nan %u), %llu bin entries\n",
               s.triangles, s.setup_triangles, s.clipped, s.culled, s.degenerate, s.nan,
               static_cast<unsigned long long>(s.bin_entries));
-  std::printf("  fragments %llu, depth complexity max %u mean %.2f, passes %u\n",
-              static_cast<unsigned long long>(s.fragments), s.max_depth_complexity, s.mean_depth_complexity, s.passes);
+  std::printf("  fragments %llu, depth complexity max %u mean %.2f, passes %u, layers %u, device memory %.1f MB\n",
+              static_cast<unsigned long long>(s.fragments), s.max_depth_complexity, s.mean_depth_complexity, s.passes,
+              s.layers, double(s.device_bytes) / 1e6);
   std::printf("  frame ms: median %.3f, min %.3f, max %.3f over %d repeats (%.1f M fragments/s)\n", ms.median, ms.min,
               ms.max, repeat, ms.median > 0 ? double(s.fragments) / (ms.median * 1e3) : 0.0);
   std::printf("  stages (last frame):");
@@ -127,7 +154,7 @@ int run_render(const std::string& scene_path, const std::string& method, int lay
   std::printf("\n  one-time: program build %.0f ms, scene upload %.1f ms, warm-up frame %.1f ms; read-back %.1f ms\n",
               ctx.program_build_ms(), renderer.upload_ms(), warm.stats.frame_ms, s.readback_ms);
   nlohmann::json error_json;
-  if (reference) {
+  if (a.reference) {
     // accuracy: against every fragment composited in key order in float64 (strata::composite_exact)
     strata::Image exact = strata::composite_exact(renderer.fragments(opt), scene.background);
     strata::ImageError e = strata::image_error(f.image, exact);
@@ -164,16 +191,20 @@ int main(int argc, char** argv) {
   app.add_option("--device", device, "OpenCL device: P:D or a name substring (default: STRATA_DEVICE, else PoCL CPU)");
 
   auto* render = app.add_subcommand("render", "render a scene (the built-in demo scene when none is given)");
-  std::string scene_path, method = "opaque", size, out, stats;
-  int layers = 0, repeat = 1;
-  render->add_option("scene", scene_path, "scene file (JSON, docs/scene-format.md)");
+  RenderArgs ra;
+  render->add_option("scene", ra.scene, "scene file (JSON, docs/scene-format.md)");
   render->add_option("--device", device, "OpenCL device (as the global --device)");
-  render->add_option("--method", method, "method name (see `strata methods`)");
-  render->add_option("--layers", layers, "layer count, for the methods that take one");
-  render->add_option("--size", size, "image size WxH, overriding the scene's");
-  render->add_option("-o,--output", out, "output image: .exr (float, linear) or .png (8-bit sRGB)");
-  render->add_option("--stats", stats, "write statistics as JSON");
-  render->add_option("--repeat", repeat, "timed repeats after one untimed warm-up");
+  render->add_option("--method", ra.options.method, "method name (see `strata methods`)");
+  render->add_option("--layers", ra.options.layers, "peel, peel-classic: at most N passes (default: until done)");
+  render->add_option("--tolerance", ra.options.tolerance,
+                     "peel, peel-classic: stop once every pixel's remaining transmittance is below T");
+  render->add_option("--pattern", ra.options.pattern, "stipple: checker, bayer4 (default), bayer8 or random");
+  render->add_option("--memory-budget", ra.budget,
+                     "abuffer, sorted, convex: most bytes of fragment storage (e.g. 256M); beyond it, tiles in batches");
+  render->add_option("--size", ra.size, "image size WxH, overriding the scene's");
+  render->add_option("-o,--output", ra.out, "output image: .exr (float, linear) or .png (8-bit sRGB)");
+  render->add_option("--stats", ra.stats, "write statistics as JSON");
+  render->add_option("--repeat", ra.repeat, "timed repeats after one untimed warm-up");
   bool no_reference = false;
   render->add_flag("--no-reference", no_reference,
                    "skip the accuracy measurement against the exact composite (a fragment pass and a host sort)");
@@ -193,7 +224,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    if (render->parsed()) return run_render(scene_path, method, layers, size, out, stats, repeat, device, !no_reference);
+    if (render->parsed()) {
+      ra.device = device;
+      ra.reference = !no_reference;
+      return run_render(ra);
+    }
     if (app.got_subcommand("methods")) {
       for (const auto& m : strata::methods()) std::printf("%-14s %s\n", m.name.c_str(), m.summary.c_str());
       return 0;
