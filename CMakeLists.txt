@@ -28,6 +28,7 @@ find_package(assimp REQUIRED)
 # its pkg-config file is exact.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(OpenEXR 3 REQUIRED)  # deep images (host/deep_image.cpp)
 
 set(STRATA_WARNING_FLAGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(STRATA_WARNINGS_AS_ERRORS)
@@ -42,7 +43,9 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/setup.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/binning.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shade.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/tile.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raster.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/oit.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/composite.cl
 )
 set(STRATA_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
@@ -68,6 +71,7 @@ target_compile_definitions(strata PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HP
 target_compile_options(strata PRIVATE ${STRATA_WARNING_FLAGS})
 target_link_libraries(strata PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp glm::glm nlohmann_json::nlohmann_json
   PkgConfig::OIIO assimp::assimp)
+target_link_libraries(strata PRIVATE OpenEXR::OpenEXR)
 set_target_properties(strata PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME strata)
 

@@ -137,6 +137,39 @@ void painter(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, F
     throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments");
 }
 
+// Weighted blended OIT: one pass, order-independent weighted average (McGuire & Bavoil 2013).
+void wboit(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&, FrameStats& s) {
+  record(s, p.raster_wboit(g).coverage);
+  s.passes = 1;
+  s.layers = 1;
+}
+
+constexpr int kKBufferMax = 8;  // kernels/oit.cl KBUFFER_MAX
+constexpr int kKBufferDefault = 4;
+
+// The K nearest fragments kept, the rest merged behind them as they arrive.
+void kbuffer(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+  uint32_t k = uint32_t(o.layers > 0 ? o.layers : kKBufferDefault);
+  record(s, p.raster_kbuffer(g, k).coverage);
+  s.passes = 1;
+  s.layers = k;
+}
+
+// Dual depth peeling: each pass peels the nearest and the farthest remaining layer.
+void dual_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
+  p.dual_init(g);
+  uint32_t max_passes = o.layers > 0 ? uint32_t(o.layers + 1) / 2 : ~0u;
+  for (uint32_t pass = 1;; ++pass) {
+    auto r = p.raster_dual_peel(g);
+    s.passes = pass;
+    if (pass == 1) record(s, r.coverage);
+    if (r.won == 0) break;
+    s.layers = std::min(2 * pass, s.max_depth_complexity);
+    if (pass >= max_passes) break;
+  }
+  p.finish_dual(g);
+}
+
 struct Method {
   MethodInfo info;
   bool takes_layers;
@@ -156,6 +189,11 @@ const std::vector<Method>& registry() {
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          depth_peeling(p, g, o, s, true);
        }},
+      {{"dual-peel", "dual depth peeling: nearest and farthest layer per pass, N/2+1 passes; --layers N"}, true,
+       dual_peeling},
+      {{"wboit", "weighted blended OIT: one pass, a depth-weighted average; approximate"}, false, wboit},
+      {{"kbuffer", "the K nearest fragments per pixel, the rest merged behind them; --layers K (default 4)"}, true,
+       kbuffer},
       {{"stipple", "screen-door: one opaque pass through a threshold pattern (--pattern)"}, false, stipple},
       {{"sorted", "painter's: objects back to front by centre distance, blended in that order"}, false,
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
@@ -184,7 +222,10 @@ void check_method_options(const RenderOptions& o) {
   if (o.layers < 0) throw Error("--layers must not be negative");
   if (o.layers > 0 && !m.takes_layers) throw Error("--layers: method '" + o.method + "' does not take a layer count");
   if (!(o.tolerance >= 0.0f && o.tolerance < 1.0f)) throw Error("--tolerance must be in [0, 1)");
-  if (o.tolerance > 0 && !m.takes_layers) throw Error("--tolerance: method '" + o.method + "' does not peel");
+  if (o.tolerance > 0 && o.method != "peel" && o.method != "peel-classic")
+    throw Error("--tolerance: method '" + o.method + "' does not peel front to back");
+  if (o.method == "kbuffer" && o.layers > kKBufferMax)
+    throw Error("--layers: kbuffer keeps at most " + std::to_string(kKBufferMax) + " fragments a pixel");
   if (o.method == "stipple") stipple_pattern(o.pattern);
 }
 

@@ -171,6 +171,13 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   return g;
 }
 
+cl_uint Pipeline::set_tile_args(cl::Kernel& k, const Geometry& g) {
+  set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
+           g.tiles_x, g.width, g.height);
+  set_shade_args(k, 6);
+  return 12;
+}
+
 void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first) {
   const Vec3& e = scene_.camera.eye;
   StShadeParams params{e.x, e.y, e.z, light_count_};
@@ -214,10 +221,7 @@ Pipeline::LayerResult Pipeline::raster_layer(const Geometry& g, const StLayerPar
   lp.bg_b = bg.s[2];
   lp.bg_a = bg.s[3];
   cl::Kernel k = rt_.kernel("raster_layer");
-  set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
-           g.tiles_x, g.width, g.height);
-  set_shade_args(k, 6);
-  cl_uint i = 12;
+  cl_uint i = set_tile_args(k, g);
   cl_check(k.setArg(i++, lp), "clSetKernelArg(layer params)");
   for (auto [name, bytes] : {std::pair{"image", pixels * sizeof(cl_float4)},
                              std::pair{"peel.transmittance", under ? pixels * sizeof(float) : 0},
@@ -270,10 +274,7 @@ void Pipeline::fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t t
                               uint32_t frag_count) {
   size_t pixels = size_t(g.width) * size_t(g.height);
   cl::Kernel k = rt_.kernel("raster_fill");
-  set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
-           g.tiles_x, g.width, g.height);
-  set_shade_args(k, 6);
-  cl_uint i = 12;
+  cl_uint i = set_tile_args(k, g);
   cl_check(k.setArg(i++, rt_.buffer("pixel_count", 0)), "clSetKernelArg");
   cl_check(k.setArg(i++, rt_.buffer("frag.tile_start", 0)), "clSetKernelArg");
   cl_check(k.setArg(i++, tile_first), "clSetKernelArg");
@@ -296,6 +297,64 @@ void Pipeline::composite(const Geometry& g, uint32_t tile_first, uint32_t tiles,
            rt_.buffer("frag_key", 0), rt_.buffer("frag_color", 0), cl_uint(order ? 1 : 0), table,
            rt_.buffer("setup.prim_flags", 0), background(), rt_.buffer("image", pixels * sizeof(cl_float4)));
   rt_.launch("composite", k, tiles, kLocalTile);
+}
+
+Pipeline::LayerResult Pipeline::raster_wboit(const Geometry& g) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  cl::Kernel k = rt_.kernel("raster_wboit");
+  cl_uint i = set_tile_args(k, g);
+  cl_check(k.setArg(i++, background()), "clSetKernelArg");
+  cl_check(k.setArg(i++, scene_.camera.near), "clSetKernelArg");
+  cl_check(k.setArg(i++, scene_.camera.far), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("image", pixels * sizeof(cl_float4))), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * 4)), "clSetKernelArg");
+  rt_.launch("raster.wboit", k, g.tiles, kLocalTile);
+  return tile_results(g.tiles);
+}
+
+Pipeline::LayerResult Pipeline::raster_kbuffer(const Geometry& g, uint32_t k_slots) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  cl::Kernel k = rt_.kernel("raster_kbuffer");
+  cl_uint i = set_tile_args(k, g);
+  cl_check(k.setArg(i++, background()), "clSetKernelArg");
+  cl_check(k.setArg(i++, cl_uint(k_slots)), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("image", pixels * sizeof(cl_float4))), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * 4)), "clSetKernelArg");
+  rt_.launch("raster.kbuffer", k, g.tiles, kLocalTile);
+  return tile_results(g.tiles);
+}
+
+namespace {
+const char* const kDualBuffers[] = {"dual.front_z", "dual.front_prim", "dual.back_z", "dual.back_prim",
+                                    "image", "dual.front_t", "dual.back_acc"};
+size_t dual_bytes(int i) { return (i == 4 || i == 6) ? sizeof(cl_float4) : 4; }
+}  // namespace
+
+void Pipeline::dual_init(const Geometry& g) {
+  cl_uint pixels = cl_uint(size_t(g.width) * size_t(g.height));
+  cl::Kernel k = rt_.kernel("dual_init");
+  cl_check(k.setArg(0, pixels), "clSetKernelArg");
+  for (int b = 0; b < 7; ++b)
+    cl_check(k.setArg(cl_uint(b + 1), rt_.buffer(kDualBuffers[b], pixels * dual_bytes(b))), "clSetKernelArg");
+  rt_.launch("dual.init", k, pixels, kLocal1D);
+}
+
+Pipeline::LayerResult Pipeline::raster_dual_peel(const Geometry& g) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  cl::Kernel k = rt_.kernel("raster_dual_peel");
+  cl_uint i = set_tile_args(k, g);
+  for (int b = 0; b < 7; ++b) cl_check(k.setArg(i++, rt_.buffer(kDualBuffers[b], pixels * dual_bytes(b))), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * 4)), "clSetKernelArg");
+  rt_.launch("raster.dual_peel", k, g.tiles, kLocalTile);
+  return tile_results(g.tiles);
+}
+
+void Pipeline::finish_dual(const Geometry& g) {
+  cl_uint pixels = cl_uint(size_t(g.width) * size_t(g.height));
+  cl::Kernel k = rt_.kernel("finish_dual");
+  set_args(k, pixels, rt_.buffer("image", 0), rt_.buffer("dual.front_t", 0), rt_.buffer("dual.back_acc", 0),
+           background());
+  rt_.launch("dual.finish", k, pixels, kLocal1D);
 }
 
 }  // namespace strata::detail

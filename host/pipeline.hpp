@@ -44,6 +44,14 @@ class Pipeline {
   void peel_init(const Geometry& g);     // accumulator 0, transmittance 1, no previous layer
   void finish_under(const Geometry& g);  // image = accumulator + transmittance · background
 
+  // Single-pass approximations (kernels/oit.cl), straight to "image".
+  LayerResult raster_wboit(const Geometry& g);
+  LayerResult raster_kbuffer(const Geometry& g, uint32_t k_slots);
+  // Dual depth peeling: state init, one pass (front and back layer), and the final blend.
+  void dual_init(const Geometry& g);
+  LayerResult raster_dual_peel(const Geometry& g);
+  void finish_dual(const Geometry& g);
+
   // Fragment buffer, count pass: "pixel_count" and the fragments' start per tile (host copy).
   Coverage count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start);
   // Fill pass for tiles [tile_first, tile_first + tiles), whose fragments are
@@ -66,6 +74,7 @@ class Pipeline {
 
  private:
   void set_shade_args(cl::Kernel& k, cl_uint first);
+  cl_uint set_tile_args(cl::Kernel& k, const Geometry& g);  // bins and shading inputs; next arg index
   LayerResult tile_results(uint32_t tiles);
   cl_float4 background() const;
 

@@ -7,86 +7,7 @@
  * raster_count:   fragments per pixel and per tile (the count pass of the fragment buffer).
  * raster_fill:    every fragment's key and shaded colour, per pixel in primitive order, at
  *                 offsets from the scanned counts: storage is exactly the scene's fragments. */
-#include "shade.cl"
-
-/* One triangle's coverage of one tile: per edge the row-start value and the per-lane steps.
- * Edges that contain the whole tile are replaced by an always-true edge, so every value kept
- * here fits in 32 bits (an edge crossing the tile is within 15·(|A|+|B|) < 2^29 of zero). */
-typedef struct {
-  int16 ea[3];
-  int erow[3];
-  int eb[3];
-  int16 colmask;
-  int j0, j1;
-} TileCover;
-
-inline int tile_cover(__global const StSetupTri* t, int tx0, int ty0, TileCover* c) {
-  int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
-  c->j0 = max(t->bbox[1] - ty0, 0);
-  c->j1 = min(t->bbox[3] - ty0, ST_TILE - 1);
-  if (x0 > x1 || c->j0 > c->j1) return 0;
-  c->colmask = (LANES16 >= x0) & (LANES16 <= x1);
-  long rows = c->j1 - c->j0;
-  for (int e = 0; e < 3; ++e) {
-    long A = t->A[e], B = t->B[e];
-    long k = t->K[e] + A * tx0 + B * (ty0 + c->j0);
-    long kmin = k + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows;
-    long kmax = k + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows;
-    if (kmax < 0) return 0;
-    if (kmin >= 0) {
-      c->ea[e] = (int16)0;
-      c->erow[e] = 0;
-      c->eb[e] = 0;
-    } else {
-      c->ea[e] = (int)A * LANES16;
-      c->erow[e] = (int)k;
-      c->eb[e] = (int)B;
-    }
-  }
-  return 1;
-}
-
-/* Coverage mask of the next row (all ones where covered); advances to the row below. */
-inline int16 cover_row(TileCover* c) {
-  int16 m = c->colmask & ((int16)c->erow[0] + c->ea[0] >= 0) & ((int16)c->erow[1] + c->ea[1] >= 0) &
-            ((int16)c->erow[2] + c->ea[2] >= 0);
-  c->erow[0] += c->eb[0];
-  c->erow[1] += c->eb[1];
-  c->erow[2] += c->eb[2];
-  return m;
-}
-
-/* Window depth of one tile row for the lanes' pixel centres. */
-inline float16 depth_row(__global const StSetupTri* t, float16 zcol, int py) {
-  float16 z = zcol + t->zy * (((float)py + 0.5f) - t->oy);
-  return select((float16)0.0f, fmin(z, 1.0f), isgreater(z, 0.0f));
-}
-
-/* z0 + zx·(x − ox) for the tile's 16 pixel-centre columns. */
-inline float16 depth_columns(__global const StSetupTri* t, int tx0) {
-  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
-  return t->z0 + t->zx * (px - t->ox);
-}
-
-/* Per tile: fragments, the largest per-pixel count, pixels with a fragment (ST_TS_*). Lanes
- * outside the image never count (the bounding boxes are clamped to it). */
-inline void write_coverage_stats(const int16* cnt, __global uint* out) {
-  int16 sum = (int16)0, mx = (int16)0, covered = (int16)0;
-  for (int j = 0; j < ST_TILE; ++j) {
-    sum += cnt[j];
-    mx = max(mx, cnt[j]);
-    covered -= cnt[j] > 0;
-  }
-  uint s = 0, m = 0, c = 0;
-  for (int i = 0; i < ST_TILE; ++i) {
-    s += (uint)((const int*)&sum)[i];
-    m = max(m, (uint)((const int*)&mx)[i]);
-    c += (uint)((const int*)&covered)[i];
-  }
-  out[ST_TS_FRAGMENTS] = s;
-  out[ST_TS_MAX_COUNT] = m;
-  out[ST_TS_COVERED] = c;
-}
+#include "tile.cl"
 
 /* Screen-door thresholds: a fragment survives where its alpha exceeds the pattern's value.
  * Ordered patterns have n² cells, thresholds (rank + ½)/n², so n² + 1 levels of coverage. */
@@ -120,11 +41,6 @@ inline float16 stipple_row(uint pattern, int tx0, int y, uint prim) {
   }
   return (convert_float16(rank) + 0.5f) / n2;
 }
-
-#define SHADE_INPUT_ARGS                                                                        \
-  __global const float *positions, __global const float *normals, __global const uint *tri_material, \
-      __global const StMaterial *materials, __global const StLight *lights, StShadeParams params
-#define SHADE_INPUTS_INIT {positions, normals, tri_material, materials, lights, params}
 
 /* One layer per pixel: the nearest fragment among those that compete (all of them, or only
  * those behind the previous layer when peeling, or only those a stipple pattern lets through),
@@ -183,32 +99,17 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       vstore16(select(vload16(j, ibuf), (uint16)ti, win), j, ibuf);
     }
   }
-  /* Deferred shading, one row at a time: each distinct triangle of the row is shaded once for
-   * all 16 lanes and its covered lanes are kept. */
+  /* deferred shading, one row at a time */
   ShadeInputs in = SHADE_INPUTS_INIT;
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   uint won = 0;
   float max_t = 0.0f;
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
     int y = ty0 + j;
-    uint16 ids = vload16(j, ibuf);
-    Rgba16 c = {(float16)lp.bg_r, (float16)lp.bg_g, (float16)lp.bg_b, (float16)lp.bg_a};
-    uint16 prim = (uint16)ST_NONE;
-    int16 remaining = ids != (uint16)ST_NONE;
-    while (any(remaining)) {
-      uint id = ST_NONE;
-      for (int i = 0; i < ST_TILE && id == ST_NONE; ++i)
-        if (((int*)&remaining)[i]) id = ((uint*)&ids)[i];
-      int16 lanes = remaining & (ids == (uint16)id);
-      __global const StSetupTri* t = tris + id;
-      Rgba16 s = shade_row(t, px, (float)y + 0.5f, &in);
-      c.r = select(c.r, s.r, lanes);
-      c.g = select(c.g, s.g, lanes);
-      c.b = select(c.b, s.b, lanes);
-      c.a = select(c.a, lp.resolve == ST_RESOLVE_OPAQUE ? (float16)1.0f : s.a, lanes);
-      prim = select(prim, (uint16)t->prim, lanes);
-      remaining &= ~lanes;
-    }
+    uint16 ids = vload16(j, ibuf), prim;
+    Rgba16 bg = {(float16)lp.bg_r, (float16)lp.bg_g, (float16)lp.bg_b, (float16)lp.bg_a};
+    Rgba16 c = shade_winners(tris, ids, px, (float)y + 0.5f, &in, bg, &prim);
+    if (lp.resolve == ST_RESOLVE_OPAQUE) c.a = select(c.a, (float16)1.0f, ids != (uint16)ST_NONE); /* alpha ignored */
     size_t row = (size_t)y * width + tx0;
     float16 z = vload16(j, zbuf);
     if (lp.resolve == ST_RESOLVE_OPAQUE) {

@@ -77,6 +77,69 @@ TEST(Transparency, ExactMethodsAgreeWithEachOtherAndTheReference) {
   }
 }
 
+TEST(Transparency, DualPeelingIsExact) {
+  for (uint32_t seed : {1u, 9u}) {
+    Scene s = transparent_triangles(seed, 250, 40);
+    Renderer r(test::context(), s);
+    FrameStats as, ds;
+    Image a = render(r, "abuffer", 0, 0, &as), d = render(r, "dual-peel", 0, 0, &ds);
+    EXPECT_LE(image_error(d, a).max_abs, kExactTolerance) << "seed " << seed;
+    // two layers a pass, and one more pass that finds nothing
+    EXPECT_EQ(ds.passes, (as.max_depth_complexity + 1) / 2 + 1);
+    expect_finite_in_range(d, "dual-peel");
+  }
+}
+
+TEST(Transparency, KBufferIsExactUpToKAndDegradesGracefullyBelow) {
+  Scene s = transparent_triangles(10, 60, 6);
+  Renderer r(test::context(), s);
+  FrameStats as;
+  Image exact = render(r, "abuffer", 0, 0, &as);
+  ASSERT_GE(as.max_depth_complexity, 3u);
+  ASSERT_LE(as.max_depth_complexity, 8u) << "the scene should let K reach the depth complexity";
+  double previous = 1e9;
+  for (int k = 1; k <= 8; ++k) {
+    Image img = render(r, "kbuffer", k);
+    expect_finite_in_range(img, "kbuffer");
+    double err = image_error(img, exact).max_abs;
+    RecordProperty("kbuffer_k" + std::to_string(k) + "_max_abs", std::to_string(err));
+    EXPECT_LE(err, previous + 1e-6) << "K = " << k;
+    if (uint32_t(k) >= as.max_depth_complexity) {
+      EXPECT_LE(err, kExactTolerance) << "K = " << k << " holds every layer";
+    }
+    previous = err;
+  }
+  EXPECT_GT(image_error(render(r, "kbuffer", 1), exact).max_abs, 0.01) << "K = 1 merges out of order";
+}
+
+TEST(Transparency, WeightedBlendedOitFailsAtHighAlpha) {
+  // two stacked full-screen quads: red in front, green behind. At alpha 0.95 the exact result
+  // is almost pure red; the weighted average mixes in green because its depth weights differ
+  // little; at alpha 0.2 the average is close to the exact blend.
+  auto scene = [](float alpha) {
+    std::string a = std::to_string(alpha);
+    return parse_scene(R"({"camera":{"eye":[0,0,3],"target":[0,0,0],"fov_y_deg":40,"near":0.5,"far":10},
+      "image":{"width":32,"height":32,"background":[0,0,0,1]}, "lights": [],
+      "objects":[{"primitive":{"type":"quad","size":[4,4]},"transform":{"translate":[0,0,0.5]},"material":{"model":"unlit","color":[1,0,0],"alpha":)" +
+                           a + R"(}},
+                 {"primitive":{"type":"quad","size":[4,4]},"material":{"model":"unlit","color":[0,1,0],"alpha":)" + a +
+                           "}}]}",
+                       "wboit", ".");
+  };
+  double low = 0, high = 0;
+  for (auto [alpha, err] : {std::pair{0.2f, &low}, std::pair{0.95f, &high}}) {
+    Scene s = scene(alpha);
+    Renderer r(test::context(), s);
+    Image w = render(r, "wboit");
+    expect_finite_in_range(w, "wboit");
+    *err = image_error(w, render(r, "abuffer")).max_abs;
+  }
+  RecordProperty("wboit_alpha_0.2_max_abs", std::to_string(low));
+  RecordProperty("wboit_alpha_0.95_max_abs", std::to_string(high));
+  EXPECT_LT(low, 0.05);
+  EXPECT_GT(high, 0.3) << "high alpha: the front surface should win, the average does not let it";
+}
+
 TEST(Transparency, ReversedTriangleOrderChangesNoBit) {
   // Without coplanar ties the key orders fragments by depth alone, whatever the primitive ids.
   Scene s = transparent_triangles(4, 300, 0);

@@ -1,0 +1,258 @@
+/* strata — single-pass and bounded-memory order-independent transparency, per tile:
+ *
+ * raster_wboit:     weighted blended OIT (McGuire & Bavoil 2013): one pass accumulating
+ *                   Σ w·α·C, Σ w·α and Π (1 − α), then the resolve.
+ * raster_kbuffer:   the K nearest fragments per pixel kept sorted, the rest merged into the
+ *                   farthest slot as they arrive (multi-layer alpha blending, Salvi &
+ *                   Vaidyanathan 2014): exact while a pixel has at most K fragments.
+ * raster_dual_peel: one pass of dual depth peeling (Bavoil & Myers 2008): the nearest and the
+ *                   farthest fragment strictly between the previous pass's two layers (by the key),
+ *                   under-composited at the front and over-composited at the back.
+ *
+ * Each tile keeps its pixels' state in private memory; device memory holds only the image (and,
+ * for dual peeling, the two previous layers and the accumulators). */
+#include "tile.cl"
+
+#define KBUFFER_MAX 8 /* 256 pixels × 8 slots × 24 bytes = 48 KB of private memory a tile */
+
+/* View-space distance from window depth (OpenGL projection). */
+inline float16 view_depth(float16 zwin, float near, float far) {
+  float16 zndc = 2.0f * zwin - 1.0f;
+  return (2.0f * near * far) / ((far + near) - zndc * (far - near));
+}
+
+/* Shades every covered lane of a row and premultiplies (one call per triangle row). */
+inline Rgba16 premultiplied_row(__global const StSetupTri* t, float16 px, float py, const ShadeInputs* in) {
+  Rgba16 c = shade_row(t, px, py, in);
+  c.r *= c.a;
+  c.g *= c.a;
+  c.b *= c.a;
+  return c;
+}
+
+__kernel void raster_wboit(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
+                           uint tiles_x, int width, int height, SHADE_INPUT_ARGS, float4 background, float near,
+                           float far, __global float4* image, __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aw[ST_TILE], reveal[ST_TILE];
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) {
+    ar[j] = ag[j] = ab[j] = aw[j] = (float16)0.0f;
+    reveal[j] = (float16)1.0f;
+    cnt[j] = (int16)0;
+  }
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  FOR_EACH_COVERED_ROW({
+    cnt[j] -= m;
+    Rgba16 c = premultiplied_row(t, px, (float)(ty0 + j) + 0.5f, &in);
+    /* equation (7) of the paper: the weight falls with view distance */
+    float16 d = view_depth(z, near, far);
+    float16 d5 = d * (1.0f / 5.0f), d200 = d * (1.0f / 200.0f);
+    float16 d200_3 = d200 * d200 * d200;
+    float16 w = c.a * clamp(10.0f / (1e-5f + d5 * d5 + d200_3 * d200_3), 1e-2f, 3e3f);
+    w = select((float16)0.0f, w, m);
+    ar[j] += w * c.r;
+    ag[j] += w * c.g;
+    ab[j] += w * c.b;
+    aw[j] += w * c.a;
+    reveal[j] *= select((float16)1.0f, 1.0f - c.a, m);
+  })
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+    float16 inv = 1.0f / fmax(aw[j], 1e-5f);
+    float16 cover = 1.0f - reveal[j];
+    size_t row = (size_t)(ty0 + j) * width + tx0;
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      float k = ((float*)&inv)[i] * ((float*)&cover)[i];
+      float4 avg = (float4)(((float*)&ar[j])[i] * k, ((float*)&ag[j])[i] * k, ((float*)&ab[j])[i] * k,
+                            ((float*)&cover)[i]);
+      image[row + i] = avg + ((float*)&reveal[j])[i] * background;
+    }
+  }
+  write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
+}
+
+__kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uint* bins,
+                             __global const uint* tile_start, uint tiles_x, int width, int height,
+                             SHADE_INPUT_ARGS, float4 background, uint K, __global float4* image,
+                             __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  /* slot s of pixel p at [s * 256 + p]: depth key and premultiplied colour, nearest first */
+  ulong key[KBUFFER_MAX * ST_TILE * ST_TILE];
+  float4 col[KBUFFER_MAX * ST_TILE * ST_TILE];
+  uchar used[ST_TILE * ST_TILE];
+  int16 cnt[ST_TILE];
+  for (int p = 0; p < ST_TILE * ST_TILE; ++p) used[p] = 0;
+  for (int j = 0; j < ST_TILE; ++j) cnt[j] = (int16)0;
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  FOR_EACH_COVERED_ROW({
+    cnt[j] -= m;
+    Rgba16 c = premultiplied_row(t, px, (float)(ty0 + j) + 0.5f, &in);
+    for (int i = 0; i < ST_TILE; ++i) {
+      if (((int*)&m)[i] == 0) continue;
+      int p = j * ST_TILE + i;
+      ulong k = depth_key(((float*)&z)[i], t->prim);
+      float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+      uint n = used[p];
+      /* insert in key order; a full buffer first makes room by merging its two farthest */
+      if (n == K) {
+        uint s = K - 1;
+        if (k > key[s * 256 + p]) { /* the newcomer is the farthest: merge it behind slot K−1 */
+          col[s * 256 + p] += (1.0f - col[s * 256 + p].w) * v;
+          continue;
+        }
+        if (K >= 2) {
+          float4 near_c = col[(s - 1) * 256 + p];
+          col[(s - 1) * 256 + p] = near_c + (1.0f - near_c.w) * col[s * 256 + p];
+          n = K - 1;
+        } else { /* K == 1: the newcomer is nearer; the old one goes behind it */
+          col[p] = v + (1.0f - v.w) * col[p];
+          key[p] = k;
+          continue;
+        }
+      }
+      uint s = n;
+      while (s > 0 && key[(s - 1) * 256 + p] > k) {
+        key[s * 256 + p] = key[(s - 1) * 256 + p];
+        col[s * 256 + p] = col[(s - 1) * 256 + p];
+        --s;
+      }
+      key[s * 256 + p] = k;
+      col[s * 256 + p] = v;
+      used[p] = (uchar)(n + 1);
+    }
+  })
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+    size_t row = (size_t)(ty0 + j) * width + tx0;
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      int p = j * ST_TILE + i;
+      float4 acc = (float4)(0.0f);
+      float T = 1.0f;
+      for (uint s = 0; s < used[p]; ++s) {
+        float4 v = col[s * 256 + p];
+        acc += T * v;
+        T *= 1.0f - v.w;
+      }
+      image[row + i] = acc + T * background;
+    }
+  }
+  write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
+}
+
+/* Dual peeling state per pixel: the previous front and back layers (depth, primitive; the back
+ * one starts beyond everything), the front accumulator (premultiplied, transmittance in .w's
+ * place kept separately) and the back accumulator (premultiplied, composited over). */
+__kernel void raster_dual_peel(__global const StSetupTri* tris, __global const uint* bins,
+                               __global const uint* tile_start, uint tiles_x, int width, int height,
+                               SHADE_INPUT_ARGS, __global float* front_z, __global uint* front_prim,
+                               __global float* back_z, __global uint* back_prim, __global float4* front_acc,
+                               __global float* front_t, __global float4* back_acc, __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  float fz[ST_TILE * ST_TILE], bz[ST_TILE * ST_TILE]; /* previous layers */
+  uint fp[ST_TILE * ST_TILE], bp[ST_TILE * ST_TILE];
+  float nz[ST_TILE * ST_TILE], xz[ST_TILE * ST_TILE]; /* this pass: nearest and farthest */
+  uint ni[ST_TILE * ST_TILE], xi[ST_TILE * ST_TILE];
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) {
+    cnt[j] = (int16)0;
+    vstore16((float16)2.0f, j, nz);
+    vstore16((float16)-1.0f, j, xz);
+    vstore16((uint16)ST_NONE, j, ni);
+    vstore16((uint16)ST_NONE, j, xi);
+    for (int i = 0; i < ST_TILE; ++i) {
+      int x = tx0 + i, y = ty0 + j, p = j * ST_TILE + i;
+      size_t g = (size_t)y * width + x;
+      int ok = x < width && y < height;
+      fz[p] = ok ? front_z[g] : 2.0f;
+      fp[p] = ok ? front_prim[g] : ST_NONE;
+      bz[p] = ok ? back_z[g] : -1.0f;
+      bp[p] = ok ? back_prim[g] : 0;
+    }
+  }
+  FOR_EACH_COVERED_ROW({
+    cnt[j] -= m;
+    uint16 prim = (uint16)t->prim;
+    float16 pfz = vload16(j, fz), pbz = vload16(j, bz);
+    /* strictly between the previous layers, by the key */
+    int16 after_front = isgreater(z, pfz) | (isequal(z, pfz) & (prim > vload16(j, fp)));
+    int16 before_back = isless(z, pbz) | (isequal(z, pbz) & (prim < vload16(j, bp)));
+    int16 live = m & after_front & before_back;
+    float16 near_z = vload16(j, nz), far_z = vload16(j, xz);
+    /* primitive order: a later primitive at equal depth has the larger key, so it never wins
+     * the front (strict <) and always wins the back (>=) */
+    int16 wn = live & isless(z, near_z);
+    int16 wx = live & isgreaterequal(z, far_z);
+    vstore16(select(near_z, z, wn), j, nz);
+    vstore16(select(vload16(j, ni), (uint16)ti, wn), j, ni);
+    vstore16(select(far_z, z, wx), j, xz);
+    vstore16(select(vload16(j, xi), (uint16)ti, wx), j, xi);
+  })
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  uint won = 0;
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+    int y = ty0 + j;
+    size_t row = (size_t)y * width + tx0;
+    uint16 near_ids = vload16(j, ni), far_ids = vload16(j, xi), near_prim, far_prim;
+    if (!any(near_ids != (uint16)ST_NONE)) continue;
+    Rgba16 none = {(float16)0.0f, (float16)0.0f, (float16)0.0f, (float16)0.0f};
+    Rgba16 cn = shade_winners(tris, near_ids, px, (float)y + 0.5f, &in, none, &near_prim);
+    /* a distinct back fragment, unless only one was left between the layers */
+    uint16 back_ids = select(far_ids, (uint16)ST_NONE, far_ids == near_ids);
+    Rgba16 cx = shade_winners(tris, back_ids, px, (float)y + 0.5f, &in, none, &far_prim);
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      int p = j * ST_TILE + i;
+      uint np = ((uint*)&near_prim)[i], xp = ((uint*)&far_prim)[i];
+      if (np == ST_NONE) continue;
+      ++won;
+      float an = ((float*)&cn.a)[i];
+      float4 vn = (float4)(((float*)&cn.r)[i] * an, ((float*)&cn.g)[i] * an, ((float*)&cn.b)[i] * an, an);
+      float T = front_t[row + i];
+      front_acc[row + i] += T * vn;
+      front_t[row + i] = T * (1.0f - an);
+      front_z[row + i] = nz[p];
+      front_prim[row + i] = np;
+      if (xp != ST_NONE) {
+        float ax = ((float*)&cx.a)[i];
+        float4 vx = (float4)(((float*)&cx.r)[i] * ax, ((float*)&cx.g)[i] * ax, ((float*)&cx.b)[i] * ax, ax);
+        back_acc[row + i] = vx + (1.0f - ax) * back_acc[row + i];
+        back_z[row + i] = xz[p];
+        back_prim[row + i] = xp;
+      } else { /* the layers meet */
+        back_z[row + i] = nz[p];
+        back_prim[row + i] = np;
+      }
+    }
+  }
+  __global uint* ts = tile_stats + ST_TILE_STATS * tile;
+  write_coverage_stats(cnt, ts);
+  ts[ST_TS_WON] = won;
+  ts[ST_TS_MAX_T] = 0;
+}
+
+/* front + T_front · (back + T_back · background), with T_back = 1 − back.α */
+__kernel void finish_dual(uint pixels, __global float4* front_acc, __global const float* front_t,
+                          __global const float4* back_acc, float4 background) {
+  uint p = get_global_id(0);
+  if (p >= pixels) return;
+  float4 b = back_acc[p];
+  front_acc[p] += front_t[p] * (b + (1.0f - b.w) * background);
+}
+
+__kernel void dual_init(uint pixels, __global float* front_z, __global uint* front_prim, __global float* back_z,
+                        __global uint* back_prim, __global float4* front_acc, __global float* front_t,
+                        __global float4* back_acc) {
+  uint p = get_global_id(0);
+  if (p >= pixels) return;
+  front_z[p] = -1.0f;
+  front_prim[p] = 0;
+  back_z[p] = 2.0f;
+  back_prim[p] = ST_NONE;
+  front_acc[p] = (float4)(0.0f);
+  front_t[p] = 1.0f;
+  back_acc[p] = (float4)(0.0f);
+}

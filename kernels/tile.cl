@@ -1,0 +1,135 @@
+/* strata — what every per-tile kernel shares: one triangle's coverage of a 16×16 tile, row by
+ * row as int16 masks (docs/rasterization.md §4), its depth per row, the tile's coverage
+ * statistics, and the shading inputs. */
+#ifndef STRATA_TILE_CL
+#define STRATA_TILE_CL
+#include "shade.cl"
+
+/* One triangle's coverage of one tile: per edge the row-start value and the per-lane steps.
+ * Edges that contain the whole tile are replaced by an always-true edge, so every value kept
+ * here fits in 32 bits (an edge crossing the tile is within 15·(|A|+|B|) < 2^29 of zero). */
+typedef struct {
+  int16 ea[3];
+  int erow[3];
+  int eb[3];
+  int16 colmask;
+  int j0, j1;
+} TileCover;
+
+inline int tile_cover(__global const StSetupTri* t, int tx0, int ty0, TileCover* c) {
+  int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
+  c->j0 = max(t->bbox[1] - ty0, 0);
+  c->j1 = min(t->bbox[3] - ty0, ST_TILE - 1);
+  if (x0 > x1 || c->j0 > c->j1) return 0;
+  c->colmask = (LANES16 >= x0) & (LANES16 <= x1);
+  long rows = c->j1 - c->j0;
+  for (int e = 0; e < 3; ++e) {
+    long A = t->A[e], B = t->B[e];
+    long k = t->K[e] + A * tx0 + B * (ty0 + c->j0);
+    long kmin = k + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows;
+    long kmax = k + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows;
+    if (kmax < 0) return 0;
+    if (kmin >= 0) {
+      c->ea[e] = (int16)0;
+      c->erow[e] = 0;
+      c->eb[e] = 0;
+    } else {
+      c->ea[e] = (int)A * LANES16;
+      c->erow[e] = (int)k;
+      c->eb[e] = (int)B;
+    }
+  }
+  return 1;
+}
+
+/* Coverage mask of the next row (all ones where covered); advances to the row below. */
+inline int16 cover_row(TileCover* c) {
+  int16 m = c->colmask & ((int16)c->erow[0] + c->ea[0] >= 0) & ((int16)c->erow[1] + c->ea[1] >= 0) &
+            ((int16)c->erow[2] + c->ea[2] >= 0);
+  c->erow[0] += c->eb[0];
+  c->erow[1] += c->eb[1];
+  c->erow[2] += c->eb[2];
+  return m;
+}
+
+/* Window depth of one tile row for the lanes' pixel centres. */
+inline float16 depth_row(__global const StSetupTri* t, float16 zcol, int py) {
+  float16 z = zcol + t->zy * (((float)py + 0.5f) - t->oy);
+  return select((float16)0.0f, fmin(z, 1.0f), isgreater(z, 0.0f));
+}
+
+/* z0 + zx·(x − ox) for the tile's 16 pixel-centre columns. */
+inline float16 depth_columns(__global const StSetupTri* t, int tx0) {
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  return t->z0 + t->zx * (px - t->ox);
+}
+
+/* Per tile: fragments, the largest per-pixel count, pixels with a fragment (ST_TS_*). Lanes
+ * outside the image never count (the bounding boxes are clamped to it). */
+inline void write_coverage_stats(const int16* cnt, __global uint* out) {
+  int16 sum = (int16)0, mx = (int16)0, covered = (int16)0;
+  for (int j = 0; j < ST_TILE; ++j) {
+    sum += cnt[j];
+    mx = max(mx, cnt[j]);
+    covered -= cnt[j] > 0;
+  }
+  uint s = 0, m = 0, c = 0;
+  for (int i = 0; i < ST_TILE; ++i) {
+    s += (uint)((const int*)&sum)[i];
+    m = max(m, (uint)((const int*)&mx)[i]);
+    c += (uint)((const int*)&covered)[i];
+  }
+  out[ST_TS_FRAGMENTS] = s;
+  out[ST_TS_MAX_COUNT] = m;
+  out[ST_TS_COVERED] = c;
+}
+
+#define SHADE_INPUT_ARGS                                                                        \
+  __global const float *positions, __global const float *normals, __global const uint *tri_material, \
+      __global const StMaterial *materials, __global const StLight *lights, StShadeParams params
+#define SHADE_INPUTS_INIT {positions, normals, tri_material, materials, lights, params}
+
+/* Shades one tile row whose lanes won triangles `ids` (setup indices; ST_NONE keeps `c`):
+ * each distinct triangle of the row is shaded once for all 16 lanes. Straight RGBA; `prim`
+ * receives the winners' primitive ids (ST_NONE where none). */
+inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16 px, float py, const ShadeInputs* in,
+                            Rgba16 c, uint16* prim) {
+  *prim = (uint16)ST_NONE;
+  int16 remaining = ids != (uint16)ST_NONE;
+  while (any(remaining)) {
+    uint id = ST_NONE;
+    for (int i = 0; i < ST_TILE && id == ST_NONE; ++i)
+      if (((int*)&remaining)[i]) id = ((uint*)&ids)[i];
+    int16 lanes = remaining & (ids == (uint16)id);
+    __global const StSetupTri* t = tris + id;
+    Rgba16 s = shade_row(t, px, py, in);
+    c.r = select(c.r, s.r, lanes);
+    c.g = select(c.g, s.g, lanes);
+    c.b = select(c.b, s.b, lanes);
+    c.a = select(c.a, s.a, lanes);
+    *prim = select(*prim, (uint16)t->prim, lanes);
+    remaining &= ~lanes;
+  }
+  return c;
+}
+
+/* The loop every per-tile kernel runs: the tile's bin in primitive order; for each triangle `t`
+ * (setup index `ti`) that covers the tile and each row `j` with a covered lane, the body sees the
+ * row's coverage mask `m` and depths `z`. `tx0`, `ty0` (the tile's origin), `tile`, `tris`,
+ * `bins` and `tile_start` must be in scope. */
+#define FOR_EACH_COVERED_ROW(...)                                        \
+  for (uint b_ = tile_start[tile]; b_ < tile_start[tile + 1]; ++b_) {    \
+    uint ti = bins[b_];                                                  \
+    __global const StSetupTri* t = tris + ti;                            \
+    TileCover c_;                                                        \
+    if (!tile_cover(t, tx0, ty0, &c_)) continue;                         \
+    float16 zcol_ = depth_columns(t, tx0);                               \
+    for (int j = c_.j0; j <= c_.j1; ++j) {                               \
+      int16 m = cover_row(&c_);                                          \
+      if (!any(m)) continue;                                             \
+      float16 z = depth_row(t, zcol_, ty0 + j);                          \
+      __VA_ARGS__                                                        \
+    }                                                                    \
+  }
+
+#endif
