@@ -12,6 +12,7 @@
 #include <iostream>
 #include <regex>
 
+#include "strata/deep_image.hpp"
 #include "strata/error.hpp"
 #include "strata/reference.hpp"
 #include "strata/renderer.hpp"
@@ -92,7 +93,7 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
 }
 
 struct RenderArgs {
-  std::string scene, size, out, stats, device, budget;
+  std::string scene, size, out, stats, device, budget, deep, layers_out;
   strata::RenderOptions options;
   int repeat = 1;
   bool reference = true;
@@ -127,6 +128,7 @@ int run_render(RenderArgs a) {
     strata::check_image_format(out);
   }
   if (!stats_path.empty()) check_writable(stats_path);
+  if (!a.deep.empty()) check_writable(a.deep);
 
   strata::Context ctx(a.device);
   strata::Renderer renderer(ctx, scene);
@@ -154,9 +156,11 @@ int run_render(RenderArgs a) {
   std::printf("\n  one-time: program build %.0f ms, scene upload %.1f ms, warm-up frame %.1f ms; read-back %.1f ms\n",
               ctx.program_build_ms(), renderer.upload_ms(), warm.stats.frame_ms, s.readback_ms);
   nlohmann::json error_json;
+  strata::Fragments fragments;  // every fragment of the frame, when something below needs them
+  if (a.reference || !a.deep.empty() || !a.layers_out.empty()) fragments = renderer.fragments(opt);
   if (a.reference) {
     // accuracy: against every fragment composited in key order in float64 (strata::composite_exact)
-    strata::Image exact = strata::composite_exact(renderer.fragments(opt), scene.background);
+    strata::Image exact = strata::composite_exact(fragments, scene.background);
     strata::ImageError e = strata::image_error(f.image, exact);
     std::printf("  accuracy against the exact composite: RMSE %.5f, PSNR %.2f dB, max abs %.4f, %.2f%% of pixels off by "
                 "more than 1/255\n",
@@ -166,6 +170,14 @@ int run_render(RenderArgs a) {
                   {"psnr_db", std::isfinite(e.psnr_db) ? nlohmann::json(e.psnr_db) : nlohmann::json("inf")},
                   {"max_abs", e.max_abs},
                   {"fraction_over_1_255", e.over_1_255}};
+  }
+  if (!a.deep.empty()) {
+    strata::write_deep_exr(fragments, a.deep);
+    std::printf("  wrote %s (deep: every fragment, sorted by depth)\n", a.deep.c_str());
+  }
+  if (!a.layers_out.empty()) {
+    int n = strata::write_layer_images(fragments, a.layers_out, opt.layers);
+    std::printf("  wrote %d depth layers to %s/\n", n, a.layers_out.c_str());
   }
   if (!out.empty()) {
     strata::write_image(f.image, out);
@@ -201,6 +213,9 @@ int main(int argc, char** argv) {
   render->add_option("--pattern", ra.options.pattern, "stipple: checker, bayer4 (default), bayer8 or random");
   render->add_option("--memory-budget", ra.budget,
                      "abuffer, sorted, convex: most bytes of fragment storage (e.g. 256M); beyond it, tiles in batches");
+  render->add_option("--deep", ra.deep, "also write every fragment as an OpenEXR deep image (sorted by depth)");
+  render->add_option("--layers-out", ra.layers_out,
+                     "also write the depth layers, one EXR each (layer-001.exr, ...; at most --layers)");
   render->add_option("--size", ra.size, "image size WxH, overriding the scene's");
   render->add_option("-o,--output", ra.out, "output image: .exr (float, linear) or .png (8-bit sRGB)");
   render->add_option("--stats", ra.stats, "write statistics as JSON");
