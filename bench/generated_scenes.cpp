@@ -43,7 +43,7 @@ void add_small(Scene& s, int count, std::mt19937& rng) {
 
 }  // namespace
 
-Scene quads_and_small(int quads, int small, int width, int height, bool phong) {
+Scene quads_and_small(int quads, int small, int width, int height, bool phong, bool transparent) {
   Scene s;
   s.source = std::to_string(quads) + " quads + " + std::to_string(small) + " small triangles";
   s.width = width;
@@ -58,6 +58,7 @@ Scene quads_and_small(int quads, int small, int width, int height, bool phong) {
     m.model = phong ? ShadingModel::Phong : ShadingModel::Unlit;
     m.color = {0.2f + 0.1f * float(i), 0.9f - 0.1f * float(i), 0.5f};
     m.specular = phong ? 0.4f : 0.0f;
+    m.alpha = transparent ? 0.2f + 0.5f * float(i) / 7.0f : 1.0f;
     s.materials.push_back(m);
   }
   std::mt19937 rng(20241213);

@@ -9,6 +9,7 @@
 // min and max; strata's frame is camera to finished image in device memory, llvmpipe's is clear
 // + draw + glFinish.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -103,6 +104,68 @@ int main(int argc, char** argv) {
         }
         for (auto& stg : last.stages) j["stages"][stg.name] = stg.ms;
         out.push_back(j);
+      }
+    }
+    // Transparency: llvmpipe's classic depth peeling (8 passes, and until a pass finds nothing)
+    // against strata's exact methods and its 8-pass peel, on the same transparent triangles.
+    std::printf("\n%-34s %-16s %9s %9s %9s %7s %14s %9s\n", "transparent scene", "method", "median", "min", "max",
+                "passes", "max abs error", "speedup");
+    for (Case c : {Case{64, 0}, Case{64, 4000}}) {
+      strata::Scene s = strata::bench::quads_and_small(c.quads, c.small, w, h, false, true);
+      strata::Renderer r(ctx, s);
+      strata::RenderOptions exact_o;
+      exact_o.method = "abuffer";
+      strata::Frame exact = r.render(exact_o);
+      struct Baseline {
+        int layers;
+        double median;
+      };
+      std::vector<Baseline> gl_runs;
+      if (gl) {
+        std::vector<float> pos, colors;
+        for (auto& v : s.positions) pos.insert(pos.end(), {v.x, v.y, v.z});
+        for (uint32_t t = 0; t < s.triangle_count(); ++t) {
+          const strata::Material& m = s.materials[s.triangle_material[t]];
+          colors.insert(colors.end(), {m.color.x, m.color.y, m.color.z, m.alpha});
+        }
+        auto mvp = strata::view_projection(s.camera, w, h);
+        for (int layers : {8, 0}) {
+          auto pr = gl->depth_peel(pos, colors, mvp.data(), w, h, layers, std::max(3, repeat / 3));
+          Stats st = summarize(pr.ms);
+          gl_runs.push_back({layers, st.median});
+          std::printf("%-34s %-16s %9.2f %9.2f %9.2f %7d %14s %9s\n", s.source.c_str(),
+                      layers ? "llvmpipe peel 8" : "llvmpipe peel", st.median, st.min, st.max, pr.layers, "-", "1.00x");
+          out.push_back({{"scene", s.source}, {"method", layers ? "llvmpipe-peel-8" : "llvmpipe-peel"},
+                         {"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}}, {"passes", pr.layers}});
+        }
+      }
+      for (auto [method, layers] : {std::pair{"abuffer", 0}, std::pair{"peel", 0}, std::pair{"peel", 8},
+                                    std::pair{"dual-peel", 0}, std::pair{"kbuffer", 4}, std::pair{"wboit", 0}}) {
+        strata::RenderOptions o;
+        o.method = method;
+        o.layers = layers;
+        r.render(o);  // warm-up
+        std::vector<double> ms;
+        strata::Frame f;
+        for (int i = 0; i < repeat; ++i) {
+          f = r.render(o);
+          ms.push_back(f.stats.frame_ms);
+        }
+        Stats st = summarize(ms);
+        double err = 0;
+        for (size_t i = 0; i < f.image.rgba.size(); ++i)
+          err = std::max(err, double(std::abs(f.image.rgba[i] - exact.image.rgba[i])));
+        // the baseline of the same pass budget: 8-pass runs against llvmpipe's 8, the rest against until-done
+        double base = 0;
+        for (auto& b : gl_runs)
+          if ((layers == 8) == (b.layers == 8)) base = b.median;
+        std::string label = std::string(method) + (layers ? " " + std::to_string(layers) : "");
+        std::printf("%-34s %-16s %9.2f %9.2f %9.2f %7u %14.6f %8.2fx\n", s.source.c_str(), label.c_str(), st.median,
+                    st.min, st.max, f.stats.passes, err, base > 0 ? base / st.median : 0.0);
+        out.push_back({{"scene", s.source}, {"method", label}, {"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}},
+                       {"passes", f.stats.passes}, {"max_abs_error", err}, {"fragments", f.stats.fragments},
+                       {"llvmpipe_over_strata", base > 0 ? base / st.median : 0.0}});
+        for (auto& stg : f.stats.stages) out.back()["stages"][stg.name] = stg.ms;
       }
     }
     if (!json_path.empty()) {
