@@ -77,6 +77,9 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   j["batches"] = s.batches;
   j["fragment_bytes"] = s.fragment_bytes;
   j["bytes_per_fragment"] = s.fragments ? double(s.fragment_bytes) / double(s.fragments) : 0.0;
+  if (s.method == "bsp")
+    j["bsp"] = {{"build_ms", s.bsp_build_ms}, {"nodes", s.bsp_nodes}, {"splits", s.bsp_splits},
+                {"depth", s.bsp_depth}, {"pieces", s.bsp_pieces}};
   j["repeats"] = frame_ms.size();
   j["ms"] = {{"median", ms.median}, {"min", ms.min}, {"max", ms.max}};
   j["ms_all"] = frame_ms;
@@ -151,6 +154,9 @@ int run_render(RenderArgs a) {
               s.layers, double(s.device_bytes) / 1e6);
   std::printf("  frame ms: median %.3f, min %.3f, max %.3f over %d repeats (%.1f M fragments/s)\n", ms.median, ms.min,
               ms.max, repeat, ms.median > 0 ? double(s.fragments) / (ms.median * 1e3) : 0.0);
+  if (s.method == "bsp")
+    std::printf("  bsp tree (built once, %.1f ms): %u nodes, %u splits, depth %u, %u pieces\n", s.bsp_build_ms,
+                s.bsp_nodes, s.bsp_splits, s.bsp_depth, s.bsp_pieces);
   std::printf("  stages (last frame):");
   for (const auto& st : s.stages) std::printf(" %s %.3f ms;", st.name.c_str(), st.ms);
   std::printf("\n  one-time: program build %.0f ms, scene upload %.1f ms, warm-up frame %.1f ms; read-back %.1f ms\n",

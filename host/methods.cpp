@@ -170,6 +170,33 @@ void dual_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&
   p.finish_dual(g);
 }
 
+// The seed's object-space method: the BSP tree's pieces blended in its back-to-front order for
+// the eye (built once per scene; the traversal is per-view host work inside the frame).
+void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspTree& tree) {
+  const Vec3& e = p.scene().camera.eye;
+  std::vector<uint32_t> back_to_front;
+  tree.back_to_front(glm::vec3(e.x, e.y, e.z), back_to_front);
+  // A node's own pieces are coplanar: where they overlap they are at equal depth, so, as in the
+  // key, the lower source id is in front. Nodes keep the traversal's order.
+  std::vector<uint32_t> node_of(tree.triangle_count());
+  for (uint32_t i = 0; i < tree.nodes().size(); ++i) {
+    const BspNode& nd = tree.nodes()[i];
+    for (uint32_t t = nd.first_triangle; t < nd.first_triangle + nd.triangle_count; ++t) node_of[t] = i;
+  }
+  std::vector<uint64_t> order(size_t(tree.triangle_count()) * 2);
+  uint64_t groups = 0;
+  for (size_t k = 0; k < back_to_front.size(); ++k)
+    groups += k == 0 || node_of[back_to_front[k]] != node_of[back_to_front[k - 1]];
+  uint64_t group = groups;
+  for (size_t k = 0; k < back_to_front.size(); ++k) {
+    uint32_t piece = back_to_front[k];
+    group -= k == 0 || node_of[piece] != node_of[back_to_front[k - 1]];
+    order[2 * size_t(piece)] = order[2 * size_t(piece) + 1] = (group << 32) | tree.source_triangle()[piece];
+  }
+  if (!fragment_batches(p, g, o, s, &order))
+    throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments");
+}
+
 struct Method {
   MethodInfo info;
   bool takes_layers;
@@ -203,6 +230,8 @@ const std::vector<Method>& registry() {
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          painter(p, g, o, s, true);
        }},
+      {{"bsp", "BSP tree of the scene's triangles (split where they straddle), blended back to front"}, false,
+       nullptr},
   };
   return m;
 }
@@ -229,9 +258,14 @@ void check_method_options(const RenderOptions& o) {
   if (o.method == "stipple") stipple_pattern(o.pattern);
 }
 
-void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
-  find(o.method).run(p, g, o, s);
+void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspTree* tree) {
+  const Method& m = find(o.method);
+  if (m.run) return m.run(p, g, o, s);
+  if (!tree) throw Error("internal: method '" + o.method + "' needs its BSP tree");
+  bsp(p, g, o, s, *tree);
 }
+
+bool uses_bsp(const std::string& method) { return method == "bsp"; }
 
 }  // namespace strata::detail
 

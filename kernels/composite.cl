@@ -8,6 +8,7 @@
 #include "common.cl"
 
 #define ST_ORDER_KEY 0u
+#define SORT_PRIVATE 64 /* pixels with at most this many fragments sort in private memory */
 #define ST_ORDER_TABLE 1u
 
 inline ulong order_of(ulong key, uint mode, __global const ulong* table, __global const uint* prim_flags) {
@@ -29,24 +30,46 @@ __kernel void composite_fragments(uint tiles_x, int width, int height, uint tile
       uint n = pixel_count[p], base = pixel_offset[p];
       __global ulong* k = frag_key + base;
       __global float4* c = frag_color + base;
-      for (uint i = 1; i < n; ++i) {
-        ulong ki = k[i];
-        ulong oi = order_of(ki, mode, table, prim_flags);
-        float4 ci = c[i];
-        uint j = i;
-        for (; j > 0 && order_of(k[j - 1], mode, table, prim_flags) > oi; --j) {
-          k[j] = k[j - 1];
-          c[j] = c[j - 1];
-        }
-        k[j] = ki;
-        c[j] = ci;
-      }
       float4 acc = (float4)(0.0f);
       float T = 1.0f;
-      for (uint i = 0; i < n; ++i) {
-        float4 col = c[i];
-        acc += T * col;
-        T *= 1.0f - col.w;
+      if (n <= SORT_PRIVATE) {
+        /* sort (order, index) pairs in private memory; read each colour once, in order */
+        ulong ord[SORT_PRIVATE];
+        uchar idx[SORT_PRIVATE];
+        for (uint i = 0; i < n; ++i) {
+          ulong oi = order_of(k[i], mode, table, prim_flags);
+          uint j = i;
+          for (; j > 0 && ord[j - 1] > oi; --j) {
+            ord[j] = ord[j - 1];
+            idx[j] = idx[j - 1];
+          }
+          ord[j] = oi;
+          idx[j] = (uchar)i;
+        }
+        for (uint i = 0; i < n; ++i) {
+          float4 col = c[idx[i]];
+          acc += T * col;
+          T *= 1.0f - col.w;
+        }
+      } else {
+        /* deep pixels: insertion sort in place */
+        for (uint i = 1; i < n; ++i) {
+          ulong ki = k[i];
+          ulong oi = order_of(ki, mode, table, prim_flags);
+          float4 ci = c[i];
+          uint j = i;
+          for (; j > 0 && order_of(k[j - 1], mode, table, prim_flags) > oi; --j) {
+            k[j] = k[j - 1];
+            c[j] = c[j - 1];
+          }
+          k[j] = ki;
+          c[j] = ci;
+        }
+        for (uint i = 0; i < n; ++i) {
+          float4 col = c[i];
+          acc += T * col;
+          T *= 1.0f - col.w;
+        }
       }
       image[p] = acc + T * background;
     }

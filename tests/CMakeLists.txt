@@ -11,6 +11,7 @@ add_executable(strata_tests
   reference_raster.cpp
   reference_raster_test.cpp
   deep_image_test.cpp
+  bsp_tree_test.cpp
 )
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 # The reference rasterizer must round exactly like the kernels (FP_CONTRACT OFF there).

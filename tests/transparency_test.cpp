@@ -90,6 +90,33 @@ TEST(Transparency, DualPeelingIsExact) {
   }
 }
 
+// The BSP tree's order is exact (coplanar pieces at a node ordered by source id, as the key
+// orders equal depths), but its pieces are new triangles: a split vertex is rounded to float and
+// snapped to 1/256 pixel, so along split lines a pixel centre within that distance of the
+// original edge can fall to the other side (measured: 18 and 15 of 19200 pixels). Elsewhere the
+// image is the exact one.
+TEST(Transparency, BspIsExactAwayFromSplitLines) {
+  for (uint32_t seed : {1u, 2u}) {
+    Scene s = transparent_triangles(seed, 250, 40);
+    Renderer r(test::context(), s);
+    FrameStats bs;
+    Image a = render(r, "abuffer"), b = render(r, "bsp", 0, 0, &bs);
+    ImageError e = image_error(b, a);
+    size_t over = 0, pixels = a.rgba.size() / 4;
+    for (size_t p = 0; p < pixels; ++p) {
+      double d = 0;
+      for (int k = 0; k < 4; ++k) d = std::max(d, double(std::abs(a.rgba[4 * p + k] - b.rgba[4 * p + k])));
+      over += d > kExactTolerance;
+    }
+    RecordProperty("bsp_seed" + std::to_string(seed) + "_pixels_over_2^-10", std::to_string(over));
+    EXPECT_LE(double(over) / double(pixels), 0.002) << "seed " << seed << ": " << over << " of " << pixels;
+    EXPECT_LE(e.rmse, 5e-3);
+    EXPECT_GT(bs.bsp_splits, 0u);
+    EXPECT_GT(bs.bsp_pieces, s.triangle_count());
+    expect_finite_in_range(b, "bsp");
+  }
+}
+
 TEST(Transparency, KBufferIsExactUpToKAndDegradesGracefullyBelow) {
   Scene s = transparent_triangles(10, 60, 6);
   Renderer r(test::context(), s);

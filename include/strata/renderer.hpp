@@ -19,6 +19,7 @@ namespace strata {
 namespace detail {
 class Runtime;
 class Pipeline;
+struct BspState;
 }  // namespace detail
 
 struct DeviceInfo {
@@ -104,6 +105,12 @@ struct FrameStats {
   uint32_t layers = 0;               // layers composited (peeling: passes that found a fragment)
   uint32_t batches = 0;              // abuffer: tile batches the memory budget required
   uint64_t fragment_bytes = 0;       // device memory of the frame's fragment storage
+  // bsp: the tree (built once per scene, outside the frame time) and its pieces
+  double bsp_build_ms = 0;
+  uint32_t bsp_nodes = 0;
+  uint32_t bsp_splits = 0;
+  uint32_t bsp_depth = 0;
+  uint32_t bsp_pieces = 0;
   double frame_ms = 0;               // wall time of the frame (camera to image in device memory)
   std::vector<StageTiming> stages;
   double readback_ms = 0;     // copying the image (and keys) to the host, outside frame_ms
@@ -166,6 +173,7 @@ class Renderer {
 
  private:
   std::unique_ptr<detail::Pipeline> pipeline_;
+  std::unique_ptr<detail::BspState> bsp_;  // built on the first `bsp` frame, then reused
 };
 
 // Writes an image through OpenImageIO: .exr as float linear premultiplied RGBA; .png (and other
