@@ -67,6 +67,7 @@ class Pipeline {
 
   Runtime& runtime() { return rt_; }
   const Scene& scene() const { return scene_; }
+  void set_camera(const Camera& c) { scene_.camera = c; }
   double upload_ms() const { return upload_ms_; }
   size_t scene_bytes() const { return scene_bytes_; }
   // Each object's centre: the mean of its vertices (the painter's methods sort by it).

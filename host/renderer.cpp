@@ -121,6 +121,11 @@ Frame Renderer::render(const RenderOptions& options) {
   return f;
 }
 
+void Renderer::set_camera(const Camera& camera) {
+  pipeline_->set_camera(camera);
+  if (bsp_) bsp_->pipeline->set_camera(camera);
+}
+
 Fragments Renderer::fragments(const RenderOptions& options) {
   detail::Pipeline& p = *pipeline_;
   detail::Runtime& rt = p.runtime();

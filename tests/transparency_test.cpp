@@ -407,3 +407,58 @@ TEST(Methods, OptionsAreCheckedPerMethod) {
 
 }  // namespace
 }  // namespace strata
+
+namespace strata {
+namespace {
+
+// A camera orbit past a tall wall and a sphere in front of its left end: halfway, the wall's
+// centre comes nearer the eye than the sphere's, while the sphere still covers the wall on
+// screen. The exact methods change smoothly from frame to frame; `sorted` pops at the flip.
+TEST(Stability, SortedPopsAlongAnOrbitWhereExactMethodsAreSmooth) {
+  Scene s = parse_scene(R"({"camera":{"eye":[0,0,6],"target":[0,0,0],"fov_y_deg":50,"near":0.3,"far":30},
+    "image":{"width":128,"height":96,"background":[0,0,0,1]}, "lights": [],
+    "objects":[
+      {"primitive":{"type":"quad","size":[6,3]},"transform":{"translate":[1.5,0,-1]},"material":{"model":"unlit","color":[0.2,0.4,1],"alpha":0.6}},
+      {"primitive":{"type":"sphere","radius":0.8,"segments":24,"rings":12},"transform":{"translate":[-1,0,0]},"material":{"model":"unlit","color":[1,0.3,0.1],"alpha":0.6}}]})",
+                        "orbit", ".");
+  Renderer r(test::context(), s);
+  const int frames = 40;
+  std::vector<Image> exact, sorted;
+  for (int i = 0; i < frames; ++i) {
+    // radians around the y axis; the centres' distances cross at a = 0.45 (30 sin a − 12 cos a = 2.25)
+    float a = 0.25f + 0.4f * float(i) / float(frames - 1);
+    Camera c = s.camera;
+    c.eye = {6.0f * std::sin(a), 0.5f, 6.0f * std::cos(a)};
+    r.set_camera(c);
+    exact.push_back(render(r, "abuffer"));
+    sorted.push_back(render(r, "sorted"));
+  }
+  auto change = [](const Image& a, const Image& b) {
+    double sum = 0;
+    for (size_t k = 0; k < a.rgba.size(); ++k) sum += std::abs(double(a.rgba[k]) - double(b.rgba[k]));
+    return sum / double(a.rgba.size());
+  };
+  std::vector<double> de, ds, err;
+  for (int i = 1; i < frames; ++i) {
+    de.push_back(change(exact[i], exact[i - 1]));
+    ds.push_back(change(sorted[i], sorted[i - 1]));
+  }
+  for (int i = 0; i < frames; ++i) err.push_back(image_error(sorted[i], exact[i]).max_abs);
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  double exact_ratio = *std::max_element(de.begin(), de.end()) / median(de);
+  double sorted_ratio = *std::max_element(ds.begin(), ds.end()) / median(ds);
+  RecordProperty("exact_max_over_median_change", std::to_string(exact_ratio));
+  RecordProperty("sorted_max_over_median_change", std::to_string(sorted_ratio));
+  EXPECT_LT(exact_ratio, 2.0) << "the exact image moves as smoothly as the camera";
+  EXPECT_GT(sorted_ratio, 3.0 * exact_ratio) << "sorted jumps where the object order flips";
+  // sorted is exact on one side of the flip and wrong on the other
+  EXPECT_LE(*std::min_element(err.begin(), err.end()), 1e-5);
+  EXPECT_GE(*std::max_element(err.begin(), err.end()), 0.1);
+  for (const Image& img : sorted) expect_finite_in_range(img, "sorted along the orbit");
+}
+
+}  // namespace
+}  // namespace strata

@@ -166,6 +166,10 @@ class Renderer {
   // Renders one frame: setup, binning, the method's passes, compositing. Waits for the result.
   Frame render(const RenderOptions& options);
 
+  // Moves the camera for the next frames (a camera path); the scene's geometry stays uploaded
+  // and a `bsp` tree stays built.
+  void set_camera(const Camera& camera);
+
   // The per-pixel fragment lists of one frame (count pass, scan, fill), read back.
   Fragments fragments(const RenderOptions& options);
 
