@@ -7,7 +7,10 @@ target_include_directories(strata_bench_scenes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 
 add_executable(strata-raster-bench raster_bench.cpp)
 target_compile_options(strata-raster-bench PRIVATE ${STRATA_WARNING_FLAGS})
-target_link_libraries(strata-raster-bench PRIVATE strata_bench_scenes strata::strata strata_gl_baseline glm::glm nlohmann_json::nlohmann_json)
+target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
+target_compile_definitions(strata-raster-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
+  CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp strata_bench_scenes strata::strata strata_gl_baseline glm::glm nlohmann_json::nlohmann_json)
 
 # strata-kernel-shapes: the raster inner loop in several kernel shapes (docs/kernel-shapes.md).
 # Its kernels are read from bench/shapes/ in the source tree at run time.

@@ -20,6 +20,7 @@
 
 #include "generated_scenes.hpp"
 #include "gl_baseline.hpp"
+#include "runtime.hpp"
 #include "strata/error.hpp"
 #include "strata/renderer.hpp"
 
@@ -106,10 +107,37 @@ int main(int argc, char** argv) {
         out.push_back(j);
       }
     }
+    // The streaming bound: presorted layers read once and blended, one work-item per pixel.
+    double bound_fps = 0;
+    {
+      strata::detail::Runtime& rt = ctx.runtime();
+      const cl_uint pixels = cl_uint(w * h), layers = 8;
+      std::vector<float> layer_data(size_t(pixels) * layers * 4, 0.25f);
+      cl_int err = CL_SUCCESS;
+      cl::Buffer in(rt.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, layer_data.size() * 4, layer_data.data(), &err);
+      strata::detail::cl_check(err, "clCreateBuffer(stream layers)");
+      cl::Buffer outb(rt.context(), CL_MEM_WRITE_ONLY, size_t(pixels) * 16, nullptr, &err);
+      strata::detail::cl_check(err, "clCreateBuffer(stream out)");
+      cl::Kernel k = rt.kernel("stream_blend");
+      strata::detail::set_args(k, in, pixels, layers, cl_float4{{0, 0, 0, 1}}, outb);
+      std::vector<double> ms;
+      for (int i = 0; i <= repeat; ++i) {
+        rt.launch("stream", k, pixels, 64);
+        auto st = rt.take_stage_times();
+        if (i > 0) ms.push_back(st[0].ms);  // the first launch is the warm-up
+      }
+      Stats st = summarize(ms);
+      bound_fps = double(pixels) * layers / (st.median * 1e-3);
+      std::printf("\nstreaming bound (8 presorted layers per pixel, read once and blended): %.3f ms, %.0f M fragments/s\n",
+                  st.median, bound_fps * 1e-6);
+      out.push_back({{"streaming_bound", {{"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}},
+                                          {"fragments_per_second", bound_fps}}}});
+    }
+
     // Transparency: llvmpipe's classic depth peeling (8 passes, and until a pass finds nothing)
     // against strata's exact methods and its 8-pass peel, on the same transparent triangles.
-    std::printf("\n%-34s %-16s %9s %9s %9s %7s %14s %9s\n", "transparent scene", "method", "median", "min", "max",
-                "passes", "max abs error", "speedup");
+    std::printf("\n%-34s %-16s %9s %9s %9s %7s %14s %9s %8s\n", "transparent scene", "method", "median", "min", "max",
+                "passes", "max abs error", "speedup", "of bound");
     for (Case c : {Case{64, 0}, Case{64, 4000}}) {
       strata::Scene s = strata::bench::quads_and_small(c.quads, c.small, w, h, false, true);
       strata::Renderer r(ctx, s);
@@ -160,11 +188,13 @@ int main(int argc, char** argv) {
         for (auto& b : gl_runs)
           if ((layers == 8) == (b.layers == 8)) base = b.median;
         std::string label = std::string(method) + (layers ? " " + std::to_string(layers) : "");
-        std::printf("%-34s %-16s %9.2f %9.2f %9.2f %7u %14.6f %8.2fx\n", s.source.c_str(), label.c_str(), st.median,
-                    st.min, st.max, f.stats.passes, err, base > 0 ? base / st.median : 0.0);
+        double fps = double(f.stats.fragments) / (st.median * 1e-3);
+        std::printf("%-34s %-16s %9.2f %9.2f %9.2f %7u %14.6f %8.2fx %7.1f%%\n", s.source.c_str(), label.c_str(), st.median,
+                    st.min, st.max, f.stats.passes, err, base > 0 ? base / st.median : 0.0, 100.0 * fps / bound_fps);
         out.push_back({{"scene", s.source}, {"method", label}, {"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}},
                        {"passes", f.stats.passes}, {"max_abs_error", err}, {"fragments", f.stats.fragments},
-                       {"llvmpipe_over_strata", base > 0 ? base / st.median : 0.0}});
+                       {"llvmpipe_over_strata", base > 0 ? base / st.median : 0.0},
+                       {"fragments_per_second", fps}, {"fraction_of_streaming_bound", fps / bound_fps}});
         for (auto& stg : f.stats.stages) out.back()["stages"][stg.name] = stg.ms;
       }
     }
