@@ -8,6 +8,8 @@
 namespace strata::detail {
 namespace {
 
+glm::dvec3 d3v(const Vec3& v) { return {v.x, v.y, v.z}; }
+
 constexpr uint64_t kFragmentBytes = sizeof(uint64_t) + 4 * sizeof(float);  // key + premultiplied RGBA
 
 void record(FrameStats& s, const Pipeline::Coverage& c) {
@@ -71,7 +73,7 @@ void depth_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions
 // Fills and composites the fragment buffer in batches of whole tiles, each within the memory
 // budget. Returns false when one tile alone exceeds it.
 bool fragment_batches(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s,
-                      const std::vector<uint64_t>* order) {
+                      const std::vector<uint64_t>* order, const Pipeline::Pieces* pieces = nullptr) {
   std::vector<uint32_t> start;
   record(s, p.count_fragments(g, start));
   s.passes = 2;  // count, fill
@@ -84,8 +86,8 @@ bool fragment_batches(Pipeline& p, const Pipeline::Geometry& g, const RenderOpti
     uint32_t last = first + 1;
     while (last < g.tiles && start[last + 1] - start[first] <= limit) ++last;
     uint32_t count = start[last] - start[first];
-    p.fill_fragments(g, first, last - first, start[first], count);
-    p.composite(g, first, last - first, order);
+    p.fill_fragments(g, first, last - first, start[first], count, pieces);
+    p.composite(g, first, last - first, order, pieces != nullptr);
     largest = std::max<uint64_t>(largest, count);
     ++s.batches;
     first = last;
@@ -170,9 +172,12 @@ void dual_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&
   p.finish_dual(g);
 }
 
-// The seed's object-space method: the BSP tree's pieces blended in its back-to-front order for
-// the eye (built once per scene; the traversal is per-view host work inside the frame).
-void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspTree& tree) {
+// The seed's object-space method: the BSP tree's pieces in its back-to-front order for the eye
+// (built once per scene; the traversal is per-view host work inside the frame). The original
+// triangles are rasterized and each fragment is classified into its piece, so the coverage is
+// exactly the scene's and only the order comes from the tree.
+void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspState& b) {
+  const BspTree& tree = b.tree;
   const Vec3& e = p.scene().camera.eye;
   std::vector<uint32_t> back_to_front;
   tree.back_to_front(glm::vec3(e.x, e.y, e.z), back_to_front);
@@ -183,7 +188,7 @@ void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Frame
     const BspNode& nd = tree.nodes()[i];
     for (uint32_t t = nd.first_triangle; t < nd.first_triangle + nd.triangle_count; ++t) node_of[t] = i;
   }
-  std::vector<uint64_t> order(size_t(tree.triangle_count()) * 2);
+  std::vector<uint64_t> order(tree.triangle_count());
   uint64_t groups = 0;
   for (size_t k = 0; k < back_to_front.size(); ++k)
     groups += k == 0 || node_of[back_to_front[k]] != node_of[back_to_front[k - 1]];
@@ -191,10 +196,17 @@ void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Frame
   for (size_t k = 0; k < back_to_front.size(); ++k) {
     uint32_t piece = back_to_front[k];
     group -= k == 0 || node_of[piece] != node_of[back_to_front[k - 1]];
-    order[2 * size_t(piece)] = order[2 * size_t(piece) + 1] = (group << 32) | tree.source_triangle()[piece];
+    order[b.slot[piece]] = (group << 32) | tree.source_triangle()[piece];
   }
-  if (!fragment_batches(p, g, o, s, &order))
+  Pipeline::Pieces pieces{&b.piece_range, &b.piece_uv};
+  if (!fragment_batches(p, g, o, s, &order, &pieces))
     throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments");
+  const BspStats& st = tree.stats();
+  s.bsp_build_ms = st.build_ms;
+  s.bsp_nodes = st.nodes;
+  s.bsp_splits = st.splits;
+  s.bsp_depth = st.depth;
+  s.bsp_pieces = st.output_triangles;
 }
 
 struct Method {
@@ -258,11 +270,45 @@ void check_method_options(const RenderOptions& o) {
   if (o.method == "stipple") stipple_pattern(o.pattern);
 }
 
-void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspTree* tree) {
+void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspState* b) {
   const Method& m = find(o.method);
   if (m.run) return m.run(p, g, o, s);
-  if (!tree) throw Error("internal: method '" + o.method + "' needs its BSP tree");
-  bsp(p, g, o, s, *tree);
+  if (!b) throw Error("internal: method '" + o.method + "' needs its BSP tree");
+  bsp(p, g, o, s, *b);
+}
+
+std::unique_ptr<BspState> make_bsp_state(Pipeline& p) {
+  const Scene& sc = p.scene();
+  auto b = std::make_unique<BspState>(BspState{BspTree::build(sc), {}, {}, {}});
+  const BspTree& tree = b->tree;
+  const uint32_t n = tree.triangle_count(), sources = sc.triangle_count();
+  // group the pieces by source triangle (stable: each source's pieces in piece order)
+  std::vector<uint32_t> by_source(n);
+  std::iota(by_source.begin(), by_source.end(), 0u);
+  std::stable_sort(by_source.begin(), by_source.end(),
+                   [&](uint32_t a, uint32_t c) { return tree.source_triangle()[a] < tree.source_triangle()[c]; });
+  b->slot.resize(n);
+  std::vector<uint32_t> range(size_t(sources) * 2, 0);
+  std::vector<float> uv(size_t(n) * 6);
+  for (uint32_t k = 0; k < n; ++k) {
+    uint32_t piece = by_source[k], src = tree.source_triangle()[piece];
+    b->slot[piece] = k;
+    if (range[2 * size_t(src) + 1]++ == 0) range[2 * size_t(src)] = k;
+    // the piece's vertices in the source triangle's barycentric plane (least squares in double)
+    glm::dvec3 a = d3v(sc.positions[3 * size_t(src)]), e1 = d3v(sc.positions[3 * size_t(src) + 1]) - a,
+               e2 = d3v(sc.positions[3 * size_t(src) + 2]) - a;
+    double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2), det = g11 * g22 - g12 * g12;
+    for (int v = 0; v < 3; ++v) {
+      glm::dvec3 d = tree.positions()[3 * size_t(piece) + size_t(v)] - a;
+      double r1 = glm::dot(e1, d), r2 = glm::dot(e2, d);
+      double u_ = det != 0 ? (r1 * g22 - r2 * g12) / det : 0, v_ = det != 0 ? (r2 * g11 - r1 * g12) / det : 0;
+      uv[6 * size_t(k) + 2 * size_t(v)] = float(u_);
+      uv[6 * size_t(k) + 2 * size_t(v) + 1] = float(v_);
+    }
+  }
+  b->piece_range = p.upload_static(range, "bsp piece ranges");
+  b->piece_uv = p.upload_static(uv, "bsp piece (u, v)");
+  return b;
 }
 
 bool uses_bsp(const std::string& method) { return method == "bsp"; }

@@ -7,13 +7,24 @@
 
 namespace strata::detail {
 
+// The `bsp` method's static data: the tree of the scene's triangles and, on the device, each
+// source triangle's pieces as triangles in its own barycentric (u, v) plane, so that fragments of
+// the original triangles are classified into pieces instead of rasterizing re-snapped pieces.
+struct BspState {
+  BspTree tree;
+  std::vector<uint32_t> slot;  // piece → its device slot (pieces grouped by source triangle)
+  cl::Buffer piece_range;      // per source triangle: first slot, count
+  cl::Buffer piece_uv;         // per slot: the piece's vertices as (u, v), 6 floats
+};
+std::unique_ptr<BspState> make_bsp_state(Pipeline& p);
+
 // Runs `options.method` on geometry already set up and binned; leaves the premultiplied image in
 // the "image" buffer and fills the method's statistics (passes, layers, fragments, memory).
-// `bsp` (the `bsp` method only) is the tree whose pieces `p` holds.
+// `bsp` is needed by the `bsp` method only.
 void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& options, FrameStats& stats,
-                const BspTree* bsp = nullptr);
+                const BspState* bsp = nullptr);
 
-// Whether the method renders the BSP tree's pieces instead of the scene's triangles.
+// Whether the method needs the BSP tree.
 bool uses_bsp(const std::string& method);
 
 // Throws strata::Error for an unknown method or an option the method does not take.

@@ -271,7 +271,7 @@ Pipeline::Coverage Pipeline::count_fragments(const Geometry& g, std::vector<uint
 }
 
 void Pipeline::fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t tiles, uint32_t frag_base,
-                              uint32_t frag_count) {
+                              uint32_t frag_count, const Pieces* pieces) {
   size_t pixels = size_t(g.width) * size_t(g.height);
   cl::Kernel k = rt_.kernel("raster_fill");
   cl_uint i = set_tile_args(k, g);
@@ -282,10 +282,15 @@ void Pipeline::fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t t
   cl_check(k.setArg(i++, rt_.buffer("pixel_offset", pixels * sizeof(uint32_t))), "clSetKernelArg");
   cl_check(k.setArg(i++, rt_.buffer("frag_key", size_t(frag_count) * sizeof(uint64_t))), "clSetKernelArg");
   cl_check(k.setArg(i++, rt_.buffer("frag_color", size_t(frag_count) * sizeof(cl_float4))), "clSetKernelArg");
+  cl_check(k.setArg(i++, cl_uint(pieces ? 1 : 0)), "clSetKernelArg");
+  cl_check(k.setArg(i++, pieces ? *pieces->range : rt_.buffer("bsp.none", 0)), "clSetKernelArg");
+  cl_check(k.setArg(i++, pieces ? *pieces->uv : rt_.buffer("bsp.none", 0)), "clSetKernelArg");
+  cl_check(k.setArg(i++, rt_.buffer("frag_piece", pieces ? size_t(frag_count) * sizeof(uint32_t) : 0)), "clSetKernelArg");
   rt_.launch("raster.fill", k, tiles, kLocalTile);
 }
 
-void Pipeline::composite(const Geometry& g, uint32_t tile_first, uint32_t tiles, const std::vector<uint64_t>* order) {
+void Pipeline::composite(const Geometry& g, uint32_t tile_first, uint32_t tiles, const std::vector<uint64_t>* order,
+                         bool by_piece) {
   size_t pixels = size_t(g.width) * size_t(g.height);
   cl::Buffer& table = rt_.buffer("composite.order", order ? order->size() * sizeof(uint64_t) : 0);
   if (order && tile_first == 0)
@@ -294,8 +299,9 @@ void Pipeline::composite(const Geometry& g, uint32_t tile_first, uint32_t tiles,
              "clEnqueueWriteBuffer(draw order)");
   cl::Kernel k = rt_.kernel("composite_fragments");
   set_args(k, g.tiles_x, g.width, g.height, tile_first, rt_.buffer("pixel_count", 0), rt_.buffer("pixel_offset", 0),
-           rt_.buffer("frag_key", 0), rt_.buffer("frag_color", 0), cl_uint(order ? 1 : 0), table,
-           rt_.buffer("setup.prim_flags", 0), background(), rt_.buffer("image", pixels * sizeof(cl_float4)));
+           rt_.buffer("frag_key", 0), rt_.buffer("frag_color", 0), cl_uint(order ? (by_piece ? 2 : 1) : 0), table,
+           rt_.buffer("setup.prim_flags", 0), rt_.buffer("frag_piece", 0), background(),
+           rt_.buffer("image", pixels * sizeof(cl_float4)));
   rt_.launch("composite", k, tiles, kLocalTile);
 }
 

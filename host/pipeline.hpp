@@ -57,15 +57,26 @@ class Pipeline {
   // Fill pass for tiles [tile_first, tile_first + tiles), whose fragments are
   // [frag_base, frag_base + frag_count) of the frame: "pixel_offset" (relative to frag_base),
   // "frag_key", "frag_color".
-  void fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t tiles, uint32_t frag_base, uint32_t frag_count);
-  // Sorts and composites the filled tiles into "image": by the depth key, or (order != null) by
-  // the draw order table[2·prim + back_facing].
-  void composite(const Geometry& g, uint32_t tile_first, uint32_t tiles, const std::vector<uint64_t>* order);
+  // With `pieces` (the BSP tree's device data), also each fragment's piece ("frag_piece").
+  struct Pieces {
+    const cl::Buffer* range;
+    const cl::Buffer* uv;
+  };
+  void fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t tiles, uint32_t frag_base, uint32_t frag_count,
+                      const Pieces* pieces = nullptr);
+  // Sorts and composites the filled tiles into "image": by the depth key; or by a draw order,
+  // table[2·prim + back_facing] (by_piece false) or table[the fragment's piece] (by_piece true).
+  void composite(const Geometry& g, uint32_t tile_first, uint32_t tiles, const std::vector<uint64_t>* order,
+                 bool by_piece = false);
 
   // Exclusive scan of n uints from `in` into `out` (n + 1 entries); returns the total.
   uint64_t scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out);
 
   Runtime& runtime() { return rt_; }
+
+  // A read-only device copy of static per-scene data (counted in scene_bytes).
+  template <typename T>
+  cl::Buffer upload_static(const std::vector<T>& v, const char* what);
   const Scene& scene() const { return scene_; }
   void set_camera(const Camera& c) { scene_.camera = c; }
   double upload_ms() const { return upload_ms_; }
@@ -90,5 +101,18 @@ class Pipeline {
   glm::mat4 frame_mvp_{1.0f};
   uint32_t frame_counters_[ST_STAT_COUNT] = {};
 };
+
+template <typename T>
+cl::Buffer Pipeline::upload_static(const std::vector<T>& v, const char* what) {
+  cl_int err = CL_SUCCESS;
+  size_t bytes = std::max<size_t>(v.size() * sizeof(T), 16);
+  cl::Buffer b(rt_.context(), CL_MEM_READ_ONLY, bytes, nullptr, &err);
+  cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
+  if (!v.empty())
+    cl_check(rt_.queue().enqueueWriteBuffer(b, CL_TRUE, 0, v.size() * sizeof(T), v.data()),
+             (std::string("clEnqueueWriteBuffer(") + what + ")").c_str());
+  scene_bytes_ += bytes;
+  return b;
+}
 
 }  // namespace strata::detail

@@ -61,13 +61,6 @@ std::vector<T> read_buffer(detail::Runtime& rt, const std::string& name, size_t 
 
 }  // namespace
 
-namespace detail {
-struct BspState {
-  BspTree tree;
-  std::unique_ptr<Pipeline> pipeline;  // the tree's pieces, uploaded once
-};
-}  // namespace detail
-
 Renderer::Renderer(Context& context, const Scene& scene)
     : pipeline_(std::make_unique<detail::Pipeline>(context.runtime(), scene)) {}
 Renderer::~Renderer() = default;
@@ -76,13 +69,8 @@ double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
 Frame Renderer::render(const RenderOptions& options) {
   detail::check_method_options(options);
   detail::Runtime& rt = pipeline_->runtime();
-  if (detail::uses_bsp(options.method) && !bsp_) {  // one-time: a static scene's tree
-    const Scene& scene = pipeline_->scene();
-    auto tree = detail::BspTree::build(scene);
-    auto pieces = std::make_unique<detail::Pipeline>(rt, tree.split_scene(scene));
-    bsp_.reset(new detail::BspState{std::move(tree), std::move(pieces)});
-  }
-  detail::Pipeline& p = detail::uses_bsp(options.method) ? *bsp_->pipeline : *pipeline_;
+  if (detail::uses_bsp(options.method) && !bsp_) bsp_ = detail::make_bsp_state(*pipeline_);  // one-time
+  detail::Pipeline& p = *pipeline_;
   int w = 0, h = 0;
   resolve_size(p.scene(), options, w, h);
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
@@ -91,21 +79,13 @@ Frame Renderer::render(const RenderOptions& options) {
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
-  detail::run_method(p, g, options, f.stats, bsp_ ? &bsp_->tree : nullptr);
+  detail::run_method(p, g, options, f.stats, bsp_.get());
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   f.stats.method = options.method;
   f.stats.device = rt.info().name;
-  f.stats.triangles = pipeline_->scene().triangle_count();
-  if (detail::uses_bsp(options.method)) {
-    const auto& b = bsp_->tree.stats();
-    f.stats.bsp_build_ms = b.build_ms;
-    f.stats.bsp_nodes = b.nodes;
-    f.stats.bsp_splits = b.splits;
-    f.stats.bsp_depth = b.depth;
-    f.stats.bsp_pieces = b.output_triangles;
-  }
+  f.stats.triangles = p.scene().triangle_count();
   fill_geometry_stats(f.stats, g);
   f.stats.device_bytes = rt.peak_device_bytes() + p.scene_bytes();
   f.image.width = w;
@@ -121,10 +101,7 @@ Frame Renderer::render(const RenderOptions& options) {
   return f;
 }
 
-void Renderer::set_camera(const Camera& camera) {
-  pipeline_->set_camera(camera);
-  if (bsp_) bsp_->pipeline->set_camera(camera);
-}
+void Renderer::set_camera(const Camera& camera) { pipeline_->set_camera(camera); }
 
 Fragments Renderer::fragments(const RenderOptions& options) {
   detail::Pipeline& p = *pipeline_;

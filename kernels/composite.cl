@@ -9,10 +9,12 @@
 
 #define ST_ORDER_KEY 0u
 #define SORT_PRIVATE 64 /* pixels with at most this many fragments sort in private memory */
-#define ST_ORDER_TABLE 1u
+#define ST_ORDER_TABLE 1u /* table[2·prim + back_facing] */
+#define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece] */
 
-inline ulong order_of(ulong key, uint mode, __global const ulong* table, __global const uint* prim_flags) {
+inline ulong order_of(ulong key, uint piece, uint mode, __global const ulong* table, __global const uint* prim_flags) {
   if (mode == ST_ORDER_KEY) return key;
+  if (mode == ST_ORDER_PIECE) return table[piece];
   uint prim = (uint)key;
   return table[2 * (size_t)prim + (prim_flags[prim] & ST_FLAG_BACK_FACING)];
 }
@@ -21,7 +23,7 @@ __kernel void composite_fragments(uint tiles_x, int width, int height, uint tile
                                   __global const uint* pixel_count, __global const uint* pixel_offset,
                                   __global ulong* frag_key, __global float4* frag_color, uint mode,
                                   __global const ulong* table, __global const uint* prim_flags,
-                                  float4 background, __global float4* image) {
+                                  __global uint* frag_piece, float4 background, __global float4* image) {
   uint tile = tile_first + get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   for (int y = ty0; y < min(ty0 + ST_TILE, height); ++y) {
@@ -30,6 +32,7 @@ __kernel void composite_fragments(uint tiles_x, int width, int height, uint tile
       uint n = pixel_count[p], base = pixel_offset[p];
       __global ulong* k = frag_key + base;
       __global float4* c = frag_color + base;
+      __global uint* pc = frag_piece + (mode == ST_ORDER_PIECE ? base : 0);
       float4 acc = (float4)(0.0f);
       float T = 1.0f;
       if (n <= SORT_PRIVATE) {
@@ -37,7 +40,7 @@ __kernel void composite_fragments(uint tiles_x, int width, int height, uint tile
         ulong ord[SORT_PRIVATE];
         uchar idx[SORT_PRIVATE];
         for (uint i = 0; i < n; ++i) {
-          ulong oi = order_of(k[i], mode, table, prim_flags);
+          ulong oi = order_of(k[i], mode == ST_ORDER_PIECE ? pc[i] : 0, mode, table, prim_flags);
           uint j = i;
           for (; j > 0 && ord[j - 1] > oi; --j) {
             ord[j] = ord[j - 1];
@@ -53,17 +56,21 @@ __kernel void composite_fragments(uint tiles_x, int width, int height, uint tile
         }
       } else {
         /* deep pixels: insertion sort in place */
+        int pieces = mode == ST_ORDER_PIECE;
         for (uint i = 1; i < n; ++i) {
           ulong ki = k[i];
-          ulong oi = order_of(ki, mode, table, prim_flags);
+          uint qi = pieces ? pc[i] : 0;
+          ulong oi = order_of(ki, qi, mode, table, prim_flags);
           float4 ci = c[i];
           uint j = i;
-          for (; j > 0 && order_of(k[j - 1], mode, table, prim_flags) > oi; --j) {
+          for (; j > 0 && order_of(k[j - 1], pieces ? pc[j - 1] : 0, mode, table, prim_flags) > oi; --j) {
             k[j] = k[j - 1];
             c[j] = c[j - 1];
+            if (pieces) pc[j] = pc[j - 1];
           }
           k[j] = ki;
           c[j] = ci;
+          if (pieces) pc[j] = qi;
         }
         for (uint i = 0; i < n; ++i) {
           float4 col = c[i];

@@ -167,11 +167,38 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
   tile_count[tile] = tile_stats[ST_TILE_STATS * tile + ST_TS_FRAGMENTS];
 }
 
+/* The BSP piece of a source triangle that holds the point (u, v) of its barycentric plane: the
+ * piece with the largest smallest barycentric (inside: all ≥ 0; on a split line, or in a
+ * rounding gap between pieces, the nearest). So every fragment of the triangle belongs to
+ * exactly one piece and the triangle's coverage is its own, not that of re-snapped pieces. */
+inline uint bsp_piece(__global const uint* range, __global const float* piece_uv, float u, float v) {
+  uint first = range[0], count = range[1];
+  if (count == 1) return first;
+  uint best = first;
+  float best_inside = -INFINITY;
+  for (uint k = first; k < first + count; ++k) {
+    __global const float* q = piece_uv + 6 * (size_t)k;
+    /* barycentrics of (u, v) in the piece's (u, v) triangle */
+    float e1u = q[2] - q[0], e1v = q[3] - q[1], e2u = q[4] - q[0], e2v = q[5] - q[1];
+    float du = u - q[0], dv = v - q[1];
+    float det = e1u * e2v - e2u * e1v;
+    float b1 = (du * e2v - e2u * dv) / det, b2 = (e1u * dv - du * e1v) / det;
+    float inside = fmin(fmin(b1, b2), 1.0f - b1 - b2);
+    if (inside > best_inside) {
+      best_inside = inside;
+      best = k;
+    }
+  }
+  return best;
+}
+
 __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* bins,
                           __global const uint* tile_start, uint tiles_x, int width, int height,
                           SHADE_INPUT_ARGS, __global const uint* pixel_count,
                           __global const uint* tile_frag_start, uint tile_first, uint frag_base,
-                          __global uint* pixel_offset, __global ulong* frag_key, __global float4* frag_color) {
+                          __global uint* pixel_offset, __global ulong* frag_key, __global float4* frag_color,
+                          uint bsp, __global const uint* piece_range, __global const float* piece_uv,
+                          __global uint* frag_piece) {
   /* a batch of tiles [tile_first, ...) whose fragments start at frag_base (memory budget) */
   uint tile = tile_first + get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
@@ -203,11 +230,15 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
       c.r *= c.a; /* premultiplied */
       c.g *= c.a;
       c.b *= c.a;
+      float16 u, v;
+      if (bsp) source_uv_row(t, px, (float)(ty0 + j) + 0.5f, &u, &v);
       for (int i = 0; i < ST_TILE; ++i) {
         if (((int*)&m)[i] == 0) continue;
         uint slot = cursor[j * ST_TILE + i]++;
         frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
         frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+        if (bsp)
+          frag_piece[slot] = bsp_piece(piece_range + 2 * (size_t)t->prim, piece_uv, ((float*)&u)[i], ((float*)&v)[i]);
       }
     }
   }

@@ -46,6 +46,16 @@ inline Vec16 attribute16(__global const float* a, uint prim, float16 u, float16 
   return r;
 }
 
+/* Perspective-correct source barycentrics at the pixel centres (px[lane], py)
+ * (docs/rasterization.md §5). */
+inline void source_uv_row(__global const StSetupTri* t, float16 px, float py, float16* u, float16* v) {
+  float16 dx = px - t->ox;
+  float dy = py - t->oy;
+  float16 iw = (t->w0 + t->wx * dx) + t->wy * dy;
+  *u = ((t->u0 + t->ux * dx) + t->uy * dy) / iw;
+  *v = ((t->v0 + t->vx * dx) + t->vy * dy) / iw;
+}
+
 /* Shades triangle t at the pixel centres (px[lane], py). Lanes outside the triangle get values
  * too (finite: the barycentrics extrapolate); callers select the covered ones. */
 inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, const ShadeInputs* in) {
@@ -58,12 +68,8 @@ inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, cons
     out.b = (float16)m.b;
     return out;
   }
-  /* perspective-correct source barycentrics (docs/rasterization.md §5) */
-  float16 dx = px - t->ox;
-  float dy = py - t->oy;
-  float16 iw = (t->w0 + t->wx * dx) + t->wy * dy;
-  float16 u = ((t->u0 + t->ux * dx) + t->uy * dy) / iw;
-  float16 v = ((t->v0 + t->vx * dx) + t->vy * dy) / iw;
+  float16 u, v;
+  source_uv_row(t, px, py, &u, &v);
   Vec16 P = attribute16(in->positions, t->prim, u, v);
   Vec16 N = normalize16(attribute16(in->normals, t->prim, u, v));
   if (t->flags & ST_FLAG_BACK_FACING) {

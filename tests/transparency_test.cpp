@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <set>
 
@@ -90,27 +91,39 @@ TEST(Transparency, DualPeelingIsExact) {
   }
 }
 
-// The BSP tree's order is exact (coplanar pieces at a node ordered by source id, as the key
-// orders equal depths), but its pieces are new triangles: a split vertex is rounded to float and
-// snapped to 1/256 pixel, so along split lines a pixel centre within that distance of the
-// original edge can fall to the other side (measured: 18 and 15 of 19200 pixels). Elsewhere the
-// image is the exact one.
-TEST(Transparency, BspIsExactAwayFromSplitLines) {
+// The BSP tree orders pieces; strata rasterizes the original triangles and classifies each
+// fragment into its piece, so the coverage is the scene's own. The image is the exact one
+// except where the split plane passes through the pixel centre itself: there the piece (by the
+// fragment's barycentrics) and the key (by its interpolated depth) may rank two surfaces of
+// equal depth, to rounding, differently. Each pixel that differs must be such a pixel: two of
+// its fragments within 1e-5 of each other in depth.
+TEST(Transparency, BspIsExactExceptOnIntersectionLines) {
   for (uint32_t seed : {1u, 2u}) {
     Scene s = transparent_triangles(seed, 250, 40);
     Renderer r(test::context(), s);
     FrameStats bs;
     Image a = render(r, "abuffer"), b = render(r, "bsp", 0, 0, &bs);
-    ImageError e = image_error(b, a);
+    Fragments f = r.fragments({});
     size_t over = 0, pixels = a.rgba.size() / 4;
     for (size_t p = 0; p < pixels; ++p) {
       double d = 0;
       for (int k = 0; k < 4; ++k) d = std::max(d, double(std::abs(a.rgba[4 * p + k] - b.rgba[4 * p + k])));
-      over += d > kExactTolerance;
+      if (d <= kExactTolerance) continue;
+      ++over;
+      float closest = 1.0f;
+      for (uint32_t i = 0; i < f.count[p]; ++i)
+        for (uint32_t j = i + 1; j < f.count[p]; ++j) {
+          float zi, zj;
+          uint32_t bi = uint32_t(f.key[f.offset[p] + i] >> 32), bj = uint32_t(f.key[f.offset[p] + j] >> 32);
+          std::memcpy(&zi, &bi, 4);
+          std::memcpy(&zj, &bj, 4);
+          closest = std::min(closest, std::abs(zi - zj));
+        }
+      EXPECT_LT(closest, 1e-5f) << "seed " << seed << ", pixel " << p % size_t(s.width) << "," << p / size_t(s.width)
+                                << " differs by " << d << " without an intersection there";
     }
     RecordProperty("bsp_seed" + std::to_string(seed) + "_pixels_over_2^-10", std::to_string(over));
-    EXPECT_LE(double(over) / double(pixels), 0.002) << "seed " << seed << ": " << over << " of " << pixels;
-    EXPECT_LE(e.rmse, 5e-3);
+    EXPECT_LE(double(over) / double(pixels), 0.001) << "seed " << seed;
     EXPECT_GT(bs.bsp_splits, 0u);
     EXPECT_GT(bs.bsp_pieces, s.triangle_count());
     expect_finite_in_range(b, "bsp");
