@@ -26,14 +26,8 @@
 
 namespace {
 
-struct Stats {
-  double median = 0, min = 0, max = 0;
-};
-Stats summarize(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  size_t n = v.size();
-  return {n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front(), v.back()};
-}
+using Stats = strata::TimeSummary;
+using strata::summarize;
 
 }  // namespace
 

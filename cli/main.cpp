@@ -21,17 +21,8 @@
 
 namespace {
 
-struct Summary {
-  double median = 0, min = 0, max = 0;
-};
-
-Summary summarize(std::vector<double> v) {
-  if (v.empty()) return {};
-  std::sort(v.begin(), v.end());
-  size_t n = v.size();
-  double med = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-  return {med, v.front(), v.back()};
-}
+using Summary = strata::TimeSummary;
+using strata::summarize;
 
 void parse_size(const std::string& s, int& w, int& h) {
   std::smatch m;

@@ -15,6 +15,13 @@ Context::~Context() = default;
 const DeviceInfo& Context::device() const { return runtime_->info(); }
 double Context::program_build_ms() const { return runtime_->build_ms(); }
 
+TimeSummary summarize(std::vector<double> v) {
+  if (v.empty()) return {};
+  std::sort(v.begin(), v.end());
+  size_t n = v.size();
+  return {n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front(), v.back()};
+}
+
 std::array<float, 16> view_projection(const Camera& camera, int width, int height) {
   glm::mat4 m = detail::view_projection(camera, width, height);
   std::array<float, 16> out{};

@@ -143,6 +143,12 @@ struct Fragments {
   FrameStats stats;         // setup counters and coverage of this frame
 };
 
+// Median, min and max of repeated timings (the way strata reports every time).
+struct TimeSummary {
+  double median = 0, min = 0, max = 0;
+};
+TimeSummary summarize(std::vector<double> samples);
+
 // The camera's view-projection as strata uses it (docs/rasterization.md §1): column-major,
 // OpenGL conventions (clip z in [-w, w]), computed in double and rounded to float.
 std::array<float, 16> view_projection(const Camera& camera, int width, int height);
