@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <random>
 #include <set>
 
@@ -55,11 +56,14 @@ Image render(Renderer& r, const std::string& method, int layers = 0, float toler
   return f.image;
 }
 
-void expect_finite_in_range(const Image& img, const std::string& what) {
-  for (float v : img.rgba) {
+// Finite, non-negative, alpha at most 1, and colour at most `max_colour` (1 for unlit scenes
+// of colours ≤ 1; Phong's specular legitimately goes above 1 in linear light).
+void expect_finite_in_range(const Image& img, const std::string& what, float max_colour = 1.0f) {
+  for (size_t i = 0; i < img.rgba.size(); ++i) {
+    float v = img.rgba[i];
     ASSERT_TRUE(std::isfinite(v)) << what;
     ASSERT_GE(v, -1e-6f) << what;
-    ASSERT_LE(v, 1.0f + 1e-5f) << what;
+    ASSERT_LE(v, (i % 4 == 3 ? 1.0f : max_colour) + 1e-5f) << what;
   }
 }
 
@@ -471,6 +475,43 @@ TEST(Stability, SortedPopsAlongAnOrbitWhereExactMethodsAreSmooth) {
   EXPECT_LE(*std::min_element(err.begin(), err.end()), 1e-5);
   EXPECT_GE(*std::max_element(err.begin(), err.end()), 0.1);
   for (const Image& img : sorted) expect_finite_in_range(img, "sorted along the orbit");
+}
+
+}  // namespace
+}  // namespace strata
+
+namespace strata {
+namespace {
+
+// Every method on every example scene (and the demo scene): the output is finite and in range,
+// the statistics are consistent, and the exact methods agree.
+TEST(Methods, EveryMethodOnEveryExampleScene) {
+  std::vector<Scene> scenes;
+  for (const auto& e : std::filesystem::directory_iterator(STRATA_SOURCE_DIR "/scene/examples"))
+    if (e.path().extension() == ".json") scenes.push_back(load_scene(e.path().string()));
+  scenes.push_back(default_scene());
+  ASSERT_GE(scenes.size(), 5u);
+  for (const Scene& s : scenes) {
+    Renderer r(test::context(), s);
+    RenderOptions base;
+    base.width = 96;
+    base.height = 72;
+    RenderOptions ao = base;
+    ao.method = "abuffer";
+    Frame exact = r.render(ao);
+    for (const MethodInfo& m : methods()) {
+      RenderOptions o = base;
+      o.method = m.name;
+      Frame f = r.render(o);
+      expect_finite_in_range(f.image, s.source + " " + m.name, 4.0f);
+      EXPECT_EQ(f.stats.method, m.name);
+      EXPECT_EQ(f.stats.fragments, exact.stats.fragments) << s.source << " " << m.name;
+      EXPECT_GE(f.stats.passes, 1u);
+      if (m.name == "peel" || m.name == "dual-peel") {
+        EXPECT_LE(image_error(f.image, exact.image).max_abs, kExactTolerance) << s.source << " " << m.name;
+      }
+    }
+  }
 }
 
 }  // namespace
