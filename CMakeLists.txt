@@ -44,6 +44,7 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/binning.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shade.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/tile.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/blend.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raster.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/oit.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/composite.cl

@@ -65,7 +65,7 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   j["mean_depth_complexity"] = s.mean_depth_complexity;
   j["passes"] = s.passes;
   j["layers"] = s.layers;
-  j["batches"] = s.batches;
+  j["tile_slots"] = s.tile_slots;
   j["fragment_bytes"] = s.fragment_bytes;
   j["bytes_per_fragment"] = s.fragments ? double(s.fragment_bytes) / double(s.fragments) : 0.0;
   if (s.method == "bsp")
@@ -209,7 +209,7 @@ int main(int argc, char** argv) {
                      "peel, peel-classic: stop once every pixel's remaining transmittance is below T");
   render->add_option("--pattern", ra.options.pattern, "stipple: checker, bayer4 (default), bayer8 or random");
   render->add_option("--memory-budget", ra.budget,
-                     "abuffer, sorted, convex: most bytes of fragment storage (e.g. 256M); beyond it, tiles in batches");
+                     "abuffer, sorted, convex, bsp: most bytes of fragment storage (e.g. 256M)");
   render->add_option("--deep", ra.deep, "also write every fragment as an OpenEXR deep image (sorted by depth)");
   render->add_option("--layers-out", ra.layers_out,
                      "also write the depth layers, one EXR each (layer-001.exr, ...; at most --layers)");

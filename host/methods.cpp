@@ -70,41 +70,38 @@ void depth_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions
   p.finish_under(g);
 }
 
-// Fills and composites the fragment buffer in batches of whole tiles, each within the memory
-// budget. Returns false when one tile alone exceeds it.
-bool fragment_batches(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s,
-                      const std::vector<uint64_t>* order, const Pipeline::Pieces* pieces = nullptr) {
+// The fragment-buffer methods: a count pass, then each tile filled into a reused scratch and
+// composited at once. The scratch holds the largest tile's fragments for each of up to 64
+// concurrent tiles, fewer within the memory budget. Returns false when one tile alone exceeds it.
+bool fragment_composite(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s,
+                        const std::vector<uint64_t>* order, const Pipeline::Pieces* pieces = nullptr) {
+  constexpr uint32_t kMaxSlots = 64;  // enough to balance the threads; more only costs memory
   std::vector<uint32_t> start;
   record(s, p.count_fragments(g, start));
   s.passes = 2;  // count, fill
   s.layers = s.max_depth_complexity;
-  uint64_t limit = o.memory_budget ? o.memory_budget / kFragmentBytes : ~0ull;
-  for (uint32_t t = 0; t < g.tiles; ++t)
-    if (start[t + 1] - start[t] > limit) return false;
-  uint64_t largest = 0;
-  for (uint32_t first = 0; first < g.tiles;) {
-    uint32_t last = first + 1;
-    while (last < g.tiles && start[last + 1] - start[first] <= limit) ++last;
-    uint32_t count = start[last] - start[first];
-    p.fill_fragments(g, first, last - first, start[first], count, pieces);
-    p.composite(g, first, last - first, order, pieces != nullptr);
-    largest = std::max<uint64_t>(largest, count);
-    ++s.batches;
-    first = last;
-  }
-  s.fragment_bytes = largest * kFragmentBytes;
+  uint64_t capacity = 0;
+  for (uint32_t t = 0; t < g.tiles; ++t) capacity = std::max<uint64_t>(capacity, start[t + 1] - start[t]);
+  capacity = std::max<uint64_t>(capacity, 1);
+  uint64_t slots = std::min<uint64_t>(kMaxSlots, g.tiles);
+  if (o.memory_budget) slots = std::min<uint64_t>(slots, o.memory_budget / (capacity * kFragmentBytes));
+  if (slots == 0) return false;
+  p.fill_and_composite(g, uint32_t(slots), uint32_t(capacity), order, pieces);
+  s.tile_slots = uint32_t(slots);
+  s.fragment_bytes = slots * capacity * kFragmentBytes;
   return true;
 }
 
-// The exact method: every fragment of each pixel, sorted by the key, composited.
+// The exact method: every fragment of each pixel, sorted by the key, composited. When one tile's
+// fragments exceed the memory budget, depth peeling until done gives the same image.
 void abuffer(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
-  if (fragment_batches(p, g, o, s, nullptr)) return;
+  if (fragment_composite(p, g, o, s, nullptr)) return;
   // one tile's fragments exceed the budget: peel until done (same order, same arithmetic)
   FrameStats peel;
   depth_peeling(p, g, RenderOptions{}, peel, false);
   s.passes += peel.passes;
   s.layers = peel.layers;
-  s.batches = 0;
+  s.tile_slots = 0;
   s.fragment_bytes = 0;
 }
 
@@ -135,7 +132,7 @@ std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
 
 void painter(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, bool faces) {
   std::vector<uint64_t> order = painter_order(p, faces);
-  if (!fragment_batches(p, g, o, s, &order))
+  if (!fragment_composite(p, g, o, s, &order))
     throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments");
 }
 
@@ -199,7 +196,7 @@ void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Frame
     order[b.slot[piece]] = (group << 32) | tree.source_triangle()[piece];
   }
   Pipeline::Pieces pieces{&b.piece_range, &b.piece_uv};
-  if (!fragment_batches(p, g, o, s, &order, &pieces))
+  if (!fragment_composite(p, g, o, s, &order, &pieces))
     throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments");
   const BspStats& st = tree.stats();
   s.bsp_build_ms = st.build_ms;
@@ -218,7 +215,7 @@ struct Method {
 const std::vector<Method>& registry() {
   static const std::vector<Method> m = {
       {{"opaque", "nearest fragment per pixel by the (depth, id) key, shaded; alpha ignored"}, false, opaque},
-      {{"abuffer", "exact: every fragment of a pixel, sorted by the key, composited (memory budget: batches)"},
+      {{"abuffer", "exact: every fragment of a pixel, sorted by the key, composited; --memory-budget"},
        false, abuffer},
       {{"peel", "depth peeling by the (depth, id) key: a pass per layer; --layers N, --tolerance T"}, true,
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {

@@ -270,39 +270,35 @@ Pipeline::Coverage Pipeline::count_fragments(const Geometry& g, std::vector<uint
   return c;
 }
 
-void Pipeline::fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t tiles, uint32_t frag_base,
-                              uint32_t frag_count, const Pieces* pieces) {
+void Pipeline::fill_fragments(const Geometry& g, uint32_t frag_count) {
   size_t pixels = size_t(g.width) * size_t(g.height);
   cl::Kernel k = rt_.kernel("raster_fill");
   cl_uint i = set_tile_args(k, g);
-  cl_check(k.setArg(i++, rt_.buffer("pixel_count", 0)), "clSetKernelArg");
-  cl_check(k.setArg(i++, rt_.buffer("frag.tile_start", 0)), "clSetKernelArg");
-  cl_check(k.setArg(i++, tile_first), "clSetKernelArg");
-  cl_check(k.setArg(i++, frag_base), "clSetKernelArg");
-  cl_check(k.setArg(i++, rt_.buffer("pixel_offset", pixels * sizeof(uint32_t))), "clSetKernelArg");
-  cl_check(k.setArg(i++, rt_.buffer("frag_key", size_t(frag_count) * sizeof(uint64_t))), "clSetKernelArg");
-  cl_check(k.setArg(i++, rt_.buffer("frag_color", size_t(frag_count) * sizeof(cl_float4))), "clSetKernelArg");
-  cl_check(k.setArg(i++, cl_uint(pieces ? 1 : 0)), "clSetKernelArg");
-  cl_check(k.setArg(i++, pieces ? *pieces->range : rt_.buffer("bsp.none", 0)), "clSetKernelArg");
-  cl_check(k.setArg(i++, pieces ? *pieces->uv : rt_.buffer("bsp.none", 0)), "clSetKernelArg");
-  cl_check(k.setArg(i++, rt_.buffer("frag_piece", pieces ? size_t(frag_count) * sizeof(uint32_t) : 0)), "clSetKernelArg");
-  rt_.launch("raster.fill", k, tiles, kLocalTile);
+  for (cl::Buffer* b : {&rt_.buffer("pixel_count", 0), &rt_.buffer("frag.tile_start", 0),
+                        &rt_.buffer("pixel_offset", pixels * sizeof(uint32_t)),
+                        &rt_.buffer("frag_key", size_t(frag_count) * sizeof(uint64_t)),
+                        &rt_.buffer("frag_color", size_t(frag_count) * sizeof(cl_float4))})
+    cl_check(k.setArg(i++, *b), "clSetKernelArg(raster_fill)");
+  rt_.launch("raster.fill", k, g.tiles, kLocalTile);
 }
 
-void Pipeline::composite(const Geometry& g, uint32_t tile_first, uint32_t tiles, const std::vector<uint64_t>* order,
-                         bool by_piece) {
-  size_t pixels = size_t(g.width) * size_t(g.height);
+void Pipeline::fill_and_composite(const Geometry& g, uint32_t slots, uint32_t capacity,
+                                  const std::vector<uint64_t>* order, const Pieces* pieces) {
+  size_t pixels = size_t(g.width) * size_t(g.height), scratch = size_t(slots) * capacity;
   cl::Buffer& table = rt_.buffer("composite.order", order ? order->size() * sizeof(uint64_t) : 0);
-  if (order && tile_first == 0)
-    // blocking: the caller's table may be gone before the queue gets to a deferred copy
+  if (order)  // blocking: the caller's table may be gone before the queue gets to a deferred copy
     cl_check(rt_.queue().enqueueWriteBuffer(table, CL_TRUE, 0, order->size() * sizeof(uint64_t), order->data()),
              "clEnqueueWriteBuffer(draw order)");
-  cl::Kernel k = rt_.kernel("composite_fragments");
-  set_args(k, g.tiles_x, g.width, g.height, tile_first, rt_.buffer("pixel_count", 0), rt_.buffer("pixel_offset", 0),
-           rt_.buffer("frag_key", 0), rt_.buffer("frag_color", 0), cl_uint(order ? (by_piece ? 2 : 1) : 0), table,
-           rt_.buffer("setup.prim_flags", 0), rt_.buffer("frag_piece", 0), background(),
-           rt_.buffer("image", pixels * sizeof(cl_float4)));
-  rt_.launch("composite", k, tiles, kLocalTile);
+  cl_uint mode = order ? (pieces ? 2 : 1) : 0;
+  cl::Kernel k = rt_.kernel("raster_composite");
+  cl_uint i = set_tile_args(k, g);
+  set_args_from(k, i, rt_.buffer("pixel_count", 0), g.tiles, slots, capacity,
+                rt_.buffer("frag_key", scratch * sizeof(uint64_t)), rt_.buffer("frag_color", scratch * sizeof(cl_float4)),
+                rt_.buffer("frag_piece", pieces ? scratch * sizeof(uint32_t) : 0), mode, table,
+                rt_.buffer("setup.prim_flags", 0), pieces ? *pieces->range : rt_.buffer("bsp.none", 0),
+                pieces ? *pieces->uv : rt_.buffer("bsp.none", 0), background(),
+                rt_.buffer("image", pixels * sizeof(cl_float4)));
+  rt_.launch("raster.composite", k, slots, kLocalTile);
 }
 
 Pipeline::LayerResult Pipeline::raster_wboit(const Geometry& g) {

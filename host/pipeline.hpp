@@ -54,20 +54,18 @@ class Pipeline {
 
   // Fragment buffer, count pass: "pixel_count" and the fragments' start per tile (host copy).
   Coverage count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start);
-  // Fill pass for tiles [tile_first, tile_first + tiles), whose fragments are
-  // [frag_base, frag_base + frag_count) of the frame: "pixel_offset" (relative to frag_base),
-  // "frag_key", "frag_color".
-  // With `pieces` (the BSP tree's device data), also each fragment's piece ("frag_piece").
+  // Fill pass of the whole frame, for reading back: "pixel_offset", "frag_key", "frag_color".
+  void fill_fragments(const Geometry& g, uint32_t frag_count);
+  // The fragment-buffer methods in one kernel (raster.cl raster_composite): `slots` work-items
+  // each fill a tile into their own scratch of `capacity` fragments and composite it into
+  // "image" — by the depth key; or by a draw order, table[2·prim + back_facing], or with
+  // `pieces` (the BSP tree's device data) table[the fragment's piece].
   struct Pieces {
     const cl::Buffer* range;
     const cl::Buffer* uv;
   };
-  void fill_fragments(const Geometry& g, uint32_t tile_first, uint32_t tiles, uint32_t frag_base, uint32_t frag_count,
-                      const Pieces* pieces = nullptr);
-  // Sorts and composites the filled tiles into "image": by the depth key; or by a draw order,
-  // table[2·prim + back_facing] (by_piece false) or table[the fragment's piece] (by_piece true).
-  void composite(const Geometry& g, uint32_t tile_first, uint32_t tiles, const std::vector<uint64_t>* order,
-                 bool by_piece = false);
+  void fill_and_composite(const Geometry& g, uint32_t slots, uint32_t capacity, const std::vector<uint64_t>* order,
+                          const Pieces* pieces);
 
   // Exclusive scan of n uints from `in` into `out` (n + 1 entries); returns the total.
   uint64_t scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out);

@@ -118,7 +118,7 @@ Fragments Renderer::fragments(const RenderOptions& options) {
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
   std::vector<uint32_t> start;
   auto cov = p.count_fragments(g, start);
-  p.fill_fragments(g, 0, g.tiles, 0, uint32_t(cov.fragments));
+  p.fill_fragments(g, uint32_t(cov.fragments));
   Fragments out;
   out.stats.stages = rt.take_stage_times();
   out.stats.method = "fragments";

@@ -90,11 +90,15 @@ class Runtime {
   size_t peak_device_bytes_ = 0;
 };
 
-// Sets kernel arguments in order, checking each.
+// Sets kernel arguments in order from index `first`, checking each.
+template <typename... Args>
+void set_args_from(cl::Kernel& k, cl_uint first, const Args&... args) {
+  cl_uint i = first;
+  (cl_check(k.setArg(i++, args), "clSetKernelArg"), ...);
+}
 template <typename... Args>
 void set_args(cl::Kernel& k, const Args&... args) {
-  cl_uint i = 0;
-  (cl_check(k.setArg(i++, args), "clSetKernelArg"), ...);
+  set_args_from(k, 0, args...);
 }
 
 }  // namespace strata::detail

@@ -6,7 +6,10 @@
  *                 depth peeling, screen-door stipple.
  * raster_count:   fragments per pixel and per tile (the count pass of the fragment buffer).
  * raster_fill:    every fragment's key and shaded colour, per pixel in primitive order, at
- *                 offsets from the scanned counts: storage is exactly the scene's fragments. */
+ *                 offsets from the scanned counts: storage is exactly the scene's fragments.
+ * raster_composite: the same per tile into a reused scratch, composited at once (abuffer and the
+ *                 painter's methods). */
+#include "blend.cl"
 #include "tile.cl"
 
 /* Screen-door thresholds: a fragment survives where its alpha exceeds the pattern's value.
@@ -192,54 +195,90 @@ inline uint bsp_piece(__global const uint* range, __global const float* piece_uv
   return best;
 }
 
+/* Writes the tile's fragments: each pixel's from cursor[pixel] on, in primitive order — key,
+ * premultiplied colour and, with `bsp`, the BSP piece that holds it. */
+inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
+                      uint tile, int tx0, int ty0, const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
+                      __global float4* frag_color, uint bsp, __global const uint* piece_range,
+                      __global const float* piece_uv, __global uint* frag_piece) {
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  FOR_EACH_COVERED_ROW({
+    Rgba16 c = shade_row(t, px, (float)(ty0 + j) + 0.5f, in);
+    c.r *= c.a; /* premultiplied */
+    c.g *= c.a;
+    c.b *= c.a;
+    float16 u, v;
+    if (bsp) source_uv_row(t, px, (float)(ty0 + j) + 0.5f, &u, &v);
+    for (int i = 0; i < ST_TILE; ++i) {
+      if (((int*)&m)[i] == 0) continue;
+      uint slot = cursor[j * ST_TILE + i]++;
+      frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
+      frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+      if (bsp)
+        frag_piece[slot] = bsp_piece(piece_range + 2 * (size_t)t->prim, piece_uv, ((float*)&u)[i], ((float*)&v)[i]);
+    }
+  })
+}
+
+/* Per-pixel starts of the tile's fragments from `base` on, in row-major pixel order. */
+inline void tile_cursors(__global const uint* pixel_count, int tx0, int ty0, int width, int height, uint base,
+                         uint* cursor) {
+  for (int j = 0; j < ST_TILE; ++j)
+    for (int i = 0; i < ST_TILE; ++i) {
+      int x = tx0 + i, y = ty0 + j;
+      cursor[j * ST_TILE + i] = base;
+      if (x < width && y < height) base += pixel_count[(size_t)y * width + x];
+    }
+}
+
+/* The fragment buffer for reading back: every tile's fragments at their scanned offsets. */
 __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* bins,
                           __global const uint* tile_start, uint tiles_x, int width, int height,
                           SHADE_INPUT_ARGS, __global const uint* pixel_count,
-                          __global const uint* tile_frag_start, uint tile_first, uint frag_base,
-                          __global uint* pixel_offset, __global ulong* frag_key, __global float4* frag_color,
-                          uint bsp, __global const uint* piece_range, __global const float* piece_uv,
-                          __global uint* frag_piece) {
-  /* a batch of tiles [tile_first, ...) whose fragments start at frag_base (memory budget) */
-  uint tile = tile_first + get_global_id(0);
+                          __global const uint* tile_frag_start, __global uint* pixel_offset,
+                          __global ulong* frag_key, __global float4* frag_color) {
+  uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   uint cursor[ST_TILE * ST_TILE];
-  uint acc = tile_frag_start[tile] - frag_base;
-  for (int j = 0; j < ST_TILE; ++j) {
-    for (int i = 0; i < ST_TILE; ++i) {
-      int x = tx0 + i, y = ty0 + j;
-      cursor[j * ST_TILE + i] = acc;
-      if (x < width && y < height) {
-        size_t p = (size_t)y * width + x;
-        pixel_offset[p] = acc;
-        acc += pixel_count[p];
-      }
-    }
-  }
+  tile_cursors(pixel_count, tx0, ty0, width, height, tile_frag_start[tile], cursor);
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+      pixel_offset[(size_t)(ty0 + j) * width + tx0 + i] = cursor[j * ST_TILE + i];
   ShadeInputs in = SHADE_INPUTS_INIT;
-  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
-  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
-    __global const StSetupTri* t = tris + bins[b];
-    TileCover c;
-    if (!tile_cover(t, tx0, ty0, &c)) continue;
-    float16 zcol = depth_columns(t, tx0);
-    for (int j = c.j0; j <= c.j1; ++j) {
-      int16 m = cover_row(&c);
-      if (!any(m)) continue;
-      float16 z = depth_row(t, zcol, ty0 + j);
-      Rgba16 c = shade_row(t, px, (float)(ty0 + j) + 0.5f, &in);
-      c.r *= c.a; /* premultiplied */
-      c.g *= c.a;
-      c.b *= c.a;
-      float16 u, v;
-      if (bsp) source_uv_row(t, px, (float)(ty0 + j) + 0.5f, &u, &v);
-      for (int i = 0; i < ST_TILE; ++i) {
-        if (((int*)&m)[i] == 0) continue;
-        uint slot = cursor[j * ST_TILE + i]++;
-        frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
-        frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
-        if (bsp)
-          frag_piece[slot] = bsp_piece(piece_range + 2 * (size_t)t->prim, piece_uv, ((float*)&u)[i], ((float*)&v)[i]);
+  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0);
+}
+
+/* The fragment-buffer methods (abuffer, sorted, convex, bsp) in one pass over the tiles: each of
+ * `slots` work-items takes the tiles slot, slot + slots, … and, for each, fills that tile's
+ * fragments into its own scratch (`capacity` fragments: the largest tile's) and composites them
+ * while they are still in cache. Device memory is slots × capacity fragments, not the frame's. */
+__kernel void raster_composite(__global const StSetupTri* tris, __global const uint* bins,
+                               __global const uint* tile_start, uint tiles_x, int width, int height,
+                               SHADE_INPUT_ARGS, __global const uint* pixel_count, uint tiles, uint slots,
+                               uint capacity, __global ulong* frag_key, __global float4* frag_color,
+                               __global uint* frag_piece, uint mode, __global const ulong* table,
+                               __global const uint* prim_flags, __global const uint* piece_range,
+                               __global const float* piece_uv, float4 background, __global float4* image) {
+  uint slot = get_global_id(0);
+  size_t base = (size_t)slot * capacity;
+  __global ulong* k = frag_key + base;
+  __global float4* c = frag_color + base;
+  __global uint* pc = frag_piece + (mode == ST_ORDER_PIECE ? base : 0);
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  for (uint tile = slot; tile < tiles; tile += slots) {
+    int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+    uint cursor[ST_TILE * ST_TILE];
+    tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
+    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, piece_range, piece_uv,
+              pc);
+    uint start = 0;
+    for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
+      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+        size_t p = (size_t)(ty0 + j) * width + tx0 + i;
+        uint n = pixel_count[p];
+        image[p] = composite_pixel(k + start, c + start, pc + (mode == ST_ORDER_PIECE ? start : 0), n, mode, table,
+                                   prim_flags, background);
+        start += n;
       }
-    }
   }
 }

@@ -386,25 +386,31 @@ TEST(Painter, ConvexTwoPassIsExactForConvexObjects) {
   EXPECT_GT(e.max_abs, 0.02);
 }
 
-TEST(ABuffer, MemoryBudgetSplitsIntoBatchesWithTheSameBits) {
+TEST(ABuffer, StorageFollowsTheLargestTileAndTheBudgetWithTheSameBits) {
   Scene s = transparent_triangles(8, 300, 10, 200, 150);
   Renderer r(test::context(), s);
   Frame whole = r.render({.method = "abuffer"});
-  ASSERT_EQ(whole.stats.batches, 1u);
-  ASSERT_EQ(whole.stats.fragment_bytes, whole.stats.fragments * 24);
+  // scratch for the largest tile's fragments, once per tile in flight: less than the frame's
+  ASSERT_GE(whole.stats.tile_slots, 1u);
+  ASSERT_GT(whole.stats.fragment_bytes, 0u);
+  uint64_t per_slot = whole.stats.fragment_bytes / whole.stats.tile_slots;
+  EXPECT_EQ(per_slot % 24, 0u);
+  EXPECT_LE(per_slot / 24, uint64_t(256) * whole.stats.max_depth_complexity);
   RenderOptions o;
   o.method = "abuffer";
-  o.memory_budget = whole.stats.fragment_bytes / 5;
-  Frame batched = r.render(o);
-  EXPECT_GE(batched.stats.batches, 5u);
-  EXPECT_LE(batched.stats.fragment_bytes, o.memory_budget);
-  EXPECT_EQ(batched.image.rgba, whole.image.rgba);
+  o.memory_budget = 2 * per_slot;  // two tiles at a time
+  Frame tight = r.render(o);
+  EXPECT_EQ(tight.stats.tile_slots, 2u);
+  EXPECT_LE(tight.stats.fragment_bytes, o.memory_budget);
+  EXPECT_EQ(tight.image.rgba, whole.image.rgba);
   o.memory_budget = 24;  // one fragment: below any tile's, so the frame is peeled instead
   Frame peeled = r.render(o);
-  EXPECT_EQ(peeled.stats.batches, 0u);
+  EXPECT_EQ(peeled.stats.tile_slots, 0u);
   EXPECT_EQ(peeled.stats.fragment_bytes, 0u);
   EXPECT_GT(peeled.stats.passes, whole.stats.max_depth_complexity);
   EXPECT_EQ(peeled.image.rgba, whole.image.rgba);
+  o.method = "sorted";
+  EXPECT_THROW(r.render(o), Error) << "the painter's methods have no fallback below one tile";
 }
 
 TEST(Methods, OptionsAreCheckedPerMethod) {

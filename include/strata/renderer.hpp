@@ -69,9 +69,10 @@ struct RenderOptions {
   float tolerance = 0.0f;
   // stipple: "checker" (3 levels), "bayer4" (17), "bayer8" (65), "random"
   std::string pattern = "bayer4";
-  // abuffer: the most device memory its fragment storage may take (0: no limit). A frame with
-  // more fragments is composited in batches of tiles; if one tile alone exceeds it, by depth
-  // peeling until done (the same result, in O(pixels) memory).
+  // abuffer, sorted, convex, bsp: the most device memory the fragment storage may take (0: no
+  // limit). Storage is the largest tile's fragments for each tile composited at once (up to 64);
+  // a budget lowers that count. If one tile alone exceeds it, abuffer peels until done (the same
+  // result, in O(pixels) memory) and the painter's methods fail.
   uint64_t memory_budget = 0;
   bool read_nearest_keys = false;  // opaque: also return each pixel's nearest key
   // When set, this column-major OpenGL clip matrix (clip z in [-w, w]) replaces the scene
@@ -103,8 +104,8 @@ struct FrameStats {
   double mean_depth_complexity = 0;  // over pixels with at least one fragment
   uint32_t passes = 0;               // rasterization passes over the scene's triangles
   uint32_t layers = 0;               // layers composited (peeling: passes that found a fragment)
-  uint32_t batches = 0;              // abuffer: tile batches the memory budget required
-  uint64_t fragment_bytes = 0;       // device memory of the frame's fragment storage
+  uint32_t tile_slots = 0;           // fragment-buffer methods: tiles filled and composited at once
+  uint64_t fragment_bytes = 0;       // device memory of the fragment storage (slots × largest tile)
   // bsp: the tree (built once per scene, outside the frame time) and its pieces
   double bsp_build_ms = 0;
   uint32_t bsp_nodes = 0;

@@ -1,0 +1,71 @@
+/* strata — compositing one pixel's fragments: sorted (by the depth key or by a draw order
+ * table), then blended front to back. Shared by the exact method's tile kernel (raster.cl) and
+ * the stand-alone composite (composite.cl). */
+#ifndef STRATA_BLEND_CL
+#define STRATA_BLEND_CL
+#include "common.cl"
+
+#define ST_ORDER_KEY 0u   /* the depth key: the exact A-buffer */
+#define ST_ORDER_TABLE 1u /* table[2·prim + back_facing]: the painter's draw order */
+#define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece] */
+#define SORT_PRIVATE 64   /* pixels with at most this many fragments sort in private memory */
+
+inline ulong order_of(ulong key, uint piece, uint mode, __global const ulong* table, __global const uint* prim_flags) {
+  if (mode == ST_ORDER_KEY) return key;
+  if (mode == ST_ORDER_PIECE) return table[piece];
+  uint prim = (uint)key;
+  return table[2 * (size_t)prim + (prim_flags[prim] & ST_FLAG_BACK_FACING)];
+}
+
+/* The n fragments k[], c[] (and pieces pc[] in ST_ORDER_PIECE) of one pixel, sorted front first
+ * and composited over the background: acc += T·c, T ·= 1 − α — the operations of depth peeling,
+ * in the same order, so the exact methods agree bit for bit. Deep pixels are sorted in place. */
+inline float4 composite_pixel(__global ulong* k, __global float4* c, __global uint* pc, uint n, uint mode,
+                              __global const ulong* table, __global const uint* prim_flags, float4 background) {
+  float4 acc = (float4)(0.0f);
+  float T = 1.0f;
+  int pieces = mode == ST_ORDER_PIECE;
+  if (n <= SORT_PRIVATE) {
+    /* sort (order, index) pairs in private memory; read each colour once, in order */
+    ulong ord[SORT_PRIVATE];
+    uchar idx[SORT_PRIVATE];
+    for (uint i = 0; i < n; ++i) {
+      ulong oi = order_of(k[i], pieces ? pc[i] : 0, mode, table, prim_flags);
+      uint j = i;
+      for (; j > 0 && ord[j - 1] > oi; --j) {
+        ord[j] = ord[j - 1];
+        idx[j] = idx[j - 1];
+      }
+      ord[j] = oi;
+      idx[j] = (uchar)i;
+    }
+    for (uint i = 0; i < n; ++i) {
+      float4 col = c[idx[i]];
+      acc += T * col;
+      T *= 1.0f - col.w;
+    }
+  } else {
+    for (uint i = 1; i < n; ++i) {
+      ulong ki = k[i];
+      uint qi = pieces ? pc[i] : 0;
+      ulong oi = order_of(ki, qi, mode, table, prim_flags);
+      float4 ci = c[i];
+      uint j = i;
+      for (; j > 0 && order_of(k[j - 1], pieces ? pc[j - 1] : 0, mode, table, prim_flags) > oi; --j) {
+        k[j] = k[j - 1];
+        c[j] = c[j - 1];
+        if (pieces) pc[j] = pc[j - 1];
+      }
+      k[j] = ki;
+      c[j] = ci;
+      if (pieces) pc[j] = qi;
+    }
+    for (uint i = 0; i < n; ++i) {
+      float4 col = c[i];
+      acc += T * col;
+      T *= 1.0f - col.w;
+    }
+  }
+  return acc + T * background;
+}
+#endif
