@@ -217,6 +217,9 @@ int main(int argc, char** argv) {
   render->add_option("-o,--output", ra.out, "output image: .exr (float, linear) or .png (8-bit sRGB)");
   render->add_option("--stats", ra.stats, "write statistics as JSON");
   render->add_option("--repeat", ra.repeat, "timed repeats after one untimed warm-up");
+  bool no_stencil = false;
+  render->add_flag("--no-stencil", no_stencil,
+                   "mirrors: render the reflection without the stencil mask (shows reflections outside the mirror)");
   bool no_reference = false;
   render->add_flag("--no-reference", no_reference,
                    "skip the accuracy measurement against the exact composite (a fragment pass and a host sort)");
@@ -239,6 +242,7 @@ int main(int argc, char** argv) {
     if (render->parsed()) {
       ra.device = device;
       ra.reference = !no_reference;
+      ra.options.stencil = !no_stencil;
       return run_render(ra);
     }
     if (app.got_subcommand("methods")) {

@@ -114,7 +114,7 @@ uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl
   return read_one<uint32_t>(rt_, out, n);
 }
 
-Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int height) {
+Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int height, const StSetupParams& sp) {
   Geometry g;
   g.width = width;
   g.height = height;
@@ -134,14 +134,14 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& counts = rt_.buffer("setup.counts", size_t(triangles_) * sizeof(uint32_t));
   cl::Buffer& offsets = rt_.buffer("setup.offsets", (size_t(triangles_) + 1) * sizeof(uint32_t));
   cl::Kernel k = rt_.kernel("setup_count");
-  set_args(k, positions_, triangles_, mvp, width, height, counts, stats,
+  set_args(k, positions_, triangles_, mvp, width, height, sp, counts, stats,
            rt_.buffer("setup.prim_flags", size_t(triangles_) * sizeof(uint32_t)));
   rt_.launch("setup.count", k, triangles_, kLocal1D);
   uint64_t total = scan("setup.scan", counts, triangles_, offsets);
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = rt_.buffer("setup.triangles", size_t(total) * sizeof(StSetupTri));
   k = rt_.kernel("setup_emit");
-  set_args(k, positions_, triangles_, mvp, width, height, offsets, tris);
+  set_args(k, positions_, triangles_, mvp, width, height, sp, offsets, tris);
   rt_.launch("setup.emit", k, triangles_, kLocal1D);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
@@ -179,7 +179,8 @@ cl_uint Pipeline::set_tile_args(cl::Kernel& k, const Geometry& g) {
 }
 
 void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first) {
-  const Vec3& e = scene_.camera.eye;
+  const Vec3& c = scene_.camera.eye;
+  glm::vec3 e = shading_eye_set_ ? shading_eye_ : glm::vec3(c.x, c.y, c.z);
   StShadeParams params{e.x, e.y, e.z, light_count_};
   cl_uint i = first;
   for (cl::Buffer* b : {&positions_, &normals_, &tri_material_, &materials_, &lights_})
@@ -211,7 +212,9 @@ cl_float4 Pipeline::background() const {
   return {{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
 }
 
-Pipeline::LayerResult Pipeline::raster_layer(const Geometry& g, const StLayerParams& params, const std::string& stage) {
+Pipeline::LayerResult Pipeline::raster_layer(const Geometry& g, const StLayerParams& params, const std::string& stage,
+                                             const std::string& out, const std::string& keys,
+                                             const std::string& stencil) {
   size_t pixels = size_t(g.width) * size_t(g.height);
   bool peeling = params.peel != ST_PEEL_NONE, under = params.resolve == ST_RESOLVE_UNDER;
   StLayerParams lp = params;
@@ -223,11 +226,12 @@ Pipeline::LayerResult Pipeline::raster_layer(const Geometry& g, const StLayerPar
   cl::Kernel k = rt_.kernel("raster_layer");
   cl_uint i = set_tile_args(k, g);
   cl_check(k.setArg(i++, lp), "clSetKernelArg(layer params)");
-  for (auto [name, bytes] : {std::pair{"image", pixels * sizeof(cl_float4)},
+  for (auto [name, bytes] : {std::pair{out.c_str(), pixels * sizeof(cl_float4)},
                              std::pair{"peel.transmittance", under ? pixels * sizeof(float) : 0},
                              std::pair{"peel.layer_z", peeling ? pixels * sizeof(float) : 0},
                              std::pair{"peel.layer_prim", peeling ? pixels * sizeof(uint32_t) : 0},
-                             std::pair{"nearest_key", lp.write_keys ? pixels * sizeof(uint64_t) : 0},
+                             std::pair{keys.c_str(), lp.write_keys ? pixels * sizeof(uint64_t) : 0},
+                             std::pair{stencil.c_str(), lp.use_stencil ? pixels : 0},
                              std::pair{"raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t)}})
     cl_check(k.setArg(i++, rt_.buffer(name, bytes)), "clSetKernelArg(raster_layer buffers)");
   rt_.launch(stage, k, g.tiles, kLocalTile);

@@ -25,7 +25,7 @@ class Pipeline {
     uint64_t bin_entries = 0;
     uint32_t counters[ST_STAT_COUNT] = {};
   };
-  Geometry setup_and_bin(const glm::mat4& view_projection, int width, int height);
+  Geometry setup_and_bin(const glm::mat4& view_projection, int width, int height, const StSetupParams& sp = {});
 
   struct Coverage {
     uint64_t fragments = 0;
@@ -40,7 +40,11 @@ class Pipeline {
 
   // One layer per pixel (kernels/raster.cl raster_layer): opaque, one peel pass, stipple.
   // Writes "image" (opaque: colour; under: the accumulator) and, when asked, "nearest_key".
-  LayerResult raster_layer(const Geometry& g, const StLayerParams& params, const std::string& stage);
+  // `out` and `keys` name the image and key buffers (a reflected pass renders beside the main
+  // image); `stencil` the mask buffer when params.use_stencil.
+  LayerResult raster_layer(const Geometry& g, const StLayerParams& params, const std::string& stage,
+                           const std::string& out = "image", const std::string& keys = "nearest_key",
+                           const std::string& stencil = "mirror.stencil");
   void peel_init(const Geometry& g);     // accumulator 0, transmittance 1, no previous layer
   void finish_under(const Geometry& g);  // image = accumulator + transmittance · background
 
@@ -77,6 +81,10 @@ class Pipeline {
   cl::Buffer upload_static(const std::vector<T>& v, const char* what);
   const Scene& scene() const { return scene_; }
   void set_camera(const Camera& c) { scene_.camera = c; }
+  // Shading's eye for the next passes (a reflected pass shades with the mirrored eye); reset()
+  // returns to the camera's.
+  void set_shading_eye(const glm::vec3& eye) { shading_eye_ = eye, shading_eye_set_ = true; }
+  void reset_shading_eye() { shading_eye_set_ = false; }
   double upload_ms() const { return upload_ms_; }
   size_t scene_bytes() const { return scene_bytes_; }
   // Each object's centre: the mean of its vertices (the painter's methods sort by it).
@@ -97,6 +105,8 @@ class Pipeline {
   size_t scene_bytes_ = 0;
   std::vector<glm::vec3> object_centres_;
   glm::mat4 frame_mvp_{1.0f};
+  glm::vec3 shading_eye_{0.0f};
+  bool shading_eye_set_ = false;
   uint32_t frame_counters_[ST_STAT_COUNT] = {};
 };
 

@@ -7,6 +7,7 @@
 #include "bsp_tree.hpp"
 #include "methods.hpp"
 #include "pipeline.hpp"
+#include "planar_reflection.hpp"
 
 namespace strata {
 
@@ -85,8 +86,18 @@ Frame Renderer::render(const RenderOptions& options) {
 
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
-  auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
-  detail::run_method(p, g, options, f.stats, bsp_.get());
+  glm::mat4 vp = clip_matrix(p.scene(), options, w, h);
+  bool mirrors = options.mirrors && !p.scene().mirrors.empty();
+  RenderOptions run = options;
+  if (mirrors) {
+    if (options.method != "opaque")
+      throw Error("mirrors: method '" + options.method + "' does not render planar reflections yet (use opaque, or "
+                  "turn mirrors off)");
+    run.read_nearest_keys = true;  // the stencil masks come from the nearest fragments
+  }
+  auto g = p.setup_and_bin(vp, w, h);
+  detail::run_method(p, g, run, f.stats, bsp_.get());
+  if (mirrors) detail::planar_reflections(p, vp, w, h, options.stencil, f.stats);
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 

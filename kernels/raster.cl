@@ -52,7 +52,8 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
                            __global const uint* tile_start, uint tiles_x, int width, int height,
                            SHADE_INPUT_ARGS, StLayerParams lp, __global float4* image,
                            __global float* transmittance, __global float* layer_z, __global uint* layer_prim,
-                           __global ulong* nearest_key, __global uint* tile_stats) {
+                           __global ulong* nearest_key, __global const uchar* stencil,
+                           __global uint* tile_stats) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   float zbuf[ST_TILE * ST_TILE];
@@ -74,6 +75,15 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       }
     }
   }
+  int16 stencil_row[ST_TILE]; /* a mirror's mask: only these pixels take fragments */
+  for (int j = 0; j < ST_TILE; ++j) {
+    stencil_row[j] = (int16)-1;
+    if (lp.use_stencil)
+      for (int i = 0; i < ST_TILE; ++i) {
+        int x = tx0 + i, y = ty0 + j;
+        ((int*)&stencil_row[j])[i] = (x < width && y < height && stencil[(size_t)y * width + x]) ? -1 : 0;
+      }
+  }
   __global const StMaterial* mats = materials;
   for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
     uint ti = bins[b];
@@ -86,6 +96,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       int16 m = cover_row(&c);
       if (!any(m)) continue;
       cnt[j] -= m; /* mask lanes are −1 */
+      m &= stencil_row[j];
       float16 z = depth_row(t, zcol, ty0 + j);
       if (lp.peel != ST_PEEL_NONE) {
         float16 prev_z = vload16(j, pz);

@@ -19,14 +19,15 @@ inline float4 transform_point(__constant const float* m, float x, float y, float
   return c;
 }
 
-inline float plane_distance(int p, float4 c, float gx, float gy) {
+inline float plane_distance(int p, float4 c, float gx, float gy, float4 user) {
   switch (p) {
     case 0: return c.z + c.w;
     case 1: return c.w - c.z;
     case 2: return c.x + gx * c.w;
     case 3: return gx * c.w - c.x;
     case 4: return c.y + gy * c.w;
-    default: return gy * c.w - c.y;
+    case 5: return gy * c.w - c.y;
+    default: return ((user.x * c.x + user.y * c.y) + user.z * c.z) + user.w * c.w; /* a mirror's plane */
   }
 }
 
@@ -38,16 +39,17 @@ inline ClipVert clip_lerp(ClipVert a, ClipVert b, float t) {
   return r;
 }
 
-/* Sutherland–Hodgman against the six planes; returns the polygon's vertex count (0 if culled). */
-inline int clip_polygon(ClipVert* poly, float gx, float gy, int* needed_clip) {
+/* Sutherland–Hodgman against the six planes (and a mirror's plane as a seventh); returns the
+ * polygon's vertex count (0 if culled). */
+inline int clip_polygon(ClipVert* poly, float gx, float gy, float4 user, int planes, int* needed_clip) {
   ClipVert tmp[ST_MAX_CLIP_VERTICES];
   int n = 3;
   *needed_clip = 0;
-  for (int p = 0; p < 6; ++p) {
+  for (int p = 0; p < planes; ++p) {
     float d[ST_MAX_CLIP_VERTICES];
     int outside = 0;
     for (int i = 0; i < n; ++i) {
-      d[i] = plane_distance(p, poly[i].c, gx, gy);
+      d[i] = plane_distance(p, poly[i].c, gx, gy, user);
       outside += d[i] < 0.0f;
     }
     if (outside == 0) continue;
@@ -100,7 +102,7 @@ inline float3 plane_of(float f0, float f1, float f2, float x10, float y10, float
 /* Builds the setup record of one snapped triangle; returns 0 (degenerate or no pixel centre),
  * 1 (accepted). */
 inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim, int width,
-                          int height, StSetupTri* t, int* degenerate) {
+                          int height, uint flip_winding, StSetupTri* t, int* degenerate) {
   *degenerate = 0;
   long area2 = (long)(v1.X - v0.X) * (long)(v2.Y - v0.Y) - (long)(v2.X - v0.X) * (long)(v1.Y - v0.Y);
   if (area2 == 0) {
@@ -115,6 +117,7 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
     area2 = -area2;
     flags |= ST_FLAG_BACK_FACING;
   }
+  if (flip_winding) flags ^= ST_FLAG_BACK_FACING; /* a mirrored view sees the other side */
   int minX = min(v0.X, min(v1.X, v2.X)), maxX = max(v0.X, max(v1.X, v2.X));
   int minY = min(v0.Y, min(v1.Y, v2.Y)), maxY = max(v0.Y, max(v1.Y, v2.Y));
   /* pixel i is a candidate iff its centre 256 i + 128 lies in [minX, maxX] */
@@ -162,10 +165,11 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
 /* Clips and sets up source triangle `prim`; writes up to 7 records to out (when out != 0)
  * and returns how many were accepted. Counters go to stats (when stats != 0). */
 inline int setup_source_triangle(__global const float* positions, __constant const float* mvp,
-                                 uint prim, int width, int height, __global StSetupTri* out,
+                                 uint prim, int width, int height, StSetupParams sp, __global StSetupTri* out,
                                  volatile __global uint* stats, uint* flags) {
   __global const float* p = positions + 9 * (size_t)prim;
   *flags = 0;
+  if (prim - sp.skip_first < sp.skip_count) return 0;
   ClipVert poly[ST_MAX_CLIP_VERTICES];
   for (int k = 0; k < 3; ++k) {
     poly[k].c = transform_point(mvp, p[3 * k], p[3 * k + 1], p[3 * k + 2]);
@@ -181,7 +185,8 @@ inline int setup_source_triangle(__global const float* positions, __constant con
   float gx = 2.0f * ST_GUARD_BAND_PX / (float)width;
   float gy = 2.0f * ST_GUARD_BAND_PX / (float)height;
   int needed_clip;
-  int n = clip_polygon(poly, gx, gy, &needed_clip);
+  float4 user = (float4)(sp.clip_x, sp.clip_y, sp.clip_z, sp.clip_w);
+  int n = clip_polygon(poly, gx, gy, user, sp.user_clip ? 7 : 6, &needed_clip);
   if (stats && needed_clip) atomic_inc(&stats[n == 0 ? ST_STAT_CULLED : ST_STAT_CLIPPED]);
   if (n < 3) return 0;
 
@@ -192,7 +197,7 @@ inline int setup_source_triangle(__global const float* positions, __constant con
   for (int k = 1; k + 1 < n; ++k) {
     StSetupTri t;
     int degenerate;
-    if (setup_triangle(s[0], s[k], s[k + 1], prim, width, height, &t, &degenerate)) {
+    if (setup_triangle(s[0], s[k], s[k + 1], prim, width, height, sp.flip_winding, &t, &degenerate)) {
       if (out) out[accepted] = t;
       if (accepted == 0) *flags = t.flags;
       ++accepted;
@@ -206,21 +211,21 @@ inline int setup_source_triangle(__global const float* positions, __constant con
 /* prim_flags[prim]: the ST_FLAG_* of the primitive's first accepted triangle (its facing, for
  * methods that order by face). */
 __kernel void setup_count(__global const float* positions, uint triangles, __constant const float* mvp,
-                          int width, int height, __global uint* counts, volatile __global uint* stats,
-                          __global uint* prim_flags) {
+                          int width, int height, StSetupParams sp, __global uint* counts,
+                          volatile __global uint* stats, __global uint* prim_flags) {
   uint prim = get_global_id(0);
   if (prim >= triangles) return;
   uint flags;
-  counts[prim] = (uint)setup_source_triangle(positions, mvp, prim, width, height, 0, stats, &flags);
+  counts[prim] = (uint)setup_source_triangle(positions, mvp, prim, width, height, sp, 0, stats, &flags);
   prim_flags[prim] = flags;
 }
 
 __kernel void setup_emit(__global const float* positions, uint triangles, __constant const float* mvp,
-                         int width, int height, __global const uint* offsets,
+                         int width, int height, StSetupParams sp, __global const uint* offsets,
                          __global StSetupTri* out) {
   uint prim = get_global_id(0);
   if (prim >= triangles) return;
   if (offsets[prim + 1] == offsets[prim]) return;
   uint flags;
-  setup_source_triangle(positions, mvp, prim, width, height, out + offsets[prim], 0, &flags);
+  setup_source_triangle(positions, mvp, prim, width, height, sp, out + offsets[prim], 0, &flags);
 }

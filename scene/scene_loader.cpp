@@ -213,6 +213,7 @@ class Reader {
   MaterialOverride material(const Node& n, const std::string& what) const;
   MeshData primitive(const Node& n, const std::string& what) const;
   void add_object(const Node& n, std::size_t index, Scene& s);
+  Mirror mirror(const Node& n, const std::string& what, const Scene& s) const;
 
   const std::string& origin_;
   const std::string& base_dir_;
@@ -462,11 +463,9 @@ Scene Reader::scene(const json& root) {
   s.source = origin_;
   const Node top{root, ""};
   object(top, "the scene", {"camera", "image", "lights", "objects", "mirrors", "environment"});
-  for (const char* reserved : {"mirrors", "environment"})
-    if (auto m = member(top, reserved))
-      fail(m->ptr, "'" + std::string(reserved) + "' is not supported yet (reserved for " +
-                       (std::string(reserved) == "mirrors" ? "planar mirrors" : "environment maps") +
-                       " in a later version); remove the key", true);
+  if (auto m = member(top, "environment"))
+    fail(m->ptr, "'environment' is not supported yet (reserved for environment maps in a later version); remove the key",
+         true);
   if (auto m = member(top, "camera")) camera(*m, s.camera);
   if (auto m = member(top, "image")) image(*m, s);
   if (auto m = member(top, "lights")) {
@@ -482,7 +481,58 @@ Scene Reader::scene(const json& root) {
     if (!m->j.is_array()) fail(m->ptr, "objects must be an array, got " + describe(m->j));
     for (std::size_t i = 0; i < m->j.size(); ++i) add_object(Node{m->j[i], json_pointer_child(m->ptr, i)}, i, s);
   }
+  if (auto m = member(top, "mirrors")) {
+    if (!m->j.is_array()) fail(m->ptr, "mirrors must be an array, got " + describe(m->j));
+    for (std::size_t i = 0; i < m->j.size(); ++i)
+      s.mirrors.push_back(mirror(Node{m->j[i], json_pointer_child(m->ptr, i)}, "mirror " + std::to_string(i), s));
+  }
   return s;
+}
+
+// {"object": name or index, "reflectivity": k, "point": [..], "normal": [..]}: the plane defaults
+// to the object's own (its first triangle's plane; every vertex must lie on it).
+Mirror Reader::mirror(const Node& n, const std::string& what, const Scene& s) const {
+  object(n, what, {"object", "reflectivity", "point", "normal"});
+  Mirror mr;
+  auto on = member(n, "object");
+  if (!on) fail(n.ptr, what + " needs \"object\": the reflector's name or index");
+  if (on->j.is_string()) {
+    std::string name = on->j.get<std::string>();
+    auto it = std::find_if(s.objects.begin(), s.objects.end(), [&](const Object& o) { return o.name == name; });
+    if (it == s.objects.end()) fail(on->ptr, what + ": no object named '" + name + "'");
+    mr.object = uint32_t(it - s.objects.begin());
+  } else {
+    mr.object = uint32_t(integer_in(*on, what + " object", 0, int(s.objects.size()) - 1));
+  }
+  const Object& obj = s.objects[mr.object];
+  if (obj.triangle_count == 0) fail(on->ptr, what + ": the object has no triangles");
+  if (auto r = member(n, "reflectivity")) mr.reflectivity = number_in(*r, what + " reflectivity", 0, 1);
+  // the object's own plane: its first triangle's, checked against every vertex
+  glm::dvec3 a = to_glm(s.positions[3 * size_t(obj.first_triangle)]), b = to_glm(s.positions[3 * size_t(obj.first_triangle) + 1]),
+             c = to_glm(s.positions[3 * size_t(obj.first_triangle) + 2]);
+  glm::dvec3 nrm = glm::cross(b - a, c - a);
+  if (glm::length(nrm) == 0) fail(on->ptr, what + ": the object's first triangle is degenerate");
+  nrm = glm::normalize(nrm);
+  glm::dvec3 point = a;
+  if (auto p = member(n, "point")) point = glm::dvec3(to_glm(vec3(*p, what + " point")));
+  if (auto nn = member(n, "normal")) {
+    glm::dvec3 given = glm::dvec3(to_glm(vec3(*nn, what + " normal")));
+    if (glm::length(given) == 0) fail(nn->ptr, what + " normal must not be zero");
+    nrm = glm::normalize(given);
+  }
+  double extent = 0;
+  for (uint32_t t = obj.first_triangle; t < obj.first_triangle + obj.triangle_count; ++t)
+    for (int k = 0; k < 3; ++k) extent = std::max(extent, glm::length(glm::dvec3(to_glm(s.positions[3 * size_t(t) + size_t(k)])) - point));
+  for (uint32_t t = obj.first_triangle; t < obj.first_triangle + obj.triangle_count; ++t)
+    for (int k = 0; k < 3; ++k) {
+      double d = glm::dot(glm::dvec3(to_glm(s.positions[3 * size_t(t) + size_t(k)])) - point, nrm);
+      if (std::abs(d) > 1e-4 * std::max(extent, 1.0))
+        fail(on->ptr, what + ": object '" + obj.name + "' is not planar (a vertex is " + std::to_string(d) +
+                          " from the mirror plane)");
+    }
+  mr.point = to_vec(glm::vec3(point));
+  mr.normal = to_vec(glm::vec3(nrm));
+  return mr;
 }
 
 std::string position_prefix(const std::string& origin, std::size_t line, std::size_t column) {

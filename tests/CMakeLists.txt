@@ -7,6 +7,7 @@ add_executable(strata_tests
   runtime_test.cpp
   reference_test.cpp
   transparency_test.cpp
+  planar_reflection_test.cpp
   gl_coverage_test.cpp
   reference_raster.cpp
   reference_raster_test.cpp

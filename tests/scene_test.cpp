@@ -475,7 +475,7 @@ TEST(SceneErrors, UnknownAndDuplicateKeys) {
 }
 
 TEST(SceneErrors, ReservedKeys) {
-  EXPECT_ERROR_AT(R"({"mirrors": []})", "\"mirrors\"", "'mirrors' is not supported yet");
+  EXPECT_ERROR_AT(R"({"mirrors": [{"object": "nope"}]})", "\"nope\"", "no object named 'nope'");
   EXPECT_ERROR_AT(R"({"environment": {}})", "\"environment\"", "'environment' is not supported yet");
 }
 

@@ -504,10 +504,12 @@ TEST(Methods, EveryMethodOnEveryExampleScene) {
     base.height = 72;
     RenderOptions ao = base;
     ao.method = "abuffer";
+    ao.mirrors = false;
     Frame exact = r.render(ao);
     for (const MethodInfo& m : methods()) {
       RenderOptions o = base;
       o.method = m.name;
+      o.mirrors = m.name == "opaque";  // planar reflections run with the opaque method
       Frame f = r.render(o);
       expect_finite_in_range(f.image, s.source + " " + m.name, 4.0f);
       EXPECT_EQ(f.stats.method, m.name);

@@ -74,6 +74,11 @@ struct RenderOptions {
   // a budget lowers that count. If one tile alone exceeds it, abuffer peels until done (the same
   // result, in O(pixels) memory) and the painter's methods fail.
   uint64_t memory_budget = 0;
+  // The scene's planar mirrors (with the opaque method): rendered through their reflection
+  // matrix into a stencil mask of each mirror's visible pixels; `stencil` false renders the
+  // reflection unmasked, the seed's failure case (reflections outside the mirror).
+  bool mirrors = true;
+  bool stencil = true;
   bool read_nearest_keys = false;  // opaque: also return each pixel's nearest key
   // When set, this column-major OpenGL clip matrix (clip z in [-w, w]) replaces the scene
   // camera's view-projection; shading still uses the camera's eye.

@@ -58,6 +58,15 @@ struct Object {
   uint32_t triangle_count = 0;
 };
 
+// A planar reflector (the seed's stencil-masked planar reflection): the object's pixels show
+// the scene mirrored in the plane, blended over the object's own colour.
+struct Mirror {
+  uint32_t object = 0;        // the reflector: an index into Scene::objects
+  Vec3 point{0, 0, 0};        // a point of the plane
+  Vec3 normal{0, 1, 0};       // unit normal, pointing to the side the reflection is seen from
+  float reflectivity = 0.8f;  // the reflection's weight over the reflector's own colour
+};
+
 struct Scene {
   std::string source = "<memory>";  // file the scene came from, for messages
   Camera camera;
@@ -67,6 +76,7 @@ struct Scene {
   std::vector<Light> lights;
   std::vector<Material> materials;
   std::vector<Object> objects;
+  std::vector<Mirror> mirrors;
 
   // Triangle soup in world space: triangle t has vertices 3t, 3t+1, 3t+2 (counter-clockwise
   // seen from its front side), one normal per vertex, one material index.

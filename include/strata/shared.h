@@ -27,8 +27,8 @@ typedef uint64_t st_u64;
 #define ST_SUBPIXEL_BITS 8
 #define ST_GUARD_BAND_PX 16384.0f
 #define ST_MAX_IMAGE_SIDE 8192
-#define ST_MAX_CLIP_TRIANGLES 7
-#define ST_MAX_CLIP_VERTICES 9
+#define ST_MAX_CLIP_TRIANGLES 8  /* 7 from the six planes, 8 with a mirror's plane */
+#define ST_MAX_CLIP_VERTICES 10  /* 9 from the six planes, 10 with a mirror's plane */
 
 /* Per-pixel "no fragment" marker for setup indices. */
 #define ST_NONE 0xFFFFFFFFu
@@ -57,6 +57,15 @@ typedef struct {
   st_u32 prim;           /* source triangle (primitive id of the depth key) */
   st_u32 flags;          /* ST_FLAG_* */
 } StSetupTri;
+
+/* Per-pass setup options: plain passes leave them zero. A reflected pass (planar mirror) clips
+ * the original geometry by the mirror plane, flips the winding and leaves the reflector out. */
+typedef struct {
+  float clip_x, clip_y, clip_z, clip_w; /* extra clip plane in clip space: keep plane · c >= 0 */
+  st_u32 user_clip;
+  st_u32 flip_winding;
+  st_u32 skip_first, skip_count; /* source triangles left out of the pass */
+} StSetupParams;
 
 /* Material as the kernels see it: straight linear colour. */
 #define ST_MODEL_UNLIT 0u
@@ -98,6 +107,7 @@ typedef struct {
   st_u32 resolve;
   st_u32 write_keys;
   float bg_r, bg_g, bg_b, bg_a; /* premultiplied background (ST_RESOLVE_OPAQUE) */
+  st_u32 use_stencil;           /* only pixels whose stencil byte is set take fragments */
 } StLayerParams;
 
 /* Per-tile statistics written by the raster kernels (ST_TILE_STATS uints a tile). */

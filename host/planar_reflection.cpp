@@ -1,0 +1,74 @@
+#include "planar_reflection.hpp"
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include "strata/reflection.hpp"
+
+namespace strata {
+
+std::array<double, 16> reflection_matrix(const Vec3& normal, const Vec3& point) {
+  glm::dvec3 n = glm::normalize(glm::dvec3(normal.x, normal.y, normal.z));
+  double d = glm::dot(n, glm::dvec3(point.x, point.y, point.z));
+  std::array<double, 16> m{};
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) m[size_t(c * 4 + r)] = (r == c ? 1.0 : 0.0) - 2.0 * n[r] * n[c];
+  for (int r = 0; r < 3; ++r) m[size_t(12 + r)] = 2.0 * d * n[r];
+  m[15] = 1.0;
+  return m;
+}
+
+}  // namespace strata
+
+namespace strata::detail {
+
+namespace {
+constexpr size_t kLocal = 64;
+}
+
+void planar_reflections(Pipeline& p, const glm::mat4& vp, int width, int height, bool stencil, FrameStats& s) {
+  Runtime& rt = p.runtime();
+  const Scene& sc = p.scene();
+  cl_uint pixels = cl_uint(size_t(width) * size_t(height));
+  for (const Mirror& mr : sc.mirrors) {
+    const Object& obj = sc.objects[mr.object];
+    cl::Kernel ks = rt.kernel("mirror_stencil");
+    set_args(ks, pixels, rt.buffer("nearest_key", 0), obj.first_triangle, obj.triangle_count,
+             rt.buffer("mirror.stencil", pixels));
+    rt.launch("mirror.stencil", ks, pixels, kLocal);
+
+    glm::dmat4 m = glm::make_mat4(reflection_matrix(mr.normal, mr.point).data());
+    glm::dmat4 vpm = glm::dmat4(vp) * m;
+    // keep the original geometry on the viewer's side: n·x − n·p ≥ 0, as a plane in clip space
+    glm::dvec3 n(mr.normal.x, mr.normal.y, mr.normal.z);
+    glm::dvec4 plane(n, -glm::dot(n, glm::dvec3(mr.point.x, mr.point.y, mr.point.z)));
+    glm::dvec4 clip_plane = glm::transpose(glm::inverse(vpm)) * plane;
+    StSetupParams sp{};
+    sp.clip_x = float(clip_plane.x);
+    sp.clip_y = float(clip_plane.y);
+    sp.clip_z = float(clip_plane.z);
+    sp.clip_w = float(clip_plane.w);
+    sp.user_clip = 1;
+    sp.flip_winding = 1;
+    sp.skip_first = obj.first_triangle;
+    sp.skip_count = obj.triangle_count;
+    glm::dvec4 eye = m * glm::dvec4(sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z, 1.0);
+    p.set_shading_eye(glm::vec3(eye));
+    auto g = p.setup_and_bin(glm::mat4(vpm), width, height, sp);
+    StLayerParams lp{};
+    lp.peel = ST_PEEL_NONE;
+    lp.stipple = ST_STIPPLE_NONE;
+    lp.resolve = ST_RESOLVE_OPAQUE;
+    lp.write_keys = 1;
+    lp.use_stencil = stencil ? 1u : 0u;
+    p.raster_layer(g, lp, "raster.reflected", "mirror.image", "mirror.key", "mirror.stencil");
+    p.reset_shading_eye();
+
+    cl::Kernel kb = rt.kernel("mirror_blend");
+    set_args(kb, pixels, rt.buffer("image", 0), rt.buffer("mirror.image", 0), rt.buffer("mirror.stencil", 0),
+             rt.buffer("nearest_key", 0), rt.buffer("mirror.key", 0), mr.reflectivity, cl_uint(stencil ? 1 : 0));
+    rt.launch("mirror.blend", kb, pixels, kLocal);
+    s.passes += 1;
+  }
+}
+
+}  // namespace strata::detail
