@@ -49,6 +49,7 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/oit.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/composite.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/planar_reflection.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/envmap.cl
 )
 set(STRATA_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
 add_custom_command(

@@ -157,7 +157,7 @@ void expand(std::string_view name, std::set<std::string>& seen, std::string& out
   }
 }
 
-const char* kKernelFiles[] = {"scan.cl", "setup.cl", "binning.cl", "raster.cl", "oit.cl", "composite.cl", "planar_reflection.cl"};
+const char* kKernelFiles[] = {"scan.cl", "setup.cl", "binning.cl", "raster.cl", "oit.cl", "composite.cl", "planar_reflection.cl", "envmap.cl"};
 const char* kBuildOptions = "-cl-std=CL1.2";
 
 }  // namespace

@@ -1,0 +1,291 @@
+// strata — environment maps: loaders (through read_image, i.e. OpenImageIO), cross-layout
+// unpacking, and the host side of kernels/envmap.cl.
+#include "environment_map.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <sstream>
+
+#include "runtime.hpp"
+#include "strata/error.hpp"
+
+namespace strata {
+
+const char* kind_name(EnvironmentMap::Kind kind) {
+  switch (kind) {
+    case EnvironmentMap::LatLong: return "lat-long";
+    case EnvironmentMap::Cube: return "cube";
+    case EnvironmentMap::Sphere: return "sphere";
+  }
+  return "unknown";
+}
+
+void validate(const EnvironmentMap& map, const std::string& what) {
+  if (map.kind != EnvironmentMap::LatLong && map.kind != EnvironmentMap::Cube && map.kind != EnvironmentMap::Sphere)
+    throw Error(what + ": unknown environment map kind " + std::to_string(int(map.kind)));
+  if (map.width <= 0 || map.height <= 0 || map.width > detail::kMaxEnvironmentSide ||
+      map.height > detail::kMaxEnvironmentSide)
+    throw Error(what + ": " + kind_name(map.kind) + " map size " + std::to_string(map.width) + "x" +
+                std::to_string(map.height) + " is outside 1.." + std::to_string(detail::kMaxEnvironmentSide));
+  if (map.kind == EnvironmentMap::Cube && map.width != map.height)
+    throw Error(what + ": cube faces must be square, not " + std::to_string(map.width) + "x" + std::to_string(map.height));
+  if (map.rgba.size() != map.texel_count() * 4)
+    throw Error(what + ": " + kind_name(map.kind) + " map holds " + std::to_string(map.rgba.size()) +
+                " floats, its size needs " + std::to_string(map.texel_count() * 4));
+}
+
+}  // namespace strata
+
+namespace strata::detail {
+
+namespace {
+
+std::string size_text(const Image& im) { return std::to_string(im.width) + "x" + std::to_string(im.height); }
+
+// Copies the n×n square at (x0, y0) of `src` into face `face` of `cube`, rotated by 180° if asked.
+void copy_face(const Image& src, int x0, int y0, int n, bool rotate180, EnvironmentMap& cube, int face) {
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      int si = rotate180 ? n - 1 - i : i, sj = rotate180 ? n - 1 - j : j;
+      const float* from = &src.rgba[(size_t(y0 + sj) * size_t(src.width) + size_t(x0 + si)) * 4];
+      float* to = &cube.rgba[((size_t(face) * size_t(n) + size_t(j)) * size_t(n) + size_t(i)) * 4];
+      std::memcpy(to, from, 4 * sizeof(float));
+    }
+}
+
+void check_side(int side, const std::string& what) {
+  if (side > kMaxEnvironmentSide)
+    throw Error(what + ": environment map side " + std::to_string(side) + " exceeds " +
+                std::to_string(kMaxEnvironmentSide));
+}
+
+}  // namespace
+
+EnvironmentMap latlong_from_image(Image image, const std::string& what) {
+  if (image.width <= 0 || image.height <= 0) throw Error(what + ": empty lat-long image");
+  check_side(std::max(image.width, image.height), what);
+  EnvironmentMap m;
+  m.kind = EnvironmentMap::LatLong;
+  m.width = image.width;
+  m.height = image.height;
+  m.rgba = std::move(image.rgba);
+  validate(m, what);
+  return m;
+}
+
+EnvironmentMap sphere_from_image(Image image, const std::string& what) {
+  if (image.width <= 0 || image.width != image.height)
+    throw Error(what + ": a sphere map must be a square image, not " + size_text(image));
+  check_side(image.width, what);
+  EnvironmentMap m;
+  m.kind = EnvironmentMap::Sphere;
+  m.width = image.width;
+  m.height = image.height;
+  m.rgba = std::move(image.rgba);
+  validate(m, what);
+  return m;
+}
+
+EnvironmentMap cube_from_faces(const std::array<Image, 6>& faces, const std::array<std::string, 6>& what) {
+  static const char* kFace[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
+  int n = faces[0].width;
+  for (int f = 0; f < 6; ++f) {
+    const Image& im = faces[size_t(f)];
+    if (im.width <= 0 || im.width != im.height)
+      throw Error(what[size_t(f)] + ": cube face " + kFace[f] + " must be square, not " + size_text(im));
+    if (im.width != n)
+      throw Error(what[size_t(f)] + ": cube face " + kFace[f] + " is " + size_text(im) + ", face +x (" + what[0] +
+                  ") is " + size_text(faces[0]));
+  }
+  check_side(n, what[0]);
+  EnvironmentMap m;
+  m.kind = EnvironmentMap::Cube;
+  m.width = m.height = n;
+  m.rgba.resize(size_t(n) * size_t(n) * 6 * 4);
+  for (int f = 0; f < 6; ++f) copy_face(faces[size_t(f)], 0, 0, n, false, m, f);
+  return m;
+}
+
+EnvironmentMap cube_from_cross(const Image& cross, const std::string& what) {
+  // Cells (column, row) of the faces +x, -x, +y, -y, +z, -z.
+  static const int kHorizontal[6][2] = {{2, 1}, {0, 1}, {1, 0}, {1, 2}, {1, 1}, {3, 1}};
+  static const int kVertical[6][2] = {{2, 1}, {0, 1}, {1, 0}, {1, 2}, {1, 1}, {1, 3}};
+  bool horizontal = cross.width > 0 && cross.width % 4 == 0 && cross.height * 4 == cross.width * 3;
+  bool vertical = cross.width > 0 && cross.width % 3 == 0 && cross.height * 3 == cross.width * 4;
+  if (!horizontal && !vertical)
+    throw Error(what + ": a cube-map cross must be 4:3 (horizontal) or 3:4 (vertical) with square faces, not " +
+                size_text(cross));
+  int n = horizontal ? cross.width / 4 : cross.width / 3;
+  check_side(n, what);
+  EnvironmentMap m;
+  m.kind = EnvironmentMap::Cube;
+  m.width = m.height = n;
+  m.rgba.resize(size_t(n) * size_t(n) * 6 * 4);
+  const int(*cells)[2] = horizontal ? kHorizontal : kVertical;
+  for (int f = 0; f < 6; ++f)
+    copy_face(cross, cells[f][0] * n, cells[f][1] * n, n, vertical && f == 5, m, f);
+  return m;
+}
+
+namespace {
+
+cl::Buffer& upload(Runtime& rt, const std::string& name, const void* data, size_t bytes) {
+  cl::Buffer& b = rt.buffer(name, bytes);
+  if (bytes) STRATA_CL_CHECK(rt.queue().enqueueWriteBuffer(b, CL_TRUE, 0, bytes, data));
+  return b;
+}
+
+void download(Runtime& rt, cl::Buffer& b, void* data, size_t bytes) {
+  if (bytes) STRATA_CL_CHECK(rt.queue().enqueueReadBuffer(b, CL_TRUE, 0, bytes, data));
+}
+
+}  // namespace
+
+std::vector<float> device_texels(const EnvironmentMap& map) {
+  std::vector<float> out = map.rgba;
+  if (map.kind == EnvironmentMap::LatLong) {
+    for (int row : {0, map.height - 1}) {
+      double sum[4] = {0, 0, 0, 0};
+      for (int i = 0; i < map.width; ++i)
+        for (int c = 0; c < 4; ++c) sum[c] += map.rgba[(size_t(row) * size_t(map.width) + size_t(i)) * 4 + size_t(c)];
+      for (int c = 0; c < 4; ++c) out.push_back(float(sum[c] / map.width));
+    }
+  }
+  return out;
+}
+
+namespace {
+
+cl::Buffer& upload_map(Runtime& rt, const std::string& name, const EnvironmentMap& map) {
+  std::vector<float> texels = device_texels(map);
+  return upload(rt, name, texels.data(), texels.size() * sizeof(float));
+}
+
+std::vector<float> pack_directions(const std::vector<Vec3>& dirs) {
+  std::vector<float> out(dirs.size() * 4, 0.0f);
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    out[i * 4 + 0] = dirs[i].x;
+    out[i * 4 + 1] = dirs[i].y;
+    out[i * 4 + 2] = dirs[i].z;
+  }
+  return out;
+}
+
+int checked_count(size_t n, const char* what) {
+  if (n > size_t(1) << 28) throw Error(std::string(what) + ": too many queries (" + std::to_string(n) + ")");
+  return int(n);
+}
+
+}  // namespace
+
+EnvironmentMap convert_environment(Runtime& rt, const EnvironmentMap& source, EnvironmentMap::Kind kind, int width,
+                                   int height) {
+  validate(source, "environment map conversion source");
+  EnvironmentMap out;
+  out.kind = kind;
+  out.width = width;
+  out.height = kind == EnvironmentMap::Cube ? width : height;
+  if (out.width <= 0 || out.height <= 0 || out.width > kMaxEnvironmentSide || out.height > kMaxEnvironmentSide)
+    throw Error(std::string("environment map conversion: target ") + kind_name(kind) + " size " +
+                std::to_string(width) + "x" + std::to_string(height) + " is outside 1.." +
+                std::to_string(kMaxEnvironmentSide));
+  size_t texels = out.texel_count();
+  if (texels > size_t(1) << 28) throw Error("environment map conversion: target is too large");
+  out.rgba.resize(texels * 4);
+  cl::Buffer& src = upload_map(rt, "envmap.source", source);
+  cl::Buffer& dst = rt.buffer("envmap.target", out.rgba.size() * sizeof(float));
+  cl::Kernel k = rt.kernel("envmap_resample");
+  set_args(k, cl_int(source.kind), src, cl_int(source.width), cl_int(source.height), cl_int(kind), cl_int(out.width),
+           cl_int(out.height), cl_int(texels), dst);
+  rt.launch("envmap.resample", k, texels, 64);
+  download(rt, dst, out.rgba.data(), out.rgba.size() * sizeof(float));
+  return out;
+}
+
+std::vector<Vec4> sample_environment(Runtime& rt, const EnvironmentMap& map, const std::vector<Vec3>& directions) {
+  validate(map);
+  int count = checked_count(directions.size(), "sample_environment");
+  std::vector<Vec4> out(directions.size());
+  if (count == 0) return out;
+  std::vector<float> d = pack_directions(directions);
+  cl::Buffer& data = upload_map(rt, "envmap.source", map);
+  cl::Buffer& dirs = upload(rt, "envmap.queries", d.data(), d.size() * sizeof(float));
+  cl::Buffer& res = rt.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Kernel k = rt.kernel("envmap_sample");
+  set_args(k, cl_int(map.kind), data, cl_int(map.width), cl_int(map.height), cl_int(count), dirs, res);
+  rt.launch("envmap.sample", k, size_t(count), 64);
+  download(rt, res, out.data(), out.size() * sizeof(Vec4));
+  return out;
+}
+
+std::vector<Vec4> environment_address(Runtime& rt, EnvironmentMap::Kind kind, int width, int height,
+                                      const std::vector<Vec3>& directions) {
+  int count = checked_count(directions.size(), "environment_address");
+  std::vector<Vec4> out(directions.size());
+  if (count == 0) return out;
+  std::vector<float> d = pack_directions(directions);
+  cl::Buffer& dirs = upload(rt, "envmap.queries", d.data(), d.size() * sizeof(float));
+  cl::Buffer& res = rt.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Kernel k = rt.kernel("envmap_address");
+  set_args(k, cl_int(kind), cl_int(width), cl_int(height), cl_int(count), dirs, res);
+  rt.launch("envmap.address", k, size_t(count), 64);
+  download(rt, res, out.data(), out.size() * sizeof(Vec4));
+  return out;
+}
+
+std::vector<Vec4> environment_direction(Runtime& rt, EnvironmentMap::Kind kind, const std::vector<Vec4>& coords) {
+  int count = checked_count(coords.size(), "environment_direction");
+  std::vector<Vec4> out(coords.size());
+  if (count == 0) return out;
+  cl::Buffer& in = upload(rt, "envmap.queries", coords.data(), coords.size() * sizeof(Vec4));
+  cl::Buffer& res = rt.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Kernel k = rt.kernel("envmap_direction");
+  set_args(k, cl_int(kind), cl_int(count), in, res);
+  rt.launch("envmap.direction", k, size_t(count), 64);
+  download(rt, res, out.data(), out.size() * sizeof(Vec4));
+  return out;
+}
+
+}  // namespace strata::detail
+
+namespace strata {
+
+EnvironmentMap load_latlong_map(const std::string& path) { return detail::latlong_from_image(read_image(path), path); }
+
+EnvironmentMap load_sphere_map(const std::string& path) { return detail::sphere_from_image(read_image(path), path); }
+
+EnvironmentMap load_cube_map(const std::array<std::string, 6>& face_paths) {
+  std::array<Image, 6> faces;
+  for (size_t f = 0; f < 6; ++f) faces[f] = read_image(face_paths[f]);
+  return detail::cube_from_faces(faces, face_paths);
+}
+
+EnvironmentMap load_cube_map(const std::string& cross_path) {
+  return detail::cube_from_cross(read_image(cross_path), cross_path);
+}
+
+EnvironmentMap convert_environment(Context& ctx, const EnvironmentMap& source, EnvironmentMap::Kind kind, int width,
+                                   int height) {
+  return detail::convert_environment(ctx.runtime(), source, kind, width, height);
+}
+
+EnvironmentMap latlong_to_cube(Context& ctx, const EnvironmentMap& latlong, int face_size) {
+  if (latlong.kind != EnvironmentMap::LatLong) throw Error("latlong_to_cube: the source is not a lat-long map");
+  return convert_environment(ctx, latlong, EnvironmentMap::Cube, face_size, face_size);
+}
+
+EnvironmentMap cube_to_sphere(Context& ctx, const EnvironmentMap& cube, int size) {
+  if (cube.kind != EnvironmentMap::Cube) throw Error("cube_to_sphere: the source is not a cube map");
+  return convert_environment(ctx, cube, EnvironmentMap::Sphere, size, size);
+}
+
+EnvironmentMap latlong_to_sphere(Context& ctx, const EnvironmentMap& latlong, int size) {
+  if (latlong.kind != EnvironmentMap::LatLong) throw Error("latlong_to_sphere: the source is not a lat-long map");
+  return convert_environment(ctx, latlong, EnvironmentMap::Sphere, size, size);
+}
+
+std::vector<Vec4> sample_environment(Context& ctx, const EnvironmentMap& map, const std::vector<Vec3>& directions) {
+  return detail::sample_environment(ctx.runtime(), map, directions);
+}
+
+}  // namespace strata

@@ -1,0 +1,47 @@
+// strata — environment maps on the device: the host side of kernels/envmap.cl (upload, the
+// resampling kernel, the test entry points) and the image-to-map assembly of the loaders.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "strata/environment.hpp"
+#include "strata/renderer.hpp"
+
+namespace strata::detail {
+
+class Runtime;
+
+// Largest accepted side (lat-long/sphere image side, cube face side).
+inline constexpr int kMaxEnvironmentSide = 16384;
+
+// Assembly from decoded images (premultiplied linear RGBA, row 0 on top); `what` (normally the
+// file name) starts every error message.
+EnvironmentMap latlong_from_image(Image image, const std::string& what);
+EnvironmentMap sphere_from_image(Image image, const std::string& what);
+EnvironmentMap cube_from_faces(const std::array<Image, 6>& faces, const std::array<std::string, 6>& what);
+EnvironmentMap cube_from_cross(const Image& cross, const std::string& what);
+
+// The map as kernels/envmap.cl reads it: the texels, and for lat-long maps the two pole texels
+// (mean of the top row, then of the bottom row) after them. Upload this for env_sample().
+std::vector<float> device_texels(const EnvironmentMap& map);
+
+// Runs envmap_resample: a `kind` map of width × height (cube: face size width) from `source`.
+EnvironmentMap convert_environment(Runtime& rt, const EnvironmentMap& source, EnvironmentMap::Kind kind, int width,
+                                   int height);
+
+// envmap_sample: the bilinear samples of `map` in `directions`.
+std::vector<Vec4> sample_environment(Runtime& rt, const EnvironmentMap& map, const std::vector<Vec3>& directions);
+
+// envmap_address: per direction, lat-long (s, t, x, y) with (x, y) the continuous texel position
+// (texel centres at integers); cube (face, s, t, 0); sphere (u, v, 1 or 0 at the singular
+// direction, 0). `width`, `height` as in EnvironmentMap.
+std::vector<Vec4> environment_address(Runtime& rt, EnvironmentMap::Kind kind, int width, int height,
+                                      const std::vector<Vec3>& directions);
+
+// envmap_direction: the unit direction (x, y, z) and validity (w: 1, or 0 outside a sphere map's
+// disc) of lat-long (s, t), cube (face, s, t) or sphere (u, v) coordinates.
+std::vector<Vec4> environment_direction(Runtime& rt, EnvironmentMap::Kind kind, const std::vector<Vec4>& coords);
+
+}  // namespace strata::detail

@@ -1,0 +1,68 @@
+// strata — environment maps: loading lat-long, cube and sphere maps, and converting between them
+// on the OpenCL device. Conventions (axes, face order and orientation, the lat-long mapping, the
+// sphere-map formula and its singular direction) are in docs/environment-maps.md.
+//
+//   strata::Context ctx;
+//   strata::EnvironmentMap pano = strata::load_latlong_map("studio.exr");
+//   strata::EnvironmentMap cube = strata::latlong_to_cube(ctx, pano, 256);
+//   strata::EnvironmentMap ball = strata::cube_to_sphere(ctx, cube, 512);
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "strata/scene.hpp"
+
+namespace strata {
+
+class Context;
+
+// Linear, premultiplied RGBA float texels; row 0 of every image is its top row.
+struct EnvironmentMap {
+  // The values are the kernels' ST_ENV_* constants (kernels/envmap.cl).
+  enum Kind { LatLong = 0, Cube = 1, Sphere = 2 };
+  Kind kind = LatLong;
+  // LatLong, Sphere: the image size. Cube: the size of one (square) face, width == height.
+  int width = 0;
+  int height = 0;
+  // LatLong, Sphere: width·height texels. Cube: six faces of width·width texels in the order
+  // +x, −x, +y, −y, +z, −z, each oriented as OpenGL's cube-map faces (row 0 = t = 0).
+  std::vector<float> rgba;
+
+  size_t texel_count() const { return size_t(width) * size_t(height) * (kind == Cube ? 6u : 1u); }
+};
+
+const char* kind_name(EnvironmentMap::Kind kind);
+
+// Throws strata::Error (starting with `what`) unless the sizes and the texel count agree.
+void validate(const EnvironmentMap& map, const std::string& what = "environment map");
+
+// --- loading (OpenImageIO; 8-bit files are decoded from sRGB, float files are linear) ---------
+// Every error is a strata::Error that names the file.
+
+// An equirectangular image (.exr, .hdr, ...), normally 2:1.
+EnvironmentMap load_latlong_map(const std::string& path);
+// Six square images of one size, in the order +x, −x, +y, −y, +z, −z, each in OpenGL's face
+// orientation.
+EnvironmentMap load_cube_map(const std::array<std::string, 6>& face_paths);
+// One cross image: 4:3 is the horizontal cross, 3:4 the vertical one (its −z face is stored
+// rotated by 180°); see docs/environment-maps.md for the layouts.
+EnvironmentMap load_cube_map(const std::string& cross_path);
+// A mirrored-ball image (square).
+EnvironmentMap load_sphere_map(const std::string& path);
+
+// --- converting on the device -------------------------------------------------------------------
+// Every texel of the result takes the bilinear (for cubes: seamless) sample of `source` in the
+// direction of the texel's centre; sphere-map texels outside the unit disc are transparent black.
+
+EnvironmentMap convert_environment(Context& ctx, const EnvironmentMap& source, EnvironmentMap::Kind kind,
+                                   int width, int height);
+EnvironmentMap latlong_to_cube(Context& ctx, const EnvironmentMap& latlong, int face_size);
+EnvironmentMap cube_to_sphere(Context& ctx, const EnvironmentMap& cube, int size);
+EnvironmentMap latlong_to_sphere(Context& ctx, const EnvironmentMap& latlong, int size);
+
+// Bilinear samples of `map` in the given directions (need not be unit length), on the device.
+std::vector<Vec4> sample_environment(Context& ctx, const EnvironmentMap& map, const std::vector<Vec3>& directions);
+
+}  // namespace strata
