@@ -29,6 +29,7 @@ find_package(assimp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(OpenEXR 3 REQUIRED)  # deep images (host/deep_image.cpp)
+find_package(embree 3 REQUIRED)  # the ray-traced reflection reference (host/raytrace.cpp)
 
 set(STRATA_WARNING_FLAGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(STRATA_WARNINGS_AS_ERRORS)
@@ -74,7 +75,7 @@ target_compile_definitions(strata PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HP
 target_compile_options(strata PRIVATE ${STRATA_WARNING_FLAGS})
 target_link_libraries(strata PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp glm::glm nlohmann_json::nlohmann_json
   PkgConfig::OIIO assimp::assimp)
-target_link_libraries(strata PRIVATE OpenEXR::OpenEXR)
+target_link_libraries(strata PRIVATE OpenEXR::OpenEXR embree)
 set_target_properties(strata PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME strata)
 

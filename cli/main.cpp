@@ -154,15 +154,31 @@ int run_render(RenderArgs a) {
               ctx.program_build_ms(), renderer.upload_ms(), warm.stats.frame_ms, s.readback_ms);
   nlohmann::json error_json;
   strata::Fragments fragments;  // every fragment of the frame, when something below needs them
-  if (a.reference || !a.deep.empty() || !a.layers_out.empty()) fragments = renderer.fragments(opt);
-  if (a.reference) {
-    // accuracy: against every fragment composited in key order in float64 (strata::composite_exact)
-    strata::Image exact = strata::composite_exact(fragments, scene.background);
-    strata::ImageError e = strata::image_error(f.image, exact);
-    std::printf("  accuracy against the exact composite: RMSE %.5f, PSNR %.2f dB, max abs %.4f, %.2f%% of pixels off by "
-                "more than 1/255\n",
-                e.rmse, e.psnr_db, e.max_abs, 100.0 * e.over_1_255);
-    error_json = {{"reference", "exact composite (float64, key order)"},
+  bool need_fragments = (a.reference && opt.reflections != "raytrace" && (scene.mirrors.empty() || !opt.mirrors)) ||
+                        !a.deep.empty() || !a.layers_out.empty();
+  if (need_fragments) fragments = renderer.fragments(opt);
+  // Accuracy against the reference: the ray-traced image for a scene with mirrors rendered by
+  // rasterization, otherwise every fragment composited in key order in float64. A ray-traced
+  // frame is itself the reference.
+  bool traced = opt.reflections == "raytrace";
+  bool mirrored = !scene.mirrors.empty() && opt.mirrors && !traced;
+  if (a.reference && !traced) {
+    strata::Image ref;
+    std::string what;
+    if (mirrored) {
+      strata::RenderOptions ro = opt;
+      ro.reflections = "raytrace";
+      ref = renderer.render(ro).image;
+      what = "ray-traced reference (" + std::to_string(ro.reflection_depth) + " bounces)";
+    } else {
+      ref = strata::composite_exact(fragments, scene.background);
+      what = "exact composite (float64, key order)";
+    }
+    strata::ImageError e = strata::image_error(f.image, ref);
+    std::printf("  accuracy against the %s: RMSE %.5f, PSNR %.2f dB, max abs %.4f, %.2f%% of pixels off by more than "
+                "1/255\n",
+                what.c_str(), e.rmse, e.psnr_db, e.max_abs, 100.0 * e.over_1_255);
+    error_json = {{"reference", what},
                   {"rmse", e.rmse},
                   {"psnr_db", std::isfinite(e.psnr_db) ? nlohmann::json(e.psnr_db) : nlohmann::json("inf")},
                   {"max_abs", e.max_abs},
@@ -217,6 +233,9 @@ int main(int argc, char** argv) {
   render->add_option("-o,--output", ra.out, "output image: .exr (float, linear) or .png (8-bit sRGB)");
   render->add_option("--stats", ra.stats, "write statistics as JSON");
   render->add_option("--repeat", ra.repeat, "timed repeats after one untimed warm-up");
+  render->add_option("--reflections", ra.options.reflections,
+                     "raster (the method; mirrors through stencil masks) or raytrace (the ray-traced reference)");
+  render->add_option("--reflection-depth", ra.options.reflection_depth, "raytrace: most reflection bounces (default 4)");
   bool no_stencil = false;
   render->add_flag("--no-stencil", no_stencil,
                    "mirrors: render the reflection without the stencil mask (shows reflections outside the mirror)");

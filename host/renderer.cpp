@@ -8,6 +8,7 @@
 #include "methods.hpp"
 #include "pipeline.hpp"
 #include "planar_reflection.hpp"
+#include "raytrace.hpp"
 
 namespace strata {
 
@@ -75,6 +76,13 @@ Renderer::~Renderer() = default;
 double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
 
 Frame Renderer::render(const RenderOptions& options) {
+  if (options.reflections != "raster" && options.reflections != "raytrace")
+    throw Error("--reflections '" + options.reflections + "': expected raster or raytrace");
+  if (options.reflections == "raytrace") {
+    int rw = 0, rh = 0;
+    resolve_size(pipeline_->scene(), options, rw, rh);
+    return raytrace(options, rw, rh);
+  }
   detail::check_method_options(options);
   detail::Runtime& rt = pipeline_->runtime();
   if (detail::uses_bsp(options.method) && !bsp_) bsp_ = detail::make_bsp_state(*pipeline_);  // one-time
@@ -120,6 +128,26 @@ Frame Renderer::render(const RenderOptions& options) {
 }
 
 void Renderer::set_camera(const Camera& camera) { pipeline_->set_camera(camera); }
+
+Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
+  if (options.use_view_projection) throw Error("--reflections raytrace: renders the scene camera, not a given matrix");
+  if (options.reflection_depth < 1 || options.reflection_depth > 64)
+    throw Error("reflection depth must be in 1..64, got " + std::to_string(options.reflection_depth));
+  if (!tracer_) tracer_ = std::make_unique<detail::RayTracer>(pipeline_->scene());  // one-time: the BVH
+  Frame f;
+  auto t0 = std::chrono::steady_clock::now();
+  detail::RaytraceOptions ro;
+  ro.max_depth = options.reflection_depth;
+  f.image = tracer_->render(pipeline_->scene().camera, w, h, ro);
+  f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  f.stats.method = "raytrace";
+  f.stats.device = "host (Embree)";
+  f.stats.width = w;
+  f.stats.height = h;
+  f.stats.triangles = pipeline_->scene().triangle_count();
+  f.stats.passes = 0;
+  return f;
+}
 
 Fragments Renderer::fragments(const RenderOptions& options) {
   detail::Pipeline& p = *pipeline_;

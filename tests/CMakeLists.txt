@@ -14,6 +14,7 @@ add_executable(strata_tests
   deep_image_test.cpp
   bsp_tree_test.cpp
   environment_map_test.cpp
+  raytrace_test.cpp
 )
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 # The reference rasterizer must round exactly like the kernels (FP_CONTRACT OFF there).

@@ -20,6 +20,7 @@ namespace detail {
 class Runtime;
 class Pipeline;
 struct BspState;
+class RayTracer;
 }  // namespace detail
 
 struct DeviceInfo {
@@ -79,6 +80,11 @@ struct RenderOptions {
   // reflection unmasked, the seed's failure case (reflections outside the mirror).
   bool mirrors = true;
   bool stencil = true;
+  // "raster": the methods above; "raytrace": the ray-traced reference of the same scene and
+  // shading (Embree; mirrors and reflective materials traced exactly, up to `reflection_depth`
+  // bounces, every surface opaque).
+  std::string reflections = "raster";
+  int reflection_depth = 4;
   bool read_nearest_keys = false;  // opaque: also return each pixel's nearest key
   // When set, this column-major OpenGL clip matrix (clip z in [-w, w]) replaces the scene
   // camera's view-projection; shading still uses the camera's eye.
@@ -190,6 +196,8 @@ class Renderer {
  private:
   std::unique_ptr<detail::Pipeline> pipeline_;
   std::unique_ptr<detail::BspState> bsp_;  // built on the first `bsp` frame, then reused
+  std::unique_ptr<detail::RayTracer> tracer_;  // built on the first ray-traced frame
+  Frame raytrace(const RenderOptions& options, int width, int height);
 };
 
 // Writes an image through OpenImageIO: .exr as float linear premultiplied RGBA; .png (and other

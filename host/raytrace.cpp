@@ -1,0 +1,331 @@
+// strata — the ray-traced reference for reflections: an Embree BVH, the rasterizer's camera,
+// shade.cl's model in double, recursive mirror and reflective-material reflection.
+// See raytrace.hpp for the semantics.
+#include "raytrace.hpp"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <limits>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "strata/error.hpp"
+#include "strata/shared.h"
+
+namespace strata::detail {
+
+namespace {
+
+using dvec3 = glm::dvec3;
+
+dvec3 d3(const Vec3& v) { return {double(v.x), double(v.y), double(v.z)}; }
+
+bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// The intersect context of one ray: Embree passes it to the filter, which rejects the triangle
+// the ray starts on (a ray leaving a planar triangle can never hit it again, so this is exact).
+struct SkipContext {
+  RTCIntersectContext base;
+  unsigned skip;
+};
+
+void skip_filter(const RTCFilterFunctionNArguments* args) {
+  const auto* ctx = reinterpret_cast<const SkipContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i)
+    if (args->valid[i] != 0 && RTCHitN_primID(args->hit, args->N, i) == ctx->skip) args->valid[i] = 0;
+}
+
+struct Hit {
+  uint32_t prim = ~0u;
+  double t = 0, u = 0, v = 0;
+};
+
+}  // namespace
+
+struct RayTracer::Impl {
+  Scene scene;
+  RTCDevice device = nullptr;
+  RTCScene bvh = nullptr;
+  double build_ms = 0;
+  std::vector<int32_t> tri_mirror;   // per triangle: the index of the mirror it belongs to, or −1
+  std::vector<dvec3> mirror_normal;  // unit plane normals
+
+  mutable std::mutex error_mutex;
+  std::string error;  // Embree's first error message, reported by check()
+
+  static void on_error(void* user, RTCError code, const char* message) {
+    auto* self = static_cast<Impl*>(user);
+    std::lock_guard<std::mutex> lock(self->error_mutex);
+    if (self->error.empty())
+      self->error = "Embree error " + std::to_string(int(code)) + (message ? std::string(": ") + message : "");
+  }
+
+  void check(const char* what) const {
+    std::lock_guard<std::mutex> lock(error_mutex);
+    if (!error.empty()) throw Error(scene.source + ": ray tracer: " + what + ": " + error);
+  }
+
+  ~Impl() {
+    if (bvh) rtcReleaseScene(bvh);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  // The closest hit along o + t·d, t in (tnear, tfar), ignoring triangle `skip`; the
+  // barycentrics and distance are recomputed in double for the triangle Embree found.
+  Hit intersect(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip) const {
+    SkipContext ctx;
+    rtcInitIntersectContext(&ctx.base);
+    ctx.skip = skip;
+    RTCRayHit rh;
+    rh.ray.org_x = float(o.x);
+    rh.ray.org_y = float(o.y);
+    rh.ray.org_z = float(o.z);
+    rh.ray.dir_x = float(d.x);
+    rh.ray.dir_y = float(d.y);
+    rh.ray.dir_z = float(d.z);
+    rh.ray.tnear = float(tnear);
+    rh.ray.tfar = tfar >= double(std::numeric_limits<float>::max()) ? std::numeric_limits<float>::infinity()
+                                                                    : float(tfar);
+    rh.ray.time = 0;
+    rh.ray.mask = ~0u;
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(bvh, &ctx.base, &rh);
+    Hit h;
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
+    h.prim = rh.hit.primID;
+    // Möller–Trumbore in double along the exact ray; Embree's float (u, v, t) if degenerate here
+    size_t b = 3 * size_t(h.prim);
+    dvec3 p0 = d3(scene.positions[b]), e1 = d3(scene.positions[b + 1]) - p0, e2 = d3(scene.positions[b + 2]) - p0;
+    dvec3 pv = glm::cross(d, e2);
+    double det = glm::dot(e1, pv);
+    if (std::abs(det) > 0) {
+      dvec3 tv = o - p0, qv = glm::cross(tv, e1);
+      h.u = glm::dot(tv, pv) / det;
+      h.v = glm::dot(d, qv) / det;
+      h.t = glm::dot(e2, qv) / det;
+    }
+    if (!(std::abs(det) > 0) || !std::isfinite(h.u + h.v + h.t)) {
+      h.u = double(rh.hit.u);
+      h.v = double(rh.hit.v);
+      h.t = double(rh.ray.tfar);
+    }
+    return h;
+  }
+
+  // kernels/shade.cl's model (straight RGB) at hit h of a ray from `origin` in direction `d`;
+  // also returns the shading normal (flipped towards the ray) and the geometric one (unit,
+  // towards the side the ray came from) and the hit point.
+  dvec3 shade(const Hit& h, const dvec3& origin, const dvec3& d, dvec3& P, dvec3& N, dvec3& G) const {
+    const Scene& s = scene;
+    size_t b = 3 * size_t(h.prim);
+    auto attr = [&](const std::vector<Vec3>& a) {
+      dvec3 a0 = d3(a[b]), a1 = d3(a[b + 1]), a2 = d3(a[b + 2]);
+      return (a0 + h.u * (a1 - a0)) + h.v * (a2 - a0);
+    };
+    P = attr(s.positions);
+    N = attr(s.normals);
+    double len = glm::length(N);
+    N = len > 0 ? N / len : dvec3(0);
+    dvec3 p0 = d3(s.positions[b]);
+    G = glm::cross(d3(s.positions[b + 1]) - p0, d3(s.positions[b + 2]) - p0);
+    double glen = glm::length(G);
+    G = glen > 0 ? G / glen : dvec3(0);
+    if (glm::dot(G, d) > 0) {  // two-sided: seen from its back
+      N = -N;
+      G = -G;
+    }
+    const Material& m = s.materials[s.triangle_material[h.prim]];
+    dvec3 base = d3(m.color);
+    if (m.model != ShadingModel::Phong) return base;
+    dvec3 toeye = origin - P;
+    double elen = glm::length(toeye);
+    dvec3 V = elen > 0 ? toeye / elen : dvec3(0);
+    dvec3 c = double(m.ambient) * base;
+    for (const Light& l : s.lights) {
+      dvec3 L;
+      if (l.type == LightType::Point) {
+        L = d3(l.position) - P;
+      } else {
+        L = -d3(l.direction);
+      }
+      double llen = glm::length(L);
+      L = llen > 0 ? L / llen : dvec3(0);
+      double ndl = glm::dot(N, L);
+      if (!(ndl > 0)) continue;
+      double diff = double(m.diffuse) * ndl, spec = 0;
+      if (m.specular > 0.0f) {
+        dvec3 R = 2.0 * ndl * N - L;  // the law of reflection
+        double rv = glm::dot(R, V);
+        if (rv > 0) spec = double(m.specular) * std::pow(rv, double(m.shininess));
+      }
+      c += (diff * base + spec) * d3(l.color);
+    }
+    return c;
+  }
+
+  // Straight RGB seen along o + t·d (t in (tnear, tfar)), with `depth` reflections left.
+  // `hit`, if given, tells whether the ray hit anything.
+  dvec3 trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth,
+              bool* hit = nullptr) const {
+    Hit h = intersect(o, d, tnear, tfar, skip);
+    if (hit) *hit = h.prim != ~0u;
+    if (h.prim == ~0u) return d3({scene.background.x, scene.background.y, scene.background.z});
+    dvec3 P, N, G;
+    dvec3 local = shade(h, o, d, P, N, G);
+    if (depth <= 0) return local;
+    double k = 0;
+    dvec3 n;
+    int32_t mirror = tri_mirror[h.prim];
+    if (mirror >= 0) {
+      k = double(scene.mirrors[size_t(mirror)].reflectivity);
+      n = mirror_normal[size_t(mirror)];
+    } else {
+      k = double(scene.materials[scene.triangle_material[h.prim]].reflectivity);
+      n = N;
+    }
+    if (!(k > 0)) return local;
+    dvec3 r = d - 2.0 * glm::dot(d, n) * n;
+    double rlen = glm::length(r);
+    if (!(rlen > 0)) return local;
+    r /= rlen;
+    double scale = std::max({1.0, std::abs(P.x), std::abs(P.y), std::abs(P.z)});
+    dvec3 q = P + (1e-6 * scale) * G;  // off the surface, on the side the ray came from
+    dvec3 refl = trace(q, r, 0.0, std::numeric_limits<double>::infinity(), h.prim, depth - 1);
+    return k * refl + (1.0 - k) * local;
+  }
+};
+
+RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+  auto t0 = std::chrono::steady_clock::now();
+  Impl& I = *impl_;
+  I.scene = scene;
+  const Scene& s = I.scene;
+  uint32_t n = s.triangle_count();
+  if (s.positions.size() != size_t(n) * 3 || s.normals.size() != size_t(n) * 3)
+    throw Error(s.source + ": scene has " + std::to_string(n) + " triangles but " + std::to_string(s.positions.size()) +
+                " positions and " + std::to_string(s.normals.size()) + " normals (want 3 per triangle)");
+  for (uint32_t t = 0; t < n; ++t)
+    if (s.triangle_material[t] >= s.materials.size())
+      throw Error(s.source + ": triangle " + std::to_string(t) + " has no material " +
+                  std::to_string(s.triangle_material[t]));
+  I.tri_mirror.assign(n, -1);
+  for (size_t m = 0; m < s.mirrors.size(); ++m) {
+    const Mirror& mr = s.mirrors[m];
+    if (mr.object >= s.objects.size())
+      throw Error(s.source + ": mirror " + std::to_string(m) + " names no object " + std::to_string(mr.object));
+    const Object& o = s.objects[mr.object];
+    for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count && t < n; ++t)
+      I.tri_mirror[t] = int32_t(m);
+    dvec3 nn = d3(mr.normal);
+    double len = glm::length(nn);
+    I.mirror_normal.push_back(len > 0 ? nn / len : dvec3(0, 1, 0));
+  }
+
+  I.device = rtcNewDevice("verbose=0");
+  if (!I.device)
+    throw Error(s.source + ": ray tracer: rtcNewDevice failed (Embree error " +
+                std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+  rtcSetDeviceErrorFunction(I.device, &Impl::on_error, &I);
+  I.bvh = rtcNewScene(I.device);
+  rtcSetSceneFlags(I.bvh, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(I.bvh, RTC_BUILD_QUALITY_HIGH);
+  if (n > 0) {
+    RTCGeometry g = rtcNewGeometry(I.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), size_t(n) * 3));
+    auto* ib = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), n));
+    I.check("geometry buffers");
+    for (uint32_t t = 0; t < n; ++t) {
+      size_t b = 3 * size_t(t);
+      // a triangle with a non-finite vertex is never hit (the rasterizer rejects it as `nan`)
+      bool ok = finite(s.positions[b]) && finite(s.positions[b + 1]) && finite(s.positions[b + 2]);
+      for (size_t k = 0; k < 3; ++k) {
+        const Vec3 p = ok ? s.positions[b + k] : Vec3{};
+        vb[3 * (b + k)] = p.x;
+        vb[3 * (b + k) + 1] = p.y;
+        vb[3 * (b + k) + 2] = p.z;
+        ib[b + k] = unsigned(b + k);
+      }
+    }
+    rtcSetGeometryIntersectFilterFunction(g, &skip_filter);
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(I.bvh, g, 0);
+    rtcReleaseGeometry(g);
+  }
+  rtcCommitScene(I.bvh);
+  I.check("BVH build");
+  I.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+RayTracer::~RayTracer() = default;
+
+double RayTracer::build_ms() const { return impl_->build_ms; }
+
+Image RayTracer::render(const Camera& camera, int width, int height, const RaytraceOptions& options) const {
+  const Impl& I = *impl_;
+  if (width < 1 || height < 1 || width > ST_MAX_IMAGE_SIDE || height > ST_MAX_IMAGE_SIDE)
+    throw Error("image size " + std::to_string(width) + "x" + std::to_string(height) + " is outside 1.." +
+                std::to_string(ST_MAX_IMAGE_SIDE));
+  if (options.max_depth < 0) throw Error("ray tracer: max_depth must be >= 0, not " + std::to_string(options.max_depth));
+  // the rasterizer's camera (docs/rasterization.md §1), in double, inverted
+  dvec3 eye = d3(camera.eye);
+  glm::dmat4 vp = glm::perspective(glm::radians(double(camera.fov_y_deg)), double(width) / double(height),
+                                   double(camera.near), double(camera.far)) *
+                  glm::lookAt(eye, d3(camera.target), d3(camera.up));
+  glm::dmat4 inv = glm::inverse(vp);
+  const Vec4& bgc = I.scene.background;
+  const float bg[4] = {bgc.x * bgc.w, bgc.y * bgc.w, bgc.z * bgc.w, bgc.w};  // premultiplied
+
+  Image img{width, height, std::vector<float>(size_t(width) * size_t(height) * 4, 0.0f)};
+  auto render_row = [&](int y) {
+    double ny = 1.0 - 2.0 * (double(y) + 0.5) / double(height);
+    for (int x = 0; x < width; ++x) {
+      double nx = 2.0 * (double(x) + 0.5) / double(width) - 1.0;
+      glm::dvec4 pn = inv * glm::dvec4(nx, ny, -1.0, 1.0), pf = inv * glm::dvec4(nx, ny, 1.0, 1.0);
+      dvec3 nearp = dvec3(pn) / pn.w, farp = dvec3(pf) / pf.w;
+      dvec3 d = glm::normalize(farp - eye);
+      // between the near and the far plane, what the rasterizer's clipping keeps
+      double tnear = std::max(0.0, glm::dot(nearp - eye, d)), tfar = glm::dot(farp - eye, d);
+      float* px = &img.rgba[(size_t(y) * size_t(width) + size_t(x)) * 4];
+      bool hit = false;
+      dvec3 c = I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, &hit);
+      if (!hit) {
+        std::memcpy(px, bg, sizeof bg);
+        continue;
+      }
+      px[0] = float(c.x);
+      px[1] = float(c.y);
+      px[2] = float(c.z);
+      px[3] = 1.0f;
+    }
+  };
+
+  int threads = options.threads > 0 ? options.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::min(threads, height);
+  std::atomic<int> next{0};
+  auto worker = [&] {
+    for (int y = next.fetch_add(1); y < height; y = next.fetch_add(1)) render_row(y);
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  I.check("render");
+  return img;
+}
+
+}  // namespace strata::detail
