@@ -236,6 +236,9 @@ int main(int argc, char** argv) {
   render->add_option("--reflections", ra.options.reflections,
                      "raster (the method; mirrors through stencil masks) or raytrace (the ray-traced reference)");
   render->add_option("--reflection-depth", ra.options.reflection_depth, "raytrace: most reflection bounces (default 4)");
+  render->add_option("--envmap", ra.options.envmap,
+                     "scenes with an environment: the map's parameterization for sampling: latlong, cube or sphere "
+                     "(default: as loaded)");
   bool no_stencil = false;
   render->add_flag("--no-stencil", no_stencil,
                    "mirrors: render the reflection without the stencil mask (shows reflections outside the mirror)");

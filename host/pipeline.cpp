@@ -6,6 +6,8 @@
 #include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "environment_map.hpp"
+
 namespace strata::detail {
 
 static_assert(sizeof(StSetupTri) == 128, "StSetupTri must match its OpenCL C layout");
@@ -78,6 +80,7 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   }
   light_count_ = uint32_t(lights.size());
   lights_ = upload(rt, lights, "lights", scene_bytes_);
+  use_environment("");
   for (const Object& o : sc.objects) {
     glm::dvec3 sum(0.0);
     for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count; ++t)
@@ -86,6 +89,39 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   }
   cl_check(rt.queue().finish(), "clFinish");
   upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void Pipeline::use_environment(const std::string& kind) {
+  const Environment& env = scene_.environment;
+  if (!env.present) {
+    if (!kind.empty()) throw Error("--envmap " + kind + ": the scene has no environment");
+    if (env_kind_ == ST_ENV_NONE && env_uploaded_) return;
+    env_ = upload_static(std::vector<float>(4, 0.0f), "no environment");
+    env_uploaded_ = true;
+    return;
+  }
+  EnvironmentMap::Kind want = env.map.kind;
+  if (kind == "latlong") want = EnvironmentMap::LatLong;
+  else if (kind == "cube") want = EnvironmentMap::Cube;
+  else if (kind == "sphere") want = EnvironmentMap::Sphere;
+  else if (!kind.empty()) throw Error("--envmap '" + kind + "': expected latlong, cube or sphere");
+  if (env_uploaded_ && env_kind_ == uint32_t(want)) return;
+  // the same detail at each parameterization: a cube face a quarter of a lat-long's width, a
+  // sphere map as tall as the lat-long, and back
+  const EnvironmentMap& src = env.map;
+  int w = src.width, h = src.height;
+  if (want != src.kind) {
+    int base = src.kind == EnvironmentMap::LatLong ? src.width / 4 : src.kind == EnvironmentMap::Cube ? src.width : src.width / 2;
+    if (want == EnvironmentMap::Cube) w = h = std::max(base, 4);
+    else if (want == EnvironmentMap::Sphere) w = h = std::max(2 * base, 8);
+    else w = std::max(4 * base, 8), h = w / 2;
+  }
+  EnvironmentMap m = want == src.kind ? src : convert_environment(rt_, src, want, w, h);
+  env_ = upload_static(device_texels(m), "environment map");
+  env_kind_ = uint32_t(m.kind);
+  env_width_ = m.width;
+  env_height_ = m.height;
+  env_uploaded_ = true;
 }
 
 uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out) {
@@ -175,15 +211,15 @@ cl_uint Pipeline::set_tile_args(cl::Kernel& k, const Geometry& g) {
   set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
            g.tiles_x, g.width, g.height);
   set_shade_args(k, 6);
-  return 12;
+  return 13;
 }
 
 void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first) {
   const Vec3& c = scene_.camera.eye;
   glm::vec3 e = shading_eye_set_ ? shading_eye_ : glm::vec3(c.x, c.y, c.z);
-  StShadeParams params{e.x, e.y, e.z, light_count_};
+  StShadeParams params{e.x, e.y, e.z, light_count_, env_kind_, env_width_, env_height_, scene_.environment.intensity};
   cl_uint i = first;
-  for (cl::Buffer* b : {&positions_, &normals_, &tri_material_, &materials_, &lights_})
+  for (cl::Buffer* b : {&positions_, &normals_, &tri_material_, &materials_, &lights_, &env_})
     cl_check(k.setArg(i++, *b), "clSetKernelArg(shade inputs)");
   cl_check(k.setArg(i, params), "clSetKernelArg(shade params)");
 }

@@ -81,6 +81,9 @@ class Pipeline {
   cl::Buffer upload_static(const std::vector<T>& v, const char* what);
   const Scene& scene() const { return scene_; }
   void set_camera(const Camera& c) { scene_.camera = c; }
+  // The environment map the shading samples, converted to `kind` ("latlong", "cube", "sphere";
+  // "" as the scene gives it) and uploaded once per kind.
+  void use_environment(const std::string& kind);
   // Shading's eye for the next passes (a reflected pass shades with the mirrored eye); reset()
   // returns to the camera's.
   void set_shading_eye(const glm::vec3& eye) { shading_eye_ = eye, shading_eye_set_ = true; }
@@ -106,6 +109,10 @@ class Pipeline {
   std::vector<glm::vec3> object_centres_;
   glm::mat4 frame_mvp_{1.0f};
   glm::vec3 shading_eye_{0.0f};
+  cl::Buffer env_;
+  uint32_t env_kind_ = ST_ENV_NONE;
+  int env_width_ = 0, env_height_ = 0;
+  bool env_uploaded_ = false;
   bool shading_eye_set_ = false;
   uint32_t frame_counters_[ST_STAT_COUNT] = {};
 };

@@ -90,6 +90,7 @@ Frame Renderer::render(const RenderOptions& options) {
   int w = 0, h = 0;
   resolve_size(p.scene(), options, w, h);
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
+  p.use_environment(options.envmap);  // one-time per parameterization
   rt.take_stage_times();
 
   Frame f;

@@ -8,6 +8,7 @@
 #ifndef STRATA_SHADE_CL
 #define STRATA_SHADE_CL
 #include "common.cl"
+#include "envmap.cl"
 
 typedef struct {
   __global const float* positions;   /* 9 floats per source triangle */
@@ -15,6 +16,7 @@ typedef struct {
   __global const uint* tri_material;
   __global const StMaterial* materials;
   __global const StLight* lights;
+  __global const float* env;         /* the environment map's texels (envmap.cl layout) */
   StShadeParams params;
 } ShadeInputs;
 
@@ -107,6 +109,23 @@ inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, cons
     cr += (diff * m.r + spec) * l.r;
     cg += (diff * m.g + spec) * l.g;
     cb += (diff * m.b + spec) * l.b;
+  }
+  if (m.reflectivity > 0.0f && in->params.env_kind != ST_ENV_NONE) {
+    /* environment mapping: the reflection vector r = 2 (N·V) N − V indexes the map */
+    float16 ndv = dot16(N, V);
+    float16 rx = 2.0f * ndv * N.x - V.x, ry = 2.0f * ndv * N.y - V.y, rz = 2.0f * ndv * N.z - V.z;
+    float16 er, eg, eb;
+    for (int i = 0; i < 16; ++i) {
+      float4 e = env_sample((int)in->params.env_kind, in->env, in->params.env_width, in->params.env_height,
+                            (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]));
+      ((float*)&er)[i] = e.x;
+      ((float*)&eg)[i] = e.y;
+      ((float*)&eb)[i] = e.z;
+    }
+    float k = m.reflectivity, ke = k * in->params.env_intensity;
+    cr = (1.0f - k) * cr + ke * er;
+    cg = (1.0f - k) * cg + ke * eg;
+    cb = (1.0f - k) * cb + ke * eb;
   }
   out.r = cr;
   out.g = cg;

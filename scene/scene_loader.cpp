@@ -17,6 +17,7 @@
 #include "json_positions.hpp"
 #include "mesh_data.hpp"
 #include "strata/error.hpp"
+#include "strata/environment.hpp"
 #include "strata/scene.hpp"
 
 namespace strata {
@@ -214,6 +215,7 @@ class Reader {
   MeshData primitive(const Node& n, const std::string& what) const;
   void add_object(const Node& n, std::size_t index, Scene& s);
   Mirror mirror(const Node& n, const std::string& what, const Scene& s) const;
+  Environment environment(const Node& n) const;
 
   const std::string& origin_;
   const std::string& base_dir_;
@@ -463,9 +465,7 @@ Scene Reader::scene(const json& root) {
   s.source = origin_;
   const Node top{root, ""};
   object(top, "the scene", {"camera", "image", "lights", "objects", "mirrors", "environment"});
-  if (auto m = member(top, "environment"))
-    fail(m->ptr, "'environment' is not supported yet (reserved for environment maps in a later version); remove the key",
-         true);
+  if (auto m = member(top, "environment")) s.environment = environment(*m);
   if (auto m = member(top, "camera")) camera(*m, s.camera);
   if (auto m = member(top, "image")) image(*m, s);
   if (auto m = member(top, "lights")) {
@@ -487,6 +487,49 @@ Scene Reader::scene(const json& root) {
       s.mirrors.push_back(mirror(Node{m->j[i], json_pointer_child(m->ptr, i)}, "mirror " + std::to_string(i), s));
   }
   return s;
+}
+
+// {"latlong": file} | {"cube": [six files]} | {"cross": file} | {"sphere": file}, "intensity": k
+Environment Reader::environment(const Node& n) const {
+  object(n, "environment", {"latlong", "cube", "cross", "sphere", "intensity"});
+  Environment e;
+  int kinds = 0;
+  auto path_of = [&](const Node& f) { return (std::filesystem::path(base_dir_) / string(f, "environment file")).string(); };
+  auto load = [&](const Node& where, auto&& loader) {
+    try {
+      e.map = loader();
+    } catch (const Error& err) {
+      fail(where.ptr, err.what());
+    }
+  };
+  if (auto f = member(n, "latlong")) {
+    ++kinds;
+    e.source = path_of(*f);
+    load(*f, [&] { return load_latlong_map(e.source); });
+  }
+  if (auto f = member(n, "cross")) {
+    ++kinds;
+    e.source = path_of(*f);
+    load(*f, [&] { return load_cube_map(e.source); });
+  }
+  if (auto f = member(n, "sphere")) {
+    ++kinds;
+    e.source = path_of(*f);
+    load(*f, [&] { return load_sphere_map(e.source); });
+  }
+  if (auto f = member(n, "cube")) {
+    ++kinds;
+    if (!f->j.is_array() || f->j.size() != 6)
+      fail(f->ptr, "environment cube must be an array of six files (+x, -x, +y, -y, +z, -z)");
+    std::array<std::string, 6> faces;
+    for (std::size_t i = 0; i < 6; ++i) faces[i] = path_of(Node{f->j[i], json_pointer_child(f->ptr, i)});
+    e.source = faces[0];
+    load(*f, [&] { return load_cube_map(faces); });
+  }
+  if (kinds != 1) fail(n.ptr, "environment needs exactly one of latlong, cube, cross or sphere");
+  if (auto k = member(n, "intensity")) e.intensity = number_in(*k, "environment intensity", 0, 1e6);
+  e.present = true;
+  return e;
 }
 
 // {"object": name or index, "reflectivity": k, "point": [..], "normal": [..]}: the plane defaults

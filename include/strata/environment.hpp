@@ -18,20 +18,7 @@ namespace strata {
 
 class Context;
 
-// Linear, premultiplied RGBA float texels; row 0 of every image is its top row.
-struct EnvironmentMap {
-  // The values are the kernels' ST_ENV_* constants (kernels/envmap.cl).
-  enum Kind { LatLong = 0, Cube = 1, Sphere = 2 };
-  Kind kind = LatLong;
-  // LatLong, Sphere: the image size. Cube: the size of one (square) face, width == height.
-  int width = 0;
-  int height = 0;
-  // LatLong, Sphere: width·height texels. Cube: six faces of width·width texels in the order
-  // +x, −x, +y, −y, +z, −z, each oriented as OpenGL's cube-map faces (row 0 = t = 0).
-  std::vector<float> rgba;
-
-  size_t texel_count() const { return size_t(width) * size_t(height) * (kind == Cube ? 6u : 1u); }
-};
+// EnvironmentMap is declared in strata/scene.hpp (a scene carries one).
 
 const char* kind_name(EnvironmentMap::Kind kind);
 

@@ -84,6 +84,9 @@ struct RenderOptions {
   // shading (Embree; mirrors and reflective materials traced exactly, up to `reflection_depth`
   // bounces, every surface opaque).
   std::string reflections = "raster";
+  // Scenes with an environment: the parameterization the reflective materials sample ("latlong",
+  // "cube", "sphere"; "" as loaded), converted on the device.
+  std::string envmap = "";
   int reflection_depth = 4;
   bool read_nearest_keys = false;  // opaque: also return each pixel's nearest key
   // When set, this column-major OpenGL clip matrix (clip z in [-w, w]) replaces the scene

@@ -6,6 +6,7 @@
 // primitive id of the depth key (depth, id), so that order is part of the contract.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -67,6 +68,30 @@ struct Mirror {
   float reflectivity = 0.8f;  // the reflection's weight over the reflector's own colour
 };
 
+// Linear, premultiplied RGBA float texels; row 0 of every image is its top row.
+struct EnvironmentMap {
+  // The values are the kernels' ST_ENV_* constants (kernels/envmap.cl).
+  enum Kind { LatLong = 0, Cube = 1, Sphere = 2 };
+  Kind kind = LatLong;
+  // LatLong, Sphere: the image size. Cube: the size of one (square) face, width == height.
+  int width = 0;
+  int height = 0;
+  // LatLong, Sphere: width·height texels. Cube: six faces of width·width texels in the order
+  // +x, −x, +y, −y, +z, −z, each oriented as OpenGL's cube-map faces (row 0 = t = 0).
+  std::vector<float> rgba;
+
+  size_t texel_count() const { return size_t(width) * size_t(height) * (kind == Cube ? 6u : 1u); }
+};
+
+// The scene's distant surroundings: what reflective materials (reflectivity > 0) reflect, by
+// environment mapping when rasterized and by their miss direction when ray traced.
+struct Environment {
+  bool present = false;
+  std::string source;     // the file(s) it came from
+  EnvironmentMap map;
+  float intensity = 1.0f; // a multiplier of the map's colours
+};
+
 struct Scene {
   std::string source = "<memory>";  // file the scene came from, for messages
   Camera camera;
@@ -77,6 +102,7 @@ struct Scene {
   std::vector<Material> materials;
   std::vector<Object> objects;
   std::vector<Mirror> mirrors;
+  Environment environment;
 
   // Triangle soup in world space: triangle t has vertices 3t, 3t+1, 3t+2 (counter-clockwise
   // seen from its front side), one normal per vertex, one material index.

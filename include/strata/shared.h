@@ -119,9 +119,13 @@ typedef struct {
 #define ST_TILE_STATS 5
 
 /* Per-frame constants of the shading stage. */
+#define ST_ENV_NONE 0xFFFFFFFFu /* no environment map (else ST_ENV_LATLONG, _CUBE, _SPHERE of envmap.cl) */
 typedef struct {
   float eye_x, eye_y, eye_z;
   st_u32 light_count;
+  st_u32 env_kind;
+  st_i32 env_width, env_height;
+  float env_intensity;
 } StShadeParams;
 
 #endif /* STRATA_SHARED_H */

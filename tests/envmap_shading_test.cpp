@@ -1,0 +1,109 @@
+// Environment mapping in the shading: a reflective surface shows the map at its reflection
+// vector r = 2 (N·V) N − V, in every parameterization.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "strata/environment.hpp"
+#include "strata/error.hpp"
+#include "strata/reference.hpp"
+#include "test_support.hpp"
+
+namespace strata {
+namespace {
+
+// A smooth lat-long map: the colour is a function of the direction, so every parameterization
+// of it agrees to its resampling error.
+EnvironmentMap smooth_latlong(int w = 256) {
+  EnvironmentMap m;
+  m.kind = EnvironmentMap::LatLong;
+  m.width = w;
+  m.height = w / 2;
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x) {
+      double s = (x + 0.5) / m.width, t = (y + 0.5) / m.height;
+      double phi = (s - 0.5) * 2 * M_PI, theta = (0.5 - t) * M_PI;  // longitude, latitude
+      m.rgba.insert(m.rgba.end(), {float(0.5 + 0.4 * std::sin(theta)), float(0.5 + 0.3 * std::cos(phi) * std::cos(theta)),
+                                   float(0.5 + 0.3 * std::sin(phi) * std::cos(theta)), 1.0f});
+    }
+  return m;
+}
+
+// A camera looking down −z at a mirror-like quad in z = 0 (reflectivity 1, no local light).
+Scene reflective_quad() {
+  Scene s = parse_scene(R"({"camera":{"eye":[0.3,0.2,3],"target":[0,0,0],"fov_y_deg":50,"near":0.5,"far":10},
+    "image":{"width":96,"height":72,"background":[0,0,0,1]}, "lights":[],
+    "objects":[{"primitive":{"type":"quad","size":[6,6]},
+      "material":{"ambient":0,"diffuse":0,"specular":0,"reflectivity":1}}]})",
+                        "envquad", ".");
+  s.environment.present = true;
+  s.environment.map = smooth_latlong();
+  s.environment.source = "<synthetic>";
+  return s;
+}
+
+TEST(EnvShading, ReflectiveSurfaceShowsTheMapAtTheReflectionVector) {
+  Scene s = reflective_quad();
+  Renderer r(test::context(), s);
+  Frame f = r.render({});
+  // the expected colour: the map sampled at r for each pixel's surface point
+  glm::dmat4 vp = glm::perspective(glm::radians(50.0), 96.0 / 72.0, 0.5, 10.0) *
+                  glm::lookAt(glm::dvec3(0.3, 0.2, 3), glm::dvec3(0), glm::dvec3(0, 1, 0));
+  glm::dmat4 inv = glm::inverse(vp);
+  glm::dvec3 eye(0.3, 0.2, 3);
+  std::vector<Vec3> dirs;
+  for (int y = 0; y < 72; ++y)
+    for (int x = 0; x < 96; ++x) {
+      glm::dvec4 far = inv * glm::dvec4(2.0 * (x + 0.5) / 96 - 1.0, 1.0 - 2.0 * (y + 0.5) / 72, 1.0, 1.0);
+      glm::dvec3 d = glm::normalize(glm::dvec3(far) / far.w - eye);
+      glm::dvec3 p = eye + d * (-eye.z / d.z), v = glm::normalize(eye - p), n(0, 0, 1);
+      glm::dvec3 rr = 2.0 * glm::dot(n, v) * n - v;
+      dirs.push_back({float(rr.x), float(rr.y), float(rr.z)});
+    }
+  std::vector<Vec4> want = sample_environment(test::context(), s.environment.map, dirs);
+  double worst = 0;
+  for (size_t p = 0; p < want.size(); ++p) {
+    const float* got = &f.image.rgba[4 * p];
+    worst = std::max({worst, std::abs(double(got[0]) - want[p].x), std::abs(double(got[1]) - want[p].y),
+                      std::abs(double(got[2]) - want[p].z)});
+  }
+  RecordProperty("max_abs_error", std::to_string(worst));
+  // float barycentric interpolation of the surface point against the double ray intersection:
+  // a direction error of ~1e-6 rad moves a sample of this smooth map by far less than 1e-4
+  EXPECT_LE(worst, 1e-4);
+}
+
+TEST(EnvShading, EveryParameterizationShowsTheSameSurroundings) {
+  Scene s = reflective_quad();
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.envmap = "latlong";
+  Image latlong = r.render(o).image;
+  o.envmap = "cube";
+  Image cube = r.render(o).image;
+  o.envmap = "sphere";
+  Image sphere = r.render(o).image;
+  double ec = image_error(cube, latlong).max_abs, es = image_error(sphere, latlong).max_abs;
+  RecordProperty("cube_vs_latlong_max_abs", std::to_string(ec));
+  RecordProperty("sphere_vs_latlong_max_abs", std::to_string(es));
+  // resampling a smooth map at a quarter of its width (cube) or its height (sphere): ~1e-3
+  EXPECT_LE(ec, 5e-3);
+  EXPECT_LE(es, 5e-3);
+  EXPECT_GT(ec + es, 0.0) << "the conversions really ran";
+  o.envmap = "octahedral";
+  EXPECT_THROW(r.render(o), Error);
+}
+
+TEST(EnvShading, NonReflectiveMaterialsIgnoreTheMap) {
+  Scene s = reflective_quad();
+  s.materials[0].reflectivity = 0;
+  s.materials[0].ambient = 0.5f;
+  Renderer r(test::context(), s);
+  Frame f = r.render({});
+  for (size_t p = 0; p < f.image.rgba.size(); p += 4) ASSERT_FLOAT_EQ(f.image.rgba[p], 0.5f * s.materials[0].color.x);
+}
+
+}  // namespace
+}  // namespace strata
