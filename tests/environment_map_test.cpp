@@ -531,14 +531,7 @@ TEST(EnvConvert, RejectsBadSizesAndKinds) {
 
 // ---- loaders ------------------------------------------------------------------------------------
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::error_message;
 
 TEST(EnvLoad, LatLongAndSphereFiles) {
   EnvironmentMap pano = make_latlong(16, 8, [](D3 d, int, int) { return smooth(d); });
@@ -550,7 +543,7 @@ TEST(EnvLoad, LatLongAndSphereFiles) {
   EXPECT_EQ(got.height, 8);
   EXPECT_EQ(got.rgba, pano.rgba);
   // a sphere map must be square
-  std::string msg = message_of([&] { load_sphere_map(path); });
+  std::string msg = error_message([&] { load_sphere_map(path); });
   EXPECT_NE(msg.find(path), std::string::npos) << msg;
   EXPECT_NE(msg.find("square"), std::string::npos) << msg;
   const std::string ball = temp_path("ball.exr");
@@ -558,7 +551,7 @@ TEST(EnvLoad, LatLongAndSphereFiles) {
   EXPECT_EQ(load_sphere_map(ball).kind, EnvironmentMap::Sphere);
   // missing files are named
   const std::string missing = temp_path("no_such_file.exr");
-  msg = message_of([&] { load_latlong_map(missing); });
+  msg = error_message([&] { load_latlong_map(missing); });
   EXPECT_NE(msg.find(missing), std::string::npos) << msg;
   std::remove(path.c_str());
   std::remove(ball.c_str());
@@ -633,12 +626,12 @@ TEST(EnvLoad, CubeFromSixFacesAndFromCrosses) {
   EXPECT_LT(max_neighbour_angle(3, 4, kV, true), 1.01 * texel_angle);
   // wrong aspect and mismatched faces are named errors
   write_float_image(bad, 10, 4, std::vector<float>(10 * 4 * 4, 0.0f));
-  std::string msg = message_of([&] { load_cube_map(bad); });
+  std::string msg = error_message([&] { load_cube_map(bad); });
   EXPECT_NE(msg.find(bad), std::string::npos) << msg;
   EXPECT_NE(msg.find("4:3"), std::string::npos) << msg;
   auto mixed = paths;
   mixed[3] = bad;
-  msg = message_of([&] { load_cube_map(mixed); });
+  msg = error_message([&] { load_cube_map(mixed); });
   EXPECT_NE(msg.find(bad), std::string::npos) << msg;
   for (const auto& p : paths) std::remove(p.c_str());
   for (const auto& p : {hpath, vpath, bad}) std::remove(p.c_str());

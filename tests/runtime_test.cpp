@@ -10,19 +10,12 @@
 namespace strata {
 namespace {
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::error_message;
 
 TEST(Runtime, ErrorsNameTheCallAndTheError) {
-  EXPECT_EQ(message_of([] { detail::cl_check(CL_INVALID_VALUE, "clEnqueueFoo(image)"); }),
+  EXPECT_EQ(error_message([] { detail::cl_check(CL_INVALID_VALUE, "clEnqueueFoo(image)"); }),
             "clEnqueueFoo(image) failed: CL_INVALID_VALUE (-30)");
-  EXPECT_EQ(message_of([] { detail::cl_check(CL_OUT_OF_RESOURCES, "clFinish"); }),
+  EXPECT_EQ(error_message([] { detail::cl_check(CL_OUT_OF_RESOURCES, "clFinish"); }),
             "clFinish failed: CL_OUT_OF_RESOURCES (-5)");
   EXPECT_NO_THROW(detail::cl_check(CL_SUCCESS, "clFinish"));
 }
@@ -37,11 +30,11 @@ TEST(Runtime, DefaultDeviceIsPoclCpu) {
 TEST(Runtime, DeviceSelection) {
   EXPECT_EQ(Context("0:0").device().name, test::context().device().name);
   EXPECT_EQ(Context("pthread").device().name, test::context().device().name);  // name substring
-  EXPECT_NE(message_of([] { Context c("7:3"); }).find("no OpenCL device 7:3"), std::string::npos);
-  EXPECT_NE(message_of([] { Context c("no-such-device-xyz"); }).find("no OpenCL device matches 'no-such-device-xyz'"),
+  EXPECT_NE(error_message([] { Context c("7:3"); }).find("no OpenCL device 7:3"), std::string::npos);
+  EXPECT_NE(error_message([] { Context c("no-such-device-xyz"); }).find("no OpenCL device matches 'no-such-device-xyz'"),
             std::string::npos);
   ::setenv("STRATA_DEVICE", "no-such-device-xyz", 1);
-  std::string env_error = message_of([] { Context c; });
+  std::string env_error = error_message([] { Context c; });
   ::unsetenv("STRATA_DEVICE");
   EXPECT_NE(env_error.find("no-such-device-xyz"), std::string::npos) << "STRATA_DEVICE must be honoured";
   ASSERT_FALSE(list_devices().empty());
@@ -63,7 +56,7 @@ TEST(Runtime, ProgramIsCompiledOncePerProcess) {
 TEST(Runtime, BuildFailureReportsOptionsAndLog) {
   detail::Runtime& rt = test::context().runtime();
   const std::string broken = "__kernel void k(__global float* x) { x[0] = undefined_symbol_q; }\n";
-  std::string msg = message_of([&] {
+  std::string msg = error_message([&] {
     detail::build_program(rt.context(), rt.device(), broken, "-cl-std=CL1.2 -DSTRATA_PROBE=1", rt.info().name);
   });
   EXPECT_NE(msg.find("clBuildProgram failed: CL_BUILD_PROGRAM_FAILURE (-11)"), std::string::npos) << msg;

@@ -3,8 +3,12 @@
 
 #include <glm/glm.hpp>
 
+#include <functional>
 #include <random>
+#include <string>
 #include <vector>
+
+#include "strata/error.hpp"
 
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
@@ -65,6 +69,33 @@ inline Camera camera_for_random() {
   c.near = 0.5f;
   c.far = 30;
   return c;
+}
+
+// The strata::Error message of f(), or "(no error)".
+inline std::string error_message(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// A mirror patch on the ground with a sphere and a box above it, no floor around it (so an
+// unmasked reflection has background to show through); `mirrors` false leaves the mirror out.
+inline Scene mirror_scene(int w = 160, int h = 120, bool mirrors = true) {
+  std::string json = R"({"camera":{"eye":[2.5,2.0,4.5],"target":[0,0.5,0],"fov_y_deg":45,"near":0.3,"far":30},
+    "image":{"width":)" + std::to_string(w) + R"(,"height":)" + std::to_string(h) + R"(,"background":[0.5,0.6,0.8,1]},
+    "lights":[{"type":"directional","direction":[-0.4,-1,-0.5],"color":[0.9,0.9,0.85]},
+              {"type":"point","position":[-2,4,3],"color":[0.5,0.5,0.5]}],
+    "objects":[
+      {"name":"mirror","primitive":{"type":"plane","size":[3,3]},"material":{"color":[0.2,0.22,0.25],"specular":0.2}},
+      {"name":"ball","primitive":{"type":"sphere","radius":0.6,"segments":24,"rings":12},"transform":{"translate":[-0.4,0.8,0.2]},
+       "material":{"color":[0.9,0.15,0.1],"specular":0.5,"shininess":30}},
+      {"name":"box","primitive":{"type":"box","size":[0.6,1.2,0.6]},"transform":{"translate":[0.8,0.6,-0.5],"rotate_deg":[0,30,0]},
+       "material":{"color":[0.15,0.3,0.9],"specular":0.3}}])" +
+                     std::string(mirrors ? R"(,"mirrors":[{"object":"mirror","reflectivity":0.7}]})" : "}");
+  return parse_scene(json, "mirror", ".");
 }
 
 }  // namespace strata::test
