@@ -176,16 +176,26 @@ struct RayTracer::Impl {
     return c;
   }
 
-  // Straight RGB seen along o + t·d (t in (tnear, tfar)), with `depth` reflections left.
-  // `hit`, if given, tells whether the ray hit anything.
-  dvec3 trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth,
-              bool* hit = nullptr) const {
+  // Straight RGB seen along o + t·d (t in (tnear, tfar)), with `depth` reflections left, as
+  // c + w · environment(dir): a reflected ray that misses everything sees the environment, which
+  // is sampled afterwards on the device (a path ends in at most one miss). `hit`, if given,
+  // tells whether the ray hit anything.
+  struct Traced {
+    dvec3 c{0.0};
+    double w = 0;    // the weight of the environment seen at the end of the path
+    dvec3 dir{0.0};  // the direction it is seen in
+  };
+  Traced trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth,
+               bool* hit = nullptr) const {
     Hit h = intersect(o, d, tnear, tfar, skip);
     if (hit) *hit = h.prim != ~0u;
-    if (h.prim == ~0u) return d3({scene.background.x, scene.background.y, scene.background.z});
+    if (h.prim == ~0u) {
+      if (scene.environment.present) return {dvec3(0.0), double(scene.environment.intensity), d};
+      return {d3({scene.background.x, scene.background.y, scene.background.z}), 0.0, d};
+    }
     dvec3 P, N, G;
     dvec3 local = shade(h, o, d, P, N, G);
-    if (depth <= 0) return local;
+    if (depth <= 0) return {local, 0.0, d};
     double k = 0;
     dvec3 n;
     int32_t mirror = tri_mirror[h.prim];
@@ -196,15 +206,15 @@ struct RayTracer::Impl {
       k = double(scene.materials[scene.triangle_material[h.prim]].reflectivity);
       n = N;
     }
-    if (!(k > 0)) return local;
+    if (!(k > 0)) return {local, 0.0, d};
     dvec3 r = d - 2.0 * glm::dot(d, n) * n;
     double rlen = glm::length(r);
-    if (!(rlen > 0)) return local;
+    if (!(rlen > 0)) return {local, 0.0, d};
     r /= rlen;
     double scale = std::max({1.0, std::abs(P.x), std::abs(P.y), std::abs(P.z)});
     dvec3 q = P + (1e-6 * scale) * G;  // off the surface, on the side the ray came from
-    dvec3 refl = trace(q, r, 0.0, std::numeric_limits<double>::infinity(), h.prim, depth - 1);
-    return k * refl + (1.0 - k) * local;
+    Traced refl = trace(q, r, 0.0, std::numeric_limits<double>::infinity(), h.prim, depth - 1);
+    return {k * refl.c + (1.0 - k) * local, k * refl.w, refl.dir};
   }
 };
 
@@ -275,7 +285,8 @@ RayTracer::~RayTracer() = default;
 
 double RayTracer::build_ms() const { return impl_->build_ms; }
 
-Image RayTracer::render(const Camera& camera, int width, int height, const RaytraceOptions& options) const {
+Image RayTracer::render(const Camera& camera, int width, int height, const RaytraceOptions& options,
+                        const EnvironmentSampler& env_sampler) const {
   const Impl& I = *impl_;
   if (width < 1 || height < 1 || width > ST_MAX_IMAGE_SIDE || height > ST_MAX_IMAGE_SIDE)
     throw Error("image size " + std::to_string(width) + "x" + std::to_string(height) + " is outside 1.." +
@@ -291,6 +302,8 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   const float bg[4] = {bgc.x * bgc.w, bgc.y * bgc.w, bgc.z * bgc.w, bgc.w};  // premultiplied
 
   Image img{width, height, std::vector<float>(size_t(width) * size_t(height) * 4, 0.0f)};
+  std::vector<float> env_weight(size_t(width) * size_t(height), 0.0f);
+  std::vector<Vec3> env_dir(size_t(width) * size_t(height));
   auto render_row = [&](int y) {
     double ny = 1.0 - 2.0 * (double(y) + 0.5) / double(height);
     for (int x = 0; x < width; ++x) {
@@ -302,15 +315,19 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
       double tnear = std::max(0.0, glm::dot(nearp - eye, d)), tfar = glm::dot(farp - eye, d);
       float* px = &img.rgba[(size_t(y) * size_t(width) + size_t(x)) * 4];
       bool hit = false;
-      dvec3 c = I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, &hit);
+      Impl::Traced tr = I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, &hit);
       if (!hit) {
         std::memcpy(px, bg, sizeof bg);
         continue;
       }
+      dvec3 c = tr.c;
       px[0] = float(c.x);
       px[1] = float(c.y);
       px[2] = float(c.z);
       px[3] = 1.0f;
+      size_t p = size_t(y) * size_t(width) + size_t(x);
+      env_weight[p] = float(tr.w);
+      env_dir[p] = {float(tr.dir.x), float(tr.dir.y), float(tr.dir.z)};
     }
   };
 
@@ -325,6 +342,24 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   worker();
   for (std::thread& t : pool) t.join();
   I.check("render");
+  if (I.scene.environment.present) {
+    if (!env_sampler) throw Error("ray tracer: the scene has an environment but no sampler was given");
+    std::vector<size_t> at;
+    std::vector<Vec3> dirs;
+    for (size_t p = 0; p < env_weight.size(); ++p)
+      if (env_weight[p] > 0) {
+        at.push_back(p);
+        dirs.push_back(env_dir[p]);
+      }
+    std::vector<Vec4> e = dirs.empty() ? std::vector<Vec4>{} : env_sampler(dirs);
+    for (size_t i = 0; i < at.size(); ++i) {
+      float* px = &img.rgba[at[i] * 4];
+      float w = env_weight[at[i]];
+      px[0] += w * e[i].x;
+      px[1] += w * e[i].y;
+      px[2] += w * e[i].z;
+    }
+  }
   return img;
 }
 

@@ -28,6 +28,7 @@
 //   transparency), like the raster `opaque` method.
 #pragma once
 
+#include <functional>
 #include <memory>
 
 #include "strata/renderer.hpp"
@@ -48,9 +49,15 @@ class RayTracer {
   RayTracer(const RayTracer&) = delete;
   RayTracer& operator=(const RayTracer&) = delete;
 
+  // Samples of the scene's environment map in the given directions (on the device).
+  using EnvironmentSampler = std::function<std::vector<Vec4>(const std::vector<Vec3>&)>;
+
   // One ray per pixel centre through `camera` for a width × height image (linear premultiplied
-  // RGBA, row 0 at the top). The result does not depend on the thread count.
-  Image render(const Camera& camera, int width, int height, const RaytraceOptions& options = {}) const;
+  // RGBA, row 0 at the top). The result does not depend on the thread count. Reflected rays that
+  // miss see the scene's environment (through `env_sampler`, needed when it has one); primary
+  // rays that miss see the background, as in the rasterized image.
+  Image render(const Camera& camera, int width, int height, const RaytraceOptions& options = {},
+               const EnvironmentSampler& env_sampler = {}) const;
 
   double build_ms() const;  // the BVH build (device, geometry, commit)
 

@@ -8,6 +8,7 @@
 #include "methods.hpp"
 #include "pipeline.hpp"
 #include "planar_reflection.hpp"
+#include "environment_map.hpp"
 #include "raytrace.hpp"
 
 namespace strata {
@@ -139,7 +140,11 @@ Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
   auto t0 = std::chrono::steady_clock::now();
   detail::RaytraceOptions ro;
   ro.max_depth = options.reflection_depth;
-  f.image = tracer_->render(pipeline_->scene().camera, w, h, ro);
+  detail::Runtime& rt = pipeline_->runtime();
+  const Scene& sc = pipeline_->scene();
+  f.image = tracer_->render(sc.camera, w, h, ro, [&](const std::vector<Vec3>& dirs) {
+    return detail::sample_environment(rt, sc.environment.map, dirs);
+  });
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   f.stats.method = "raytrace";
   f.stats.device = "host (Embree)";

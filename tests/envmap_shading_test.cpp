@@ -107,3 +107,52 @@ TEST(EnvShading, NonReflectiveMaterialsIgnoreTheMap) {
 
 }  // namespace
 }  // namespace strata
+
+namespace strata {
+namespace {
+
+// A reflective object alone in a distant environment, rasterized with environment mapping and
+// ray traced (the reflected rays that miss sample the same map).
+ImageError env_vs_raytrace(const std::string& primitive, double* fraction_off) {
+  Scene s = parse_scene(R"({"camera":{"eye":[0.4,0.9,3.2],"target":[0,0,0],"fov_y_deg":40,"near":0.3,"far":20},
+    "image":{"width":128,"height":96,"background":[0,0,0,1]},
+    "lights":[{"type":"directional","direction":[-0.3,-1,-0.4],"color":[0.6,0.6,0.6]}],
+    "objects":[{"primitive":)" + primitive + R"(,"material":{"color":[0.8,0.8,0.8],"ambient":0.05,"diffuse":0.2,"reflectivity":0.85}}]})",
+                        "env-object", ".");
+  s.environment.present = true;
+  s.environment.map = smooth_latlong();
+  Renderer r(test::context(), s);
+  Image raster = r.render({}).image;
+  RenderOptions rt;
+  rt.reflections = "raytrace";
+  Image traced = r.render(rt).image;
+  ImageError e = image_error(raster, traced);
+  *fraction_off = e.over_1_255;
+  return e;
+}
+
+// The seed: environment mapping "approximates reflections off arbitrary surfaces" — exact for a
+// convex object in a distant environment, with "issues with self-reflections and non-convex
+// objects". Both as measured numbers.
+TEST(EnvShading, ExactForAConvexObjectWrongWhereAConcaveOneSeesItself) {
+  double sphere_off = 0, torus_off = 0;
+  ImageError sphere = env_vs_raytrace(R"({"type":"sphere","radius":1,"segments":48,"rings":24})", &sphere_off);
+  ImageError torus = env_vs_raytrace(R"({"type":"torus","major_radius":0.9,"minor_radius":0.35,"segments":64})",
+                                     &torus_off);
+  RecordProperty("sphere_rmse", std::to_string(sphere.rmse));
+  RecordProperty("sphere_pixels_over_1_255", std::to_string(sphere_off));
+  RecordProperty("torus_rmse", std::to_string(torus.rmse));
+  RecordProperty("torus_pixels_over_1_255", std::to_string(torus_off));
+  // sphere: the same reflection vector and map in both; only silhouette pixels may differ
+  EXPECT_LE(sphere_off, 0.005);
+  EXPECT_LE(sphere.rmse, 5e-3);
+  // torus: its inner side reflects the torus itself in the ray tracer, the map in the raster
+  // (measured: RMSE 0.0124 against the sphere's 0.0023, 0.74% of pixels against 0.14%)
+  RecordProperty("torus_max_abs", std::to_string(torus.max_abs));
+  EXPECT_GT(torus.rmse, 4 * sphere.rmse);
+  EXPECT_GT(torus_off, 2 * sphere_off);
+  EXPECT_GT(torus.max_abs, 0.1) << "where the torus sees itself the map is plainly wrong";
+}
+
+}  // namespace
+}  // namespace strata
