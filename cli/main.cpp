@@ -34,6 +34,15 @@ void parse_size(const std::string& s, int& w, int& h) {
     throw strata::Error("--size '" + s + "': width and height must be 1.." + std::to_string(ST_MAX_IMAGE_SIDE));
 }
 
+// Whether the frame shows reflections (mirrors, or environment-mapped materials), whose
+// reference is the ray tracer rather than the exact composite.
+bool reflects(const strata::Scene& scene, const strata::RenderOptions& opt) {
+  bool env_mapped = scene.environment.present &&
+                    std::any_of(scene.materials.begin(), scene.materials.end(),
+                                [](const strata::Material& m) { return m.reflectivity > 0; });
+  return (!scene.mirrors.empty() && opt.mirrors) || env_mapped;
+}
+
 // The file's folder exists and is writable (the file itself is not created).
 void check_writable(const std::string& path) {
   std::filesystem::path dir = std::filesystem::path(path).parent_path();
@@ -154,14 +163,15 @@ int run_render(RenderArgs a) {
               ctx.program_build_ms(), renderer.upload_ms(), warm.stats.frame_ms, s.readback_ms);
   nlohmann::json error_json;
   strata::Fragments fragments;  // every fragment of the frame, when something below needs them
-  bool need_fragments = (a.reference && opt.reflections != "raytrace" && (scene.mirrors.empty() || !opt.mirrors)) ||
-                        !a.deep.empty() || !a.layers_out.empty();
+  bool reflecting = reflects(scene, opt);
+  bool need_fragments = (a.reference && opt.reflections != "raytrace" && !reflecting) || !a.deep.empty() ||
+                        !a.layers_out.empty();
   if (need_fragments) fragments = renderer.fragments(opt);
   // Accuracy against the reference: the ray-traced image for a scene with mirrors rendered by
   // rasterization, otherwise every fragment composited in key order in float64. A ray-traced
   // frame is itself the reference.
   bool traced = opt.reflections == "raytrace";
-  bool mirrored = !scene.mirrors.empty() && opt.mirrors && !traced;
+  bool mirrored = reflecting && !traced;
   if (a.reference && !traced) {
     strata::Image ref;
     std::string what;

@@ -93,8 +93,8 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
 
 void Pipeline::use_environment(const std::string& kind) {
   const Environment& env = scene_.environment;
-  if (!env.present) {
-    if (!kind.empty()) throw Error("--envmap " + kind + ": the scene has no environment");
+  if (!env.present || env.map.rgba.empty()) {  // none, or a dynamic map not rendered yet
+    if (!kind.empty() && !env.present) throw Error("--envmap " + kind + ": the scene has no environment");
     if (env_kind_ == ST_ENV_NONE && env_uploaded_) return;
     env_ = upload_static(std::vector<float>(4, 0.0f), "no environment");
     env_uploaded_ = true;

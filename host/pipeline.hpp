@@ -84,6 +84,11 @@ class Pipeline {
   // The environment map the shading samples, converted to `kind` ("latlong", "cube", "sphere";
   // "" as the scene gives it) and uploaded once per kind.
   void use_environment(const std::string& kind);
+  // A dynamic environment's cube map, once rendered (dynamic_cube_map.cpp); it is uploaded anew.
+  void set_environment_map(EnvironmentMap map) {
+    scene_.environment.map = std::move(map);
+    env_uploaded_ = false;
+  }
   // Shading's eye for the next passes (a reflected pass shades with the mirrored eye); reset()
   // returns to the camera's.
   void set_shading_eye(const glm::vec3& eye) { shading_eye_ = eye, shading_eye_set_ = true; }

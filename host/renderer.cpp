@@ -8,6 +8,7 @@
 #include "methods.hpp"
 #include "pipeline.hpp"
 #include "planar_reflection.hpp"
+#include "dynamic_cube_map.hpp"
 #include "environment_map.hpp"
 #include "raytrace.hpp"
 
@@ -91,6 +92,12 @@ Frame Renderer::render(const RenderOptions& options) {
   int w = 0, h = 0;
   resolve_size(p.scene(), options, w, h);
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
+  const Environment& env = p.scene().environment;
+  if (env.present && env.dynamic && env.map.rgba.empty()) {  // one-time: the scene is static
+    const Object& o = p.scene().objects[env.dynamic_object];
+    p.set_environment_map(detail::render_cube_map(p, p.object_centres()[env.dynamic_object], env.dynamic_size,
+                                                  o.first_triangle, o.triangle_count));
+  }
   p.use_environment(options.envmap);  // one-time per parameterization
   rt.take_stage_times();
 
@@ -135,7 +142,11 @@ Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
   if (options.use_view_projection) throw Error("--reflections raytrace: renders the scene camera, not a given matrix");
   if (options.reflection_depth < 1 || options.reflection_depth > 64)
     throw Error("reflection depth must be in 1..64, got " + std::to_string(options.reflection_depth));
-  if (!tracer_) tracer_ = std::make_unique<detail::RayTracer>(pipeline_->scene());  // one-time: the BVH
+  if (!tracer_) {  // one-time: the BVH; a dynamic environment is the scene itself, traced exactly
+    Scene traced = pipeline_->scene();
+    if (traced.environment.dynamic) traced.environment = Environment{};
+    tracer_ = std::make_unique<detail::RayTracer>(traced);
+  }
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
   detail::RaytraceOptions ro;

@@ -221,6 +221,7 @@ class Reader {
   const std::string& base_dir_;
   const JsonPositions& pos_;
   std::map<std::string, MeshData> meshes_;  // a file used by several objects is read once
+  const std::vector<Object>* objects_ = nullptr;  // the scene's objects, for keys that name one
 };
 
 void Reader::camera(const Node& n, Camera& c) const {
@@ -465,7 +466,7 @@ Scene Reader::scene(const json& root) {
   s.source = origin_;
   const Node top{root, ""};
   object(top, "the scene", {"camera", "image", "lights", "objects", "mirrors", "environment"});
-  if (auto m = member(top, "environment")) s.environment = environment(*m);
+
   if (auto m = member(top, "camera")) camera(*m, s.camera);
   if (auto m = member(top, "image")) image(*m, s);
   if (auto m = member(top, "lights")) {
@@ -481,6 +482,10 @@ Scene Reader::scene(const json& root) {
     if (!m->j.is_array()) fail(m->ptr, "objects must be an array, got " + describe(m->j));
     for (std::size_t i = 0; i < m->j.size(); ++i) add_object(Node{m->j[i], json_pointer_child(m->ptr, i)}, i, s);
   }
+  if (auto m = member(top, "environment")) {
+    objects_ = &s.objects;
+    s.environment = environment(*m);
+  }
   if (auto m = member(top, "mirrors")) {
     if (!m->j.is_array()) fail(m->ptr, "mirrors must be an array, got " + describe(m->j));
     for (std::size_t i = 0; i < m->j.size(); ++i)
@@ -491,9 +496,22 @@ Scene Reader::scene(const json& root) {
 
 // {"latlong": file} | {"cube": [six files]} | {"cross": file} | {"sphere": file}, "intensity": k
 Environment Reader::environment(const Node& n) const {
-  object(n, "environment", {"latlong", "cube", "cross", "sphere", "intensity"});
+  object(n, "environment", {"latlong", "cube", "cross", "sphere", "dynamic", "size", "intensity"});
   Environment e;
   int kinds = 0;
+  if (auto f = member(n, "dynamic")) {
+    ++kinds;
+    std::string name = string(*f, "environment dynamic");
+    auto it = std::find_if(objects_->begin(), objects_->end(), [&](const Object& o) { return o.name == name; });
+    if (it == objects_->end()) fail(f->ptr, "environment dynamic: no object named '" + name + "'");
+    e.dynamic = true;
+    e.dynamic_object = uint32_t(it - objects_->begin());
+    e.source = "dynamic cube map from '" + name + "'";
+    e.map.kind = EnvironmentMap::Cube;
+    if (auto z = member(n, "size")) e.dynamic_size = integer_in(*z, "environment size", 4, 2048);
+  } else if (auto z = member(n, "size")) {
+    fail(z->ptr, "environment size: only for a dynamic map");
+  }
   auto path_of = [&](const Node& f) { return (std::filesystem::path(base_dir_) / string(f, "environment file")).string(); };
   auto load = [&](const Node& where, auto&& loader) {
     try {
@@ -526,7 +544,7 @@ Environment Reader::environment(const Node& n) const {
     e.source = faces[0];
     load(*f, [&] { return load_cube_map(faces); });
   }
-  if (kinds != 1) fail(n.ptr, "environment needs exactly one of latlong, cube, cross or sphere");
+  if (kinds != 1) fail(n.ptr, "environment needs exactly one of latlong, cube, cross, sphere or dynamic");
   if (auto k = member(n, "intensity")) e.intensity = number_in(*k, "environment intensity", 0, 1e6);
   e.present = true;
   return e;

@@ -9,6 +9,8 @@
 #include "strata/environment.hpp"
 #include "strata/error.hpp"
 #include "strata/reference.hpp"
+#include "dynamic_cube_map.hpp"
+#include "pipeline.hpp"
 #include "test_support.hpp"
 
 namespace strata {
@@ -152,6 +154,94 @@ TEST(EnvShading, ExactForAConvexObjectWrongWhereAConcaveOneSeesItself) {
   EXPECT_GT(torus.rmse, 4 * sphere.rmse);
   EXPECT_GT(torus_off, 2 * sphere_off);
   EXPECT_GT(torus.max_abs, 0.1) << "where the torus sees itself the map is plainly wrong";
+}
+
+}  // namespace
+}  // namespace strata
+
+namespace strata {
+namespace {
+
+// A room of six unlit walls of distinct colours around a reflective sphere of radius `radius`
+// at the centre, its environment a dynamic cube map rendered from the sphere's centre. Each
+// wall's two halves differ (full and half brightness), so a face stored upside down shows.
+Scene room(float radius) {
+  std::string walls;
+  struct Wall {
+    const char* rotate;
+    float centre[3], half[3];  // the wall's centre, and its second half's direction
+    float color[3];
+  };
+  const Wall faces[6] = {{"[0,90,0]", {-3, 0, 0}, {0, 1, 0}, {1, 0, 0}},  {"[0,-90,0]", {3, 0, 0}, {0, 1, 0}, {0, 1, 0}},
+                         {"[90,0,0]", {0, -3, 0}, {0, 0, 1}, {0, 0, 1}},  {"[-90,0,0]", {0, 3, 0}, {0, 0, -1}, {1, 1, 0}},
+                         {"[0,0,0]", {0, 0, -3}, {0, 1, 0}, {0, 1, 1}},   {"[0,180,0]", {0, 0, 3}, {0, 1, 0}, {1, 0, 1}}};
+  auto v3 = [](float x, float y, float z) {
+    return "[" + std::to_string(x) + "," + std::to_string(y) + "," + std::to_string(z) + "]";
+  };
+  for (const Wall& w : faces)
+    for (int h = 0; h < 2; ++h) {
+      float sgn = h ? 1.5f : -1.5f, k = h ? 0.5f : 1.0f;
+      walls += std::string(R"({"primitive":{"type":"quad","size":[6,3]},"transform":{"rotate_deg":)") + w.rotate +
+               R"(,"translate":)" +
+               v3(w.centre[0] + sgn * w.half[0], w.centre[1] + sgn * w.half[1], w.centre[2] + sgn * w.half[2]) +
+               R"(},"material":{"model":"unlit","color":)" + v3(k * w.color[0], k * w.color[1], k * w.color[2]) + "}},";
+    }
+  return parse_scene(R"({"camera":{"eye":[0.5,0.4,2.5],"target":[0,0,0],"fov_y_deg":45,"near":0.1,"far":20},
+    "image":{"width":96,"height":72,"background":[0,0,0,1]}, "lights":[],
+    "objects":[)" + walls + R"({"name":"ball","primitive":{"type":"sphere","radius":)" + std::to_string(radius) +
+                         R"(,"segments":48,"rings":24},"material":{"ambient":0,"diffuse":0,"reflectivity":1}}],
+    "environment":{"dynamic":"ball","size":64}})",
+                     "room", ".");
+}
+
+TEST(DynamicCubeMap, FacesSeeTheWallsInTheirDirections) {
+  Scene s = room(0.3f);
+  detail::Pipeline p(test::context().runtime(), s);
+  const Object& ball = s.objects.back();
+  EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 32, ball.first_triangle, ball.triangle_count);
+  ASSERT_EQ(cube.kind, EnvironmentMap::Cube);
+  // looked up through the library in directions into each wall's two halves, the map shows the
+  // wall's colour at full and at half brightness: the faces are where and how OpenGL has them
+  struct Probe {
+    Vec3 dir;
+    float color[3];
+  };
+  const Probe probes[] = {
+      {{1, -0.5f, 0.1f}, {0, 1, 0}}, {{1, 0.5f, 0.1f}, {0, 0.5f, 0}},          // +x wall: green
+      {{-1, -0.5f, 0.1f}, {1, 0, 0}}, {{-1, 0.5f, 0.1f}, {0.5f, 0, 0}},        // −x: red
+      {{0.1f, -1, -0.5f}, {0, 0, 1}}, {{0.1f, -1, 0.5f}, {0, 0, 0.5f}},        // −y: blue
+      {{0.1f, 1, 0.5f}, {1, 1, 0}}, {{0.1f, 1, -0.5f}, {0.5f, 0.5f, 0}},       // +y: yellow
+      {{0.1f, -0.5f, -1}, {0, 1, 1}}, {{0.1f, 0.5f, -1}, {0, 0.5f, 0.5f}},     // −z: cyan
+      {{0.1f, -0.5f, 1}, {1, 0, 1}}, {{0.1f, 0.5f, 1}, {0.5f, 0, 0.5f}}};      // +z: magenta
+  std::vector<Vec3> dirs;
+  for (const Probe& pr : probes) dirs.push_back(pr.dir);
+  std::vector<Vec4> e = sample_environment(test::context(), cube, dirs);
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    EXPECT_NEAR(e[i].x, probes[i].color[0], 1e-5f) << "probe " << i;
+    EXPECT_NEAR(e[i].y, probes[i].color[1], 1e-5f) << "probe " << i;
+    EXPECT_NEAR(e[i].z, probes[i].color[2], 1e-5f) << "probe " << i;
+  }
+  // with the ball at the centre, its reflection against the ray-traced one
+  Renderer r(test::context(), s);
+  RenderOptions rt;
+  rt.reflections = "raytrace";
+  ImageError err = image_error(r.render({}).image, r.render(rt).image);
+  RecordProperty("small_sphere_rmse", std::to_string(err.rmse));
+  EXPECT_LE(err.rmse, 0.05) << "a small sphere: the map from its centre is nearly what it reflects";
+}
+
+TEST(DynamicCubeMap, ErrorGrowsWithTheObjectsSizeAgainstItsEnvironment) {
+  double small = 0, large = 0;
+  for (auto [radius, err] : {std::pair{0.25f, &small}, std::pair{1.5f, &large}}) {
+    Scene s = room(radius);
+    Renderer r(test::context(), s);
+    RenderOptions rt;
+    rt.reflections = "raytrace";
+    *err = image_error(r.render({}).image, r.render(rt).image).rmse;
+  }
+  RecordProperty("radius_0.25_rmse", std::to_string(small));
+  RecordProperty("radius_1.5_rmse", std::to_string(large));
+  EXPECT_GT(large, 1.5 * small) << "the seed: the object should be small compared to the environment";
 }
 
 }  // namespace

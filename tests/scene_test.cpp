@@ -476,7 +476,7 @@ TEST(SceneErrors, UnknownAndDuplicateKeys) {
 
 TEST(SceneErrors, ReservedKeys) {
   EXPECT_ERROR_AT(R"({"mirrors": [{"object": "nope"}]})", "\"nope\"", "no object named 'nope'");
-  EXPECT_ERROR_AT(R"({"environment": {}})", "{}", "exactly one of latlong, cube, cross or sphere");
+  EXPECT_ERROR_AT(R"({"environment": {}})", "{}", "exactly one of latlong, cube, cross, sphere or dynamic");
   EXPECT_ERROR_AT(R"({"environment": {"latlong": "nowhere.exr"}})", "\"nowhere.exr\"", "nowhere.exr");
 }
 

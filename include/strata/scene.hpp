@@ -90,6 +90,12 @@ struct Environment {
   std::string source;     // the file(s) it came from
   EnvironmentMap map;
   float intensity = 1.0f; // a multiplier of the map's colours
+  // A dynamic cube map (the seed's "place a viewer in the scene"): rendered by strata from the
+  // centre of object `dynamic_object`, leaving that object out, with faces of `dynamic_size`
+  // pixels; generated on the first frame of a Renderer and kept (the scene is static).
+  bool dynamic = false;
+  uint32_t dynamic_object = 0;
+  int dynamic_size = 128;
 };
 
 struct Scene {
