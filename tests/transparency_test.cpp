@@ -511,7 +511,7 @@ TEST(Methods, EveryMethodOnEveryExampleScene) {
       o.method = m.name;
       o.mirrors = m.name == "opaque";  // planar reflections run with the opaque method
       Frame f = r.render(o);
-      expect_finite_in_range(f.image, s.source + " " + m.name, 4.0f);
+      expect_finite_in_range(f.image, s.source + " " + m.name, 1e4f);  // HDR environments exceed 1
       EXPECT_EQ(f.stats.method, m.name);
       EXPECT_EQ(f.stats.fragments, exact.stats.fragments) << s.source << " " << m.name;
       EXPECT_GE(f.stats.passes, 1u);
