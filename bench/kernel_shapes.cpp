@@ -137,21 +137,12 @@ std::string compare(const Result& got, const Result& want, int w) {
 }
 
 // The library's answer: raster_count's "pixel_count" and the depth bits of the opaque layer's keys.
-StLayerParams opaque_layer(bool keys) {
-  StLayerParams lp{};
-  lp.peel = ST_PEEL_NONE;
-  lp.stipple = ST_STIPPLE_NONE;
-  lp.resolve = ST_RESOLVE_OPAQUE;
-  lp.write_keys = keys ? 1u : 0u;
-  return lp;
-}
-
 Result library_reference(Pipeline& p, const Pipeline::Geometry& g) {
   Runtime& rt = p.runtime();
   size_t pixels = size_t(g.width) * size_t(g.height);
   std::vector<uint32_t> starts;
   p.count_fragments(g, starts);
-  p.raster_layer(g, opaque_layer(true), "raster.layer");
+  p.raster_layer(g, strata::detail::opaque_layer(true), "raster.layer");
   rt.take_stage_times();
   Result r{std::vector<uint32_t>(pixels), std::vector<float>(pixels)};
   std::vector<uint64_t> keys(pixels);
@@ -306,7 +297,7 @@ int main(int argc, char** argv) {
         std::vector<uint32_t> starts;
         p.count_fragments(g, starts);
         lib_count.push_back(stage_ms("raster.count"));
-        p.raster_layer(g, opaque_layer(false), "raster.layer");
+        p.raster_layer(g, strata::detail::opaque_layer(false), "raster.layer");
         lib_nearest.push_back(stage_ms("raster.layer"));
       }
       std::printf("  other processes meanwhile: %.2f cores busy on average\n", other_cores(before, cpu_times()));

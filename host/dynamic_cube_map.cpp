@@ -27,11 +27,7 @@ EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, u
     sp.skip_first = skip_first;
     sp.skip_count = skip_count;
     auto g = p.setup_and_bin(glm::mat4(vp), size, size, sp);
-    StLayerParams lp{};
-    lp.peel = ST_PEEL_NONE;
-    lp.stipple = ST_STIPPLE_NONE;
-    lp.resolve = ST_RESOLVE_OPAQUE;
-    p.raster_layer(g, lp, "envmap.dynamic", "envmap.face");
+    p.raster_layer(g, opaque_layer(), "envmap.dynamic", "envmap.face");
     std::vector<float> face(size_t(size) * size_t(size) * 4);
     cl_check(rt.queue().enqueueReadBuffer(rt.buffer("envmap.face", 0), CL_TRUE, 0, face.size() * sizeof(float), face.data()),
              "clEnqueueReadBuffer(dynamic cube face)");

@@ -18,17 +18,8 @@ void record(FrameStats& s, const Pipeline::Coverage& c) {
   s.mean_depth_complexity = c.covered_pixels ? double(c.fragments) / double(c.covered_pixels) : 0.0;
 }
 
-StLayerParams layer(uint32_t peel, uint32_t stipple, uint32_t resolve, bool keys) {
-  StLayerParams lp{};
-  lp.peel = peel;
-  lp.stipple = stipple;
-  lp.resolve = resolve;
-  lp.write_keys = keys ? 1u : 0u;
-  return lp;
-}
-
 void opaque(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
-  auto r = p.raster_layer(g, layer(ST_PEEL_NONE, ST_STIPPLE_NONE, ST_RESOLVE_OPAQUE, o.read_nearest_keys), "raster.layer");
+  auto r = p.raster_layer(g, opaque_layer(o.read_nearest_keys), "raster.layer");
   record(s, r.coverage);
   s.passes = 1;
   s.layers = 1;
@@ -45,7 +36,7 @@ uint32_t stipple_pattern(const std::string& name) {
 // Screen-door transparency: one opaque pass in which a fragment survives where the pattern's
 // threshold is below its alpha.
 void stipple(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
-  auto r = p.raster_layer(g, layer(ST_PEEL_NONE, stipple_pattern(o.pattern), ST_RESOLVE_OPAQUE, o.read_nearest_keys),
+  auto r = p.raster_layer(g, layer_params(ST_PEEL_NONE, stipple_pattern(o.pattern), ST_RESOLVE_OPAQUE, o.read_nearest_keys),
                           "raster.stipple");
   record(s, r.coverage);
   s.passes = 1;
@@ -57,7 +48,7 @@ void stipple(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, F
 // after the other; `classic` compares depth only and loses all but one of them.
 void depth_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, bool classic) {
   p.peel_init(g);
-  StLayerParams lp = layer(classic ? ST_PEEL_DEPTH : ST_PEEL_KEY, ST_STIPPLE_NONE, ST_RESOLVE_UNDER, false);
+  StLayerParams lp = layer_params(classic ? ST_PEEL_DEPTH : ST_PEEL_KEY, ST_STIPPLE_NONE, ST_RESOLVE_UNDER, false);
   for (uint32_t pass = 1;; ++pass) {
     auto r = p.raster_layer(g, lp, "raster.peel");
     s.passes = pass;

@@ -13,6 +13,22 @@ namespace strata::detail {
 // The view-projection of docs/rasterization.md §1: computed in double, rounded to float.
 glm::mat4 view_projection(const Camera& camera, int width, int height);
 
+// The parameters of one raster_layer pass (the background is filled in by raster_layer).
+inline StLayerParams layer_params(uint32_t peel, uint32_t stipple, uint32_t resolve, bool keys, bool stencil = false) {
+  StLayerParams lp{};
+  lp.peel = peel;
+  lp.stipple = stipple;
+  lp.resolve = resolve;
+  lp.write_keys = keys ? 1u : 0u;
+  lp.use_stencil = stencil ? 1u : 0u;
+  return lp;
+}
+
+// An opaque pass: the nearest fragment, shaded.
+inline StLayerParams opaque_layer(bool keys = false, bool stencil = false) {
+  return layer_params(ST_PEEL_NONE, ST_STIPPLE_NONE, ST_RESOLVE_OPAQUE, keys, stencil);
+}
+
 class Pipeline {
  public:
   Pipeline(Runtime& rt, Scene scene);

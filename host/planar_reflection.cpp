@@ -54,13 +54,7 @@ void planar_reflections(Pipeline& p, const glm::mat4& vp, int width, int height,
     glm::dvec4 eye = m * glm::dvec4(sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z, 1.0);
     p.set_shading_eye(glm::vec3(eye));
     auto g = p.setup_and_bin(glm::mat4(vpm), width, height, sp);
-    StLayerParams lp{};
-    lp.peel = ST_PEEL_NONE;
-    lp.stipple = ST_STIPPLE_NONE;
-    lp.resolve = ST_RESOLVE_OPAQUE;
-    lp.write_keys = 1;
-    lp.use_stencil = stencil ? 1u : 0u;
-    p.raster_layer(g, lp, "raster.reflected", "mirror.image", "mirror.key", "mirror.stencil");
+    p.raster_layer(g, opaque_layer(true, stencil), "raster.reflected", "mirror.image", "mirror.key", "mirror.stencil");
     p.reset_shading_eye();
 
     cl::Kernel kb = rt.kernel("mirror_blend");
