@@ -14,6 +14,8 @@ option(STRATA_BUILD_TESTS "Build the test suite (GoogleTest, runs on PoCL)" ON)
 option(STRATA_BUILD_BENCH "Build strata-bench and the micro-benchmarks" ON)
 option(STRATA_BUILD_EXAMPLES "Build the example programs (examples/)" ON)
 option(STRATA_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+set(STRATA_SANITIZE "" CACHE STRING "Sanitizers for strata's own targets, e.g. address,undefined (cmake/sanitize.cmake)")
+include(cmake/sanitize.cmake)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

@@ -1,7 +1,9 @@
 // strata-kernel-shapes — the raster inner loop (per-pixel fragment count and nearest depth over
 // the tile bins, no shading) in several kernel shapes, on the same input, in one program.
 //
-//   strata-kernel-shapes [--repeat R] [--size WxH]
+//   strata-kernel-shapes [--repeat R] [--size WxH] [--composite]
+//
+// --composite times the exact method's tile kernel instead (composite_experiment below).
 //
 // strata's own setup and binning produce the input ("setup.triangles", "bin.entries",
 // "bin.tile_start"); the shapes in bench/shapes/*.cl are built from the source tree at run time.
@@ -12,6 +14,7 @@
 // give the median, min and max. Thread count: set POCL_MAX_PTHREAD_COUNT in the environment (docs/kernel-shapes.md).
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -193,16 +196,114 @@ void print_row(const char* key, const char* what, const Stats& s, double edge_te
               edge_tests / (s.median * 1e6), fragments / (s.median * 1e3));
 }
 
+// The exact method's tile kernel (raster.cl raster_composite, depth key: each tile's triangles
+// sorted, per-pixel lists only where they cross) against the previous one (bench/shapes/
+// composite.cl: every pixel's fragments filled into lists and insertion-sorted) on the same count
+// pass. Both images must be bit-identical; rounds alternate the two. Besides device time, the
+// process's CPU time around each launch: what the kernel costs, less disturbed by other load.
+int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) {
+  const Shape lists{"lists", "composite.cl", "composite_lists", Map::Tile, 1, ""};
+  for (int small : {0, 4000}) {
+    strata::Scene scene = strata::bench::quads_and_small(64, small, w, h, false, true);
+    std::string name = scene.source;
+    const strata::Vec4 bg = scene.background;
+    glm::mat4 vp = strata::detail::view_projection(scene.camera, w, h);
+    Pipeline p(rt, std::move(scene));
+    Pipeline::Geometry g = p.setup_and_bin(vp, w, h);
+    std::vector<uint32_t> starts;
+    Pipeline::Coverage cov = p.count_fragments(g, starts);
+    uint32_t capacity = 1;
+    for (uint32_t t = 0; t < g.tiles; ++t) capacity = std::max(capacity, starts[t + 1] - starts[t]);
+    const uint32_t slots = std::min<uint32_t>(64, g.tiles);
+    size_t pixels = size_t(w) * size_t(h);
+    cl::Kernel old_kernel = shapes.kernel(lists);
+    cl_uint arg = p.set_tile_args(old_kernel, g);
+    strata::detail::set_args_from(old_kernel, arg, rt.buffer("pixel_count", 0), g.tiles, slots, capacity,
+                                  rt.buffer("frag_key", size_t(slots) * capacity * 8),
+                                  rt.buffer("frag_color", size_t(slots) * capacity * 16),
+                                  cl_float4{{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}},
+                                  rt.buffer("image", pixels * 16));
+    auto run_old = [&] {
+      cl::Event ev;
+      cl_check(rt.queue().enqueueNDRangeKernel(old_kernel, cl::NullRange, cl::NDRange(slots), cl::NDRange(1), nullptr,
+                                               &ev),
+               "clEnqueueNDRangeKernel(composite_lists)");
+      cl_check(rt.queue().finish(), "clFinish");
+      return event_ms(ev);
+    };
+    auto image = [&] {
+      std::vector<float> img(pixels * 4);
+      cl_check(rt.queue().enqueueReadBuffer(rt.buffer("image", 0), CL_TRUE, 0, img.size() * 4, img.data()),
+               "clEnqueueReadBuffer(image)");
+      return img;
+    };
+    rt.take_stage_times();
+    p.fill_and_composite(g, slots, capacity, nullptr, nullptr);  // warm-up of each, checked
+    std::vector<float> new_img = image();
+    run_old();
+    std::vector<float> old_img = image();
+    if (std::memcmp(new_img.data(), old_img.data(), new_img.size() * 4) != 0) {
+      std::fprintf(stderr, "strata-kernel-shapes: MISMATCH: raster_composite and composite_lists differ on %s\n",
+                   name.c_str());
+      return 1;
+    }
+    auto process_ms = [] {
+      timespec t{};
+      clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+      return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+    };
+    std::vector<double> new_ms, old_ms, count_ms, new_cpu, old_cpu, count_cpu;
+    auto cpu_ms = [&](auto&& run, std::vector<double>& out) {
+      cl_check(rt.queue().finish(), "clFinish");
+      double a = process_ms();
+      run();
+      cl_check(rt.queue().finish(), "clFinish");
+      out.push_back(process_ms() - a);
+    };
+    rt.take_stage_times();
+    CpuTimes before = cpu_times();
+    for (int r = 0; r < repeat; ++r) {
+      cpu_ms([&] { p.count_fragments(g, starts); }, count_cpu);
+      cpu_ms([&] { p.fill_and_composite(g, slots, capacity, nullptr, nullptr); }, new_cpu);
+      for (auto& st : rt.take_stage_times()) {
+        if (st.name == "raster.count") count_ms.push_back(st.ms);
+        if (st.name == "raster.composite") new_ms.push_back(st.ms);
+      }
+      cpu_ms([&] { old_ms.push_back(run_old()); }, old_cpu);
+    }
+    std::printf("\n%s, transparent: %llu fragments, max %u per pixel; other processes meanwhile: %.2f cores\n",
+                name.c_str(), (unsigned long long)cov.fragments, cov.max_depth_complexity,
+                other_cores(before, cpu_times()));
+    std::printf("  %-52s %8s %8s %8s %9s %9s\n", "exact method, tile kernel", "med ms", "min", "max", "M frag/s",
+                "CPU ms");
+    struct Row {
+      const char* what;
+      std::vector<double>*ms, *cpu;
+    };
+    for (Row row : {Row{"raster_composite: tile's triangles sorted", &new_ms, &new_cpu},
+                    Row{"composite_lists: per-pixel lists, insertion sort", &old_ms, &old_cpu},
+                    Row{"(the count pass: raster_count, scan, read-back)", &count_ms, &count_cpu}}) {
+      Stats st = summarize(*row.ms);
+      std::printf("  %-52s %8.3f %8.3f %8.3f %9.0f %9.1f\n", row.what, st.median, st.min, st.max,
+                  double(cov.fragments) / (st.median * 1e3), summarize(*row.cpu).median);
+    }
+    std::printf("  images bit-identical\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int repeat = 15, w = 1024, h = 768;
+  bool composite = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
     else if (a == "--size" && i + 1 < argc && std::sscanf(argv[++i], "%dx%d", &w, &h) == 2) {}
+    else if (a == "--composite") composite = true;
     else {
-      std::fprintf(stderr, "usage: strata-kernel-shapes [--repeat R] [--size WxH]\n");
+      std::fprintf(stderr, "usage: strata-kernel-shapes [--repeat R] [--size WxH] [--composite]\n");
       return 2;
     }
   }
@@ -215,6 +316,7 @@ int main(int argc, char** argv) {
                 "%u compute units\n",
                 w, h, repeat, rt.info().name.c_str(), rt.info().driver.c_str(), threads ? threads : "(unset)", units);
     Shapes shapes(rt);
+    if (composite) return composite_experiment(rt, shapes, w, h, repeat);
     struct Case {
       int quads, small;
     };

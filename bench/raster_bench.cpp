@@ -1,7 +1,12 @@
 // strata-raster-bench — the front-most-fragment pass against Mesa llvmpipe's single-layer render
 // of the same triangles, same camera, same resolution, timed the same way in the same run.
 //
-//   strata-raster-bench [--repeat R] [--size WxH] [--json FILE]
+//   strata-raster-bench [--repeat R] [--size WxH] [--json FILE] [--methods M1,M2,...] [--no-opaque]
+//                       [--no-baseline] [--stages]
+//
+// --methods limits the transparency part to the listed methods ("peel-8" is peel --layers 8,
+// "kbuffer-4" kbuffer --layers 4); --no-opaque skips the front-most-layer part, --no-baseline
+// llvmpipe; --stages prints each transparency method's per-stage device times (medians).
 //
 // Scenes: 64 large overlapping quads, 4000 small triangles (~18 pixels each), and both together.
 // strata runs the opaque method with unlit materials (llvmpipe draws flat per-vertex colour) and
@@ -13,6 +18,8 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,21 +40,45 @@ using strata::summarize;
 
 int main(int argc, char** argv) {
   int repeat = 15, w = 1024, h = 768;
-  std::string json_path;
+  std::string json_path, methods = "abuffer,peel,peel-8,dual-peel,kbuffer-4,wboit";
+  bool opaque = true, baseline = true, stages = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
     else if (a == "--size" && i + 1 < argc && std::sscanf(argv[++i], "%dx%d", &w, &h) == 2) {}
     else if (a == "--json" && i + 1 < argc) json_path = argv[++i];
+    else if (a == "--methods" && i + 1 < argc) methods = argv[++i];
+    else if (a == "--no-opaque") opaque = false;
+    else if (a == "--no-baseline") baseline = false;
+    else if (a == "--stages") stages = true;
     else {
-      std::fprintf(stderr, "usage: strata-raster-bench [--repeat R] [--size WxH] [--json FILE]\n");
+      std::fprintf(stderr,
+                   "usage: strata-raster-bench [--repeat R] [--size WxH] [--json FILE] [--methods M1,M2,...] "
+                   "[--no-opaque] [--no-baseline] [--stages]\n");
       return 2;
     }
+  }
+  // the transparency methods: "name" or "name-N" for --layers N
+  std::vector<std::pair<std::string, int>> transparent;
+  for (size_t b = 0; b <= methods.size();) {
+    size_t e = std::min(methods.find(',', b), methods.size());
+    std::string m = methods.substr(b, e - b);
+    size_t dash = m.find_last_of('-');
+    int layers = 0;
+    if (dash != std::string::npos && dash + 1 < m.size() &&
+        m.find_first_not_of("0123456789", dash + 1) == std::string::npos) {
+      layers = std::atoi(m.c_str() + dash + 1);
+      m = m.substr(0, dash);
+    }
+    if (!m.empty()) transparent.push_back({m, layers});
+    b = e + 1;
   }
   try {
     strata::Context ctx;
     std::string why;
-    auto gl = strata::gl::Baseline::create(&why);
+    std::optional<strata::gl::Baseline> gl;
+    if (baseline) gl = strata::gl::Baseline::create(&why);
+    else why = "--no-baseline";
     std::printf("strata-raster-bench: %dx%d, %d repeats; strata on %s (%s)", w, h, repeat, ctx.device().name.c_str(),
                 ctx.device().driver.c_str());
     if (gl) std::printf("; baseline %s\n", gl->renderer().c_str());
@@ -59,6 +90,7 @@ int main(int argc, char** argv) {
       int quads, small;
     };
     for (Case c : {Case{64, 0}, Case{0, 4000}, Case{64, 4000}}) {
+      if (!opaque) break;
       double gl_median = 0;
       std::vector<double> gl_ms;
       for (bool phong : {false, true}) {
@@ -101,37 +133,49 @@ int main(int argc, char** argv) {
         out.push_back(j);
       }
     }
-    // The streaming bound: presorted layers read once and blended, one work-item per pixel.
+    // The streaming bound: presorted layers read once and blended, one work-item per pixel — 16
+    // bytes (a premultiplied RGBA float colour) read per fragment, no key, no sorting, no
+    // rasterization: the least a compositor of fragments held in memory touches. Measured alone
+    // here, and again once after every timed frame of the transparency methods, so that each
+    // method's "of bound" compares with the bound under the same load.
+    strata::detail::Runtime& rt = ctx.runtime();
+    const cl_uint bound_pixels = cl_uint(w * h), bound_layers = 8;
+    cl_int cl_err = CL_SUCCESS;
+    std::vector<float> layer_data(size_t(bound_pixels) * bound_layers * 4, 0.25f);
+    cl::Buffer bound_in(rt.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, layer_data.size() * 4,
+                        layer_data.data(), &cl_err);
+    strata::detail::cl_check(cl_err, "clCreateBuffer(stream layers)");
+    cl::Buffer bound_out(rt.context(), CL_MEM_WRITE_ONLY, size_t(bound_pixels) * 16, nullptr, &cl_err);
+    strata::detail::cl_check(cl_err, "clCreateBuffer(stream out)");
+    cl::Kernel bound_kernel = rt.kernel("stream_blend");
+    strata::detail::set_args(bound_kernel, bound_in, bound_pixels, bound_layers, cl_float4{{0, 0, 0, 1}}, bound_out);
+    auto stream_ms = [&] {
+      rt.launch("stream", bound_kernel, bound_pixels, 64);
+      return rt.take_stage_times().at(0).ms;
+    };
+    auto bound_of = [&](const std::vector<double>& ms) {
+      return double(bound_pixels) * bound_layers / (summarize(ms).median * 1e-3);
+    };
     double bound_fps = 0;
     {
-      strata::detail::Runtime& rt = ctx.runtime();
-      const cl_uint pixels = cl_uint(w * h), layers = 8;
-      std::vector<float> layer_data(size_t(pixels) * layers * 4, 0.25f);
-      cl_int err = CL_SUCCESS;
-      cl::Buffer in(rt.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, layer_data.size() * 4, layer_data.data(), &err);
-      strata::detail::cl_check(err, "clCreateBuffer(stream layers)");
-      cl::Buffer outb(rt.context(), CL_MEM_WRITE_ONLY, size_t(pixels) * 16, nullptr, &err);
-      strata::detail::cl_check(err, "clCreateBuffer(stream out)");
-      cl::Kernel k = rt.kernel("stream_blend");
-      strata::detail::set_args(k, in, pixels, layers, cl_float4{{0, 0, 0, 1}}, outb);
       std::vector<double> ms;
       for (int i = 0; i <= repeat; ++i) {
-        rt.launch("stream", k, pixels, 64);
-        auto st = rt.take_stage_times();
-        if (i > 0) ms.push_back(st[0].ms);  // the first launch is the warm-up
+        double t = stream_ms();
+        if (i > 0) ms.push_back(t);  // the first launch is the warm-up
       }
       Stats st = summarize(ms);
-      bound_fps = double(pixels) * layers / (st.median * 1e-3);
-      std::printf("\nstreaming bound (8 presorted layers per pixel, read once and blended): %.3f ms, %.0f M fragments/s\n",
-                  st.median, bound_fps * 1e-6);
+      bound_fps = bound_of(ms);
+      std::printf("\nstreaming bound (8 presorted layers per pixel, 16 B read a fragment, blended): %.3f ms, %.0f M "
+                  "fragments/s, %.1f GB/s\n",
+                  st.median, bound_fps * 1e-6, bound_fps * 16e-9);
       out.push_back({{"streaming_bound", {{"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}},
                                           {"fragments_per_second", bound_fps}}}});
     }
 
     // Transparency: llvmpipe's classic depth peeling (8 passes, and until a pass finds nothing)
     // against strata's exact methods and its 8-pass peel, on the same transparent triangles.
-    std::printf("\n%-34s %-16s %9s %9s %9s %7s %14s %9s %8s\n", "transparent scene", "method", "median", "min", "max",
-                "passes", "max abs error", "speedup", "of bound");
+    std::printf("\n%-34s %-16s %9s %9s %9s %7s %14s %9s %8s %8s\n", "transparent scene", "method", "median", "min", "max",
+                "passes", "max abs error", "speedup", "of bound", "bound M/s");
     for (Case c : {Case{64, 0}, Case{64, 4000}}) {
       strata::Scene s = strata::bench::quads_and_small(c.quads, c.small, w, h, false, true);
       strata::Renderer r(ctx, s);
@@ -161,18 +205,21 @@ int main(int argc, char** argv) {
                          {"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}}, {"passes", pr.layers}});
         }
       }
-      for (auto [method, layers] : {std::pair{"abuffer", 0}, std::pair{"peel", 0}, std::pair{"peel", 8},
-                                    std::pair{"dual-peel", 0}, std::pair{"kbuffer", 4}, std::pair{"wboit", 0}}) {
+      for (auto& [method, layers] : transparent) {
         strata::RenderOptions o;
         o.method = method;
         o.layers = layers;
         r.render(o);  // warm-up
-        std::vector<double> ms;
+        std::vector<double> ms, bound_ms;
+        std::map<std::string, std::vector<double>> stage_ms;
         strata::Frame f;
         for (int i = 0; i < repeat; ++i) {
           f = r.render(o);
           ms.push_back(f.stats.frame_ms);
+          for (auto& stg : f.stats.stages) stage_ms[stg.name].push_back(stg.ms);
+          bound_ms.push_back(stream_ms());
         }
+        const double method_bound = bound_of(bound_ms);
         Stats st = summarize(ms);
         double err = 0;
         for (size_t i = 0; i < f.image.rgba.size(); ++i)
@@ -181,15 +228,23 @@ int main(int argc, char** argv) {
         double base = 0;
         for (auto& b : gl_runs)
           if ((layers == 8) == (b.layers == 8)) base = b.median;
-        std::string label = std::string(method) + (layers ? " " + std::to_string(layers) : "");
+        std::string label = method + (layers ? " " + std::to_string(layers) : "");
         double fps = double(f.stats.fragments) / (st.median * 1e-3);
-        std::printf("%-34s %-16s %9.2f %9.2f %9.2f %7u %14.6f %8.2fx %7.1f%%\n", s.source.c_str(), label.c_str(), st.median,
-                    st.min, st.max, f.stats.passes, err, base > 0 ? base / st.median : 0.0, 100.0 * fps / bound_fps);
+        std::printf("%-34s %-16s %9.2f %9.2f %9.2f %7u %14.6f %8.2fx %7.1f%% %8.0f\n", s.source.c_str(), label.c_str(),
+                    st.median,
+                    st.min, st.max, f.stats.passes, err, base > 0 ? base / st.median : 0.0, 100.0 * fps / method_bound,
+                    method_bound * 1e-6);
         out.push_back({{"scene", s.source}, {"method", label}, {"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}},
                        {"passes", f.stats.passes}, {"max_abs_error", err}, {"fragments", f.stats.fragments},
                        {"llvmpipe_over_strata", base > 0 ? base / st.median : 0.0},
-                       {"fragments_per_second", fps}, {"fraction_of_streaming_bound", fps / bound_fps}});
+                       {"fragments_per_second", fps}, {"streaming_bound_fragments_per_second", method_bound},
+                       {"fraction_of_streaming_bound", fps / method_bound}});
         for (auto& stg : f.stats.stages) out.back()["stages"][stg.name] = stg.ms;
+        if (stages) {
+          std::printf("%-34s   stages (median ms):", "");
+          for (auto& [name, v] : stage_ms) std::printf(" %s %.3f", name.c_str(), summarize(v).median);
+          std::printf("\n");
+        }
       }
     }
     if (!json_path.empty()) {

@@ -90,6 +90,11 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   j["one_time"] = {{"program_build_ms", ctx.program_build_ms()},
                    {"scene_upload_ms", r.upload_ms()},
                    {"warmup_frame_ms", warmup_ms}};
+  // what the last timed frame redid (zero at steady state: the timed frames reuse everything)
+  j["last_frame_one_time_work"] = {{"program_builds", s.program_builds},
+                                   {"scene_upload_bytes", s.scene_upload_bytes},
+                                   {"bsp_built", s.bsp_built},
+                                   {"environment_rendered", s.environment_rendered}};
   j["readback_ms"] = s.readback_ms;
   j["device_bytes"] = s.device_bytes;
   return j;
@@ -249,6 +254,12 @@ int main(int argc, char** argv) {
   render->add_option("--envmap", ra.options.envmap,
                      "scenes with an environment: the map's parameterization for sampling: latlong, cube or sphere "
                      "(default: as loaded)");
+  render->add_option("--envmap-size", ra.options.envmap_size,
+                     "resample the sampled environment map to this width (cube face, lat-long width, sphere side; "
+                     "0: as loaded)");
+  bool no_envmap_box = false;
+  render->add_flag("--no-envmap-box", no_envmap_box,
+                   "look environment maps up by direction alone, ignoring the scene's box (shows the parallax error)");
   bool no_stencil = false;
   render->add_flag("--no-stencil", no_stencil,
                    "mirrors: render the reflection without the stencil mask (shows reflections outside the mirror)");
@@ -275,6 +286,7 @@ int main(int argc, char** argv) {
       ra.device = device;
       ra.reference = !no_reference;
       ra.options.stencil = !no_stencil;
+      ra.options.envmap_box = !no_envmap_box;
       return run_render(ra);
     }
     if (app.got_subcommand("methods")) {

@@ -3,7 +3,9 @@
 #include "environment_map.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
 
 #include "runtime.hpp"
@@ -215,6 +217,108 @@ std::vector<Vec4> sample_environment(Runtime& rt, const EnvironmentMap& map, con
   set_args(k, cl_int(map.kind), data, cl_int(map.width), cl_int(map.height), cl_int(count), dirs, res);
   rt.launch("envmap.sample", k, size_t(count), 64);
   download(rt, res, out.data(), out.size() * sizeof(Vec4));
+  return out;
+}
+
+Vec3 capture_point(const Environment& env, const Vec3& dynamic_centre) {
+  if (env.capture_set) return env.capture;
+  if (env.dynamic) return dynamic_centre;
+  return {0.5f * (env.box_min.x + env.box_max.x), 0.5f * (env.box_min.y + env.box_max.y),
+          0.5f * (env.box_min.z + env.box_max.z)};
+}
+
+EnvironmentBox environment_box(const Environment& env, const Vec3& dynamic_centre, const std::string& what) {
+  EnvironmentBox b{env.box_min, env.box_max, capture_point(env, dynamic_centre)};
+  auto text = [](const Vec3& v) {
+    std::ostringstream o;
+    o << "[" << v.x << ", " << v.y << ", " << v.z << "]";
+    return o.str();
+  };
+  const float lo[3] = {b.min.x, b.min.y, b.min.z}, hi[3] = {b.max.x, b.max.y, b.max.z};
+  const float c[3] = {b.capture.x, b.capture.y, b.capture.z};
+  for (int a = 0; a < 3; ++a) {
+    if (!std::isfinite(lo[a]) || !std::isfinite(hi[a]) || !(lo[a] < hi[a]))
+      throw Error(what + ": environment box min " + text(b.min) + " must be below max " + text(b.max) +
+                  " on every axis");
+    if (!(c[a] > lo[a] && c[a] < hi[a]))
+      throw Error(what + ": environment capture point " + text(b.capture) + " is not inside the box " +
+                  text(b.min) + " .. " + text(b.max));
+  }
+  return b;
+}
+
+std::vector<float> box_record(const EnvironmentBox& b) {
+  return {b.min.x, b.min.y, b.min.z, 0.0f, b.max.x, b.max.y, b.max.z, 0.0f, b.capture.x, b.capture.y, b.capture.z, 0.0f};
+}
+
+glm::dvec3 box_direction(const EnvironmentBox& b, const glm::dvec3& p, const glm::dvec3& r) {
+  const glm::dvec3 lo(b.min.x, b.min.y, b.min.z), hi(b.max.x, b.max.y, b.max.z);
+  double t_entry = 0.0, t_exit = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (r[a] == 0.0) {  // parallel to the slab: inside it throughout, or never
+      if (!(p[a] >= lo[a] && p[a] <= hi[a])) return r;
+      continue;
+    }
+    double t0 = (lo[a] - p[a]) / r[a], t1 = (hi[a] - p[a]) / r[a];
+    t_entry = std::max(t_entry, std::min(t0, t1));
+    t_exit = std::min(t_exit, std::max(t0, t1));
+  }
+  if (!(t_exit >= t_entry) || !std::isfinite(t_exit)) return r;
+  return (p + t_exit * r) - glm::dvec3(b.capture.x, b.capture.y, b.capture.z);
+}
+
+std::vector<Vec4> sample_environment_box(Runtime& rt, const EnvironmentMap& map, const EnvironmentBox& box,
+                                         const std::vector<Vec3>& points, const std::vector<Vec3>& dirs,
+                                         std::vector<Vec3>* looked_up) {
+  validate(map);
+  if (points.size() != dirs.size())
+    throw Error("sample_environment_box: " + std::to_string(points.size()) + " points but " +
+                std::to_string(dirs.size()) + " directions");
+  int count = checked_count(dirs.size(), "sample_environment_box");
+  std::vector<Vec4> out(dirs.size()), used(dirs.size());
+  if (count == 0) return out;
+  std::vector<float> texels = device_texels(map), rec = box_record(box);
+  texels.insert(texels.end(), rec.begin(), rec.end());
+  std::vector<float> pp = pack_directions(points), dd = pack_directions(dirs);
+  cl::Buffer& data = upload(rt, "envmap.source", texels.data(), texels.size() * sizeof(float));
+  cl::Buffer& pb = upload(rt, "envmap.points", pp.data(), pp.size() * sizeof(float));
+  cl::Buffer& db = upload(rt, "envmap.queries", dd.data(), dd.size() * sizeof(float));
+  cl::Buffer& res = rt.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Buffer& res_dir = rt.buffer("envmap.result_dirs", out.size() * sizeof(Vec4));
+  cl::Kernel k = rt.kernel("envmap_sample_box");
+  set_args(k, cl_int(map.kind), data, cl_int(map.width), cl_int(map.height), cl_int(count), pb, db, res, res_dir);
+  rt.launch("envmap.sample_box", k, size_t(count), 64);
+  download(rt, res, out.data(), out.size() * sizeof(Vec4));
+  download(rt, res_dir, used.data(), used.size() * sizeof(Vec4));
+  if (looked_up) {
+    looked_up->clear();
+    for (const Vec4& u : used) looked_up->push_back({u.x, u.y, u.z});
+  }
+  return out;
+}
+
+DeviceEnvironment::DeviceEnvironment(Runtime& rt, const EnvironmentMap& map)
+    : rt_(rt), kind_(map.kind), width_(map.width), height_(map.height) {
+  validate(map);
+  std::vector<float> texels = device_texels(map);
+  cl_int err = CL_SUCCESS;
+  texels_ = cl::Buffer(rt.context(), CL_MEM_READ_ONLY, texels.size() * sizeof(float), nullptr, &err);
+  cl_check(err, "clCreateBuffer(environment map)");
+  rt.write(texels_, 0, texels.size() * sizeof(float), texels.data(), "environment map");
+}
+
+std::vector<Vec4> DeviceEnvironment::sample(const std::vector<Vec3>& directions) {
+  int count = checked_count(directions.size(), "environment samples");
+  std::vector<Vec4> out(directions.size());
+  if (count == 0) return out;
+  std::vector<float> d = pack_directions(directions);
+  cl::Buffer& dirs = rt_.buffer("envmap.queries", d.size() * sizeof(float));
+  rt_.write(dirs, 0, d.size() * sizeof(float), d.data(), "environment queries");
+  cl::Buffer& res = rt_.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Kernel k = rt_.kernel("envmap_sample");
+  set_args(k, cl_int(kind_), texels_, cl_int(width_), cl_int(height_), cl_int(count), dirs, res);
+  rt_.launch("envmap.sample", k, size_t(count), 64);
+  download(rt_, res, out.data(), out.size() * sizeof(Vec4));
   return out;
 }
 

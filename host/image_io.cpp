@@ -70,6 +70,15 @@ Image read_image(const std::string& path) {
   auto in = OIIO::ImageInput::open(path, &config);
   if (!in) throw Error(path + ": cannot read image (" + OIIO::geterror() + ")");
   const OIIO::ImageSpec& spec = in->spec();
+  // The header's claims are checked before anything is allocated for them: each side at most
+  // 32768, at most 2^27 pixels (a 16384 x 8192 panorama), 1..64 channels.
+  constexpr int kMaxSide = 32768;
+  constexpr uint64_t kMaxPixels = uint64_t(1) << 27;
+  if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxSide || spec.height > kMaxSide ||
+      uint64_t(spec.width) * uint64_t(spec.height) > kMaxPixels || spec.nchannels < 1 || spec.nchannels > 64)
+    throw Error(path + ": image of " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " with " +
+                std::to_string(spec.nchannels) + " channels is beyond strata's limits (sides up to " +
+                std::to_string(kMaxSide) + ", " + std::to_string(kMaxPixels) + " pixels, 64 channels)");
   Image img;
   img.width = spec.width;
   img.height = spec.height;

@@ -61,9 +61,10 @@ void depth_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions
   p.finish_under(g);
 }
 
-// The fragment-buffer methods: a count pass, then each tile filled into a reused scratch and
-// composited at once. The scratch holds the largest tile's fragments for each of up to 64
-// concurrent tiles, fewer within the memory budget. Returns false when one tile alone exceeds it.
+// The fragment-buffer methods: a count pass, then each tile composited while its fragments are
+// in cache, with a scratch for the largest tile's fragments for each of up to 64 concurrent
+// tiles, fewer within the memory budget (the exact method writes to it only the pixels where
+// its tile order fails, but must hold a whole tile). Returns false when one tile alone exceeds it.
 bool fragment_composite(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s,
                         const std::vector<uint64_t>* order, const Pipeline::Pieces* pieces = nullptr) {
   constexpr uint32_t kMaxSlots = 64;  // enough to balance the threads; more only costs memory
@@ -124,7 +125,8 @@ std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
 void painter(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, bool faces) {
   std::vector<uint64_t> order = painter_order(p, faces);
   if (!fragment_composite(p, g, o, s, &order))
-    throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments");
+    throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments",
+                ErrorKind::OutOfResources);
 }
 
 // Weighted blended OIT: one pass, order-independent weighted average (McGuire & Bavoil 2013).
@@ -188,7 +190,8 @@ void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Frame
   }
   Pipeline::Pieces pieces{&b.piece_range, &b.piece_uv};
   if (!fragment_composite(p, g, o, s, &order, &pieces))
-    throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments");
+    throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments",
+                ErrorKind::OutOfResources);
   const BspStats& st = tree.stats();
   s.bsp_build_ms = st.build_ms;
   s.bsp_nodes = st.nodes;

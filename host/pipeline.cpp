@@ -27,10 +27,29 @@ cl::Buffer upload(Runtime& rt, const std::vector<T>& v, const char* what, size_t
   total += bytes;
   cl::Buffer b(rt.context(), CL_MEM_READ_ONLY, bytes, nullptr, &err);
   cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
-  if (!v.empty())
-    cl_check(rt.queue().enqueueWriteBuffer(b, CL_FALSE, 0, v.size() * sizeof(T), v.data()),
-             (std::string("clEnqueueWriteBuffer(") + what + ")").c_str());
+  rt.write(b, 0, v.size() * sizeof(T), v.data(), what);
   return b;
+}
+
+StMaterial device_material(const Material& m) {
+  return {m.color.x, m.color.y, m.color.z, m.alpha, m.ambient, m.diffuse, m.specular, m.shininess,
+          m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT, 0, 0};
+}
+
+StLight device_light(const Light& l) {
+  const Vec3& v = l.type == LightType::Point ? l.position : l.direction;
+  return {v.x, v.y, v.z, l.color.x, l.color.y, l.color.z,
+          l.type == LightType::Point ? ST_LIGHT_POINT : ST_LIGHT_DIRECTIONAL, 0};
+}
+
+glm::vec3 centre_of(const Scene& sc, const Object& o) {
+  glm::dvec3 sum(0.0);
+  for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& v = sc.positions[3 * size_t(t) + size_t(k)];
+      sum += glm::dvec3(v.x, v.y, v.z);
+    }
+  return o.triangle_count ? glm::vec3(sum / (3.0 * o.triangle_count)) : glm::vec3(0.0f);
 }
 
 template <typename T>
@@ -68,35 +87,53 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   normals_ = upload(rt, sc.normals, "normals", scene_bytes_);
   tri_material_ = upload(rt, sc.triangle_material, "triangle materials", scene_bytes_);
   std::vector<StMaterial> mats;
-  for (const Material& m : sc.materials)
-    mats.push_back({m.color.x, m.color.y, m.color.z, m.alpha, m.ambient, m.diffuse, m.specular, m.shininess,
-                    m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT, 0, 0});
+  for (const Material& m : sc.materials) mats.push_back(device_material(m));
   materials_ = upload(rt, mats, "materials", scene_bytes_);
   std::vector<StLight> lights;
-  for (const Light& l : sc.lights) {
-    const Vec3& v = l.type == LightType::Point ? l.position : l.direction;
-    lights.push_back({v.x, v.y, v.z, l.color.x, l.color.y, l.color.z,
-                      l.type == LightType::Point ? ST_LIGHT_POINT : ST_LIGHT_DIRECTIONAL, 0});
-  }
+  for (const Light& l : sc.lights) lights.push_back(device_light(l));
   light_count_ = uint32_t(lights.size());
   lights_ = upload(rt, lights, "lights", scene_bytes_);
   use_environment("");
-  for (const Object& o : sc.objects) {
-    glm::dvec3 sum(0.0);
-    for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count; ++t)
-      for (int k = 0; k < 3; ++k) sum += d3(sc.positions[3 * size_t(t) + size_t(k)]);
-    object_centres_.push_back(o.triangle_count ? glm::vec3(sum / (3.0 * o.triangle_count)) : glm::vec3(0.0f));
-  }
+  for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
   cl_check(rt.queue().finish(), "clFinish");
   upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void Pipeline::use_environment(const std::string& kind) {
+void Pipeline::update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals) {
+  const Object& o = scene_.objects.at(object);
+  size_t first = 3 * size_t(o.first_triangle), n = 3 * size_t(o.triangle_count);
+  if (positions.size() != n || normals.size() != n)
+    throw Error("internal: update_object needs 3 positions and normals per triangle", ErrorKind::Internal);
+  std::copy(positions.begin(), positions.end(), scene_.positions.begin() + std::ptrdiff_t(first));
+  std::copy(normals.begin(), normals.end(), scene_.normals.begin() + std::ptrdiff_t(first));
+  rt_.write(positions_, first * sizeof(Vec3), n * sizeof(Vec3), positions.data(), "positions");
+  rt_.write(normals_, first * sizeof(Vec3), n * sizeof(Vec3), normals.data(), "normals");
+  object_centres_[object] = centre_of(scene_, o);
+}
+
+void Pipeline::update_material(uint32_t index, const Material& m) {
+  scene_.materials.at(index) = m;
+  StMaterial d = device_material(m);
+  rt_.write(materials_, index * sizeof(StMaterial), sizeof d, &d, "materials");
+}
+
+void Pipeline::update_light(uint32_t index, const Light& l) {
+  scene_.lights.at(index) = l;
+  StLight d = device_light(l);
+  rt_.write(lights_, index * sizeof(StLight), sizeof d, &d, "lights");
+}
+
+void Pipeline::use_environment(const std::string& kind, int size, bool box) {
   const Environment& env = scene_.environment;
+  if (size < 0 || size > kMaxEnvironmentSide)
+    throw Error("--envmap-size " + std::to_string(size) + ": expected 0 (the default size) or 1.." +
+                std::to_string(kMaxEnvironmentSide));
   if (!env.present || env.map.rgba.empty()) {  // none, or a dynamic map not rendered yet
     if (!kind.empty() && !env.present) throw Error("--envmap " + kind + ": the scene has no environment");
     if (env_kind_ == ST_ENV_NONE && env_uploaded_) return;
     env_ = upload_static(std::vector<float>(4, 0.0f), "no environment");
+    env_kind_ = ST_ENV_NONE;
+    env_request_.clear();
     env_uploaded_ = true;
     return;
   }
@@ -105,22 +142,35 @@ void Pipeline::use_environment(const std::string& kind) {
   else if (kind == "cube") want = EnvironmentMap::Cube;
   else if (kind == "sphere") want = EnvironmentMap::Sphere;
   else if (!kind.empty()) throw Error("--envmap '" + kind + "': expected latlong, cube or sphere");
-  if (env_uploaded_ && env_kind_ == uint32_t(want)) return;
-  // the same detail at each parameterization: a cube face a quarter of a lat-long's width, a
-  // sphere map as tall as the lat-long, and back
+  bool boxed = box && env.box;
+  std::string request = std::to_string(int(want)) + "/" + std::to_string(size) + "/" + (boxed ? "box" : "distant");
+  if (env_uploaded_ && env_request_ == request) return;
   const EnvironmentMap& src = env.map;
   int w = src.width, h = src.height;
-  if (want != src.kind) {
+  if (size > 0) {  // the map's width: a cube's face, a lat-long's width (height half of it), a sphere map's side
+    w = size;
+    h = want == EnvironmentMap::LatLong ? std::max(size / 2, 1) : size;
+  } else if (want != src.kind) {
+    // the same detail at each parameterization: a cube face a quarter of a lat-long's width, a
+    // sphere map as tall as the lat-long, and back
     int base = src.kind == EnvironmentMap::LatLong ? src.width / 4 : src.kind == EnvironmentMap::Cube ? src.width : src.width / 2;
     if (want == EnvironmentMap::Cube) w = h = std::max(base, 4);
     else if (want == EnvironmentMap::Sphere) w = h = std::max(2 * base, 8);
     else w = std::max(4 * base, 8), h = w / 2;
   }
-  EnvironmentMap m = want == src.kind ? src : convert_environment(rt_, src, want, w, h);
-  env_ = upload_static(device_texels(m), "environment map");
-  env_kind_ = uint32_t(m.kind);
+  bool as_loaded = want == src.kind && w == src.width && h == src.height;
+  EnvironmentMap m = as_loaded ? src : convert_environment(rt_, src, want, w, h);
+  std::vector<float> texels = device_texels(m);
+  if (boxed) {
+    glm::vec3 c = env.dynamic ? object_centres_.at(env.dynamic_object) : glm::vec3(0.0f);
+    std::vector<float> rec = box_record(environment_box(env, {c.x, c.y, c.z}, scene_.source));
+    texels.insert(texels.end(), rec.begin(), rec.end());
+  }
+  env_ = upload_static(texels, "environment map");
+  env_kind_ = uint32_t(m.kind) | (boxed ? ST_ENV_BOX : 0u);
   env_width_ = m.width;
   env_height_ = m.height;
+  env_request_ = request;
   env_uploaded_ = true;
 }
 

@@ -77,9 +77,10 @@ class Pipeline {
   // Fill pass of the whole frame, for reading back: "pixel_offset", "frag_key", "frag_color".
   void fill_fragments(const Geometry& g, uint32_t frag_count);
   // The fragment-buffer methods in one kernel (raster.cl raster_composite): `slots` work-items
-  // each fill a tile into their own scratch of `capacity` fragments and composite it into
-  // "image" — by the depth key; or by a draw order, table[2·prim + back_facing], or with
-  // `pieces` (the BSP tree's device data) table[the fragment's piece].
+  // each composite tiles into "image", with a scratch of `capacity` fragments each — by the
+  // depth key (the tile's triangles sorted, the scratch only for pixels where they cross); or
+  // by a draw order, table[2·prim + back_facing], or with `pieces` (the BSP tree's device data)
+  // table[the fragment's piece], each pixel's fragments filled into the scratch and sorted.
   struct Pieces {
     const cl::Buffer* range;
     const cl::Buffer* uv;
@@ -91,19 +92,43 @@ class Pipeline {
   uint64_t scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out);
 
   Runtime& runtime() { return rt_; }
+  // The arguments every per-tile kernel starts with (raster.cl: tris, bins, tile_start,
+  // tiles_x, width, height, SHADE_INPUT_ARGS); returns the next argument's index. Public for
+  // the benchmark's kernels (bench/kernel_shapes.cpp).
+  cl_uint set_tile_args(cl::Kernel& k, const Geometry& g);
 
   // A read-only device copy of static per-scene data (counted in scene_bytes).
   template <typename T>
   cl::Buffer upload_static(const std::vector<T>& v, const char* what);
   const Scene& scene() const { return scene_; }
   void set_camera(const Camera& c) { scene_.camera = c; }
+  // Scene changes between frames, written in place into the uploaded buffers (the scene's copy
+  // follows). update_object replaces object `object`'s vertices (3 per triangle, its triangle
+  // count unchanged) and its centre.
+  void update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals);
+  void update_material(uint32_t index, const Material& m);
+  void update_light(uint32_t index, const Light& l);
+  void set_mirror(uint32_t index, const Mirror& m) { scene_.mirrors.at(index) = m; }
   // The environment map the shading samples, converted to `kind` ("latlong", "cube", "sphere";
-  // "" as the scene gives it) and uploaded once per kind.
-  void use_environment(const std::string& kind);
+  // "" as the scene gives it) at `size` (RenderOptions::envmap_size; 0: the default size) and,
+  // with `box` and a scene box, looked up box-projected; uploaded once per (kind, size, box).
+  void use_environment(const std::string& kind, int size = 0, bool box = true);
   // A dynamic environment's cube map, once rendered (dynamic_cube_map.cpp); it is uploaded anew.
+  // An empty map (to be rendered again) means no environment until then.
   void set_environment_map(EnvironmentMap map) {
     scene_.environment.map = std::move(map);
     env_uploaded_ = false;
+    if (scene_.environment.map.rgba.empty()) env_kind_ = ST_ENV_NONE;
+  }
+  // The environment the shading samples now (after use_environment), for kernels beyond shading.
+  struct EnvironmentView {
+    const cl::Buffer* buffer;
+    uint32_t kind;  // ST_ENV_NONE, or the kind with ST_ENV_BOX for a box-projected lookup
+    int width, height;
+    float intensity;
+  };
+  EnvironmentView environment_view() const {
+    return {&env_, env_kind_, env_width_, env_height_, scene_.environment.intensity};
   }
   // Shading's eye for the next passes (a reflected pass shades with the mirrored eye); reset()
   // returns to the camera's.
@@ -116,7 +141,6 @@ class Pipeline {
 
  private:
   void set_shade_args(cl::Kernel& k, cl_uint first);
-  cl_uint set_tile_args(cl::Kernel& k, const Geometry& g);  // bins and shading inputs; next arg index
   LayerResult tile_results(uint32_t tiles);
   cl_float4 background() const;
 
@@ -131,8 +155,9 @@ class Pipeline {
   glm::mat4 frame_mvp_{1.0f};
   glm::vec3 shading_eye_{0.0f};
   cl::Buffer env_;
-  uint32_t env_kind_ = ST_ENV_NONE;
+  uint32_t env_kind_ = ST_ENV_NONE;  // with ST_ENV_BOX for a box-projected lookup
   int env_width_ = 0, env_height_ = 0;
+  std::string env_request_;  // the (kind, size, box) the upload was made for
   bool env_uploaded_ = false;
   bool shading_eye_set_ = false;
   uint32_t frame_counters_[ST_STAT_COUNT] = {};
@@ -144,9 +169,7 @@ cl::Buffer Pipeline::upload_static(const std::vector<T>& v, const char* what) {
   size_t bytes = std::max<size_t>(v.size() * sizeof(T), 16);
   cl::Buffer b(rt_.context(), CL_MEM_READ_ONLY, bytes, nullptr, &err);
   cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
-  if (!v.empty())
-    cl_check(rt_.queue().enqueueWriteBuffer(b, CL_TRUE, 0, v.size() * sizeof(T), v.data()),
-             (std::string("clEnqueueWriteBuffer(") + what + ")").c_str());
+  rt_.write(b, 0, v.size() * sizeof(T), v.data(), what);
   scene_bytes_ += bytes;
   return b;
 }

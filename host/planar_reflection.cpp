@@ -30,6 +30,10 @@ void planar_reflections(Pipeline& p, const glm::mat4& vp, int width, int height,
   const Scene& sc = p.scene();
   cl_uint pixels = cl_uint(size_t(width) * size_t(height));
   for (const Mirror& mr : sc.mirrors) {
+    // a mirror reflects on its front only: with the eye behind its plane (or in it) there is no
+    // reflected pass, and the reflector keeps its own shaded colour
+    glm::dvec3 front(mr.normal.x, mr.normal.y, mr.normal.z), viewer(sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z);
+    if (!(glm::dot(front, viewer - glm::dvec3(mr.point.x, mr.point.y, mr.point.z)) > 0)) continue;
     const Object& obj = sc.objects[mr.object];
     cl::Kernel ks = rt.kernel("mirror_stencil");
     set_args(ks, pixels, rt.buffer("nearest_key", 0), obj.first_triangle, obj.triangle_count,
@@ -57,9 +61,22 @@ void planar_reflections(Pipeline& p, const glm::mat4& vp, int width, int height,
     p.raster_layer(g, opaque_layer(true, stencil), "raster.reflected", "mirror.image", "mirror.key", "mirror.stencil");
     p.reset_shading_eye();
 
+    // where nothing is reflected: a static environment in the reflected direction (a dynamic
+    // one is the scene itself, which the reflected pass has drawn), else the background
+    Pipeline::EnvironmentView env = p.environment_view();
+    if (sc.environment.dynamic) env.kind = ST_ENV_NONE;
+    glm::mat4 inv = glm::mat4(glm::inverse(glm::dmat4(vp)));
+    cl_float16 inv_vp;
+    for (int i = 0; i < 16; ++i) inv_vp.s[i] = inv[i / 4][i % 4];
+    cl_float4 eye4{{sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z, 1.0f}};
+    glm::dvec3 nn = glm::normalize(n);
+    cl_float4 plane4{{float(nn.x), float(nn.y), float(nn.z),
+                      float(-glm::dot(nn, glm::dvec3(mr.point.x, mr.point.y, mr.point.z)))}};
     cl::Kernel kb = rt.kernel("mirror_blend");
-    set_args(kb, pixels, rt.buffer("image", 0), rt.buffer("mirror.image", 0), rt.buffer("mirror.stencil", 0),
-             rt.buffer("nearest_key", 0), rt.buffer("mirror.key", 0), mr.reflectivity, cl_uint(stencil ? 1 : 0));
+    set_args(kb, pixels, cl_int(width), cl_int(height), rt.buffer("image", 0), rt.buffer("mirror.image", 0),
+             rt.buffer("mirror.stencil", 0), rt.buffer("nearest_key", 0), rt.buffer("mirror.key", 0), mr.reflectivity,
+             cl_uint(stencil ? 1 : 0), *env.buffer, cl_uint(env.kind), cl_int(env.width), cl_int(env.height),
+             env.intensity, inv_vp, eye4, plane4);
     rt.launch("mirror.blend", kb, pixels, kLocal);
     s.passes += 1;
   }

@@ -13,6 +13,7 @@ namespace strata::detail {
 // M(n, p) — winding flipped, the reflector left out, everything behind the mirror plane clipped,
 // shaded from the mirrored eye (the same as mirrored lights) — where the mask is set (everywhere
 // with `stencil` false), and the reflection is blended over the reflector by its reflectivity.
+// A mirror whose plane has the eye behind it (or in it) is skipped: it shows its own colour.
 void planar_reflections(Pipeline& p, const glm::mat4& vp, int width, int height, bool stencil, FrameStats& s);
 
 }  // namespace strata::detail

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "environment_map.hpp"
 #include "strata/error.hpp"
 #include "strata/shared.h"
 
@@ -58,6 +59,9 @@ struct RayTracer::Impl {
   double build_ms = 0;
   std::vector<int32_t> tri_mirror;   // per triangle: the index of the mirror it belongs to, or −1
   std::vector<dvec3> mirror_normal;  // unit plane normals
+  EnvironmentSampler env_sampler;
+  bool env_box = false;  // misses see the environment box-projected
+  EnvironmentBox box{};
 
   mutable std::mutex error_mutex;
   std::string error;  // Embree's first error message, reported by check()
@@ -177,52 +181,61 @@ struct RayTracer::Impl {
   }
 
   // Straight RGB seen along o + t·d (t in (tnear, tfar)), with `depth` reflections left, as
-  // c + w · environment(dir): a reflected ray that misses everything sees the environment, which
-  // is sampled afterwards on the device (a path ends in at most one miss). `hit`, if given,
+  // c + w · environment(ray) + wb · background: a reflected ray that misses everything sees the
+  // environment (sampled afterwards on the device, for the ray from `org` along `dir`: a path
+  // ends in at most one miss) or, without one, the premultiplied background. `hit`, if given,
   // tells whether the ray hit anything.
   struct Traced {
     dvec3 c{0.0};
     double w = 0;    // the weight of the environment seen at the end of the path
-    dvec3 dir{0.0};  // the direction it is seen in
+    dvec3 dir{0.0};  // the ray it is seen along
+    dvec3 org{0.0};
+    double wb = 0;   // the weight of the background seen at the end of the path
   };
   Traced trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth,
                bool* hit = nullptr) const {
     Hit h = intersect(o, d, tnear, tfar, skip);
     if (hit) *hit = h.prim != ~0u;
     if (h.prim == ~0u) {
-      if (scene.environment.present) return {dvec3(0.0), double(scene.environment.intensity), d};
-      return {d3({scene.background.x, scene.background.y, scene.background.z}), 0.0, d};
+      if (scene.environment.present) return {dvec3(0.0), double(scene.environment.intensity), d, o, 0.0};
+      return {dvec3(0.0), 0.0, d, o, 1.0};
     }
     dvec3 P, N, G;
     dvec3 local = shade(h, o, d, P, N, G);
-    if (depth <= 0) return {local, 0.0, d};
+    if (depth <= 0) return {local, 0.0, d, o, 0.0};
     double k = 0;
     dvec3 n;
     int32_t mirror = tri_mirror[h.prim];
     if (mirror >= 0) {
-      k = double(scene.mirrors[size_t(mirror)].reflectivity);
       n = mirror_normal[size_t(mirror)];
+      // reflecting on its front only: seen from behind, a mirror is its own colour
+      k = glm::dot(d, n) < 0 ? double(scene.mirrors[size_t(mirror)].reflectivity) : 0.0;
     } else {
       k = double(scene.materials[scene.triangle_material[h.prim]].reflectivity);
       n = N;
     }
-    if (!(k > 0)) return {local, 0.0, d};
+    if (!(k > 0)) return {local, 0.0, d, o, 0.0};
     dvec3 r = d - 2.0 * glm::dot(d, n) * n;
     double rlen = glm::length(r);
-    if (!(rlen > 0)) return {local, 0.0, d};
+    if (!(rlen > 0)) return {local, 0.0, d, o, 0.0};
     r /= rlen;
     double scale = std::max({1.0, std::abs(P.x), std::abs(P.y), std::abs(P.z)});
     dvec3 q = P + (1e-6 * scale) * G;  // off the surface, on the side the ray came from
     Traced refl = trace(q, r, 0.0, std::numeric_limits<double>::infinity(), h.prim, depth - 1);
-    return {k * refl.c + (1.0 - k) * local, k * refl.w, refl.dir};
+    return {k * refl.c + (1.0 - k) * local, k * refl.w, refl.dir, refl.org, k * refl.wb};
   }
 };
 
-RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+RayTracer::RayTracer(const Scene& scene, EnvironmentSampler env_sampler) : impl_(std::make_unique<Impl>()) {
   auto t0 = std::chrono::steady_clock::now();
   Impl& I = *impl_;
   I.scene = scene;
+  I.env_sampler = std::move(env_sampler);
   const Scene& s = I.scene;
+  if (s.environment.present && s.environment.box && !s.environment.dynamic) {
+    I.env_box = true;
+    I.box = environment_box(s.environment, {}, s.source);
+  }
   uint32_t n = s.triangle_count();
   if (s.positions.size() != size_t(n) * 3 || s.normals.size() != size_t(n) * 3)
     throw Error(s.source + ": scene has " + std::to_string(n) + " triangles but " + std::to_string(s.positions.size()) +
@@ -320,14 +333,15 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
         std::memcpy(px, bg, sizeof bg);
         continue;
       }
-      dvec3 c = tr.c;
+      dvec3 c = tr.c + tr.wb * dvec3(bg[0], bg[1], bg[2]);
       px[0] = float(c.x);
       px[1] = float(c.y);
       px[2] = float(c.z);
-      px[3] = 1.0f;
+      px[3] = float(1.0 - tr.wb * (1.0 - double(bg[3])));
       size_t p = size_t(y) * size_t(width) + size_t(x);
       env_weight[p] = float(tr.w);
-      env_dir[p] = {float(tr.dir.x), float(tr.dir.y), float(tr.dir.z)};
+      dvec3 look = I.env_box ? box_direction(I.box, tr.org, tr.dir) : tr.dir;
+      env_dir[p] = {float(look.x), float(look.y), float(look.z)};
     }
   };
 
@@ -343,7 +357,8 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   for (std::thread& t : pool) t.join();
   I.check("render");
   if (I.scene.environment.present) {
-    if (!env_sampler) throw Error("ray tracer: the scene has an environment but no sampler was given");
+    const EnvironmentSampler& sampler = env_sampler ? env_sampler : I.env_sampler;
+    if (!sampler) throw Error("ray tracer: the scene has an environment but no sampler was given");
     std::vector<size_t> at;
     std::vector<Vec3> dirs;
     for (size_t p = 0; p < env_weight.size(); ++p)
@@ -351,7 +366,7 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
         at.push_back(p);
         dirs.push_back(env_dir[p]);
       }
-    std::vector<Vec4> e = dirs.empty() ? std::vector<Vec4>{} : env_sampler(dirs);
+    std::vector<Vec4> e = dirs.empty() ? std::vector<Vec4>{} : sampler(dirs);
     for (size_t i = 0; i < at.size(); ++i) {
       float* px = &img.rgba[at[i] * 4];
       float w = env_weight[at[i]];

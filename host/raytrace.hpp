@@ -17,13 +17,20 @@
 //   unlit exactly as shade.cl, in double with std::pow (shade.cl uses native_powr: expect
 //   differences of a few float ulps, well below 1/255), with the view vector towards the ray's
 //   origin (for a reflected ray that is the mirrored eye, as in the raster's reflected pass).
-// - A hit on a mirror's object: k · trace(reflection about the mirror plane's normal) + (1 − k) ·
-//   local, k the mirror's reflectivity. Mirrors are two-sided. Otherwise, a material with
+// - A hit on a mirror's object from the mirror's front (the side its normal points to):
+//   k · trace(reflection about the mirror plane's normal) + (1 − k) · local, k the mirror's
+//   reflectivity. From behind (the ray travelling along the normal) a mirror is its own local
+//   colour, as the rasterizer skips the reflected pass of a mirror whose plane has the eye
+//   behind it. Otherwise, a material with
 //   reflectivity r > 0: r · trace(reflection about the shading normal) + (1 − r) · local.
 //   Reflected rays start at the hit point offset along the geometric normal to the side the ray
 //   came from (no self-intersection); after `max_depth` reflections a hit is its local colour.
-// - A reflected ray that hits nothing sees the background's straight RGB. A primary ray that
-//   hits nothing gives the premultiplied background (rgb·a, a); every hit has alpha 1.
+// - A reflected ray that hits nothing sees the environment if the scene has one (with a box:
+//   box-projected from the reflected ray's origin, environment_map.hpp box_direction; a map's
+//   alpha is ignored), else the premultiplied background (rgb·a, a), as the rasterized mirror
+//   does: a path of weight w ending in the background adds w·(rgb·a) to the colour and makes
+//   the pixel's alpha 1 − w·(1 − a) (docs/reflections.md, "The background in reflections"). A
+//   primary ray that hits nothing gives the premultiplied background; a hit is otherwise opaque.
 // - Every surface is opaque: material alpha is ignored (the reference is for reflections, not
 //   transparency), like the raster `opaque` method.
 #pragma once
@@ -43,19 +50,21 @@ struct RaytraceOptions {
 
 class RayTracer {
  public:
-  // Builds the BVH once (robust, high quality); throws strata::Error on Embree failures.
-  explicit RayTracer(const Scene& scene);
+  // Samples of the scene's environment map in the given directions (on the device).
+  using EnvironmentSampler = std::function<std::vector<Vec4>(const std::vector<Vec3>&)>;
+
+  // Builds the BVH once (robust, high quality); throws strata::Error on Embree failures or a bad
+  // environment box. `env_sampler` samples the scene's environment for every frame (keep the
+  // map on the device: a detail::DeviceEnvironment); needed when the scene has one.
+  explicit RayTracer(const Scene& scene, EnvironmentSampler env_sampler = {});
   ~RayTracer();
   RayTracer(const RayTracer&) = delete;
   RayTracer& operator=(const RayTracer&) = delete;
 
-  // Samples of the scene's environment map in the given directions (on the device).
-  using EnvironmentSampler = std::function<std::vector<Vec4>(const std::vector<Vec3>&)>;
-
   // One ray per pixel centre through `camera` for a width × height image (linear premultiplied
   // RGBA, row 0 at the top). The result does not depend on the thread count. Reflected rays that
-  // miss see the scene's environment (through `env_sampler`, needed when it has one); primary
-  // rays that miss see the background, as in the rasterized image.
+  // miss see the scene's environment (through `env_sampler` if given, else the constructor's);
+  // primary rays that miss see the background, as in the rasterized image.
   Image render(const Camera& camera, int width, int height, const RaytraceOptions& options = {},
                const EnvironmentSampler& env_sampler = {}) const;
 

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+
+#include "strata/opencl.hpp"
 
 #include "bsp_tree.hpp"
 #include "methods.hpp"
@@ -15,6 +18,8 @@
 namespace strata {
 
 Context::Context(const std::string& device_spec) : runtime_(std::make_unique<detail::Runtime>(device_spec)) {}
+Context::Context(const OpenCLHandles& h)
+    : runtime_(std::make_unique<detail::Runtime>(h.context, h.device, h.queue)) {}
 Context::~Context() = default;
 const DeviceInfo& Context::device() const { return runtime_->info(); }
 double Context::program_build_ms() const { return runtime_->build_ms(); }
@@ -35,12 +40,54 @@ std::array<float, 16> view_projection(const Camera& camera, int width, int heigh
 
 namespace {
 
-void resolve_size(const Scene& scene, const RenderOptions& o, int& w, int& h) {
+// The per-pixel device buffers a frame may hold at once (image, nearest keys, counts, offsets,
+// peeling state, stencil): an upper bound used to refuse sizes the device cannot hold.
+constexpr uint64_t kPixelBytesBound = 64;
+
+void resolve_size(const Scene& scene, const RenderOptions& o, const DeviceInfo& device, int& w, int& h) {
+  if (o.width < 0 || o.height < 0)
+    throw Error("image size " + std::to_string(o.width) + "x" + std::to_string(o.height) + " is negative");
   w = o.width > 0 ? o.width : scene.width;
   h = o.height > 0 ? o.height : scene.height;
   if (w < 1 || h < 1 || w > ST_MAX_IMAGE_SIDE || h > ST_MAX_IMAGE_SIDE)
     throw Error("image size " + std::to_string(w) + "x" + std::to_string(h) + " is outside 1.." +
                 std::to_string(ST_MAX_IMAGE_SIDE) + " per side");
+  uint64_t pixels = uint64_t(w) * uint64_t(h);
+  auto mib = [](uint64_t b) { return std::to_string(b >> 20) + " MiB"; };
+  if (device.global_memory && pixels * kPixelBytesBound > device.global_memory)
+    throw Error("image size " + std::to_string(w) + "x" + std::to_string(h) + " needs up to " +
+                    mib(pixels * kPixelBytesBound) + " of per-pixel buffers; " + device.name + " has " +
+                    mib(device.global_memory),
+                ErrorKind::OutOfResources);
+  if (device.max_allocation && pixels * 16 > device.max_allocation)
+    throw Error("image size " + std::to_string(w) + "x" + std::to_string(h) + " needs a " + mib(pixels * 16) +
+                    " image buffer; " + device.name + " allocates at most " + mib(device.max_allocation) +
+                    " at once",
+                ErrorKind::OutOfResources);
+}
+
+bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+void check_material(const Material& m, uint32_t index) {
+  std::string where = "material " + std::to_string(index) + " ('" + m.name + "'): ";
+  if (!finite(m.color) || m.color.x < 0 || m.color.y < 0 || m.color.z < 0)
+    throw Error(where + "colour must be finite and non-negative");
+  if (!(m.alpha >= 0 && m.alpha <= 1)) throw Error(where + "alpha must be in [0, 1]");
+  if (!(m.reflectivity >= 0 && m.reflectivity <= 1)) throw Error(where + "reflectivity must be in [0, 1]");
+  for (float k : {m.ambient, m.diffuse, m.specular, m.shininess})
+    if (!(std::isfinite(k) && k >= 0)) throw Error(where + "ambient, diffuse, specular and shininess must be >= 0");
+}
+
+void check_light(const Light& l, uint32_t index) {
+  std::string where = "light " + std::to_string(index) + ": ";
+  if (!finite(l.color) || l.color.x < 0 || l.color.y < 0 || l.color.z < 0)
+    throw Error(where + "colour must be finite and non-negative");
+  if (l.type == LightType::Directional) {
+    if (!finite(l.direction) || (l.direction.x == 0 && l.direction.y == 0 && l.direction.z == 0))
+      throw Error(where + "direction must be finite and non-zero");
+  } else if (!finite(l.position)) {
+    throw Error(where + "position must be finite");
+  }
 }
 
 glm::mat4 clip_matrix(const Scene& scene, const RenderOptions& o, int w, int h) {
@@ -72,8 +119,11 @@ std::vector<T> read_buffer(detail::Runtime& rt, const std::string& name, size_t 
 
 }  // namespace
 
-Renderer::Renderer(Context& context, const Scene& scene)
-    : pipeline_(std::make_unique<detail::Pipeline>(context.runtime(), scene)) {}
+Renderer::Renderer(Context& context, const Scene& scene) {
+  uint64_t before = context.runtime().uploaded_bytes();
+  pipeline_ = std::make_unique<detail::Pipeline>(context.runtime(), scene);
+  pending_upload_bytes_ = context.runtime().uploaded_bytes() - before;
+}
 Renderer::~Renderer() = default;
 double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
 
@@ -82,23 +132,43 @@ Frame Renderer::render(const RenderOptions& options) {
     throw Error("--reflections '" + options.reflections + "': expected raster or raytrace");
   if (options.reflections == "raytrace") {
     int rw = 0, rh = 0;
-    resolve_size(pipeline_->scene(), options, rw, rh);
-    return raytrace(options, rw, rh);
+    resolve_size(pipeline_->scene(), options, pipeline_->runtime().info(), rw, rh);
+    Frame f = raytrace(options, rw, rh);
+    f.stats.scene_upload_bytes = pending_upload_bytes_;
+    pending_upload_bytes_ = 0;
+    image_width_ = rw, image_height_ = rh;
+    if (!options.read_back) {  // the traced image is made on the host: hand it over in device memory too
+      detail::Runtime& rt = pipeline_->runtime();
+      size_t bytes = f.image.rgba.size() * sizeof(float);
+      detail::cl_check(rt.queue().enqueueWriteBuffer(rt.buffer("image", bytes), CL_TRUE, 0, bytes, f.image.rgba.data()),
+                       "clEnqueueWriteBuffer(image)");
+      f.image.rgba.clear();
+    }
+    return f;
   }
   detail::check_method_options(options);
   detail::Runtime& rt = pipeline_->runtime();
-  if (detail::uses_bsp(options.method) && !bsp_) bsp_ = detail::make_bsp_state(*pipeline_);  // one-time
+  const uint64_t builds_before = rt.program_builds(), uploads_before = rt.uploaded_bytes();
+  bool bsp_built = false, environment_rendered = false;
+  if (detail::uses_bsp(options.method) && !bsp_) {  // one-time
+    bsp_ = detail::make_bsp_state(*pipeline_);
+    bsp_built = true;
+  }
   detail::Pipeline& p = *pipeline_;
   int w = 0, h = 0;
-  resolve_size(p.scene(), options, w, h);
+  resolve_size(p.scene(), options, rt.info(), w, h);
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
   const Environment& env = p.scene().environment;
   if (env.present && env.dynamic && env.map.rgba.empty()) {  // one-time: the scene is static
     const Object& o = p.scene().objects[env.dynamic_object];
-    p.set_environment_map(detail::render_cube_map(p, p.object_centres()[env.dynamic_object], env.dynamic_size,
-                                                  o.first_triangle, o.triangle_count));
+    glm::vec3 c = p.object_centres()[env.dynamic_object];
+    Vec3 at = env.box ? detail::environment_box(env, {c.x, c.y, c.z}, p.scene().source).capture
+                      : detail::capture_point(env, {c.x, c.y, c.z});
+    p.set_environment_map(detail::render_cube_map(p, glm::vec3(at.x, at.y, at.z), env.dynamic_size, o.first_triangle,
+                                                  o.triangle_count));
+    environment_rendered = true;
   }
-  p.use_environment(options.envmap);  // one-time per parameterization
+  p.use_environment(options.envmap, options.envmap_size, options.envmap_box);  // one-time per (kind, size, box)
   rt.take_stage_times();
 
   Frame f;
@@ -123,10 +193,15 @@ Frame Renderer::render(const RenderOptions& options) {
   f.stats.triangles = p.scene().triangle_count();
   fill_geometry_stats(f.stats, g);
   f.stats.device_bytes = rt.peak_device_bytes() + p.scene_bytes();
-  f.image.width = w;
-  f.image.height = h;
+  f.stats.program_builds = uint32_t(rt.program_builds() - builds_before);
+  f.stats.scene_upload_bytes = pending_upload_bytes_ + (rt.uploaded_bytes() - uploads_before);
+  pending_upload_bytes_ = 0;
+  f.stats.bsp_built = bsp_built;
+  f.stats.environment_rendered = environment_rendered;
+  f.image.width = image_width_ = w;
+  f.image.height = image_height_ = h;
   auto t1 = std::chrono::steady_clock::now();
-  f.image.rgba = read_buffer<float>(rt, "image", size_t(w) * h * 4);
+  if (options.read_back) f.image.rgba = read_buffer<float>(rt, "image", size_t(w) * h * 4);
   if (options.read_nearest_keys) {
     if (options.method != "opaque" && options.method != "stipple")
       throw Error("read_nearest_keys: method '" + options.method + "' keeps no single nearest fragment");
@@ -138,24 +213,112 @@ Frame Renderer::render(const RenderOptions& options) {
 
 void Renderer::set_camera(const Camera& camera) { pipeline_->set_camera(camera); }
 
+const Scene& Renderer::scene() const { return pipeline_->scene(); }
+
+void Renderer::scene_changed(bool geometry) {
+  if (geometry) bsp_.reset();  // the tree's planes are the triangles'
+  tracer_.reset();             // the BVH and the traced materials and lights
+  const Environment& env = pipeline_->scene().environment;
+  if (env.present && env.dynamic) pipeline_->set_environment_map(EnvironmentMap{});  // rendered again
+}
+
+void Renderer::set_object_transform(uint32_t object, const std::array<float, 16>& m) {
+  const Scene& sc = pipeline_->scene();
+  if (object >= sc.objects.size())
+    throw Error("set_object_transform: object " + std::to_string(object) + " of " + std::to_string(sc.objects.size()));
+  for (float v : m)
+    if (!std::isfinite(v)) throw Error("set_object_transform: the matrix has a non-finite entry");
+  glm::dmat4 t;
+  for (int i = 0; i < 16; ++i) t[i / 4][i % 4] = m[size_t(i)];
+  if (t[0][3] != 0 || t[1][3] != 0 || t[2][3] != 0 || t[3][3] != 1)
+    throw Error("set_object_transform: the matrix is not affine (its last row must be 0 0 0 1)");
+  glm::dmat3 linear(t);
+  double det = glm::determinant(linear);
+  if (!(std::abs(det) > 1e-12)) throw Error("set_object_transform: the matrix is singular");
+  glm::dmat3 normal_m = glm::transpose(glm::inverse(linear));
+  if (original_positions_.empty()) original_positions_ = sc.positions, original_normals_ = sc.normals;
+  const Object& o = sc.objects[object];
+  size_t first = 3 * size_t(o.first_triangle), n = 3 * size_t(o.triangle_count);
+  std::vector<Vec3> pos(n), nor(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Vec3& p = original_positions_[first + i];
+    const Vec3& q = original_normals_[first + i];
+    glm::dvec3 a = glm::dvec3(t * glm::dvec4(p.x, p.y, p.z, 1.0));
+    glm::dvec3 b = normal_m * glm::dvec3(q.x, q.y, q.z);
+    double len = glm::length(b);  // keep the given length (unit normals stay unit; identity is exact)
+    if (len > 0) b *= glm::length(glm::dvec3(q.x, q.y, q.z)) / len;
+    pos[i] = {float(a.x), float(a.y), float(a.z)};
+    nor[i] = {float(b.x), float(b.y), float(b.z)};
+  }
+  uint64_t before = pipeline_->runtime().uploaded_bytes();
+  pipeline_->update_object(object, pos, nor);
+  // A mirror on this object moves with it (its plane as first given, transformed).
+  if (original_mirrors_.empty()) original_mirrors_ = sc.mirrors;
+  for (size_t i = 0; i < original_mirrors_.size(); ++i) {
+    if (original_mirrors_[i].object != object) continue;
+    Mirror mi = original_mirrors_[i];
+    glm::dvec3 pt = glm::dvec3(t * glm::dvec4(mi.point.x, mi.point.y, mi.point.z, 1.0));
+    glm::dvec3 nv = glm::normalize(normal_m * glm::dvec3(mi.normal.x, mi.normal.y, mi.normal.z));
+    mi.point = {float(pt.x), float(pt.y), float(pt.z)};
+    mi.normal = {float(nv.x), float(nv.y), float(nv.z)};
+    pipeline_->set_mirror(uint32_t(i), mi);
+  }
+  pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;
+  scene_changed(true);
+}
+
+void Renderer::set_material(uint32_t index, const Material& material) {
+  const Scene& sc = pipeline_->scene();
+  if (index >= sc.materials.size())
+    throw Error("set_material: material " + std::to_string(index) + " of " + std::to_string(sc.materials.size()));
+  check_material(material, index);
+  uint64_t before = pipeline_->runtime().uploaded_bytes();
+  pipeline_->update_material(index, material);
+  pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;
+  scene_changed(false);
+}
+
+void Renderer::set_light(uint32_t index, const Light& light) {
+  const Scene& sc = pipeline_->scene();
+  if (index >= sc.lights.size())
+    throw Error("set_light: light " + std::to_string(index) + " of " + std::to_string(sc.lights.size()));
+  check_light(light, index);
+  uint64_t before = pipeline_->runtime().uploaded_bytes();
+  pipeline_->update_light(index, light);
+  pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;
+  scene_changed(false);
+}
+
+DeviceImage Renderer::device_image() const {
+  if (!image_width_) throw Error("device_image: no frame rendered yet");
+  DeviceImage d;
+  d.buffer = pipeline_->runtime().buffer("image", size_t(image_width_) * size_t(image_height_) * 16)();
+  d.width = image_width_;
+  d.height = image_height_;
+  d.row_pitch = size_t(image_width_) * 16;
+  return d;
+}
+
 Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
   if (options.use_view_projection) throw Error("--reflections raytrace: renders the scene camera, not a given matrix");
   if (options.reflection_depth < 1 || options.reflection_depth > 64)
     throw Error("reflection depth must be in 1..64, got " + std::to_string(options.reflection_depth));
-  if (!tracer_) {  // one-time: the BVH; a dynamic environment is the scene itself, traced exactly
+  if (!tracer_) {  // one-time: the BVH and the environment's upload; a dynamic environment is the
+                   // scene itself, traced exactly
     Scene traced = pipeline_->scene();
     if (traced.environment.dynamic) traced.environment = Environment{};
-    tracer_ = std::make_unique<detail::RayTracer>(traced);
+    detail::RayTracer::EnvironmentSampler sampler;
+    if (traced.environment.present) {
+      auto device_env = std::make_shared<detail::DeviceEnvironment>(pipeline_->runtime(), traced.environment.map);
+      sampler = [device_env](const std::vector<Vec3>& dirs) { return device_env->sample(dirs); };
+    }
+    tracer_ = std::make_unique<detail::RayTracer>(traced, std::move(sampler));
   }
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
   detail::RaytraceOptions ro;
   ro.max_depth = options.reflection_depth;
-  detail::Runtime& rt = pipeline_->runtime();
-  const Scene& sc = pipeline_->scene();
-  f.image = tracer_->render(sc.camera, w, h, ro, [&](const std::vector<Vec3>& dirs) {
-    return detail::sample_environment(rt, sc.environment.map, dirs);
-  });
+  f.image = tracer_->render(pipeline_->scene().camera, w, h, ro);
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   f.stats.method = "raytrace";
   f.stats.device = "host (Embree)";
@@ -170,7 +333,7 @@ Fragments Renderer::fragments(const RenderOptions& options) {
   detail::Pipeline& p = *pipeline_;
   detail::Runtime& rt = p.runtime();
   int w = 0, h = 0;
-  resolve_size(p.scene(), options, w, h);
+  resolve_size(p.scene(), options, rt.info(), w, h);
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
   std::vector<uint32_t> start;
   auto cov = p.count_fragments(g, start);

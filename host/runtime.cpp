@@ -44,7 +44,9 @@ void cl_check(cl_int code, const char* call) {
   if (code == CL_SUCCESS) return;
   std::ostringstream s;
   s << call << " failed: " << cl_error_name(code) << " (" << code << ")";
-  throw Error(s.str());
+  bool resources = code == CL_OUT_OF_RESOURCES || code == CL_OUT_OF_HOST_MEMORY ||
+                   code == CL_MEM_OBJECT_ALLOCATION_FAILURE || code == CL_INVALID_BUFFER_SIZE;
+  throw Error(s.str(), resources ? ErrorKind::OutOfResources : ErrorKind::Device);
 }
 
 namespace {
@@ -58,7 +60,8 @@ std::vector<cl::Platform> platforms_or_throw() {
   std::vector<cl::Platform> platforms;
   cl_int err = cl::Platform::get(&platforms);
   if (err == -1001 || (err == CL_SUCCESS && platforms.empty()))
-    throw Error("no OpenCL platform found: install PoCL's CPU device (apt-get install pocl-opencl-icd)");
+    throw Error("no OpenCL platform found: install PoCL's CPU device (apt-get install pocl-opencl-icd)",
+                ErrorKind::Device);
   cl_check(err, "clGetPlatformIDs");
   return platforms;
 }
@@ -76,6 +79,7 @@ DeviceInfo describe(const cl::Platform& p, const cl::Device& d, int pi, int di) 
             : (t & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator" : "other";
   info.compute_units = d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
   info.global_memory = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+  info.max_allocation = d.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
   // strip trailing NULs some drivers leave in strings
   for (std::string* s : {&info.platform, &info.name, &info.version, &info.driver})
     while (!s->empty() && s->back() == '\0') s->pop_back();
@@ -107,7 +111,8 @@ Found select_device(std::string spec) {
     if (const char* env = std::getenv("STRATA_DEVICE")) spec = env;
   auto devices = all_devices();
   if (devices.empty())
-    throw Error("no OpenCL device found: install PoCL's CPU device (apt-get install pocl-opencl-icd)");
+    throw Error("no OpenCL device found: install PoCL's CPU device (apt-get install pocl-opencl-icd)",
+                ErrorKind::Device);
   if (spec.empty()) {
     for (auto& f : devices)
       if (lower(f.info.platform).find("portable computing language") != std::string::npos && f.info.type == "cpu")
@@ -136,7 +141,7 @@ void expand(std::string_view name, std::set<std::string>& seen, std::string& out
   std::string base(name.substr(name.find_last_of('/') == std::string_view::npos ? 0 : name.find_last_of('/') + 1));
   if (!seen.insert(base).second) return;
   std::string_view text = embedded_kernel(base);
-  if (text.empty()) throw Error("internal: kernel file '" + base + "' is not embedded");
+  if (text.empty()) throw Error("internal: kernel file '" + base + "' is not embedded", ErrorKind::Internal);
   size_t pos = 0, line_no = 1;
   out += "#line 1 \"" + base + "\"\n";
   while (pos < text.size()) {
@@ -171,6 +176,42 @@ Runtime::Runtime(const std::string& device_spec) {
   cl_check(err, "clCreateContext");
   queue_ = cl::CommandQueue(context_, device_, CL_QUEUE_PROFILING_ENABLE, &err);
   cl_check(err, "clCreateCommandQueue");
+}
+
+Runtime::Runtime(cl_context context, cl_device_id device, cl_command_queue queue) {
+  if (!context || !device) throw Error("an OpenCL context and device are required (got a null handle)");
+  context_ = cl::Context(context, true);  // retained: the host keeps its own reference
+  device_ = cl::Device(device, true);
+  std::vector<cl::Device> devices;
+  cl_check(context_.getInfo(CL_CONTEXT_DEVICES, &devices), "clGetContextInfo(CL_CONTEXT_DEVICES)");
+  if (std::none_of(devices.begin(), devices.end(), [&](const cl::Device& d) { return d() == device; }))
+    throw Error("the OpenCL device handed to strata is not a device of the handed context");
+  cl::Platform platform(device_.getInfo<CL_DEVICE_PLATFORM>(), true);
+  info_ = describe(platform, device_, -1, -1);
+  // Number it as `strata devices` does, when the platform's device list has it.
+  auto platforms = platforms_or_throw();
+  for (size_t pi = 0; pi < platforms.size(); ++pi) {
+    if (platforms[pi]() != platform()) continue;
+    std::vector<cl::Device> ds;
+    if (platforms[pi].getDevices(CL_DEVICE_TYPE_ALL, &ds) != CL_SUCCESS) break;
+    for (size_t di = 0; di < ds.size(); ++di)
+      if (ds[di]() == device) info_.platform_index = int(pi), info_.device_index = int(di);
+  }
+  cl_int err = CL_SUCCESS;
+  if (!queue) {
+    queue_ = cl::CommandQueue(context_, device_, CL_QUEUE_PROFILING_ENABLE, &err);
+    cl_check(err, "clCreateCommandQueue");
+    return;
+  }
+  queue_ = cl::CommandQueue(queue, true);
+  cl_command_queue_properties props = 0;
+  cl_check(queue_.getInfo(CL_QUEUE_PROPERTIES, &props), "clGetCommandQueueInfo(CL_QUEUE_PROPERTIES)");
+  if (props & CL_QUEUE_OUT_OF_ORDER_EXEC_MODE_ENABLE)
+    throw Error("the OpenCL command queue handed to strata is out-of-order; strata needs an in-order queue");
+  cl_device_id qdev = nullptr;
+  cl_check(clGetCommandQueueInfo(queue, CL_QUEUE_DEVICE, sizeof qdev, &qdev, nullptr), "clGetCommandQueueInfo");
+  if (qdev != device) throw Error("the OpenCL command queue handed to strata belongs to another device");
+  profiling_ = (props & CL_QUEUE_PROFILING_ENABLE) != 0;
 }
 
 std::string kernel_source() {
@@ -209,7 +250,7 @@ BinaryCache& binary_cache() {
   s << "clBuildProgram failed: " << cl_error_name(err) << " (" << err << ") with options '" << options << "' on "
     << device_name << "; build log:\n"
     << log;
-  throw Error(s.str());
+  throw Error(s.str(), ErrorKind::Device);
 }
 
 }  // namespace
@@ -251,6 +292,14 @@ void Runtime::build_program() {
   program_ = detail::build_program(context_, device_, kernel_source(), kBuildOptions, info_.name);
   build_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   built_ = true;
+  ++program_builds_;
+}
+
+void Runtime::write(cl::Buffer& buffer, size_t offset, size_t bytes, const void* data, const char* what) {
+  if (!bytes) return;
+  cl_check(queue_.enqueueWriteBuffer(buffer, CL_TRUE, offset, bytes, data),
+           (std::string("clEnqueueWriteBuffer(") + what + ")").c_str());
+  uploaded_bytes_ += bytes;
 }
 
 cl::Kernel Runtime::kernel(const std::string& name) {
@@ -280,10 +329,16 @@ void Runtime::launch(const std::string& stage, cl::Kernel& k, size_t global, siz
 }
 
 std::vector<StageTiming> Runtime::take_stage_times() {
+  std::vector<StageClock> stages;
+  stages.swap(stages_);  // even if the wait below fails, the next frame starts with no events
   cl_check(queue_.finish(), "clFinish");
   std::vector<StageTiming> out;
-  for (auto& s : stages_) {
+  for (auto& s : stages) {
     StageTiming t{s.name, 0.0, int(s.events.size())};
+    if (!profiling_) {  // a host queue without profiling: launches are counted, not timed
+      out.push_back(t);
+      continue;
+    }
     for (auto& ev : s.events) {
       cl_ulong a = 0, b = 0;
       cl_check(ev.getProfilingInfo(CL_PROFILING_COMMAND_START, &a), "clGetEventProfilingInfo");
@@ -292,7 +347,6 @@ std::vector<StageTiming> Runtime::take_stage_times() {
     }
     out.push_back(t);
   }
-  stages_.clear();
   return out;
 }
 
@@ -302,6 +356,7 @@ cl::Buffer& Runtime::buffer(const std::string& name, size_t bytes) {
   if (b.bytes < bytes) {
     device_bytes_ -= b.bytes;
     b.buffer = cl::Buffer();  // release before allocating the larger one
+    b.bytes = 0;              // so that a failed allocation leaves no stale size behind
     cl_int err = CL_SUCCESS;
     b.buffer = cl::Buffer(context_, CL_MEM_READ_WRITE, bytes, nullptr, &err);
     cl_check(err, ("clCreateBuffer(" + name + ", " + std::to_string(bytes) + " bytes)").c_str());

@@ -45,6 +45,9 @@ struct StageClock {
 class Runtime {
  public:
   explicit Runtime(const std::string& device_spec);
+  // Lives inside the host's OpenCL objects (retained, released with the Runtime). A null queue
+  // makes strata its own in-order profiling queue on (context, device).
+  Runtime(cl_context context, cl_device_id device, cl_command_queue queue);
 
   const DeviceInfo& info() const { return info_; }
   cl::Context& context() { return context_; }
@@ -56,6 +59,13 @@ class Runtime {
   // ~/.cache/pocl) makes later processes fast too.
   cl::Kernel kernel(const std::string& name);
   double build_ms() const { return build_ms_; }
+  // Program builds (from source or binary) and host-to-device bytes written through write()
+  // since the Runtime was made: frames report their differences.
+  uint64_t program_builds() const { return program_builds_; }
+  uint64_t uploaded_bytes() const { return uploaded_bytes_; }
+  // A blocking write of host data, counted in uploaded_bytes().
+  void write(cl::Buffer& buffer, size_t offset, size_t bytes, const void* data, const char* what);
+  bool profiling() const { return profiling_; }
 
   // Launches a 1-D kernel named `stage` over `global` work-items in groups of `local`
   // (0 lets the runtime choose); its profiling event is kept until take_stage_times().
@@ -78,7 +88,10 @@ class Runtime {
   cl::CommandQueue queue_;
   cl::Program program_;
   bool built_ = false;
+  bool profiling_ = true;
   double build_ms_ = 0;
+  uint64_t program_builds_ = 0;
+  uint64_t uploaded_bytes_ = 0;
   std::map<std::string, cl::Kernel> kernels_;
   std::vector<StageClock> stages_;
   struct Sized {

@@ -31,6 +31,7 @@
 #define ST_ENV_CUBE 1
 #define ST_ENV_SPHERE 2
 #define ST_ENV_RIM_SAMPLES 32
+/* env_kind flags (ST_ENV_KIND_MASK, ST_ENV_BOX) are in shared.h. */
 
 #define ST_ENV_PI 3.14159265358979323846f
 
@@ -271,6 +272,48 @@ inline int env_texel_direction(int kind, int w, int h, int index, float3* d) {
   return 1;
 }
 
+/* Floats of a map's texels in the device layout (lat-long: the W·H texels and the two pole
+ * texels); what follows them (the box record) starts here. */
+inline size_t env_texel_floats(int kind, int w, int h) {
+  size_t texels = (size_t)w * (size_t)h;
+  if (kind == ST_ENV_CUBE) texels = (size_t)w * (size_t)w * 6;
+  else if (kind == ST_ENV_LATLONG) texels += 2;
+  return 4 * texels;
+}
+
+/* ---- box projection (parallax correction) ------------------------------------------------------ */
+
+/* The map shows the inside of the axis-aligned box [bmin, bmax] as seen from `capture`. A ray
+ * from p along r sees the box where it leaves it, at p + t·r with t the smallest exit distance of
+ * the three slabs; the map is looked up in the direction from the capture point to that point.
+ * A ray that is never inside the box at t ≥ 0 (p outside, looking away) keeps its direction r:
+ * the distant-environment lookup. */
+inline float3 env_box_direction(float3 p, float3 r, float3 bmin, float3 bmax, float3 capture) {
+  float pa[3] = {p.x, p.y, p.z}, ra[3] = {r.x, r.y, r.z};
+  float lo[3] = {bmin.x, bmin.y, bmin.z}, hi[3] = {bmax.x, bmax.y, bmax.z};
+  float t_entry = 0.0f, t_exit = INFINITY;
+  for (int a = 0; a < 3; ++a) {
+    if (ra[a] == 0.0f) { /* parallel to the slab: inside it throughout, or never */
+      if (!(pa[a] >= lo[a] && pa[a] <= hi[a])) return r;
+      continue;
+    }
+    float t0 = (lo[a] - pa[a]) / ra[a], t1 = (hi[a] - pa[a]) / ra[a];
+    t_entry = fmax(t_entry, fmin(t0, t1));
+    t_exit = fmin(t_exit, fmax(t0, t1));
+  }
+  if (!(t_exit >= t_entry) || !isfinite(t_exit)) return r;
+  return (p + t_exit * r) - capture;
+}
+
+/* The box record of a map in the device layout: min, max, capture point. */
+inline void env_box_record(__global const float* data, int kind, int w, int h, float3* bmin, float3* bmax,
+                           float3* capture) {
+  __global const float* b = data + env_texel_floats(kind, w, h);
+  *bmin = vload3(0, b);
+  *bmax = vload3(0, b + 4);
+  *capture = vload3(0, b + 8);
+}
+
 /* ---- kernels ---------------------------------------------------------------------------------- */
 
 /* Resampling: every texel of the destination takes the bilinear source sample in its texel
@@ -291,6 +334,21 @@ __kernel void envmap_sample(int kind, __global const float* data, int w, int h, 
   int gid = (int)get_global_id(0);
   if (gid >= count) return;
   out[gid] = env_sample(kind, data, w, h, dirs[gid].xyz);
+}
+
+/* Test entry point of the box projection: per query, a point (xyz of points[i]) and a direction
+ * (xyz of dirs[i]); `data` holds the map and its box record. out: the sample; out_dir: the
+ * looked-up direction (xyz). */
+__kernel void envmap_sample_box(int kind, __global const float* data, int w, int h, int count,
+                                __global const float4* points, __global const float4* dirs, __global float4* out,
+                                __global float4* out_dir) {
+  int gid = (int)get_global_id(0);
+  if (gid >= count) return;
+  float3 bmin, bmax, capture;
+  env_box_record(data, kind, w, h, &bmin, &bmax, &capture);
+  float3 d = env_box_direction(points[gid].xyz, dirs[gid].xyz, bmin, bmax, capture);
+  out[gid] = env_sample(kind, data, w, h, d);
+  out_dir[gid] = (float4)(d, 0.0f);
 }
 
 /* The address of each direction: lat-long (s, t, x, y) with x, y the continuous texel position;

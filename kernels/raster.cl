@@ -94,7 +94,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
     float alpha = lp.stipple != ST_STIPPLE_NONE ? mats[tri_material[t->prim]].a : 1.0f;
     for (int j = c.j0; j <= c.j1; ++j) {
       int16 m = cover_row(&c);
-      if (!any(m)) continue;
+      if (!any_lane(m)) continue;
       cnt[j] -= m; /* mask lanes are −1 */
       m &= stencil_row[j];
       float16 z = depth_row(t, zcol, ty0 + j);
@@ -259,17 +259,181 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
   fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0);
 }
 
+/* The exact method on one tile: its triangles sorted by their depth planes at the tile's centre
+ * (then by id) and composited front to back in that order, each row as 16 lanes of (colour,
+ * transmittance) in registers. That is each pixel's key order unless two of its triangles' planes
+ * cross inside the tile, or round to an order the centre does not show: each lane checks that
+ * every fragment's key (depth, id) comes after the one composited before it. A pixel that saw a
+ * fragment out of order has its fragments written to the slot's lists, in the same order (so
+ * nearly sorted), and composite_pixel sorts and composites them. Both paths use composite_pixel's
+ * operations in the key order, so they give the same bits.
+ * Returns 0, having written nothing, when the tile has more than TILE_SORT_MAX triangles. */
+#define TILE_SORT_MAX 256
+
+/* Key order of 16 lanes: (z, prim) before (lz, lprim). */
+inline int16 key_before(float16 z, uint16 prim, float16 lz, uint16 lprim) {
+  return isless(z, lz) | (isequal(z, lz) & (prim < lprim));
+}
+
+inline int composite_tile_sorted(__global const StSetupTri* tris, __global const uint* bins,
+                                 __global const uint* tile_start, uint tile, int tx0, int ty0, int width,
+                                 int height, const ShadeInputs* in, __global const uint* pixel_count,
+                                 __global ulong* frag_key, __global float4* frag_color, float4 background,
+                                 __global float4* image) {
+  float order_z[TILE_SORT_MAX];
+  uint order_t[TILE_SORT_MAX];
+  uint n = 0;
+  float cx = (float)(tx0 + ST_TILE / 2), cy = (float)(ty0 + ST_TILE / 2);
+  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+    uint ti = bins[b];
+    __global const StSetupTri* t = tris + ti;
+    TileCover cv;
+    if (!tile_cover(t, tx0, ty0, &cv)) continue;
+    if (n == TILE_SORT_MAX) return 0;
+    /* insertion by depth at the centre; triangles arrive in primitive order, so equal depths
+     * stay in id order */
+    float z = (t->z0 + t->zx * (cx - t->ox)) + t->zy * (cy - t->oy);
+    uint k = n++;
+    for (; k > 0 && order_z[k - 1] > z; --k) {
+      order_z[k] = order_z[k - 1];
+      order_t[k] = order_t[k - 1];
+    }
+    order_z[k] = z;
+    order_t[k] = ti;
+  }
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  /* per row: the accumulator, the key last composited, and one fragment held back (depth +∞:
+   * none), so that a fragment one place out of order still goes in front of it */
+  float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aa[ST_TILE], tr[ST_TILE], last_z[ST_TILE];
+  float16 hz[ST_TILE], hr[ST_TILE], hg[ST_TILE], hb[ST_TILE], ha[ST_TILE];
+  uint16 last_prim[ST_TILE], hp[ST_TILE];
+  int16 bad[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) {
+    ar[j] = ag[j] = ab[j] = aa[j] = (float16)0.0f;
+    tr[j] = (float16)1.0f;
+    last_z[j] = (float16)-1.0f; /* in front of every clamped depth */
+    last_prim[j] = (uint16)0;
+    hz[j] = (float16)INFINITY;
+    hr[j] = hg[j] = hb[j] = ha[j] = (float16)0.0f;
+    hp[j] = (uint16)0;
+    bad[j] = (int16)0;
+  }
+  for (uint q = 0; q < n; ++q) {
+    __global const StSetupTri* t = tris + order_t[q];
+    TileCover cv;
+    tile_cover(t, tx0, ty0, &cv);
+    float16 zcol = depth_columns(t, tx0);
+    /* an unlit material shades every pixel alike (shade.cl): once per triangle, not per row */
+    int flat = in->materials[in->tri_material[t->prim]].model != ST_MODEL_PHONG;
+    Rgba16 s;
+    if (flat) s = shade_row(t, px, (float)ty0 + 0.5f, in);
+    uint16 prim = (uint16)t->prim;
+    for (int j = cv.j0; j <= cv.j1; ++j) {
+      int16 m = cover_row(&cv);
+      if (!any_lane(m)) continue;
+      float16 z = depth_row(t, zcol, ty0 + j);
+      if (!flat) s = shade_row(t, px, (float)(ty0 + j) + 0.5f, in);
+      /* premultiplied colour c = (r·α, g·α, b·α, α) */
+      float16 r = s.r * s.a, g = s.g * s.a, bl = s.b * s.a, a = s.a;
+      /* of the new fragment and the one held back, the front one is composited if both are
+       * fragments, and the other is held back */
+      float16 wz = hz[j];
+      uint16 wp = hp[j];
+      int16 first = m & key_before(z, prim, wz, wp);
+      float16 fz = select(wz, z, first), fr = select(hr[j], r, first), fg = select(hg[j], g, first),
+              fb = select(hb[j], bl, first), fa = select(ha[j], a, first);
+      uint16 fp = select(wp, prim, first);
+      int16 out = m & isless(select(z, wz, first), INFINITY);
+      hz[j] = select(fz, select(z, wz, first), out);
+      hp[j] = select(fp, select(prim, wp, first), out);
+      hr[j] = select(fr, select(r, hr[j], first), out);
+      hg[j] = select(fg, select(g, hg[j], first), out);
+      hb[j] = select(fb, select(bl, hb[j], first), out);
+      ha[j] = select(fa, select(a, ha[j], first), out);
+      /* acc += T·c; T ·= 1 − α, where out */
+      float16 lz = last_z[j], T = tr[j];
+      bad[j] |= out & ~key_before(lz, last_prim[j], fz, fp);
+      ar[j] = select(ar[j], ar[j] + T * fr, out);
+      ag[j] = select(ag[j], ag[j] + T * fg, out);
+      ab[j] = select(ab[j], ab[j] + T * fb, out);
+      aa[j] = select(aa[j], aa[j] + T * fa, out);
+      tr[j] = select(T, T * (1.0f - fa), out);
+      last_z[j] = select(lz, fz, out);
+      last_prim[j] = select(last_prim[j], fp, out);
+    }
+  }
+  for (int j = 0; j < ST_TILE; ++j) { /* the fragments still held back */
+    int16 out = isless(hz[j], INFINITY);
+    float16 T = tr[j];
+    bad[j] |= out & ~key_before(last_z[j], last_prim[j], hz[j], hp[j]);
+    ar[j] = select(ar[j], ar[j] + T * hr[j], out);
+    ag[j] = select(ag[j], ag[j] + T * hg[j], out);
+    ab[j] = select(ab[j], ab[j] + T * hb[j], out);
+    aa[j] = select(aa[j], aa[j] + T * ha[j], out);
+    tr[j] = select(T, T * (1.0f - ha[j]), out);
+  }
+  int any_bad = 0;
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+    float16 T = tr[j];
+    float16 r = ar[j] + T * background.x, g = ag[j] + T * background.y, bl = ab[j] + T * background.z,
+            a = aa[j] + T * background.w;
+    size_t p = (size_t)(ty0 + j) * width + tx0;
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+      image[p + i] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&bl)[i], ((float*)&a)[i]);
+    any_bad |= any_lane(bad[j]);
+  }
+  if (!any_bad) return 1;
+  /* the pixels seen out of order: their fragments, in the sorted triangles' order */
+  uint cursor[ST_TILE * ST_TILE], first[ST_TILE * ST_TILE];
+  uint next = 0;
+  for (int j = 0; j < ST_TILE; ++j)
+    for (int i = 0; i < ST_TILE; ++i) {
+      first[j * ST_TILE + i] = cursor[j * ST_TILE + i] = next;
+      if (((int*)&bad[j])[i]) next += pixel_count[(size_t)(ty0 + j) * width + tx0 + i];
+    }
+  for (uint q = 0; q < n; ++q) {
+    __global const StSetupTri* t = tris + order_t[q];
+    TileCover cv;
+    tile_cover(t, tx0, ty0, &cv);
+    float16 zcol = depth_columns(t, tx0);
+    for (int j = cv.j0; j <= cv.j1; ++j) {
+      int16 m = cover_row(&cv) & bad[j];
+      if (!any_lane(m)) continue;
+      float16 z = depth_row(t, zcol, ty0 + j);
+      Rgba16 c = shade_row(t, px, (float)(ty0 + j) + 0.5f, in);
+      for (int i = 0; i < ST_TILE; ++i) {
+        if (((int*)&m)[i] == 0) continue;
+        uint slot = cursor[j * ST_TILE + i]++;
+        float a = ((float*)&c.a)[i];
+        frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
+        frag_color[slot] = (float4)(((float*)&c.r)[i] * a, ((float*)&c.g)[i] * a, ((float*)&c.b)[i] * a, a);
+      }
+    }
+  }
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      if (!((int*)&bad[j])[i]) continue;
+      uint f = first[j * ST_TILE + i];
+      image[(size_t)(ty0 + j) * width + tx0 + i] =
+          composite_pixel(frag_key + f, frag_color + f, 0, cursor[j * ST_TILE + i] - f, ST_ORDER_KEY, 0, 0, background);
+    }
+  return 1;
+}
+
 /* The fragment-buffer methods (abuffer, sorted, convex, bsp) in one pass over the tiles: each of
- * `slots` work-items takes the tiles slot, slot + slots, … and, for each, fills that tile's
- * fragments into its own scratch (`capacity` fragments: the largest tile's) and composites them
- * while they are still in cache. Device memory is slots × capacity fragments, not the frame's. */
+ * `slots` work-items takes the tiles slot, slot + slots, … and composites each while its
+ * fragments are in cache. With the depth key (abuffer) a tile goes through
+ * composite_tile_sorted, which needs the slot's scratch only for pixels whose triangles cross;
+ * otherwise (painter's orders, tiles of many triangles) the tile's fragments are filled into the
+ * slot's scratch (`capacity` fragments: the largest tile's) and each pixel sorted and composited.
+ * Device memory is slots × capacity fragments, not the frame's. */
 __kernel void raster_composite(__global const StSetupTri* tris, __global const uint* bins,
                                __global const uint* tile_start, uint tiles_x, int width, int height,
                                SHADE_INPUT_ARGS, __global const uint* pixel_count, uint tiles, uint slots,
                                uint capacity, __global ulong* frag_key, __global float4* frag_color,
                                __global uint* frag_piece, uint mode, __global const ulong* table,
-                               __global const uint* prim_flags, __global const uint* piece_range,
-                               __global const float* piece_uv, float4 background, __global float4* image) {
+                               __global const uint* prim_flags, __global const uint* piece_range, __global const float* piece_uv, float4 background,
+                               __global float4* image) {
   uint slot = get_global_id(0);
   size_t base = (size_t)slot * capacity;
   __global ulong* k = frag_key + base;
@@ -278,6 +442,9 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
   ShadeInputs in = SHADE_INPUTS_INIT;
   for (uint tile = slot; tile < tiles; tile += slots) {
     int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+    if (mode == ST_ORDER_KEY && composite_tile_sorted(tris, bins, tile_start, tile, tx0, ty0, width, height, &in,
+                                                      pixel_count, k, c, background, image))
+      continue;
     uint cursor[ST_TILE * ST_TILE];
     tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
     fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, piece_range, piece_uv,

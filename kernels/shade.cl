@@ -111,13 +111,28 @@ inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, cons
     cb += (diff * m.b + spec) * l.b;
   }
   if (m.reflectivity > 0.0f && in->params.env_kind != ST_ENV_NONE) {
-    /* environment mapping: the reflection vector r = 2 (N·V) N − V indexes the map */
+    /* environment mapping: the reflection vector r = 2 (N·V) N − V indexes the map; with a box
+     * (parallax correction) the map is indexed from its capture point towards where the
+     * reflected ray from P leaves the box (envmap.cl env_box_direction) */
     float16 ndv = dot16(N, V);
     float16 rx = 2.0f * ndv * N.x - V.x, ry = 2.0f * ndv * N.y - V.y, rz = 2.0f * ndv * N.z - V.z;
+    int kind = (int)(in->params.env_kind & ST_ENV_KIND_MASK);
+    int w = in->params.env_width, h = in->params.env_height;
+    bool box = (in->params.env_kind & ST_ENV_BOX) != 0;
+    float3 bmin = (float3)(0.0f), bmax = (float3)(0.0f), capture = (float3)(0.0f);
+    if (box) env_box_record(in->env, kind, w, h, &bmin, &bmax, &capture);
+    if (box) { /* the lookup directions, box-projected from each lane's point */
+      for (int i = 0; i < 16; ++i) {
+        float3 d = env_box_direction((float3)(((float*)&P.x)[i], ((float*)&P.y)[i], ((float*)&P.z)[i]),
+                                     (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]), bmin, bmax, capture);
+        ((float*)&rx)[i] = d.x;
+        ((float*)&ry)[i] = d.y;
+        ((float*)&rz)[i] = d.z;
+      }
+    }
     float16 er, eg, eb;
     for (int i = 0; i < 16; ++i) {
-      float4 e = env_sample((int)in->params.env_kind, in->env, in->params.env_width, in->params.env_height,
-                            (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]));
+      float4 e = env_sample(kind, in->env, w, h, (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]));
       ((float*)&er)[i] = e.x;
       ((float*)&eg)[i] = e.y;
       ((float*)&eb)[i] = e.z;

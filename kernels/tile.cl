@@ -5,6 +5,15 @@
 #define STRATA_TILE_CL
 #include "shade.cl"
 
+/* Whether any lane of a mask is set: a reduction PoCL compiles to a few vector ors, where its
+ * any() tests the 16 lanes one by one. */
+inline int any_lane(int16 m) {
+  int8 a = m.lo | m.hi;
+  int4 b = a.lo | a.hi;
+  int2 c = b.lo | b.hi;
+  return (c.x | c.y) < 0;
+}
+
 /* One triangle's coverage of one tile: per edge the row-start value and the per-lane steps.
  * Edges that contain the whole tile are replaced by an always-true edge, so every value kept
  * here fits in 32 bits (an edge crossing the tile is within 15·(|A|+|B|) < 2^29 of zero). */
@@ -97,7 +106,7 @@ inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16
                             Rgba16 c, uint16* prim) {
   *prim = (uint16)ST_NONE;
   int16 remaining = ids != (uint16)ST_NONE;
-  while (any(remaining)) {
+  while (any_lane(remaining)) {
     uint id = ST_NONE;
     for (int i = 0; i < ST_TILE && id == ST_NONE; ++i)
       if (((int*)&remaining)[i]) id = ((uint*)&ids)[i];
@@ -127,7 +136,7 @@ inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16
     float16 zcol_ = depth_columns(t, tx0);                               \
     for (int j = c_.j0; j <= c_.j1; ++j) {                               \
       int16 m = cover_row(&c_);                                          \
-      if (!any(m)) continue;                                             \
+      if (!any_lane(m)) continue;                                        \
       float16 z = depth_row(t, zcol_, ty0 + j);                          \
       __VA_ARGS__                                                        \
     }                                                                    \

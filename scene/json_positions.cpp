@@ -157,6 +157,12 @@ JsonPositions::JsonPositions(std::string_view s) {
     key_at = at;
     std::string name;
     if (!read_string(name)) return false;
+    if (name.size() > kMaxKeyBytes) {
+      limit_ = "a member name of " + std::to_string(name.size()) + " bytes is longer than the limit of " +
+               std::to_string(kMaxKeyBytes);
+      limit_at_ = key_at;
+      return false;
+    }
     ptr = json_pointer_child(f.pointer, name);
     if (duplicate_.empty() && entries_.count(ptr)) duplicate_ = ptr;
     skip_ws();
@@ -189,6 +195,11 @@ JsonPositions::JsonPositions(std::string_view s) {
     entries_[ptr] = Entry{member ? key_at : at, at};
     char c = s[i];
     if (c == '{' || c == '[') {
+      if (stack.size() == kMaxDepth) {
+        limit_ = "containers are nested deeper than the limit of " + std::to_string(kMaxDepth) + " levels";
+        limit_at_ = at;
+        return;
+      }
       adv();
       stack.push_back(Frame{c == '{', ptr});
       skip_ws();

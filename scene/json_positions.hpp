@@ -32,6 +32,14 @@ class JsonPositions {
   bool has_overflow() const { return overflow_found_; }
   JsonPos overflow() const { return overflow_; }
 
+  // Bounds on hostile text (each position entry holds its whole pointer, so depth and key length
+  // multiply the memory): the scan stops at the first container nested deeper than kMaxDepth or
+  // member name longer than kMaxKeyBytes, and `limit()` says which and where; empty if none.
+  static constexpr std::size_t kMaxDepth = 64;
+  static constexpr std::size_t kMaxKeyBytes = 256;
+  const std::string& limit() const { return limit_; }
+  JsonPos limit_position() const { return limit_at_; }
+
  private:
   struct Entry {
     JsonPos key, value;
@@ -41,6 +49,8 @@ class JsonPositions {
   std::string duplicate_;
   bool overflow_found_ = false;
   JsonPos overflow_;
+  std::string limit_;
+  JsonPos limit_at_;
 };
 
 // JSON pointer (RFC 6901) of a member or element below `base`.

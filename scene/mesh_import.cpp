@@ -5,7 +5,11 @@
 
 #include <algorithm>
 #include <assimp/Importer.hpp>
+#include <cerrno>
+#include <cfloat>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <glm/glm.hpp>
@@ -40,28 +44,123 @@ std::string trim(const std::string& s) {
   return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
 }
 
-// Assimp only logs a missing .mtl or an undefined `usemtl` and goes on with grey faces; a
-// transparency renderer must not lose alphas silently, so check the references first.
-void check_obj_materials(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
+// One logical OBJ line: `\` at the end continues it on the next; '#' starts a comment.
+bool next_obj_line(std::istream& in, std::string& line, int& no, int& first_no) {
+  line.clear();
+  first_no = no + 1;
+  std::string part;
+  bool any = false;
+  while (std::getline(in, part)) {
+    ++no;
+    any = true;
+    if (!part.empty() && part.back() == '\r') part.pop_back();
+    if (!part.empty() && part.back() == '\\') {
+      part.pop_back();
+      line += part + ' ';
+      continue;
+    }
+    line += part;
+    break;
+  }
+  if (auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
+  return any;
+}
+
+bool parse_double(const std::string& tok, double& v) {
+  const char* b = tok.c_str();
+  char* e = nullptr;
+  errno = 0;
+  v = std::strtod(b, &e);
+  return e != b && *e == '\0';
+}
+
+bool parse_index(const std::string& tok, long long& v) {
+  const char* b = tok.c_str();
+  char* e = nullptr;
+  errno = 0;
+  v = std::strtoll(b, &e, 10);
+  return e != b && *e == '\0' && errno == 0;
+}
+
+// What Assimp does not say, or says without a line: a missing .mtl or an undefined `usemtl`
+// (Assimp only logs them and goes on with grey faces: a transparency renderer must not lose alphas
+// silently), a vertex that is not three finite float coordinates, a face index of 0 or outside the
+// vertices the file defines (positive: 1..count of the whole file, as Assimp resolves them after
+// reading; negative: relative to the vertices read so far). Every error names the line.
+void check_obj(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open mesh file: " + std::strerror(errno));
+  struct Ref {
+    int line;
+    int kind;  // 0 position, 1 texture coordinate, 2 normal
+    long long index;
+  };
+  static const char* kKind[3] = {"vertex", "texture coordinate", "normal"};
+  static const char* kKinds[3] = {"vertices", "texture coordinates", "normals"};
+  std::vector<Ref> positive;  // checked against the file's totals at the end
+  long long count[3] = {0, 0, 0};
   std::vector<std::pair<int, std::string>> libs, uses;
-  for (int no = 1; std::getline(in, line); ++no) {
+  std::string line;
+  int no = 0, at = 0;
+  auto fail = [&](int line_no, const std::string& what) -> void {
+    throw Error(path + ":" + std::to_string(line_no) + ": " + what);
+  };
+  while (next_obj_line(in, line, no, at)) {
     std::istringstream ls(line);
     std::string word;
-    ls >> word;
-    std::string rest;
-    std::getline(ls, rest);
-    if (word == "mtllib") libs.emplace_back(no, trim(rest));
-    else if (word == "usemtl") uses.emplace_back(no, trim(rest));
+    if (!(ls >> word)) continue;
+    if (word == "mtllib" || word == "usemtl") {
+      std::string rest;
+      std::getline(ls, rest);
+      (word == "mtllib" ? libs : uses).emplace_back(at, trim(rest));
+    } else if (word == "v") {
+      std::string tok;
+      for (int k = 0; k < 3; ++k) {
+        if (!(ls >> tok)) fail(at, "a vertex needs three coordinates (x y z)");
+        double v = 0;
+        if (!parse_double(tok, v)) fail(at, "vertex coordinate '" + tok.substr(0, 32) + "' is not a number");
+        if (!std::isfinite(v)) fail(at, "vertex coordinate " + tok.substr(0, 32) + " is not finite");
+        if (std::fabs(v) > double(FLT_MAX)) fail(at, "vertex coordinate " + tok.substr(0, 32) + " is too large for a float");
+      }
+      ++count[0];
+    } else if (word == "vt" || word == "vn") {
+      ++count[word == "vt" ? 1 : 2];
+    } else if (word == "f" || word == "l" || word == "p") {
+      std::string tok;
+      while (ls >> tok) {
+        std::size_t b = 0;
+        for (int kind = 0; kind < 3 && b <= tok.size(); ++kind) {
+          std::size_t e = std::min(tok.find('/', b), tok.size());
+          const std::string part = tok.substr(b, e - b);
+          b = e + 1;
+          if (part.empty()) {
+            if (kind == 0) fail(at, "face element '" + tok.substr(0, 32) + "' has no vertex index");
+            continue;
+          }
+          long long idx = 0;
+          if (!parse_index(part, idx)) fail(at, std::string(kKind[kind]) + " index '" + part.substr(0, 32) + "' is not an integer");
+          if (idx == 0) fail(at, std::string(kKind[kind]) + " index 0: OBJ indices count from 1");
+          if (idx < 0 && -idx > count[kind])
+            fail(at, std::string(kKind[kind]) + " index " + part + " reaches before the first " + kKind[kind] + " (" +
+                         std::to_string(count[kind]) + " defined so far)");
+          if (idx > 0) positive.push_back({at, kind, idx});
+        }
+      }
+    }
   }
+  if (in.bad()) throw Error(path + ": cannot read mesh file: " + std::strerror(errno));
+  for (const Ref& r : positive)
+    if (r.index > count[r.kind])
+      fail(r.line, std::string(kKind[r.kind]) + " index " + std::to_string(r.index) + " is beyond the file's " +
+                       std::to_string(count[r.kind]) + " " + (count[r.kind] == 1 ? kKind : kKinds)[r.kind]);
+
   std::set<std::string> defined;
-  for (const auto& [no, lib] : libs) {
+  for (const auto& [lno, lib] : libs) {
     fs::path p = fs::path(path).parent_path() / lib;
     std::ifstream mtl(p);
-    if (!mtl)
-      throw Error(path + ":" + std::to_string(no) + ": material library '" + lib + "' not found (" +
-                  p.string() + ")");
+    std::error_code ec;
+    if (!mtl || fs::is_directory(p, ec))
+      throw Error(path + ":" + std::to_string(lno) + ": material library '" + lib + "' not found (" + p.string() + ")");
     while (std::getline(mtl, line)) {
       std::istringstream ls(line);
       std::string word, rest;
@@ -70,9 +169,9 @@ void check_obj_materials(const std::string& path) {
       if (word == "newmtl") defined.insert(trim(rest));
     }
   }
-  for (const auto& [no, name] : uses)
+  for (const auto& [lno, name] : uses)
     if (!defined.count(name))
-      throw Error(path + ":" + std::to_string(no) + ": material '" + name + "' is not defined in " +
+      throw Error(path + ":" + std::to_string(lno) + ": material '" + name + "' is not defined in " +
                   (libs.empty() ? std::string("any mtllib (the file names none)") : "its mtllib files"));
 }
 
@@ -125,9 +224,10 @@ glm::vec3 unit_or(glm::vec3 v, glm::vec3 fallback) {
 
 MeshData import_mesh(const std::string& path) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw Error("mesh file '" + path + "' not found");
+  if (!fs::exists(path, ec)) throw Error("mesh file '" + path + "' not found");
+  if (!fs::is_regular_file(path, ec)) throw Error("mesh file '" + path + "' is not a regular file");
   const std::string ext = lower_ext(path);
-  if (ext == ".obj") check_obj_materials(path);
+  if (ext == ".obj") check_obj(path);
 
   Assimp::Importer importer;
   importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 80.0f);  // keep hard edges hard
@@ -162,7 +262,8 @@ MeshData import_mesh(const std::string& path) {
           const aiVector3D& a = mesh.mVertices[face.mIndices[v]];
           p[v] = glm::vec3(xf * glm::vec4(a.x, a.y, a.z, 1));
           if (!std::isfinite(p[v].x) || !std::isfinite(p[v].y) || !std::isfinite(p[v].z))
-            throw Error("mesh '" + path + "' has a vertex with a non-finite coordinate");
+            throw Error("mesh '" + path + "': triangle " + std::to_string(out.triangle_material.size()) +
+                        " has a vertex with a non-finite coordinate (after the file's node transforms)");
         }
         const glm::vec3 face_n = unit_or(glm::cross(p[1] - p[0], p[2] - p[0]) * (mirrored ? -1.0f : 1.0f), {0, 0, 1});
         for (int v = 0; v < 3; ++v) {

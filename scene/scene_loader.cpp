@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +20,7 @@
 #include "strata/error.hpp"
 #include "strata/environment.hpp"
 #include "strata/scene.hpp"
+#include "strata/shared.h"
 
 namespace strata {
 namespace {
@@ -26,6 +28,12 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using Keys = std::initializer_list<std::string_view>;
+
+// A scene's triangles, over all objects (about 76 bytes each on the host): a bound on what one
+// file can make the loader allocate; primitives are capped at 2^24 each as well.
+constexpr uint64_t kMaxSceneTriangles = uint64_t(1) << 24;
+// A scene file's text; real scenes are a few kilobytes (meshes and images are separate files).
+constexpr std::size_t kMaxSceneBytes = std::size_t(16) << 20;
 
 struct Node {
   const json& j;
@@ -98,12 +106,23 @@ class Reader {
   Scene scene(const json& root);
 
  private:
-  [[noreturn]] void fail(const std::string& ptr, const std::string& what, bool at_key = false) const {
+  std::string located(const std::string& ptr, const std::string& what, bool at_key) const {
     JsonPos p = at_key ? pos_.key(ptr) : pos_.value(ptr);
     std::string msg = origin_ + ":" + std::to_string(p.line) + ":" + std::to_string(p.column) + ": " + what +
                       " (at " + (ptr.empty() ? std::string("the top level") : ptr) + ")";
     std::replace(msg.begin(), msg.end(), '\n', ' ');
-    throw Error(msg);
+    return msg;
+  }
+
+  [[noreturn]] void fail(const std::string& ptr, const std::string& what, bool at_key = false) const {
+    throw Error(located(ptr, what, at_key));
+  }
+
+  // Unknown keys do not stop the load (a newer file on an older strata still renders) but are
+  // never silent: one line on stderr each, with the nearest known key.
+  void warn(const std::string& ptr, const std::string& what, bool at_key = false) const {
+    std::string line = located(ptr, "warning: " + what, at_key) + "\n";
+    std::fputs(line.c_str(), stderr);
   }
 
   std::optional<Node> member(const Node& obj, std::string_view key) const {
@@ -116,11 +135,17 @@ class Reader {
     if (!n.j.is_object()) fail(n.ptr, what + " must be an object, got " + describe(n.j));
     for (const auto& [key, value] : n.j.items()) {
       if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+      // the nearest known key: one the unknown key abbreviates, else one within two edits
       std::string best;
       std::size_t best_d = 3;
+      for (std::string_view k : allowed)
+        if (key.size() >= 2 && k.size() > key.size() && k.substr(0, key.size()) == key) {
+          best = k;
+          break;
+        }
       for (std::string_view k : allowed) {
         std::size_t d = edit_distance(key, k);
-        if (d < best_d && d < k.size()) best_d = d, best = k;
+        if (best.empty() && d < best_d && d < k.size()) best_d = d, best = k;
       }
       std::string hint;
       if (!best.empty()) {
@@ -128,7 +153,7 @@ class Reader {
       } else {
         for (std::string_view k : allowed) hint += (hint.empty() ? "; expected one of: " : ", ") + std::string(k);
       }
-      fail(json_pointer_child(n.ptr, key), "unknown key '" + key + "' in " + what + hint, true);
+      warn(json_pointer_child(n.ptr, key), "unknown key '" + key + "' in " + what + " is ignored" + hint, true);
     }
   }
 
@@ -148,7 +173,10 @@ class Reader {
       fail(n.ptr, what + " must be " + (std::isinf(hi) ? "" : "in ") + range + ", got " + n.j.dump());
     }
     if (std::fabs(v) > 3.0e38) fail(n.ptr, what + " is too large for a float, got " + n.j.dump());
-    return static_cast<float>(v);
+    const float f = static_cast<float>(v);
+    if ((lo_open && f <= lo) || (hi_open && f >= hi))
+      fail(n.ptr, what + " rounds to " + fmt(f) + " as a float, outside its range, got " + n.j.dump());
+    return f;
   }
 
   int integer_in(const Node& n, const std::string& what, int lo, int hi) const {
@@ -244,8 +272,8 @@ void Reader::camera(const Node& n, Camera& c) const {
 
 void Reader::image(const Node& n, Scene& s) const {
   object(n, "image", {"width", "height", "background"});
-  if (auto m = member(n, "width")) s.width = integer_in(*m, "image width", 1, 8192);
-  if (auto m = member(n, "height")) s.height = integer_in(*m, "image height", 1, 8192);
+  if (auto m = member(n, "width")) s.width = integer_in(*m, "image width", 1, ST_MAX_IMAGE_SIDE);
+  if (auto m = member(n, "height")) s.height = integer_in(*m, "image height", 1, ST_MAX_IMAGE_SIDE);
   if (auto m = member(n, "background")) {
     auto v = numbers(*m, "background", 4, 3, 0, INFINITY);
     if (v.size() == 4 && v[3] > 1) fail(json_pointer_child(m->ptr, std::size_t{3}), "background alpha must be in [0, 1], got " + fmt(v[3]));
@@ -435,7 +463,9 @@ void Reader::add_object(const Node& n, std::size_t index, Scene& s) {
   std::vector<int64_t> remap(mesh->materials.size(), -1);
   obj.first_triangle = s.triangle_count();
   obj.triangle_count = static_cast<uint32_t>(mesh->triangle_count());
-  if (uint64_t(obj.first_triangle) + obj.triangle_count > UINT32_MAX / 3) fail(n.ptr, "the scene has too many triangles");
+  if (uint64_t(obj.first_triangle) + mesh->triangle_count() > kMaxSceneTriangles)
+    fail(n.ptr, what + " would bring the scene to " + std::to_string(uint64_t(obj.first_triangle) + mesh->triangle_count()) +
+                    " triangles; the limit is " + std::to_string(kMaxSceneTriangles));
   s.positions.reserve(s.positions.size() + mesh->positions.size());
   s.normals.reserve(s.normals.size() + mesh->normals.size());
   for (std::size_t t = 0; t < mesh->triangle_count(); ++t) {
@@ -452,7 +482,12 @@ void Reader::add_object(const Node& n, std::size_t index, Scene& s) {
     static constexpr int kOrder[2][3] = {{0, 1, 2}, {0, 2, 1}};
     for (int k : kOrder[mirrored]) {
       const Vec3 p = mesh->positions[3 * t + std::size_t(k)], nn = mesh->normals[3 * t + std::size_t(k)];
-      s.positions.push_back(to_vec(glm::vec3(xf * glm::vec4(p.x, p.y, p.z, 1))));
+      const glm::vec3 world(xf * glm::vec4(p.x, p.y, p.z, 1));
+      if (!std::isfinite(world.x) || !std::isfinite(world.y) || !std::isfinite(world.z))
+        fail(member(n, "transform") ? member(n, "transform")->ptr : n.ptr,
+             what + ": the transform takes vertex " + std::to_string(k) + " of triangle " + std::to_string(t) +
+                 " beyond the float range");
+      s.positions.push_back(to_vec(world));
       glm::vec3 tn = nxf * to_glm(nn);
       float len = glm::length(tn);
       s.normals.push_back(to_vec(len > 0 && std::isfinite(len) ? tn / len : to_glm(nn)));
@@ -496,7 +531,7 @@ Scene Reader::scene(const json& root) {
 
 // {"latlong": file} | {"cube": [six files]} | {"cross": file} | {"sphere": file}, "intensity": k
 Environment Reader::environment(const Node& n) const {
-  object(n, "environment", {"latlong", "cube", "cross", "sphere", "dynamic", "size", "intensity"});
+  object(n, "environment", {"latlong", "cube", "cross", "sphere", "dynamic", "size", "intensity", "box", "capture"});
   Environment e;
   int kinds = 0;
   if (auto f = member(n, "dynamic")) {
@@ -546,6 +581,24 @@ Environment Reader::environment(const Node& n) const {
   }
   if (kinds != 1) fail(n.ptr, "environment needs exactly one of latlong, cube, cross, sphere or dynamic");
   if (auto k = member(n, "intensity")) e.intensity = number_in(*k, "environment intensity", 0, 1e6);
+  if (auto b = member(n, "box")) {  // {"min": [x, y, z], "max": [x, y, z]}: parallax correction
+    object(*b, "environment box", {"min", "max"});
+    auto lo = member(*b, "min"), hi = member(*b, "max");
+    if (!lo || !hi) fail(b->ptr, "environment box needs \"min\" and \"max\" corners");
+    e.box = true;
+    e.box_min = vec3(*lo, "environment box min");
+    e.box_max = vec3(*hi, "environment box max");
+    if (!(e.box_min.x < e.box_max.x && e.box_min.y < e.box_max.y && e.box_min.z < e.box_max.z))
+      fail(hi->ptr, "environment box max must exceed min on every axis");
+  }
+  if (auto c = member(n, "capture")) {
+    if (!e.box && !e.dynamic) fail(c->ptr, "environment capture: only with a box or a dynamic map");
+    e.capture_set = true;
+    e.capture = vec3(*c, "environment capture");
+    const Vec3 &p = e.capture, &lo = e.box_min, &hi = e.box_max;
+    if (e.box && !(p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y && p.z > lo.z && p.z < hi.z))
+      fail(c->ptr, "environment capture must lie inside the box");
+  }
   e.present = true;
   return e;
 }
@@ -603,6 +656,14 @@ std::string position_prefix(const std::string& origin, std::size_t line, std::si
 }  // namespace
 
 Scene parse_scene(const std::string& json_text, const std::string& origin, const std::string& base_dir) {
+  if (json_text.size() > kMaxSceneBytes)
+    throw Error(origin + ": the scene text has " + std::to_string(json_text.size()) + " bytes, more than the limit of " +
+                std::to_string(kMaxSceneBytes) + " (geometry belongs in mesh files)");
+  const JsonPositions pos(json_text);  // first: it stops at absurd nesting before anything allocates for it
+  if (!pos.limit().empty()) {
+    JsonPos p = pos.limit_position();
+    throw Error(position_prefix(origin, std::size_t(p.line), std::size_t(p.column)) + pos.limit());
+  }
   json root;
   try {
     root = json::parse(json_text, nullptr, true, /*ignore_comments=*/true);
@@ -621,12 +682,10 @@ Scene parse_scene(const std::string& json_text, const std::string& origin, const
     std::replace(msg.begin(), msg.end(), '\n', ' ');
     throw Error(msg);
   } catch (const json::exception& e) {  // number overflow: nlohmann gives no position
-    JsonPositions pos(json_text);
     JsonPos p = pos.has_overflow() ? pos.overflow() : JsonPos{};
     throw Error(position_prefix(origin, std::size_t(p.line), std::size_t(p.column)) +
                 (pos.has_overflow() ? std::string("number is too large for a double") : std::string(e.what())));
   }
-  const JsonPositions pos(json_text);
   if (!pos.duplicate().empty()) {
     JsonPos p = pos.key(pos.duplicate());
     const std::string& d = pos.duplicate();
@@ -637,12 +696,16 @@ Scene parse_scene(const std::string& json_text, const std::string& origin, const
 }
 
 Scene load_scene(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error(path + ": cannot read scene file: it is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open scene file: " + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw Error(path + ": cannot read scene file");
-  return parse_scene(text.str(), path, fs::path(path).parent_path().string());
+  // Bounded read: one byte past the limit is enough to reject the file (which may be a pipe).
+  std::string text;
+  char chunk[65536];
+  while (text.size() <= kMaxSceneBytes && in.read(chunk, sizeof chunk).gcount() > 0) text.append(chunk, std::size_t(in.gcount()));
+  if (in.bad()) throw Error(path + ": cannot read scene file: " + std::strerror(errno));
+  return parse_scene(text, path, fs::path(path).parent_path().string());
 }
 
 Scene default_scene() { return parse_scene(default_scene_json(), "<default scene>", ""); }

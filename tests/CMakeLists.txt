@@ -16,6 +16,9 @@ add_executable(strata_tests
   bsp_tree_test.cpp
   environment_map_test.cpp
   raytrace_test.cpp
+  hostile_input_test.cpp
+  determinism_test.cpp
+  api_test.cpp
 )
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 # The reference rasterizer must round exactly like the kernels (FP_CONTRACT OFF there).
@@ -51,4 +54,9 @@ if(TARGET strata-example-render)
   add_test(NAME strata_example_render
     COMMAND strata-example-render - opaque ${CMAKE_CURRENT_BINARY_DIR}/strata-example-render.png)
   set_tests_properties(strata_example_render PROPERTIES TIMEOUT 120)
+endif()
+if(TARGET strata-example-two-methods)
+  add_test(NAME strata_example_two_methods COMMAND strata-example-two-methods wboit ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(strata_example_two_methods PROPERTIES TIMEOUT 120
+    PASS_REGULAR_EXPRESSION "orbit 3: [0-9.]+ ms, program builds 0, scene bytes uploaded 0")
 endif()

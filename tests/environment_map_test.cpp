@@ -529,6 +529,69 @@ TEST(EnvConvert, RejectsBadSizesAndKinds) {
   EXPECT_THROW(latlong_to_sphere(test::context(), broken, 16), Error);
 }
 
+// ---- box projection (parallax correction) ----------------------------------------------------
+
+TEST(EnvBox, LooksUpFromTheCapturePointTowardsWhereTheRayLeavesTheBox) {
+  EnvironmentMap cube = make_cube(32, [](D3 d, int, int, int) { return smooth(d); });
+  detail::EnvironmentBox box{{-3, -2, -4}, {3, 2.5f, 4}, {0.5f, -0.25f, 1}};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> ux(-2.9f, 2.9f), uy(-1.9f, 2.4f), uz(-3.9f, 3.9f);
+  std::vector<Vec3> dirs = random_directions(12, 2000), points;
+  for (size_t i = 0; i < dirs.size(); ++i) points.push_back({ux(rng), uy(rng), uz(rng)});
+  // the capture point itself, along every axis and diagonal (the lookup is then r itself)
+  std::vector<Vec3> axes = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}, {1, 1, 1}, {-1, 2, -3}};
+  for (const Vec3& a : axes) {
+    dirs.push_back(a);
+    points.push_back(box.capture);
+  }
+  std::vector<Vec3> looked;
+  std::vector<Vec4> got = detail::sample_environment_box(rt(), cube, box, points, dirs, &looked);
+  double worst_angle = 0;
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    glm::dvec3 p(points[i].x, points[i].y, points[i].z), r(dirs[i].x, dirs[i].y, dirs[i].z);
+    glm::dvec3 want = glm::normalize(detail::box_direction(box, p, r));
+    // the hit point is on the box: one coordinate at a wall
+    glm::dvec3 hit = glm::dvec3(box.capture.x, box.capture.y, box.capture.z) + detail::box_direction(box, p, r);
+    double wall = std::min({std::abs(hit.x - 3), std::abs(hit.x + 3), std::abs(hit.y + 2), std::abs(hit.y - 2.5),
+                            std::abs(hit.z - 4), std::abs(hit.z + 4)});
+    ASSERT_LT(wall, 1e-9) << i;
+    ASSERT_GT(glm::dot(hit - p, r), -1e-12) << "the wall is ahead of the point, " << i;
+    glm::dvec3 dev = glm::normalize(glm::dvec3(looked[i].x, looked[i].y, looked[i].z));
+    worst_angle = std::max(worst_angle, std::acos(std::min(1.0, glm::dot(dev, want))));
+  }
+  RecordProperty("box_direction_max_angle_rad", std::to_string(worst_angle));
+  // float slab distances against double: ~1e-6 of the box size, so a few 1e-6 rad
+  EXPECT_LT(worst_angle, 2e-5);
+  // at the capture point the box-projected lookup is the plain lookup in r, to float rounding
+  std::vector<Vec3> at_axes(dirs.end() - long(axes.size()), dirs.end());
+  std::vector<Vec4> plain = sample_environment(test::context(), cube, at_axes);
+  for (size_t i = 0; i < axes.size(); ++i)
+    EXPECT_LT(max_channel_diff(got[dirs.size() - axes.size() + i], plain[i]), 1e-6f) << i;
+  // a ray that never is inside the box keeps its direction (the distant-environment lookup)
+  glm::dvec3 away = detail::box_direction(box, {10, 0, 0}, {1, 0.2, 0});
+  EXPECT_EQ(away, glm::dvec3(1, 0.2, 0));
+  std::vector<Vec3> far_looked;
+  detail::sample_environment_box(rt(), cube, box, {{10, 0, 0}}, {{1, 0.2f, 0}}, &far_looked);
+  EXPECT_FLOAT_EQ(far_looked[0].x, 1.0f);
+  EXPECT_FLOAT_EQ(far_looked[0].y, 0.2f);
+}
+
+TEST(EnvBox, RejectsABoxWithoutVolumeAndACapturePointOutsideIt) {
+  Environment env;
+  env.present = env.box = true;
+  env.box_min = {-1, -1, -1};
+  env.box_max = {1, 1, 1};
+  EXPECT_EQ(detail::environment_box(env, {}, "s.json").capture.x, 0.0f) << "the default: the box's centre";
+  env.capture_set = true;
+  env.capture = {0.5f, 2, 0};
+  EXPECT_EQ(test::error_message([&] { detail::environment_box(env, {}, "s.json"); }),
+            "s.json: environment capture point [0.5, 2, 0] is not inside the box [-1, -1, -1] .. [1, 1, 1]");
+  env.capture_set = false;
+  env.box_max.y = -1;
+  EXPECT_EQ(test::error_message([&] { detail::environment_box(env, {}, "s.json"); }),
+            "s.json: environment box min [-1, -1, -1] must be below max [1, -1, 1] on every axis");
+}
+
 // ---- loaders ------------------------------------------------------------------------------------
 
 using test::error_message;

@@ -9,6 +9,7 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <random>
 
+#include "raytrace.hpp"
 #include "strata/error.hpp"
 #include "strata/reference.hpp"
 #include "strata/reflection.hpp"
@@ -222,6 +223,89 @@ TEST(PlanarReflection, MirrorKeysAreChecked) {
   EXPECT_NEAR(std::abs(s.mirrors[0].normal.y), 1.0f, 1e-6f);
 }
 
+// The eye below the floor mirror (plane y = 0, normal +y): a mirror reflects on its front only,
+// so the reflected pass is skipped and the mirror shows its own shaded colour; the ray tracer
+// reflects nothing off its back either.
+TEST(PlanarReflection, AMirrorSeenFromBehindShowsItsOwnColour) {
+  Scene s = mirror_scene(160, 120);
+  s.camera.eye = {2.5f, -2.0f, 4.5f};
+  // the box stands on the mirror: lift it off the plane, so that its bottom face and the mirror
+  // do not tie in depth (which the rasterizer breaks by primitive id, the ray tracer otherwise)
+  for (const Object& o : s.objects)
+    if (o.name == "box")
+      for (uint32_t v = 3 * o.first_triangle; v < 3 * (o.first_triangle + o.triangle_count); ++v) s.positions[v].y += 0.02f;
+  Renderer r(test::context(), s);
+  RenderOptions off;
+  off.mirrors = false;
+  Frame plain = r.render(off), mirrored = r.render({});
+  EXPECT_EQ(image_error(mirrored.image, plain.image).max_abs, 0.0) << "no reflection from behind";
+  EXPECT_EQ(mirrored.stats.passes, plain.stats.passes) << "and no reflected pass";
+  // the mirror does cover a good part of the view from below
+  RenderOptions keys = off;
+  keys.read_nearest_keys = true;
+  const Object& obj = s.objects[s.mirrors[0].object];
+  size_t covered = 0;
+  for (uint64_t k : r.render(keys).nearest_key)
+    covered += k != ~0ull && uint32_t(k) >= obj.first_triangle && uint32_t(k) < obj.first_triangle + obj.triangle_count;
+  EXPECT_GT(covered, size_t(s.width) * s.height / 10);
+  // the ray tracer: the same as without any reflection, and as the raster up to silhouettes
+  detail::RayTracer rt(s);
+  Image four = rt.render(s.camera, s.width, s.height, {.max_depth = 4});
+  Image none = rt.render(s.camera, s.width, s.height, {.max_depth = 0});
+  EXPECT_EQ(image_error(four, none).max_abs, 0.0);
+  ImageError e = image_error(mirrored.image, four);
+  RecordProperty("behind_raster_vs_raytrace_over_1_255", std::to_string(e.over_1_255));
+  EXPECT_LE(e.over_1_255, 0.001);  // silhouettes only, as Raytrace.MatchesTheRasterizedPlanarMirror
+  // a step back in front of the plane, the mirror reflects again
+  s.camera.eye.y = 0.05f;
+  Renderer front(test::context(), s);
+  EXPECT_GT(image_error(front.render({}).image, front.render(off).image).max_abs, 0.05);
+}
+
+// A background with alpha a < 1 is a uniform backdrop that the image is later composited over;
+// a mirror reflects it as it is shown, premultiplied (rgb·a, a): inside the mirror the pixel is
+// k·(rgb·a, a) + (1 − k)·(own, 1), so that over any plate the mirror shows the backdrop composited
+// over that plate, as the pixels around it do. The ray tracer does the same.
+TEST(PlanarReflection, TheBackgroundIsReflectedWithItsAlpha) {
+  Scene s = mirror_scene(160, 120);
+  s.background = {0.5f, 0.6f, 0.8f, 0.4f};
+  Renderer r(test::context(), s);
+  Image raster = r.render({}).image;
+  RenderOptions rto;
+  rto.reflections = "raytrace";
+  Image traced = r.render(rto).image;
+  ImageError e = image_error(raster, traced);
+  RecordProperty("alpha_background_rmse", std::to_string(e.rmse));
+  EXPECT_LE(e.over_1_255, 0.001);
+  EXPECT_LE(e.rmse, 1e-3);
+  // mirror pixels that see the sky: alpha 1 − k (1 − a) in both
+  const float k = s.mirrors[0].reflectivity, want = 1.0f - k * (1.0f - 0.4f);
+  size_t sky = 0;
+  for (size_t p = 0; p < raster.rgba.size() / 4; ++p)
+    if (std::abs(traced.rgba[4 * p + 3] - want) < 1e-6f) {
+      ++sky;
+      EXPECT_NEAR(raster.rgba[4 * p + 3], want, 1e-6f) << p;
+    }
+  EXPECT_GT(sky, 500u) << "the mirror reflects the sky somewhere";
+  // over a uniform plate, each image equals the one rendered with the backdrop composited over it
+  const Vec4 plate{0.2f, 0.1f, 0.05f, 1};
+  Scene over = s;
+  over.background = {0.4f * 0.5f + 0.6f * plate.x, 0.4f * 0.6f + 0.6f * plate.y, 0.4f * 0.8f + 0.6f * plate.z, 1};
+  Renderer ro(test::context(), over);
+  for (bool trace : {false, true}) {
+    Image a = trace ? traced : raster, b = ro.render(trace ? rto : RenderOptions{}).image;
+    for (size_t p = 0; p < a.rgba.size() / 4; ++p) {
+      float t = 1.0f - a.rgba[4 * p + 3];
+      a.rgba[4 * p + 0] += t * plate.x;
+      a.rgba[4 * p + 1] += t * plate.y;
+      a.rgba[4 * p + 2] += t * plate.z;
+      a.rgba[4 * p + 3] = 1.0f;
+    }
+    // float rounding of the two ways of mixing (values below 1): a few ulps
+    EXPECT_LT(image_error(a, b).max_abs, 1e-5) << (trace ? "raytrace" : "raster");
+  }
+}
+
 TEST(PlanarReflection, OnlyWithTheOpaqueMethodForNow) {
   Scene s = mirror_scene(32, 24);
   Renderer r(test::context(), s);
@@ -230,6 +314,48 @@ TEST(PlanarReflection, OnlyWithTheOpaqueMethodForNow) {
   o.method = "abuffer";
   o.mirrors = false;
   EXPECT_NO_THROW(r.render(o));
+}
+
+
+// A mirror in a scene with an environment map reflects the environment where its reflected ray
+// meets no geometry, as the ray tracer's reflected miss does — not the background.
+TEST(PlanarReflection, WhereNothingIsReflectedTheMirrorShowsTheEnvironment) {
+  Scene s = mirror_scene(160, 120);
+  EnvironmentMap& m = s.environment.map;
+  m.kind = EnvironmentMap::LatLong;
+  m.width = 128;
+  m.height = 64;
+  m.rgba.resize(size_t(m.width) * size_t(m.height) * 4);
+  for (int y = 0; y < m.height; ++y)  // a smooth sky: colour by elevation and azimuth
+    for (int x = 0; x < m.width; ++x) {
+      double phi = 2.0 * M_PI * (x + 0.5) / m.width, theta = M_PI * (y + 0.5) / m.height;
+      float* t = &m.rgba[(size_t(y) * size_t(m.width) + size_t(x)) * 4];
+      t[0] = float(0.5 + 0.4 * std::cos(theta));
+      t[1] = float(0.5 + 0.3 * std::sin(phi) * std::sin(theta));
+      t[2] = float(0.6 + 0.3 * std::cos(phi) * std::sin(theta));
+      t[3] = 1.0f;
+    }
+  s.environment.present = true;
+  s.environment.intensity = 1.5f;
+  Renderer r(test::context(), s);
+  Image raster = r.render({}).image;
+  RenderOptions rt;
+  rt.reflections = "raytrace";
+  Image traced = r.render(rt).image;
+  ImageError e = image_error(raster, traced);
+  RecordProperty("env_mirror_raster_vs_raytrace_rmse", std::to_string(e.rmse));
+  RecordProperty("env_mirror_raster_vs_raytrace_over_1_255", std::to_string(e.over_1_255));
+  // The same float-against-double and silhouette differences as above, plus the bilinear
+  // lookup's float rounding (measured: RMSE 8e-6, no pixel off by 1/255); showing the background
+  // there instead, as strata did before, gives RMSE 0.063 with 7.4% of the pixels off.
+  EXPECT_LE(e.over_1_255, 0.005);
+  EXPECT_LE(e.rmse, 2e-3);
+
+  // and the mirror pixels really reflect sky here: without the environment they differ
+  Scene plain = s;
+  plain.environment = Environment{};
+  Image without = Renderer(test::context(), plain).render({}).image;
+  EXPECT_GT(image_error(raster, without).over_1_255, 0.02);
 }
 
 }  // namespace

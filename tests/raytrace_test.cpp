@@ -8,6 +8,7 @@
 #include <string>
 
 #include "raytrace.hpp"
+#include "runtime.hpp"
 #include "strata/reference.hpp"
 #include "test_support.hpp"
 
@@ -162,6 +163,29 @@ TEST(Raytrace, MissesGiveThePremultipliedBackground) {
   empty.background = {0.1f, 0.2f, 0.3f, 1};
   Image e = RayTracer(empty).render(empty.camera, 8, 8, {});
   EXPECT_FLOAT_EQ(e.rgba[4 * 63 + 2], 0.3f);
+}
+
+// The environment stays on the device across ray-traced frames: a later frame sends only its
+// reflected misses' directions, not the map.
+TEST(Raytrace, KeepsTheEnvironmentOnTheDeviceAcrossFrames) {
+  Scene s = sphere_scene(0.8f);
+  s.environment.present = true;
+  s.environment.map.kind = EnvironmentMap::LatLong;
+  s.environment.map.width = 512;
+  s.environment.map.height = 256;
+  s.environment.map.rgba.assign(size_t(512) * 256 * 4, 0.5f);
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.reflections = "raytrace";
+  Image first = r.render(o).image;
+  detail::Runtime& runtime = test::context().runtime();
+  uint64_t before = runtime.uploaded_bytes();
+  Image second = r.render(o).image;
+  uint64_t sent = runtime.uploaded_bytes() - before;
+  RecordProperty("second_frame_upload_bytes", std::to_string(sent));
+  EXPECT_GT(sent, 0u) << "the misses' directions";
+  EXPECT_LE(sent, uint64_t(s.width) * s.height * 16) << "at most one direction (float4) per pixel";
+  EXPECT_EQ(image_error(first, second).max_abs, 0.0);
 }
 
 }  // namespace

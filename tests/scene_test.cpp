@@ -45,6 +45,25 @@ std::string where(const std::string& text, const std::string& needle) {
     EXPECT_EQ(msg_.find('\n'), std::string::npos) << msg_;            \
   } while (0)
 
+// Unknown keys load (and are ignored) with one warning line on stderr each.
+std::string warnings_of(const std::string& text) {
+  testing::internal::CaptureStderr();
+  try {
+    parse(text);
+  } catch (const Error& e) {
+    ADD_FAILURE() << "error instead of a warning: " << e.what();
+  }
+  return testing::internal::GetCapturedStderr();
+}
+
+#define EXPECT_WARNING_AT(text, needle, fragment)                                        \
+  do {                                                                                   \
+    const std::string msg_ = warnings_of(text);                                          \
+    EXPECT_EQ(msg_.rfind(where(text, needle) + " warning: ", 0), 0u) << msg_;            \
+    EXPECT_NE(msg_.find(fragment), std::string::npos) << msg_;                           \
+    EXPECT_EQ(msg_.find('\n'), msg_.size() - 1) << "one line: " << msg_;                 \
+  } while (0)
+
 Vec3 sub(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 double dot(Vec3 a, Vec3 b) { return double(a.x) * b.x + double(a.y) * b.y + double(a.z) * b.z; }
@@ -324,7 +343,8 @@ TEST(ScenePrimitives, BadParameters) {
   EXPECT_ERROR_AT(R"({"objects": [{"primitive": {"type": "cone"}}]})", "\"cone\"", "plane, quad, box, sphere or torus");
   EXPECT_ERROR_AT(R"({"objects": [{"primitive": {"type": "sphere", "radius": 0}}]})", "0}", "radius must be > 0");
   EXPECT_ERROR_AT(R"({"objects": [{"primitive": {"type": "sphere", "segments": 2}}]})", "2}", "[3, 4096]");
-  EXPECT_ERROR_AT(R"({"objects": [{"primitive": {"type": "box", "radius": 1}}]})", "\"radius\"", "unknown key 'radius'");
+  EXPECT_WARNING_AT(R"({"objects": [{"primitive": {"type": "box", "radius": 1}}]})", "\"radius\"",
+                    "unknown key 'radius' in object 0 primitive (box) is ignored; expected one of: type, size");
   EXPECT_ERROR_AT(R"({"objects": [{"primitive": {"tpye": "box"}}]})", "\"tpye\"", "did you mean 'type'");
   EXPECT_ERROR_AT(R"({"objects": [{"primitive": {"type": "torus", "minor_radius": 0.6}}]})", "0.6", "less than major_radius");
   EXPECT_ERROR_AT(R"({"objects": [{"primitive": {"type": "plane", "segments": [4096, 4096]}}]})", "[4096", "limit");
@@ -468,9 +488,9 @@ TEST(SceneErrors, UnknownAndDuplicateKeys) {
   const std::string text = "{\"objects\": [{\"primitive\": {\"type\": \"box\"}},\n {\"primitive\": {\"type\": \"box\"}},\n"
                            "  {\"primitive\": {\"type\": \"box\"}}, {\"primitive\": {\"type\": \"box\"},\n"
                            "   \"trasnform\": {}}]}";
-  EXPECT_ERROR_AT(text, "\"trasnform\"", "unknown key 'trasnform' in object 3; did you mean 'transform'?");
-  EXPECT_ERROR_AT(text, "\"trasnform\"", "/objects/3/trasnform");
-  EXPECT_ERROR_AT(R"({"camera": {"zzz": 1}})", "\"zzz\"", "expected one of: eye, target, up");
+  EXPECT_WARNING_AT(text, "\"trasnform\"", "unknown key 'trasnform' in object 3 is ignored; did you mean 'transform'?");
+  EXPECT_WARNING_AT(text, "\"trasnform\"", "/objects/3/trasnform");
+  EXPECT_WARNING_AT(R"({"camera": {"zzz": 1}})", "\"zzz\"", "expected one of: eye, target, up");
   EXPECT_ERROR_AT(R"({"camera": {}, "camera": {}})", "\"camera\": {}}", "duplicate key 'camera'");
 }
 

@@ -3,6 +3,7 @@
 // and the sanity of its output are pinned down.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -411,6 +412,78 @@ TEST(ABuffer, StorageFollowsTheLargestTileAndTheBudgetWithTheSameBits) {
   EXPECT_EQ(peeled.image.rgba, whole.image.rgba);
   o.method = "sorted";
   EXPECT_THROW(r.render(o), Error) << "the painter's methods have no fallback below one tile";
+}
+
+// The exact method composites each tile's triangles in the order of their depth at the tile's
+// centre and sends a pixel to the per-pixel lists when that order fails it; a tile of more than
+// 256 triangles goes to the lists whole (kernels/raster.cl composite_tile_sorted). A fan of 100
+// planes through one vertical line reverses their order across the line, inside a tile: the
+// pixels on one side see 100 fragments out of order (more than the 64 composite_pixel sorts in
+// private memory); 300 tiny triangles fill one tile beyond 256. Every path must give the
+// reference's image and peeling's bits.
+TEST(ABuffer, TileOrderFallbacksAreExact) {
+  const int planes = 100, tiny = 300, w = 64, h = 32;  // 4 × 2 tiles
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<int> order(planes);
+  for (int i = 0; i < planes; ++i) order[size_t(i)] = i;
+  std::shuffle(order.begin(), order.end(), rng);
+  std::vector<Vec3> pos;
+  const float x0 = 0.5f;  // the line projects to column ~36, inside the third tile column
+  for (int i : order) {
+    float slope = -0.5f + float(i) / float(planes - 1);
+    Vec3 a{x0 - 3, -2, -3 * slope}, b{x0 + 3, -2, 3 * slope}, c{x0 + 3, 2, 3 * slope}, d{x0 - 3, 2, -3 * slope};
+    pos.insert(pos.end(), {a, b, c, a, c, d});
+  }
+  for (int t = 0; t < tiny; ++t) {  // a few pixels each, inside the first tile (columns ~5–13, rows ~3–9)
+    Vec3 o{-3.0f + 0.4f * u(rng), 1.0f + 0.4f * u(rng), -0.3f + 0.6f * u(rng)};
+    pos.insert(pos.end(), {o, {o.x + 0.3f, o.y, o.z + 0.05f}, {o.x, o.y + 0.3f, o.z - 0.05f}});
+  }
+  Scene s = test::triangle_scene(pos, w, h);
+  s.camera.eye = {0, 0, 5};
+  s.camera.near = 0.5f;
+  s.camera.far = 20;
+  s.background = {0.2f, 0.3f, 0.4f, 1};
+  s.materials.clear();
+  for (uint32_t t = 0; t < s.triangle_count(); ++t) {
+    Material m;
+    m.model = ShadingModel::Unlit;
+    m.color = {u(rng), u(rng), u(rng)};
+    m.alpha = 0.02f + 0.06f * u(rng);
+    s.materials.push_back(m);
+    s.triangle_material[t] = t;
+  }
+  Renderer r(test::context(), s);
+  Fragments f = r.fragments({});
+  // the scene does what it is for: in one tile row, the nearest fragment of one pixel is the
+  // farthest of another, behind more than 64 others; and one tile holds the tiny triangles
+  bool reversed = false;
+  for (int y = 0; y < h && !reversed; ++y)
+    for (int x = 0; x + 1 < w && !reversed; ++x) {
+      size_t p = size_t(y) * w + size_t(x), q = p + 1;
+      if ((x + 1) % 16 == 0 || f.count[p] <= 64 || f.count[q] <= 64) continue;
+      auto [nearest_p, farthest_p] = std::minmax_element(f.key.begin() + f.offset[p],
+                                                         f.key.begin() + f.offset[p] + f.count[p]);
+      auto [nearest_q, farthest_q] = std::minmax_element(f.key.begin() + f.offset[q],
+                                                         f.key.begin() + f.offset[q] + f.count[q]);
+      reversed = uint32_t(*nearest_p) == uint32_t(*farthest_q) && uint32_t(*farthest_p) == uint32_t(*nearest_q);
+    }
+  EXPECT_TRUE(reversed) << "no pixel pair with the fan's order reversed";
+  std::set<uint32_t> in_first_tile;
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) {
+      size_t p = size_t(y) * w + size_t(x);
+      for (uint32_t i = 0; i < f.count[p]; ++i) in_first_tile.insert(uint32_t(f.key[f.offset[p] + i]));
+    }
+  EXPECT_GT(in_first_tile.size(), 256u) << "the first tile must hold more triangles than are sorted per tile";
+  ASSERT_GE(f.stats.max_depth_complexity, uint32_t(planes));
+  FrameStats as, ps;
+  Image a = render(r, "abuffer", 0, 0, &as), pl = render(r, "peel", 0, 0, &ps);
+  EXPECT_EQ(a.rgba, pl.rgba) << "abuffer and peel composite with the same operations in the same order";
+  ImageError e = image_error(a, composite_exact(f, s.background));
+  EXPECT_LE(e.max_abs, kExactTolerance);
+  RecordProperty("abuffer_max_abs", std::to_string(e.max_abs));
+  EXPECT_EQ(ps.passes, as.max_depth_complexity + 1);
 }
 
 TEST(Methods, OptionsAreCheckedPerMethod) {

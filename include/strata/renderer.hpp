@@ -4,6 +4,17 @@
 //   strata::Renderer r(ctx, strata::default_scene());
 //   strata::Frame f = r.render({.method = "opaque"});
 //   strata::write_image(f.image, "out.png");
+//
+// Errors: every function here throws strata::Error (strata/error.hpp) and nothing else, with
+// ErrorKind::BadInput for invalid arguments, Device for OpenCL failures, OutOfResources when the
+// device or host runs out of memory. After an Error the Context and Renderer stay usable.
+//
+// Threads: a Context and the Renderers made from it form one unit that one thread uses at a
+// time (they share a command queue and device buffers); different Contexts may be used from
+// different threads at once, even on the same device. Free functions (list_devices, summarize,
+// view_projection, methods, write_image, read_image) and the Scene loaders are safe to call from
+// any thread. No OpenCL types appear here: strata/opencl.hpp holds the interoperation with an
+// OpenCL application (handing strata a cl_context, getting the image as a cl_mem).
 #pragma once
 
 #include <array>
@@ -33,10 +44,15 @@ struct DeviceInfo {
   std::string type;     // "cpu", "gpu", "accelerator", "other"
   uint32_t compute_units = 0;
   uint64_t global_memory = 0;
+  uint64_t max_allocation = 0;  // the largest single buffer (CL_DEVICE_MAX_MEM_ALLOC_SIZE)
 };
 
-// Every OpenCL device of every platform, in platform order.
+// Every OpenCL device of every platform, in platform order. Throws ErrorKind::Device when there
+// is no OpenCL platform.
 std::vector<DeviceInfo> list_devices();
+
+struct OpenCLHandles;  // strata/opencl.hpp
+struct DeviceImage;    // strata/opencl.hpp
 
 // An OpenCL device with its queue and the built program of strata's kernels.
 //
@@ -44,9 +60,16 @@ std::vector<DeviceInfo> list_devices();
 // PoCL's CPU device (else the first CPU device, else the first device); "P:D" is platform P,
 // device D as `strata devices` numbers them; any other text selects the first device whose
 // platform or device name contains it (case-insensitive).
+//
+// Costs: finding the device and making its queue (milliseconds). The kernel program is built on
+// the first frame (program_build_ms(): about 30 ms from PoCL's cache, seconds cold).
+// Throws ErrorKind::BadInput when no device matches `device_spec`, Device when OpenCL fails.
 class Context {
  public:
   explicit Context(const std::string& device_spec = "");
+  // Lives inside an OpenCL application's own context, device and (optional) queue; see
+  // strata/opencl.hpp.
+  explicit Context(const OpenCLHandles& handles);
   ~Context();
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
@@ -87,12 +110,25 @@ struct RenderOptions {
   // Scenes with an environment: the parameterization the reflective materials sample ("latlong",
   // "cube", "sphere"; "" as loaded), converted on the device.
   std::string envmap = "";
+  // The width of the map the reflective materials sample: a cube map's face size, a lat-long's
+  // width (its height is half), a sphere map's side; the map is resampled to it on the device
+  // once per value (0: as loaded, or for a conversion a cube face a quarter of a lat-long's
+  // width). The ray-traced reference always samples the map as loaded.
+  int envmap_size = 0;
+  // Scenes whose environment has a box: look the map up box-projected (parallax-corrected, from
+  // the capture point towards where the reflected ray leaves the box); false looks it up by the
+  // reflection direction alone, as if the environment were infinitely far. The ray tracer always
+  // honours the box.
+  bool envmap_box = true;
   int reflection_depth = 4;
   bool read_nearest_keys = false;  // opaque: also return each pixel's nearest key
   // When set, this column-major OpenGL clip matrix (clip z in [-w, w]) replaces the scene
   // camera's view-projection; shading still uses the camera's eye.
   bool use_view_projection = false;
   float view_projection[16] = {};
+  // false leaves the image in device memory only (Frame::image gets its size and no texels;
+  // Renderer::device_image() in strata/opencl.hpp hands it out as a cl_mem).
+  bool read_back = true;
 };
 
 struct StageTiming {
@@ -130,6 +166,14 @@ struct FrameStats {
   std::vector<StageTiming> stages;
   double readback_ms = 0;     // copying the image (and keys) to the host, outside frame_ms
   uint64_t device_bytes = 0;  // peak device memory held by strata's buffers (scene included)
+  // One-time work this frame did (all zero/false at steady state): kernel program builds during
+  // the call; scene data written to the device since this Renderer's previous frame (the first
+  // frame counts the Renderer's initial upload, later ones what scene edits rewrote); the bsp tree
+  // built; a dynamic environment's cube map rendered.
+  uint32_t program_builds = 0;
+  uint64_t scene_upload_bytes = 0;
+  bool bsp_built = false;
+  bool environment_rendered = false;
 };
 
 // Linear RGBA, premultiplied alpha, row 0 at the top.
@@ -176,23 +220,54 @@ struct MethodInfo {
 // The methods `render` accepts, with one line each.
 const std::vector<MethodInfo>& methods();
 
+// A scene uploaded to a Context's device, and the frames rendered from it.
+//
+// One-time work is kept across frames and redone only when an edit needs it:
+//   the kernel program        per Context (never again)
+//   the scene's buffers       uploaded by the constructor; edits rewrite only what they change
+//   a `bsp` tree              built on the first bsp frame; rebuilt after set_object_transform
+//   a dynamic environment     rendered on the first frame; again after any edit of the scene
+//   the ray tracer's BVH      built on the first raytrace frame; again after any edit
+//   converted environment maps per parameterization, once
 class Renderer {
  public:
-  // Uploads the scene once; frames reuse it.
+  // Copies the scene and uploads it (upload_ms()); the caller's Scene may go away afterwards.
+  // Costs O(triangles) host work and one transfer. Throws BadInput for an inconsistent scene
+  // (array sizes, material indices), Device/OutOfResources when the upload fails.
   Renderer(Context& context, const Scene& scene);
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  // Renders one frame: setup, binning, the method's passes, compositing. Waits for the result.
+  // Renders one frame: setup, binning, the method's passes, compositing, and waits for the
+  // result; with options.read_back (the default) copies the image to the host. Throws BadInput
+  // for unknown methods and invalid options (naming them), OutOfResources when the frame's
+  // buffers don't fit the device (the message gives the size), Device for other OpenCL errors.
   Frame render(const RenderOptions& options);
 
-  // Moves the camera for the next frames (a camera path); the scene's geometry stays uploaded
-  // and a `bsp` tree stays built.
+  // Scene edits for the next frames; each is O(what it changes) and throws BadInput for an index
+  // out of range or an invalid value.
+  //
+  // set_camera: moves the camera (a camera path); nothing is re-uploaded or rebuilt.
   void set_camera(const Camera& camera);
+  // set_object_transform: places object `object` by the column-major 4×4 affine matrix
+  // `column_major`, applied to the object's vertices as the scene first gave them (not
+  // cumulative; the identity restores them). Normals follow by the inverse transpose. Mirrors
+  // whose reflector is this object move with it. Rewrites the object's vertices on the device.
+  void set_object_transform(uint32_t object, const std::array<float, 16>& column_major);
+  // set_material / set_light: replace material `index` / light `index` (colours and alpha are
+  // checked as the scene loader checks them). Rewrites one entry on the device.
+  void set_material(uint32_t index, const Material& material);
+  void set_light(uint32_t index, const Light& light);
+
+  // The scene as the frames see it (edits applied).
+  const Scene& scene() const;
 
   // The per-pixel fragment lists of one frame (count pass, scan, fill), read back.
   Fragments fragments(const RenderOptions& options);
+
+  // The last frame's image in device memory (strata/opencl.hpp).
+  DeviceImage device_image() const;
 
   double upload_ms() const;  // one-time: the scene's upload
 
@@ -200,7 +275,12 @@ class Renderer {
   std::unique_ptr<detail::Pipeline> pipeline_;
   std::unique_ptr<detail::BspState> bsp_;  // built on the first `bsp` frame, then reused
   std::unique_ptr<detail::RayTracer> tracer_;  // built on the first ray-traced frame
+  std::vector<Vec3> original_positions_, original_normals_;  // as given, for set_object_transform
+  std::vector<Mirror> original_mirrors_;
+  uint64_t pending_upload_bytes_ = 0;  // written by the constructor and edits since the last frame
+  int image_width_ = 0, image_height_ = 0;  // the last frame's, for device_image()
   Frame raytrace(const RenderOptions& options, int width, int height);
+  void scene_changed(bool geometry);
 };
 
 // Writes an image through OpenImageIO: .exr as float linear premultiplied RGBA; .png (and other

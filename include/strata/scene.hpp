@@ -96,6 +96,17 @@ struct Environment {
   bool dynamic = false;
   uint32_t dynamic_object = 0;
   int dynamic_size = 128;
+  // Parallax correction (box projection): the map shows the inside of the axis-aligned box
+  // [box_min, box_max] (a room) as seen from the capture point; reflective materials then look
+  // the map up from the capture point towards where their reflected ray leaves the box
+  // (RenderOptions::envmap_box turns it off). Needs box_min < box_max on every axis.
+  bool box = false;
+  Vec3 box_min{0, 0, 0}, box_max{0, 0, 0};
+  // Where the map was captured (a dynamic map: rendered from): `capture` when capture_set, else
+  // the dynamic object's centre (the mean of its vertices), else the box's centre. With a box it
+  // must lie strictly inside it.
+  bool capture_set = false;
+  Vec3 capture{0, 0, 0};
 };
 
 struct Scene {

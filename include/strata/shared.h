@@ -120,6 +120,11 @@ typedef struct {
 
 /* Per-frame constants of the shading stage. */
 #define ST_ENV_NONE 0xFFFFFFFFu /* no environment map (else ST_ENV_LATLONG, _CUBE, _SPHERE of envmap.cl) */
+/* The shading's env_kind is the kind, with ST_ENV_BOX set for a box-projected (parallax-
+ * corrected) lookup: the device buffer then holds, after the texels (env_texel_floats), the box
+ * record min, max, capture point as three float4 (w unused). */
+#define ST_ENV_KIND_MASK 0xFFu
+#define ST_ENV_BOX 0x100u
 typedef struct {
   float eye_x, eye_y, eye_z;
   st_u32 light_count;

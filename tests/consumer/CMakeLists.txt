@@ -17,5 +17,10 @@ if(DEFINED STRATA_EXPECTED_PREFIX)
 endif()
 message(STATUS "strata ${strata_VERSION} from ${strata_DIR}")
 
+# The OpenCL interoperation (strata/opencl.hpp) is used with the host's own OpenCL: the C headers
+# and the ICD loader, found the usual way.
+find_package(OpenCL 1.2 REQUIRED)
+
 add_executable(strata-consumer main.cpp)
-target_link_libraries(strata-consumer PRIVATE strata::strata)
+target_compile_definitions(strata-consumer PRIVATE CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(strata-consumer PRIVATE strata::strata OpenCL::OpenCL)

@@ -1,10 +1,55 @@
 // Renders the built-in demo scene at 64x48 with the opaque method through an installed strata
-// and checks that the image has the requested size and is not empty. Exit code 0 on success.
+// and checks that the image has the requested size and is not empty; then does the same inside
+// an OpenCL context of its own, taking the image back as a cl_mem, and checks that it is the
+// same image bit for bit. Exit code 0 on success.
 #include <strata/error.hpp>
+#include <strata/opencl.hpp>
 #include <strata/renderer.hpp>
 #include <strata/scene.hpp>
 
 #include <cstdio>
+#include <cstring>
+#include <vector>
+
+namespace {
+
+// The image of `options` rendered inside a context the program made itself, read back through
+// the cl_mem strata hands out. Empty on any OpenCL failure (reported).
+std::vector<float> render_in_own_context(const strata::DeviceInfo& device, strata::RenderOptions options) {
+  cl_uint n = 0;
+  if (clGetPlatformIDs(0, nullptr, &n) != CL_SUCCESS || n <= cl_uint(device.platform_index)) return {};
+  std::vector<cl_platform_id> platforms(n);
+  clGetPlatformIDs(n, platforms.data(), nullptr);
+  cl_uint nd = 0;
+  cl_platform_id platform = platforms[size_t(device.platform_index)];
+  if (clGetDeviceIDs(platform, CL_DEVICE_TYPE_ALL, 0, nullptr, &nd) != CL_SUCCESS) return {};
+  std::vector<cl_device_id> devices(nd);
+  clGetDeviceIDs(platform, CL_DEVICE_TYPE_ALL, nd, devices.data(), nullptr);
+  cl_device_id dev = devices.at(size_t(device.device_index));
+  cl_int err = CL_SUCCESS;
+  cl_context context = clCreateContext(nullptr, 1, &dev, nullptr, nullptr, &err);
+  cl_command_queue queue = clCreateCommandQueue(context, dev, 0, &err);
+  std::vector<float> texels;
+  {
+    strata::Context ctx(strata::OpenCLHandles{context, dev, queue});
+    strata::Renderer renderer(ctx, strata::default_scene());
+    options.read_back = false;
+    renderer.render(options);
+    strata::DeviceImage img = renderer.device_image();
+    texels.resize(size_t(img.width) * size_t(img.height) * 4);
+    err = clEnqueueReadBuffer(queue, img.buffer, CL_TRUE, 0, texels.size() * sizeof(float), texels.data(), 0, nullptr,
+                              nullptr);
+    if (err != CL_SUCCESS) {
+      std::fprintf(stderr, "consumer: clEnqueueReadBuffer of strata's image failed (%d)\n", err);
+      texels.clear();
+    }
+  }
+  clReleaseCommandQueue(queue);
+  clReleaseContext(context);
+  return texels;
+}
+
+}  // namespace
 
 int main() {
   try {
@@ -31,6 +76,13 @@ int main() {
     }
     std::printf("consumer: %dx%d on %s, %zu covered pixels, %llu fragments\n", img.width, img.height,
                 frame.stats.device.c_str(), covered, static_cast<unsigned long long>(frame.stats.fragments));
+
+    std::vector<float> own = render_in_own_context(ctx.device(), options);
+    if (own.size() != img.rgba.size() || std::memcmp(own.data(), img.rgba.data(), own.size() * sizeof(float)) != 0) {
+      std::fprintf(stderr, "consumer: the image rendered in the program's own OpenCL context differs\n");
+      return 1;
+    }
+    std::printf("consumer: the same image from the program's own cl_context, as a cl_mem\n");
     return 0;
   } catch (const strata::Error& e) {
     std::fprintf(stderr, "consumer: %s\n", e.what());
