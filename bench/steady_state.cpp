@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include "generated_scenes.hpp"
 #include "strata/error.hpp"
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
@@ -44,14 +45,6 @@ TimeSummary cli_frames(const std::string& cli, const std::string& method, int wi
   return summarize(j["ms_all"].get<std::vector<double>>());
 }
 
-Camera orbit(const Camera& base, double angle) {
-  Camera c = base;
-  double dx = base.eye.x - base.target.x, dz = base.eye.z - base.target.z;
-  c.eye.x = base.target.x + float(dx * std::cos(angle) - dz * std::sin(angle));
-  c.eye.z = base.target.z + float(dx * std::sin(angle) + dz * std::cos(angle));
-  return c;
-}
-
 }  // namespace
 
 int steady_state_main(const SteadyStateOptions& o) {
@@ -76,8 +69,8 @@ int steady_state_main(const SteadyStateOptions& o) {
     later_builds += f.stats.program_builds;
     later_uploads += f.stats.scene_upload_bytes;
   }
-  for (int i = 0; i < o.frames; ++i) {  // ±10° about the target: a camera path of a host program
-    r.set_camera(orbit(scene.camera, 0.35 * std::sin(6.283185307 * i / o.frames)));
+  for (int i = 0; i < o.frames; ++i) {  // 20° about the target: a camera path of a host program
+    r.set_camera(orbit_camera(scene.camera, i, o.frames, 20.0f));
     Frame f = r.render(opt);
     moving.push_back(f.stats.frame_ms);
     later_builds += f.stats.program_builds;

@@ -48,9 +48,11 @@ TEST(Api, OrbitReusesOneTimeWork) {
       Frame f = r.render(small(method));
       bool first = i == 0 && std::string(method) == "abuffer";
       EXPECT_EQ(f.stats.program_builds, first ? 1u : 0u) << "frame " << i << " " << method;
-      if (first) EXPECT_GT(f.stats.scene_upload_bytes, 0u);  // the Renderer's initial upload
-      else if (!f.stats.bsp_built) EXPECT_EQ(f.stats.scene_upload_bytes, 0u) << "frame " << i << " " << method;
-      // (the frame that builds the bsp tree uploads the tree's pieces)
+      if (first) {
+        EXPECT_GT(f.stats.scene_upload_bytes, 0u);  // the Renderer's initial upload
+      } else if (!f.stats.bsp_built) {              // (the frame that builds the bsp tree uploads its pieces)
+        EXPECT_EQ(f.stats.scene_upload_bytes, 0u) << "frame " << i << " " << method;
+      }
       EXPECT_EQ(f.stats.bsp_built, i == 0 && std::string(method) == "bsp") << "frame " << i;
     }
   }

@@ -17,22 +17,7 @@
 namespace strata {
 namespace {
 
-// A smooth lat-long map: the colour is a function of the direction, so every parameterization
-// of it agrees to its resampling error.
-EnvironmentMap smooth_latlong(int w = 256) {
-  EnvironmentMap m;
-  m.kind = EnvironmentMap::LatLong;
-  m.width = w;
-  m.height = w / 2;
-  for (int y = 0; y < m.height; ++y)
-    for (int x = 0; x < m.width; ++x) {
-      double s = (x + 0.5) / m.width, t = (y + 0.5) / m.height;
-      double phi = (s - 0.5) * 2 * M_PI, theta = (0.5 - t) * M_PI;  // longitude, latitude
-      m.rgba.insert(m.rgba.end(), {float(0.5 + 0.4 * std::sin(theta)), float(0.5 + 0.3 * std::cos(phi) * std::cos(theta)),
-                                   float(0.5 + 0.3 * std::sin(phi) * std::cos(theta)), 1.0f});
-    }
-  return m;
-}
+using test::smooth_latlong;
 
 // A camera looking down −z at a mirror-like quad in z = 0 (reflectivity 1, no local light).
 Scene reflective_quad() {
@@ -343,17 +328,11 @@ TEST(EnvBox, AStaticBoxedMapIsTracedAndRasterizedAlike) {
 // A detailed lat-long map: 32 × 16 cells of distinct colours, so that the sampled resolution
 // shows in a reflection.
 EnvironmentMap checker_latlong(int w) {
-  EnvironmentMap m;
-  m.kind = EnvironmentMap::LatLong;
-  m.width = w;
-  m.height = w / 2;
-  for (int y = 0; y < m.height; ++y)
-    for (int x = 0; x < m.width; ++x) {
-      int cx = x * 32 / m.width, cy = y * 16 / m.height;
-      float a = (cx + cy) % 2 ? 0.9f : 0.15f;
-      m.rgba.insert(m.rgba.end(), {a, 0.2f + 0.6f * float(cx % 4) / 3.0f, 0.2f + 0.6f * float(cy % 3) / 2.0f, 1.0f});
-    }
-  return m;
+  return test::latlong_map(w, [](int x, int y, int width, int height) {
+    int cx = x * 32 / width, cy = y * 16 / height;
+    float a = (cx + cy) % 2 ? 0.9f : 0.15f;
+    return std::array<float, 4>{a, 0.2f + 0.6f * float(cx % 4) / 3.0f, 0.2f + 0.6f * float(cy % 3) / 2.0f, 1.0f};
+  });
 }
 
 // The bench's "error against the ray tracer versus map resolution" through envmap_size: for a

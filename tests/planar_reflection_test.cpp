@@ -266,15 +266,23 @@ TEST(PlanarReflection, AMirrorSeenFromBehindShowsItsOwnColour) {
 // a mirror reflects it as it is shown, premultiplied (rgb·a, a): inside the mirror the pixel is
 // k·(rgb·a, a) + (1 − k)·(own, 1), so that over any plate the mirror shows the backdrop composited
 // over that plate, as the pixels around it do. The ray tracer does the same.
+// The scene rasterized (into `raster`) against its ray-traced reference (into `traced`, if given).
+ImageError raster_against_raytrace(const Scene& s, Image& raster, Image* traced = nullptr) {
+  Renderer r(test::context(), s);
+  raster = r.render({}).image;
+  RenderOptions rto;
+  rto.reflections = "raytrace";
+  Image t = r.render(rto).image;
+  ImageError e = image_error(raster, t);
+  if (traced) *traced = std::move(t);
+  return e;
+}
+
 TEST(PlanarReflection, TheBackgroundIsReflectedWithItsAlpha) {
   Scene s = mirror_scene(160, 120);
   s.background = {0.5f, 0.6f, 0.8f, 0.4f};
-  Renderer r(test::context(), s);
-  Image raster = r.render({}).image;
-  RenderOptions rto;
-  rto.reflections = "raytrace";
-  Image traced = r.render(rto).image;
-  ImageError e = image_error(raster, traced);
+  Image raster, traced;
+  ImageError e = raster_against_raytrace(s, raster, &traced);
   RecordProperty("alpha_background_rmse", std::to_string(e.rmse));
   EXPECT_LE(e.over_1_255, 0.001);
   EXPECT_LE(e.rmse, 1e-3);
@@ -292,6 +300,8 @@ TEST(PlanarReflection, TheBackgroundIsReflectedWithItsAlpha) {
   Scene over = s;
   over.background = {0.4f * 0.5f + 0.6f * plate.x, 0.4f * 0.6f + 0.6f * plate.y, 0.4f * 0.8f + 0.6f * plate.z, 1};
   Renderer ro(test::context(), over);
+  RenderOptions rto;
+  rto.reflections = "raytrace";
   for (bool trace : {false, true}) {
     Image a = trace ? traced : raster, b = ro.render(trace ? rto : RenderOptions{}).image;
     for (size_t p = 0; p < a.rgba.size() / 4; ++p) {
@@ -321,33 +331,16 @@ TEST(PlanarReflection, OnlyWithTheOpaqueMethodForNow) {
 // meets no geometry, as the ray tracer's reflected miss does — not the background.
 TEST(PlanarReflection, WhereNothingIsReflectedTheMirrorShowsTheEnvironment) {
   Scene s = mirror_scene(160, 120);
-  EnvironmentMap& m = s.environment.map;
-  m.kind = EnvironmentMap::LatLong;
-  m.width = 128;
-  m.height = 64;
-  m.rgba.resize(size_t(m.width) * size_t(m.height) * 4);
-  for (int y = 0; y < m.height; ++y)  // a smooth sky: colour by elevation and azimuth
-    for (int x = 0; x < m.width; ++x) {
-      double phi = 2.0 * M_PI * (x + 0.5) / m.width, theta = M_PI * (y + 0.5) / m.height;
-      float* t = &m.rgba[(size_t(y) * size_t(m.width) + size_t(x)) * 4];
-      t[0] = float(0.5 + 0.4 * std::cos(theta));
-      t[1] = float(0.5 + 0.3 * std::sin(phi) * std::sin(theta));
-      t[2] = float(0.6 + 0.3 * std::cos(phi) * std::sin(theta));
-      t[3] = 1.0f;
-    }
+  s.environment.map = test::smooth_latlong(128);
   s.environment.present = true;
   s.environment.intensity = 1.5f;
-  Renderer r(test::context(), s);
-  Image raster = r.render({}).image;
-  RenderOptions rt;
-  rt.reflections = "raytrace";
-  Image traced = r.render(rt).image;
-  ImageError e = image_error(raster, traced);
+  Image raster;
+  ImageError e = raster_against_raytrace(s, raster);
   RecordProperty("env_mirror_raster_vs_raytrace_rmse", std::to_string(e.rmse));
   RecordProperty("env_mirror_raster_vs_raytrace_over_1_255", std::to_string(e.over_1_255));
   // The same float-against-double and silhouette differences as above, plus the bilinear
   // lookup's float rounding (measured: RMSE 8e-6, no pixel off by 1/255); showing the background
-  // there instead, as strata did before, gives RMSE 0.063 with 7.4% of the pixels off.
+  // there instead, as strata did before, gives RMSE 0.052 with 7.4% of the pixels off.
   EXPECT_LE(e.over_1_255, 0.005);
   EXPECT_LE(e.rmse, 2e-3);
 

@@ -3,6 +3,8 @@
 
 #include <glm/glm.hpp>
 
+#include <array>
+#include <cmath>
 #include <functional>
 #include <random>
 #include <string>
@@ -96,6 +98,31 @@ inline Scene mirror_scene(int w = 160, int h = 120, bool mirrors = true) {
        "material":{"color":[0.15,0.3,0.9],"specular":0.3}}])" +
                      std::string(mirrors ? R"(,"mirrors":[{"object":"mirror","reflectivity":0.7}]})" : "}");
   return parse_scene(json, "mirror", ".");
+}
+
+// A w × w/2 lat-long map whose texel (x, y) is texel(x, y, w, h): straight RGBA.
+inline EnvironmentMap latlong_map(int w, const std::function<std::array<float, 4>(int, int, int, int)>& texel) {
+  EnvironmentMap m;
+  m.kind = EnvironmentMap::LatLong;
+  m.width = w;
+  m.height = w / 2;
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x) {
+      std::array<float, 4> t = texel(x, y, m.width, m.height);
+      m.rgba.insert(m.rgba.end(), t.begin(), t.end());
+    }
+  return m;
+}
+
+// A smooth lat-long map: the colour is a function of the direction, so every parameterization
+// of it agrees to its resampling error.
+inline EnvironmentMap smooth_latlong(int w = 256) {
+  return latlong_map(w, [](int x, int y, int width, int height) {
+    double s = (x + 0.5) / width, t = (y + 0.5) / height;
+    double phi = (s - 0.5) * 2 * M_PI, theta = (0.5 - t) * M_PI;  // longitude, latitude
+    return std::array<float, 4>{float(0.5 + 0.4 * std::sin(theta)), float(0.5 + 0.3 * std::cos(phi) * std::cos(theta)),
+                                float(0.5 + 0.3 * std::sin(phi) * std::cos(theta)), 1.0f};
+  });
 }
 
 }  // namespace strata::test
