@@ -260,9 +260,12 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
 }
 
 /* The exact method on one tile: its triangles sorted by their depth planes at the tile's centre
- * (then by id) and composited front to back in that order, each row as 16 lanes of (colour,
- * transmittance) in registers. That is each pixel's key order unless two of its triangles' planes
- * cross inside the tile, or round to an order the centre does not show: each lane checks that
+ * (then by id) and composited front to back in that order, one row at a time (rows outer,
+ * triangles inner), so that the row's 16 lanes of (colour, transmittance), the last key and the
+ * two fragments held back stay in registers rather than in dynamically indexed arrays. That is
+ * each pixel's key order unless two of its triangles' planes cross inside the tile, or round to
+ * an order the centre does not show; holding two fragments back puts one that arrives up to two
+ * places late in front of them. Each lane checks that
  * every fragment's key (depth, id) comes after the one composited before it. A pixel that saw a
  * fragment out of order has its fragments written to the slot's lists, in the same order (so
  * nearly sorted), and composite_pixel sorts and composites them. Both paths use composite_pixel's
@@ -302,85 +305,135 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
     order_t[k] = ti;
   }
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
-  /* per row: the accumulator, the key last composited, and one fragment held back (depth +∞:
-   * none), so that a fragment one place out of order still goes in front of it */
-  float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aa[ST_TILE], tr[ST_TILE], last_z[ST_TILE];
-  float16 hz[ST_TILE], hr[ST_TILE], hg[ST_TILE], hb[ST_TILE], ha[ST_TILE];
-  uint16 last_prim[ST_TILE], hp[ST_TILE];
-  int16 bad[ST_TILE];
-  for (int j = 0; j < ST_TILE; ++j) {
-    ar[j] = ag[j] = ab[j] = aa[j] = (float16)0.0f;
-    tr[j] = (float16)1.0f;
-    last_z[j] = (float16)-1.0f; /* in front of every clamped depth */
-    last_prim[j] = (uint16)0;
-    hz[j] = (float16)INFINITY;
-    hr[j] = hg[j] = hb[j] = ha[j] = (float16)0.0f;
-    hp[j] = (uint16)0;
-    bad[j] = (int16)0;
-  }
+  /* each triangle's coverage of the tile, in the sorted order: per edge the value at the first
+   * covered row's lane 0 and the steps (0, 0, 0 for an edge containing the tile), the rows and
+   * columns, and for an unlit material its premultiplied colour (shade.cl: every pixel alike) */
+  int ke[3][TILE_SORT_MAX], ka[3][TILE_SORT_MAX], kb[3][TILE_SORT_MAX];
+  uint span[TILE_SORT_MAX]; /* j0 | j1 << 8 | x0 << 16 | x1 << 24 */
+  float fr_[TILE_SORT_MAX], fg_[TILE_SORT_MAX], fb_[TILE_SORT_MAX], fa_[TILE_SORT_MAX];
+  int flat_[TILE_SORT_MAX];
   for (uint q = 0; q < n; ++q) {
     __global const StSetupTri* t = tris + order_t[q];
     TileCover cv;
     tile_cover(t, tx0, ty0, &cv);
-    float16 zcol = depth_columns(t, tx0);
-    /* an unlit material shades every pixel alike (shade.cl): once per triangle, not per row */
+    int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
+    for (int e = 0; e < 3; ++e) {
+      ke[e][q] = cv.erow[e];
+      ka[e][q] = cv.ea[e].s1; /* lane i holds A·i */
+      kb[e][q] = cv.eb[e];
+    }
+    span[q] = (uint)cv.j0 | (uint)cv.j1 << 8 | (uint)x0 << 16 | (uint)x1 << 24;
     int flat = in->materials[in->tri_material[t->prim]].model != ST_MODEL_PHONG;
-    Rgba16 s;
-    if (flat) s = shade_row(t, px, (float)ty0 + 0.5f, in);
-    uint16 prim = (uint16)t->prim;
-    for (int j = cv.j0; j <= cv.j1; ++j) {
-      int16 m = cover_row(&cv);
-      if (!any_lane(m)) continue;
-      float16 z = depth_row(t, zcol, ty0 + j);
-      if (!flat) s = shade_row(t, px, (float)(ty0 + j) + 0.5f, in);
-      /* premultiplied colour c = (r·α, g·α, b·α, α) */
-      float16 r = s.r * s.a, g = s.g * s.a, bl = s.b * s.a, a = s.a;
-      /* of the new fragment and the one held back, the front one is composited if both are
-       * fragments, and the other is held back */
-      float16 wz = hz[j];
-      uint16 wp = hp[j];
-      int16 first = m & key_before(z, prim, wz, wp);
-      float16 fz = select(wz, z, first), fr = select(hr[j], r, first), fg = select(hg[j], g, first),
-              fb = select(hb[j], bl, first), fa = select(ha[j], a, first);
-      uint16 fp = select(wp, prim, first);
-      int16 out = m & isless(select(z, wz, first), INFINITY);
-      hz[j] = select(fz, select(z, wz, first), out);
-      hp[j] = select(fp, select(prim, wp, first), out);
-      hr[j] = select(fr, select(r, hr[j], first), out);
-      hg[j] = select(fg, select(g, hg[j], first), out);
-      hb[j] = select(fb, select(bl, hb[j], first), out);
-      ha[j] = select(fa, select(a, ha[j], first), out);
-      /* acc += T·c; T ·= 1 − α, where out */
-      float16 lz = last_z[j], T = tr[j];
-      bad[j] |= out & ~key_before(lz, last_prim[j], fz, fp);
-      ar[j] = select(ar[j], ar[j] + T * fr, out);
-      ag[j] = select(ag[j], ag[j] + T * fg, out);
-      ab[j] = select(ab[j], ab[j] + T * fb, out);
-      aa[j] = select(aa[j], aa[j] + T * fa, out);
-      tr[j] = select(T, T * (1.0f - fa), out);
-      last_z[j] = select(lz, fz, out);
-      last_prim[j] = select(last_prim[j], fp, out);
+    flat_[q] = flat;
+    if (flat) {
+      StMaterial mt = in->materials[in->tri_material[t->prim]];
+      /* as shade_row's lanes, premultiplied as below */
+      fr_[q] = mt.r * mt.a;
+      fg_[q] = mt.g * mt.a;
+      fb_[q] = mt.b * mt.a;
+      fa_[q] = mt.a;
     }
   }
-  for (int j = 0; j < ST_TILE; ++j) { /* the fragments still held back */
-    int16 out = isless(hz[j], INFINITY);
-    float16 T = tr[j];
-    bad[j] |= out & ~key_before(last_z[j], last_prim[j], hz[j], hp[j]);
-    ar[j] = select(ar[j], ar[j] + T * hr[j], out);
-    ag[j] = select(ag[j], ag[j] + T * hg[j], out);
-    ab[j] = select(ab[j], ab[j] + T * hb[j], out);
-    aa[j] = select(aa[j], aa[j] + T * ha[j], out);
-    tr[j] = select(T, T * (1.0f - ha[j]), out);
-  }
+  /* row by row, the row's state in registers: the accumulator, the key last composited, and one
+   * fragment held back (depth +∞: none), so that a fragment one place out of order still goes in
+   * front of it */
+  int16 bad[ST_TILE];
   int any_bad = 0;
-  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
-    float16 T = tr[j];
-    float16 r = ar[j] + T * background.x, g = ag[j] + T * background.y, bl = ab[j] + T * background.z,
-            a = aa[j] + T * background.w;
-    size_t p = (size_t)(ty0 + j) * width + tx0;
-    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
-      image[p + i] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&bl)[i], ((float*)&a)[i]);
-    any_bad |= any_lane(bad[j]);
+  for (int j = 0; j < ST_TILE; ++j) {
+    float16 ar = (float16)0.0f, ag = (float16)0.0f, ab = (float16)0.0f, aa = (float16)0.0f, tr = (float16)1.0f;
+    float16 last_z = (float16)-3.0f; /* in front of the placeholders */
+    uint16 last_prim = (uint16)0;
+    /* two fragments held back, so that one up to two places out of order still goes in front of
+     * them; they start as placeholders in front of every clamped depth and transparent (α = 0) */
+    float16 hz = (float16)-2.0f, hr = (float16)0.0f, hg = (float16)0.0f, hb = (float16)0.0f, ha = (float16)0.0f;
+    uint16 hp = (uint16)0;
+    float16 h2z = (float16)-1.0f, h2r = (float16)0.0f, h2g = (float16)0.0f, h2b = (float16)0.0f, h2a = (float16)0.0f;
+    uint16 h2p = (uint16)0;
+    int16 rbad = (int16)0;
+    float py = (float)(ty0 + j) + 0.5f;
+    for (uint q = 0; q < n; ++q) {
+      uint sp = span[q];
+      int j0 = (int)(sp & 0xFF), j1 = (int)((sp >> 8) & 0xFF);
+      if (j < j0 || j > j1) continue;
+      int x0 = (int)((sp >> 16) & 0xFF), x1 = (int)(sp >> 24);
+      int d = j - j0;
+      /* the same values cover_row reaches by adding the steps row by row */
+      int16 m = (LANES16 >= x0) & (LANES16 <= x1) &
+                ((int16)(ke[0][q] + kb[0][q] * d) + ka[0][q] * LANES16 >= 0) &
+                ((int16)(ke[1][q] + kb[1][q] * d) + ka[1][q] * LANES16 >= 0) &
+                ((int16)(ke[2][q] + kb[2][q] * d) + ka[2][q] * LANES16 >= 0);
+      if (!any_lane(m)) continue;
+      __global const StSetupTri* t = tris + order_t[q];
+      float16 z = depth_row(t, depth_columns(t, tx0), ty0 + j);
+      float16 r, g, bl, a;
+      if (flat_[q]) {
+        r = (float16)fr_[q];
+        g = (float16)fg_[q];
+        bl = (float16)fb_[q];
+        a = (float16)fa_[q];
+      } else {
+        Rgba16 s = shade_row(t, px, py, in);
+        /* premultiplied colour c = (r·α, g·α, b·α, α) */
+        r = s.r * s.a;
+        g = s.g * s.a;
+        bl = s.b * s.a;
+        a = s.a;
+      }
+      uint16 prim = (uint16)t->prim;
+      /* the new fragment F and the two held back H1, H2 (H1 before H2): the front one of the
+       * three is composited and the other two held back. Lanes F does not cover keep H1, H2. */
+      int16 nm = ~m;
+      int16 f1 = nm | key_before(z, prim, hz, hp), f2 = nm | key_before(z, prim, h2z, h2p);
+      /* emitted E = f1 ? F : H1; then H1 = f1 ? H1 : (f2 ? F : H2), H2 = f2 ? H2 : F */
+      float16 fz = select(hz, z, f1), fr = select(hr, r, f1), fg = select(hg, g, f1), fb = select(hb, bl, f1),
+              fa = select(ha, a, f1);
+      uint16 fp = select(hp, prim, f1);
+#define SHIFT_(H1, H2, F)                      \
+  H1 = select(select(H2, F, f2), H1, f1);      \
+  H2 = select(F, H2, f2);
+      SHIFT_(hz, h2z, z)
+      SHIFT_(hp, h2p, prim)
+      SHIFT_(hr, h2r, r)
+      SHIFT_(hg, h2g, g)
+      SHIFT_(hb, h2b, bl)
+      SHIFT_(ha, h2a, a)
+#undef SHIFT_
+      /* acc += T·E; T ·= 1 − α, where F covers */
+      int16 out = m;
+      float16 T = tr;
+      rbad |= out & ~key_before(last_z, last_prim, fz, fp);
+      ar = select(ar, ar + T * fr, out);
+      ag = select(ag, ag + T * fg, out);
+      ab = select(ab, ab + T * fb, out);
+      aa = select(aa, aa + T * fa, out);
+      tr = select(T, T * (1.0f - fa), out);
+      last_z = select(last_z, fz, out);
+      last_prim = select(last_prim, fp, out);
+    }
+    /* the two fragments still held back, front first (where they are the placeholders, adding
+     * T·0 and multiplying by 1 − 0 leave every bit as it is) */
+    rbad |= ~key_before(last_z, last_prim, hz, hp);
+    rbad |= ~key_before(hz, hp, h2z, h2p);
+    ar = ar + tr * hr;
+    ag = ag + tr * hg;
+    ab = ab + tr * hb;
+    aa = aa + tr * ha;
+    tr = tr * (1.0f - ha);
+    ar = ar + tr * h2r;
+    ag = ag + tr * h2g;
+    ab = ab + tr * h2b;
+    aa = aa + tr * h2a;
+    tr = tr * (1.0f - h2a);
+    bad[j] = rbad;
+    if (ty0 + j < height) {
+      float16 T = tr;
+      float16 r = ar + T * background.x, g = ag + T * background.y, bl = ab + T * background.z,
+              a = aa + T * background.w;
+      size_t p = (size_t)(ty0 + j) * width + tx0;
+      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+        image[p + i] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&bl)[i], ((float*)&a)[i]);
+      any_bad |= any_lane(rbad);
+    }
   }
   if (!any_bad) return 1;
   /* the pixels seen out of order: their fragments, in the sorted triangles' order */
