@@ -61,13 +61,11 @@ void check_side(int side, const std::string& what) {
                 std::to_string(kMaxEnvironmentSide));
 }
 
-}  // namespace
-
-EnvironmentMap latlong_from_image(Image image, const std::string& what) {
-  if (image.width <= 0 || image.height <= 0) throw Error(what + ": empty lat-long image");
+// A single-image map (lat-long or sphere) taking the image's texels as they are.
+EnvironmentMap map_from_image(EnvironmentMap::Kind kind, Image image, const std::string& what) {
   check_side(std::max(image.width, image.height), what);
   EnvironmentMap m;
-  m.kind = EnvironmentMap::LatLong;
+  m.kind = kind;
   m.width = image.width;
   m.height = image.height;
   m.rgba = std::move(image.rgba);
@@ -75,17 +73,17 @@ EnvironmentMap latlong_from_image(Image image, const std::string& what) {
   return m;
 }
 
+}  // namespace
+
+EnvironmentMap latlong_from_image(Image image, const std::string& what) {
+  if (image.width <= 0 || image.height <= 0) throw Error(what + ": empty lat-long image");
+  return map_from_image(EnvironmentMap::LatLong, std::move(image), what);
+}
+
 EnvironmentMap sphere_from_image(Image image, const std::string& what) {
   if (image.width <= 0 || image.width != image.height)
     throw Error(what + ": a sphere map must be a square image, not " + size_text(image));
-  check_side(image.width, what);
-  EnvironmentMap m;
-  m.kind = EnvironmentMap::Sphere;
-  m.width = image.width;
-  m.height = image.height;
-  m.rgba = std::move(image.rgba);
-  validate(m, what);
-  return m;
+  return map_from_image(EnvironmentMap::Sphere, std::move(image), what);
 }
 
 EnvironmentMap cube_from_faces(const std::array<Image, 6>& faces, const std::array<std::string, 6>& what) {

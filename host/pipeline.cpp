@@ -20,17 +20,6 @@ constexpr size_t kLocal1D = 64;  // elementwise kernels
 constexpr size_t kLocalTile = 1; // one work-item per tile or per chunk: one group each
 constexpr uint32_t kSmallScan = 1u << 15; // below this, one sequential work-item beats 3 launches
 
-template <typename T>
-cl::Buffer upload(Runtime& rt, const std::vector<T>& v, const char* what, size_t& total) {
-  cl_int err = CL_SUCCESS;
-  size_t bytes = std::max<size_t>(v.size() * sizeof(T), 16);
-  total += bytes;
-  cl::Buffer b(rt.context(), CL_MEM_READ_ONLY, bytes, nullptr, &err);
-  cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
-  rt.write(b, 0, v.size() * sizeof(T), v.data(), what);
-  return b;
-}
-
 StMaterial device_material(const Material& m) {
   return {m.color.x, m.color.y, m.color.z, m.alpha, m.ambient, m.diffuse, m.specular, m.shininess,
           m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT, 0, 0};
@@ -83,16 +72,16 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
       throw Error(sc.source + ": a triangle refers to material " + std::to_string(m) + " of " +
                   std::to_string(sc.materials.size()));
   static_assert(sizeof(Vec3) == 12);
-  positions_ = upload(rt, sc.positions, "positions", scene_bytes_);
-  normals_ = upload(rt, sc.normals, "normals", scene_bytes_);
-  tri_material_ = upload(rt, sc.triangle_material, "triangle materials", scene_bytes_);
+  positions_ = upload_static(sc.positions, "positions");
+  normals_ = upload_static(sc.normals, "normals");
+  tri_material_ = upload_static(sc.triangle_material, "triangle materials");
   std::vector<StMaterial> mats;
   for (const Material& m : sc.materials) mats.push_back(device_material(m));
-  materials_ = upload(rt, mats, "materials", scene_bytes_);
+  materials_ = upload_static(mats, "materials");
   std::vector<StLight> lights;
   for (const Light& l : sc.lights) lights.push_back(device_light(l));
   light_count_ = uint32_t(lights.size());
-  lights_ = upload(rt, lights, "lights", scene_bytes_);
+  lights_ = upload_static(lights, "lights");
   use_environment("");
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
   cl_check(rt.queue().finish(), "clFinish");
