@@ -196,10 +196,10 @@ void print_row(const char* key, const char* what, const Stats& s, double edge_te
               edge_tests / (s.median * 1e6), fragments / (s.median * 1e3));
 }
 
-// The exact method's tile kernel (raster.cl raster_composite, depth key: each tile's triangles
-// sorted, per-pixel lists only where they cross) against the previous one (bench/shapes/
-// composite.cl: every pixel's fragments filled into lists and insertion-sorted) on the same count
-// pass. Both images must be bit-identical; rounds alternate the two. Besides device time, the
+// The exact method's tile kernel (raster.cl raster_exact: each tile's triangles sorted and
+// composited in registers, a pixel sorted on its own only where they cross; no count pass, no
+// fragment storage) against the fragment lists (bench/shapes/composite.cl: every pixel's
+// fragments filled into lists and insertion-sorted, after the count pass that sizes them). Both images must be bit-identical; rounds alternate the two. Besides device time, the
 // process's CPU time around each launch: what the kernel costs, less disturbed by other load.
 int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) {
   const Shape lists{"lists", "composite.cl", "composite_lists", Map::Tile, 1, ""};
@@ -238,12 +238,12 @@ int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) 
       return img;
     };
     rt.take_stage_times();
-    p.fill_and_composite(g, slots, capacity, nullptr, nullptr);  // warm-up of each, checked
+    p.raster_exact(g);  // warm-up of each, checked
     std::vector<float> new_img = image();
     run_old();
     std::vector<float> old_img = image();
     if (std::memcmp(new_img.data(), old_img.data(), new_img.size() * 4) != 0) {
-      std::fprintf(stderr, "strata-kernel-shapes: MISMATCH: raster_composite and composite_lists differ on %s\n",
+      std::fprintf(stderr, "strata-kernel-shapes: MISMATCH: raster_exact and composite_lists differ on %s\n",
                    name.c_str());
       return 1;
     }
@@ -264,10 +264,10 @@ int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) 
     CpuTimes before = cpu_times();
     for (int r = 0; r < repeat; ++r) {
       cpu_ms([&] { p.count_fragments(g, starts); }, count_cpu);
-      cpu_ms([&] { p.fill_and_composite(g, slots, capacity, nullptr, nullptr); }, new_cpu);
+      cpu_ms([&] { p.raster_exact(g); }, new_cpu);
       for (auto& st : rt.take_stage_times()) {
         if (st.name == "raster.count") count_ms.push_back(st.ms);
-        if (st.name == "raster.composite") new_ms.push_back(st.ms);
+        if (st.name == "raster.exact") new_ms.push_back(st.ms);
       }
       cpu_ms([&] { old_ms.push_back(run_old()); }, old_cpu);
     }
@@ -280,9 +280,9 @@ int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) 
       const char* what;
       std::vector<double>*ms, *cpu;
     };
-    for (Row row : {Row{"raster_composite: tile's triangles sorted", &new_ms, &new_cpu},
+    for (Row row : {Row{"raster_exact: tile's triangles sorted, registers", &new_ms, &new_cpu},
                     Row{"composite_lists: per-pixel lists, insertion sort", &old_ms, &old_cpu},
-                    Row{"(the count pass: raster_count, scan, read-back)", &count_ms, &count_cpu}}) {
+                    Row{"(its count pass: raster_count, scan, read-back)", &count_ms, &count_cpu}}) {
       Stats st = summarize(*row.ms);
       std::printf("  %-52s %8.3f %8.3f %8.3f %9.0f %9.1f\n", row.what, st.median, st.min, st.max,
                   double(cov.fragments) / (st.median * 1e3), summarize(*row.cpu).median);

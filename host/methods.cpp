@@ -63,13 +63,14 @@ void depth_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions
 
 // The fragment-buffer methods: a count pass, then each tile composited while its fragments are
 // in cache, with a scratch for the largest tile's fragments for each of up to 64 concurrent
-// tiles, fewer within the memory budget (the exact method writes to it only the pixels where
-// its tile order fails, but must hold a whole tile). Returns false when one tile alone exceeds it.
+// tiles, fewer within the memory budget. Returns false when one tile alone exceeds it. With
+// `only_flagged`, only the tiles raster_exact left to the lists.
 bool fragment_composite(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s,
-                        const std::vector<uint64_t>* order, const Pipeline::Pieces* pieces = nullptr) {
+                        const std::vector<uint64_t>* order, const Pipeline::Pieces* pieces = nullptr,
+                        bool only_flagged = false) {
   constexpr uint32_t kMaxSlots = 64;  // enough to balance the threads; more only costs memory
   std::vector<uint32_t> start;
-  record(s, p.count_fragments(g, start));
+  record(s, p.count_fragments(g, start, only_flagged));
   s.passes = 2;  // count, fill
   s.layers = s.max_depth_complexity;
   uint64_t capacity = 0;
@@ -78,16 +79,28 @@ bool fragment_composite(Pipeline& p, const Pipeline::Geometry& g, const RenderOp
   uint64_t slots = std::min<uint64_t>(kMaxSlots, g.tiles);
   if (o.memory_budget) slots = std::min<uint64_t>(slots, o.memory_budget / (capacity * kFragmentBytes));
   if (slots == 0) return false;
-  p.fill_and_composite(g, uint32_t(slots), uint32_t(capacity), order, pieces);
+  p.fill_and_composite(g, uint32_t(slots), uint32_t(capacity), order, pieces, only_flagged);
   s.tile_slots = uint32_t(slots);
   s.fragment_bytes = slots * capacity * kFragmentBytes;
   return true;
 }
 
-// The exact method: every fragment of each pixel, sorted by the key, composited. When one tile's
-// fragments exceed the memory budget, depth peeling until done gives the same image.
+// The exact method: every fragment of each pixel, sorted by the key, composited. One pass with
+// no fragment storage (raster_exact); the tiles of more triangles than it sorts go to the
+// fragment lists, and when one such tile's fragments exceed the memory budget, depth peeling
+// the frame until done gives the same image.
 void abuffer(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
-  if (fragment_composite(p, g, o, s, nullptr)) return;
+  auto r = p.raster_exact(g);
+  record(s, r.coverage);
+  s.passes = 1;
+  s.layers = s.max_depth_complexity;
+  s.tile_slots = 0;
+  s.fragment_bytes = 0;
+  if (r.won == 0) return;
+  if (fragment_composite(p, g, o, s, nullptr, nullptr, true)) {
+    s.passes += 1;  // the exact pass, then count and fill
+    return;
+  }
   // one tile's fragments exceed the budget: peel until done (same order, same arithmetic)
   FrameStats peel;
   depth_peeling(p, g, RenderOptions{}, peel, false);

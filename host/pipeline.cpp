@@ -17,6 +17,7 @@ static_assert(sizeof(StLight) == 32, "StLight must match its OpenCL C layout");
 namespace {
 
 constexpr size_t kLocal1D = 64;  // elementwise kernels
+constexpr size_t kLocalSetup = 256;  // fewer, longer work-groups: ~10 % faster setup than 64 here
 constexpr size_t kLocalTile = 1; // one work-item per tile or per chunk: one group each
 constexpr uint32_t kSmallScan = 1u << 15; // below this, one sequential work-item beats 3 launches
 
@@ -163,9 +164,9 @@ void Pipeline::use_environment(const std::string& kind, int size, bool box) {
   env_uploaded_ = true;
 }
 
-uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out) {
+uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out, bool read_total) {
   if (n == 0) {
-    uint32_t zero = 0;
+    static const uint32_t zero = 0;
     cl_check(rt_.queue().enqueueWriteBuffer(out, CL_TRUE, 0, sizeof zero, &zero), "clEnqueueWriteBuffer(scan)");
     return 0;
   }
@@ -173,7 +174,7 @@ uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl
     cl::Kernel k = rt_.kernel("scan_small");
     set_args(k, in, n, out);
     rt_.launch(stage, k, 1, kLocalTile);
-    return read_one<uint32_t>(rt_, out, n);
+    return read_total ? read_one<uint32_t>(rt_, out, n) : 0;
   }
   // ~4096 blocks at most: the middle pass is one sequential work-item over the block sums.
   uint32_t block = std::max<uint32_t>(256, (n + 4095) / 4096);
@@ -186,7 +187,7 @@ uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl
   rt_.launch(stage, b, 1, kLocalTile);
   set_args(c, in, n, block, sums, out);
   rt_.launch(stage, c, nblocks, kLocal1D);
-  return read_one<uint32_t>(rt_, out, n);
+  return read_total ? read_one<uint32_t>(rt_, out, n) : 0;
 }
 
 Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int height, const StSetupParams& sp) {
@@ -211,28 +212,35 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Kernel k = rt_.kernel("setup_count");
   set_args(k, positions_, triangles_, mvp, width, height, sp, counts, stats,
            rt_.buffer("setup.prim_flags", size_t(triangles_) * sizeof(uint32_t)));
-  rt_.launch("setup.count", k, triangles_, kLocal1D);
+  rt_.launch("setup.count", k, triangles_, kLocalSetup);
   uint64_t total = scan("setup.scan", counts, triangles_, offsets);
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = rt_.buffer("setup.triangles", size_t(total) * sizeof(StSetupTri));
+  cl::Buffer& work = rt_.buffer("bin.work", std::max<size_t>(total, 1) * sizeof(uint32_t));
   k = rt_.kernel("setup_emit");
-  set_args(k, positions_, triangles_, mvp, width, height, sp, offsets, tris);
-  rt_.launch("setup.emit", k, triangles_, kLocal1D);
+  set_args(k, positions_, triangles_, mvp, width, height, sp, offsets, tris, work);
+  rt_.launch("setup.emit", k, triangles_, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
 
   // Binning: contiguous chunks of triangles, one work-item each, so tile lists keep primitive
-  // order with no atomics. 16 chunks (fewer only for fewer triangles): a few large triangles
-  // can touch thousands of tiles, so even small scenes are spread over the threads, while the
-  // chunks × tiles counter matrix stays small.
+  // order with no atomics. 16 chunks (fewer only for fewer triangles) of about equal work, the
+  // tiles their bounding boxes span: a few large triangles can touch thousands of tiles, so
+  // even small scenes are spread over the threads, while the chunks × tiles counter matrix
+  // stays small.
   uint32_t chunks = std::clamp<uint32_t>(g.setup_triangles, 1, 16);
-  uint32_t chunk = std::max<uint32_t>(1, (g.setup_triangles + chunks - 1) / chunks);
+  cl::Buffer& work_start = rt_.buffer("bin.work_start", (size_t(g.setup_triangles) + 1) * sizeof(uint32_t));
+  scan("bin.work", work, g.setup_triangles, work_start, false);
+  cl::Buffer& bounds = rt_.buffer("bin.bounds", (size_t(chunks) + 1) * sizeof(uint32_t));
+  k = rt_.kernel("bin_bounds");
+  set_args(k, work_start, g.setup_triangles, chunks, bounds);
+  rt_.launch("bin.bounds", k, chunks + 1, kLocalTile);
   size_t cells = size_t(chunks) * g.tiles;
   cl::Buffer& bin_counts = rt_.buffer("bin.counts", cells * sizeof(uint32_t));
   cl::Buffer& totals = rt_.buffer("bin.totals", size_t(g.tiles) * sizeof(uint32_t));
   cl::Buffer& tile_start = rt_.buffer("bin.tile_start", (size_t(g.tiles) + 1) * sizeof(uint32_t));
   k = rt_.kernel("bin_count");
-  set_args(k, tris, g.setup_triangles, chunk, g.tiles_x, g.tiles, bin_counts);
+  set_args(k, tris, bounds, g.tiles_x, g.tiles, bin_counts);
   rt_.launch("bin.count", k, chunks, kLocalTile);  // also zeroes each chunk's counters
   k = rt_.kernel("bin_offsets");
   set_args(k, bin_counts, chunks, g.tiles, totals);
@@ -240,7 +248,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   g.bin_entries = scan("bin.scan", totals, g.tiles, tile_start);
   cl::Buffer& bins = rt_.buffer("bin.entries", size_t(g.bin_entries) * sizeof(uint32_t));
   k = rt_.kernel("bin_fill");
-  set_args(k, tris, g.setup_triangles, chunk, g.tiles_x, g.tiles, bin_counts, tile_start, bins);
+  set_args(k, tris, bounds, g.tiles_x, g.tiles, bin_counts, tile_start, bins);
   rt_.launch("bin.fill", k, g.setup_triangles ? chunks : 0, kLocalTile);
   std::memcpy(g.counters, frame_counters_, sizeof g.counters);  // complete: the bin scan's read waited
   return g;
@@ -275,6 +283,7 @@ Pipeline::LayerResult Pipeline::tile_results(uint32_t tiles) {
     r.coverage.max_depth_complexity = std::max(r.coverage.max_depth_complexity, ts[ST_TS_MAX_COUNT]);
     r.coverage.covered_pixels += ts[ST_TS_COVERED];
     r.won += ts[ST_TS_WON];
+    if (ts[ST_TS_WON]) r.flagged_fragments += ts[ST_TS_FRAGMENTS];
     float t_max;
     std::memcpy(&t_max, &ts[ST_TS_MAX_T], 4);
     r.max_transmittance = std::max(r.max_transmittance, t_max);
@@ -329,7 +338,8 @@ void Pipeline::finish_under(const Geometry& g) {
   rt_.launch("peel.finish", k, pixels, kLocal1D);
 }
 
-Pipeline::Coverage Pipeline::count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start) {
+Pipeline::Coverage Pipeline::count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start,
+                                             bool only_flagged) {
   size_t pixels = size_t(g.width) * size_t(g.height);
   cl::Buffer& pixel_count = rt_.buffer("pixel_count", pixels * sizeof(uint32_t));
   cl::Buffer& tile_count = rt_.buffer("frag.tile_count", size_t(g.tiles) * sizeof(uint32_t));
@@ -337,16 +347,18 @@ Pipeline::Coverage Pipeline::count_fragments(const Geometry& g, std::vector<uint
   cl::Buffer& tile_stats = rt_.buffer("raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t));
   cl::Kernel k = rt_.kernel("raster_count");
   set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
-           g.tiles_x, g.width, g.height, pixel_count, tile_count, tile_stats);
+           g.tiles_x, g.width, g.height, pixel_count, tile_count, tile_stats, cl_uint(only_flagged));
   rt_.launch("raster.count", k, g.tiles, kLocalTile);
   uint64_t fragments = scan("frag.scan", tile_count, g.tiles, start);
   tile_frag_start.resize(size_t(g.tiles) + 1);
   cl_check(rt_.queue().enqueueReadBuffer(start, CL_TRUE, 0, tile_frag_start.size() * 4, tile_frag_start.data()),
            "clEnqueueReadBuffer(fragment tile starts)");
-  Coverage c = tile_results(g.tiles).coverage;
-  if (c.fragments != fragments)  // per-tile sums are exact; the device scan is 32-bit
-    throw Error("frame has " + std::to_string(c.fragments) + " fragments, more than the fragment buffer's 2^32 limit");
-  return c;
+  LayerResult r = tile_results(g.tiles);
+  // per-tile sums are exact; the device scan is 32-bit
+  if ((only_flagged ? r.flagged_fragments : r.coverage.fragments) != fragments)
+    throw Error("frame has " + std::to_string(r.coverage.fragments) +
+                " fragments, more than the fragment buffer's 2^32 limit");
+  return r.coverage;
 }
 
 void Pipeline::fill_fragments(const Geometry& g, uint32_t frag_count) {
@@ -362,7 +374,7 @@ void Pipeline::fill_fragments(const Geometry& g, uint32_t frag_count) {
 }
 
 void Pipeline::fill_and_composite(const Geometry& g, uint32_t slots, uint32_t capacity,
-                                  const std::vector<uint64_t>* order, const Pieces* pieces) {
+                                  const std::vector<uint64_t>* order, const Pieces* pieces, bool only_flagged) {
   size_t pixels = size_t(g.width) * size_t(g.height), scratch = size_t(slots) * capacity;
   cl::Buffer& table = rt_.buffer("composite.order", order ? order->size() * sizeof(uint64_t) : 0);
   if (order)  // blocking: the caller's table may be gone before the queue gets to a deferred copy
@@ -376,8 +388,19 @@ void Pipeline::fill_and_composite(const Geometry& g, uint32_t slots, uint32_t ca
                 rt_.buffer("frag_piece", pieces ? scratch * sizeof(uint32_t) : 0), mode, table,
                 rt_.buffer("setup.prim_flags", 0), pieces ? *pieces->range : rt_.buffer("bsp.none", 0),
                 pieces ? *pieces->uv : rt_.buffer("bsp.none", 0), background(),
-                rt_.buffer("image", pixels * sizeof(cl_float4)));
+                rt_.buffer("image", pixels * sizeof(cl_float4)), cl_uint(only_flagged),
+                rt_.buffer("raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t)));
   rt_.launch("raster.composite", k, slots, kLocalTile);
+}
+
+Pipeline::LayerResult Pipeline::raster_exact(const Geometry& g) {
+  size_t pixels = size_t(g.width) * size_t(g.height);
+  cl::Kernel k = rt_.kernel("raster_exact");
+  cl_uint i = set_tile_args(k, g);
+  set_args_from(k, i, background(), rt_.buffer("image", pixels * sizeof(cl_float4)),
+                rt_.buffer("raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t)));
+  rt_.launch("raster.exact", k, g.tiles, kLocalTile);
+  return tile_results(g.tiles);
 }
 
 Pipeline::LayerResult Pipeline::raster_wboit(const Geometry& g) {

@@ -50,7 +50,9 @@ class Pipeline {
   };
   struct LayerResult {
     Coverage coverage;             // of all fragments the pass rasterized
-    uint64_t won = 0;              // pixels that got a fragment in this pass
+    uint64_t won = 0;              // pixels that got a fragment in this pass (raster_exact: tiles
+                                   // left to the fragment lists)
+    uint64_t flagged_fragments = 0;  // fragments of the tiles with a nonzero ST_TS_WON
     float max_transmittance = 0;   // left where a fragment won (under-compositing)
   };
 
@@ -72,24 +74,30 @@ class Pipeline {
   LayerResult raster_dual_peel(const Geometry& g);
   void finish_dual(const Geometry& g);
 
+  // The exact method with no fragment storage (raster.cl raster_exact), straight to "image";
+  // `won` counts the tiles of more triangles than it sorts, which it leaves unwritten.
+  LayerResult raster_exact(const Geometry& g);
   // Fragment buffer, count pass: "pixel_count" and the fragments' start per tile (host copy).
-  Coverage count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start);
+  // With `only_flagged`, only the tiles raster_exact left to the lists (the others count 0 and
+  // keep raster_exact's statistics); the coverage returned is still the whole frame's.
+  Coverage count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start, bool only_flagged = false);
   // Fill pass of the whole frame, for reading back: "pixel_offset", "frag_key", "frag_color".
   void fill_fragments(const Geometry& g, uint32_t frag_count);
   // The fragment-buffer methods in one kernel (raster.cl raster_composite): `slots` work-items
-  // each composite tiles into "image", with a scratch of `capacity` fragments each — by the
-  // depth key (the tile's triangles sorted, the scratch only for pixels where they cross); or
-  // by a draw order, table[2·prim + back_facing], or with `pieces` (the BSP tree's device data)
-  // table[the fragment's piece], each pixel's fragments filled into the scratch and sorted.
+  // each composite tiles into "image", with a scratch of `capacity` fragments each: each
+  // pixel's fragments filled into the scratch and sorted — by the depth key; or by a draw order, table[2·prim + back_facing], or with `pieces` (the BSP tree's device data)
+  // table[the fragment's piece].
   struct Pieces {
     const cl::Buffer* range;
     const cl::Buffer* uv;
   };
+  // With `only_flagged`, only the tiles raster_exact left to the lists.
   void fill_and_composite(const Geometry& g, uint32_t slots, uint32_t capacity, const std::vector<uint64_t>* order,
-                          const Pieces* pieces);
+                          const Pieces* pieces, bool only_flagged = false);
 
-  // Exclusive scan of n uints from `in` into `out` (n + 1 entries); returns the total.
-  uint64_t scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out);
+  // Exclusive scan of n uints from `in` into `out` (n + 1 entries); returns the total, read
+  // back (a wait for the queue), or 0 without `read_total`.
+  uint64_t scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out, bool read_total = true);
 
   Runtime& runtime() { return rt_; }
   // The arguments every per-tile kernel starts with (raster.cl: tris, bins, tile_start,

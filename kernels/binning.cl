@@ -1,6 +1,9 @@
 /* strata — binning of setup triangles into 16×16 screen tiles, in primitive order, without
- * atomics: the triangles are cut into contiguous chunks, one work-item per chunk.
+ * atomics: the triangles are cut into contiguous chunks, one work-item per chunk, of about equal
+ * work (the tiles their bounding boxes span, scanned: a few large triangles weigh as much as
+ * thousands of small ones).
  *
+ * bin_bounds: chunk c's triangles are those whose work prefix falls in [c·W/C, (c+1)·W/C);
  * bin_count:  counts[chunk][tile] = how many of the chunk's triangles touch the tile;
  * bin_offsets: per tile, turns the column counts[·][tile] into exclusive prefixes and writes the
  *             tile's total (the host then scans totals into tile starts);
@@ -38,14 +41,31 @@ inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, in
       }                                                                         \
   }
 
-__kernel void bin_count(__global const StSetupTri* tris, uint count, uint chunk, uint tiles_x,
+/* bounds[c] for c = 0..chunks: the first triangle of chunk c (bounds[chunks] = count), from the
+ * exclusive prefix of the work (count + 1 entries; every triangle's work is at least 1, so the
+ * prefix rises strictly). */
+__kernel void bin_bounds(__global const uint* work_start, uint count, uint chunks, __global uint* bounds) {
+  uint c = get_global_id(0);
+  if (c > chunks) return;
+  ulong total = count ? work_start[count] : 0;
+  ulong target = (total * c + chunks - 1) / chunks; /* ⌈c·W/C⌉ */
+  uint lo = 0, hi = count; /* the first i with work_start[i] ≥ target */
+  while (lo < hi) {
+    uint mid = lo + (hi - lo) / 2;
+    if (work_start[mid] < target) lo = mid + 1;
+    else hi = mid;
+  }
+  bounds[c] = c == chunks ? count : lo;
+}
+
+__kernel void bin_count(__global const StSetupTri* tris, __global const uint* bounds, uint tiles_x,
                         uint tiles, __global uint* counts) {
-  /* launched with exactly `chunks` work-items (even when count is 0: the zeroing matters) */
+  /* launched with exactly `chunks` work-items (even when there are no triangles: the zeroing
+   * matters) */
   uint c = get_global_id(0);
   __global uint* row = counts + (size_t)c * tiles;
   for (uint t = 0; t < tiles; ++t) row[t] = 0;
-  uint begin = c * chunk;
-  uint end = min(begin + chunk, count);
+  uint begin = bounds[c], end = bounds[c + 1];
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
     FOR_EACH_TOUCHED_TILE(t, tiles_x, row[tile_] += 1);
@@ -65,13 +85,11 @@ __kernel void bin_offsets(__global uint* counts, uint chunks, uint tiles, __glob
   totals[tile] = acc;
 }
 
-__kernel void bin_fill(__global const StSetupTri* tris, uint count, uint chunk, uint tiles_x,
+__kernel void bin_fill(__global const StSetupTri* tris, __global const uint* bounds, uint tiles_x,
                        uint tiles, __global uint* prefix, __global const uint* tile_start,
                        __global uint* bins) {
   uint c = get_global_id(0);
-  uint begin = c * chunk;
-  if (begin >= count) return;
-  uint end = min(begin + chunk, count);
+  uint begin = bounds[c], end = bounds[c + 1];
   __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;

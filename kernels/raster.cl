@@ -7,8 +7,10 @@
  * raster_count:   fragments per pixel and per tile (the count pass of the fragment buffer).
  * raster_fill:    every fragment's key and shaded colour, per pixel in primitive order, at
  *                 offsets from the scanned counts: storage is exactly the scene's fragments.
- * raster_composite: the same per tile into a reused scratch, composited at once (abuffer and the
- *                 painter's methods). */
+ * raster_exact:   the exact method (abuffer) with no fragment storage: each tile's triangles
+ *                 sorted, composited row by row in registers, checked per pixel.
+ * raster_composite: the fill per tile into a reused scratch, composited at once (the painter's
+ *                 methods, and abuffer's tiles of more triangles than raster_exact sorts). */
 #include "blend.cl"
 #include "tile.cl"
 
@@ -160,11 +162,17 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
   ts[ST_TS_MAX_T] = as_uint(max_t);
 }
 
+/* With `only_flagged`, only the tiles raster_exact left to the fragment lists (ST_TS_WON = 1)
+ * are counted; the others get a tile count of 0 and keep their statistics. */
 __kernel void raster_count(__global const StSetupTri* tris, __global const uint* bins,
                            __global const uint* tile_start, uint tiles_x, int width, int height,
                            __global uint* pixel_count, __global uint* tile_count,
-                           __global uint* tile_stats) {
+                           __global uint* tile_stats, uint only_flagged) {
   uint tile = get_global_id(0);
+  if (only_flagged && tile_stats[ST_TILE_STATS * tile + ST_TS_WON] == 0) {
+    tile_count[tile] = 0;
+    return;
+  }
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   int16 cnt[ST_TILE];
   for (int j = 0; j < ST_TILE; ++j) cnt[j] = (int16)0;
@@ -259,18 +267,19 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
   fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0);
 }
 
-/* The exact method on one tile: its triangles sorted by their depth planes at the tile's centre
- * (then by id) and composited front to back in that order, one row at a time (rows outer,
- * triangles inner), so that the row's 16 lanes of (colour, transmittance), the last key and the
- * two fragments held back stay in registers rather than in dynamically indexed arrays. That is
- * each pixel's key order unless two of its triangles' planes cross inside the tile, or round to
- * an order the centre does not show; holding two fragments back puts one that arrives up to two
- * places late in front of them. Each lane checks that
- * every fragment's key (depth, id) comes after the one composited before it. A pixel that saw a
- * fragment out of order has its fragments written to the slot's lists, in the same order (so
- * nearly sorted), and composite_pixel sorts and composites them. Both paths use composite_pixel's
- * operations in the key order, so they give the same bits.
- * Returns 0, having written nothing, when the tile has more than TILE_SORT_MAX triangles. */
+/* The exact method, one work-item per tile, with no fragment storage: the tile's triangles
+ * sorted by their depth planes at the centre of each one's bounding box within the tile (then
+ * by id) and composited front to back in that order, one row at a time (rows outer, triangles
+ * inner), so that the row's 16 lanes of (colour, transmittance), the last key and two fragments
+ * held back stay in registers. That is each pixel's key order unless two of its triangles'
+ * planes cross inside the tile, or their reference points rank them otherwise; holding two
+ * fragments back puts one that arrives up to two places late in front of them. Each lane checks that every fragment's key (depth, id) comes
+ * after the one composited before it; each lane that saw a fragment out of order is composited
+ * again on its own, from its fragments gathered into private memory and sorted by the key.
+ * Both paths use composite_pixel's operations in the key order, so they give its bits.
+ * Writes the tile's coverage statistics and ST_TS_WON = 0; when the tile has more than
+ * TILE_SORT_MAX triangles, nothing but zeros and ST_TS_WON = 1: the host then composites those
+ * tiles from fragment lists (raster_count, raster_composite with only_flagged). */
 #define TILE_SORT_MAX 256
 
 /* Key order of 16 lanes: (z, prim) before (lz, lprim). */
@@ -278,67 +287,99 @@ inline int16 key_before(float16 z, uint16 prim, float16 lz, uint16 lprim) {
   return isless(z, lz) | (isequal(z, lz) & (prim < lprim));
 }
 
-inline int composite_tile_sorted(__global const StSetupTri* tris, __global const uint* bins,
-                                 __global const uint* tile_start, uint tile, int tx0, int ty0, int width,
-                                 int height, const ShadeInputs* in, __global const uint* pixel_count,
-                                 __global ulong* frag_key, __global float4* frag_color, float4 background,
-                                 __global float4* image) {
+__kernel void raster_exact(__global const StSetupTri* tris, __global const uint* bins,
+                           __global const uint* tile_start, uint tiles_x, int width, int height,
+                           SHADE_INPUT_ARGS, float4 background, __global float4* image,
+                           __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  __global uint* ts = tile_stats + ST_TILE_STATS * tile;
+  ShadeInputs sin_ = SHADE_INPUTS_INIT;
+  const ShadeInputs* in = &sin_;
+  /* each covering triangle, in bin (primitive) order a: per edge the value at the first covered
+   * row's lane 0 and the steps (0, 0, 0 for an edge containing the tile), the rows and columns,
+   * and for an unlit material its premultiplied colour (shade.cl: every pixel alike) */
+  int ke[3][TILE_SORT_MAX], ka[3][TILE_SORT_MAX], kb[3][TILE_SORT_MAX];
+  uint span[TILE_SORT_MAX]; /* j0 | j1 << 8 | x0 << 16 | x1 << 24 */
+  uint tri_[TILE_SORT_MAX];
+  float fr_[TILE_SORT_MAX], fg_[TILE_SORT_MAX], fb_[TILE_SORT_MAX], fa_[TILE_SORT_MAX];
+  int flat_[TILE_SORT_MAX];
+  /* the sort: depth at the tile's centre and the bin place, by insertion (equal depths stay in
+   * bin order, which is id order) */
   float order_z[TILE_SORT_MAX];
-  uint order_t[TILE_SORT_MAX];
+  uint order_a[TILE_SORT_MAX];
   uint n = 0;
-  float cx = (float)(tx0 + ST_TILE / 2), cy = (float)(ty0 + ST_TILE / 2);
   for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
     uint ti = bins[b];
     __global const StSetupTri* t = tris + ti;
     TileCover cv;
     if (!tile_cover(t, tx0, ty0, &cv)) continue;
-    if (n == TILE_SORT_MAX) return 0;
-    /* insertion by depth at the centre; triangles arrive in primitive order, so equal depths
-     * stay in id order */
-    float z = (t->z0 + t->zx * (cx - t->ox)) + t->zy * (cy - t->oy);
-    uint k = n++;
-    for (; k > 0 && order_z[k - 1] > z; --k) {
-      order_z[k] = order_z[k - 1];
-      order_t[k] = order_t[k - 1];
+    if (n == TILE_SORT_MAX) {
+      ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = 0; /* the count pass's */
+      ts[ST_TS_WON] = 1;
+      return;
     }
-    order_z[k] = z;
-    order_t[k] = ti;
-  }
-  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
-  /* each triangle's coverage of the tile, in the sorted order: per edge the value at the first
-   * covered row's lane 0 and the steps (0, 0, 0 for an edge containing the tile), the rows and
-   * columns, and for an unlit material its premultiplied colour (shade.cl: every pixel alike) */
-  int ke[3][TILE_SORT_MAX], ka[3][TILE_SORT_MAX], kb[3][TILE_SORT_MAX];
-  uint span[TILE_SORT_MAX]; /* j0 | j1 << 8 | x0 << 16 | x1 << 24 */
-  float fr_[TILE_SORT_MAX], fg_[TILE_SORT_MAX], fb_[TILE_SORT_MAX], fa_[TILE_SORT_MAX];
-  int flat_[TILE_SORT_MAX];
-  for (uint q = 0; q < n; ++q) {
-    __global const StSetupTri* t = tris + order_t[q];
-    TileCover cv;
-    tile_cover(t, tx0, ty0, &cv);
+    uint a = n++;
     int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
     for (int e = 0; e < 3; ++e) {
-      ke[e][q] = cv.erow[e];
-      ka[e][q] = cv.ea[e].s1; /* lane i holds A·i */
-      kb[e][q] = cv.eb[e];
+      ke[e][a] = cv.erow[e];
+      ka[e][a] = cv.ea[e].s1; /* lane i holds A·i */
+      kb[e][a] = cv.eb[e];
     }
-    span[q] = (uint)cv.j0 | (uint)cv.j1 << 8 | (uint)x0 << 16 | (uint)x1 << 24;
-    int flat = in->materials[in->tri_material[t->prim]].model != ST_MODEL_PHONG;
-    flat_[q] = flat;
-    if (flat) {
-      StMaterial mt = in->materials[in->tri_material[t->prim]];
-      /* as shade_row's lanes, premultiplied as below */
-      fr_[q] = mt.r * mt.a;
-      fg_[q] = mt.g * mt.a;
-      fb_[q] = mt.b * mt.a;
-      fa_[q] = mt.a;
+    span[a] = (uint)cv.j0 | (uint)cv.j1 << 8 | (uint)x0 << 16 | (uint)x1 << 24;
+    tri_[a] = ti;
+    StMaterial mt = in->materials[in->tri_material[t->prim]];
+    int flat = mt.model != ST_MODEL_PHONG;
+    flat_[a] = flat;
+    /* as shade_row's lanes, premultiplied as below */
+    fr_[a] = mt.r * mt.a;
+    fg_[a] = mt.g * mt.a;
+    fb_[a] = mt.b * mt.a;
+    fa_[a] = mt.a;
+    /* the depth at the centre of the triangle's bounding box within the tile: the tile's centre
+     * for a triangle over all of it, a point near a small one (its plane extrapolated to the
+     * tile's centre may be far from any depth it has) */
+    float rx = (float)tx0 + (float)(x0 + x1 + 1) * 0.5f, ry = (float)ty0 + (float)(cv.j0 + cv.j1 + 1) * 0.5f;
+    float z = (t->z0 + t->zx * (rx - t->ox)) + t->zy * (ry - t->oy);
+    uint k = a;
+    for (; k > 0 && order_z[k - 1] > z; --k) {
+      order_z[k] = order_z[k - 1];
+      order_a[k] = order_a[k - 1];
     }
+    order_z[k] = z;
+    order_a[k] = a;
   }
-  /* row by row, the row's state in registers: the accumulator, the key last composited, and one
-   * fragment held back (depth +∞: none), so that a fragment one place out of order still goes in
-   * front of it */
-  int16 bad[ST_TILE];
-  int any_bad = 0;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+/* Row j's coverage mask of triangle a (the values cover_row reaches by adding the steps row by
+ * row), or `continue` when it covers nothing there. */
+#define ROW_MASK_(a, m)                                                                  \
+  uint sp_ = span[a];                                                                   \
+  int j0_ = (int)(sp_ & 0xFF), j1_ = (int)((sp_ >> 8) & 0xFF);                          \
+  if (j < j0_ || j > j1_) continue;                                                     \
+  int d_ = j - j0_;                                                                     \
+  int16 m = (LANES16 >= (int)((sp_ >> 16) & 0xFF)) & (LANES16 <= (int)(sp_ >> 24)) &    \
+            ((int16)(ke[0][a] + kb[0][a] * d_) + ka[0][a] * LANES16 >= 0) &             \
+            ((int16)(ke[1][a] + kb[1][a] * d_) + ka[1][a] * LANES16 >= 0) &             \
+            ((int16)(ke[2][a] + kb[2][a] * d_) + ka[2][a] * LANES16 >= 0);
+/* Triangle a's depths and premultiplied colour c = (r·α, g·α, b·α, α) on row j. */
+#define ROW_FRAGMENT_(a)                                                                 \
+  __global const StSetupTri* t = tris + tri_[a];                                        \
+  float16 z = depth_row(t, depth_columns(t, tx0), ty0 + j);                             \
+  uint16 prim = (uint16)t->prim;                                                        \
+  float16 r, g, bl, al;                                                                 \
+  if (flat_[a]) {                                                                       \
+    r = (float16)fr_[a];                                                                \
+    g = (float16)fg_[a];                                                                \
+    bl = (float16)fb_[a];                                                               \
+    al = (float16)fa_[a];                                                               \
+  } else {                                                                              \
+    Rgba16 s_ = shade_row(t, px, py, in);                                               \
+    r = s_.r * s_.a;                                                                    \
+    g = s_.g * s_.a;                                                                    \
+    bl = s_.b * s_.a;                                                                   \
+    al = s_.a;                                                                          \
+  }
+  int16 cnt[ST_TILE];
   for (int j = 0; j < ST_TILE; ++j) {
     float16 ar = (float16)0.0f, ag = (float16)0.0f, ab = (float16)0.0f, aa = (float16)0.0f, tr = (float16)1.0f;
     float16 last_z = (float16)-3.0f; /* in front of the placeholders */
@@ -349,44 +390,21 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
     uint16 hp = (uint16)0;
     float16 h2z = (float16)-1.0f, h2r = (float16)0.0f, h2g = (float16)0.0f, h2b = (float16)0.0f, h2a = (float16)0.0f;
     uint16 h2p = (uint16)0;
-    int16 rbad = (int16)0;
+    int16 rbad = (int16)0, rcnt = (int16)0;
     float py = (float)(ty0 + j) + 0.5f;
     for (uint q = 0; q < n; ++q) {
-      uint sp = span[q];
-      int j0 = (int)(sp & 0xFF), j1 = (int)((sp >> 8) & 0xFF);
-      if (j < j0 || j > j1) continue;
-      int x0 = (int)((sp >> 16) & 0xFF), x1 = (int)(sp >> 24);
-      int d = j - j0;
-      /* the same values cover_row reaches by adding the steps row by row */
-      int16 m = (LANES16 >= x0) & (LANES16 <= x1) &
-                ((int16)(ke[0][q] + kb[0][q] * d) + ka[0][q] * LANES16 >= 0) &
-                ((int16)(ke[1][q] + kb[1][q] * d) + ka[1][q] * LANES16 >= 0) &
-                ((int16)(ke[2][q] + kb[2][q] * d) + ka[2][q] * LANES16 >= 0);
+      uint a = order_a[q];
+      ROW_MASK_(a, m)
       if (!any_lane(m)) continue;
-      __global const StSetupTri* t = tris + order_t[q];
-      float16 z = depth_row(t, depth_columns(t, tx0), ty0 + j);
-      float16 r, g, bl, a;
-      if (flat_[q]) {
-        r = (float16)fr_[q];
-        g = (float16)fg_[q];
-        bl = (float16)fb_[q];
-        a = (float16)fa_[q];
-      } else {
-        Rgba16 s = shade_row(t, px, py, in);
-        /* premultiplied colour c = (r·α, g·α, b·α, α) */
-        r = s.r * s.a;
-        g = s.g * s.a;
-        bl = s.b * s.a;
-        a = s.a;
-      }
-      uint16 prim = (uint16)t->prim;
+      rcnt -= m; /* mask lanes are −1 */
+      ROW_FRAGMENT_(a)
       /* the new fragment F and the two held back H1, H2 (H1 before H2): the front one of the
        * three is composited and the other two held back. Lanes F does not cover keep H1, H2. */
       int16 nm = ~m;
       int16 f1 = nm | key_before(z, prim, hz, hp), f2 = nm | key_before(z, prim, h2z, h2p);
       /* emitted E = f1 ? F : H1; then H1 = f1 ? H1 : (f2 ? F : H2), H2 = f2 ? H2 : F */
       float16 fz = select(hz, z, f1), fr = select(hr, r, f1), fg = select(hg, g, f1), fb = select(hb, bl, f1),
-              fa = select(ha, a, f1);
+              fa = select(ha, al, f1);
       uint16 fp = select(hp, prim, f1);
 #define SHIFT_(H1, H2, F)                      \
   H1 = select(select(H2, F, f2), H1, f1);      \
@@ -396,19 +414,18 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
       SHIFT_(hr, h2r, r)
       SHIFT_(hg, h2g, g)
       SHIFT_(hb, h2b, bl)
-      SHIFT_(ha, h2a, a)
+      SHIFT_(ha, h2a, al)
 #undef SHIFT_
       /* acc += T·E; T ·= 1 − α, where F covers */
-      int16 out = m;
       float16 T = tr;
-      rbad |= out & ~key_before(last_z, last_prim, fz, fp);
-      ar = select(ar, ar + T * fr, out);
-      ag = select(ag, ag + T * fg, out);
-      ab = select(ab, ab + T * fb, out);
-      aa = select(aa, aa + T * fa, out);
-      tr = select(T, T * (1.0f - fa), out);
-      last_z = select(last_z, fz, out);
-      last_prim = select(last_prim, fp, out);
+      rbad |= m & ~key_before(last_z, last_prim, fz, fp);
+      ar = select(ar, ar + T * fr, m);
+      ag = select(ag, ag + T * fg, m);
+      ab = select(ab, ab + T * fb, m);
+      aa = select(aa, aa + T * fa, m);
+      tr = select(T, T * (1.0f - fa), m);
+      last_z = select(last_z, fz, m);
+      last_prim = select(last_prim, fp, m);
     }
     /* the two fragments still held back, front first (where they are the placeholders, adding
      * T·0 and multiplying by 1 − 0 leave every bit as it is) */
@@ -424,7 +441,47 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
     ab = ab + tr * h2b;
     aa = aa + tr * h2a;
     tr = tr * (1.0f - h2a);
-    bad[j] = rbad;
+    cnt[j] = rcnt;
+    if (any_lane(rbad)) {
+      /* each lane seen out of order on its own: its fragments gathered in the sorted triangles'
+       * order (so nearly in key order), sorted by the key by insertion and composited */
+      float pz[TILE_SORT_MAX];
+      uint pp[TILE_SORT_MAX];
+      float4 pc[TILE_SORT_MAX];
+      for (int i = 0; i < ST_TILE; ++i) {
+        if (((int*)&rbad)[i] == 0) continue;
+        uint np = 0;
+        for (uint q = 0; q < n; ++q) {
+          uint a = order_a[q];
+          ROW_MASK_(a, m)
+          if (((int*)&m)[i] == 0) continue;
+          ROW_FRAGMENT_(a)
+          float zi = ((float*)&z)[i];
+          uint pi = t->prim;
+          uint k = np++;
+          for (; k > 0 && (pz[k - 1] > zi || (pz[k - 1] == zi && pp[k - 1] > pi)); --k) {
+            pz[k] = pz[k - 1];
+            pp[k] = pp[k - 1];
+            pc[k] = pc[k - 1];
+          }
+          pz[k] = zi;
+          pp[k] = pi;
+          pc[k] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&bl)[i], ((float*)&al)[i]);
+        }
+        /* composite_pixel's operations */
+        float4 acc = (float4)(0.0f);
+        float T = 1.0f;
+        for (uint k = 0; k < np; ++k) {
+          acc += T * pc[k];
+          T *= 1.0f - pc[k].w;
+        }
+        ((float*)&ar)[i] = acc.x;
+        ((float*)&ag)[i] = acc.y;
+        ((float*)&ab)[i] = acc.z;
+        ((float*)&aa)[i] = acc.w;
+        ((float*)&tr)[i] = T;
+      }
+    }
     if (ty0 + j < height) {
       float16 T = tr;
       float16 r = ar + T * background.x, g = ag + T * background.y, bl = ab + T * background.z,
@@ -432,61 +489,28 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
       size_t p = (size_t)(ty0 + j) * width + tx0;
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
         image[p + i] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&bl)[i], ((float*)&a)[i]);
-      any_bad |= any_lane(rbad);
     }
   }
-  if (!any_bad) return 1;
-  /* the pixels seen out of order: their fragments, in the sorted triangles' order */
-  uint cursor[ST_TILE * ST_TILE], first[ST_TILE * ST_TILE];
-  uint next = 0;
-  for (int j = 0; j < ST_TILE; ++j)
-    for (int i = 0; i < ST_TILE; ++i) {
-      first[j * ST_TILE + i] = cursor[j * ST_TILE + i] = next;
-      if (((int*)&bad[j])[i]) next += pixel_count[(size_t)(ty0 + j) * width + tx0 + i];
-    }
-  for (uint q = 0; q < n; ++q) {
-    __global const StSetupTri* t = tris + order_t[q];
-    TileCover cv;
-    tile_cover(t, tx0, ty0, &cv);
-    float16 zcol = depth_columns(t, tx0);
-    for (int j = cv.j0; j <= cv.j1; ++j) {
-      int16 m = cover_row(&cv) & bad[j];
-      if (!any_lane(m)) continue;
-      float16 z = depth_row(t, zcol, ty0 + j);
-      Rgba16 c = shade_row(t, px, (float)(ty0 + j) + 0.5f, in);
-      for (int i = 0; i < ST_TILE; ++i) {
-        if (((int*)&m)[i] == 0) continue;
-        uint slot = cursor[j * ST_TILE + i]++;
-        float a = ((float*)&c.a)[i];
-        frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
-        frag_color[slot] = (float4)(((float*)&c.r)[i] * a, ((float*)&c.g)[i] * a, ((float*)&c.b)[i] * a, a);
-      }
-    }
-  }
-  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
-    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
-      if (!((int*)&bad[j])[i]) continue;
-      uint f = first[j * ST_TILE + i];
-      image[(size_t)(ty0 + j) * width + tx0 + i] =
-          composite_pixel(frag_key + f, frag_color + f, 0, cursor[j * ST_TILE + i] - f, ST_ORDER_KEY, 0, 0, background);
-    }
-  return 1;
+#undef ROW_MASK_
+#undef ROW_FRAGMENT_
+  write_coverage_stats(cnt, ts);
+  ts[ST_TS_WON] = 0;
 }
 
 /* The fragment-buffer methods (abuffer, sorted, convex, bsp) in one pass over the tiles: each of
  * `slots` work-items takes the tiles slot, slot + slots, … and composites each while its
- * fragments are in cache. With the depth key (abuffer) a tile goes through
- * composite_tile_sorted, which needs the slot's scratch only for pixels whose triangles cross;
- * otherwise (painter's orders, tiles of many triangles) the tile's fragments are filled into the
- * slot's scratch (`capacity` fragments: the largest tile's) and each pixel sorted and composited.
- * Device memory is slots × capacity fragments, not the frame's. */
+ * fragments are in cache: the tile's fragments are filled into the slot's scratch (`capacity`
+ * fragments: the largest tile's) and each pixel sorted (by the key, a draw order or the BSP
+ * pieces' order) and composited.
+ * Device memory is slots × capacity fragments, not the frame's. With `only_flagged`, only the
+ * tiles raster_exact left to the lists (tile_stats: ST_TS_WON = 1). */
 __kernel void raster_composite(__global const StSetupTri* tris, __global const uint* bins,
                                __global const uint* tile_start, uint tiles_x, int width, int height,
                                SHADE_INPUT_ARGS, __global const uint* pixel_count, uint tiles, uint slots,
                                uint capacity, __global ulong* frag_key, __global float4* frag_color,
                                __global uint* frag_piece, uint mode, __global const ulong* table,
                                __global const uint* prim_flags, __global const uint* piece_range, __global const float* piece_uv, float4 background,
-                               __global float4* image) {
+                               __global float4* image, uint only_flagged, __global const uint* tile_stats) {
   uint slot = get_global_id(0);
   size_t base = (size_t)slot * capacity;
   __global ulong* k = frag_key + base;
@@ -494,10 +518,8 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
   __global uint* pc = frag_piece + (mode == ST_ORDER_PIECE ? base : 0);
   ShadeInputs in = SHADE_INPUTS_INIT;
   for (uint tile = slot; tile < tiles; tile += slots) {
+    if (only_flagged && tile_stats[ST_TILE_STATS * tile + ST_TS_WON] == 0) continue;
     int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
-    if (mode == ST_ORDER_KEY && composite_tile_sorted(tris, bins, tile_start, tile, tx0, ty0, width, height, &in,
-                                                      pixel_count, k, c, background, image))
-      continue;
     uint cursor[ST_TILE * ST_TILE];
     tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
     fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, piece_range, piece_uv,

@@ -2,7 +2,8 @@
  *
  * setup_count: per source triangle, how many setup triangles it yields (0..7) and the counters.
  * setup_emit:  the same work again, writing the triangles at the scanned offsets, so the output
- *              is in primitive order and sized exactly (no per-triangle worst-case slots). */
+ *              is in primitive order and sized exactly (no per-triangle worst-case slots), and
+ *              each one's binning work: the tiles its bounding box spans. */
 #include "common.cl"
 
 typedef struct {
@@ -78,17 +79,19 @@ typedef struct {
   float z, iw, uw, vw;
 } ScreenVert;
 
-inline ScreenVert project(ClipVert a, float half_w, float half_h) {
-  ScreenVert s;
+/* The snapped position alone (what the count pass needs), then the rest of the vertex. */
+inline void project_xy(ClipVert a, float half_w, float half_h, ScreenVert* s) {
   float x_px = (a.c.x / a.c.w + 1.0f) * half_w;
   float y_px = (1.0f - a.c.y / a.c.w) * half_h;
-  s.X = (int)rint(x_px * 256.0f);
-  s.Y = (int)rint(y_px * 256.0f);
-  s.z = (a.c.z / a.c.w) * 0.5f + 0.5f;
-  s.iw = 1.0f / a.c.w;
-  s.uw = a.u / a.c.w;
-  s.vw = a.v / a.c.w;
-  return s;
+  s->X = (int)rint(x_px * 256.0f);
+  s->Y = (int)rint(y_px * 256.0f);
+}
+
+inline void project_rest(ClipVert a, ScreenVert* s) {
+  s->z = (a.c.z / a.c.w) * 0.5f + 0.5f;
+  s->iw = 1.0f / a.c.w;
+  s->uw = a.u / a.c.w;
+  s->vw = a.v / a.c.w;
 }
 
 /* Plane of values f0, f1, f2 over the snapped vertices, relative to vertex 0 (§5). */
@@ -99,33 +102,46 @@ inline float3 plane_of(float f0, float f1, float f2, float x10, float y10, float
   return (float3)(f0, fx, fy);
 }
 
-/* Builds the setup record of one snapped triangle; returns 0 (degenerate or no pixel centre),
- * 1 (accepted). */
-inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim, int width,
-                          int height, uint flip_winding, StSetupTri* t, int* degenerate) {
+/* Whether a snapped triangle is set up at all: not degenerate (*degenerate = 1 if it is), with a
+ * pixel centre in its bounding box (bbox: x0, y0, x1, y1). Back-facing triangles (area2 > 0)
+ * get vertices 1 and 2 swapped so every triangle has area2 < 0; *flags says so. */
+inline int triangle_accepted(ScreenVert* v0, ScreenVert* v1, ScreenVert* v2, int width, int height,
+                             uint flip_winding, long* area2_out, int* bbox, uint* flags, int* degenerate) {
   *degenerate = 0;
-  long area2 = (long)(v1.X - v0.X) * (long)(v2.Y - v0.Y) - (long)(v2.X - v0.X) * (long)(v1.Y - v0.Y);
+  long area2 = (long)(v1->X - v0->X) * (long)(v2->Y - v0->Y) - (long)(v2->X - v0->X) * (long)(v1->Y - v0->Y);
   if (area2 == 0) {
     *degenerate = 1;
     return 0;
   }
-  uint flags = 0;
-  if (area2 > 0) { /* back-facing: swap 1 and 2 so every triangle has area2 < 0 */
-    ScreenVert s = v1;
-    v1 = v2;
-    v2 = s;
+  *flags = 0;
+  if (area2 > 0) {
+    ScreenVert s = *v1;
+    *v1 = *v2;
+    *v2 = s;
     area2 = -area2;
-    flags |= ST_FLAG_BACK_FACING;
+    *flags |= ST_FLAG_BACK_FACING;
   }
-  if (flip_winding) flags ^= ST_FLAG_BACK_FACING; /* a mirrored view sees the other side */
-  int minX = min(v0.X, min(v1.X, v2.X)), maxX = max(v0.X, max(v1.X, v2.X));
-  int minY = min(v0.Y, min(v1.Y, v2.Y)), maxY = max(v0.Y, max(v1.Y, v2.Y));
+  if (flip_winding) *flags ^= ST_FLAG_BACK_FACING; /* a mirrored view sees the other side */
+  int minX = min(v0->X, min(v1->X, v2->X)), maxX = max(v0->X, max(v1->X, v2->X));
+  int minY = min(v0->Y, min(v1->Y, v2->Y)), maxY = max(v0->Y, max(v1->Y, v2->Y));
   /* pixel i is a candidate iff its centre 256 i + 128 lies in [minX, maxX] */
-  int bx0 = max((int)floor_div_l((long)minX - 128 + 255, 256), 0);
-  int bx1 = min((int)floor_div_l((long)maxX - 128, 256), width - 1);
-  int by0 = max((int)floor_div_l((long)minY - 128 + 255, 256), 0);
-  int by1 = min((int)floor_div_l((long)maxY - 128, 256), height - 1);
-  if (bx0 > bx1 || by0 > by1) return 0;
+  bbox[0] = max((int)floor_div_l((long)minX - 128 + 255, 256), 0);
+  bbox[2] = min((int)floor_div_l((long)maxX - 128, 256), width - 1);
+  bbox[1] = max((int)floor_div_l((long)minY - 128 + 255, 256), 0);
+  bbox[3] = min((int)floor_div_l((long)maxY - 128, 256), height - 1);
+  *area2_out = area2;
+  return bbox[0] <= bbox[2] && bbox[1] <= bbox[3];
+}
+
+/* Builds the setup record of one snapped triangle; returns 0 (degenerate or no pixel centre),
+ * 1 (accepted). */
+inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim, int width,
+                          int height, uint flip_winding, StSetupTri* t, int* degenerate) {
+  long area2;
+  int bbox[4];
+  uint flags;
+  if (!triangle_accepted(&v0, &v1, &v2, width, height, flip_winding, &area2, bbox, &flags, degenerate)) return 0;
+  int bx0 = bbox[0], by0 = bbox[1], bx1 = bbox[2], by1 = bbox[3];
 
   int X[3] = {v0.X, v1.X, v2.X};
   int Y[3] = {v0.Y, v1.Y, v2.Y};
@@ -166,7 +182,7 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
  * and returns how many were accepted. Counters go to stats (when stats != 0). */
 inline int setup_source_triangle(__global const float* positions, __constant const float* mvp,
                                  uint prim, int width, int height, StSetupParams sp, __global StSetupTri* out,
-                                 volatile __global uint* stats, uint* flags) {
+                                 __global uint* work, volatile __global uint* stats, uint* flags) {
   __global const float* p = positions + 9 * (size_t)prim;
   *flags = 0;
   if (prim - sp.skip_first < sp.skip_count) return 0;
@@ -192,13 +208,31 @@ inline int setup_source_triangle(__global const float* positions, __constant con
 
   float half_w = 0.5f * (float)width, half_h = 0.5f * (float)height;
   ScreenVert s[ST_MAX_CLIP_VERTICES];
-  for (int k = 0; k < n; ++k) s[k] = project(poly[k], half_w, half_h);
+  for (int k = 0; k < n; ++k) {
+    project_xy(poly[k], half_w, half_h, &s[k]);
+    if (out) project_rest(poly[k], &s[k]);
+  }
   int accepted = 0;
   for (int k = 1; k + 1 < n; ++k) {
-    StSetupTri t;
     int degenerate;
+    if (!out) { /* the count pass: acceptance only */
+      ScreenVert a = s[0], b = s[k], c = s[k + 1];
+      long area2;
+      int bbox[4];
+      uint f;
+      if (triangle_accepted(&a, &b, &c, width, height, sp.flip_winding, &area2, bbox, &f, &degenerate)) {
+        if (accepted == 0) *flags = f;
+        ++accepted;
+      } else if (degenerate && stats) {
+        atomic_inc(&stats[ST_STAT_DEGENERATE]);
+      }
+      continue;
+    }
+    StSetupTri t;
     if (setup_triangle(s[0], s[k], s[k + 1], prim, width, height, sp.flip_winding, &t, &degenerate)) {
-      if (out) out[accepted] = t;
+      out[accepted] = t;
+      work[accepted] = (uint)(((t.bbox[2] >> ST_TILE_SHIFT) - (t.bbox[0] >> ST_TILE_SHIFT) + 1) *
+                              ((t.bbox[3] >> ST_TILE_SHIFT) - (t.bbox[1] >> ST_TILE_SHIFT) + 1));
       if (accepted == 0) *flags = t.flags;
       ++accepted;
     } else if (degenerate && stats) {
@@ -216,16 +250,17 @@ __kernel void setup_count(__global const float* positions, uint triangles, __con
   uint prim = get_global_id(0);
   if (prim >= triangles) return;
   uint flags;
-  counts[prim] = (uint)setup_source_triangle(positions, mvp, prim, width, height, sp, 0, stats, &flags);
+  counts[prim] = (uint)setup_source_triangle(positions, mvp, prim, width, height, sp, 0, 0, stats, &flags);
   prim_flags[prim] = flags;
 }
 
 __kernel void setup_emit(__global const float* positions, uint triangles, __constant const float* mvp,
                          int width, int height, StSetupParams sp, __global const uint* offsets,
-                         __global StSetupTri* out) {
+                         __global StSetupTri* out, __global uint* work) {
   uint prim = get_global_id(0);
   if (prim >= triangles) return;
   if (offsets[prim + 1] == offsets[prim]) return;
   uint flags;
-  setup_source_triangle(positions, mvp, prim, width, height, sp, out + offsets[prim], 0, &flags);
+  setup_source_triangle(positions, mvp, prim, width, height, sp, out + offsets[prim], work + offsets[prim], 0,
+                        &flags);
 }

@@ -387,59 +387,16 @@ TEST(Painter, ConvexTwoPassIsExactForConvexObjects) {
   EXPECT_GT(e.max_abs, 0.02);
 }
 
-TEST(ABuffer, StorageFollowsTheLargestTileAndTheBudgetWithTheSameBits) {
-  Scene s = transparent_triangles(8, 300, 10, 200, 150);
-  Renderer r(test::context(), s);
-  Frame whole = r.render({.method = "abuffer"});
-  // scratch for the largest tile's fragments, once per tile in flight: less than the frame's
-  ASSERT_GE(whole.stats.tile_slots, 1u);
-  ASSERT_GT(whole.stats.fragment_bytes, 0u);
-  uint64_t per_slot = whole.stats.fragment_bytes / whole.stats.tile_slots;
-  EXPECT_EQ(per_slot % 24, 0u);
-  EXPECT_LE(per_slot / 24, uint64_t(256) * whole.stats.max_depth_complexity);
-  RenderOptions o;
-  o.method = "abuffer";
-  o.memory_budget = 2 * per_slot;  // two tiles at a time
-  Frame tight = r.render(o);
-  EXPECT_EQ(tight.stats.tile_slots, 2u);
-  EXPECT_LE(tight.stats.fragment_bytes, o.memory_budget);
-  EXPECT_EQ(tight.image.rgba, whole.image.rgba);
-  o.memory_budget = 24;  // one fragment: below any tile's, so the frame is peeled instead
-  Frame peeled = r.render(o);
-  EXPECT_EQ(peeled.stats.tile_slots, 0u);
-  EXPECT_EQ(peeled.stats.fragment_bytes, 0u);
-  EXPECT_GT(peeled.stats.passes, whole.stats.max_depth_complexity);
-  EXPECT_EQ(peeled.image.rgba, whole.image.rgba);
-  o.method = "sorted";
-  EXPECT_THROW(r.render(o), Error) << "the painter's methods have no fallback below one tile";
-}
-
-// The exact method composites each tile's triangles in the order of their depth at the tile's
-// centre and sends a pixel to the per-pixel lists when that order fails it; a tile of more than
-// 256 triangles goes to the lists whole (kernels/raster.cl composite_tile_sorted). A fan of 100
-// planes through one vertical line reverses their order across the line, inside a tile: the
-// pixels on one side see 100 fragments out of order (more than the 64 composite_pixel sorts in
-// private memory); 300 tiny triangles fill one tile beyond 256. Every path must give the
-// reference's image and peeling's bits.
-TEST(ABuffer, TileOrderFallbacksAreExact) {
-  const int planes = 100, tiny = 300, w = 64, h = 32;  // 4 × 2 tiles
-  std::mt19937 rng(17);
+// A 64×32 scene whose first tile holds `tiny` small triangles (a few pixels each, columns
+// ~5–13, rows ~3–9) over random transparent triangles elsewhere.
+Scene crowded_tile(int tiny, std::mt19937& rng) {
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  std::vector<int> order(planes);
-  for (int i = 0; i < planes; ++i) order[size_t(i)] = i;
-  std::shuffle(order.begin(), order.end(), rng);
   std::vector<Vec3> pos;
-  const float x0 = 0.5f;  // the line projects to column ~36, inside the third tile column
-  for (int i : order) {
-    float slope = -0.5f + float(i) / float(planes - 1);
-    Vec3 a{x0 - 3, -2, -3 * slope}, b{x0 + 3, -2, 3 * slope}, c{x0 + 3, 2, 3 * slope}, d{x0 - 3, 2, -3 * slope};
-    pos.insert(pos.end(), {a, b, c, a, c, d});
-  }
-  for (int t = 0; t < tiny; ++t) {  // a few pixels each, inside the first tile (columns ~5–13, rows ~3–9)
+  for (int t = 0; t < tiny; ++t) {
     Vec3 o{-3.0f + 0.4f * u(rng), 1.0f + 0.4f * u(rng), -0.3f + 0.6f * u(rng)};
     pos.insert(pos.end(), {o, {o.x + 0.3f, o.y, o.z + 0.05f}, {o.x, o.y + 0.3f, o.z - 0.05f}});
   }
-  Scene s = test::triangle_scene(pos, w, h);
+  Scene s = test::triangle_scene(pos, 64, 32);
   s.camera.eye = {0, 0, 5};
   s.camera.near = 0.5f;
   s.camera.far = 20;
@@ -453,37 +410,127 @@ TEST(ABuffer, TileOrderFallbacksAreExact) {
     s.materials.push_back(m);
     s.triangle_material[t] = t;
   }
+  return s;
+}
+
+TEST(ABuffer, StoresNoFragmentsUnlessATileHoldsMoreThanItSorts) {
+  // up to 256 triangles a tile: one pass, composited in registers, no fragment storage
+  Scene s = transparent_triangles(8, 300, 10, 200, 150);
   Renderer r(test::context(), s);
-  Fragments f = r.fragments({});
-  // the scene does what it is for: in one tile row, the nearest fragment of one pixel is the
-  // farthest of another, behind more than 64 others; and one tile holds the tiny triangles
-  bool reversed = false;
-  for (int y = 0; y < h && !reversed; ++y)
-    for (int x = 0; x + 1 < w && !reversed; ++x) {
-      size_t p = size_t(y) * w + size_t(x), q = p + 1;
-      if ((x + 1) % 16 == 0 || f.count[p] <= 64 || f.count[q] <= 64) continue;
-      auto [nearest_p, farthest_p] = std::minmax_element(f.key.begin() + f.offset[p],
-                                                         f.key.begin() + f.offset[p] + f.count[p]);
-      auto [nearest_q, farthest_q] = std::minmax_element(f.key.begin() + f.offset[q],
-                                                         f.key.begin() + f.offset[q] + f.count[q]);
-      reversed = uint32_t(*nearest_p) == uint32_t(*farthest_q) && uint32_t(*farthest_p) == uint32_t(*nearest_q);
+  Frame whole = r.render({.method = "abuffer"});
+  EXPECT_EQ(whole.stats.passes, 1u);
+  EXPECT_EQ(whole.stats.tile_slots, 0u);
+  EXPECT_EQ(whole.stats.fragment_bytes, 0u);
+  EXPECT_EQ(whole.image.rgba, render(r, "peel").rgba) << "the same operations in the same order";
+  RenderOptions o;
+  o.method = "abuffer";
+  o.memory_budget = 24;  // one fragment: nothing is stored, so nothing changes
+  Frame tight = r.render(o);
+  EXPECT_EQ(tight.stats.passes, 1u);
+  EXPECT_EQ(tight.image.rgba, whole.image.rgba);
+}
+
+TEST(ABuffer, ACrowdedTileGoesToFragmentListsSizedByTheLargestTileAndTheBudget) {
+  std::mt19937 rng(23);
+  Scene s = crowded_tile(300, rng);
+  Renderer r(test::context(), s);
+  Frame lists = r.render({.method = "abuffer"});
+  EXPECT_EQ(lists.stats.passes, 3u) << "the register pass finds the crowded tile; count, fill";
+  // scratch for the largest tile's fragments, once per tile in flight: less than the frame's
+  ASSERT_GE(lists.stats.tile_slots, 1u);
+  ASSERT_GT(lists.stats.fragment_bytes, 0u);
+  uint64_t per_slot = lists.stats.fragment_bytes / lists.stats.tile_slots;
+  EXPECT_EQ(per_slot % 24, 0u);
+  EXPECT_LE(per_slot / 24, uint64_t(256) * lists.stats.max_depth_complexity);
+  Image pl = render(r, "peel");
+  EXPECT_EQ(lists.image.rgba, pl.rgba) << "the same operations in the same order";
+  EXPECT_LE(image_error(lists.image, composite_exact(r.fragments({}), s.background)).max_abs, kExactTolerance);
+  RenderOptions o;
+  o.method = "abuffer";
+  o.memory_budget = 2 * per_slot;  // two tiles at a time
+  Frame tight = r.render(o);
+  EXPECT_EQ(tight.stats.tile_slots, 2u);
+  EXPECT_LE(tight.stats.fragment_bytes, o.memory_budget);
+  EXPECT_EQ(tight.image.rgba, lists.image.rgba);
+  o.memory_budget = 24;  // one fragment: below any tile's, so the frame is peeled instead
+  Frame peeled = r.render(o);
+  EXPECT_EQ(peeled.stats.tile_slots, 0u);
+  EXPECT_EQ(peeled.stats.fragment_bytes, 0u);
+  EXPECT_GT(peeled.stats.passes, lists.stats.max_depth_complexity);
+  EXPECT_EQ(peeled.image.rgba, lists.image.rgba);
+  o.method = "sorted";
+  EXPECT_THROW(r.render(o), Error) << "the painter's methods have no fallback below one tile";
+}
+
+// The exact method composites each tile's triangles in the order of their depth at the tile's
+// centre and composites a pixel again on its own, from its fragments sorted in private memory,
+// when that order fails it; a tile of more than 256 triangles sends the frame to the fragment
+// lists (kernels/raster.cl raster_exact, raster_composite). A fan of 100 planes through one
+// vertical line reverses their order across the line, inside a tile: the pixels on one side see
+// 100 fragments out of order. Alone, the fan takes the per-pixel path of the register pass; with
+// 300 tiny triangles filling one tile beyond 256, the frame goes to the lists, where the fan's
+// pixels are more than the 64 composite_pixel sorts in private memory. Every path must give the
+// reference's image and peeling's bits.
+TEST(ABuffer, TileOrderFallbacksAreExact) {
+  const int planes = 100, w = 64, h = 32;  // 4 × 2 tiles
+  for (int tiny : {0, 300}) {
+    std::mt19937 rng(17);
+    Scene s = crowded_tile(tiny, rng);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<int> order(planes);
+    for (int i = 0; i < planes; ++i) order[size_t(i)] = i;
+    std::shuffle(order.begin(), order.end(), rng);
+    const float x0 = 0.5f;  // the line projects to column ~36, inside the third tile column
+    for (int i : order) {
+      float slope = -0.5f + float(i) / float(planes - 1);
+      Vec3 a{x0 - 3, -2, -3 * slope}, b{x0 + 3, -2, 3 * slope}, c{x0 + 3, 2, 3 * slope}, d{x0 - 3, 2, -3 * slope};
+      for (const Vec3& v : {a, b, c, a, c, d}) {
+        s.positions.push_back(v);
+        s.normals.push_back({0, 0, 1});
+      }
+      for (int k = 0; k < 2; ++k) {
+        Material m;
+        m.model = ShadingModel::Unlit;
+        m.color = {u(rng), u(rng), u(rng)};
+        m.alpha = 0.02f + 0.06f * u(rng);
+        s.materials.push_back(m);
+        s.triangle_material.push_back(uint32_t(s.materials.size() - 1));
+      }
     }
-  EXPECT_TRUE(reversed) << "no pixel pair with the fan's order reversed";
-  std::set<uint32_t> in_first_tile;
-  for (int y = 0; y < 16; ++y)
-    for (int x = 0; x < 16; ++x) {
-      size_t p = size_t(y) * w + size_t(x);
-      for (uint32_t i = 0; i < f.count[p]; ++i) in_first_tile.insert(uint32_t(f.key[f.offset[p] + i]));
-    }
-  EXPECT_GT(in_first_tile.size(), 256u) << "the first tile must hold more triangles than are sorted per tile";
-  ASSERT_GE(f.stats.max_depth_complexity, uint32_t(planes));
-  FrameStats as, ps;
-  Image a = render(r, "abuffer", 0, 0, &as), pl = render(r, "peel", 0, 0, &ps);
-  EXPECT_EQ(a.rgba, pl.rgba) << "abuffer and peel composite with the same operations in the same order";
-  ImageError e = image_error(a, composite_exact(f, s.background));
-  EXPECT_LE(e.max_abs, kExactTolerance);
-  RecordProperty("abuffer_max_abs", std::to_string(e.max_abs));
-  EXPECT_EQ(ps.passes, as.max_depth_complexity + 1);
+    s.objects.back().triangle_count = s.triangle_count() - s.objects.back().first_triangle;
+    Renderer r(test::context(), s);
+    Fragments f = r.fragments({});
+    // the scene does what it is for: in one tile row, the nearest fragment of one pixel is the
+    // farthest of another, behind more than 64 others; and one tile holds the tiny triangles
+    bool reversed = false;
+    for (int y = 0; y < h && !reversed; ++y)
+      for (int x = 0; x + 1 < w && !reversed; ++x) {
+        size_t p = size_t(y) * w + size_t(x), q = p + 1;
+        if ((x + 1) % 16 == 0 || f.count[p] <= 64 || f.count[q] <= 64) continue;
+        auto [nearest_p, farthest_p] = std::minmax_element(f.key.begin() + f.offset[p],
+                                                           f.key.begin() + f.offset[p] + f.count[p]);
+        auto [nearest_q, farthest_q] = std::minmax_element(f.key.begin() + f.offset[q],
+                                                           f.key.begin() + f.offset[q] + f.count[q]);
+        reversed = uint32_t(*nearest_p) == uint32_t(*farthest_q) && uint32_t(*farthest_p) == uint32_t(*nearest_q);
+      }
+    EXPECT_TRUE(reversed) << "no pixel pair with the fan's order reversed";
+    std::set<uint32_t> in_first_tile;
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 16; ++x) {
+        size_t p = size_t(y) * w + size_t(x);
+        for (uint32_t i = 0; i < f.count[p]; ++i) in_first_tile.insert(uint32_t(f.key[f.offset[p] + i]));
+      }
+    EXPECT_EQ(in_first_tile.size() > 256, tiny > 0) << "the first tile holds more triangles than are sorted per tile";
+    ASSERT_GE(f.stats.max_depth_complexity, uint32_t(planes));
+    FrameStats as, ps;
+    Image a = render(r, "abuffer", 0, 0, &as), pl = render(r, "peel", 0, 0, &ps);
+    EXPECT_EQ(as.passes, tiny ? 3u : 1u) << "the register pass alone, or then the lists' count and fill";
+    EXPECT_EQ(a.rgba, pl.rgba) << "abuffer and peel composite with the same operations in the same order";
+    ImageError e = image_error(a, composite_exact(f, s.background));
+    EXPECT_LE(e.max_abs, kExactTolerance);
+    RecordProperty("abuffer_max_abs_tiny" + std::to_string(tiny), std::to_string(e.max_abs));
+    EXPECT_EQ(ps.passes, as.max_depth_complexity + 1);
+  }
 }
 
 TEST(Methods, OptionsAreCheckedPerMethod) {
