@@ -202,12 +202,14 @@ struct Measured {
   double mean_depth = 0;
   uint64_t device_bytes = 0, fragment_bytes = 0;
   bool device_memory = true;
+  std::vector<double> bound_ms;  // strata runs: the streaming bound, one launch after each frame
 };
 
 class Bench {
  public:
-  Bench(strata::Context& ctx, std::optional<strata::gl::Baseline>& gl, std::string out, std::string examples)
-      : ctx_(ctx), gl_(gl), out_(std::move(out)), examples_(std::move(examples)) {
+  Bench(strata::Context& ctx, std::optional<strata::gl::Baseline>& gl, strata::bench::StreamingBoundProbe& bound,
+        std::string out, std::string examples)
+      : ctx_(ctx), gl_(gl), bound_(bound), out_(std::move(out)), examples_(std::move(examples)) {
     fs::create_directories(fs::path(out_) / "img");
   }
 
@@ -239,6 +241,9 @@ class Bench {
     strata::TimeSummary t = strata::summarize(m.frame_ms);
     double frags = double(m.fragments) / double(s.views);
     double fps = t.median > 0 ? frags / (t.median * 1e-3) : 0;
+    // the bound under the run's own load where it was timed beside the frames (strata runs)
+    bool beside = !m.bound_ms.empty();
+    if (beside) bound_fps = bound_.fragments_per_second(strata::summarize(m.bound_ms).median);
     json stages = json::array();
     for (const std::string& name : m.stage_order)
       stages.push_back({{"name", name}, {"launches", m.stage_launches[name]}, {"ms", summary_json(strata::summarize(m.stage_ms[name]))}});
@@ -269,6 +274,7 @@ class Bench {
         {"warmup", {{"frame_ms", m.warmup_frame_ms}, {"wall_ms", m.warmup_wall_ms}}},
         {"fragments_per_second", fps},
         {"streaming_bound_fps", bound_fps},
+        {"streaming_bound_beside_frames", beside},
         {"fraction_of_bound", bound_fps > 0 ? fps / bound_fps : 0},
         {"device_bytes", m.device_memory ? json(m.device_bytes) : json()},
         {"fragment_bytes", m.device_memory || spec.method == "cpu-exact" ? json(m.fragment_bytes) : json()},
@@ -353,6 +359,7 @@ class Bench {
         set_view(r, s, v);
         strata::Frame f = r.render(o);
         m.frame_ms.push_back(f.stats.frame_ms);
+        m.bound_ms.push_back(bound_.launch_ms());
         std::map<std::string, double> frame_stage;
         for (const auto& st : f.stats.stages) {
           if (!m.stage_ms.count(st.name)) m.stage_order.push_back(st.name);
@@ -456,6 +463,7 @@ class Bench {
 
   strata::Context& ctx_;
   std::optional<strata::gl::Baseline>& gl_;
+  strata::bench::StreamingBoundProbe& bound_;
   std::string out_, examples_;
   std::list<std::pair<std::string, std::unique_ptr<strata::Renderer>>> renderers_;
   std::map<std::string, strata::Scene> scenes_;
@@ -514,7 +522,6 @@ int run_suite(const std::string& suite_name, const std::string& out, const std::
   std::optional<strata::gl::Baseline> gl = strata::gl::Baseline::create(&why);
   bool needs_gl = std::any_of(mine.begin(), mine.end(), [&](size_t i) { return all[i].method == "llvmpipe-peel"; });
   if (needs_gl && !gl) throw strata::Error("the llvmpipe baseline is unavailable: " + why);
-  Bench bench(ctx, gl, out, examples);
   {  // builds the program (this process's build time) before the bound is measured
     strata::Renderer r(ctx, strata::default_scene());
     strata::RenderOptions o;
@@ -522,7 +529,9 @@ int run_suite(const std::string& suite_name, const std::string& out, const std::
     o.height = 32;
     r.render(o);
   }
-  strata::bench::StreamingBound bound = strata::bench::measure_streaming_bound(ctx, 1024, 768, 8, 11);
+  strata::bench::StreamingBoundProbe probe(ctx, 1024, 768, 8);
+  strata::bench::StreamingBound bound = strata::bench::measure_streaming_bound(probe, 11);
+  Bench bench(ctx, gl, probe, out, examples);
   const strata::DeviceInfo& d = ctx.device();
   meta["device"] = {{"name", d.name}, {"platform", d.platform}, {"version", d.version}, {"driver", d.driver},
                     {"type", d.type}, {"compute_units", d.compute_units}, {"global_memory", d.global_memory}};

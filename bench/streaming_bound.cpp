@@ -6,12 +6,20 @@
 #include <vector>
 
 #include "runtime.hpp"
+#include "strata/error.hpp"
 
 namespace strata::bench {
 
-StreamingBound measure_streaming_bound(Context& ctx, int width, int height, int layers, int repeats) {
+struct StreamingBoundProbe::Impl {
+  detail::Runtime& rt;
+  cl::Buffer in, out;
+  cl::Kernel kernel;
+};
+
+StreamingBoundProbe::StreamingBoundProbe(Context& ctx, int width, int height, int layers)
+    : pixels_(width * height), layers_(layers) {
   detail::Runtime& rt = ctx.runtime();
-  const cl_uint pixels = cl_uint(width) * cl_uint(height), n = cl_uint(layers);
+  const cl_uint pixels = cl_uint(pixels_), n = cl_uint(layers_);
   std::vector<float> data(size_t(pixels) * n * 4, 0.25f);
   cl_int err = CL_SUCCESS;
   cl::Buffer in(rt.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, data.size() * sizeof(float), data.data(), &err);
@@ -20,19 +28,31 @@ StreamingBound measure_streaming_bound(Context& ctx, int width, int height, int 
   detail::cl_check(err, "clCreateBuffer(streaming bound image)");
   cl::Kernel k = rt.kernel("stream_blend");
   detail::set_args(k, in, pixels, n, cl_float4{{0, 0, 0, 1}}, out);
-  rt.take_stage_times();  // nothing of an earlier frame may count here
+  impl_.reset(new Impl{rt, in, out, k});
+}
+
+StreamingBoundProbe::~StreamingBoundProbe() = default;
+
+double StreamingBoundProbe::launch_ms() {
+  impl_->rt.take_stage_times();  // nothing of an earlier frame may count here
+  impl_->rt.launch("bench.stream_blend", impl_->kernel, size_t(pixels_), 64);
+  auto st = impl_->rt.take_stage_times();
+  if (st.empty()) throw Error("internal: the streaming bound's launch has no timing", ErrorKind::Internal);
+  return st[0].ms;
+}
+
+StreamingBound measure_streaming_bound(StreamingBoundProbe& probe, int repeats) {
   std::vector<double> ms;
   for (int i = 0; i <= repeats; ++i) {
-    rt.launch("bench.stream_blend", k, pixels, 64);
-    auto st = rt.take_stage_times();
-    if (i > 0 && !st.empty()) ms.push_back(st[0].ms);
+    double t = probe.launch_ms();
+    if (i > 0) ms.push_back(t);
   }
   StreamingBound b;
-  b.pixels = int(pixels);
-  b.layers = layers;
+  b.pixels = probe.pixels();
+  b.layers = probe.layers();
   b.repeats = repeats;
   b.ms = summarize(ms);
-  b.fragments_per_second = double(pixels) * n / (b.ms.median * 1e-3);
+  b.fragments_per_second = probe.fragments_per_second(b.ms.median);
   return b;
 }
 
