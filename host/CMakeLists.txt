@@ -1,6 +1,7 @@
 target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/runtime.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pipeline.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/key_ids.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/renderer.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/planar_reflection.cpp

@@ -20,11 +20,6 @@ constexpr size_t kLocal1D = 64;  // elementwise kernels
 constexpr size_t kLocalTile = 1; // one work-item per tile or per chunk: one group each
 constexpr uint32_t kSmallScan = 1u << 15; // below this, one sequential work-item beats 3 launches
 
-StMaterial device_material(const Material& m) {
-  return {m.color.x, m.color.y, m.color.z, m.alpha, m.ambient, m.diffuse, m.specular, m.shininess,
-          m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT, 0, 0};
-}
-
 StLight device_light(const Light& l) {
   const Vec3& v = l.type == LightType::Point ? l.position : l.direction;
   return {v.x, v.y, v.z, l.color.x, l.color.y, l.color.z,
@@ -51,6 +46,11 @@ T read_one(Runtime& rt, cl::Buffer& b, size_t index) {
 glm::dvec3 d3(const Vec3& v) { return {v.x, v.y, v.z}; }
 
 }  // namespace
+
+StMaterial device_material(const Material& m) {
+  return {m.color.x, m.color.y, m.color.z, m.alpha, m.ambient, m.diffuse, m.specular, m.shininess,
+          m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT, 0, 0};
+}
 
 glm::mat4 view_projection(const Camera& camera, int width, int height) {
   glm::dmat4 view = glm::lookAt(d3(camera.eye), d3(camera.target), d3(camera.up));

@@ -13,6 +13,9 @@ namespace strata::detail {
 // The view-projection of docs/rasterization.md §1: computed in double, rounded to float.
 glm::mat4 view_projection(const Camera& camera, int width, int height);
 
+// A material as the kernels see it.
+StMaterial device_material(const Material& m);
+
 // The parameters of one raster_layer pass (the background is filled in by raster_layer).
 inline StLayerParams layer_params(uint32_t peel, uint32_t stipple, uint32_t resolve, bool keys, bool stencil = false) {
   StLayerParams lp{};

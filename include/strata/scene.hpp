@@ -130,6 +130,20 @@ struct Scene {
   uint32_t triangle_count() const { return static_cast<uint32_t>(triangle_material.size()); }
 };
 
+// The key id of every triangle (docs/rasterization.md §6): the id of its fragments' depth key
+// (depth bits << 32 | key id), which breaks ties between equal depths. It is the triangle's rank
+// in a canonical order of the scene's triangles by what the kernels read of them: its three
+// vertex positions (in the order listed), then its three normals, then its material's parameters
+// (colour, alpha, model, ambient, diffuse, specular, shininess, reflectivity; not its name or
+// index), each float compared as its unsigned 32-bit pattern, lexicographically. Triangles equal
+// in all of that (whose fragments are identical) are ranked by index. So key_ids of a reordered
+// triangle list is the same ids reordered with it, and the key, and the exact methods' images,
+// do not depend on the list's order. A triangle listed with its vertices rotated ((b, c, a) for
+// (a, b, c)) is different content and may rank differently: its setup takes another vertex as
+// the planes' origin and may round differently. The ids are 0 .. n − 1, a permutation;
+// O(n log n). Throws strata::Error for inconsistent arrays or material indices out of range.
+std::vector<uint32_t> key_ids(const Scene& scene);
+
 // Loads a JSON scene file (docs/scene-format.md). Meshes are resolved relative to the file.
 // Throws strata::Error naming the file and the place (line:column) of the problem.
 Scene load_scene(const std::string& path);
