@@ -16,6 +16,7 @@ Image cpu_exact(const Scene& scene, const Camera& camera, int width, int height,
       throw Error(scene.source + ": cpu-exact needs unlit materials, '" + m.name + "' is Phong");
   std::array<float, 16> vp = view_projection(camera, width, height);
   glm::mat4 m = glm::make_mat4(vp.data());
+  const std::vector<uint32_t> ids = key_ids(scene);  // per scene, like strata's upload: not timed
   auto t0 = std::chrono::steady_clock::now();
   std::vector<ref::RefFragment> frags = ref::rasterize(scene.positions, m, width, height);
   Fragments f;
@@ -35,7 +36,7 @@ Image cpu_exact(const Scene& scene, const Camera& camera, int width, int height,
   std::vector<uint32_t> fill(f.offset);
   for (const auto& r : frags) {
     uint32_t i = fill[size_t(r.y) * size_t(width) + size_t(r.x)]++;
-    f.key[i] = ref::fragment_key(r);
+    f.key[i] = ref::fragment_key(r, &ids);
     const Material& mat = scene.materials[scene.triangle_material[r.prim]];
     f.rgba[size_t(i) * 4 + 0] = mat.color.x * mat.alpha;
     f.rgba[size_t(i) * 4 + 1] = mat.color.y * mat.alpha;

@@ -97,8 +97,9 @@ void abuffer(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, F
   s.fragment_bytes = 0;
 }
 
-// The painter's order, front first, as table[2·prim + back_facing]: objects by the distance of
-// their centre from the eye; within an object, later triangles are drawn over earlier ones, and
+// The painter's order, front first, as table[2·key id + back_facing] (the fragments' keys carry
+// key ids): objects by the distance of their centre from the eye; within an object, later
+// triangles (by index: the painter's draw order is the list's) are drawn over earlier ones, and
 // with `faces` (the seed's two passes for convex objects) front faces over back faces.
 std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
   const Scene& sc = p.scene();
@@ -109,14 +110,16 @@ std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
   std::vector<float> dist(objects.size());
   for (uint32_t i : objects) dist[i] = glm::length(centres[i] - eye);
   std::stable_sort(objects.begin(), objects.end(), [&](uint32_t a, uint32_t b) { return dist[a] < dist[b]; });
+  const std::vector<uint32_t>& key_id = p.key_ids();
   std::vector<uint64_t> table(size_t(sc.triangle_count()) * 2, ~0ull);
   for (uint32_t rank = 0; rank < objects.size(); ++rank) {
     const Object& obj = sc.objects[objects[rank]];
     for (uint32_t t = obj.first_triangle; t < obj.first_triangle + obj.triangle_count; ++t) {
       uint64_t later_first = 0xFFFFFFFFull - t;
       uint64_t base = faces ? uint64_t(rank) << 33 : uint64_t(rank) << 32;
-      table[2 * size_t(t)] = base | later_first;                                  // front face
-      table[2 * size_t(t) + 1] = base | (faces ? (1ull << 32) : 0) | later_first;  // back face
+      size_t k = key_id[t];
+      table[2 * k] = base | later_first;                                  // front face
+      table[2 * k + 1] = base | (faces ? (1ull << 32) : 0) | later_first;  // back face
     }
   }
   return table;
@@ -172,7 +175,7 @@ void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Frame
   std::vector<uint32_t> back_to_front;
   tree.back_to_front(glm::vec3(e.x, e.y, e.z), back_to_front);
   // A node's own pieces are coplanar: where they overlap they are at equal depth, so, as in the
-  // key, the lower source id is in front. Nodes keep the traversal's order.
+  // key, the lower key id of the source triangle is in front. Nodes keep the traversal's order.
   std::vector<uint32_t> node_of(tree.triangle_count());
   for (uint32_t i = 0; i < tree.nodes().size(); ++i) {
     const BspNode& nd = tree.nodes()[i];
@@ -186,7 +189,7 @@ void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Frame
   for (size_t k = 0; k < back_to_front.size(); ++k) {
     uint32_t piece = back_to_front[k];
     group -= k == 0 || node_of[piece] != node_of[back_to_front[k - 1]];
-    order[b.slot[piece]] = (group << 32) | tree.source_triangle()[piece];
+    order[b.slot[piece]] = (group << 32) | p.key_ids()[tree.source_triangle()[piece]];
   }
   Pipeline::Pieces pieces{&b.piece_range, &b.piece_uv};
   if (!fragment_composite(p, g, o, s, &order, &pieces))

@@ -82,6 +82,7 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   for (const Light& l : sc.lights) lights.push_back(device_light(l));
   light_count_ = uint32_t(lights.size());
   lights_ = upload_static(lights, "lights");
+  rank_triangles();
   use_environment("");
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
   cl_check(rt.queue().finish(), "clFinish");
@@ -98,12 +99,40 @@ void Pipeline::update_object(uint32_t object, const std::vector<Vec3>& positions
   rt_.write(positions_, first * sizeof(Vec3), n * sizeof(Vec3), positions.data(), "positions");
   rt_.write(normals_, first * sizeof(Vec3), n * sizeof(Vec3), normals.data(), "normals");
   object_centres_[object] = centre_of(scene_, o);
+  rank_triangles();  // the key ids follow the positions and normals
 }
 
 void Pipeline::update_material(uint32_t index, const Material& m) {
   scene_.materials.at(index) = m;
   StMaterial d = device_material(m);
   rt_.write(materials_, index * sizeof(StMaterial), sizeof d, &d, "materials");
+  rank_triangles();  // and the materials' parameters
+}
+
+void Pipeline::rank_triangles() {
+  auto t0 = std::chrono::steady_clock::now();
+  std::vector<uint32_t> ids = strata::key_ids(scene_);
+  std::vector<uint32_t> prims(ids.size());
+  for (uint32_t t = 0; t < ids.size(); ++t) prims[ids[t]] = t;
+  rank_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!key_ids_buf_()) {  // the first upload
+    key_ids_buf_ = upload_static(ids, "key ids");
+    primitive_of_key_buf_ = upload_static(prims, "primitives by key id");
+  } else {
+    // an edit: rewrite only the span of ids that changed (none when the order stayed)
+    auto rewrite = [&](cl::Buffer& b, const std::vector<uint32_t>& old, const std::vector<uint32_t>& now,
+                       const char* what) {
+      auto first = std::mismatch(old.begin(), old.end(), now.begin()).first;
+      if (first == old.end()) return;
+      auto last = std::mismatch(old.rbegin(), old.rend(), now.rbegin()).first.base();
+      size_t i = size_t(first - old.begin()), count = size_t(last - first);
+      rt_.write(b, i * sizeof(uint32_t), count * sizeof(uint32_t), now.data() + i, what);
+    };
+    rewrite(key_ids_buf_, key_ids_, ids, "key ids");
+    rewrite(primitive_of_key_buf_, primitive_of_key_, prims, "primitives by key id");
+  }
+  key_ids_ = std::move(ids);
+  primitive_of_key_ = std::move(prims);
 }
 
 void Pipeline::update_light(uint32_t index, const Light& l) {
@@ -205,23 +234,24 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   static const uint32_t zeros[ST_STAT_COUNT] = {};
   cl_check(rt_.queue().enqueueWriteBuffer(stats, CL_FALSE, 0, sizeof zeros, zeros), "clEnqueueWriteBuffer(stats)");
 
-  // Setup: count, scan, emit — the output is exactly the accepted triangles, in primitive order.
+  // Setup: count, scan, emit — the output is exactly the accepted triangles, in key-id order
+  // (counts and offsets are indexed by key id), so every tile's bin is in key-id order.
   cl::Buffer& counts = rt_.buffer("setup.counts", size_t(triangles_) * sizeof(uint32_t));
   cl::Buffer& offsets = rt_.buffer("setup.offsets", (size_t(triangles_) + 1) * sizeof(uint32_t));
   cl::Kernel k = rt_.kernel("setup_count");
-  set_args(k, positions_, triangles_, mvp, width, height, sp, counts, stats,
-           rt_.buffer("setup.prim_flags", size_t(triangles_) * sizeof(uint32_t)));
+  set_args(k, positions_, triangles_, mvp, width, height, sp, key_ids_buf_, counts, stats,
+           rt_.buffer("setup.key_flags", size_t(triangles_) * sizeof(uint32_t)));
   rt_.launch("setup.count", k, triangles_, kLocal1D);
   uint64_t total = scan("setup.scan", counts, triangles_, offsets);
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = rt_.buffer("setup.triangles", size_t(total) * sizeof(StSetupTri));
   k = rt_.kernel("setup_emit");
-  set_args(k, positions_, triangles_, mvp, width, height, sp, offsets, tris);
+  set_args(k, positions_, triangles_, mvp, width, height, sp, key_ids_buf_, offsets, tris);
   rt_.launch("setup.emit", k, triangles_, kLocal1D);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
 
-  // Binning: contiguous chunks of triangles, one work-item each, so tile lists keep primitive
+  // Binning: contiguous chunks of triangles, one work-item each, so tile lists keep setup (key-id)
   // order with no atomics. 16 chunks (fewer only for fewer triangles): a few large triangles
   // can touch thousands of tiles, so even small scenes are spread over the threads, while the
   // chunks × tiles counter matrix stays small.
@@ -304,7 +334,7 @@ Pipeline::LayerResult Pipeline::raster_layer(const Geometry& g, const StLayerPar
   for (auto [name, bytes] : {std::pair{out.c_str(), pixels * sizeof(cl_float4)},
                              std::pair{"peel.transmittance", under ? pixels * sizeof(float) : 0},
                              std::pair{"peel.layer_z", peeling ? pixels * sizeof(float) : 0},
-                             std::pair{"peel.layer_prim", peeling ? pixels * sizeof(uint32_t) : 0},
+                             std::pair{"peel.layer_id", peeling ? pixels * sizeof(uint32_t) : 0},
                              std::pair{keys.c_str(), lp.write_keys ? pixels * sizeof(uint64_t) : 0},
                              std::pair{stencil.c_str(), lp.use_stencil ? pixels : 0},
                              std::pair{"raster.tile_stats", size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t)}})
@@ -318,7 +348,7 @@ void Pipeline::peel_init(const Geometry& g) {
   cl::Kernel k = rt_.kernel("peel_init");
   set_args(k, pixels, rt_.buffer("image", pixels * sizeof(cl_float4)),
            rt_.buffer("peel.transmittance", pixels * sizeof(float)), rt_.buffer("peel.layer_z", pixels * sizeof(float)),
-           rt_.buffer("peel.layer_prim", pixels * sizeof(uint32_t)));
+           rt_.buffer("peel.layer_id", pixels * sizeof(uint32_t)));
   rt_.launch("peel.init", k, pixels, kLocal1D);
 }
 
@@ -374,7 +404,7 @@ void Pipeline::fill_and_composite(const Geometry& g, uint32_t slots, uint32_t ca
   set_args_from(k, i, rt_.buffer("pixel_count", 0), g.tiles, slots, capacity,
                 rt_.buffer("frag_key", scratch * sizeof(uint64_t)), rt_.buffer("frag_color", scratch * sizeof(cl_float4)),
                 rt_.buffer("frag_piece", pieces ? scratch * sizeof(uint32_t) : 0), mode, table,
-                rt_.buffer("setup.prim_flags", 0), pieces ? *pieces->range : rt_.buffer("bsp.none", 0),
+                rt_.buffer("setup.key_flags", 0), pieces ? *pieces->range : rt_.buffer("bsp.none", 0),
                 pieces ? *pieces->uv : rt_.buffer("bsp.none", 0), background(),
                 rt_.buffer("image", pixels * sizeof(cl_float4)));
   rt_.launch("raster.composite", k, slots, kLocalTile);
@@ -406,7 +436,7 @@ Pipeline::LayerResult Pipeline::raster_kbuffer(const Geometry& g, uint32_t k_slo
 }
 
 namespace {
-const char* const kDualBuffers[] = {"dual.front_z", "dual.front_prim", "dual.back_z", "dual.back_prim",
+const char* const kDualBuffers[] = {"dual.front_z", "dual.front_id", "dual.back_z", "dual.back_id",
                                     "image", "dual.front_t", "dual.back_acc"};
 size_t dual_bytes(int i) { return (i == 4 || i == 6) ? sizeof(cl_float4) : 4; }
 }  // namespace

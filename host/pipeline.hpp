@@ -82,7 +82,7 @@ class Pipeline {
   // The fragment-buffer methods in one kernel (raster.cl raster_composite): `slots` work-items
   // each composite tiles into "image", with a scratch of `capacity` fragments each — by the
   // depth key (the tile's triangles sorted, the scratch only for pixels where they cross); or
-  // by a draw order, table[2·prim + back_facing], or with `pieces` (the BSP tree's device data)
+  // by a draw order, table[2·key id + back_facing], or with `pieces` (the BSP tree's device data)
   // table[the fragment's piece], each pixel's fragments filled into the scratch and sorted.
   struct Pieces {
     const cl::Buffer* range;
@@ -107,7 +107,8 @@ class Pipeline {
   void set_camera(const Camera& c) { scene_.camera = c; }
   // Scene changes between frames, written in place into the uploaded buffers (the scene's copy
   // follows). update_object replaces object `object`'s vertices (3 per triangle, its triangle
-  // count unchanged) and its centre.
+  // count unchanged) and its centre. Both it and update_material rank the triangles again (the
+  // key ids are a function of positions, normals and materials).
   void update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals);
   void update_material(uint32_t index, const Material& m);
   void update_light(uint32_t index, const Light& l);
@@ -138,6 +139,12 @@ class Pipeline {
   void set_shading_eye(const glm::vec3& eye) { shading_eye_ = eye, shading_eye_set_ = true; }
   void reset_shading_eye() { shading_eye_set_ = false; }
   double upload_ms() const { return upload_ms_; }
+  // The key id of each triangle (strata::key_ids of the scene as edited) and its inverse (key id →
+  // triangle index), on the host and on the device; rank_ms() is the last ranking's host time.
+  const std::vector<uint32_t>& key_ids() const { return key_ids_; }
+  const std::vector<uint32_t>& primitive_of_key() const { return primitive_of_key_; }
+  cl::Buffer& primitive_of_key_buffer() { return primitive_of_key_buf_; }
+  double rank_ms() const { return rank_ms_; }
   size_t scene_bytes() const { return scene_bytes_; }
   // Each object's centre: the mean of its vertices (the painter's methods sort by it).
   const std::vector<glm::vec3>& object_centres() const { return object_centres_; }
@@ -146,10 +153,14 @@ class Pipeline {
   void set_shade_args(cl::Kernel& k, cl_uint first);
   LayerResult tile_results(uint32_t tiles);
   cl_float4 background() const;
+  void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
 
   Runtime& rt_;
   Scene scene_;  // owned: frames outlive the caller's scene
   cl::Buffer positions_, normals_, tri_material_, materials_, lights_;
+  std::vector<uint32_t> key_ids_, primitive_of_key_;
+  cl::Buffer key_ids_buf_, primitive_of_key_buf_;
+  double rank_ms_ = 0;
   uint32_t triangles_ = 0;
   uint32_t light_count_ = 0;
   double upload_ms_ = 0;

@@ -36,8 +36,8 @@ void planar_reflections(Pipeline& p, const glm::mat4& vp, int width, int height,
     if (!(glm::dot(front, viewer - glm::dvec3(mr.point.x, mr.point.y, mr.point.z)) > 0)) continue;
     const Object& obj = sc.objects[mr.object];
     cl::Kernel ks = rt.kernel("mirror_stencil");
-    set_args(ks, pixels, rt.buffer("nearest_key", 0), obj.first_triangle, obj.triangle_count,
-             rt.buffer("mirror.stencil", pixels));
+    set_args(ks, pixels, rt.buffer("nearest_key", 0), p.primitive_of_key_buffer(), obj.first_triangle,
+             obj.triangle_count, rt.buffer("mirror.stencil", pixels));
     rt.launch("mirror.stencil", ks, pixels, kLocal);
 
     glm::dmat4 m = glm::make_mat4(reflection_matrix(mr.normal, mr.point).data());

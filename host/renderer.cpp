@@ -206,6 +206,7 @@ Frame Renderer::render(const RenderOptions& options) {
     if (options.method != "opaque" && options.method != "stipple")
       throw Error("read_nearest_keys: method '" + options.method + "' keeps no single nearest fragment");
     f.nearest_key = read_buffer<uint64_t>(rt, "nearest_key", size_t(w) * h);
+    f.primitive_of_key = p.primitive_of_key();
   }
   f.stats.readback_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
   return f;
@@ -355,6 +356,7 @@ Fragments Renderer::fragments(const RenderOptions& options) {
   out.offset = read_buffer<uint32_t>(rt, "pixel_offset", pixels);
   out.key = read_buffer<uint64_t>(rt, "frag_key", cov.fragments);
   out.rgba = read_buffer<float>(rt, "frag_color", cov.fragments * 4);
+  out.primitive_of_key = p.primitive_of_key();
   return out;
 }
 

@@ -1,11 +1,12 @@
-/* strata — binning of setup triangles into 16×16 screen tiles, in primitive order, without
+/* strata — binning of setup triangles into 16×16 screen tiles, in setup (key-id) order, without
  * atomics: the triangles are cut into contiguous chunks, one work-item per chunk.
  *
  * bin_count:  counts[chunk][tile] = how many of the chunk's triangles touch the tile;
  * bin_offsets: per tile, turns the column counts[·][tile] into exclusive prefixes and writes the
  *             tile's total (the host then scans totals into tile starts);
  * bin_fill:   each chunk writes its triangles from tile_start[tile] + prefix[chunk][tile] on.
- * Within a tile, chunks come in order and each chunk in order: primitive order. */
+ * Within a tile, chunks come in order and each chunk in order: setup order, which is key-id
+ * order (setup.cl). */
 #include "common.cl"
 
 /* Is any pixel centre of the tile's part of the bounding box inside all three edges?

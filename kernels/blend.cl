@@ -6,22 +6,23 @@
 #include "common.cl"
 
 #define ST_ORDER_KEY 0u   /* the depth key: the exact A-buffer */
-#define ST_ORDER_TABLE 1u /* table[2·prim + back_facing]: the painter's draw order */
+#define ST_ORDER_TABLE 1u /* table[2·key id + back_facing]: the painter's draw order */
 #define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece] */
 #define SORT_PRIVATE 64   /* pixels with at most this many fragments sort in private memory */
 
-inline ulong order_of(ulong key, uint piece, uint mode, __global const ulong* table, __global const uint* prim_flags) {
+/* key_flags[key id]: setup_count's ST_FLAG_* of the key id's primitive. */
+inline ulong order_of(ulong key, uint piece, uint mode, __global const ulong* table, __global const uint* key_flags) {
   if (mode == ST_ORDER_KEY) return key;
   if (mode == ST_ORDER_PIECE) return table[piece];
-  uint prim = (uint)key;
-  return table[2 * (size_t)prim + (prim_flags[prim] & ST_FLAG_BACK_FACING)];
+  uint id = (uint)key;
+  return table[2 * (size_t)id + (key_flags[id] & ST_FLAG_BACK_FACING)];
 }
 
 /* The n fragments k[], c[] (and pieces pc[] in ST_ORDER_PIECE) of one pixel, sorted front first
  * and composited over the background: acc += T·c, T ·= 1 − α — the operations of depth peeling,
  * in the same order, so the exact methods agree bit for bit. Deep pixels are sorted in place. */
 inline float4 composite_pixel(__global ulong* k, __global float4* c, __global uint* pc, uint n, uint mode,
-                              __global const ulong* table, __global const uint* prim_flags, float4 background) {
+                              __global const ulong* table, __global const uint* key_flags, float4 background) {
   float4 acc = (float4)(0.0f);
   float T = 1.0f;
   int pieces = mode == ST_ORDER_PIECE;
@@ -30,7 +31,7 @@ inline float4 composite_pixel(__global ulong* k, __global float4* c, __global ui
     ulong ord[SORT_PRIVATE];
     uchar idx[SORT_PRIVATE];
     for (uint i = 0; i < n; ++i) {
-      ulong oi = order_of(k[i], pieces ? pc[i] : 0, mode, table, prim_flags);
+      ulong oi = order_of(k[i], pieces ? pc[i] : 0, mode, table, key_flags);
       uint j = i;
       for (; j > 0 && ord[j - 1] > oi; --j) {
         ord[j] = ord[j - 1];
@@ -48,10 +49,10 @@ inline float4 composite_pixel(__global ulong* k, __global float4* c, __global ui
     for (uint i = 1; i < n; ++i) {
       ulong ki = k[i];
       uint qi = pieces ? pc[i] : 0;
-      ulong oi = order_of(ki, qi, mode, table, prim_flags);
+      ulong oi = order_of(ki, qi, mode, table, key_flags);
       float4 ci = c[i];
       uint j = i;
-      for (; j > 0 && order_of(k[j - 1], pieces ? pc[j - 1] : 0, mode, table, prim_flags) > oi; --j) {
+      for (; j > 0 && order_of(k[j - 1], pieces ? pc[j - 1] : 0, mode, table, key_flags) > oi; --j) {
         k[j] = k[j - 1];
         c[j] = c[j - 1];
         if (pieces) pc[j] = pc[j - 1];

@@ -13,8 +13,13 @@ inline long floor_div_l(long a, long d) {
   return (a % d != 0 && a < 0) ? q - 1 : q;
 }
 
-/* The depth key of docs/rasterization.md §6: depth bits, then primitive id. */
-inline ulong depth_key(float z, uint prim) { return ((ulong)as_uint(z) << 32) | (ulong)prim; }
+/* The depth key of docs/rasterization.md §6: depth bits, then the key id (the source triangle's
+ * canonical rank, not its index in the scene: so the key does not depend on the list's order). */
+inline ulong depth_key(float z, uint key_id) { return ((ulong)as_uint(z) << 32) | (ulong)key_id; }
+
+/* A setup triangle's key id and flags (they share StSetupTri::id_flags). */
+inline uint key_id_of(__global const StSetupTri* t) { return t->id_flags >> ST_FLAG_BITS; }
+inline uint flags_of(__global const StSetupTri* t) { return t->id_flags & ((1u << ST_FLAG_BITS) - 1u); }
 
 /* Window depth clamped to [0, 1], NaN to 0, so its bits order like its value. */
 inline float clamp_depth(float z) { return z > 0.0f ? fmin(z, 1.0f) : 0.0f; }

@@ -5,13 +5,13 @@
 
 /* Empty accumulator, full transmittance, and a previous layer in front of everything. */
 __kernel void peel_init(uint pixels, __global float4* acc, __global float* transmittance, __global float* layer_z,
-                        __global uint* layer_prim) {
+                        __global uint* layer_id) {
   uint p = get_global_id(0);
   if (p >= pixels) return;
   acc[p] = (float4)(0.0f);
   transmittance[p] = 1.0f;
   layer_z[p] = -1.0f;
-  layer_prim[p] = 0;
+  layer_id[p] = 0;
 }
 
 /* What is left to see through goes to the background. */

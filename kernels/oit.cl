@@ -94,7 +94,7 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
     for (int i = 0; i < ST_TILE; ++i) {
       if (((int*)&m)[i] == 0) continue;
       int p = j * ST_TILE + i;
-      ulong k = depth_key(((float*)&z)[i], t->prim);
+      ulong k = depth_key(((float*)&z)[i], key_id_of(t));
       float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
       uint n = used[p];
       /* insert in key order; a full buffer first makes room by merging its two farthest */
@@ -142,13 +142,13 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
 }
 
-/* Dual peeling state per pixel: the previous front and back layers (depth, primitive; the back
+/* Dual peeling state per pixel: the previous front and back layers (depth, key id; the back
  * one starts beyond everything), the front accumulator (premultiplied, transmittance in .w's
  * place kept separately) and the back accumulator (premultiplied, composited over). */
 __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const uint* bins,
                                __global const uint* tile_start, uint tiles_x, int width, int height,
-                               SHADE_INPUT_ARGS, __global float* front_z, __global uint* front_prim,
-                               __global float* back_z, __global uint* back_prim, __global float4* front_acc,
+                               SHADE_INPUT_ARGS, __global float* front_z, __global uint* front_id,
+                               __global float* back_z, __global uint* back_id, __global float4* front_acc,
                                __global float* front_t, __global float4* back_acc, __global uint* tile_stats) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
@@ -168,22 +168,22 @@ __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const u
       size_t g = (size_t)y * width + x;
       int ok = x < width && y < height;
       fz[p] = ok ? front_z[g] : 2.0f;
-      fp[p] = ok ? front_prim[g] : ST_NONE;
+      fp[p] = ok ? front_id[g] : ST_NONE;
       bz[p] = ok ? back_z[g] : -1.0f;
-      bp[p] = ok ? back_prim[g] : 0;
+      bp[p] = ok ? back_id[g] : 0;
     }
   }
   FOR_EACH_COVERED_ROW({
     cnt[j] -= m;
-    uint16 prim = (uint16)t->prim;
+    uint16 kid = (uint16)key_id_of(t);
     float16 pfz = vload16(j, fz), pbz = vload16(j, bz);
     /* strictly between the previous layers, by the key */
-    int16 after_front = isgreater(z, pfz) | (isequal(z, pfz) & (prim > vload16(j, fp)));
-    int16 before_back = isless(z, pbz) | (isequal(z, pbz) & (prim < vload16(j, bp)));
+    int16 after_front = isgreater(z, pfz) | (isequal(z, pfz) & (kid > vload16(j, fp)));
+    int16 before_back = isless(z, pbz) | (isequal(z, pbz) & (kid < vload16(j, bp)));
     int16 live = m & after_front & before_back;
     float16 near_z = vload16(j, nz), far_z = vload16(j, xz);
-    /* primitive order: a later primitive at equal depth has the larger key, so it never wins
-     * the front (strict <) and always wins the back (>=) */
+    /* key-id order (setup.cl): a later triangle at equal depth has the larger key, so it never
+     * wins the front (strict <) and always wins the back (>=) */
     int16 wn = live & isless(z, near_z);
     int16 wx = live & isgreaterequal(z, far_z);
     vstore16(select(near_z, z, wn), j, nz);
@@ -197,16 +197,16 @@ __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const u
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
     int y = ty0 + j;
     size_t row = (size_t)y * width + tx0;
-    uint16 near_ids = vload16(j, ni), far_ids = vload16(j, xi), near_prim, far_prim;
+    uint16 near_ids = vload16(j, ni), far_ids = vload16(j, xi), near_key, far_key;
     if (!any(near_ids != (uint16)ST_NONE)) continue;
     Rgba16 none = {(float16)0.0f, (float16)0.0f, (float16)0.0f, (float16)0.0f};
-    Rgba16 cn = shade_winners(tris, near_ids, px, (float)y + 0.5f, &in, none, &near_prim);
+    Rgba16 cn = shade_winners(tris, near_ids, px, (float)y + 0.5f, &in, none, &near_key);
     /* a distinct back fragment, unless only one was left between the layers */
     uint16 back_ids = select(far_ids, (uint16)ST_NONE, far_ids == near_ids);
-    Rgba16 cx = shade_winners(tris, back_ids, px, (float)y + 0.5f, &in, none, &far_prim);
+    Rgba16 cx = shade_winners(tris, back_ids, px, (float)y + 0.5f, &in, none, &far_key);
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
       int p = j * ST_TILE + i;
-      uint np = ((uint*)&near_prim)[i], xp = ((uint*)&far_prim)[i];
+      uint np = ((uint*)&near_key)[i], xp = ((uint*)&far_key)[i];
       if (np == ST_NONE) continue;
       ++won;
       float an = ((float*)&cn.a)[i];
@@ -215,16 +215,16 @@ __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const u
       front_acc[row + i] += T * vn;
       front_t[row + i] = T * (1.0f - an);
       front_z[row + i] = nz[p];
-      front_prim[row + i] = np;
+      front_id[row + i] = np;
       if (xp != ST_NONE) {
         float ax = ((float*)&cx.a)[i];
         float4 vx = (float4)(((float*)&cx.r)[i] * ax, ((float*)&cx.g)[i] * ax, ((float*)&cx.b)[i] * ax, ax);
         back_acc[row + i] = vx + (1.0f - ax) * back_acc[row + i];
         back_z[row + i] = xz[p];
-        back_prim[row + i] = xp;
+        back_id[row + i] = xp;
       } else { /* the layers meet */
         back_z[row + i] = nz[p];
-        back_prim[row + i] = np;
+        back_id[row + i] = np;
       }
     }
   }
@@ -243,15 +243,15 @@ __kernel void finish_dual(uint pixels, __global float4* front_acc, __global cons
   front_acc[p] += front_t[p] * (b + (1.0f - b.w) * background);
 }
 
-__kernel void dual_init(uint pixels, __global float* front_z, __global uint* front_prim, __global float* back_z,
-                        __global uint* back_prim, __global float4* front_acc, __global float* front_t,
+__kernel void dual_init(uint pixels, __global float* front_z, __global uint* front_id, __global float* back_z,
+                        __global uint* back_id, __global float4* front_acc, __global float* front_t,
                         __global float4* back_acc) {
   uint p = get_global_id(0);
   if (p >= pixels) return;
   front_z[p] = -1.0f;
-  front_prim[p] = 0;
+  front_id[p] = 0;
   back_z[p] = 2.0f;
-  back_prim[p] = ST_NONE;
+  back_id[p] = ST_NONE;
   front_acc[p] = (float4)(0.0f);
   front_t[p] = 1.0f;
   back_acc[p] = (float4)(0.0f);

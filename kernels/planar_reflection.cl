@@ -5,13 +5,13 @@
 #include "envmap.cl"
 
 /* The mask: pixels whose nearest fragment belongs to the reflector (source triangles
- * [first, first + count)). */
-__kernel void mirror_stencil(uint pixels, __global const ulong* nearest_key, uint first, uint count,
-                             __global uchar* stencil) {
+ * [first, first + count)); primitive_of_key maps the key's id to the source triangle. */
+__kernel void mirror_stencil(uint pixels, __global const ulong* nearest_key, __global const uint* primitive_of_key,
+                             uint first, uint count, __global uchar* stencil) {
   uint p = get_global_id(0);
   if (p >= pixels) return;
   ulong k = nearest_key[p];
-  stencil[p] = (k != ~0UL && (uint)k - first < count) ? 1 : 0;
+  stencil[p] = (k != ~0UL && primitive_of_key[(uint)k] - first < count) ? 1 : 0;
 }
 
 /* What a mirror pixel reflects where the reflected pass found no geometry: with an environment

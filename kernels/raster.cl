@@ -1,11 +1,11 @@
 /* strata — per-tile rasterization. One work-item owns one 16×16 tile: it walks the tile's bin
- * (primitive order) and evaluates each row of 16 pixels as one int16/float16 vector, with
+ * (key-id order, see setup.cl) and evaluates each row of 16 pixels as one int16/float16 vector, with
  * select instead of branches, so PoCL emits wide SIMD code (docs/rasterization.md §4).
  *
  * raster_layer:   the nearest competing fragment per pixel, shaded: the opaque method, one pass of
  *                 depth peeling, screen-door stipple.
  * raster_count:   fragments per pixel and per tile (the count pass of the fragment buffer).
- * raster_fill:    every fragment's key and shaded colour, per pixel in primitive order, at
+ * raster_fill:    every fragment's key and shaded colour, per pixel in key-id order, at
  *                 offsets from the scanned counts: storage is exactly the scene's fragments.
  * raster_composite: the same per tile into a reused scratch, composited at once (abuffer and the
  *                 painter's methods). */
@@ -14,11 +14,12 @@
 
 /* Screen-door thresholds: a fragment survives where its alpha exceeds the pattern's value.
  * Ordered patterns have n² cells, thresholds (rank + ½)/n², so n² + 1 levels of coverage. */
-inline float16 stipple_row(uint pattern, int tx0, int y, uint prim) {
+inline float16 stipple_row(uint pattern, int tx0, int y, uint key_id) {
   if (pattern == ST_STIPPLE_RANDOM) {
-    /* an integer hash of (x, y, primitive): surfaces of equal alpha get independent masks */
+    /* an integer hash of (x, y, key id): surfaces of equal alpha get independent masks, and a
+     * triangle gets the same mask wherever it sits in the scene's list */
     uint16 h = convert_uint16((int16)tx0 + LANES16) * 0x9E3779B1u ^ (uint16)((uint)y * 0x85EBCA77u) ^
-               (uint16)(prim * 0xC2B2AE3Du);
+               (uint16)(key_id * 0xC2B2AE3Du);
     h ^= h >> 16;
     h *= 0x7FEB352Du;
     h ^= h >> 15;
@@ -51,7 +52,7 @@ inline float16 stipple_row(uint pattern, int tx0, int y, uint prim) {
 __kernel void raster_layer(__global const StSetupTri* tris, __global const uint* bins,
                            __global const uint* tile_start, uint tiles_x, int width, int height,
                            SHADE_INPUT_ARGS, StLayerParams lp, __global float4* image,
-                           __global float* transmittance, __global float* layer_z, __global uint* layer_prim,
+                           __global float* transmittance, __global float* layer_z, __global uint* layer_id,
                            __global ulong* nearest_key, __global const uchar* stencil,
                            __global uint* tile_stats) {
   uint tile = get_global_id(0);
@@ -59,7 +60,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
   float zbuf[ST_TILE * ST_TILE];
   uint ibuf[ST_TILE * ST_TILE];
   float pz[ST_TILE * ST_TILE]; /* the previous layer, when peeling */
-  uint pp[ST_TILE * ST_TILE];
+  uint pp[ST_TILE * ST_TILE]; /* its key ids */
   int16 cnt[ST_TILE];
   for (int j = 0; j < ST_TILE; ++j) {
     vstore16((float16)2.0f, j, zbuf); /* farther than any clamped depth */
@@ -71,7 +72,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
         size_t p = (size_t)y * width + x;
         int in_image = x < width && y < height;
         pz[j * ST_TILE + i] = in_image ? layer_z[p] : 2.0f;
-        pp[j * ST_TILE + i] = in_image ? layer_prim[p] : ST_NONE;
+        pp[j * ST_TILE + i] = in_image ? layer_id[p] : ST_NONE;
       }
     }
   }
@@ -92,6 +93,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
     if (!tile_cover(t, tx0, ty0, &c)) continue;
     float16 zcol = depth_columns(t, tx0);
     float alpha = lp.stipple != ST_STIPPLE_NONE ? mats[tri_material[t->prim]].a : 1.0f;
+    uint key_id = key_id_of(t);
     for (int j = c.j0; j <= c.j1; ++j) {
       int16 m = cover_row(&c);
       if (!any_lane(m)) continue;
@@ -101,13 +103,13 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       if (lp.peel != ST_PEEL_NONE) {
         float16 prev_z = vload16(j, pz);
         int16 behind = isgreater(z, prev_z);
-        if (lp.peel == ST_PEEL_KEY) behind |= isequal(z, prev_z) & ((uint16)t->prim > vload16(j, pp));
+        if (lp.peel == ST_PEEL_KEY) behind |= isequal(z, prev_z) & ((uint16)key_id > vload16(j, pp));
         m &= behind;
       }
-      if (lp.stipple != ST_STIPPLE_NONE) m &= isless(stipple_row(lp.stipple, tx0, ty0 + j, t->prim), alpha);
+      if (lp.stipple != ST_STIPPLE_NONE) m &= isless(stipple_row(lp.stipple, tx0, ty0 + j, key_id), alpha);
       float16 zb = vload16(j, zbuf);
-      /* strict less in primitive order is the key order: a later primitive at equal depth
-       * has the larger id */
+      /* strict less in arrival (key-id) order is the key order: a later triangle at equal depth
+       * has the larger key id */
       int16 win = m & isless(z, zb);
       vstore16(select(zb, z, win), j, zbuf);
       vstore16(select(vload16(j, ibuf), (uint16)ti, win), j, ibuf);
@@ -120,9 +122,9 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
   float max_t = 0.0f;
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
     int y = ty0 + j;
-    uint16 ids = vload16(j, ibuf), prim;
+    uint16 ids = vload16(j, ibuf), key;
     Rgba16 bg = {(float16)lp.bg_r, (float16)lp.bg_g, (float16)lp.bg_b, (float16)lp.bg_a};
-    Rgba16 c = shade_winners(tris, ids, px, (float)y + 0.5f, &in, bg, &prim);
+    Rgba16 c = shade_winners(tris, ids, px, (float)y + 0.5f, &in, bg, &key);
     if (lp.resolve == ST_RESOLVE_OPAQUE) c.a = select(c.a, (float16)1.0f, ids != (uint16)ST_NONE); /* alpha ignored */
     size_t row = (size_t)y * width + tx0;
     float16 z = vload16(j, zbuf);
@@ -133,8 +135,8 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       /* under: acc += T·(c·α, α), T ·= 1 − α — the same operations, in the same order, as
        * compositing the sorted fragment buffer (composite.cl), so the results are bit-identical */
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
-        uint pr = ((uint*)&prim)[i];
-        if (pr == ST_NONE) continue;
+        uint kid = ((uint*)&key)[i];
+        if (kid == ST_NONE) continue;
         float a = ((float*)&c.a)[i];
         float4 col = (float4)(((float*)&c.r)[i] * a, ((float*)&c.g)[i] * a, ((float*)&c.b)[i] * a, a);
         float T = transmittance[row + i];
@@ -142,15 +144,15 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
         T *= 1.0f - a;
         transmittance[row + i] = T;
         layer_z[row + i] = ((float*)&z)[i];
-        layer_prim[row + i] = pr;
+        layer_id[row + i] = kid;
         ++won;
         max_t = fmax(max_t, T);
       }
     }
     if (lp.write_keys) {
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
-        uint pr = ((uint*)&prim)[i];
-        nearest_key[row + i] = pr == ST_NONE ? ~0UL : depth_key(((float*)&z)[i], pr);
+        uint kid = ((uint*)&key)[i];
+        nearest_key[row + i] = kid == ST_NONE ? ~0UL : depth_key(((float*)&z)[i], kid);
       }
     }
   }
@@ -206,7 +208,7 @@ inline uint bsp_piece(__global const uint* range, __global const float* piece_uv
   return best;
 }
 
-/* Writes the tile's fragments: each pixel's from cursor[pixel] on, in primitive order — key,
+/* Writes the tile's fragments: each pixel's from cursor[pixel] on, in key-id order — key,
  * premultiplied colour and, with `bsp`, the BSP piece that holds it. */
 inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                       uint tile, int tx0, int ty0, const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
@@ -223,7 +225,7 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
     for (int i = 0; i < ST_TILE; ++i) {
       if (((int*)&m)[i] == 0) continue;
       uint slot = cursor[j * ST_TILE + i]++;
-      frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
+      frag_key[slot] = depth_key(((float*)&z)[i], key_id_of(t));
       frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
       if (bsp)
         frag_piece[slot] = bsp_piece(piece_range + 2 * (size_t)t->prim, piece_uv, ((float*)&u)[i], ((float*)&v)[i]);
@@ -273,9 +275,9 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
  * Returns 0, having written nothing, when the tile has more than TILE_SORT_MAX triangles. */
 #define TILE_SORT_MAX 256
 
-/* Key order of 16 lanes: (z, prim) before (lz, lprim). */
-inline int16 key_before(float16 z, uint16 prim, float16 lz, uint16 lprim) {
-  return isless(z, lz) | (isequal(z, lz) & (prim < lprim));
+/* Key order of 16 lanes: (z, id) before (lz, lid). */
+inline int16 key_before(float16 z, uint16 id, float16 lz, uint16 lid) {
+  return isless(z, lz) | (isequal(z, lz) & (id < lid));
 }
 
 inline int composite_tile_sorted(__global const StSetupTri* tris, __global const uint* bins,
@@ -293,8 +295,8 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
     TileCover cv;
     if (!tile_cover(t, tx0, ty0, &cv)) continue;
     if (n == TILE_SORT_MAX) return 0;
-    /* insertion by depth at the centre; triangles arrive in primitive order, so equal depths
-     * stay in id order */
+    /* insertion by depth at the centre; triangles arrive in key-id order, so equal depths
+     * stay in key-id order */
     float z = (t->z0 + t->zx * (cx - t->ox)) + t->zy * (cy - t->oy);
     uint k = n++;
     for (; k > 0 && order_z[k - 1] > z; --k) {
@@ -342,7 +344,7 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
   for (int j = 0; j < ST_TILE; ++j) {
     float16 ar = (float16)0.0f, ag = (float16)0.0f, ab = (float16)0.0f, aa = (float16)0.0f, tr = (float16)1.0f;
     float16 last_z = (float16)-3.0f; /* in front of the placeholders */
-    uint16 last_prim = (uint16)0;
+    uint16 last_id = (uint16)0;
     /* two fragments held back, so that one up to two places out of order still goes in front of
      * them; they start as placeholders in front of every clamped depth and transparent (α = 0) */
     float16 hz = (float16)-2.0f, hr = (float16)0.0f, hg = (float16)0.0f, hb = (float16)0.0f, ha = (float16)0.0f;
@@ -379,20 +381,20 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
         bl = s.b * s.a;
         a = s.a;
       }
-      uint16 prim = (uint16)t->prim;
+      uint16 kid = (uint16)key_id_of(t);
       /* the new fragment F and the two held back H1, H2 (H1 before H2): the front one of the
        * three is composited and the other two held back. Lanes F does not cover keep H1, H2. */
       int16 nm = ~m;
-      int16 f1 = nm | key_before(z, prim, hz, hp), f2 = nm | key_before(z, prim, h2z, h2p);
+      int16 f1 = nm | key_before(z, kid, hz, hp), f2 = nm | key_before(z, kid, h2z, h2p);
       /* emitted E = f1 ? F : H1; then H1 = f1 ? H1 : (f2 ? F : H2), H2 = f2 ? H2 : F */
       float16 fz = select(hz, z, f1), fr = select(hr, r, f1), fg = select(hg, g, f1), fb = select(hb, bl, f1),
               fa = select(ha, a, f1);
-      uint16 fp = select(hp, prim, f1);
+      uint16 fp = select(hp, kid, f1);
 #define SHIFT_(H1, H2, F)                      \
   H1 = select(select(H2, F, f2), H1, f1);      \
   H2 = select(F, H2, f2);
       SHIFT_(hz, h2z, z)
-      SHIFT_(hp, h2p, prim)
+      SHIFT_(hp, h2p, kid)
       SHIFT_(hr, h2r, r)
       SHIFT_(hg, h2g, g)
       SHIFT_(hb, h2b, bl)
@@ -401,18 +403,18 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
       /* acc += T·E; T ·= 1 − α, where F covers */
       int16 out = m;
       float16 T = tr;
-      rbad |= out & ~key_before(last_z, last_prim, fz, fp);
+      rbad |= out & ~key_before(last_z, last_id, fz, fp);
       ar = select(ar, ar + T * fr, out);
       ag = select(ag, ag + T * fg, out);
       ab = select(ab, ab + T * fb, out);
       aa = select(aa, aa + T * fa, out);
       tr = select(T, T * (1.0f - fa), out);
       last_z = select(last_z, fz, out);
-      last_prim = select(last_prim, fp, out);
+      last_id = select(last_id, fp, out);
     }
     /* the two fragments still held back, front first (where they are the placeholders, adding
      * T·0 and multiplying by 1 − 0 leave every bit as it is) */
-    rbad |= ~key_before(last_z, last_prim, hz, hp);
+    rbad |= ~key_before(last_z, last_id, hz, hp);
     rbad |= ~key_before(hz, hp, h2z, h2p);
     ar = ar + tr * hr;
     ag = ag + tr * hg;
@@ -458,7 +460,7 @@ inline int composite_tile_sorted(__global const StSetupTri* tris, __global const
         if (((int*)&m)[i] == 0) continue;
         uint slot = cursor[j * ST_TILE + i]++;
         float a = ((float*)&c.a)[i];
-        frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
+        frag_key[slot] = depth_key(((float*)&z)[i], key_id_of(t));
         frag_color[slot] = (float4)(((float*)&c.r)[i] * a, ((float*)&c.g)[i] * a, ((float*)&c.b)[i] * a, a);
       }
     }
@@ -485,7 +487,7 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
                                SHADE_INPUT_ARGS, __global const uint* pixel_count, uint tiles, uint slots,
                                uint capacity, __global ulong* frag_key, __global float4* frag_color,
                                __global uint* frag_piece, uint mode, __global const ulong* table,
-                               __global const uint* prim_flags, __global const uint* piece_range, __global const float* piece_uv, float4 background,
+                               __global const uint* key_flags, __global const uint* piece_range, __global const float* piece_uv, float4 background,
                                __global float4* image) {
   uint slot = get_global_id(0);
   size_t base = (size_t)slot * capacity;
@@ -508,7 +510,7 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
         size_t p = (size_t)(ty0 + j) * width + tx0 + i;
         uint n = pixel_count[p];
         image[p] = composite_pixel(k + start, c + start, pc + (mode == ST_ORDER_PIECE ? start : 0), n, mode, table,
-                                   prim_flags, background);
+                                   key_flags, background);
         start += n;
       }
   }

@@ -1,8 +1,12 @@
 /* strata — vertex transform and triangle setup (docs/rasterization.md §1–§5).
  *
- * setup_count: per source triangle, how many setup triangles it yields (0..7) and the counters.
- * setup_emit:  the same work again, writing the triangles at the scanned offsets, so the output
- *              is in primitive order and sized exactly (no per-triangle worst-case slots). */
+ * setup_count: per source triangle, how many setup triangles it yields (0..7) and the counters,
+ *              stored at the triangle's key id (its canonical rank, key_ids[prim]).
+ * setup_emit:  the same work again, writing the triangles at the offsets scanned in key-id
+ *              order, so the output is in key-id order and sized exactly (no per-triangle
+ *              worst-case slots). Binning keeps that order, so every tile sees its triangles in
+ *              key-id order: a strict depth comparison in arrival order is the key's order, and
+ *              no per-tile loop depends on where a triangle sits in the scene's list. */
 #include "common.cl"
 
 typedef struct {
@@ -101,7 +105,7 @@ inline float3 plane_of(float f0, float f1, float f2, float x10, float y10, float
 
 /* Builds the setup record of one snapped triangle; returns 0 (degenerate or no pixel centre),
  * 1 (accepted). */
-inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim, int width,
+inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim, uint key_id, int width,
                           int height, uint flip_winding, StSetupTri* t, int* degenerate) {
   *degenerate = 0;
   long area2 = (long)(v1.X - v0.X) * (long)(v2.Y - v0.Y) - (long)(v2.X - v0.X) * (long)(v1.Y - v0.Y);
@@ -158,15 +162,15 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
   t->u0 = pu.x; t->ux = pu.y; t->uy = pu.z;
   t->v0 = pv.x; t->vx = pv.y; t->vy = pv.z;
   t->prim = prim;
-  t->flags = flags;
+  t->id_flags = key_id << ST_FLAG_BITS | flags;
   return 1;
 }
 
-/* Clips and sets up source triangle `prim`; writes up to 7 records to out (when out != 0)
- * and returns how many were accepted. Counters go to stats (when stats != 0). */
+/* Clips and sets up source triangle `prim` (key id `key_id`); writes up to 7 records to out
+ * (when out != 0) and returns how many were accepted. Counters go to stats (when stats != 0). */
 inline int setup_source_triangle(__global const float* positions, __constant const float* mvp,
-                                 uint prim, int width, int height, StSetupParams sp, __global StSetupTri* out,
-                                 volatile __global uint* stats, uint* flags) {
+                                 uint prim, uint key_id, int width, int height, StSetupParams sp,
+                                 __global StSetupTri* out, volatile __global uint* stats, uint* flags) {
   __global const float* p = positions + 9 * (size_t)prim;
   *flags = 0;
   if (prim - sp.skip_first < sp.skip_count) return 0;
@@ -197,9 +201,9 @@ inline int setup_source_triangle(__global const float* positions, __constant con
   for (int k = 1; k + 1 < n; ++k) {
     StSetupTri t;
     int degenerate;
-    if (setup_triangle(s[0], s[k], s[k + 1], prim, width, height, sp.flip_winding, &t, &degenerate)) {
+    if (setup_triangle(s[0], s[k], s[k + 1], prim, key_id, width, height, sp.flip_winding, &t, &degenerate)) {
       if (out) out[accepted] = t;
-      if (accepted == 0) *flags = t.flags;
+      if (accepted == 0) *flags = t.id_flags & ((1u << ST_FLAG_BITS) - 1u);
       ++accepted;
     } else if (degenerate && stats) {
       atomic_inc(&stats[ST_STAT_DEGENERATE]);
@@ -208,24 +212,24 @@ inline int setup_source_triangle(__global const float* positions, __constant con
   return accepted;
 }
 
-/* prim_flags[prim]: the ST_FLAG_* of the primitive's first accepted triangle (its facing, for
- * methods that order by face). */
+/* counts[key] and key_flags[key], key = key_ids[prim]: the setup triangles the primitive yields
+ * and the ST_FLAG_* of its first accepted one (its facing, for methods that order by face). */
 __kernel void setup_count(__global const float* positions, uint triangles, __constant const float* mvp,
-                          int width, int height, StSetupParams sp, __global uint* counts,
-                          volatile __global uint* stats, __global uint* prim_flags) {
+                          int width, int height, StSetupParams sp, __global const uint* key_ids,
+                          __global uint* counts, volatile __global uint* stats, __global uint* key_flags) {
   uint prim = get_global_id(0);
   if (prim >= triangles) return;
-  uint flags;
-  counts[prim] = (uint)setup_source_triangle(positions, mvp, prim, width, height, sp, 0, stats, &flags);
-  prim_flags[prim] = flags;
+  uint key = key_ids[prim], flags;
+  counts[key] = (uint)setup_source_triangle(positions, mvp, prim, key, width, height, sp, 0, stats, &flags);
+  key_flags[key] = flags;
 }
 
 __kernel void setup_emit(__global const float* positions, uint triangles, __constant const float* mvp,
-                         int width, int height, StSetupParams sp, __global const uint* offsets,
-                         __global StSetupTri* out) {
+                         int width, int height, StSetupParams sp, __global const uint* key_ids,
+                         __global const uint* offsets, __global StSetupTri* out) {
   uint prim = get_global_id(0);
   if (prim >= triangles) return;
-  if (offsets[prim + 1] == offsets[prim]) return;
-  uint flags;
-  setup_source_triangle(positions, mvp, prim, width, height, sp, out + offsets[prim], 0, &flags);
+  uint key = key_ids[prim], flags;
+  if (offsets[key + 1] == offsets[key]) return;
+  setup_source_triangle(positions, mvp, prim, key, width, height, sp, out + offsets[key], 0, &flags);
 }

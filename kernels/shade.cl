@@ -74,7 +74,7 @@ inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, cons
   source_uv_row(t, px, py, &u, &v);
   Vec16 P = attribute16(in->positions, t->prim, u, v);
   Vec16 N = normalize16(attribute16(in->normals, t->prim, u, v));
-  if (t->flags & ST_FLAG_BACK_FACING) {
+  if (flags_of(t) & ST_FLAG_BACK_FACING) {
     N.x = -N.x;
     N.y = -N.y;
     N.z = -N.z;

@@ -100,11 +100,11 @@ inline void write_coverage_stats(const int16* cnt, __global uint* out) {
 #define SHADE_INPUTS_INIT {positions, normals, tri_material, materials, lights, env_texels, params}
 
 /* Shades one tile row whose lanes won triangles `ids` (setup indices; ST_NONE keeps `c`):
- * each distinct triangle of the row is shaded once for all 16 lanes. Straight RGBA; `prim`
- * receives the winners' primitive ids (ST_NONE where none). */
+ * each distinct triangle of the row is shaded once for all 16 lanes. Straight RGBA; `key`
+ * receives the winners' key ids (ST_NONE where none). */
 inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16 px, float py, const ShadeInputs* in,
-                            Rgba16 c, uint16* prim) {
-  *prim = (uint16)ST_NONE;
+                            Rgba16 c, uint16* key) {
+  *key = (uint16)ST_NONE;
   int16 remaining = ids != (uint16)ST_NONE;
   while (any_lane(remaining)) {
     uint id = ST_NONE;
@@ -117,13 +117,13 @@ inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16
     c.g = select(c.g, s.g, lanes);
     c.b = select(c.b, s.b, lanes);
     c.a = select(c.a, s.a, lanes);
-    *prim = select(*prim, (uint16)t->prim, lanes);
+    *key = select(*key, (uint16)key_id_of(t), lanes);
     remaining &= ~lanes;
   }
   return c;
 }
 
-/* The loop every per-tile kernel runs: the tile's bin in primitive order; for each triangle `t`
+/* The loop every per-tile kernel runs: the tile's bin in key-id order; for each triangle `t`
  * (setup index `ti`) that covers the tile and each row `j` with a covered lane, the body sees the
  * row's coverage mask `m` and depths `z`. `tx0`, `ty0` (the tile's origin), `tile`, `tris`,
  * `bins` and `tile_start` must be in scope. */

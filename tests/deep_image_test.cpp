@@ -47,7 +47,8 @@ Scene overlap_scene() {
                      "deep-overlap", ".");
 }
 
-// Two identical full-screen quads: every pixel has two fragments at bit-identical depth.
+// Two identical full-screen quads: every pixel has two fragments at bit-identical depth. Their key
+// ids put green first (equal positions and normals; green's red channel, 0, sorts before 1.0f).
 Scene coplanar_scene() {
   return parse_scene(R"({"camera":{"eye":[0,0,3],"target":[0,0,0],"fov_y_deg":40,"near":0.5,"far":10},
     "image":{"width":32,"height":24}, "lights": [],
@@ -293,8 +294,8 @@ TEST(DeepExr, CoplanarFragmentsAreMessyButStoredInKeyOrder) {
   write_deep_exr(f, path);
   EXPECT_EQ(read_deep_exr_state(path), DeepState::Messy);
 
-  // Stored in key order (red, id 0, before green): flattening in stored order is strata's result,
-  // R = 0.5, G = 0.25, A = 0.75, not the reverse.
+  // Stored in key order (green, the smaller key id, before red): flattening in stored order is
+  // strata's result, G = 0.5, R = 0.25, A = 0.75, not the reverse.
   OIIO::ImageBuf src(path);
   ASSERT_TRUE(src.read(0, 0, true, OIIO::TypeDesc::FLOAT)) << src.geterror();
   const Image flat = rgba_of(OIIO::ImageBufAlgo::flatten(src));
@@ -302,12 +303,12 @@ TEST(DeepExr, CoplanarFragmentsAreMessyButStoredInKeyOrder) {
   EXPECT_LE(max_abs_diff(flat, exact), float_composite_tolerance(2));
   const size_t p = size_t(f.height / 2) * size_t(f.width) + size_t(f.width / 2);
   ASSERT_EQ(f.count[p], 2u);
-  EXPECT_FLOAT_EQ(flat.rgba[p * 4 + 0], 0.5f);
-  EXPECT_FLOAT_EQ(flat.rgba[p * 4 + 1], 0.25f);
+  EXPECT_FLOAT_EQ(flat.rgba[p * 4 + 1], 0.5f);
+  EXPECT_FLOAT_EQ(flat.rgba[p * 4 + 0], 0.25f);
   EXPECT_FLOAT_EQ(flat.rgba[p * 4 + 3], 0.75f);
   const Fragments g = read_deep_exr(path);
   EXPECT_EQ(g.key[g.offset[p]] >> 32, g.key[g.offset[p] + 1] >> 32);  // equal depth, sample order kept
-  EXPECT_EQ(g.rgba[size_t(g.offset[p]) * 4], 0.5f);                    // red (premultiplied) first
+  EXPECT_EQ(g.rgba[size_t(g.offset[p]) * 4 + 1], 0.5f);                // green (premultiplied) first
 }
 
 TEST(DeepLayers, OverOfLayersIsTheExactComposite) {

@@ -32,7 +32,7 @@ double differing_fraction(const Scene& scene, size_t* compared) {
   Frame f = r.render(o);
   size_t differ = 0, covered = 0;
   for (size_t p = 0; p < ids.size(); ++p) {
-    uint32_t mine = f.nearest_key[p] == ~0ull ? 0xFFFFFFFFu : uint32_t(f.nearest_key[p] & 0xffffffffu);
+    uint32_t mine = f.nearest_key[p] == ~0ull ? 0xFFFFFFFFu : f.primitive_of_key[uint32_t(f.nearest_key[p])];
     differ += mine != ids[p];
     covered += ids[p] != 0xFFFFFFFFu;
   }

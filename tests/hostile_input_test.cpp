@@ -508,7 +508,7 @@ TEST_F(HostileRender, TrianglesBehindTheEyeLoadAndRenderClipped) {
   EXPECT_EQ(f.stats.clipped, 1u);
   EXPECT_EQ(f.stats.culled, 1u);
   EXPECT_GT(f.key.size(), 0u);
-  for (uint64_t k : f.key) EXPECT_EQ(k & 0xffffffffu, 0u) << "only the crossing triangle is seen";
+  for (uint64_t k : f.key) EXPECT_EQ(f.primitive_of_key[uint32_t(k)], 0u) << "only the crossing triangle is seen";
 }
 
 // --- bounded resources at render time ------------------------------------------------------------
@@ -516,7 +516,7 @@ TEST_F(HostileRender, TrianglesBehindTheEyeLoadAndRenderClipped) {
 namespace {
 
 // `layers` full-screen quads stacked along the view axis, every pair coplanar (equal depth: the
-// primitive id orders them), drawn in a shuffled order, with small alphas so that every layer
+// key id orders them), drawn in a shuffled order, with small alphas so that every layer
 // still shows in the result (0.999^3000 ≈ 5% of the background remains).
 Scene stacked_quads(int layers, int w, int h) {
   std::mt19937 rng(3000);

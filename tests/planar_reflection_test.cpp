@@ -69,7 +69,7 @@ MirrorRun run(const Scene& s, bool stencil) {
   const Object& obj = s.objects[s.mirrors[0].object];
   MirrorRun out{mirrored.image, plain.image, {}};
   for (uint64_t k : plain.nearest_key) {
-    uint32_t prim = uint32_t(k);
+    uint32_t prim = k == ~0ull ? ~0u : plain.primitive_of_key[uint32_t(k)];  // the key holds the key id
     out.mask.push_back(k != ~0ull && prim >= obj.first_triangle && prim < obj.first_triangle + obj.triangle_count);
   }
   return out;
@@ -230,7 +230,7 @@ TEST(PlanarReflection, AMirrorSeenFromBehindShowsItsOwnColour) {
   Scene s = mirror_scene(160, 120);
   s.camera.eye = {2.5f, -2.0f, 4.5f};
   // the box stands on the mirror: lift it off the plane, so that its bottom face and the mirror
-  // do not tie in depth (which the rasterizer breaks by primitive id, the ray tracer otherwise)
+  // do not tie in depth (which the rasterizer breaks by key id, the ray tracer otherwise)
   for (const Object& o : s.objects)
     if (o.name == "box")
       for (uint32_t v = 3 * o.first_triangle; v < 3 * (o.first_triangle + o.triangle_count); ++v) s.positions[v].y += 0.02f;
@@ -245,8 +245,11 @@ TEST(PlanarReflection, AMirrorSeenFromBehindShowsItsOwnColour) {
   keys.read_nearest_keys = true;
   const Object& obj = s.objects[s.mirrors[0].object];
   size_t covered = 0;
-  for (uint64_t k : r.render(keys).nearest_key)
-    covered += k != ~0ull && uint32_t(k) >= obj.first_triangle && uint32_t(k) < obj.first_triangle + obj.triangle_count;
+  Frame kf = r.render(keys);
+  for (uint64_t k : kf.nearest_key) {
+    uint32_t prim = k == ~0ull ? ~0u : kf.primitive_of_key[uint32_t(k)];
+    covered += prim >= obj.first_triangle && prim - obj.first_triangle < obj.triangle_count;
+  }
   EXPECT_GT(covered, size_t(s.width) * s.height / 10);
   // the ray tracer: the same as without any reflection, and as the raster up to silhouettes
   detail::RayTracer rt(s);

@@ -20,10 +20,13 @@ Fragments device_fragments(const Scene& s, const glm::mat4& m) {
   return r.fragments(test::with_matrix(m));
 }
 
-// Per pixel, the device's primitive ids in storage order.
+// The triangle (scene index) of a device fragment's key: its id is the key id.
+uint32_t prim_of(const Fragments& f, uint64_t key) { return f.primitive_of_key.at(uint32_t(key & 0xffffffffu)); }
+
+// Per pixel, the device's triangles in storage order.
 std::vector<uint32_t> prims_at(const Fragments& f, size_t p) {
   std::vector<uint32_t> out;
-  for (uint32_t k = 0; k < f.count[p]; ++k) out.push_back(uint32_t(f.key[f.offset[p] + k] & 0xffffffffu));
+  for (uint32_t k = 0; k < f.count[p]; ++k) out.push_back(prim_of(f, f.key[f.offset[p] + k]));
   return out;
 }
 
@@ -53,11 +56,14 @@ Comparison compare_with_reference(const std::vector<Vec3>& positions, const glm:
   auto rf = ref::rasterize(positions, m, w, h, ref_stats, opt);
   std::vector<std::vector<std::pair<uint32_t, float>>> per_pixel(size_t(w) * h);
   for (const auto& fr : rf) per_pixel[size_t(fr.y) * w + fr.x].push_back({fr.prim, fr.z});
+  const std::vector<uint32_t> ids = key_ids(s);
   Comparison c;
   for (size_t p = 0; p < per_pixel.size(); ++p) {
     auto& want = per_pixel[p];
-    // reference order within a primitive is by fan triangle; the device's is the same per pixel
-    // (a pixel belongs to one fan triangle of a primitive), so compare sequences directly
+    // the device stores a pixel's fragments in key-id order (docs/rasterization.md §6), the
+    // reference makes them in primitive order; a pixel belongs to one fan triangle of a
+    // primitive, so the reference's sequence in key-id order is the device's
+    std::stable_sort(want.begin(), want.end(), [&](const auto& a, const auto& b) { return ids[a.first] < ids[b.first]; });
     auto got = prims_at(f, p);
     bool same = got.size() == want.size();
     for (size_t k = 0; same && k < got.size(); ++k) same = got[k] == want[k].first;
@@ -230,7 +236,7 @@ TEST(Raster, NearPlaneClippingAndBehindCamera) {
   Fragments f = device_fragments(test::triangle_scene(both, w, h), m);
   EXPECT_GT(f.key.size(), 0u);
   for (uint64_t k : f.key) {
-    EXPECT_EQ(k & 0xffffffffu, 0u) << "only the crossing triangle may produce fragments";
+    EXPECT_EQ(prim_of(f, k), 0u) << "only the crossing triangle may produce fragments";
     float z = key_depth(k);
     EXPECT_GE(z, 0.0f);
     EXPECT_LE(z, 1.0f);
@@ -268,7 +274,7 @@ TEST(Raster, DegenerateAndNanTrianglesAreRejectedAndCounted) {
   EXPECT_EQ(f.stats.degenerate, 2u);
   EXPECT_EQ(f.stats.nan, 1u);
   EXPECT_EQ(f.stats.setup_triangles, 1u);
-  for (uint64_t k : f.key) EXPECT_EQ(k & 0xffffffffu, 3u);
+  for (uint64_t k : f.key) EXPECT_EQ(prim_of(f, k), 3u);
 }
 
 // A long sliver whose float area products cancel: the device must give it a finite depth inside
@@ -297,7 +303,8 @@ TEST(Raster, OpaqueKeepsTheNearestKey) {
   Frame fr = r.render(o);
   ref::RefOptions ro;
   ro.clip = ref::ClipInterpolation::FromInside;
-  auto want = ref::nearest_keys(ref::rasterize(pos, m, w, h, nullptr, ro), w, h);
+  const std::vector<uint32_t> ids = key_ids(s);
+  auto want = ref::nearest_keys(ref::rasterize(pos, m, w, h, nullptr, ro), w, h, &ids);
   ASSERT_EQ(fr.nearest_key.size(), want.size());
   size_t differ = 0;
   for (size_t p = 0; p < want.size(); ++p) differ += fr.nearest_key[p] != want[p];

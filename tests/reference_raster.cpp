@@ -431,17 +431,19 @@ std::vector<RefFragment> rasterize(const std::vector<strata::Vec3>& positions, c
   return out;
 }
 
-uint64_t fragment_key(const RefFragment& f) {
-  return (static_cast<uint64_t>(std::bit_cast<uint32_t>(f.z)) << 32) | static_cast<uint64_t>(f.prim);
+uint64_t fragment_key(const RefFragment& f, const std::vector<uint32_t>* key_ids) {
+  const uint32_t id = key_ids ? key_ids->at(f.prim) : f.prim;
+  return (static_cast<uint64_t>(std::bit_cast<uint32_t>(f.z)) << 32) | static_cast<uint64_t>(id);
 }
 
-std::vector<uint64_t> nearest_keys(const std::vector<RefFragment>& fragments, int width, int height) {
+std::vector<uint64_t> nearest_keys(const std::vector<RefFragment>& fragments, int width, int height,
+                                   const std::vector<uint32_t>* key_ids) {
   check_size(width, height);
   std::vector<uint64_t> keys(static_cast<size_t>(width) * static_cast<size_t>(height), ~0ull);
   for (const RefFragment& f : fragments) {
     if (f.x < 0 || f.y < 0 || f.x >= width || f.y >= height) continue;
     uint64_t& k = keys[static_cast<size_t>(f.y) * static_cast<size_t>(width) + static_cast<size_t>(f.x)];
-    k = std::min(k, fragment_key(f));
+    k = std::min(k, fragment_key(f, key_ids));
   }
   return keys;
 }

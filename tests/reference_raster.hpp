@@ -1,7 +1,7 @@
 // strata — an independent scalar reference of the rasterization contract (docs/rasterization.md).
 //
 // Written from the document alone, not from kernels/setup.cl or kernels/raster.cl, so that the
-// test suite can check the device rasterizer against it: identical coverage and primitive ids,
+// test suite can check the device rasterizer against it: identical coverage and primitives,
 // depth and barycentrics within a bound. Everything here is deliberately plain and slow: every
 // pixel of a triangle's bounding box is tested with the exact 64-bit integer edge equations
 // (no tile trick), and all float arithmetic is binary32 in the order the contract writes it.
@@ -132,11 +132,14 @@ std::vector<RefFragment> rasterize(const std::vector<strata::Vec3>& positions, c
                                    int width, int height, RefStats* stats = nullptr,
                                    const RefOptions& options = {});
 
-// §6: key = (as_uint(z) << 32) | prim.
-uint64_t fragment_key(const RefFragment& f);
+// §6: key = (as_uint(z) << 32) | key id, with key_ids[prim] the scene's key ids
+// (strata::key_ids); nullptr takes key id = prim, for bare positions without a scene (whose
+// key ids as a Scene would depend on normals and materials too).
+uint64_t fragment_key(const RefFragment& f, const std::vector<uint32_t>* key_ids = nullptr);
 
 // Per pixel (row-major, width·height) smallest key; ~0ull where no fragment.
-std::vector<uint64_t> nearest_keys(const std::vector<RefFragment>& fragments, int width, int height);
+std::vector<uint64_t> nearest_keys(const std::vector<RefFragment>& fragments, int width, int height,
+                                   const std::vector<uint32_t>* key_ids = nullptr);
 // Per pixel (row-major) number of fragments.
 std::vector<uint32_t> pixel_counts(const std::vector<RefFragment>& fragments, int width, int height);
 

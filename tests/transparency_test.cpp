@@ -202,7 +202,9 @@ TEST(Transparency, ReversedTriangleOrderChangesNoBit) {
 }
 
 Scene coplanar_pair() {
-  // Two full-screen coplanar quads: red then green, alpha 0.5 each, over black.
+  // Two full-screen coplanar quads: red then green, alpha 0.5 each, over black. Their key ids
+  // rank them by content: equal positions and normals, then the colour, whose red channel's bits
+  // (0 for green, those of 1.0f for red) put green first: green is in front, wherever it is listed.
   return parse_scene(R"({"camera":{"eye":[0,0,3],"target":[0,0,0],"fov_y_deg":40,"near":0.5,"far":10},
     "image":{"width":64,"height":48,"background":[0,0,0,1]}, "lights": [],
     "objects":[{"primitive":{"type":"quad","size":[4,4]},"material":{"model":"unlit","color":[1,0,0],"alpha":0.5}},
@@ -213,13 +215,15 @@ Scene coplanar_pair() {
 TEST(Transparency, PeelClassicLosesCoplanarDuplicates) {
   Scene s = coplanar_pair();
   Renderer r(test::context(), s);
+  const std::vector<uint32_t> ids = key_ids(s);
+  ASSERT_LT(ids[2], ids[0]) << "green's key id is the smaller";
   Image exact = render(r, "abuffer"), classic = render(r, "peel-classic"), keyed = render(r, "peel");
   EXPECT_EQ(keyed.rgba, exact.rgba);
-  // by the key: red (id 0) in front, green behind: R = 0.5, G = 0.25. Classic: the second
-  // coplanar layer is never "behind" the first, so green is lost.
-  EXPECT_FLOAT_EQ(exact.rgba[0], 0.5f);
-  EXPECT_FLOAT_EQ(exact.rgba[1], 0.25f);
-  EXPECT_FLOAT_EQ(classic.rgba[1], 0.0f);
+  // by the key: green in front, red behind: G = 0.5, R = 0.25. Classic: the second coplanar
+  // layer is never "behind" the first, so red is lost.
+  EXPECT_FLOAT_EQ(exact.rgba[1], 0.5f);
+  EXPECT_FLOAT_EQ(exact.rgba[0], 0.25f);
+  EXPECT_FLOAT_EQ(classic.rgba[0], 0.0f);
   ImageError e = image_error(classic, exact);
   RecordProperty("peel_classic_max_abs_error", std::to_string(e.max_abs));
   EXPECT_NEAR(e.max_abs, 0.25, 1e-6) << "the lost layer's contribution, on every pixel";
@@ -292,24 +296,26 @@ TEST(Stipple, TransparencyLevelsAreThePatternSize) {
 }
 
 TEST(Stipple, EqualAlphaSurfacesHideEachOtherWithAnOrderedPattern) {
-  // red over green, both alpha 0.5, coplanar: the same threshold pattern lets the same pixels of
-  // both through, so the front surface hides the back one entirely (the known failure)
+  // green over red (by their key ids, see coplanar_pair), both alpha 0.5, coplanar: the same
+  // threshold pattern lets the same pixels of both through, so the front surface hides the back
+  // one entirely (the known failure)
   Scene s = coplanar_pair();
   Renderer r(test::context(), s);
-  auto green_pixels = [&](const std::string& pattern) {
+  auto red_pixels = [&](const std::string& pattern) {
     RenderOptions o;
     o.method = "stipple";
     o.pattern = pattern;
     Frame f = r.render(o);
     expect_finite_in_range(f.image, pattern);
     size_t n = 0;
-    for (size_t p = 0; p < f.image.rgba.size(); p += 4) n += f.image.rgba[p + 1] > 0.5f;
+    for (size_t p = 0; p < f.image.rgba.size(); p += 4) n += f.image.rgba[p] > 0.5f;
     return double(n) / double(f.image.rgba.size() / 4);
   };
-  EXPECT_EQ(green_pixels("bayer4"), 0.0);
-  EXPECT_EQ(green_pixels("checker"), 0.0);
-  // a pattern drawn per primitive decorrelates them: about (1 − 0.5)·0.5 of the pixels are green
-  EXPECT_NEAR(green_pixels("random"), 0.25, 0.08);
+  EXPECT_EQ(red_pixels("bayer4"), 0.0);
+  EXPECT_EQ(red_pixels("checker"), 0.0);
+  // a pattern drawn per triangle (a hash of its key id) decorrelates them: about (1 − 0.5)·0.5
+  // of the pixels are red
+  EXPECT_NEAR(red_pixels("random"), 0.25, 0.08);
 }
 
 // Three parallel quads at different depths, seen face on, drawn front first.

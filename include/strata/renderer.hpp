@@ -183,15 +183,22 @@ struct Image {
   std::vector<float> rgba;
 };
 
+// A depth key is (depth bits << 32 | key id): the key id is the triangle's canonical rank
+// (strata::key_ids, scene.hpp), not its index in Scene's list, so that no exact method depends on
+// the list's order. primitive_of_key[id] is the triangle's index (into Scene::positions,
+// normals, triangle_material, objects) as the scene was when the frame was rendered: edits that
+// move geometry or change materials rank the triangles again.
 struct Frame {
   Image image;
   FrameStats stats;
   std::vector<uint64_t> nearest_key;  // per pixel, ~0 where empty (RenderOptions::read_nearest_keys)
+  std::vector<uint32_t> primitive_of_key;  // key id → triangle index (with read_nearest_keys)
 };
 
 // Per-pixel fragments (the rasterizer's output that the transparency methods consume):
-// pixel p = y·width + x holds fragments [offset[p], offset[p] + count[p]) in primitive order,
-// each with its key (depth bits << 32 | primitive id) and premultiplied RGBA.
+// pixel p = y·width + x holds fragments [offset[p], offset[p] + count[p]) in key-id order, each
+// with its key (depth bits << 32 | key id) and premultiplied RGBA; the triangle that made
+// fragment i is primitive_of_key[uint32_t(key[i])].
 struct Fragments {
   int width = 0;
   int height = 0;
@@ -199,6 +206,7 @@ struct Fragments {
   std::vector<uint32_t> offset;
   std::vector<uint64_t> key;
   std::vector<float> rgba;  // 4 per fragment
+  std::vector<uint32_t> primitive_of_key;  // key id → triangle index (empty from read_deep_exr)
   FrameStats stats;         // setup counters and coverage of this frame
 };
 
@@ -225,6 +233,8 @@ const std::vector<MethodInfo>& methods();
 // One-time work is kept across frames and redone only when an edit needs it:
 //   the kernel program        per Context (never again)
 //   the scene's buffers       uploaded by the constructor; edits rewrite only what they change
+//   the triangles' key ids    ranked by the constructor (strata::key_ids); again after
+//                             set_object_transform and set_material
 //   a `bsp` tree              built on the first bsp frame; rebuilt after set_object_transform
 //   a dynamic environment     rendered on the first frame; again after any edit of the scene
 //   the ray tracer's BVH      built on the first raytrace frame; again after any edit
@@ -232,7 +242,8 @@ const std::vector<MethodInfo>& methods();
 class Renderer {
  public:
   // Copies the scene and uploads it (upload_ms()); the caller's Scene may go away afterwards.
-  // Costs O(triangles) host work and one transfer. Throws BadInput for an inconsistent scene
+  // Costs O(triangles) host work, the key ids' O(n log n) ranking (0.2 ms for 4000 triangles,
+  // 0.1 s for 10^6), and one transfer. Throws BadInput for an inconsistent scene
   // (array sizes, material indices), Device/OutOfResources when the upload fails.
   Renderer(Context& context, const Scene& scene);
   ~Renderer();
@@ -245,7 +256,10 @@ class Renderer {
   // buffers don't fit the device (the message gives the size), Device for other OpenCL errors.
   Frame render(const RenderOptions& options);
 
-  // Scene edits for the next frames; each is O(what it changes) and throws BadInput for an index
+  // Scene edits for the next frames; each is O(what it changes), plus for set_object_transform
+  // and set_material the key ids' O(n log n) ranking on the host (a fresh Renderer of the edited
+  // scene must give the same bits, and the ids are a function of positions, normals and
+  // materials; only the span of ids that changed is rewritten), and throws BadInput for an index
   // out of range or an invalid value.
   //
   // set_camera: moves the camera (a camera path); nothing is re-uploaded or rebuilt.

@@ -2,8 +2,10 @@
 //
 // A Scene is what every method renders. Loaders (JSON scene files, OBJ/MTL and glTF meshes,
 // built-in primitives) flatten objects into one triangle list in world space, in a fixed order:
-// objects in file order, each object's triangles in mesh order. The triangle index is the
-// primitive id of the depth key (depth, id), so that order is part of the contract.
+// objects in file order, each object's triangles in mesh order. The triangle index addresses a
+// triangle (positions, normals, material, objects); the depth key (depth, id) does not use it:
+// its id is the triangle's key id (key_ids below), a rank by content, so that reordering the
+// list changes no result of the exact methods.
 #pragma once
 
 #include <cstddef>

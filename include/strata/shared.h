@@ -40,8 +40,11 @@ typedef uint64_t st_u64;
 #define ST_STAT_NAN 3
 #define ST_STAT_COUNT 4
 
-/* Setup flags. */
+/* Setup flags: the low bit of StSetupTri::id_flags (and the per-key-id flags of setup_count). */
 #define ST_FLAG_BACK_FACING 1u
+#define ST_FLAG_BITS 1
+/* Key ids are below 2^31: they share a 32-bit word with the flag bit. */
+#define ST_MAX_KEY_IDS 0x80000000u
 
 /* One accepted triangle after clipping, snapping and orientation (128 bytes). */
 typedef struct {
@@ -54,8 +57,9 @@ typedef struct {
   float w0, wx, wy;      /* 1/w plane */
   float u0, ux, uy;      /* u/w plane (source-triangle barycentric) */
   float v0, vx, vy;      /* v/w plane */
-  st_u32 prim;           /* source triangle (primitive id of the depth key) */
-  st_u32 flags;          /* ST_FLAG_* */
+  st_u32 prim;           /* source triangle: its index into positions, normals, tri_material, ... */
+  st_u32 id_flags;       /* key id << ST_FLAG_BITS | ST_FLAG_*: the key id is the id of the depth
+                            key (the source triangle's canonical rank, docs/rasterization.md §6) */
 } StSetupTri;
 
 /* Per-pass setup options: plain passes leave them zero. A reflected pass (planar mirror) clips
