@@ -185,9 +185,19 @@ TEST(Transparency, WeightedBlendedOitFailsAtHighAlpha) {
   EXPECT_GT(high, 0.3) << "high alpha: the front surface should win, the average does not let it";
 }
 
+// The property: reversing the triangle list changes no bit of the exact methods, on a
+// scene with intersecting triangles and exact coplanar duplicates of other colours. Equal depths
+// are ordered by the key id, a rank of the triangles by content (strata::key_ids), and setup
+// emits the triangles in key-id order, so every tile sees the same triangles in the same order
+// whatever the list's: besides abuffer and peel, dual-peel, opaque, kbuffer (its merges), wboit
+// (its sums) and stipple (its random pattern hashes the key id) keep every bit too. Not so the
+// painter's methods (sorted, convex: within an object the list is the draw order) and bsp (the
+// tree is built in list order: 3 pixels differ on its intersection lines). Before the key id
+// (when the id was the triangle's index and tiles saw triangles in list order), abuffer, peel and
+// dual-peel differed on 10727 of this scene's 19200 pixels, opaque on 578, kbuffer on 13317,
+// wboit on 14666, stipple on 417 (bayer4) and 11401 (random).
 TEST(Transparency, ReversedTriangleOrderChangesNoBit) {
-  // Without coplanar ties the key orders fragments by depth alone, whatever the primitive ids.
-  Scene s = transparent_triangles(4, 300, 0);
+  Scene s = transparent_triangles(4, 300, 40);
   Scene rev = s;
   uint32_t n = s.triangle_count();
   for (uint32_t t = 0; t < n; ++t) {
@@ -197,8 +207,23 @@ TEST(Transparency, ReversedTriangleOrderChangesNoBit) {
     }
     rev.triangle_material[t] = s.triangle_material[n - 1 - t];
   }
+  const std::vector<uint32_t> ids = key_ids(s), rev_ids = key_ids(rev);
+  for (uint32_t t = 0; t < n; ++t) ASSERT_EQ(rev_ids[t], ids[n - 1 - t]) << "the key ids follow the triangles";
   Renderer a(test::context(), s), b(test::context(), rev);
-  for (const char* m : {"abuffer", "peel"}) EXPECT_EQ(render(a, m).rgba, render(b, m).rgba) << m;
+  for (auto [method, pattern] : {std::pair{"abuffer", ""}, {"peel", ""}, {"dual-peel", ""}, {"opaque", ""},
+                                 {"kbuffer", ""}, {"wboit", ""}, {"stipple", "bayer4"}, {"stipple", "random"}}) {
+    RenderOptions o;
+    o.method = method;
+    if (*pattern) o.pattern = pattern;
+    Image x = a.render(o).image, y = b.render(o).image;
+    ASSERT_EQ(x.rgba.size(), y.rgba.size());
+    size_t differ = 0;
+    for (size_t p = 0; p < x.rgba.size(); p += 4)
+      differ += std::memcmp(&x.rgba[p], &y.rgba[p], 4 * sizeof(float)) != 0;
+    std::string name = std::string(method) + (*pattern ? std::string("-") + pattern : "");
+    RecordProperty(name + "_pixels_differing", std::to_string(differ));
+    EXPECT_EQ(differ, 0u) << name << ": pixels that differ";
+  }
 }
 
 Scene coplanar_pair() {
