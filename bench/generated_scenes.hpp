@@ -18,7 +18,7 @@ Scene interpenetrating_quads(int count, int width, int height);
 
 // `groups` depths, each holding `per_group` unlit transparent quads (alpha 0.5) in one plane,
 // shifted against each other so that they overlap partly: coplanar fragments that only the
-// (depth, primitive id) key orders. Seen from (0.3, 0.2, 6).
+// (depth, key id) key orders. Seen from (0.3, 0.2, 6).
 Scene coplanar_quads(int groups, int per_group, int width, int height);
 
 // Camera `frame` of `frames` on a circle around `base.target` at `base.eye`'s distance and

@@ -37,7 +37,7 @@ void check_fragments(const Fragments& f, const std::string& what) {
 }
 
 // Every pixel's fragment indices in key order: pixel p's are order[start[p] .. start[p + 1]).
-// Ties (equal keys, which only one primitive could produce) keep primitive order.
+// Ties (equal keys, which only one triangle could produce) keep stored order.
 struct SortedFragments {
   std::vector<uint32_t> order;
   std::vector<size_t> start;
@@ -105,7 +105,7 @@ void write_deep_exr(const Fragments& f, const std::string& path) {
   // neither: MESSY. Claiming SORTED or TIDY there would be false, and a tool trusting TIDY could
   // skip work that the spec says such pixels need. Every other image is TIDY (strictly increasing
   // point depths are sorted and never overlap), which is what rendered frames almost always are.
-  // In either case the stored order is strata's key order (primitive id breaks depth ties), so
+  // In either case the stored order is strata's key order (the key id breaks depth ties), so
   // compositing in stored order (OpenImageIO's flatten does) gives strata's composite; only a tool
   // that first tidies a MESSY image merges coincident samples, as OpenEXR's model prescribes.
   const DeepState state = state_of(f, s);

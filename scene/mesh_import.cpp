@@ -231,7 +231,8 @@ MeshData import_mesh(const std::string& path) {
 
   Assimp::Importer importer;
   importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 80.0f);  // keep hard edges hard
-  // No step that reorders faces or meshes: the triangle order is the primitive id.
+  // No step that reorders faces or meshes: the triangle order is the scene's list order (objects'
+  // ranges, the painter's draw order), though depth ties go by key id, not by it.
   const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals | aiProcess_ValidateDataStructure;
   const aiScene* sc = importer.ReadFile(path, flags);
   if (!sc || !sc->mRootNode || (sc->mFlags & AI_SCENE_FLAGS_INCOMPLETE))

@@ -113,7 +113,8 @@ struct RefStats {
   uint32_t setup_triangles = 0;  // accepted triangles after clipping whose box holds a pixel centre
 };
 
-// §2–§5 up to the accepted triangles, in primitive order (and fan order within a primitive).
+// §2–§5 up to the accepted triangles, in primitive order (and fan order within a primitive);
+// strata's setup emits them in key-id order (§6), the same triangles.
 std::vector<RefTriangle> setup(const std::vector<strata::Vec3>& positions, const glm::mat4& m,
                                int width, int height, RefStats* stats = nullptr,
                                const RefOptions& options = {});
@@ -126,8 +127,8 @@ bool covers_direct(const RefTriangle& t, int i, int j);
 // §5: the fragment of a covered pixel (depth clamped to [0, 1], NaN → 0; perspective-correct u, v).
 RefFragment fragment(const RefTriangle& t, int i, int j);
 
-// Everything: every fragment, in primitive order; within a primitive by fan triangle, then row
-// (j) and column (i). Throws std::invalid_argument for a bad size or positions.size() % 3 != 0.
+// Everything: every fragment, in primitive order (strata stores a pixel's in key-id order, §6);
+// within a primitive by fan triangle, then row (j) and column (i). Throws std::invalid_argument for a bad size or positions.size() % 3 != 0.
 std::vector<RefFragment> rasterize(const std::vector<strata::Vec3>& positions, const glm::mat4& m,
                                    int width, int height, RefStats* stats = nullptr,
                                    const RefOptions& options = {});

@@ -1,5 +1,5 @@
 /* The exact method's tile kernel before the tile's triangles were sorted: every pixel's
- * fragments filled into the slot's scratch in primitive order, then each pixel insertion-sorted
+ * fragments filled into the slot's scratch in bin (key-id) order, then each pixel insertion-sorted
  * by the key and composited (raster.cl fill_tile + blend.cl composite_pixel, the path the
  * library keeps for the painter's orders and for tiles of more than TILE_SORT_MAX triangles).
  * Arguments as raster_composite's, less the painter's and the BSP's. */

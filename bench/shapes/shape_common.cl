@@ -2,7 +2,7 @@
  *
  * Every shape computes the same thing over the tile bins of Pipeline::setup_and_bin: per pixel
  * the number of covered triangles (count) and the nearest clamped window depth by strict less in
- * primitive order (depth; 2.0f where nothing covers the pixel). That is the raster inner loop of
+ * bin order, the key-id order setup emits (depth; 2.0f where nothing covers the pixel). That is the raster inner loop of
  * kernels/raster.cl without shading. The arithmetic is the contract of docs/rasterization.md, so
  * all shapes agree bit for bit; only the mapping onto work-items and vectors differs. These are
  * copies, not includes, of raster.cl's helpers: the benchmark must not move when raster.cl does. */

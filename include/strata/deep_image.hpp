@@ -4,7 +4,7 @@
 //   strata::write_deep_exr(f, "frame-deep.exr");       // oiiotool frame-deep.exr --flatten -o flat.exr
 //   strata::write_layer_images(f, "layers", 4);        // layers/layer-001.exr … layer-004.exr
 //
-// Both write every pixel's fragments in key order (depth, then primitive id), the order in which
+// Both write every pixel's fragments in key order (depth, then key id), the order in which
 // composite_exact composites them, so flattening the deep image front to back (or compositing the
 // layers front to back with `over`) over a transparent background gives composite_exact(f, {}).
 #pragma once
@@ -37,10 +37,10 @@ DeepState deep_state(const Fragments& fragments);
 void write_deep_exr(const Fragments& fragments, const std::string& path);
 
 // Reads a deep scanline EXR with channels R, G, B, A and Z (any pixel type; others are ignored)
-// into fragments, samples in stored order. Primitive ids are not stored in the file: each key is
+// into fragments, samples in stored order. Key ids are not stored in the file: each key is
 // (bits of Z as a float) << 32 | the sample's index within its pixel (0, 1, …), so a file written
 // by write_deep_exr reads back with its order and depths intact, while the low 32 bits are sample
-// indices, not primitive ids. The data window's origin becomes pixel (0, 0). `stats` holds only
+// indices, not key ids (primitive_of_key is empty). The data window's origin becomes pixel (0, 0). `stats` holds only
 // the size, fragment count and depth complexities. Throws strata::Error naming the file.
 Fragments read_deep_exr(const std::string& path);
 

@@ -1,7 +1,7 @@
 // strata — the exact reference and image error measures.
 //
-// The exact reference composites every fragment of each pixel in key order (depth, then
-// primitive id) with the premultiplied over operator, in float64 on the host: what every
+// The exact reference composites every fragment of each pixel in key order (depth, then key id,
+// the triangle's canonical rank: docs/rasterization.md §6) with the premultiplied over operator, in float64 on the host: what every
 // transparency method approximates, and what the speed/accuracy measurements compare against.
 #pragma once
 
