@@ -8,7 +8,10 @@
 #include <string>
 #include <utility>
 
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vector_relational.hpp>
 
 #include "strata/error.hpp"
 
@@ -87,6 +90,45 @@ struct Work {
 constexpr size_t kCandidates = 8;    // splitter candidates tried per node
 constexpr size_t kScoreSample = 128;  // triangles each candidate is scored against
 constexpr long kSplitWeight = 8;      // score = splits * 8 + |front - back|
+
+// Plane-local 2D geometry for a decision's candidates: points of a plane in an orthonormal basis.
+struct PlaneFrame {
+  glm::dvec3 u, w;
+  explicit PlaneFrame(const glm::dvec3& n) {
+    glm::dvec3 axis = std::abs(n.x) <= std::abs(n.y) && std::abs(n.x) <= std::abs(n.z)
+                          ? glm::dvec3(1, 0, 0)
+                          : (std::abs(n.y) <= std::abs(n.z) ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1));
+    u = glm::normalize(glm::cross(n, axis));
+    w = glm::cross(n, u);
+  }
+  glm::dvec2 operator()(const glm::dvec3& p) const { return {glm::dot(p, u), glm::dot(p, w)}; }
+};
+
+double cross2(const glm::dvec2& a, const glm::dvec2& b) { return a.x * b.y - a.y * b.x; }
+
+double point_segment_distance(const glm::dvec2& p, const glm::dvec2& a, const glm::dvec2& b) {
+  glm::dvec2 ab = b - a;
+  double len2 = glm::dot(ab, ab);
+  double t = len2 > 0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+  return glm::length(p - (a + t * ab));
+}
+
+double segment_distance(const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c, const glm::dvec2& d) {
+  if (cross2(b - a, c - a) * cross2(b - a, d - a) < 0 && cross2(d - c, a - c) * cross2(d - c, b - c) < 0) return 0;
+  return std::min({point_segment_distance(a, c, d), point_segment_distance(b, c, d), point_segment_distance(c, a, b),
+                   point_segment_distance(d, a, b)});
+}
+
+// Distance from segment ab to triangle t (0 where they overlap), all in one plane.
+double segment_triangle_distance(const glm::dvec2& a, const glm::dvec2& b, const std::array<glm::dvec2, 3>& t) {
+  auto inside = [&](const glm::dvec2& p) {
+    double c0 = cross2(t[1] - t[0], p - t[0]), c1 = cross2(t[2] - t[1], p - t[1]), c2 = cross2(t[0] - t[2], p - t[2]);
+    return (c0 >= 0 && c1 >= 0 && c2 >= 0) || (c0 <= 0 && c1 <= 0 && c2 <= 0);
+  };
+  if (inside(a) || inside(b)) return 0;
+  return std::min({segment_distance(a, b, t[0], t[1]), segment_distance(a, b, t[1], t[2]),
+                   segment_distance(a, b, t[2], t[0])});
+}
 
 }  // namespace
 
@@ -261,6 +303,7 @@ BspTree BspTree::build(const Scene& scene) {
       for (uint32_t id : ids) keep(pool[id]);
     } else {
       node.plane = planes[best_source];
+      node.splitter = best_source;
       const BspPlane plane = node.plane;
       for (uint32_t id : ids) {
         if (pool[id].source == best_source) {  // pieces of the splitter: in its plane
@@ -309,6 +352,7 @@ BspTree BspTree::build(const Scene& scene) {
     }
   }
 
+  tree.build_decisions(scene);
   tree.stats_.nodes = static_cast<uint32_t>(tree.nodes_.size());
   tree.stats_.output_triangles = tree.triangle_count();
   tree.stats_.build_ms =
@@ -330,6 +374,156 @@ Scene BspTree::split_scene(const Scene& original) const {
   return out;
 }
 
+void BspTree::build_decisions(const Scene& scene) {
+  const uint32_t sources = stats_.input_triangles, pieces = triangle_count();
+  const uint32_t node_count = static_cast<uint32_t>(nodes_.size());
+  constexpr uint32_t kNone = BspNode::kNone;
+  std::vector<uint32_t> node_of(pieces), parent(node_count, kNone);
+  for (uint32_t n = 0; n < node_count; ++n) {
+    const BspNode& nd = nodes_[n];
+    for (uint32_t i = 0; i < nd.triangle_count; ++i) node_of[nd.first_triangle + i] = n;
+    for (uint32_t c : {nd.front, nd.back})
+      if (c != kNone) parent[c] = n;
+  }
+  // each source's pieces, in piece order
+  std::vector<uint32_t> first(size_t{sources} + 1, 0), by_source(pieces);
+  for (uint32_t p = 0; p < pieces; ++p) ++first[source_[p] + 1];
+  for (uint32_t s = 0; s < sources; ++s) first[s + 1] += first[s];
+  {
+    std::vector<uint32_t> cursor(first.begin(), first.end() - 1);
+    for (uint32_t p = 0; p < pieces; ++p) by_source[cursor[source_[p]]++] = p;
+  }
+  source_root_.assign(sources, 0);
+  decisions_.clear();
+  candidates_.clear();
+  // Stamps by source: in_subtree[n] == s when s has a piece under node n; kept[n] == s when s has
+  // a piece at n itself, the first of which is kept_piece[n].
+  std::vector<uint32_t> in_subtree(node_count, kNone), kept(node_count, kNone), kept_piece(node_count, 0);
+  struct Pending {
+    uint32_t node;
+    uint32_t decision;  // kNone: the source's root
+    bool front;
+  };
+  std::vector<Pending> stack;
+  for (uint32_t s = 0; s < sources; ++s) {
+    const uint32_t* ps = by_source.data() + first[s];
+    const uint32_t count = first[s + 1] - first[s];
+    if (count == 0) continue;  // (every source has a piece; kept for safety)
+    if (count == 1) {
+      source_root_[s] = ps[0];
+      continue;
+    }
+    for (uint32_t i = 0; i < count; ++i) {
+      uint32_t n = node_of[ps[i]];
+      if (kept[n] != s) kept[n] = s, kept_piece[n] = ps[i];
+      for (uint32_t x = n; x != kNone && in_subtree[x] != s; x = parent[x]) in_subtree[x] = s;
+    }
+    std::array<glm::dvec3, 3> v;
+    for (size_t k = 0; k < 3; ++k) v[k] = to_d(scene.positions[size_t{3} * s + k]);
+    stack.clear();
+    stack.push_back({0, kNone, false});
+    while (!stack.empty()) {
+      Pending at = stack.back();
+      stack.pop_back();
+      uint32_t n = at.node, target = 0;
+      for (;;) {  // down the nodes where the source's part lies on one side only
+        const BspNode& nd = nodes_[n];
+        bool k = kept[n] == s, f = nd.front != kNone && in_subtree[nd.front] == s,
+             b = nd.back != kNone && in_subtree[nd.back] == s;
+        if (!f && !b) {
+          target = kept_piece[n];
+          break;
+        }
+        if (!k && (f != b)) {
+          n = f ? nd.front : nd.back;
+          continue;
+        }
+        BspDecision d;
+        d.node = n;
+        for (size_t i = 0; i < 3; ++i) d.distance[i] = nd.plane.distance(v[i]);
+        add_candidates(d, s, v, k);
+        d.front = f ? 0 : kept_piece[n];
+        d.back = b ? 0 : kept_piece[n];
+        target = BspDecision::kDecision | static_cast<uint32_t>(decisions_.size());
+        if (b) stack.push_back({nd.back, static_cast<uint32_t>(decisions_.size()), false});
+        if (f) stack.push_back({nd.front, static_cast<uint32_t>(decisions_.size()), true});
+        decisions_.push_back(d);
+        break;
+      }
+      if (at.decision == kNone)
+        source_root_[s] = target;
+      else if (at.front)
+        decisions_[at.decision].front = target;
+      else
+        decisions_[at.decision].back = target;
+    }
+  }
+}
+
+void BspTree::add_candidates(BspDecision& d, uint32_t source, const std::array<glm::dvec3, 3>& v, bool kept) {
+  const BspNode& nd = nodes_[d.node];
+  d.first_candidate = static_cast<uint32_t>(candidates_.size());
+  candidates_.push_back(nd.splitter);
+  // Where the plane cuts the source triangle: its vertices on the plane and its edges' crossings.
+  std::array<int, 3> side{};
+  for (size_t i = 0; i < 3; ++i) side[i] = side_of(d.distance[i], epsilon_);
+  std::vector<glm::dvec3> cut;
+  for (size_t i = 0; i < 3; ++i) {
+    size_t j = (i + 1) % 3;
+    if (side[i] == 0) cut.push_back(v[i]);
+    if (side[i] * side[j] < 0) cut.push_back(v[i] + d.distance[i] / (d.distance[i] - d.distance[j]) * (v[j] - v[i]));
+  }
+  const double reach = candidate_reach();
+  PlaneFrame frame(nd.plane.normal);
+  glm::dvec2 a(0), b(0);
+  // a source partly kept at the node is nearly in its plane: any coplanar piece near the whole
+  // source (by bounding boxes) may be what a fragment is compared with
+  const bool segment = !kept && cut.size() >= 2;
+  glm::dvec3 lo = glm::min(glm::min(v[0], v[1]), v[2]) - reach, hi = glm::max(glm::max(v[0], v[1]), v[2]) + reach;
+  if (segment) {
+    size_t best_i = 0, best_j = 1;
+    double best = -1;
+    for (size_t i = 0; i < cut.size(); ++i)
+      for (size_t j = i + 1; j < cut.size(); ++j) {
+        double l = glm::length(cut[i] - cut[j]);
+        if (l > best) best = l, best_i = i, best_j = j;
+      }
+    a = frame(cut[best_i]);
+    b = frame(cut[best_j]);
+  }
+  for (uint32_t q = nd.first_triangle; q < nd.first_triangle + nd.triangle_count; ++q) {
+    uint32_t c = source_[q];
+    if (c == source) continue;
+    bool listed = false;
+    for (uint32_t i = d.first_candidate; i < candidates_.size() && !listed; ++i) listed = candidates_[i] == c;
+    if (listed) continue;
+    const glm::dvec3* p = &positions_[size_t{3} * q];
+    bool near;
+    if (segment) {
+      near = segment_triangle_distance(a, b, {frame(p[0]), frame(p[1]), frame(p[2])}) <= reach;
+    } else {
+      glm::dvec3 plo = glm::min(glm::min(p[0], p[1]), p[2]), phi = glm::max(glm::max(p[0], p[1]), p[2]);
+      near = glm::all(glm::lessThanEqual(plo, hi)) && glm::all(glm::lessThanEqual(lo, phi));
+    }
+    if (near) candidates_.push_back(c);
+  }
+  d.candidate_count = static_cast<uint32_t>(candidates_.size()) - d.first_candidate;
+}
+
+uint32_t BspTree::piece_at(uint32_t source, double u, double v) const {
+  uint32_t t = source_root_.at(source);
+  while (t & BspDecision::kDecision) {
+    const BspDecision& d = decisions_[t & ~BspDecision::kDecision];
+    double dist = d.distance[0] + u * (d.distance[1] - d.distance[0]) + v * (d.distance[2] - d.distance[0]);
+    t = dist > 0 ? d.front : d.back;
+  }
+  return t;
+}
+
+bool BspTree::eye_in_front(uint32_t node, const glm::vec3& eye) const {
+  return nodes_.at(node).plane.distance(glm::dvec3(eye)) > 0;
+}
+
 void BspTree::back_to_front(const glm::vec3& eye, std::vector<uint32_t>& order) const {
   order.clear();
   if (nodes_.empty()) return;
@@ -349,7 +543,8 @@ void BspTree::back_to_front(const glm::vec3& eye, std::vector<uint32_t>& order) 
       for (uint32_t i = 0; i < node.triangle_count; ++i) order.push_back(node.first_triangle + i);
       continue;
     }
-    // Far side first: pushed last. The eye on the plane counts as on its back side.
+    // Far side first: pushed last. The eye on the plane counts as on its back side (as in
+    // eye_in_front, which the renderer's fragment classification uses).
     bool eye_in_front = node.plane.distance(e) > 0;
     uint32_t near_child = eye_in_front ? node.front : node.back;
     uint32_t far_child = eye_in_front ? node.back : node.front;

@@ -63,10 +63,36 @@ BspSide split_triangle(const BspTriangle& t, const BspPlane& plane, double epsil
 struct BspNode {
   static constexpr uint32_t kNone = 0xffffffffu;
   BspPlane plane;                // the plane of one of this node's triangles
+  uint32_t splitter = kNone;     // the scene triangle whose plane it is (kNone: none had area)
   uint32_t front = kNone;        // child node on the plane's front side, or kNone
   uint32_t back = kNone;         // child node on the back side, or kNone
   uint32_t first_triangle = 0;   // this node's (coplanar) pieces: [first, first + count)
   uint32_t triangle_count = 0;
+};
+
+// One step of telling a scene triangle's fragments apart by the pieces it was split into: at
+// `node`, the part of the triangle in that node's subtree has pieces on both sides of the node's
+// plane (or at the node itself and on one side). A fragment goes to `front` or `back`, each a
+// piece index or kDecision | the index of the next decision; where the part has no piece on one
+// side, that side's target is its piece at the node itself (coplanar with the plane, a piece
+// listed between the two sides in every back-to-front order).
+//
+// The renderer decides by comparing the fragment's depth key with that of a triangle kept at the
+// node (coplanar with its plane) at the same pixel: candidates()[first_candidate, + count) are
+// those to look for, the node's splitter first, then the others kept at the node whose pieces
+// there come within candidate_reach() of where the plane cuts this triangle (the line along
+// which the comparison is close; elsewhere any of them gives the same answer). A quad's two
+// triangles are the common case: the fragment must be compared with the one that covers its
+// pixel. `distance` holds the node plane's signed distances of the scene triangle's vertices
+// 0, 1, 2, so a point of barycentrics (u, v) is on the front side iff distance[0] +
+// u (distance[1] - distance[0]) + v (distance[2] - distance[0]) > 0: the geometric decision,
+// for when no candidate has a setup record in the view.
+struct BspDecision {
+  static constexpr uint32_t kDecision = 0x80000000u;
+  uint32_t node = 0;
+  uint32_t front = 0, back = 0;
+  uint32_t first_candidate = 0, candidate_count = 0;
+  std::array<double, 3> distance{};
 };
 
 class BspTree {
@@ -84,6 +110,27 @@ class BspTree {
   // plane takes that plane's back side as its near side. Iterative with an explicit stack.
   void back_to_front(const glm::vec3& eye, std::vector<uint32_t>& order) const;
 
+  // Whether `eye` is on the front side of node `node`'s plane: the decision back_to_front takes
+  // (the front child is the near one iff true). An eye on the plane is on its back side.
+  bool eye_in_front(uint32_t node, const glm::vec3& eye) const;
+
+  // Per scene triangle, where its fragments start: its only piece's index when the tree kept it
+  // whole (or all its pieces at one node), else kDecision | its first decision's index. Walking
+  // the decisions ends at a piece of that triangle; the pieces reached are each triangle's first
+  // piece at its node (the others of that node have the same place in every order).
+  const std::vector<uint32_t>& source_root() const { return source_root_; }
+  const std::vector<BspDecision>& decisions() const { return decisions_; }
+  const std::vector<uint32_t>& candidates() const { return candidates_; }
+  // How near (in scene units: 1000 epsilon, 1/1000 of the scene's size) a coplanar triangle's
+  // piece must come to a decision's cut to be one of its candidates. The comparison with the
+  // wrong coplanar triangle can only differ within a fraction of a pixel of the cut (snapping
+  // moves vertices by up to 1/512 pixel), and 1/1000 of the scene is more than that in any view
+  // where the scene is over a few pixels wide; a larger reach only lists more candidates.
+  double candidate_reach() const { return 1000.0 * epsilon_; }
+  // The piece holding the point of barycentrics (u, v) of scene triangle `source`, by the
+  // decisions' plane distances (the geometric walk; the renderer compares depths instead).
+  uint32_t piece_at(uint32_t source, double u, double v) const;
+
   // Per piece: the scene triangle it comes from.
   const std::vector<uint32_t>& source_triangle() const { return source_; }
   // Per piece: material index, and vertices / normals in double (3 per piece).
@@ -99,9 +146,15 @@ class BspTree {
   const BspStats& stats() const { return stats_; }
 
  private:
+  void build_decisions(const Scene& scene);
+  void add_candidates(BspDecision& d, uint32_t source, const std::array<glm::dvec3, 3>& v, bool kept);
+
   std::vector<BspNode> nodes_;
   std::vector<glm::dvec3> positions_, normals_;
   std::vector<uint32_t> material_, source_;
+  std::vector<uint32_t> source_root_;
+  std::vector<BspDecision> decisions_;
+  std::vector<uint32_t> candidates_;
   double epsilon_ = 0;
   BspStats stats_;
 };

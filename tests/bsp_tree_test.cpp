@@ -429,6 +429,85 @@ TEST(BspTree, BackToFrontOrderHoldsAlongEveryRay) {
   }
 }
 
+// The per-source decisions the renderer walks for each fragment: every point of a scene
+// triangle, walked by the planes' distances, reaches a piece of that triangle at a node whose
+// cell holds the point (to the epsilon slab of each plane on the way), and the walk passes only
+// nodes that split the triangle's part (or keep part of it).
+TEST(BspTree, DecisionsLeadEveryPointOfATriangleToAPieceWhoseCellHoldsIt) {
+  using strata::detail::BspDecision;
+  for (uint32_t seed : {1u, 2u}) {
+    Scene s = make_scene(random_triangles(seed, 200, 0.5, 12));
+    BspTree tree = BspTree::build(s);
+    const auto& nodes = tree.nodes();
+    const uint32_t pieces = tree.triangle_count();
+    std::vector<uint32_t> node_of(pieces), parent(nodes.size(), BspNode::kNone);
+    std::vector<bool> front_child(nodes.size(), false);
+    for (uint32_t n = 0; n < nodes.size(); ++n) {
+      for (uint32_t i = 0; i < nodes[n].triangle_count; ++i) node_of[nodes[n].first_triangle + i] = n;
+      if (nodes[n].front != BspNode::kNone) parent[nodes[n].front] = n, front_child[nodes[n].front] = true;
+      if (nodes[n].back != BspNode::kNone) parent[nodes[n].back] = n;
+    }
+    ASSERT_EQ(tree.source_root().size(), s.triangle_count());
+    size_t extra_candidates = 0;
+    for (const BspDecision& d : tree.decisions()) {
+      ASSERT_LT(d.node, nodes.size());
+      EXPECT_NE(nodes[d.node].splitter, BspNode::kNone);
+      for (uint32_t t : {d.front, d.back})
+        ASSERT_LT(t & ~BspDecision::kDecision, (t & BspDecision::kDecision) ? tree.decisions().size() : pieces);
+      // the splitter first, then other triangles with a piece at the node, each once
+      ASSERT_GE(d.candidate_count, 1u);
+      ASSERT_LE(d.first_candidate + d.candidate_count, tree.candidates().size());
+      EXPECT_EQ(tree.candidates()[d.first_candidate], nodes[d.node].splitter);
+      for (uint32_t c = d.first_candidate + 1; c < d.first_candidate + d.candidate_count; ++c) {
+        const BspNode& nd = nodes[d.node];
+        bool kept = false;
+        for (uint32_t q = nd.first_triangle; q < nd.first_triangle + nd.triangle_count; ++q)
+          kept |= tree.source_triangle()[q] == tree.candidates()[c];
+        EXPECT_TRUE(kept) << "candidate " << tree.candidates()[c] << " has no piece at node " << d.node;
+        for (uint32_t e = d.first_candidate; e < c; ++e) EXPECT_NE(tree.candidates()[e], tree.candidates()[c]);
+        ++extra_candidates;
+      }
+    }
+    EXPECT_GT(extra_candidates, 0u) << "the coplanar triangles are near some cuts";
+    std::vector<uint32_t> pieces_of(s.triangle_count(), 0);
+    for (uint32_t p = 0; p < pieces; ++p) ++pieces_of[tree.source_triangle()[p]];
+    const double slab = tree.epsilon() + 1e-9;
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    long walked = 0, split_sources = 0;
+    for (uint32_t src = 0; src < s.triangle_count(); ++src) {
+      uint32_t root = tree.source_root()[src];
+      if (pieces_of[src] == 1) {
+        ASSERT_FALSE(root & BspDecision::kDecision) << "a source kept whole is its own piece";
+        EXPECT_EQ(tree.source_triangle()[root], src);
+        continue;
+      }
+      ++split_sources;
+      EXPECT_TRUE(root & BspDecision::kDecision) << "source " << src << " has " << pieces_of[src] << " pieces";
+      Tri t = scene_triangle(s, src);
+      for (int k = 0; k < 64; ++k) {
+        double u = unit(rng), v = unit(rng);
+        if (u + v > 1) u = 1 - u, v = 1 - v;
+        glm::dvec3 x = t[0] + u * (t[1] - t[0]) + v * (t[2] - t[0]);
+        uint32_t p = tree.piece_at(src, u, v);
+        ASSERT_LT(p, pieces);
+        ASSERT_EQ(tree.source_triangle()[p], src);
+        uint32_t leaf = node_of[p];
+        EXPECT_LE(std::abs(nodes[leaf].plane.distance(x)), slab) << "the piece's node is the triangle's plane";
+        for (uint32_t n = leaf; parent[n] != BspNode::kNone; n = parent[n]) {
+          double dist = nodes[parent[n]].plane.distance(x);
+          EXPECT_TRUE(front_child[n] ? dist >= -slab : dist <= slab)
+              << "seed " << seed << " source " << src << ": point on the wrong side of node " << parent[n];
+        }
+        ++walked;
+      }
+    }
+    std::printf("[ bsp ] seed %u: %ld of %u triangles split, %zu decisions, %ld points walked\n", seed,
+                split_sources, s.triangle_count(), tree.decisions().size(), walked);
+    EXPECT_GT(split_sources, 10);
+  }
+}
+
 TEST(BspTree, BuildIsDeterministic) {
   Scene s = make_scene(random_triangles(11, 300, 0.4, 8));
   BspTree a = BspTree::build(s), b = BspTree::build(s);
@@ -445,6 +524,17 @@ TEST(BspTree, BuildIsDeterministic) {
   EXPECT_EQ(a.normals(), b.normals());
   EXPECT_EQ(a.source_triangle(), b.source_triangle());
   EXPECT_EQ(a.triangle_material(), b.triangle_material());
+  EXPECT_EQ(a.source_root(), b.source_root());
+  ASSERT_EQ(a.decisions().size(), b.decisions().size());
+  for (size_t i = 0; i < a.decisions().size(); ++i) {
+    EXPECT_EQ(a.decisions()[i].node, b.decisions()[i].node);
+    EXPECT_EQ(a.decisions()[i].front, b.decisions()[i].front);
+    EXPECT_EQ(a.decisions()[i].back, b.decisions()[i].back);
+    EXPECT_EQ(a.decisions()[i].distance, b.decisions()[i].distance);
+    EXPECT_EQ(a.decisions()[i].first_candidate, b.decisions()[i].first_candidate);
+    EXPECT_EQ(a.decisions()[i].candidate_count, b.decisions()[i].candidate_count);
+  }
+  EXPECT_EQ(a.candidates(), b.candidates());
   std::vector<uint32_t> oa, ob;
   a.back_to_front(glm::vec3(0.3f, 2, -4), oa);
   b.back_to_front(glm::vec3(0.3f, 2, -4), ob);
