@@ -8,8 +8,6 @@
 namespace strata::detail {
 namespace {
 
-glm::dvec3 d3v(const Vec3& v) { return {v.x, v.y, v.z}; }
-
 constexpr uint64_t kFragmentBytes = sizeof(uint64_t) + 4 * sizeof(float);  // key + premultiplied RGBA
 
 void record(FrameStats& s, const Pipeline::Coverage& c) {
@@ -165,18 +163,24 @@ void dual_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&
 // The seed's object-space method: the BSP tree's pieces in its back-to-front order for the eye
 // (built once per scene; the traversal is per-view host work inside the frame). The original
 // triangles are rasterized and each fragment is classified into its piece, so the coverage is
-// exactly the scene's and only the order comes from the tree.
+// exactly the scene's and only the order comes from the tree. Where a triangle was split by a
+// node's plane, the fragment goes to the near side iff its key is below the key, at that pixel,
+// of the triangle kept at the node that covers it (raster.cl bsp_piece), so the order agrees
+// with the key's wherever both have fragments; the near side is the eye's, as in the traversal.
 void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspState& b) {
   const BspTree& tree = b.tree;
   const Vec3& e = p.scene().camera.eye;
+  const glm::vec3 eye(e.x, e.y, e.z);
   std::vector<uint32_t> back_to_front;
-  tree.back_to_front(glm::vec3(e.x, e.y, e.z), back_to_front);
-  // A node's own pieces are coplanar: where they overlap they are at equal depth, so, as in the
-  // key, the lower source id is in front. Nodes keep the traversal's order.
+  tree.back_to_front(eye, back_to_front);
+  // A node's own pieces are coplanar: they share its place in the order, and where they overlap
+  // the composite ranks them by the key (equal depths: the lower source id in front).
   std::vector<uint32_t> node_of(tree.triangle_count());
+  std::vector<uint8_t> eye_front(tree.nodes().size());
   for (uint32_t i = 0; i < tree.nodes().size(); ++i) {
     const BspNode& nd = tree.nodes()[i];
     for (uint32_t t = nd.first_triangle; t < nd.first_triangle + nd.triangle_count; ++t) node_of[t] = i;
+    eye_front[i] = tree.eye_in_front(i, eye) ? 1 : 0;
   }
   std::vector<uint64_t> order(tree.triangle_count());
   uint64_t groups = 0;
@@ -186,9 +190,9 @@ void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Frame
   for (size_t k = 0; k < back_to_front.size(); ++k) {
     uint32_t piece = back_to_front[k];
     group -= k == 0 || node_of[piece] != node_of[back_to_front[k - 1]];
-    order[b.slot[piece]] = (group << 32) | tree.source_triangle()[piece];
+    order[piece] = group;
   }
-  Pipeline::Pieces pieces{&b.piece_range, &b.piece_uv};
+  Pipeline::Pieces pieces{&b.root, &b.decisions, &b.candidates, &eye_front};
   if (!fragment_composite(p, g, o, s, &order, &pieces))
     throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments",
                 ErrorKind::OutOfResources);
@@ -269,36 +273,25 @@ void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o
 }
 
 std::unique_ptr<BspState> make_bsp_state(Pipeline& p) {
-  const Scene& sc = p.scene();
-  auto b = std::make_unique<BspState>(BspState{BspTree::build(sc), {}, {}, {}});
+  auto b = std::make_unique<BspState>(BspState{BspTree::build(p.scene()), {}, {}, {}});
   const BspTree& tree = b->tree;
-  const uint32_t n = tree.triangle_count(), sources = sc.triangle_count();
-  // group the pieces by source triangle (stable: each source's pieces in piece order)
-  std::vector<uint32_t> by_source(n);
-  std::iota(by_source.begin(), by_source.end(), 0u);
-  std::stable_sort(by_source.begin(), by_source.end(),
-                   [&](uint32_t a, uint32_t c) { return tree.source_triangle()[a] < tree.source_triangle()[c]; });
-  b->slot.resize(n);
-  std::vector<uint32_t> range(size_t(sources) * 2, 0);
-  std::vector<float> uv(size_t(n) * 6);
-  for (uint32_t k = 0; k < n; ++k) {
-    uint32_t piece = by_source[k], src = tree.source_triangle()[piece];
-    b->slot[piece] = k;
-    if (range[2 * size_t(src) + 1]++ == 0) range[2 * size_t(src)] = k;
-    // the piece's vertices in the source triangle's barycentric plane (least squares in double)
-    glm::dvec3 a = d3v(sc.positions[3 * size_t(src)]), e1 = d3v(sc.positions[3 * size_t(src) + 1]) - a,
-               e2 = d3v(sc.positions[3 * size_t(src) + 2]) - a;
-    double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2), det = g11 * g22 - g12 * g12;
-    for (int v = 0; v < 3; ++v) {
-      glm::dvec3 d = tree.positions()[3 * size_t(piece) + size_t(v)] - a;
-      double r1 = glm::dot(e1, d), r2 = glm::dot(e2, d);
-      double u_ = det != 0 ? (r1 * g22 - r2 * g12) / det : 0, v_ = det != 0 ? (r2 * g11 - r1 * g12) / det : 0;
-      uv[6 * size_t(k) + 2 * size_t(v)] = float(u_);
-      uv[6 * size_t(k) + 2 * size_t(v) + 1] = float(v_);
-    }
+  std::vector<StBspDecision> decisions;
+  decisions.reserve(tree.decisions().size());
+  for (const BspDecision& d : tree.decisions()) {
+    StBspDecision dd{};
+    dd.first_candidate = d.first_candidate;
+    dd.candidate_count = d.candidate_count;
+    dd.node = d.node;
+    dd.front = d.front;
+    dd.back = d.back;
+    dd.d0 = float(d.distance[0]);
+    dd.du = float(d.distance[1] - d.distance[0]);
+    dd.dv = float(d.distance[2] - d.distance[0]);
+    decisions.push_back(dd);
   }
-  b->piece_range = p.upload_static(range, "bsp piece ranges");
-  b->piece_uv = p.upload_static(uv, "bsp piece (u, v)");
+  b->root = p.upload_static(tree.source_root(), "bsp source roots");
+  b->decisions = p.upload_static(decisions, "bsp decisions");
+  b->candidates = p.upload_static(tree.candidates(), "bsp decision candidates");
   return b;
 }
 

@@ -7,14 +7,15 @@
 
 namespace strata::detail {
 
-// The `bsp` method's static data: the tree of the scene's triangles and, on the device, each
-// source triangle's pieces as triangles in its own barycentric (u, v) plane, so that fragments of
-// the original triangles are classified into pieces instead of rasterizing re-snapped pieces.
+// The `bsp` method's static data: the tree of the scene's triangles and, on the device, how each
+// source triangle's fragments are told apart by its pieces (BspTree::source_root, decisions), so
+// that fragments of the original triangles are classified into pieces instead of rasterizing
+// re-snapped pieces.
 struct BspState {
   BspTree tree;
-  std::vector<uint32_t> slot;  // piece → its device slot (pieces grouped by source triangle)
-  cl::Buffer piece_range;      // per source triangle: first slot, count
-  cl::Buffer piece_uv;         // per slot: the piece's vertices as (u, v), 6 floats
+  cl::Buffer root;        // per source triangle: its piece, or ST_BSP_DECISION | its first decision
+  cl::Buffer decisions;   // StBspDecision
+  cl::Buffer candidates;  // the decisions' candidate triangles
 };
 std::unique_ptr<BspState> make_bsp_state(Pipeline& p);
 

@@ -13,6 +13,7 @@ namespace strata::detail {
 static_assert(sizeof(StSetupTri) == 128, "StSetupTri must match its OpenCL C layout");
 static_assert(sizeof(StMaterial) == 48, "StMaterial must match its OpenCL C layout");
 static_assert(sizeof(StLight) == 32, "StLight must match its OpenCL C layout");
+static_assert(sizeof(StBspDecision) == 32, "StBspDecision must match its OpenCL C layout");
 
 namespace {
 
@@ -369,14 +370,20 @@ void Pipeline::fill_and_composite(const Geometry& g, uint32_t slots, uint32_t ca
     cl_check(rt_.queue().enqueueWriteBuffer(table, CL_TRUE, 0, order->size() * sizeof(uint64_t), order->data()),
              "clEnqueueWriteBuffer(draw order)");
   cl_uint mode = order ? (pieces ? 2 : 1) : 0;
+  const std::vector<uint8_t>* sides = pieces ? pieces->eye_front : nullptr;
+  cl::Buffer& eye_front = rt_.buffer("bsp.eye_front", sides ? sides->size() : 0);
+  if (sides && !sides->empty())  // blocking, as the table
+    cl_check(rt_.queue().enqueueWriteBuffer(eye_front, CL_TRUE, 0, sides->size(), sides->data()),
+             "clEnqueueWriteBuffer(bsp eye sides)");
   cl::Kernel k = rt_.kernel("raster_composite");
   cl_uint i = set_tile_args(k, g);
   set_args_from(k, i, rt_.buffer("pixel_count", 0), g.tiles, slots, capacity,
                 rt_.buffer("frag_key", scratch * sizeof(uint64_t)), rt_.buffer("frag_color", scratch * sizeof(cl_float4)),
                 rt_.buffer("frag_piece", pieces ? scratch * sizeof(uint32_t) : 0), mode, table,
-                rt_.buffer("setup.prim_flags", 0), pieces ? *pieces->range : rt_.buffer("bsp.none", 0),
-                pieces ? *pieces->uv : rt_.buffer("bsp.none", 0), background(),
-                rt_.buffer("image", pixels * sizeof(cl_float4)));
+                rt_.buffer("setup.prim_flags", 0), pieces ? *pieces->root : rt_.buffer("bsp.none", 0),
+                pieces ? *pieces->decisions : rt_.buffer("bsp.none", 0),
+                pieces ? *pieces->candidates : rt_.buffer("bsp.none", 0), eye_front, rt_.buffer("setup.offsets", 0),
+                background(), rt_.buffer("image", pixels * sizeof(cl_float4)));
   rt_.launch("raster.composite", k, slots, kLocalTile);
 }
 

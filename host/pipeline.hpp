@@ -82,8 +82,10 @@ class Pipeline {
   // by a draw order, table[2·prim + back_facing], or with `pieces` (the BSP tree's device data)
   // table[the fragment's piece], each pixel's fragments filled into the scratch and sorted.
   struct Pieces {
-    const cl::Buffer* range;
-    const cl::Buffer* uv;
+    const cl::Buffer* root;                 // per source triangle: a piece or its first decision
+    const cl::Buffer* decisions;            // StBspDecision
+    const cl::Buffer* candidates;           // scene triangles, as the decisions list them
+    const std::vector<uint8_t>* eye_front;  // per BSP node, this view: the eye on its front side
   };
   void fill_and_composite(const Geometry& g, uint32_t slots, uint32_t capacity, const std::vector<uint64_t>* order,
                           const Pieces* pieces);

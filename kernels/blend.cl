@@ -7,7 +7,7 @@
 
 #define ST_ORDER_KEY 0u   /* the depth key: the exact A-buffer */
 #define ST_ORDER_TABLE 1u /* table[2·prim + back_facing]: the painter's draw order */
-#define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece] */
+#define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece], then the key */
 #define SORT_PRIVATE 64   /* pixels with at most this many fragments sort in private memory */
 
 inline ulong order_of(ulong key, uint piece, uint mode, __global const ulong* table, __global const uint* prim_flags) {
@@ -15,6 +15,12 @@ inline ulong order_of(ulong key, uint piece, uint mode, __global const ulong* ta
   if (mode == ST_ORDER_PIECE) return table[piece];
   uint prim = (uint)key;
   return table[2 * (size_t)prim + (prim_flags[prim] & ST_FLAG_BACK_FACING)];
+}
+
+/* Whether a fragment of order oi and key ki goes before one of order oj and key kj: by order,
+ * and in ST_ORDER_PIECE fragments of equal order (a BSP node's coplanar pieces) by the key. */
+inline int order_before(ulong oi, ulong ki, ulong oj, ulong kj, int pieces) {
+  return oi < oj || (pieces && oi == oj && ki < kj);
 }
 
 /* The n fragments k[], c[] (and pieces pc[] in ST_ORDER_PIECE) of one pixel, sorted front first
@@ -30,9 +36,9 @@ inline float4 composite_pixel(__global ulong* k, __global float4* c, __global ui
     ulong ord[SORT_PRIVATE];
     uchar idx[SORT_PRIVATE];
     for (uint i = 0; i < n; ++i) {
-      ulong oi = order_of(k[i], pieces ? pc[i] : 0, mode, table, prim_flags);
+      ulong ki = k[i], oi = order_of(ki, pieces ? pc[i] : 0, mode, table, prim_flags);
       uint j = i;
-      for (; j > 0 && ord[j - 1] > oi; --j) {
+      for (; j > 0 && order_before(oi, ki, ord[j - 1], k[idx[j - 1]], pieces); --j) {
         ord[j] = ord[j - 1];
         idx[j] = idx[j - 1];
       }
@@ -51,7 +57,9 @@ inline float4 composite_pixel(__global ulong* k, __global float4* c, __global ui
       ulong oi = order_of(ki, qi, mode, table, prim_flags);
       float4 ci = c[i];
       uint j = i;
-      for (; j > 0 && order_of(k[j - 1], pieces ? pc[j - 1] : 0, mode, table, prim_flags) > oi; --j) {
+      for (; j > 0 && order_before(oi, ki, order_of(k[j - 1], pieces ? pc[j - 1] : 0, mode, table, prim_flags),
+                                   k[j - 1], pieces);
+           --j) {
         k[j] = k[j - 1];
         c[j] = c[j - 1];
         if (pieces) pc[j] = pc[j - 1];

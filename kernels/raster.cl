@@ -181,52 +181,96 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
   tile_count[tile] = tile_stats[ST_TILE_STATS * tile + ST_TS_FRAGMENTS];
 }
 
-/* The BSP piece of a source triangle that holds the point (u, v) of its barycentric plane: the
- * piece with the largest smallest barycentric (inside: all ≥ 0; on a split line, or in a
- * rounding gap between pieces, the nearest). So every fragment of the triangle belongs to
- * exactly one piece and the triangle's coverage is its own, not that of re-snapped pieces. */
-inline uint bsp_piece(__global const uint* range, __global const float* piece_uv, float u, float v) {
-  uint first = range[0], count = range[1];
-  if (count == 1) return first;
-  uint best = first;
-  float best_inside = -INFINITY;
-  for (uint k = first; k < first + count; ++k) {
-    __global const float* q = piece_uv + 6 * (size_t)k;
-    /* barycentrics of (u, v) in the piece's (u, v) triangle */
-    float e1u = q[2] - q[0], e1v = q[3] - q[1], e2u = q[4] - q[0], e2v = q[5] - q[1];
-    float du = u - q[0], dv = v - q[1];
-    float det = e1u * e2v - e2u * e1v;
-    float b1 = (du * e2v - e2u * dv) / det, b2 = (e1u * dv - du * e1v) / det;
-    float inside = fmin(fmin(b1, b2), 1.0f - b1 - b2);
-    if (inside > best_inside) {
-      best_inside = inside;
-      best = k;
+/* Whether setup record t covers pixel (x, y): its edge functions there, as tile_cover and
+ * cover_row evaluate them. */
+inline int covers_pixel(__global const StSetupTri* t, int x, int y) {
+  if (x < t->bbox[0] || x > t->bbox[2] || y < t->bbox[1] || y > t->bbox[3]) return 0;
+  for (int e = 0; e < 3; ++e)
+    if (t->K[e] + (long)t->A[e] * x + (long)t->B[e] * y < 0) return 0;
+  return 1;
+}
+
+/* The BSP piece of the fragment `key` of setup record t at pixel (x, y), from its source's root
+ * target (a piece, or ST_BSP_DECISION | its first decision; host/bsp_tree.hpp). At each
+ * decision the source's part straddles a node's plane: the fragment goes to the near side (the
+ * eye's, the side the order table puts in front) iff its key is below the key at this pixel of
+ * a triangle C kept at the node, C's depth computed from C's setup record exactly as
+ * depth_columns and depth_row compute C's own fragment there. C is the first candidate with a
+ * setup record covering the pixel (the record that rasterized C there; a clipped triangle has
+ * several), else the first candidate with a record at all (by extrapolation: no coplanar
+ * fragment is at this pixel, and all fragments decided at this node compare with the same key).
+ * So wherever C has a fragment too, the two are in the key's order, bit for bit, and fragments
+ * decided at one node are in the key's order across it. Where no candidate has a setup record
+ * in this view (culled, off-screen, degenerate), none has fragments: the fragment goes by the
+ * sign of the plane's distance at its barycentrics instead. */
+inline uint bsp_piece(uint target, __global const StBspDecision* decisions, __global const uint* candidates,
+                      __global const uchar* eye_front, __global const StSetupTri* tris,
+                      __global const uint* setup_offsets, __global const StSetupTri* t, int x, int y, ulong key) {
+  float px = (float)x + 0.5f, py = (float)y + 0.5f;
+  while (target & ST_BSP_DECISION) {
+    __global const StBspDecision* d = decisions + (target & ~ST_BSP_DECISION);
+    uint ref = ST_NONE, ref_prim = 0, any = ST_NONE, any_prim = 0;
+    for (uint c = d->first_candidate; c < d->first_candidate + d->candidate_count && ref == ST_NONE; ++c) {
+      uint prim = candidates[c], first = setup_offsets[prim], n = setup_offsets[prim + 1] - first;
+      if (n == 0) continue;
+      if (any == ST_NONE) {
+        any = first;
+        any_prim = prim;
+        if (d->candidate_count == 1 && n == 1) break; /* the only record: no need to look */
+      }
+      for (uint r = first; r < first + n; ++r)
+        if (covers_pixel(tris + r, x, y)) {
+          ref = r;
+          ref_prim = prim;
+          break;
+        }
     }
+    if (ref == ST_NONE) {
+      ref = any;
+      ref_prim = any_prim;
+    }
+    int front;
+    if (ref == ST_NONE) {
+      float dx = px - t->ox, dy = py - t->oy;
+      float iw = (t->w0 + t->wx * dx) + t->wy * dy;
+      float u = ((t->u0 + t->ux * dx) + t->uy * dy) / iw, v = ((t->v0 + t->vx * dx) + t->vy * dy) / iw;
+      front = (d->d0 + d->du * u) + d->dv * v > 0.0f;
+    } else {
+      __global const StSetupTri* p = tris + ref;
+      float z = (p->z0 + p->zx * (px - p->ox)) + p->zy * (py - p->oy);
+      int near = key < depth_key(clamp_depth(z), ref_prim);
+      front = near == (int)eye_front[d->node];
+    }
+    target = front ? d->front : d->back;
   }
-  return best;
+  return target;
 }
 
 /* Writes the tile's fragments: each pixel's from cursor[pixel] on, in primitive order — key,
  * premultiplied colour and, with `bsp`, the BSP piece that holds it. */
 inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                       uint tile, int tx0, int ty0, const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
-                      __global float4* frag_color, uint bsp, __global const uint* piece_range,
-                      __global const float* piece_uv, __global uint* frag_piece) {
+                      __global float4* frag_color, uint bsp, __global const uint* bsp_root,
+                      __global const StBspDecision* bsp_decisions, __global const uint* bsp_candidates,
+                      __global const uchar* bsp_eye_front, __global const uint* setup_offsets,
+                      __global uint* frag_piece) {
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   FOR_EACH_COVERED_ROW({
     Rgba16 c = shade_row(t, px, (float)(ty0 + j) + 0.5f, in);
     c.r *= c.a; /* premultiplied */
     c.g *= c.a;
     c.b *= c.a;
-    float16 u, v;
-    if (bsp) source_uv_row(t, px, (float)(ty0 + j) + 0.5f, &u, &v);
+    uint root = bsp ? bsp_root[t->prim] : 0;
     for (int i = 0; i < ST_TILE; ++i) {
       if (((int*)&m)[i] == 0) continue;
       uint slot = cursor[j * ST_TILE + i]++;
-      frag_key[slot] = depth_key(((float*)&z)[i], t->prim);
+      ulong key = depth_key(((float*)&z)[i], t->prim);
+      frag_key[slot] = key;
       frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
       if (bsp)
-        frag_piece[slot] = bsp_piece(piece_range + 2 * (size_t)t->prim, piece_uv, ((float*)&u)[i], ((float*)&v)[i]);
+        frag_piece[slot] = (root & ST_BSP_DECISION) ? bsp_piece(root, bsp_decisions, bsp_candidates, bsp_eye_front, tris,
+                                                                setup_offsets, t, tx0 + i, ty0 + j, key)
+                                                    : root;
     }
   })
 }
@@ -256,7 +300,7 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
       pixel_offset[(size_t)(ty0 + j) * width + tx0 + i] = cursor[j * ST_TILE + i];
   ShadeInputs in = SHADE_INPUTS_INIT;
-  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0);
+  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0, 0, 0, 0);
 }
 
 /* The exact method on one tile: its triangles sorted by their depth planes at the tile's centre
@@ -485,8 +529,10 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
                                SHADE_INPUT_ARGS, __global const uint* pixel_count, uint tiles, uint slots,
                                uint capacity, __global ulong* frag_key, __global float4* frag_color,
                                __global uint* frag_piece, uint mode, __global const ulong* table,
-                               __global const uint* prim_flags, __global const uint* piece_range, __global const float* piece_uv, float4 background,
-                               __global float4* image) {
+                               __global const uint* prim_flags, __global const uint* bsp_root,
+                               __global const StBspDecision* bsp_decisions, __global const uint* bsp_candidates,
+                               __global const uchar* bsp_eye_front, __global const uint* setup_offsets,
+                               float4 background, __global float4* image) {
   uint slot = get_global_id(0);
   size_t base = (size_t)slot * capacity;
   __global ulong* k = frag_key + base;
@@ -500,8 +546,8 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
       continue;
     uint cursor[ST_TILE * ST_TILE];
     tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
-    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, piece_range, piece_uv,
-              pc);
+    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, bsp_root,
+              bsp_decisions, bsp_candidates, bsp_eye_front, setup_offsets, pc);
     uint start = 0;
     for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {

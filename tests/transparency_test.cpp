@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -96,43 +97,125 @@ TEST(Transparency, DualPeelingIsExact) {
   }
 }
 
-// The BSP tree orders pieces; strata rasterizes the original triangles and classifies each
-// fragment into its piece, so the coverage is the scene's own. The image is the exact one
-// except where the split plane passes through the pixel centre itself: there the piece (by the
-// fragment's barycentrics) and the key (by its interpolated depth) may rank two surfaces of
-// equal depth, to rounding, differently. Each pixel that differs must be such a pixel: two of
-// its fragments within 1e-5 of each other in depth.
-TEST(Transparency, BspIsExactExceptOnIntersectionLines) {
-  for (uint32_t seed : {1u, 2u}) {
-    Scene s = transparent_triangles(seed, 250, 40);
-    Renderer r(test::context(), s);
-    FrameStats bs;
-    Image a = render(r, "abuffer"), b = render(r, "bsp", 0, 0, &bs);
-    Fragments f = r.fragments({});
-    size_t over = 0, pixels = a.rgba.size() / 4;
-    for (size_t p = 0; p < pixels; ++p) {
-      double d = 0;
-      for (int k = 0; k < 4; ++k) d = std::max(d, double(std::abs(a.rgba[4 * p + k] - b.rgba[4 * p + k])));
-      if (d <= kExactTolerance) continue;
-      ++over;
-      float closest = 1.0f;
-      for (uint32_t i = 0; i < f.count[p]; ++i)
-        for (uint32_t j = i + 1; j < f.count[p]; ++j) {
-          float zi, zj;
-          uint32_t bi = uint32_t(f.key[f.offset[p] + i] >> 32), bj = uint32_t(f.key[f.offset[p] + j] >> 32);
-          std::memcpy(&zi, &bi, 4);
-          std::memcpy(&zj, &bj, 4);
-          closest = std::min(closest, std::abs(zi - zj));
-        }
-      EXPECT_LT(closest, 1e-5f) << "seed " << seed << ", pixel " << p % size_t(s.width) << "," << p / size_t(s.width)
-                                << " differs by " << d << " without an intersection there";
-    }
-    RecordProperty("bsp_seed" + std::to_string(seed) + "_pixels_over_2^-10", std::to_string(over));
-    EXPECT_LE(double(over) / double(pixels), 0.001) << "seed " << seed;
-    EXPECT_GT(bs.bsp_splits, 0u);
-    EXPECT_GT(bs.bsp_pieces, s.triangle_count());
-    expect_finite_in_range(b, "bsp");
+// Random intersecting quads, each two coplanar triangles sharing a diagonal (as meshes are made),
+// each quad with its own colour and alpha in [0.2, 0.8].
+Scene transparent_quads(uint32_t seed, int count, int w = 160, int h = 120) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> c(-1.5f, 1.5f), z(-2.0f, 1.0f), size(0.75f, 1.5f), tilt(-0.6f, 0.6f),
+      u(0.0f, 1.0f);
+  std::vector<Vec3> pos;
+  for (int q = 0; q < count; ++q) {
+    glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng)), right(size(rng), 0, 0), up(0, size(rng), 0);
+    float a = tilt(rng), b = tilt(rng);
+    glm::mat3 rx(1, 0, 0, 0, std::cos(a), std::sin(a), 0, -std::sin(a), std::cos(a));
+    glm::mat3 ry(std::cos(b), 0, -std::sin(b), 0, 1, 0, std::sin(b), 0, std::cos(b));
+    right = rx * ry * right;
+    up = rx * ry * up;
+    glm::vec3 p[4] = {o - right - up, o + right - up, o + right + up, o - right + up};
+    for (int k : {0, 1, 2, 0, 2, 3}) pos.push_back({p[k].x, p[k].y, p[k].z});
   }
+  Scene s = test::triangle_scene(pos, w, h);
+  s.camera.eye = {0, 0, 6};
+  s.camera.target = {0, 0, 0};
+  s.background = {0.1f, 0.2f, 0.3f, 1.0f};
+  s.materials.clear();
+  for (int q = 0; q < count; ++q) {
+    Material m;
+    m.model = ShadingModel::Unlit;
+    m.color = {u(rng), u(rng), u(rng)};
+    m.alpha = 0.2f + 0.6f * u(rng);
+    s.materials.push_back(m);
+    s.triangle_material[2 * size_t(q)] = s.triangle_material[2 * size_t(q) + 1] = uint32_t(q);
+  }
+  return s;
+}
+
+// Pixels where two images differ by more than `tolerance` (any channel).
+size_t pixels_over(const Image& a, const Image& b, double tolerance = kExactTolerance) {
+  size_t over = 0;
+  for (size_t p = 0; p < a.rgba.size() / 4; ++p) {
+    double d = 0;
+    for (size_t k = 0; k < 4; ++k) d = std::max(d, double(std::abs(a.rgba[4 * p + k] - b.rgba[4 * p + k])));
+    over += d > tolerance;
+  }
+  return over;
+}
+
+// bsp against abuffer on one scene: no pixel beyond 2^-10 and, as both composite the same
+// fragments in the same order with the same operations, the same bits.
+void expect_bsp_matches_abuffer(const Scene& s, const std::string& what, uint32_t min_splits = 1) {
+  Renderer r(test::context(), s);
+  FrameStats bs;
+  Image a = render(r, "abuffer"), b = render(r, "bsp", 0, 0, &bs);
+  size_t over = pixels_over(a, b), differ = pixels_over(a, b, 0.0);
+  std::printf("[ bsp ] %s: %zu of %zu pixels differ from abuffer by more than 2^-10, %zu at all; %u splits\n",
+              what.c_str(), over, a.rgba.size() / 4, differ, bs.bsp_splits);
+  EXPECT_EQ(over, 0u) << what;
+  EXPECT_LE(image_error(b, a).max_abs, kExactTolerance) << what;
+  EXPECT_EQ(differ, 0u) << what << ": the same fragments in the same order give the same bits";
+  EXPECT_GE(bs.bsp_splits, min_splits) << what;
+  EXPECT_GT(bs.bsp_pieces, s.triangle_count()) << what;
+  expect_finite_in_range(b, "bsp");
+}
+
+// The BSP tree orders pieces; strata rasterizes the original triangles and classifies each
+// fragment into its piece, so the coverage is the scene's own. Where a triangle was split by a
+// node's plane, the fragment goes to the near side iff its key (depth, id) is below the key at
+// that pixel of the triangle kept at the node that covers it (the splitter, or another triangle
+// in its plane: the other half of a quad), that depth computed from its own setup record as the
+// rasterizer computes it. So on the intersection lines, too, two surfaces are ranked as the key
+// ranks them, and the image is the exact method's at every pixel.
+TEST(Transparency, BspMatchesTheExactMethod) {
+  for (uint32_t seed : {1u, 2u, 3u, 4u, 5u, 6u})
+    expect_bsp_matches_abuffer(transparent_triangles(seed, 250, 40), "triangles, seed " + std::to_string(seed), 1000);
+  for (uint32_t seed : {1u, 2u, 3u, 4u})
+    expect_bsp_matches_abuffer(transparent_quads(seed, 48), "quads, seed " + std::to_string(seed), 100);
+}
+
+// Two large planes crossing in an X, y = z and y = -z, seen from the side: their intersection
+// line (the x axis) projects onto the centres of image row 60 (the height is odd), so there both
+// surfaces are at the same depth to rounding, pixel after pixel, and which is in front is decided
+// by the rasterized depths and ids alone. Each plane is one triangle, or a quad of two triangles
+// whose diagonal crosses the line (so half of the line is on the triangle that is not the
+// splitter).
+TEST(Transparency, BspMatchesTheExactMethodWhereTwoTrianglesCross) {
+  const std::vector<Vec3> triangles = {{-3, -1, -1}, {3, -1, -1}, {0, 1.2f, 1.2f},   // y = z
+                                       {-3, -1, 1},  {3, -1, 1},  {0, 1.2f, -1.2f}};  // y = -z
+  std::vector<Vec3> quads;
+  for (float sign : {1.0f, -1.0f}) {
+    Vec3 q[4] = {{-2, -1, -sign}, {2, -1, -sign}, {2, 1.2f, 1.2f * sign}, {-2, 1.2f, 1.2f * sign}};
+    for (int k : {0, 1, 2, 0, 2, 3}) quads.push_back(q[k]);
+  }
+  for (const std::vector<Vec3>* shape : std::vector<const std::vector<Vec3>*>{&triangles, &quads})
+    for (int flip = 0; flip < 2; ++flip) {  // either plane first (the ids break depth ties)
+      std::vector<Vec3> p = *shape;
+      if (flip) std::rotate(p.begin(), p.begin() + std::ptrdiff_t(p.size() / 2), p.end());
+      Scene s = test::triangle_scene(p, 160, 121);
+      s.camera.eye = {0, 0, 5};
+      s.camera.target = {0, 0, 0};
+      s.camera.up = {0, 1, 0};
+      s.camera.fov_y_deg = 50;
+      s.camera.near = 0.5f;
+      s.camera.far = 30;
+      s.background = {0, 0, 0, 1};
+      Material red, green;
+      red.model = green.model = ShadingModel::Unlit;
+      red.color = {1, 0, 0};
+      green.color = {0, 1, 0};
+      red.alpha = green.alpha = 0.5f;
+      s.materials = {red, green};
+      uint32_t half = s.triangle_count() / 2;
+      for (uint32_t t = 0; t < s.triangle_count(); ++t) s.triangle_material[t] = t < half ? 0 : 1;
+      std::string what = std::string(shape == &triangles ? "crossing triangles" : "crossing quads") +
+                         (flip ? ", flipped" : "");
+      expect_bsp_matches_abuffer(s, what);
+      // the line is on screen: the row of pixel centres on it has both planes' fragments
+      Renderer r(test::context(), s);
+      Fragments f = r.fragments({});
+      size_t both = 0;
+      for (int x = 0; x < s.width; ++x) both += f.count[size_t(60 * s.width + x)] == 2;
+      EXPECT_GT(both, 60u) << what;
+    }
 }
 
 TEST(Transparency, KBufferIsExactUpToKAndDegradesGracefullyBelow) {

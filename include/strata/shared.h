@@ -58,6 +58,20 @@ typedef struct {
   st_u32 flags;          /* ST_FLAG_* */
 } StSetupTri;
 
+/* One step of the bsp method's fragment classification (host/bsp_tree.hpp, BspDecision): a
+ * source triangle's part straddling a BSP node's plane. The fragment goes to the near side iff
+ * its key (depth, id) is below that of the first candidate (a scene triangle kept at the node:
+ * candidates[first_candidate, + candidate_count), the node's splitter first) covering its pixel,
+ * else of the first with a setup record; with none, to the front iff d0 + du·u + dv·v > 0 at its
+ * barycentrics (u, v). Targets are a piece, or ST_BSP_DECISION | the next decision. */
+#define ST_BSP_DECISION 0x80000000u
+typedef struct {
+  st_u32 first_candidate, candidate_count;
+  st_u32 node;        /* index of the node's eye side in the per-view array */
+  st_u32 front, back; /* targets on the plane's front and back side */
+  float d0, du, dv;   /* the plane's signed distance over the source's barycentrics */
+} StBspDecision;
+
 /* Per-pass setup options: plain passes leave them zero. A reflected pass (planar mirror) clips
  * the original geometry by the mirror plane, flips the winding and leaves the reflector out. */
 typedef struct {
