@@ -14,6 +14,14 @@ inline int any_lane(int16 m) {
   return (c.x | c.y) < 0;
 }
 
+/* Whether every lane of a mask is set. */
+inline int all_lanes(int16 m) {
+  int8 a = m.lo & m.hi;
+  int4 b = a.lo & a.hi;
+  int2 c = b.lo & b.hi;
+  return (c.x & c.y) < 0;
+}
+
 /* One triangle's coverage of one tile: per edge the row-start value and the per-lane steps.
  * Edges that contain the whole tile are replaced by an always-true edge, so every value kept
  * here fits in 32 bits (an edge crossing the tile is within 15·(|A|+|B|) < 2^29 of zero). */
