@@ -165,7 +165,7 @@ void dual_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&
 // triangles are rasterized and each fragment is classified into its piece, so the coverage is
 // exactly the scene's and only the order comes from the tree. Where a triangle was split by a
 // node's plane, the fragment goes to the near side iff its key is below the key, at that pixel,
-// of the triangle kept at the node that covers it (raster.cl bsp_piece), so the order agrees
+// of the triangle kept at the node that covers it (raster.cl bsp_row_pieces), so the order agrees
 // with the key's wherever both have fragments; the near side is the eye's, as in the traversal.
 void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspState& b) {
   const BspTree& tree = b.tree;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -150,6 +151,10 @@ void expect_bsp_matches_abuffer(const Scene& s, const std::string& what, uint32_
   size_t over = pixels_over(a, b), differ = pixels_over(a, b, 0.0);
   std::printf("[ bsp ] %s: %zu of %zu pixels differ from abuffer by more than 2^-10, %zu at all; %u splits\n",
               what.c_str(), over, a.rgba.size() / 4, differ, bs.bsp_splits);
+  std::string key = "bsp_" + what;
+  for (char& ch : key)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  ::testing::Test::RecordProperty(key + "_pixels_over_2^-10", std::to_string(over));
   EXPECT_EQ(over, 0u) << what;
   EXPECT_LE(image_error(b, a).max_abs, kExactTolerance) << what;
   EXPECT_EQ(differ, 0u) << what << ": the same fragments in the same order give the same bits";
