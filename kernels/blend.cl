@@ -7,7 +7,7 @@
 
 #define ST_ORDER_KEY 0u   /* the depth key: the exact A-buffer */
 #define ST_ORDER_TABLE 1u /* table[2·key id + back_facing]: the painter's draw order */
-#define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece] */
+#define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece], then the key */
 #define SORT_PRIVATE 64   /* pixels with at most this many fragments sort in private memory */
 
 /* key_flags[key id]: setup_count's ST_FLAG_* of the key id's primitive. */
@@ -16,6 +16,12 @@ inline ulong order_of(ulong key, uint piece, uint mode, __global const ulong* ta
   if (mode == ST_ORDER_PIECE) return table[piece];
   uint id = (uint)key;
   return table[2 * (size_t)id + (key_flags[id] & ST_FLAG_BACK_FACING)];
+}
+
+/* Whether a fragment of order oi and key ki goes before one of order oj and key kj: by order,
+ * and in ST_ORDER_PIECE fragments of equal order (a BSP node's coplanar pieces) by the key. */
+inline int order_before(ulong oi, ulong ki, ulong oj, ulong kj, int pieces) {
+  return oi < oj || (pieces && oi == oj && ki < kj);
 }
 
 /* The n fragments k[], c[] (and pieces pc[] in ST_ORDER_PIECE) of one pixel, sorted front first
@@ -31,9 +37,9 @@ inline float4 composite_pixel(__global ulong* k, __global float4* c, __global ui
     ulong ord[SORT_PRIVATE];
     uchar idx[SORT_PRIVATE];
     for (uint i = 0; i < n; ++i) {
-      ulong oi = order_of(k[i], pieces ? pc[i] : 0, mode, table, key_flags);
+      ulong ki = k[i], oi = order_of(ki, pieces ? pc[i] : 0, mode, table, key_flags);
       uint j = i;
-      for (; j > 0 && ord[j - 1] > oi; --j) {
+      for (; j > 0 && order_before(oi, ki, ord[j - 1], k[idx[j - 1]], pieces); --j) {
         ord[j] = ord[j - 1];
         idx[j] = idx[j - 1];
       }
@@ -52,7 +58,9 @@ inline float4 composite_pixel(__global ulong* k, __global float4* c, __global ui
       ulong oi = order_of(ki, qi, mode, table, key_flags);
       float4 ci = c[i];
       uint j = i;
-      for (; j > 0 && order_of(k[j - 1], pieces ? pc[j - 1] : 0, mode, table, key_flags) > oi; --j) {
+      for (; j > 0 && order_before(oi, ki, order_of(k[j - 1], pieces ? pc[j - 1] : 0, mode, table, key_flags),
+                                   k[j - 1], pieces);
+           --j) {
         k[j] = k[j - 1];
         c[j] = c[j - 1];
         if (pieces) pc[j] = pc[j - 1];

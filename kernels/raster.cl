@@ -191,52 +191,133 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
   tile_count[tile] = tile_stats[ST_TILE_STATS * tile + ST_TS_FRAGMENTS];
 }
 
-/* The BSP piece of a source triangle that holds the point (u, v) of its barycentric plane: the
- * piece with the largest smallest barycentric (inside: all ≥ 0; on a split line, or in a
- * rounding gap between pieces, the nearest). So every fragment of the triangle belongs to
- * exactly one piece and the triangle's coverage is its own, not that of re-snapped pieces. */
-inline uint bsp_piece(__global const uint* range, __global const float* piece_uv, float u, float v) {
-  uint first = range[0], count = range[1];
-  if (count == 1) return first;
-  uint best = first;
-  float best_inside = -INFINITY;
-  for (uint k = first; k < first + count; ++k) {
-    __global const float* q = piece_uv + 6 * (size_t)k;
-    /* barycentrics of (u, v) in the piece's (u, v) triangle */
-    float e1u = q[2] - q[0], e1v = q[3] - q[1], e2u = q[4] - q[0], e2v = q[5] - q[1];
-    float du = u - q[0], dv = v - q[1];
-    float det = e1u * e2v - e2u * e1v;
-    float b1 = (du * e2v - e2u * dv) / det, b2 = (e1u * dv - du * e1v) / det;
-    float inside = fmin(fmin(b1, b2), 1.0f - b1 - b2);
-    if (inside > best_inside) {
-      best_inside = inside;
-      best = k;
-    }
+/* The lanes of tile row y (pixels tx0 + lane) that setup record r covers: its bounding box and
+ * edge functions there, the same integers tile_cover and cover_row evaluate. */
+inline int16 cover_lanes(__global const StSetupTri* r, int tx0, int y) {
+  if (y < r->bbox[1] || y > r->bbox[3]) return (int16)0;
+  int16 x = (int16)tx0 + LANES16;
+  int16 m = (x >= (int16)r->bbox[0]) & (x <= (int16)r->bbox[2]);
+  for (int e = 0; e < 3 && any_lane(m); ++e) {
+    long A = r->A[e];
+    long k = r->K[e] + A * tx0 + (long)r->B[e] * y;
+    if (k + max(A, 0L) * (ST_TILE - 1) < 0) return (int16)0;
+    if (k + min(A, 0L) * (ST_TILE - 1) >= 0) continue;
+    m &= ((int16)(int)k + (int)A * LANES16) >= 0; /* within 15·|A| of zero: fits */
   }
-  return best;
+  return m;
+}
+
+/* The BSP pieces of one tile row's fragments (lanes `lanes`, depths z) of setup record t, from
+ * its source's root target (ST_BSP_DECISION | its first decision; host/bsp_tree.hpp). At each
+ * decision the source's part straddles a node's plane: a fragment goes to the near side (the
+ * eye's, the side the order table puts in front) iff its key is below the key at its pixel of a
+ * triangle C kept at the node, C's depth computed from C's setup record by depth_columns and
+ * depth_row, as for C's own fragment there. C is the first candidate with a setup record
+ * covering the pixel (the record that rasterized C there; a clipped triangle has several), else
+ * the first candidate with a record at all (by extrapolation: no coplanar fragment is at this
+ * pixel, and all fragments decided at this node compare with the same key). So wherever C has a
+ * fragment too, the two are in the key's order, bit for bit, and fragments decided at one node
+ * are in the key's order across it. Where no candidate has a setup record in this view (culled,
+ * off-screen, degenerate), none has fragments: the fragment goes by the sign of the plane's
+ * distance at its barycentrics instead.
+ * The row's lanes walk together: each decision is evaluated once for all lanes at it, and lanes
+ * that part go on as separate groups (at most 16, so the stack holds 15). */
+inline uint16 bsp_row_pieces(uint root, int16 lanes, float16 z, __global const StBspDecision* decisions,
+                             __global const uint* candidates, __global const uchar* eye_front,
+                             __global const StSetupTri* tris, __global const uint* key_ids,
+                             __global const uint* setup_offsets, __global const StSetupTri* t, int tx0, int y) {
+  uint16 piece = (uint16)0;
+  uint stack_target[ST_TILE];
+  int16 stack_lanes[ST_TILE];
+  int top = 0;
+  uint target = root;
+  int16 m = lanes;
+  uint16 kid = (uint16)key_id_of(t);
+  for (;;) {
+    while (target & ST_BSP_DECISION) {
+      __global const StBspDecision* d = decisions + (target & ~ST_BSP_DECISION);
+      /* per lane: the reference depth and id, and whether one is set */
+      float16 rz = (float16)0.0f;
+      uint16 rp = (uint16)0;
+      int16 have = ~m; /* lanes not walking here need none */
+      __global const StSetupTri* any = 0;
+      uint any_key = 0;
+      for (uint c = d->first_candidate; c < d->first_candidate + d->candidate_count && !all_lanes(have); ++c) {
+        /* the candidate's setup records: at its key id (setup emits in key-id order) */
+        uint ck = key_ids[candidates[c]], first = setup_offsets[ck], n = setup_offsets[ck + 1] - first;
+        if (n == 0) continue;
+        if (!any) {
+          any = tris + first;
+          any_key = ck;
+          if (d->candidate_count == 1 && n == 1) break; /* the only record: no need to look */
+        }
+        for (uint r = first; r < first + n && !all_lanes(have); ++r) {
+          int16 cov = cover_lanes(tris + r, tx0, y) & ~have;
+          if (!any_lane(cov)) continue;
+          rz = select(rz, depth_row(tris + r, depth_columns(tris + r, tx0), y), cov);
+          rp = select(rp, (uint16)ck, cov);
+          have |= cov;
+        }
+      }
+      int16 front;
+      if (!any) {
+        float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f, u, v;
+        source_uv_row(t, px, (float)y + 0.5f, &u, &v);
+        front = isgreater((d->d0 + d->du * u) + d->dv * v, 0.0f);
+      } else {
+        int16 rest = ~have;
+        if (any_lane(rest)) {
+          rz = select(rz, depth_row(any, depth_columns(any, tx0), y), rest);
+          rp = select(rp, (uint16)any_key, rest);
+        }
+        int16 near = isless(z, rz) | (isequal(z, rz) & (kid < rp));
+        front = eye_front[d->node] ? near : ~near;
+      }
+      int16 f = m & front, b = m & ~front;
+      if (any_lane(f) && any_lane(b)) {
+        stack_target[top] = d->back;
+        stack_lanes[top++] = b;
+        target = d->front;
+        m = f;
+      } else {
+        target = any_lane(f) ? d->front : d->back;
+      }
+    }
+    piece = select(piece, (uint16)target, m);
+    if (top == 0) break;
+    target = stack_target[--top];
+    m = stack_lanes[top];
+  }
+  return piece;
 }
 
 /* Writes the tile's fragments: each pixel's from cursor[pixel] on, in key-id order — key,
  * premultiplied colour and, with `bsp`, the BSP piece that holds it. */
 inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                       uint tile, int tx0, int ty0, const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
-                      __global float4* frag_color, uint bsp, __global const uint* piece_range,
-                      __global const float* piece_uv, __global uint* frag_piece) {
+                      __global float4* frag_color, uint bsp, __global const uint* bsp_root,
+                      __global const StBspDecision* bsp_decisions, __global const uint* bsp_candidates,
+                      __global const uchar* bsp_eye_front, __global const uint* key_ids,
+                      __global const uint* setup_offsets, __global uint* frag_piece) {
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   FOR_EACH_COVERED_ROW({
     Rgba16 c = shade_row(t, px, (float)(ty0 + j) + 0.5f, in);
     c.r *= c.a; /* premultiplied */
     c.g *= c.a;
     c.b *= c.a;
-    float16 u, v;
-    if (bsp) source_uv_row(t, px, (float)(ty0 + j) + 0.5f, &u, &v);
+    uint16 piece = (uint16)0;
+    if (bsp) {
+      uint root = bsp_root[t->prim];
+      piece = (root & ST_BSP_DECISION) ? bsp_row_pieces(root, m, z, bsp_decisions, bsp_candidates, bsp_eye_front, tris,
+                                                        key_ids, setup_offsets, t, tx0, ty0 + j)
+                                       : (uint16)root;
+    }
     for (int i = 0; i < ST_TILE; ++i) {
       if (((int*)&m)[i] == 0) continue;
       uint slot = cursor[j * ST_TILE + i]++;
       frag_key[slot] = depth_key(((float*)&z)[i], key_id_of(t));
       frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
-      if (bsp)
-        frag_piece[slot] = bsp_piece(piece_range + 2 * (size_t)t->prim, piece_uv, ((float*)&u)[i], ((float*)&v)[i]);
+      if (bsp) frag_piece[slot] = ((uint*)&piece)[i];
     }
   })
 }
@@ -266,7 +347,7 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
       pixel_offset[(size_t)(ty0 + j) * width + tx0 + i] = cursor[j * ST_TILE + i];
   ShadeInputs in = SHADE_INPUTS_INIT;
-  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0);
+  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0, 0, 0, 0, 0);
 }
 
 /* The exact method, one work-item per tile, with no fragment storage: the tile's triangles
@@ -511,8 +592,12 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
                                SHADE_INPUT_ARGS, __global const uint* pixel_count, uint tiles, uint slots,
                                uint capacity, __global ulong* frag_key, __global float4* frag_color,
                                __global uint* frag_piece, uint mode, __global const ulong* table,
-                               __global const uint* key_flags, __global const uint* piece_range, __global const float* piece_uv, float4 background,
-                               __global float4* image, uint only_flagged, __global const uint* tile_stats) {
+                               __global const uint* key_flags, __global const uint* bsp_root,
+                               __global const StBspDecision* bsp_decisions, __global const uint* bsp_candidates,
+                               __global const uchar* bsp_eye_front, __global const uint* key_ids,
+                               __global const uint* setup_offsets, float4 background, __global float4* image,
+                               uint only_flagged,
+                               __global const uint* tile_stats) {
   uint slot = get_global_id(0);
   size_t base = (size_t)slot * capacity;
   __global ulong* k = frag_key + base;
@@ -524,8 +609,8 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
     int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
     uint cursor[ST_TILE * ST_TILE];
     tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
-    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, piece_range, piece_uv,
-              pc);
+    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, bsp_root,
+              bsp_decisions, bsp_candidates, bsp_eye_front, key_ids, setup_offsets, pc);
     uint start = 0;
     for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
