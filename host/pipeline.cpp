@@ -249,7 +249,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& tris = rt_.buffer("setup.triangles", size_t(total) * sizeof(StSetupTri));
   cl::Buffer& work = rt_.buffer("bin.work", std::max<size_t>(total, 1) * sizeof(uint32_t));
   k = rt_.kernel("setup_emit");
-  set_args(k, positions_, triangles_, mvp, width, height, sp, key_ids_buf_, offsets, tris, work);
+  set_args(k, positions_, triangles_, mvp, width, height, sp, primitive_of_key_buf_, offsets, tris, work);
   rt_.launch("setup.emit", k, triangles_, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");

@@ -259,13 +259,15 @@ __kernel void setup_count(__global const float* positions, uint triangles, __con
   key_flags[key] = flags;
 }
 
+/* One work-item per key id (primitive_of_key[key]: its triangle), so the records are written in
+ * order and only the vertices are read out of order. */
 __kernel void setup_emit(__global const float* positions, uint triangles, __constant const float* mvp,
-                         int width, int height, StSetupParams sp, __global const uint* key_ids,
+                         int width, int height, StSetupParams sp, __global const uint* primitive_of_key,
                          __global const uint* offsets, __global StSetupTri* out, __global uint* work) {
-  uint prim = get_global_id(0);
-  if (prim >= triangles) return;
-  uint key = key_ids[prim], flags;
+  uint key = get_global_id(0);
+  if (key >= triangles) return;
   if (offsets[key + 1] == offsets[key]) return;
+  uint prim = primitive_of_key[key], flags;
   setup_source_triangle(positions, mvp, prim, key, width, height, sp, out + offsets[key], work + offsets[key], 0,
                         &flags);
 }
