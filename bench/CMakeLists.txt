@@ -80,4 +80,12 @@ if(STRATA_BUILD_TESTS)
       "import json,sys,shutil,subprocess; d=sys.argv[1]; o=sys.argv[2]; shutil.rmtree(o, ignore_errors=True); shutil.copytree(d, o); j=json.load(open(o+'/results.json')); del j['runs'][0]['error']['ssim']; json.dump(j, open(o+'/results.json','w')); sys.exit(0 if subprocess.run([sys.argv[3], 'check', o]).returncode != 0 else 1)"
       ${_bench_test_dir}/all ${_bench_test_dir}/broken $<TARGET_FILE:strata-bench>)
   set_tests_properties(strata_bench_check_rejects_a_broken_file PROPERTIES FIXTURES_REQUIRED bench_smoke_runs TIMEOUT 60)
+  # The kernel-shape experiments read their kernels at run time and include the library's: both
+  # must still build and agree (each exits 1 on a build failure or an image mismatch).
+  add_test(NAME strata_kernel_shapes_build_and_agree
+    COMMAND strata-kernel-shapes --repeat 1 --size 256x192)
+  add_test(NAME strata_kernel_shapes_composite_agrees
+    COMMAND strata-kernel-shapes --composite --repeat 1 --size 256x192)
+  set_tests_properties(strata_kernel_shapes_build_and_agree strata_kernel_shapes_composite_agrees
+    PROPERTIES TIMEOUT 120)
 endif()

@@ -18,7 +18,7 @@ __kernel void composite_lists(__global const StSetupTri* tris, __global const ui
     int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
     uint cursor[ST_TILE * ST_TILE];
     tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
-    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, 0, 0, 0, 0);
+    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, 0, 0, 0, 0, 0, 0, 0, 0);
     uint start = 0;
     for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
