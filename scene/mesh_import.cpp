@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cfloat>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -82,12 +83,31 @@ bool parse_index(const std::string& tok, long long& v) {
   return e != b && *e == '\0' && errno == 0;
 }
 
+// OBJ and MTL are text: a control character (other than tab and carriage return) is refused with
+// its line before Assimp reads the file, whose OBJ and MTL parsers crash on some of them (a NUL
+// in a material library made it write through a null pointer).
+void check_text_file(const fs::path& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path.string() + ": cannot open " + what + ": " + std::strerror(errno));
+  std::string line;
+  for (int no = 1; std::getline(in, line); ++no)
+    for (unsigned char c : line)
+      if ((c < 0x20 && c != '\t' && c != '\r') || c == 0x7f) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02x", unsigned(c));
+        throw Error(path.string() + ":" + std::to_string(no) + ": control character " + hex + " in " + what +
+                    " (a text file)");
+      }
+  if (in.bad()) throw Error(path.string() + ": cannot read " + what + ": " + std::strerror(errno));
+}
+
 // What Assimp does not say, or says without a line: a missing .mtl or an undefined `usemtl`
 // (Assimp only logs them and goes on with grey faces: a transparency renderer must not lose alphas
 // silently), a vertex that is not three finite float coordinates, a face index of 0 or outside the
 // vertices the file defines (positive: 1..count of the whole file, as Assimp resolves them after
 // reading; negative: relative to the vertices read so far). Every error names the line.
 void check_obj(const std::string& path) {
+  check_text_file(path, "mesh file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open mesh file: " + std::strerror(errno));
   struct Ref {
@@ -161,6 +181,7 @@ void check_obj(const std::string& path) {
     std::error_code ec;
     if (!mtl || fs::is_directory(p, ec))
       throw Error(path + ":" + std::to_string(lno) + ": material library '" + lib + "' not found (" + p.string() + ")");
+    check_text_file(p, "material library");
     while (std::getline(mtl, line)) {
       std::istringstream ls(line);
       std::string word, rest;

@@ -50,8 +50,12 @@ TEST(Api, OrbitReusesOneTimeWork) {
       EXPECT_EQ(f.stats.program_builds, first ? 1u : 0u) << "frame " << i << " " << method;
       if (first) {
         EXPECT_GT(f.stats.scene_upload_bytes, 0u);  // the Renderer's initial upload
+        EXPECT_GT(f.stats.key_rank_ms, 0.0);        // and its ranking of the triangles
       } else if (!f.stats.bsp_built) {              // (the frame that builds the bsp tree uploads its pieces)
         EXPECT_EQ(f.stats.scene_upload_bytes, 0u) << "frame " << i << " " << method;
+      }
+      if (!first) {
+        EXPECT_EQ(f.stats.key_rank_ms, 0.0) << "frame " << i << " " << method;
       }
       EXPECT_EQ(f.stats.bsp_built, i == 0 && std::string(method) == "bsp") << "frame " << i;
     }

@@ -421,6 +421,25 @@ TEST_F(Hostile, ObjIndicesOutsideTheVerticesNameTheLine) {
   EXPECT_EQ(parse(R"({"objects": [{"mesh": "relative.obj"}]})").triangle_count(), 1u);
 }
 
+// OBJ and MTL are text. A material library with NUL bytes in it (found by scripts/fuzz) made
+// Assimp's MTL parser write through a null pointer: strata refuses control characters in both
+// files, with the line, before Assimp reads them. The crashing input itself is in fuzz/corpus.
+TEST_F(Hostile, ControlCharactersInObjAndMtlFilesAreRefusedWithTheirLine) {
+  const std::string obj = "mtllib ctl.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n";
+  write("ctl.obj", obj);
+  write("ctl.mtl", std::string("newmtl m\nKd 1 0 0\n# a\0b\nd 0.5\n", 30));
+  std::string msg = mesh_error("ctl.obj");
+  EXPECT_NE(msg.find("ctl.mtl:3: control character 0x00 in material library"), std::string::npos) << msg;
+  EXPECT_TRUE(one_line(msg)) << msg;
+  write("ctl.mtl", "newmtl m\nKd 1 0 0\nd 0.5\n");
+  write("ctl2.obj", "v 0 0 0\nv 1 0 0\x01\nv 0 1 0\nf 1 2 3\n");
+  msg = mesh_error("ctl2.obj");
+  EXPECT_NE(msg.find("ctl2.obj:2: control character 0x01 in mesh file"), std::string::npos) << msg;
+  // tabs and CRLF line ends are text
+  write("tabs.obj", "mtllib ctl.mtl\r\nv\t0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nusemtl m\r\nf 1 2 3\r\n");
+  EXPECT_EQ(parse(R"({"objects": [{"mesh": "tabs.obj"}]})").triangle_count(), 1u);
+}
+
 TEST_F(Hostile, NonFiniteAndHugeVerticesAreRejectedWithTheirLine) {
   const std::pair<std::string, const char*> cases[] = {
       {"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", "bad.obj:2: vertex coordinate nan is not finite"},

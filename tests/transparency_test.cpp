@@ -507,13 +507,14 @@ TEST(Painter, ConvexTwoPassIsExactForConvexObjects) {
   EXPECT_GT(e.max_abs, 0.02);
 }
 
-// A 64×32 scene whose first tile holds `tiny` small triangles (a few pixels each, columns
-// ~5–13, rows ~3–9) over random transparent triangles elsewhere.
-Scene crowded_tile(int tiny, std::mt19937& rng) {
+// A 64×32 scene with `tiny` small transparent triangles (a few pixels each) crowded into one
+// tile: from x = -3 (the first tile: columns ~5–13, rows ~3–9) or x = `at`, 7.7 pixels a unit
+// to the right.
+Scene crowded_tile(int tiny, std::mt19937& rng, float at = -3.0f) {
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   std::vector<Vec3> pos;
   for (int t = 0; t < tiny; ++t) {
-    Vec3 o{-3.0f + 0.4f * u(rng), 1.0f + 0.4f * u(rng), -0.3f + 0.6f * u(rng)};
+    Vec3 o{at + 0.4f * u(rng), 1.0f + 0.4f * u(rng), -0.3f + 0.6f * u(rng)};
     pos.insert(pos.end(), {o, {o.x + 0.3f, o.y, o.z + 0.05f}, {o.x, o.y + 0.3f, o.z - 0.05f}});
   }
   Scene s = test::triangle_scene(pos, 64, 32);
@@ -582,20 +583,20 @@ TEST(ABuffer, ACrowdedTileGoesToFragmentListsSizedByTheLargestTileAndTheBudget) 
   EXPECT_THROW(r.render(o), Error) << "the painter's methods have no fallback below one tile";
 }
 
-// The exact method composites each tile's triangles in the order of their depth at the tile's
-// centre and composites a pixel again on its own, from its fragments sorted in private memory,
-// when that order fails it; a tile of more than 256 triangles sends the frame to the fragment
-// lists (kernels/raster.cl raster_exact, raster_composite). A fan of 100 planes through one
-// vertical line reverses their order across the line, inside a tile: the pixels on one side see
-// 100 fragments out of order. Alone, the fan takes the per-pixel path of the register pass; with
-// 300 tiny triangles filling one tile beyond 256, the frame goes to the lists, where the fan's
-// pixels are more than the 64 composite_pixel sorts in private memory. Every path must give the
+// The exact method composites each tile's triangles in the order of their depth and composites a
+// pixel again on its own, from its fragments sorted in private memory, when that order fails it;
+// a tile of more than 256 triangles goes to the fragment lists (kernels/raster.cl raster_exact,
+// raster_composite). A fan of 100 planes through one vertical line reverses their order across
+// the line, inside a tile: the pixels on one side see 100 fragments out of order. Alone, the fan
+// takes the per-pixel path of the register pass; with 300 tiny triangles crowded into the fan's
+// own tile, that tile goes to the lists, where the fan's pixels are more than the 64
+// composite_pixel sorts in private memory (it sorts them in place). Every path must give the
 // reference's image and peeling's bits.
 TEST(ABuffer, TileOrderFallbacksAreExact) {
   const int planes = 100, w = 64, h = 32;  // 4 × 2 tiles
   for (int tiny : {0, 300}) {
     std::mt19937 rng(17);
-    Scene s = crowded_tile(tiny, rng);
+    Scene s = crowded_tile(tiny, rng, 0.1f);  // x 0.1–0.8: columns ~33–38, the fan's tile
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     std::vector<int> order(planes);
     for (int i = 0; i < planes; ++i) order[size_t(i)] = i;
@@ -621,7 +622,7 @@ TEST(ABuffer, TileOrderFallbacksAreExact) {
     Renderer r(test::context(), s);
     Fragments f = r.fragments({});
     // the scene does what it is for: in one tile row, the nearest fragment of one pixel is the
-    // farthest of another, behind more than 64 others; and one tile holds the tiny triangles
+    // farthest of another, behind more than 64 others; and the fan's tile holds the tiny triangles
     bool reversed = false;
     for (int y = 0; y < h && !reversed; ++y)
       for (int x = 0; x + 1 < w && !reversed; ++x) {
@@ -634,13 +635,16 @@ TEST(ABuffer, TileOrderFallbacksAreExact) {
         reversed = uint32_t(*nearest_p) == uint32_t(*farthest_q) && uint32_t(*farthest_p) == uint32_t(*nearest_q);
       }
     EXPECT_TRUE(reversed) << "no pixel pair with the fan's order reversed";
-    std::set<uint32_t> in_first_tile;
+    std::set<uint32_t> in_fan_tile;
+    bool deep_pixel = false;
     for (int y = 0; y < 16; ++y)
-      for (int x = 0; x < 16; ++x) {
+      for (int x = 32; x < 48; ++x) {
         size_t p = size_t(y) * w + size_t(x);
-        for (uint32_t i = 0; i < f.count[p]; ++i) in_first_tile.insert(uint32_t(f.key[f.offset[p] + i]));
+        deep_pixel |= f.count[p] > 64;
+        for (uint32_t i = 0; i < f.count[p]; ++i) in_fan_tile.insert(uint32_t(f.key[f.offset[p] + i]));
       }
-    EXPECT_EQ(in_first_tile.size() > 256, tiny > 0) << "the first tile holds more triangles than are sorted per tile";
+    EXPECT_EQ(in_fan_tile.size() > 256, tiny > 0) << "the fan's tile holds more triangles than are sorted per tile";
+    EXPECT_TRUE(deep_pixel) << "the fan's tile has pixels of more than 64 fragments";
     ASSERT_GE(f.stats.max_depth_complexity, uint32_t(planes));
     FrameStats as, ps;
     Image a = render(r, "abuffer", 0, 0, &as), pl = render(r, "peel", 0, 0, &ps);
