@@ -238,7 +238,11 @@ int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) 
       return img;
     };
     rt.take_stage_times();
-    p.raster_exact(g);  // warm-up of each, checked
+    if (p.raster_exact(g).won != 0) {  // warm-up of each, checked
+      std::fprintf(stderr, "strata-kernel-shapes: %s has tiles of more than 256 triangles, which raster_exact "
+                           "leaves to the fragment lists\n", name.c_str());
+      return 1;
+    }
     std::vector<float> new_img = image();
     run_old();
     std::vector<float> old_img = image();

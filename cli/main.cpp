@@ -93,6 +93,7 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   // what the last timed frame redid (zero at steady state: the timed frames reuse everything)
   j["last_frame_one_time_work"] = {{"program_builds", s.program_builds},
                                    {"scene_upload_bytes", s.scene_upload_bytes},
+                                   {"key_rank_ms", s.key_rank_ms},
                                    {"bsp_built", s.bsp_built},
                                    {"environment_rendered", s.environment_rendered}};
   j["readback_ms"] = s.readback_ms;

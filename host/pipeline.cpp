@@ -18,7 +18,6 @@ static_assert(sizeof(StBspDecision) == 32, "StBspDecision must match its OpenCL 
 namespace {
 
 constexpr size_t kLocal1D = 64;  // elementwise kernels
-constexpr size_t kLocalSetup = 256;  // fewer, longer work-groups: ~10 % faster setup than 64 here
 constexpr size_t kLocalTile = 1; // one work-item per tile or per chunk: one group each
 constexpr uint32_t kSmallScan = 1u << 15; // below this, one sequential work-item beats 3 launches
 
@@ -117,6 +116,7 @@ void Pipeline::rank_triangles() {
   std::vector<uint32_t> prims(ids.size());
   for (uint32_t t = 0; t < ids.size(); ++t) prims[ids[t]] = t;
   rank_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  pending_rank_ms_ += rank_ms_;
   if (!key_ids_buf_()) {  // the first upload
     key_ids_buf_ = upload_static(ids, "key ids");
     primitive_of_key_buf_ = upload_static(prims, "primitives by key id");
@@ -243,14 +243,15 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Kernel k = rt_.kernel("setup_count");
   set_args(k, positions_, triangles_, mvp, width, height, sp, key_ids_buf_, counts, stats,
            rt_.buffer("setup.key_flags", size_t(triangles_) * sizeof(uint32_t)));
-  rt_.launch("setup.count", k, triangles_, kLocalSetup);
+  rt_.launch("setup.count", k, triangles_, kLocal1D);
   uint64_t total = scan("setup.scan", counts, triangles_, offsets);
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = rt_.buffer("setup.triangles", size_t(total) * sizeof(StSetupTri));
   cl::Buffer& work = rt_.buffer("bin.work", std::max<size_t>(total, 1) * sizeof(uint32_t));
   k = rt_.kernel("setup_emit");
-  set_args(k, positions_, triangles_, mvp, width, height, sp, primitive_of_key_buf_, offsets, tris, work);
-  rt_.launch("setup.emit", k, triangles_, kLocalSetup);
+  const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
+  set_args(k, positions_, triangles_, mvp, width, height, sp, primitive_of_key_buf_, offsets, tris, work, work_cap);
+  rt_.launch("setup.emit", k, triangles_, kLocal1D);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
 
@@ -386,9 +387,10 @@ Pipeline::Coverage Pipeline::count_fragments(const Geometry& g, std::vector<uint
            "clEnqueueReadBuffer(fragment tile starts)");
   LayerResult r = tile_results(g.tiles);
   // per-tile sums are exact; the device scan is 32-bit
-  if ((only_flagged ? r.flagged_fragments : r.coverage.fragments) != fragments)
-    throw Error("frame has " + std::to_string(r.coverage.fragments) +
-                " fragments, more than the fragment buffer's 2^32 limit");
+  const uint64_t listed = only_flagged ? r.flagged_fragments : r.coverage.fragments;
+  if (listed != fragments)
+    throw Error(std::string(only_flagged ? "the tiles of more than 256 triangles have " : "frame has ") +
+                std::to_string(listed) + " fragments, more than the fragment buffer's 2^32 limit");
   return r.coverage;
 }
 

@@ -2,6 +2,8 @@
 // Each stage has one kernel file in kernels/; this class owns their buffers and launches.
 #pragma once
 
+#include <utility>
+
 #include <glm/glm.hpp>
 
 #include "runtime.hpp"
@@ -156,6 +158,8 @@ class Pipeline {
   const std::vector<uint32_t>& primitive_of_key() const { return primitive_of_key_; }
   cl::Buffer& primitive_of_key_buffer() { return primitive_of_key_buf_; }
   double rank_ms() const { return rank_ms_; }
+  // The host time of every ranking since the last call (the first upload's, then edits').
+  double take_rank_ms() { return std::exchange(pending_rank_ms_, 0.0); }
   size_t scene_bytes() const { return scene_bytes_; }
   // Each object's centre: the mean of its vertices (the painter's methods sort by it).
   const std::vector<glm::vec3>& object_centres() const { return object_centres_; }
@@ -171,7 +175,7 @@ class Pipeline {
   cl::Buffer positions_, normals_, tri_material_, materials_, lights_;
   std::vector<uint32_t> key_ids_, primitive_of_key_;
   cl::Buffer key_ids_buf_, primitive_of_key_buf_;
-  double rank_ms_ = 0;
+  double rank_ms_ = 0, pending_rank_ms_ = 0;
   uint32_t triangles_ = 0;
   uint32_t light_count_ = 0;
   double upload_ms_ = 0;

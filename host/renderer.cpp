@@ -136,6 +136,7 @@ Frame Renderer::render(const RenderOptions& options) {
     Frame f = raytrace(options, rw, rh);
     f.stats.scene_upload_bytes = pending_upload_bytes_;
     pending_upload_bytes_ = 0;
+    f.stats.key_rank_ms = pipeline_->take_rank_ms();
     image_width_ = rw, image_height_ = rh;
     if (!options.read_back) {  // the traced image is made on the host: hand it over in device memory too
       detail::Runtime& rt = pipeline_->runtime();
@@ -196,6 +197,7 @@ Frame Renderer::render(const RenderOptions& options) {
   f.stats.program_builds = uint32_t(rt.program_builds() - builds_before);
   f.stats.scene_upload_bytes = pending_upload_bytes_ + (rt.uploaded_bytes() - uploads_before);
   pending_upload_bytes_ = 0;
+  f.stats.key_rank_ms = p.take_rank_ms();
   f.stats.bsp_built = bsp_built;
   f.stats.environment_rendered = environment_rendered;
   f.image.width = image_width_ = w;

@@ -398,7 +398,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     TileCover cv;
     if (!tile_cover(t, tx0, ty0, &cv)) continue;
     if (n == TILE_SORT_MAX) {
-      ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = 0; /* the count pass's */
+      ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = ts[ST_TS_MAX_T] = 0; /* the count pass's */
       ts[ST_TS_WON] = 1;
       return;
     }
@@ -578,6 +578,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
 #undef ROW_FRAGMENT_
   write_coverage_stats(cnt, ts);
   ts[ST_TS_WON] = 0;
+  ts[ST_TS_MAX_T] = 0;
 }
 
 /* The fragment-buffer methods (abuffer, sorted, convex, bsp) in one pass over the tiles: each of

@@ -260,14 +260,17 @@ __kernel void setup_count(__global const float* positions, uint triangles, __con
 }
 
 /* One work-item per key id (primitive_of_key[key]: its triangle), so the records are written in
- * order and only the vertices are read out of order. */
+ * order and only the vertices are read out of order. Each record's work is capped at work_cap
+ * (the host's (2^32 − 1) / records), so that its 32-bit prefix cannot wrap. */
 __kernel void setup_emit(__global const float* positions, uint triangles, __constant const float* mvp,
                          int width, int height, StSetupParams sp, __global const uint* primitive_of_key,
-                         __global const uint* offsets, __global StSetupTri* out, __global uint* work) {
+                         __global const uint* offsets, __global StSetupTri* out, __global uint* work,
+                         uint work_cap) {
   uint key = get_global_id(0);
   if (key >= triangles) return;
-  if (offsets[key + 1] == offsets[key]) return;
+  uint first = offsets[key], n = offsets[key + 1] - first;
+  if (n == 0) return;
   uint prim = primitive_of_key[key], flags;
-  setup_source_triangle(positions, mvp, prim, key, width, height, sp, out + offsets[key], work + offsets[key], 0,
-                        &flags);
+  setup_source_triangle(positions, mvp, prim, key, width, height, sp, out + first, work + first, 0, &flags);
+  for (uint k = first; k < first + n; ++k) work[k] = min(work[k], work_cap);
 }

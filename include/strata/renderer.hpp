@@ -95,8 +95,9 @@ struct RenderOptions {
   std::string pattern = "bayer4";
   // abuffer, sorted, convex, bsp: the most device memory the fragment storage may take (0: no
   // limit). Storage is the largest tile's fragments for each tile composited at once (up to 64);
-  // a budget lowers that count. If one tile alone exceeds it, abuffer peels until done (the same
-  // result, in O(pixels) memory) and the painter's methods fail.
+  // a budget lowers that count. abuffer stores fragments only for tiles of more than 256
+  // triangles (none otherwise); if one such tile alone exceeds the budget, abuffer peels until
+  // done (the same result, in O(pixels) memory). The painter's methods fail.
   uint64_t memory_budget = 0;
   // The scene's planar mirrors (with the opaque method): rendered through their reflection
   // matrix into a stencil mask of each mirror's visible pixels; `stencil` false renders the
@@ -168,10 +169,13 @@ struct FrameStats {
   uint64_t device_bytes = 0;  // peak device memory held by strata's buffers (scene included)
   // One-time work this frame did (all zero/false at steady state): kernel program builds during
   // the call; scene data written to the device since this Renderer's previous frame (the first
-  // frame counts the Renderer's initial upload, later ones what scene edits rewrote); the bsp tree
-  // built; a dynamic environment's cube map rendered.
+  // frame counts the Renderer's initial upload, later ones what scene edits rewrote); the host
+  // time spent ranking the triangles for their key ids since then (the first frame counts the
+  // Renderer's ranking, later ones the re-rankings of set_object_transform and set_material,
+  // O(n log n) each); the bsp tree built; a dynamic environment's cube map rendered.
   uint32_t program_builds = 0;
   uint64_t scene_upload_bytes = 0;
+  double key_rank_ms = 0;
   bool bsp_built = false;
   bool environment_rendered = false;
 };

@@ -139,8 +139,10 @@ struct Scene {
 // (colour, alpha, model, ambient, diffuse, specular, shininess, reflectivity; not its name or
 // index), each float compared as its unsigned 32-bit pattern, lexicographically. Triangles equal
 // in all of that (whose fragments are identical) are ranked by index. So key_ids of a reordered
-// triangle list is the same ids reordered with it, and the key, and the exact methods' images,
-// do not depend on the list's order. A triangle listed with its vertices rotated ((b, c, a) for
+// triangle list is the same ids reordered with it, except that such identical triangles may trade
+// ids; the key, and the exact methods' images, do not depend on the list's order (where identical
+// triangles belong to different objects, what depends on the object — a mirror's stencil, a
+// dynamic environment's skipped object — can). A triangle listed with its vertices rotated ((b, c, a) for
 // (a, b, c)) is different content and may rank differently: its setup takes another vertex as
 // the planes' origin and may round differently. The ids are 0 .. n − 1, a permutation;
 // O(n log n). Throws strata::Error for inconsistent arrays or material indices out of range.
