@@ -31,6 +31,31 @@ typedef struct {
 
 inline float16 dot16(Vec16 a, Vec16 b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
 
+/* x^y for 16 lanes of x in (0, 1] and y >= 0 (the specular term): 2^(y·log2 x) in vector
+ * arithmetic only. PoCL evaluates powr, native_powr, exp2 and log2 of a float16 one lane at a
+ * time; this keeps the row in SIMD registers (the demo scene's frame: 28 -> 10 ms). log2 from the
+ * exponent bits and an atanh series on the mantissa folded into [√½, √2) (|s| ≤ 0.172, terms to
+ * s^9: error ~4e-9); 2^t from rint and a degree-7 Taylor polynomial on [-½, ½] (~1.4e-8).
+ * Relative error ~1e-7, about that of a float powr; below 2^-126 the result is 0. */
+inline float16 pow_unit16(float16 x, float y) {
+  int16 bits = as_int16(x);
+  int16 e = ((bits >> 23) & 0xFF) - 127;
+  float16 m = as_float16((bits & 0x007FFFFF) | 0x3F800000); /* [1, 2) */
+  int16 big = isgreater(m, 1.41421356f);
+  m = select(m, m * 0.5f, big);
+  e += big & 1;
+  float16 s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
+  /* ln m = 2 atanh s = 2 (s + s³/3 + s⁵/5 + s⁷/7 + s⁹/9) */
+  float16 ln_m = 2.0f * s * (1.0f + s2 * (1.0f / 3 + s2 * (1.0f / 5 + s2 * (1.0f / 7 + s2 * (1.0f / 9)))));
+  float16 t = y * (convert_float16(e) + ln_m * 1.44269504f); /* y · log2 x, ≤ 0 */
+  t = fmax(t, -126.0f);
+  float16 k = rint(t), f = (t - k) * 0.693147181f; /* 2^t = 2^k e^f, |f| ≤ ln2 / 2 */
+  float16 p = 1.0f + f * (1.0f + f * (1.0f / 2 + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
+              f * (1.0f / 720 + f * (1.0f / 5040)))))));
+  float16 scale = as_float16((convert_int16(k) + 127) << 23);
+  return select(p * scale, (float16)0.0f, isless(t, -125.5f));
+}
+
 inline Vec16 normalize16(Vec16 v) {
   float16 len = sqrt(dot16(v, v));
   float16 inv = select((float16)0.0f, 1.0f / len, isgreater(len, 0.0f));
@@ -103,8 +128,9 @@ inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, cons
       Vec16 R = {2.0f * ndl * N.x - L.x, 2.0f * ndl * N.y - L.y, 2.0f * ndl * N.z - L.z};
       float16 rv = dot16(R, V);
       int16 hit = lit & isgreater(rv, 0.0f);
-      /* native_powr: PoCL's pow is 5x slower; rv > 0 here, as powr requires */
-      spec = select((float16)0.0f, m.specular * native_powr(select((float16)1.0f, rv, hit), m.shininess), hit);
+      /* rv in (0, 1] where it counts (R and V are unit vectors) */
+      spec = select((float16)0.0f, m.specular * pow_unit16(fmin(select((float16)1.0f, rv, hit), 1.0f), m.shininess),
+                    hit);
     }
     cr += (diff * m.r + spec) * l.r;
     cg += (diff * m.g + spec) * l.g;
