@@ -5,7 +5,7 @@ target_compile_options(strata_bench_scenes PRIVATE ${STRATA_WARNING_FLAGS})
 target_link_libraries(strata_bench_scenes PUBLIC strata::strata PRIVATE glm::glm)
 target_include_directories(strata_bench_scenes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
-add_executable(strata-raster-bench raster_bench.cpp)
+add_executable(strata-raster-bench raster_bench.cpp streaming_bound.cpp)
 target_compile_options(strata-raster-bench PRIVATE ${STRATA_WARNING_FLAGS})
 target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
 target_compile_definitions(strata-raster-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120

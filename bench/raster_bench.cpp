@@ -28,6 +28,7 @@
 #include "generated_scenes.hpp"
 #include "gl_baseline.hpp"
 #include "runtime.hpp"
+#include "streaming_bound.hpp"
 #include "strata/error.hpp"
 #include "strata/renderer.hpp"
 
@@ -138,37 +139,17 @@ int main(int argc, char** argv) {
     // rasterization: the least a compositor of fragments held in memory touches. Measured alone
     // here, and again once after every timed frame of the transparency methods, so that each
     // method's "of bound" compares with the bound under the same load.
-    strata::detail::Runtime& rt = ctx.runtime();
-    const cl_uint bound_pixels = cl_uint(w * h), bound_layers = 8;
-    cl_int cl_err = CL_SUCCESS;
-    std::vector<float> layer_data(size_t(bound_pixels) * bound_layers * 4, 0.25f);
-    cl::Buffer bound_in(rt.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, layer_data.size() * 4,
-                        layer_data.data(), &cl_err);
-    strata::detail::cl_check(cl_err, "clCreateBuffer(stream layers)");
-    cl::Buffer bound_out(rt.context(), CL_MEM_WRITE_ONLY, size_t(bound_pixels) * 16, nullptr, &cl_err);
-    strata::detail::cl_check(cl_err, "clCreateBuffer(stream out)");
-    cl::Kernel bound_kernel = rt.kernel("stream_blend");
-    strata::detail::set_args(bound_kernel, bound_in, bound_pixels, bound_layers, cl_float4{{0, 0, 0, 1}}, bound_out);
-    auto stream_ms = [&] {
-      rt.launch("stream", bound_kernel, bound_pixels, 64);
-      return rt.take_stage_times().at(0).ms;
-    };
-    auto bound_of = [&](const std::vector<double>& ms) {
-      return double(bound_pixels) * bound_layers / (summarize(ms).median * 1e-3);
-    };
+    strata::bench::StreamingBoundProbe probe(ctx, w, h, 8);
+    auto stream_ms = [&] { return probe.launch_ms(); };
+    auto bound_of = [&](const std::vector<double>& ms) { return probe.fragments_per_second(summarize(ms).median); };
     double bound_fps = 0;
     {
-      std::vector<double> ms;
-      for (int i = 0; i <= repeat; ++i) {
-        double t = stream_ms();
-        if (i > 0) ms.push_back(t);  // the first launch is the warm-up
-      }
-      Stats st = summarize(ms);
-      bound_fps = bound_of(ms);
+      strata::bench::StreamingBound b = strata::bench::measure_streaming_bound(probe, repeat);
+      bound_fps = b.fragments_per_second;
       std::printf("\nstreaming bound (8 presorted layers per pixel, 16 B read a fragment, blended): %.3f ms, %.0f M "
                   "fragments/s, %.1f GB/s\n",
-                  st.median, bound_fps * 1e-6, bound_fps * 16e-9);
-      out.push_back({{"streaming_bound", {{"ms", {{"median", st.median}, {"min", st.min}, {"max", st.max}}},
+                  b.ms.median, bound_fps * 1e-6, bound_fps * 16e-9);
+      out.push_back({{"streaming_bound", {{"ms", {{"median", b.ms.median}, {"min", b.ms.min}, {"max", b.ms.max}}},
                                           {"fragments_per_second", bound_fps}}}});
     }
 
