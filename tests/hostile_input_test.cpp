@@ -552,16 +552,7 @@ Scene stacked_quads(int layers, int w, int h) {
   s.camera.near = 0.5f;
   s.camera.far = 20;
   s.background = {0.2f, 0.4f, 0.6f, 1};
-  std::uniform_real_distribution<float> u(0, 1);
-  s.materials.clear();
-  for (int q = 0; q < layers; ++q) {
-    Material m;
-    m.model = ShadingModel::Unlit;
-    m.color = {u(rng), u(rng), u(rng)};
-    m.alpha = 0.0005f + 0.001f * u(rng);
-    s.materials.push_back(m);
-    s.triangle_material[2 * std::size_t(q)] = s.triangle_material[2 * std::size_t(q) + 1] = uint32_t(q);
-  }
+  test::random_unlit_materials(s, rng, 0.0005f, 0.001f, 2);  // one per quad
   return s;
 }
 

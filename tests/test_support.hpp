@@ -41,6 +41,23 @@ inline Scene triangle_scene(const std::vector<Vec3>& positions, int width, int h
   return s;
 }
 
+// Replaces the scene's materials with one random unlit material per `per` consecutive triangles:
+// colour uniform in [0, 1)³, alpha in [alpha_lo, alpha_lo + alpha_span), drawn in that order.
+inline void random_unlit_materials(Scene& s, std::mt19937& rng, float alpha_lo, float alpha_span,
+                                   uint32_t per = 1) {
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  s.materials.clear();
+  for (uint32_t t = 0; t < s.triangle_count(); t += per) {
+    Material m;
+    m.model = ShadingModel::Unlit;
+    m.color = {u(rng), u(rng), u(rng)};
+    m.alpha = alpha_lo + alpha_span * u(rng);
+    s.materials.push_back(m);
+    for (uint32_t k = t; k < t + per && k < s.triangle_count(); ++k)
+      s.triangle_material[k] = uint32_t(s.materials.size() - 1);
+  }
+}
+
 inline RenderOptions with_matrix(const glm::mat4& m) {
   RenderOptions o;
   o.use_view_projection = true;

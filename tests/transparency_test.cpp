@@ -28,7 +28,6 @@ constexpr double kExactTolerance = 1.0 / 1024;
 Scene transparent_triangles(uint32_t seed, int count, int duplicates, int w = 160, int h = 120) {
   auto pos = test::random_triangles(seed, count);
   std::mt19937 rng(seed * 7919u);
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
   for (int d = 0; d < duplicates; ++d) {
     size_t t = size_t(rng() % uint32_t(count));
     for (int k = 0; k < 3; ++k) pos.push_back(pos[3 * t + size_t(k)]);
@@ -36,15 +35,7 @@ Scene transparent_triangles(uint32_t seed, int count, int duplicates, int w = 16
   Scene s = test::triangle_scene(pos, w, h);
   s.camera = test::camera_for_random();
   s.background = {0.1f, 0.2f, 0.3f, 1.0f};
-  s.materials.clear();
-  for (uint32_t t = 0; t < s.triangle_count(); ++t) {
-    Material m;
-    m.model = ShadingModel::Unlit;
-    m.color = {u(rng), u(rng), u(rng)};
-    m.alpha = 0.2f + 0.6f * u(rng);
-    s.materials.push_back(m);
-    s.triangle_material[t] = t;
-  }
+  test::random_unlit_materials(s, rng, 0.2f, 0.6f);
   return s;
 }
 
@@ -102,8 +93,7 @@ TEST(Transparency, DualPeelingIsExact) {
 // each quad with its own colour and alpha in [0.2, 0.8].
 Scene transparent_quads(uint32_t seed, int count, int w = 160, int h = 120) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> c(-1.5f, 1.5f), z(-2.0f, 1.0f), size(0.75f, 1.5f), tilt(-0.6f, 0.6f),
-      u(0.0f, 1.0f);
+  std::uniform_real_distribution<float> c(-1.5f, 1.5f), z(-2.0f, 1.0f), size(0.75f, 1.5f), tilt(-0.6f, 0.6f);
   std::vector<Vec3> pos;
   for (int q = 0; q < count; ++q) {
     glm::vec3 o(c(rng), c(rng) * 0.75f, z(rng)), right(size(rng), 0, 0), up(0, size(rng), 0);
@@ -119,15 +109,7 @@ Scene transparent_quads(uint32_t seed, int count, int w = 160, int h = 120) {
   s.camera.eye = {0, 0, 6};
   s.camera.target = {0, 0, 0};
   s.background = {0.1f, 0.2f, 0.3f, 1.0f};
-  s.materials.clear();
-  for (int q = 0; q < count; ++q) {
-    Material m;
-    m.model = ShadingModel::Unlit;
-    m.color = {u(rng), u(rng), u(rng)};
-    m.alpha = 0.2f + 0.6f * u(rng);
-    s.materials.push_back(m);
-    s.triangle_material[2 * size_t(q)] = s.triangle_material[2 * size_t(q) + 1] = uint32_t(q);
-  }
+  test::random_unlit_materials(s, rng, 0.2f, 0.6f, 2);  // one per quad
   return s;
 }
 
@@ -522,15 +504,7 @@ Scene crowded_tile(int tiny, std::mt19937& rng, float at = -3.0f) {
   s.camera.near = 0.5f;
   s.camera.far = 20;
   s.background = {0.2f, 0.3f, 0.4f, 1};
-  s.materials.clear();
-  for (uint32_t t = 0; t < s.triangle_count(); ++t) {
-    Material m;
-    m.model = ShadingModel::Unlit;
-    m.color = {u(rng), u(rng), u(rng)};
-    m.alpha = 0.02f + 0.06f * u(rng);
-    s.materials.push_back(m);
-    s.triangle_material[t] = t;
-  }
+  test::random_unlit_materials(s, rng, 0.02f, 0.06f);
   return s;
 }
 
