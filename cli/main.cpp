@@ -74,6 +74,8 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   j["mean_depth_complexity"] = s.mean_depth_complexity;
   j["passes"] = s.passes;
   j["layers"] = s.layers;
+  j["reflection_passes"] = s.reflection_passes;
+  j["reflection_levels"] = s.reflection_levels;
   j["tile_slots"] = s.tile_slots;
   j["fragment_bytes"] = s.fragment_bytes;
   j["bytes_per_fragment"] = s.fragments ? double(s.fragment_bytes) / double(s.fragments) : 0.0;
@@ -238,7 +240,8 @@ int main(int argc, char** argv) {
   render->add_option("--method", ra.options.method, "method name (see `strata methods`)");
   render->add_option("--layers", ra.options.layers, "peel, peel-classic: at most N passes (default: until done)");
   render->add_option("--tolerance", ra.options.tolerance,
-                     "peel, peel-classic: stop once every pixel's remaining transmittance is below T");
+                     "peel, peel-classic: stop once every pixel's remaining transmittance is below T; "
+                     "scenes with mirrors: render no reflection whose weight is below T");
   render->add_option("--pattern", ra.options.pattern, "stipple: checker, bayer4 (default), bayer8 or random");
   render->add_option("--memory-budget", ra.budget,
                      "abuffer, sorted, convex, bsp: most bytes of fragment storage (e.g. 256M)");
@@ -250,8 +253,9 @@ int main(int argc, char** argv) {
   render->add_option("--stats", ra.stats, "write statistics as JSON");
   render->add_option("--repeat", ra.repeat, "timed repeats after one untimed warm-up");
   render->add_option("--reflections", ra.options.reflections,
-                     "raster (the method; mirrors through stencil masks) or raytrace (the ray-traced reference)");
-  render->add_option("--reflection-depth", ra.options.reflection_depth, "raytrace: most reflection bounces (default 4)");
+                     "raster (the method, mirrors included) or raytrace (the ray-traced reference)");
+  render->add_option("--reflection-depth", ra.options.reflection_depth,
+                     "mirror levels in the raster, reflection bounces in the ray tracer (default 4)");
   render->add_option("--envmap", ra.options.envmap,
                      "scenes with an environment: the map's parameterization for sampling: latlong, cube or sphere "
                      "(default: as loaded)");

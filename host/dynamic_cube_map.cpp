@@ -5,7 +5,8 @@
 
 namespace strata::detail {
 
-EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, uint32_t skip_first, uint32_t skip_count) {
+EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, uint32_t skip_first, uint32_t skip_count,
+                               const RenderOptions& options, const BspState* bsp) {
   // Per face (+x, −x, +y, −y, +z, −z): the view axis and the directions of the face's s and t
   // (OpenGL's cube-map table, kernels/envmap.cl env_cube_face_st). A camera looking along the
   // axis with `up` = t's direction has s to its right and t upwards, so its image is the face
@@ -19,7 +20,10 @@ EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, u
   map.width = map.height = size;
   map.rgba.resize(size_t(size) * size_t(size) * 6 * 4);
   Runtime& rt = p.runtime();
-  p.set_shading_eye(centre);
+  Pipeline::ViewState view;
+  view.has_eye = true;
+  view.eye = centre;
+  Pipeline::ViewScope scope(p, view);
   for (int f = 0; f < 6; ++f) {
     glm::dvec3 c(centre);
     glm::dmat4 vp = glm::perspective(glm::radians(90.0), 1.0, near, far) * glm::lookAt(c, c + axis[f], t_dir[f]);
@@ -27,15 +31,15 @@ EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, u
     sp.skip_first = skip_first;
     sp.skip_count = skip_count;
     auto g = p.setup_and_bin(glm::mat4(vp), size, size, sp);
-    p.raster_layer(g, opaque_layer(), "envmap.dynamic", "envmap.face");
+    FrameStats stats;
+    run_method(p, g, options, stats, bsp);
     std::vector<float> face(size_t(size) * size_t(size) * 4);
-    cl_check(rt.queue().enqueueReadBuffer(rt.buffer("envmap.face", 0), CL_TRUE, 0, face.size() * sizeof(float), face.data()),
+    cl_check(rt.queue().enqueueReadBuffer(rt.buffer("image", 0), CL_TRUE, 0, face.size() * sizeof(float), face.data()),
              "clEnqueueReadBuffer(dynamic cube face)");
     size_t row = size_t(size) * 4, base = size_t(f) * size_t(size) * row;
     for (int y = 0; y < size; ++y)
       std::copy_n(&face[size_t(size - 1 - y) * row], row, &map.rgba[base + size_t(y) * row]);
   }
-  p.reset_shading_eye();
   rt.take_stage_times();
   return map;
 }

@@ -4,14 +4,18 @@
 
 #include <glm/glm.hpp>
 
+#include "methods.hpp"
 #include "pipeline.hpp"
 #include "strata/scene.hpp"
 
 namespace strata::detail {
 
 // The scene seen from `centre` in the six cube directions (90° views, faces of size × size
-// pixels, opaque, shaded from `centre`), leaving source triangles [skip_first, skip_first +
-// skip_count) out, as a cube EnvironmentMap in OpenGL's face order and orientation.
-EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, uint32_t skip_first, uint32_t skip_count);
+// pixels, rendered with `options.method` — transparent objects appear in the map as in the
+// frame — shaded from `centre`, mirrors as plain surfaces), leaving source triangles
+// [skip_first, skip_first + skip_count) out, as a cube EnvironmentMap in OpenGL's face order and
+// orientation. `bsp` is needed by the bsp method only.
+EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, uint32_t skip_first, uint32_t skip_count,
+                               const RenderOptions& options, const BspState* bsp);
 
 }  // namespace strata::detail

@@ -115,7 +115,7 @@ void abuffer(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, F
 std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
   const Scene& sc = p.scene();
   const auto& centres = p.object_centres();
-  glm::vec3 eye(sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z);
+  glm::vec3 eye = p.view_eye();  // a reflected view sorts for its mirrored eye
   std::vector<uint32_t> objects(sc.objects.size());
   std::iota(objects.begin(), objects.end(), 0u);
   std::vector<float> dist(objects.size());
@@ -185,8 +185,7 @@ void dual_peeling(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&
 // with the key's wherever both have fragments; the near side is the eye's, as in the traversal.
 void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspState& b) {
   const BspTree& tree = b.tree;
-  const Vec3& e = p.scene().camera.eye;
-  const glm::vec3 eye(e.x, e.y, e.z);
+  const glm::vec3 eye = p.view_eye();  // a reflected view traverses for its mirrored eye
   std::vector<uint32_t> back_to_front;
   tree.back_to_front(eye, back_to_front);
   // A node's own pieces are coplanar: they share its place in the order, and where they overlap
@@ -269,13 +268,13 @@ const Method& find(const std::string& name) {
 
 }  // namespace
 
-void check_method_options(const RenderOptions& o) {
+void check_method_options(const RenderOptions& o, bool mirrors) {
   const Method& m = find(o.method);
   if (o.layers < 0) throw Error("--layers must not be negative");
   if (o.layers > 0 && !m.takes_layers) throw Error("--layers: method '" + o.method + "' does not take a layer count");
   if (!(o.tolerance >= 0.0f && o.tolerance < 1.0f)) throw Error("--tolerance must be in [0, 1)");
-  if (o.tolerance > 0 && o.method != "peel" && o.method != "peel-classic")
-    throw Error("--tolerance: method '" + o.method + "' does not peel front to back");
+  if (o.tolerance > 0 && o.method != "peel" && o.method != "peel-classic" && !mirrors)
+    throw Error("tolerance: method '" + o.method + "' does not peel front to back, and the scene has no mirrors");
   if (o.method == "kbuffer" && o.layers > kKBufferMax)
     throw Error("--layers: kbuffer keeps at most " + std::to_string(kKBufferMax) + " fragments a pixel");
   if (o.method == "stipple") stipple_pattern(o.pattern);

@@ -28,7 +28,8 @@ void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o
 // Whether the method needs the BSP tree.
 bool uses_bsp(const std::string& method);
 
-// Throws strata::Error for an unknown method or an option the method does not take.
-void check_method_options(const RenderOptions& options);
+// Throws strata::Error for an unknown method or an option the method does not take; `mirrors`:
+// the frame renders mirrors (the tolerance then also bounds their reflections, under any method).
+void check_method_options(const RenderOptions& options, bool mirrors = false);
 
 }  // namespace strata::detail

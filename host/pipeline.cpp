@@ -86,6 +86,16 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   rank_triangles();
   use_environment("");
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
+  tri_mirror_.assign(triangles_, ST_NONE);
+  for (size_t m = 0; m < sc.mirrors.size(); ++m) {
+    const Object& o = sc.objects.at(sc.mirrors[m].object);
+    for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count && t < triangles_; ++t)
+      tri_mirror_[t] = uint32_t(m);
+  }
+  tri_mirror_buf_ = upload_static(tri_mirror_, "triangle mirrors");
+  no_mirror_weight_ = upload_static(std::vector<float>(std::max<size_t>(sc.mirrors.size(), 1), 0.0f),
+                                    "no mirror reflections");
+  no_mirror_images_ = upload_static(std::vector<float>(4, 0.0f), "no mirror images");
   cl_check(rt.queue().finish(), "clFinish");
   upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -271,8 +281,10 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& bin_counts = rt_.buffer("bin.counts", cells * sizeof(uint32_t));
   cl::Buffer& totals = rt_.buffer("bin.totals", size_t(g.tiles) * sizeof(uint32_t));
   cl::Buffer& tile_start = rt_.buffer("bin.tile_start", (size_t(g.tiles) + 1) * sizeof(uint32_t));
+  const cl::Buffer& tile_mask = view_.tile_mask ? *view_.tile_mask : no_mirror_images_;
+  const cl_uint use_mask = view_.tile_mask ? 1 : 0;
   k = rt_.kernel("bin_count");
-  set_args(k, tris, bounds, g.tiles_x, g.tiles, bin_counts);
+  set_args(k, tris, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, bin_counts);
   rt_.launch("bin.count", k, chunks, kLocalTile);  // also zeroes each chunk's counters
   k = rt_.kernel("bin_offsets");
   set_args(k, bin_counts, chunks, g.tiles, totals);
@@ -280,7 +292,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   g.bin_entries = scan("bin.scan", totals, g.tiles, tile_start);
   cl::Buffer& bins = rt_.buffer("bin.entries", size_t(g.bin_entries) * sizeof(uint32_t));
   k = rt_.kernel("bin_fill");
-  set_args(k, tris, bounds, g.tiles_x, g.tiles, bin_counts, tile_start, bins);
+  set_args(k, tris, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, bin_counts, tile_start, bins);
   rt_.launch("bin.fill", k, g.setup_triangles ? chunks : 0, kLocalTile);
   std::memcpy(g.counters, frame_counters_, sizeof g.counters);  // complete: the bin scan's read waited
   return g;
@@ -289,18 +301,27 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
 cl_uint Pipeline::set_tile_args(cl::Kernel& k, const Geometry& g) {
   set_args(k, rt_.buffer("setup.triangles", 0), rt_.buffer("bin.entries", 0), rt_.buffer("bin.tile_start", 0),
            g.tiles_x, g.width, g.height);
-  set_shade_args(k, 6);
-  return 13;
+  set_shade_args(k, 6, g);
+  return kTileArgCount;
 }
 
-void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first) {
+glm::vec3 Pipeline::view_eye() const {
   const Vec3& c = scene_.camera.eye;
-  glm::vec3 e = shading_eye_set_ ? shading_eye_ : glm::vec3(c.x, c.y, c.z);
-  StShadeParams params{e.x, e.y, e.z, light_count_, env_kind_, env_width_, env_height_, scene_.environment.intensity};
+  return view_.has_eye ? view_.eye : glm::vec3(c.x, c.y, c.z);
+}
+
+void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first, const Geometry& g) {
+  glm::vec3 e = view_eye();
+  StShadeParams params{e.x,         e.y,         e.z,      light_count_, env_kind_, env_width_, env_height_,
+                       scene_.environment.intensity, g.width, g.height};
   cl_uint i = first;
-  for (cl::Buffer* b : {&positions_, &normals_, &tri_material_, &materials_, &lights_, &env_})
+  const cl::Buffer* weight = view_.mirror_weight ? view_.mirror_weight : &no_mirror_weight_;
+  const cl::Buffer* images = view_.mirror_images ? view_.mirror_images : &no_mirror_images_;
+  for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{&positions_, &normals_, &tri_material_, &materials_, &lights_, &env_, &tri_mirror_buf_,
+                              weight, images})
     cl_check(k.setArg(i++, *b), "clSetKernelArg(shade inputs)");
-  cl_check(k.setArg(i, params), "clSetKernelArg(shade params)");
+  cl_check(k.setArg(i++, params), "clSetKernelArg(shade params)");
+  if (i != first + 10) throw Error("internal: SHADE_INPUT_ARGS has 10 arguments", ErrorKind::Internal);
 }
 
 Pipeline::LayerResult Pipeline::tile_results(uint32_t tiles) {
@@ -324,6 +345,7 @@ Pipeline::LayerResult Pipeline::tile_results(uint32_t tiles) {
 }
 
 cl_float4 Pipeline::background() const {
+  if (view_.transparent_background) return {{0.0f, 0.0f, 0.0f, 0.0f}};
   const Vec4& bg = scene_.background;
   return {{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
 }

@@ -109,8 +109,9 @@ class Pipeline {
 
   Runtime& runtime() { return rt_; }
   // The arguments every per-tile kernel starts with (raster.cl: tris, bins, tile_start,
-  // tiles_x, width, height, SHADE_INPUT_ARGS); returns the next argument's index. Public for
-  // the benchmark's kernels (bench/kernel_shapes.cpp).
+  // tiles_x, width, height, SHADE_INPUT_ARGS); returns the next argument's index
+  // (kTileArgCount). Public for the benchmark's kernels (bench/kernel_shapes.cpp).
+  static constexpr cl_uint kTileArgCount = 16;
   cl_uint set_tile_args(cl::Kernel& k, const Geometry& g);
 
   // A read-only device copy of static per-scene data (counted in scene_bytes).
@@ -147,10 +148,31 @@ class Pipeline {
   EnvironmentView environment_view() const {
     return {&env_, env_kind_, env_width_, env_height_, scene_.environment.intensity};
   }
-  // Shading's eye for the next passes (a reflected pass shades with the mirrored eye); reset()
-  // returns to the camera's.
-  void set_shading_eye(const glm::vec3& eye) { shading_eye_ = eye, shading_eye_set_ = true; }
-  void reset_shading_eye() { shading_eye_set_ = false; }
+  // What one view's passes see beyond the camera's (a reflected view, a dynamic cube map's face),
+  // set for a scope by ViewScope and restored when it ends, also on an exception.
+  struct ViewState {
+    bool has_eye = false;
+    glm::vec3 eye{0.0f};                       // shading and the painter's and bsp's order
+    bool transparent_background = false;       // composite over (0, 0, 0, 0): a reflection
+    const cl::Buffer* tile_mask = nullptr;     // bin only the tiles whose byte is set
+    const cl::Buffer* mirror_weight = nullptr; // per mirror: its reflection's weight (shared.h)
+    const cl::Buffer* mirror_images = nullptr; // per mirror: its reflection image
+  };
+  class ViewScope {
+   public:
+    ViewScope(Pipeline& p, const ViewState& v) : p_(p), saved_(p.view_) { p.view_ = v; }
+    ~ViewScope() { p_.view_ = saved_; }
+    ViewScope(const ViewScope&) = delete;
+    ViewScope& operator=(const ViewScope&) = delete;
+
+   private:
+    Pipeline& p_;
+    ViewState saved_;
+  };
+  // The eye the current view is seen from: the camera's, or a reflected view's mirrored eye.
+  glm::vec3 view_eye() const;
+  // Per source triangle: the index of the mirror it belongs to, or ST_NONE (uploaded).
+  const std::vector<uint32_t>& triangle_mirror() const { return tri_mirror_; }
   double upload_ms() const { return upload_ms_; }
   // The key id of each triangle (strata::key_ids of the scene as edited) and its inverse (key id →
   // triangle index), on the host and on the device; rank_ms() is the last ranking's host time.
@@ -165,7 +187,7 @@ class Pipeline {
   const std::vector<glm::vec3>& object_centres() const { return object_centres_; }
 
  private:
-  void set_shade_args(cl::Kernel& k, cl_uint first);
+  void set_shade_args(cl::Kernel& k, cl_uint first, const Geometry& g);
   LayerResult tile_results(uint32_t tiles);
   cl_float4 background() const;
   void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
@@ -182,13 +204,14 @@ class Pipeline {
   size_t scene_bytes_ = 0;
   std::vector<glm::vec3> object_centres_;
   glm::mat4 frame_mvp_{1.0f};
-  glm::vec3 shading_eye_{0.0f};
+  std::vector<uint32_t> tri_mirror_;
+  cl::Buffer tri_mirror_buf_, no_mirror_weight_, no_mirror_images_;
+  ViewState view_;
   cl::Buffer env_;
   uint32_t env_kind_ = ST_ENV_NONE;  // with ST_ENV_BOX for a box-projected lookup
   int env_width_ = 0, env_height_ = 0;
   std::string env_request_;  // the (kind, size, box) the upload was made for
   bool env_uploaded_ = false;
-  bool shading_eye_set_ = false;
   uint32_t frame_counters_[ST_STAT_COUNT] = {};
 };
 

@@ -1,5 +1,9 @@
 #include "planar_reflection.hpp"
 
+#include <algorithm>
+#include <deque>
+#include <string>
+
 #include <glm/gtc/type_ptr.hpp>
 
 #include "strata/reflection.hpp"
@@ -23,60 +27,207 @@ namespace strata::detail {
 
 namespace {
 constexpr size_t kLocal = 64;
+
+glm::dvec3 d3(const Vec3& v) { return {v.x, v.y, v.z}; }
+
+// One view of the frame: the camera's (level 0) or one seen in a mirror.
+struct View {
+  glm::dmat4 vp{1.0};
+  glm::dvec3 eye{0.0};
+  int level = 0;
+  double weight = 1.0;        // the product of the reflectivities on the way here
+  int reflector = -1;         // the mirror this view is reflected in
+  glm::dvec4 plane{0.0};      // its plane (unit n, −n·p): what is kept, and where misses start
+  bool flip = false;          // an odd number of reflections
+  const cl::Buffer* tile_mask = nullptr;
+};
+
+// A frame's reflection work: per level the mirrors' reflection images and the tile mask of the
+// view being rendered there; the host copies of the per-view mirror weights stay alive until the
+// frame is done (the queue reads them later).
+struct Frame {
+  Pipeline& p;
+  const RenderOptions& o;
+  const BspState* bsp;
+  int width, height;
+  size_t pixels;
+  std::deque<std::vector<float>> weights;
+  std::deque<cl::Buffer> weight_buffers;
+  FrameStats& stats;
+  uint32_t reflected_passes = 0;
+};
+
+StSetupParams setup_params(const Scene& sc, const View& v) {
+  StSetupParams sp{};
+  if (v.reflector >= 0) {
+    glm::dvec4 clip = glm::transpose(glm::inverse(v.vp)) * v.plane;  // the plane in clip space
+    sp.clip_x = float(clip.x);
+    sp.clip_y = float(clip.y);
+    sp.clip_z = float(clip.z);
+    sp.clip_w = float(clip.w);
+    sp.user_clip = 1;
+    const Object& obj = sc.objects[sc.mirrors[size_t(v.reflector)].object];
+    sp.skip_first = obj.first_triangle;
+    sp.skip_count = obj.triangle_count;
+  }
+  sp.flip_winding = v.flip ? 1 : 0;
+  return sp;
 }
 
-void planar_reflections(Pipeline& p, const glm::mat4& vp, int width, int height, bool stencil, FrameStats& s) {
+View reflected(const Scene& sc, const View& v, uint32_t m) {
+  const Mirror& mr = sc.mirrors[m];
+  glm::dmat4 M = glm::make_mat4(reflection_matrix(mr.normal, mr.point).data());
+  glm::dvec3 n = glm::normalize(d3(mr.normal));
+  View c;
+  c.vp = v.vp * M;
+  c.eye = glm::dvec3(M * glm::dvec4(v.eye, 1.0));
+  c.level = v.level + 1;
+  c.weight = v.weight * double(mr.reflectivity);
+  c.reflector = int(m);
+  c.plane = glm::dvec4(n, -glm::dot(n, d3(mr.point)));
+  c.flip = !v.flip;
+  return c;
+}
+
+// The reflection image of view `c`'s mirror: what "image" holds after its pass, over what it
+// misses (kernels/planar_reflection.cl reflection_resolve), into `out` at mirror `m`'s place.
+void resolve_reflection(Frame& f, const View& c, uint32_t m, cl::Buffer& out) {
+  Pipeline& p = f.p;
+  Runtime& rt = p.runtime();
+  Pipeline::EnvironmentView env = p.environment_view();
+  if (p.scene().environment.dynamic) env.kind = ST_ENV_NONE;  // the scene itself: the pass drew it
+  glm::mat4 inv = glm::mat4(glm::inverse(c.vp));
+  cl_float16 inv_vp;
+  for (int i = 0; i < 16; ++i) inv_vp.s[i] = inv[i / 4][i % 4];
+  cl_float4 eye{{float(c.eye.x), float(c.eye.y), float(c.eye.z), 1.0f}};
+  cl_float4 plane{{float(c.plane.x), float(c.plane.y), float(c.plane.z), float(c.plane.w)}};
+  const Vec4& bg = p.scene().background;
+  cl_float4 background{{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
+  cl::Kernel k = rt.kernel("reflection_resolve");
+  set_args(k, cl_uint(f.pixels), cl_int(f.width), cl_int(f.height), rt.buffer("image", 0), out,
+           cl_ulong(size_t(m) * f.pixels), background,
+           *env.buffer, cl_uint(env.kind), cl_int(env.width), cl_int(env.height), env.intensity, inv_vp, eye, plane);
+  rt.launch("mirror.resolve", k, f.pixels, kLocal);
+}
+
+// Renders view `v` into "image": its mirrors' reflections first (each a view one level down),
+// then the view itself with every mirror fragment taking its reflection.
+void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geometry) {
+  Pipeline& p = f.p;
+  Runtime& rt = p.runtime();
+  const Scene& sc = p.scene();
+  const size_t mirrors = sc.mirrors.size();
+  Pipeline::ViewState state;
+  state.has_eye = v.level > 0;
+  state.eye = glm::vec3(v.eye);
+  state.transparent_background = v.level > 0;
+  state.tile_mask = v.tile_mask;
+  std::vector<float>& weight = f.weights.emplace_back(std::max<size_t>(mirrors, 1), 0.0f);
+  cl::Buffer* images = nullptr;
+  if (v.level < f.o.reflection_depth) {
+    for (uint32_t m = 0; m < mirrors; ++m) {
+      const Mirror& mr = sc.mirrors[m];
+      if (int(m) == v.reflector || !(mr.reflectivity > 0)) continue;
+      if (f.o.tolerance > 0 && v.weight * double(mr.reflectivity) < double(f.o.tolerance)) continue;
+      // a mirror reflects on its front only: seen from behind (or edge-on) it shows its own colour
+      if (!(glm::dot(glm::normalize(d3(mr.normal)), v.eye - d3(mr.point)) > 0)) continue;
+      // the tiles the mirror covers in this view: its own triangles set up and binned alone
+      const std::string mask_name = "mirror.tile_mask." + std::to_string(v.level + 1);
+      Pipeline::Geometry cover;
+      {
+        Pipeline::ViewScope scope(p, state);
+        StSetupParams sp = setup_params(sc, v);
+        const Object& obj = sc.objects[mr.object];
+        sp.keep_first = obj.first_triangle;
+        sp.keep_count = std::max<uint32_t>(obj.triangle_count, 1);
+        cover = p.setup_and_bin(glm::mat4(v.vp), f.width, f.height, sp);
+        if (cover.bin_entries == 0 || obj.triangle_count == 0) continue;  // not in view: costs nothing more
+        cl::Kernel k = rt.kernel("mirror_tile_mask");
+        set_args(k, cl_uint(cover.tiles), rt.buffer("bin.tile_start", 0), rt.buffer(mask_name, cover.tiles));
+        rt.launch("mirror.tiles", k, cover.tiles, kLocal);
+      }
+      View c = reflected(sc, v, m);
+      c.tile_mask = &rt.buffer(mask_name, 0);
+      FrameStats cs;
+      render_view(f, c, cs, nullptr);
+      f.reflected_passes += 1;
+      f.stats.reflection_levels = std::max<uint32_t>(f.stats.reflection_levels, uint32_t(c.level));
+      f.stats.passes += cs.passes;
+      images = &rt.buffer("mirror.images." + std::to_string(v.level), mirrors * f.pixels * sizeof(cl_float4));
+      resolve_reflection(f, c, m, *images);
+      weight[m] = mr.reflectivity;
+    }
+  }
+  if (images) {
+    cl_int err = CL_SUCCESS;
+    f.weight_buffers.emplace_back(rt.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                  weight.size() * sizeof(float), weight.data(), &err);
+    cl_check(err, "clCreateBuffer(mirror weights)");
+    state.mirror_weight = &f.weight_buffers.back();
+    state.mirror_images = images;
+  }
+  Pipeline::ViewScope scope(p, state);
+  Pipeline::Geometry g = p.setup_and_bin(glm::mat4(v.vp), f.width, f.height, setup_params(sc, v));
+  uint32_t before = s.passes;
+  s.passes = 0;
+  run_method(p, g, f.o, s, f.bsp);
+  s.passes += before;
+  if (geometry) *geometry = g;
+}
+
+}  // namespace
+
+void render_frame(Pipeline& p, const glm::mat4& vp, int width, int height, const RenderOptions& options,
+                  FrameStats& stats, const BspState* bsp, Pipeline::Geometry& main_geometry) {
+  RenderOptions o = options;
+  if (!options.mirrors) o.reflection_depth = 0;
+  Frame f{p, o, bsp, width, height, size_t(width) * size_t(height), {}, {}, stats};
+  View v;
+  v.vp = glm::dmat4(vp);
+  v.eye = d3(p.scene().camera.eye);
+  render_view(f, v, stats, &main_geometry);
+  stats.reflection_passes = f.reflected_passes;
+}
+
+void unmasked_reflections(Pipeline& p, const glm::mat4& vp, int width, int height, FrameStats& s) {
   Runtime& rt = p.runtime();
   const Scene& sc = p.scene();
   cl_uint pixels = cl_uint(size_t(width) * size_t(height));
   for (const Mirror& mr : sc.mirrors) {
-    // a mirror reflects on its front only: with the eye behind its plane (or in it) there is no
-    // reflected pass, and the reflector keeps its own shaded colour
-    glm::dvec3 front(mr.normal.x, mr.normal.y, mr.normal.z), viewer(sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z);
-    if (!(glm::dot(front, viewer - glm::dvec3(mr.point.x, mr.point.y, mr.point.z)) > 0)) continue;
+    glm::dvec3 front(mr.normal.x, mr.normal.y, mr.normal.z), viewer = d3(sc.camera.eye);
+    if (!(glm::dot(front, viewer - d3(mr.point)) > 0)) continue;
     const Object& obj = sc.objects[mr.object];
     cl::Kernel ks = rt.kernel("mirror_stencil");
     set_args(ks, pixels, rt.buffer("nearest_key", 0), p.primitive_of_key_buffer(), obj.first_triangle,
              obj.triangle_count, rt.buffer("mirror.stencil", pixels));
     rt.launch("mirror.stencil", ks, pixels, kLocal);
 
-    glm::dmat4 m = glm::make_mat4(reflection_matrix(mr.normal, mr.point).data());
-    glm::dmat4 vpm = glm::dmat4(vp) * m;
-    // keep the original geometry on the viewer's side: n·x − n·p ≥ 0, as a plane in clip space
-    glm::dvec3 n(mr.normal.x, mr.normal.y, mr.normal.z);
-    glm::dvec4 plane(n, -glm::dot(n, glm::dvec3(mr.point.x, mr.point.y, mr.point.z)));
-    glm::dvec4 clip_plane = glm::transpose(glm::inverse(vpm)) * plane;
-    StSetupParams sp{};
-    sp.clip_x = float(clip_plane.x);
-    sp.clip_y = float(clip_plane.y);
-    sp.clip_z = float(clip_plane.z);
-    sp.clip_w = float(clip_plane.w);
-    sp.user_clip = 1;
-    sp.flip_winding = 1;
-    sp.skip_first = obj.first_triangle;
-    sp.skip_count = obj.triangle_count;
-    glm::dvec4 eye = m * glm::dvec4(sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z, 1.0);
-    p.set_shading_eye(glm::vec3(eye));
-    auto g = p.setup_and_bin(glm::mat4(vpm), width, height, sp);
-    p.raster_layer(g, opaque_layer(true, stencil), "raster.reflected", "mirror.image", "mirror.key", "mirror.stencil");
-    p.reset_shading_eye();
-
-    // where nothing is reflected: a static environment in the reflected direction (a dynamic
-    // one is the scene itself, which the reflected pass has drawn), else the background
+    View camera;
+    camera.vp = glm::dmat4(vp);
+    camera.eye = viewer;
+    View c = reflected(sc, camera, uint32_t(&mr - sc.mirrors.data()));
+    Pipeline::ViewState state;
+    state.has_eye = true;
+    state.eye = glm::vec3(c.eye);
+    {
+      Pipeline::ViewScope scope(p, state);
+      auto g = p.setup_and_bin(glm::mat4(c.vp), width, height, setup_params(sc, c));
+      p.raster_layer(g, opaque_layer(true, false), "raster.reflected", "mirror.image", "mirror.key", "mirror.stencil");
+    }
+    // where nothing is reflected: a static environment in the reflected direction, else the
+    // background (a dynamic environment is the scene itself, which the reflected pass has drawn)
     Pipeline::EnvironmentView env = p.environment_view();
     if (sc.environment.dynamic) env.kind = ST_ENV_NONE;
-    glm::mat4 inv = glm::mat4(glm::inverse(glm::dmat4(vp)));
+    glm::mat4 inv = glm::mat4(glm::inverse(c.vp));  // the reflected view's: its rays are the reflected ones
     cl_float16 inv_vp;
     for (int i = 0; i < 16; ++i) inv_vp.s[i] = inv[i / 4][i % 4];
-    cl_float4 eye4{{sc.camera.eye.x, sc.camera.eye.y, sc.camera.eye.z, 1.0f}};
-    glm::dvec3 nn = glm::normalize(n);
-    cl_float4 plane4{{float(nn.x), float(nn.y), float(nn.z),
-                      float(-glm::dot(nn, glm::dvec3(mr.point.x, mr.point.y, mr.point.z)))}};
+    cl_float4 eye4{{float(c.eye.x), float(c.eye.y), float(c.eye.z), 1.0f}};
+    cl_float4 plane4{{float(c.plane.x), float(c.plane.y), float(c.plane.z), float(c.plane.w)}};
     cl::Kernel kb = rt.kernel("mirror_blend");
     set_args(kb, pixels, cl_int(width), cl_int(height), rt.buffer("image", 0), rt.buffer("mirror.image", 0),
              rt.buffer("mirror.stencil", 0), rt.buffer("nearest_key", 0), rt.buffer("mirror.key", 0), mr.reflectivity,
-             cl_uint(stencil ? 1 : 0), *env.buffer, cl_uint(env.kind), cl_int(env.width), cl_int(env.height),
-             env.intensity, inv_vp, eye4, plane4);
+             cl_uint(0), *env.buffer, cl_uint(env.kind), cl_int(env.width), cl_int(env.height), env.intensity, inv_vp,
+             eye4, plane4);
     rt.launch("mirror.blend", kb, pixels, kLocal);
     s.passes += 1;
   }

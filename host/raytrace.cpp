@@ -20,6 +20,7 @@
 
 #include "environment_map.hpp"
 #include "strata/error.hpp"
+#include "strata/scene.hpp"
 #include "strata/shared.h"
 
 namespace strata::detail {
@@ -34,15 +35,31 @@ bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && 
 
 // The intersect context of one ray: Embree passes it to the filter, which rejects the triangle
 // the ray starts on (a ray leaving a planar triangle can never hit it again, so this is exact).
+// With `hits` set, every other candidate is recorded (its primitive and Embree's float t, u, v)
+// and rejected too, so that traversal goes on to the next: the ray's every hit.
+struct CandidateHit {
+  unsigned prim;
+  float t, u, v;
+};
 struct SkipContext {
   RTCIntersectContext base;
   unsigned skip;
+  std::vector<CandidateHit>* hits;
 };
 
 void skip_filter(const RTCFilterFunctionNArguments* args) {
   const auto* ctx = reinterpret_cast<const SkipContext*>(args->context);
-  for (unsigned i = 0; i < args->N; ++i)
-    if (args->valid[i] != 0 && RTCHitN_primID(args->hit, args->N, i) == ctx->skip) args->valid[i] = 0;
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    unsigned prim = RTCHitN_primID(args->hit, args->N, i);
+    if (prim == ctx->skip) {
+      args->valid[i] = 0;
+    } else if (ctx->hits) {
+      ctx->hits->push_back({prim, RTCRayN_tfar(args->ray, args->N, i), RTCHitN_u(args->hit, args->N, i),
+                            RTCHitN_v(args->hit, args->N, i)});
+      args->valid[i] = 0;
+    }
+  }
 }
 
 struct Hit {
@@ -58,6 +75,7 @@ struct RayTracer::Impl {
   RTCScene bvh = nullptr;
   double build_ms = 0;
   std::vector<int32_t> tri_mirror;   // per triangle: the index of the mirror it belongs to, or −1
+  std::vector<uint32_t> key_id;      // per triangle: its key id (the tie-break of equal depths)
   std::vector<dvec3> mirror_normal;  // unit plane normals
   EnvironmentSampler env_sampler;
   bool env_box = false;  // misses see the environment box-projected
@@ -83,12 +101,37 @@ struct RayTracer::Impl {
     if (device) rtcReleaseDevice(device);
   }
 
-  // The closest hit along o + t·d, t in (tnear, tfar), ignoring triangle `skip`; the
-  // barycentrics and distance are recomputed in double for the triangle Embree found.
-  Hit intersect(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip) const {
+  // Hit `prim` of the ray o + t·d with the barycentrics and distance recomputed in double
+  // (Möller–Trumbore along the exact ray; Embree's float t, u, v where that is degenerate).
+  Hit refine(unsigned prim, const dvec3& o, const dvec3& d, float t, float u, float v) const {
+    Hit h;
+    h.prim = prim;
+    size_t b = 3 * size_t(prim);
+    dvec3 p0 = d3(scene.positions[b]), e1 = d3(scene.positions[b + 1]) - p0, e2 = d3(scene.positions[b + 2]) - p0;
+    dvec3 pv = glm::cross(d, e2);
+    double det = glm::dot(e1, pv);
+    if (std::abs(det) > 0) {
+      dvec3 tv = o - p0, qv = glm::cross(tv, e1);
+      h.u = glm::dot(tv, pv) / det;
+      h.v = glm::dot(d, qv) / det;
+      h.t = glm::dot(e2, qv) / det;
+    }
+    if (!(std::abs(det) > 0) || !std::isfinite(h.u + h.v + h.t)) {
+      h.u = double(u);
+      h.v = double(v);
+      h.t = double(t);
+    }
+    return h;
+  }
+
+  // Every hit along o + t·d, t in (tnear, tfar), but on triangle `skip`, in the depth key's order:
+  // by distance, and equal distances (to a relative 10⁻⁷, what float depths resolve) by key id.
+  std::vector<Hit> all_hits(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip) const {
+    std::vector<CandidateHit> found;
     SkipContext ctx;
     rtcInitIntersectContext(&ctx.base);
     ctx.skip = skip;
+    ctx.hits = &found;
     RTCRayHit rh;
     rh.ray.org_x = float(o.x);
     rh.ray.org_y = float(o.y);
@@ -107,26 +150,18 @@ struct RayTracer::Impl {
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(bvh, &ctx.base, &rh);
-    Hit h;
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
-    h.prim = rh.hit.primID;
-    // Möller–Trumbore in double along the exact ray; Embree's float (u, v, t) if degenerate here
-    size_t b = 3 * size_t(h.prim);
-    dvec3 p0 = d3(scene.positions[b]), e1 = d3(scene.positions[b + 1]) - p0, e2 = d3(scene.positions[b + 2]) - p0;
-    dvec3 pv = glm::cross(d, e2);
-    double det = glm::dot(e1, pv);
-    if (std::abs(det) > 0) {
-      dvec3 tv = o - p0, qv = glm::cross(tv, e1);
-      h.u = glm::dot(tv, pv) / det;
-      h.v = glm::dot(d, qv) / det;
-      h.t = glm::dot(e2, qv) / det;
-    }
-    if (!(std::abs(det) > 0) || !std::isfinite(h.u + h.v + h.t)) {
-      h.u = double(rh.hit.u);
-      h.v = double(rh.hit.v);
-      h.t = double(rh.ray.tfar);
-    }
-    return h;
+    std::sort(found.begin(), found.end(), [](const CandidateHit& a, const CandidateHit& b) { return a.prim < b.prim; });
+    found.erase(std::unique(found.begin(), found.end(),
+                            [](const CandidateHit& a, const CandidateHit& b) { return a.prim == b.prim; }),
+                found.end());
+    std::vector<Hit> hits;
+    hits.reserve(found.size());
+    for (const CandidateHit& c : found) hits.push_back(refine(c.prim, o, d, c.t, c.u, c.v));
+    std::sort(hits.begin(), hits.end(), [&](const Hit& a, const Hit& b) {
+      if (std::abs(a.t - b.t) > 1e-7 * std::max(std::abs(a.t), std::abs(b.t))) return a.t < b.t;
+      return key_id[a.prim] < key_id[b.prim];
+    });
+    return hits;
   }
 
   // kernels/shade.cl's model (straight RGB) at hit h of a ray from `origin` in direction `d`;
@@ -180,49 +215,61 @@ struct RayTracer::Impl {
     return c;
   }
 
-  // Straight RGB seen along o + t·d (t in (tnear, tfar)), with `depth` reflections left, as
-  // c + w · environment(ray) + wb · background: a reflected ray that misses everything sees the
-  // environment (sampled afterwards on the device, for the ray from `org` along `dir`: a path
-  // ends in at most one miss) or, without one, the premultiplied background. `hit`, if given,
-  // tells whether the ray hit anything.
-  struct Traced {
-    dvec3 c{0.0};
-    double w = 0;    // the weight of the environment seen at the end of the path
-    dvec3 dir{0.0};  // the ray it is seen along
-    dvec3 org{0.0};
-    double wb = 0;   // the weight of the background seen at the end of the path
+  // What a ray o + t·d (t in (tnear, tfar)) sees, with `depth` reflections left: its every hit
+  // composited front to back in the key's order (acc += T·(α·c, α), T ·= 1 − α), each hit's
+  // straight colour c its local shading or, on a mirror's front and on a reflective material,
+  // k·R + (1 − k)·local for the reflected ray's premultiplied R; what is left (T) sees the
+  // background — or, for a reflected ray in a scene with a (static) environment, the
+  // environment, kept as a term `env` of weight T to be sampled on the device afterwards (its
+  // colour only counts: R's alpha is not used).
+  struct EnvTerm {
+    double w;
+    dvec3 org, dir;
   };
-  Traced trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth,
-               bool* hit = nullptr) const {
-    Hit h = intersect(o, d, tnear, tfar, skip);
-    if (hit) *hit = h.prim != ~0u;
-    if (h.prim == ~0u) {
-      if (scene.environment.present) return {dvec3(0.0), double(scene.environment.intensity), d, o, 0.0};
-      return {dvec3(0.0), 0.0, d, o, 1.0};
+  struct Traced {
+    glm::dvec4 c{0.0};  // premultiplied, without the environment terms
+    std::vector<EnvTerm> env;
+  };
+  Traced trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth, bool primary,
+               const double bg[4], double weight, double tolerance) const {
+    Traced out;
+    double T = 1.0;
+    for (const Hit& h : all_hits(o, d, tnear, tfar, skip)) {
+      dvec3 P, N, G;
+      dvec3 c = shade(h, o, d, P, N, G);
+      const Material& mat = scene.materials[scene.triangle_material[h.prim]];
+      double alpha = double(mat.alpha), k = 0;
+      dvec3 n;
+      int32_t mirror = tri_mirror[h.prim];
+      if (mirror >= 0) {
+        n = mirror_normal[size_t(mirror)];
+        // reflecting on its front only: seen from behind, a mirror is its own colour
+        k = glm::dot(d, n) < 0 ? double(scene.mirrors[size_t(mirror)].reflectivity) : 0.0;
+        if (tolerance > 0 && weight * k < tolerance) k = 0;  // below the tolerance: not reflected
+      } else {
+        k = double(mat.reflectivity);
+        n = N;
+      }
+      dvec3 r = d - 2.0 * glm::dot(d, n) * n;
+      double rlen = glm::length(r);
+      if (depth > 0 && k > 0 && rlen > 0) {
+        r /= rlen;
+        double scale = std::max({1.0, std::abs(P.x), std::abs(P.y), std::abs(P.z)});
+        dvec3 q = P + (1e-6 * scale) * G;  // off the surface, on the side the ray came from
+        Traced refl = trace(q, r, 0.0, std::numeric_limits<double>::infinity(), h.prim, depth - 1, false, bg,
+                            mirror >= 0 ? weight * k : weight, tolerance);
+        c = k * dvec3(refl.c) + (1.0 - k) * c;
+        for (const EnvTerm& e : refl.env) out.env.push_back({T * alpha * k * e.w, e.org, e.dir});
+      }
+      out.c += T * alpha * glm::dvec4(c, 1.0);
+      T *= 1.0 - alpha;
+      if (!(T > 0)) return out;
     }
-    dvec3 P, N, G;
-    dvec3 local = shade(h, o, d, P, N, G);
-    if (depth <= 0) return {local, 0.0, d, o, 0.0};
-    double k = 0;
-    dvec3 n;
-    int32_t mirror = tri_mirror[h.prim];
-    if (mirror >= 0) {
-      n = mirror_normal[size_t(mirror)];
-      // reflecting on its front only: seen from behind, a mirror is its own colour
-      k = glm::dot(d, n) < 0 ? double(scene.mirrors[size_t(mirror)].reflectivity) : 0.0;
-    } else {
-      k = double(scene.materials[scene.triangle_material[h.prim]].reflectivity);
-      n = N;
-    }
-    if (!(k > 0)) return {local, 0.0, d, o, 0.0};
-    dvec3 r = d - 2.0 * glm::dot(d, n) * n;
-    double rlen = glm::length(r);
-    if (!(rlen > 0)) return {local, 0.0, d, o, 0.0};
-    r /= rlen;
-    double scale = std::max({1.0, std::abs(P.x), std::abs(P.y), std::abs(P.z)});
-    dvec3 q = P + (1e-6 * scale) * G;  // off the surface, on the side the ray came from
-    Traced refl = trace(q, r, 0.0, std::numeric_limits<double>::infinity(), h.prim, depth - 1);
-    return {k * refl.c + (1.0 - k) * local, k * refl.w, refl.dir, refl.org, k * refl.wb};
+    if (!primary && scene.environment.present)
+      out.env.push_back({T * double(scene.environment.intensity), o, d});
+    else
+      out.c += T * glm::dvec4(bg[0], bg[1], bg[2], bg[3]);
+    return out;
   }
 };
 
@@ -244,6 +291,7 @@ RayTracer::RayTracer(const Scene& scene, EnvironmentSampler env_sampler) : impl_
     if (s.triangle_material[t] >= s.materials.size())
       throw Error(s.source + ": triangle " + std::to_string(t) + " has no material " +
                   std::to_string(s.triangle_material[t]));
+  I.key_id = strata::key_ids(s);
   I.tri_mirror.assign(n, -1);
   for (size_t m = 0; m < s.mirrors.size(); ++m) {
     const Mirror& mr = s.mirrors[m];
@@ -312,11 +360,16 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
                   glm::lookAt(eye, d3(camera.target), d3(camera.up));
   glm::dmat4 inv = glm::inverse(vp);
   const Vec4& bgc = I.scene.background;
-  const float bg[4] = {bgc.x * bgc.w, bgc.y * bgc.w, bgc.z * bgc.w, bgc.w};  // premultiplied
+  const double bg[4] = {double(bgc.x) * bgc.w, double(bgc.y) * bgc.w, double(bgc.z) * bgc.w, double(bgc.w)};
 
   Image img{width, height, std::vector<float>(size_t(width) * size_t(height) * 4, 0.0f)};
-  std::vector<float> env_weight(size_t(width) * size_t(height), 0.0f);
-  std::vector<Vec3> env_dir(size_t(width) * size_t(height));
+  // the environment terms of every pixel, per row (rows are traced by several threads)
+  struct PixelTerm {
+    size_t pixel;
+    float w;
+    Vec3 dir;
+  };
+  std::vector<std::vector<PixelTerm>> row_terms(static_cast<size_t>(height));
   auto render_row = [&](int y) {
     double ny = 1.0 - 2.0 * (double(y) + 0.5) / double(height);
     for (int x = 0; x < width; ++x) {
@@ -326,22 +379,14 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
       dvec3 d = glm::normalize(farp - eye);
       // between the near and the far plane, what the rasterizer's clipping keeps
       double tnear = std::max(0.0, glm::dot(nearp - eye, d)), tfar = glm::dot(farp - eye, d);
-      float* px = &img.rgba[(size_t(y) * size_t(width) + size_t(x)) * 4];
-      bool hit = false;
-      Impl::Traced tr = I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, &hit);
-      if (!hit) {
-        std::memcpy(px, bg, sizeof bg);
-        continue;
-      }
-      dvec3 c = tr.c + tr.wb * dvec3(bg[0], bg[1], bg[2]);
-      px[0] = float(c.x);
-      px[1] = float(c.y);
-      px[2] = float(c.z);
-      px[3] = float(1.0 - tr.wb * (1.0 - double(bg[3])));
       size_t p = size_t(y) * size_t(width) + size_t(x);
-      env_weight[p] = float(tr.w);
-      dvec3 look = I.env_box ? box_direction(I.box, tr.org, tr.dir) : tr.dir;
-      env_dir[p] = {float(look.x), float(look.y), float(look.z)};
+      Impl::Traced tr = I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, true, bg, 1.0, options.tolerance);
+      float* px = &img.rgba[p * 4];
+      for (int c = 0; c < 4; ++c) px[c] = float(tr.c[c]);
+      for (const Impl::EnvTerm& e : tr.env) {
+        dvec3 look = I.env_box ? box_direction(I.box, e.org, e.dir) : e.dir;
+        row_terms[size_t(y)].push_back({p, float(e.w), {float(look.x), float(look.y), float(look.z)}});
+      }
     }
   };
 
@@ -359,21 +404,19 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   if (I.scene.environment.present) {
     const EnvironmentSampler& sampler = env_sampler ? env_sampler : I.env_sampler;
     if (!sampler) throw Error("ray tracer: the scene has an environment but no sampler was given");
-    std::vector<size_t> at;
     std::vector<Vec3> dirs;
-    for (size_t p = 0; p < env_weight.size(); ++p)
-      if (env_weight[p] > 0) {
-        at.push_back(p);
-        dirs.push_back(env_dir[p]);
-      }
+    for (const auto& row : row_terms)
+      for (const PixelTerm& t : row) dirs.push_back(t.dir);
     std::vector<Vec4> e = dirs.empty() ? std::vector<Vec4>{} : sampler(dirs);
-    for (size_t i = 0; i < at.size(); ++i) {
-      float* px = &img.rgba[at[i] * 4];
-      float w = env_weight[at[i]];
-      px[0] += w * e[i].x;
-      px[1] += w * e[i].y;
-      px[2] += w * e[i].z;
-    }
+    size_t i = 0;
+    for (const auto& row : row_terms)  // in pixel order: the sums do not depend on the threads
+      for (const PixelTerm& t : row) {
+        float* px = &img.rgba[t.pixel * 4];
+        px[0] += t.w * e[i].x;
+        px[1] += t.w * e[i].y;
+        px[2] += t.w * e[i].z;
+        ++i;
+      }
   }
   return img;
 }

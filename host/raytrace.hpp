@@ -1,38 +1,35 @@
-// strata — the ray-traced reference for reflections (`--reflections raytrace`).
+// strata — the ray-traced reference of every method and effect (`--reflections raytrace`).
 //
-// The same scene, camera and shading as the rasterizer, but with exact mirror reflection: one
-// primary ray per pixel centre (the rasterizer's camera, docs/rasterization.md §1), an Embree
-// BVH over the scene's triangles, kernels/shade.cl's illumination model evaluated in double, and
-// recursive reflection at planar mirrors (Scene::mirrors) and at reflective materials
-// (Material::reflectivity > 0, the curved reflectors environment maps approximate). It sees what
-// the raster techniques cannot: self-reflection, mirrors in mirrors, the true parallax of
-// reflections. Every raster technique's reflection error is measured against it.
+// The same scene, camera and shading as the rasterizer, with transparency and reflection exact:
+// one primary ray per pixel centre (the rasterizer's camera, docs/rasterization.md §1), an Embree
+// BVH over the scene's triangles, kernels/shade.cl's illumination model evaluated in double, every
+// hit along a ray composited front to back, and recursive reflection at planar mirrors
+// (Scene::mirrors) and at reflective materials (Material::reflectivity > 0, the curved reflectors
+// environment maps approximate). It sees what the raster techniques cannot: self-reflection, the
+// true parallax of reflections. Every raster technique's error is measured against it.
 //
-// Semantics (docs/reflections.md for the planar mirror's):
+// Semantics (docs/reflections.md):
 // - A primary ray starts on the near plane and ends on the far plane (what the rasterizer's
 //   clipping keeps); reflected rays are unbounded.
+// - Every hit along a ray, ordered as the depth key orders fragments: by distance, equal
+//   distances (to a relative 10⁻⁷) by the triangles' key ids; composited front to back,
+//   acc += T·(α·c, α), T ·= 1 − α, with α the material's alpha; an opaque hit ends the ray.
 // - At a hit: the source triangle's barycentrics (recomputed in double for the triangle Embree
 //   found) interpolate position and normal; the normal is normalised and flipped when the
 //   triangle is seen from its back (dot(Ng, dir) > 0, Ng = (p1 − p0) × (p2 − p0)); then Phong or
-//   unlit exactly as shade.cl, in double with std::pow (shade.cl uses native_powr: expect
-//   differences of a few float ulps, well below 1/255), with the view vector towards the ray's
-//   origin (for a reflected ray that is the mirrored eye, as in the raster's reflected pass).
-// - A hit on a mirror's object from the mirror's front (the side its normal points to):
-//   k · trace(reflection about the mirror plane's normal) + (1 − k) · local, k the mirror's
-//   reflectivity. From behind (the ray travelling along the normal) a mirror is its own local
-//   colour, as the rasterizer skips the reflected pass of a mirror whose plane has the eye
-//   behind it. Otherwise, a material with
-//   reflectivity r > 0: r · trace(reflection about the shading normal) + (1 − r) · local.
-//   Reflected rays start at the hit point offset along the geometric normal to the side the ray
-//   came from (no self-intersection); after `max_depth` reflections a hit is its local colour.
-// - A reflected ray that hits nothing sees the environment if the scene has one (with a box:
-//   box-projected from the reflected ray's origin, environment_map.hpp box_direction; a map's
-//   alpha is ignored), else the premultiplied background (rgb·a, a), as the rasterized mirror
-//   does: a path of weight w ending in the background adds w·(rgb·a) to the colour and makes
-//   the pixel's alpha 1 − w·(1 − a) (docs/reflections.md, "The background in reflections"). A
-//   primary ray that hits nothing gives the premultiplied background; a hit is otherwise opaque.
-// - Every surface is opaque: material alpha is ignored (the reference is for reflections, not
-//   transparency), like the raster `opaque` method.
+//   unlit exactly as shade.cl, in double with std::pow, with the view vector towards the ray's
+//   origin (for a reflected ray that is the mirrored eye, as in the raster's reflected views).
+// - A hit on a mirror's object from the mirror's front (the side its normal points to) has the
+//   straight colour k · R + (1 − k) · local, k the mirror's reflectivity and R the premultiplied
+//   colour the reflected ray sees (about the mirror plane's normal); from behind a mirror is its
+//   own local colour. A material with reflectivity r > 0 likewise reflects about its shading
+//   normal. Reflected rays start at the hit point offset along the geometric normal to the side
+//   the ray came from (no self-intersection); after `max_depth` reflections a hit is its local
+//   colour, and with a `tolerance` a mirror whose path weight (the product of the mirrors'
+//   reflectivities) would fall below it is its local colour too.
+// - What a ray leaves (its T) sees the premultiplied background; a reflected ray in a scene with
+//   a (static) environment sees the environment instead (box-projected from the reflected ray's
+//   origin with a box, environment_map.hpp box_direction; the map's alpha is ignored).
 #pragma once
 
 #include <functional>
@@ -45,6 +42,7 @@ namespace strata::detail {
 
 struct RaytraceOptions {
   int max_depth = 4;  // reflections per path (0: local shading only)
+  double tolerance = 0;  // a mirror whose path weight falls below this shows its own colour
   int threads = 0;    // render threads over rows; 0: std::thread::hardware_concurrency()
 };
 

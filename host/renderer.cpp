@@ -147,7 +147,12 @@ Frame Renderer::render(const RenderOptions& options) {
     }
     return f;
   }
-  detail::check_method_options(options);
+  detail::check_method_options(options, options.mirrors && !pipeline_->scene().mirrors.empty());
+  if (options.reflection_depth < 0 || options.reflection_depth > 16)
+    throw Error("reflection depth must be in 0..16 for the raster, got " + std::to_string(options.reflection_depth));
+  if (!options.stencil && options.mirrors && !pipeline_->scene().mirrors.empty() && options.method != "opaque")
+    throw Error("stencil off (the unmasked reflection, one bounce) is shown with the opaque method only; method '" +
+                options.method + "' renders mirrors masked");
   detail::Runtime& rt = pipeline_->runtime();
   const uint64_t builds_before = rt.program_builds(), uploads_before = rt.uploaded_bytes();
   bool bsp_built = false, environment_rendered = false;
@@ -160,13 +165,19 @@ Frame Renderer::render(const RenderOptions& options) {
   resolve_size(p.scene(), options, rt.info(), w, h);
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
   const Environment& env = p.scene().environment;
-  if (env.present && env.dynamic && env.map.rgba.empty()) {  // one-time: the scene is static
+  // one-time per method: the scene is static, and the map is rendered with the frame's method
+  if (env.present && env.dynamic && (env.map.rgba.empty() || dynamic_map_method_ != options.method)) {
     const Object& o = p.scene().objects[env.dynamic_object];
     glm::vec3 c = p.object_centres()[env.dynamic_object];
     Vec3 at = env.box ? detail::environment_box(env, {c.x, c.y, c.z}, p.scene().source).capture
                       : detail::capture_point(env, {c.x, c.y, c.z});
+    p.set_environment_map(EnvironmentMap{});  // the faces see no environment of their own
+    p.use_environment(options.envmap, options.envmap_size, options.envmap_box);
+    RenderOptions face = options;
+    face.read_nearest_keys = false;
     p.set_environment_map(detail::render_cube_map(p, glm::vec3(at.x, at.y, at.z), env.dynamic_size, o.first_triangle,
-                                                  o.triangle_count));
+                                                  o.triangle_count, face, bsp_.get()));
+    dynamic_map_method_ = options.method;
     environment_rendered = true;
   }
   p.use_environment(options.envmap, options.envmap_size, options.envmap_box);  // one-time per (kind, size, box)
@@ -175,17 +186,19 @@ Frame Renderer::render(const RenderOptions& options) {
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
   glm::mat4 vp = clip_matrix(p.scene(), options, w, h);
-  bool mirrors = options.mirrors && !p.scene().mirrors.empty();
-  RenderOptions run = options;
-  if (mirrors) {
-    if (options.method != "opaque")
-      throw Error("mirrors: method '" + options.method + "' does not render planar reflections yet (use opaque, or "
-                  "turn mirrors off)");
-    run.read_nearest_keys = true;  // the stencil masks come from the nearest fragments
+  bool mirrors = options.mirrors && !p.scene().mirrors.empty() && options.reflection_depth > 0;
+  detail::Pipeline::Geometry g;
+  if (mirrors && !options.stencil) {  // the seed's unmasked reflection (checked above: opaque)
+    RenderOptions run = options;
+    run.read_nearest_keys = true;  // the mirrors' visible pixels come from the nearest fragments
+    g = p.setup_and_bin(vp, w, h);
+    detail::run_method(p, g, run, f.stats, bsp_.get());
+    detail::unmasked_reflections(p, vp, w, h, f.stats);
+  } else {
+    RenderOptions run = options;
+    run.mirrors = mirrors;
+    detail::render_frame(p, vp, w, h, run, f.stats, bsp_.get(), g);
   }
-  auto g = p.setup_and_bin(vp, w, h);
-  detail::run_method(p, g, run, f.stats, bsp_.get());
-  if (mirrors) detail::planar_reflections(p, vp, w, h, options.stencil, f.stats);
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
@@ -223,6 +236,7 @@ void Renderer::scene_changed(bool geometry) {
   tracer_.reset();             // the BVH and the traced materials and lights
   const Environment& env = pipeline_->scene().environment;
   if (env.present && env.dynamic) pipeline_->set_environment_map(EnvironmentMap{});  // rendered again
+  dynamic_map_method_.clear();
 }
 
 void Renderer::set_object_transform(uint32_t object, const std::array<float, 16>& m) {
@@ -304,8 +318,9 @@ DeviceImage Renderer::device_image() const {
 
 Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
   if (options.use_view_projection) throw Error("--reflections raytrace: renders the scene camera, not a given matrix");
-  if (options.reflection_depth < 1 || options.reflection_depth > 64)
-    throw Error("reflection depth must be in 1..64, got " + std::to_string(options.reflection_depth));
+  if (options.reflection_depth < 0 || options.reflection_depth > 64)
+    throw Error("reflection depth must be in 0..64 for the ray tracer, got " + std::to_string(options.reflection_depth));
+  if (!(options.tolerance >= 0.0f && options.tolerance < 1.0f)) throw Error("tolerance must be in [0, 1)");
   if (!tracer_) {  // one-time: the BVH and the environment's upload; a dynamic environment is the
                    // scene itself, traced exactly
     Scene traced = pipeline_->scene();
@@ -321,6 +336,7 @@ Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
   auto t0 = std::chrono::steady_clock::now();
   detail::RaytraceOptions ro;
   ro.max_depth = options.reflection_depth;
+  ro.tolerance = options.tolerance;
   f.image = tracer_->render(pipeline_->scene().camera, w, h, ro);
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   f.stats.method = "raytrace";

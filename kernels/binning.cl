@@ -8,6 +8,8 @@
  * bin_offsets: per tile, turns the column counts[·][tile] into exclusive prefixes and writes the
  *             tile's total (the host then scans totals into tile starts);
  * bin_fill:   each chunk writes its triangles from tile_start[tile] + prefix[chunk][tile] on.
+ * bin_count and bin_fill skip the tiles a view's tile mask leaves out (a reflected view renders
+ * only the tiles its mirror covers).
  * Within a tile, chunks come in order and each chunk in order: setup order, which is key-id
  * order (setup.cl). */
 #include "common.cl"
@@ -23,8 +25,9 @@ inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, in
   return 1;
 }
 
-/* Calls BODY(tile index) for every tile the triangle touches, in row-major order. */
-#define FOR_EACH_TOUCHED_TILE(t, tiles_x, BODY)                                  \
+/* Calls BODY(tile index) for every tile the triangle touches, in row-major order, among the
+ * tiles whose `tile_mask` byte is set (every tile when tile_mask is 0: a view with no mask). */
+#define FOR_EACH_TOUCHED_TILE(t, tiles_x, tile_mask, BODY)                       \
   {                                                                             \
     int tx0_ = (t)->bbox[0] >> ST_TILE_SHIFT, ty0_ = (t)->bbox[1] >> ST_TILE_SHIFT; \
     int tx1_ = (t)->bbox[2] >> ST_TILE_SHIFT, ty1_ = (t)->bbox[3] >> ST_TILE_SHIFT; \
@@ -35,8 +38,9 @@ inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, in
         int py0_ = max((t)->bbox[1], ty_ * ST_TILE);                             \
         int px1_ = min((t)->bbox[2], tx_ * ST_TILE + ST_TILE - 1);               \
         int py1_ = min((t)->bbox[3], ty_ * ST_TILE + ST_TILE - 1);               \
-        if (single_ || tile_touched((t), px0_, py0_, px1_, py1_)) {             \
-          uint tile_ = (uint)(ty_ * (tiles_x) + tx_);                           \
+        uint tile_ = (uint)(ty_ * (tiles_x) + tx_);                             \
+        if ((!(tile_mask) || (tile_mask)[tile_]) &&                             \
+            (single_ || tile_touched((t), px0_, py0_, px1_, py1_))) {           \
           BODY;                                                                 \
         }                                                                       \
       }                                                                         \
@@ -60,7 +64,8 @@ __kernel void bin_bounds(__global const uint* work_start, uint count, uint chunk
 }
 
 __kernel void bin_count(__global const StSetupTri* tris, __global const uint* bounds, uint tiles_x,
-                        uint tiles, __global uint* counts) {
+                        uint tiles, __global const uchar* tile_mask_buf, uint use_mask, __global uint* counts) {
+  __global const uchar* tile_mask = use_mask ? tile_mask_buf : 0;
   /* launched with exactly `chunks` work-items (even when there are no triangles: the zeroing
    * matters) */
   uint c = get_global_id(0);
@@ -69,7 +74,7 @@ __kernel void bin_count(__global const StSetupTri* tris, __global const uint* bo
   uint begin = bounds[c], end = bounds[c + 1];
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
-    FOR_EACH_TOUCHED_TILE(t, tiles_x, row[tile_] += 1);
+    FOR_EACH_TOUCHED_TILE(t, tiles_x, tile_mask, row[tile_] += 1);
   }
 }
 
@@ -87,14 +92,15 @@ __kernel void bin_offsets(__global uint* counts, uint chunks, uint tiles, __glob
 }
 
 __kernel void bin_fill(__global const StSetupTri* tris, __global const uint* bounds, uint tiles_x,
-                       uint tiles, __global uint* prefix, __global const uint* tile_start,
-                       __global uint* bins) {
+                       uint tiles, __global const uchar* tile_mask_buf, uint use_mask, __global uint* prefix,
+                       __global const uint* tile_start, __global uint* bins) {
+  __global const uchar* tile_mask = use_mask ? tile_mask_buf : 0;
   uint c = get_global_id(0);
   uint begin = bounds[c], end = bounds[c + 1];
   __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
-    FOR_EACH_TOUCHED_TILE(t, tiles_x, {
+    FOR_EACH_TOUCHED_TILE(t, tiles_x, tile_mask, {
       bins[tile_start[tile_] + cursor[tile_]++] = i;
     });
   }

@@ -1,10 +1,62 @@
-/* strata — stencil-masked planar reflection (the seed's passes): the reflector's visible pixels
- * become a stencil mask, the reflected geometry is rendered where the mask is set (raster.cl,
- * raster_layer with use_stencil), and the reflection is blended over the reflector. */
+/* strata — planar mirrors. Every view (the camera's, or a reflected one) renders its mirrors'
+ * reflections first, each as a view of its own through the mirror's reflection matrix, clipped by
+ * its plane, over the tiles the mirror covers (mirror_tile_mask); reflection_resolve puts what
+ * that view saw over what it missed and stores it as the mirror's reflection image, which the
+ * shading of the mirror's fragments reads (shade.cl mirror_row). mirror_stencil and mirror_blend
+ * are the seed's unmasked reflection (`--no-stencil`, the opaque method only): the reflection
+ * blended by nearest keys instead. docs/reflections.md. */
 #include "common.cl"
 #include "envmap.cl"
 
-/* The mask: pixels whose nearest fragment belongs to the reflector (source triangles
+/* A reflected view's tile mask: the tiles the mirror's bins reach in the view that sees it. */
+__kernel void mirror_tile_mask(uint tiles, __global const uint* tile_start, __global uchar* tile_mask) {
+  uint t = get_global_id(0);
+  if (t >= tiles) return;
+  tile_mask[t] = tile_start[t + 1] > tile_start[t] ? 1 : 0;
+}
+
+/* What a reflected view's pixel sees where its geometry leaves it transparent: with a static
+ * environment (env_kind not ST_ENV_NONE) the map along the view's ray through the pixel centre —
+ * `inv_vp` inverts the reflected view's clip matrix, so that ray is the reflected ray itself —
+ * box-projected from where it leaves the last mirror's `plane` (n, −n·p) when the environment has
+ * a box, times its intensity, opaque; without one, the premultiplied background. */
+inline float4 view_miss(uint p, int width, int height, float4 background, __global const float* env,
+                        uint env_kind, int env_w, int env_h, float env_intensity, float16 inv_vp, float4 eye,
+                        float4 plane) {
+  if (env_kind == ST_ENV_NONE) return background;
+  int x = (int)(p % (uint)width), y = (int)(p / (uint)width);
+  float nx = 2.0f * ((float)x + 0.5f) / (float)width - 1.0f, ny = 1.0f - 2.0f * ((float)y + 0.5f) / (float)height;
+  /* column-major: element [c·4 + r] */
+  float4 far = inv_vp.s0123 * nx + inv_vp.s4567 * ny + inv_vp.s89ab + inv_vp.scdef;
+  float3 d = normalize(far.xyz / far.w - eye.xyz);
+  int kind = (int)(env_kind & ST_ENV_KIND_MASK);
+  float dn = dot(d, plane.xyz);
+  if ((env_kind & ST_ENV_BOX) != 0 && dn != 0.0f) {
+    float t = -(dot(plane.xyz, eye.xyz) + plane.w) / dn;
+    float3 bmin, bmax, capture;
+    env_box_record(env, kind, env_w, env_h, &bmin, &bmax, &capture);
+    d = env_box_direction(eye.xyz + t * d, d, bmin, bmax, capture);
+  }
+  float4 e = env_sample(kind, env, env_w, env_h, d);
+  return (float4)(e.xyz * env_intensity, 1.0f);
+}
+
+/* A mirror's reflection image: the reflected view's image (composited over a transparent
+ * background) over what the view misses: out = image + (1 − image.α)·miss. */
+__kernel void reflection_resolve(uint pixels, int width, int height, __global const float4* image,
+                                 __global float4* out, ulong out_offset, float4 background, __global const float* env, uint env_kind,
+                                 int env_w, int env_h, float env_intensity, float16 inv_vp, float4 eye,
+                                 float4 plane) {
+  uint p = get_global_id(0);
+  if (p >= pixels) return;
+  float4 c = image[p];
+  if (c.w < 1.0f)
+    c += (1.0f - c.w) * view_miss(p, width, height, background, env, env_kind, env_w, env_h, env_intensity, inv_vp,
+                                  eye, plane);
+  out[out_offset + p] = c;
+}
+
+/* The unmasked reflection (`--no-stencil`). The mask: pixels whose nearest fragment belongs to the reflector (source triangles
  * [first, first + count)); primitive_of_key maps the key's id to the source triangle. */
 __kernel void mirror_stencil(uint pixels, __global const ulong* nearest_key, __global const uint* primitive_of_key,
                              uint first, uint count, __global uchar* stencil) {
@@ -14,36 +66,8 @@ __kernel void mirror_stencil(uint pixels, __global const ulong* nearest_key, __g
   stencil[p] = (k != ~0UL && primitive_of_key[(uint)k] - first < count) ? 1 : 0;
 }
 
-/* What a mirror pixel reflects where the reflected pass found no geometry: with an environment
- * (env_kind not ST_ENV_NONE), the map in the reflected direction of the view ray through the
- * pixel centre, box-projected from the ray's point on the mirror plane when the environment has
- * a box, times its intensity, opaque — what the ray tracer's reflected miss sees; without one,
- * the reflected pass's background. `inv_vp` is the inverse of the camera's view-projection,
- * `plane` the mirror's (n, −n·p). */
-inline float4 mirror_miss(uint p, int width, int height, float4 background, __global const float* env,
-                          uint env_kind, int env_w, int env_h, float env_intensity, float16 inv_vp, float4 eye,
-                          float4 plane) {
-  if (env_kind == ST_ENV_NONE) return background;
-  int x = (int)(p % (uint)width), y = (int)(p / (uint)width);
-  float nx = 2.0f * ((float)x + 0.5f) / (float)width - 1.0f, ny = 1.0f - 2.0f * ((float)y + 0.5f) / (float)height;
-  /* column-major: element [c·4 + r] */
-  float4 far = inv_vp.s0123 * nx + inv_vp.s4567 * ny + inv_vp.s89ab + inv_vp.scdef;
-  float3 d = normalize(far.xyz / far.w - eye.xyz);
-  float3 n = plane.xyz;
-  float dn = dot(d, n);
-  float3 r = d - 2.0f * dn * n;
-  int kind = (int)(env_kind & ST_ENV_KIND_MASK);
-  if ((env_kind & ST_ENV_BOX) != 0 && dn != 0.0f) {
-    float t = -(dot(n, eye.xyz) + plane.w) / dn;
-    float3 bmin, bmax, capture;
-    env_box_record(env, kind, env_w, env_h, &bmin, &bmax, &capture);
-    r = env_box_direction(eye.xyz + t * d, r, bmin, bmax, capture);
-  }
-  float4 e = env_sample(kind, env, env_w, env_h, r);
-  return (float4)(e.xyz * env_intensity, 1.0f);
-}
-
-/* Inside the mask: reflectivity · reflection + (1 − reflectivity) · the reflector's own colour.
+/* Inside the mask: reflectivity · reflection + (1 − reflectivity) · the reflector's own colour,
+ * the reflection's misses seen by view_miss for the reflected view (inv_vp, eye: its own).
  * Without the mask (`stenciled` 0, the seed's failure case), the reflected geometry also shows
  * wherever it is nearer than the scene's own nearest fragment: reflections outside the mirror. */
 __kernel void mirror_blend(uint pixels, int width, int height, __global float4* image,
@@ -55,8 +79,8 @@ __kernel void mirror_blend(uint pixels, int width, int height, __global float4* 
   if (p >= pixels) return;
   if (stencil[p]) {
     float4 refl = reflected_key[p] != ~0UL ? reflected[p]
-                                           : mirror_miss(p, width, height, reflected[p], env, env_kind, env_w,
-                                                         env_h, env_intensity, inv_vp, eye, plane);
+                                           : view_miss(p, width, height, reflected[p], env, env_kind, env_w,
+                                                       env_h, env_intensity, inv_vp, eye, plane);
     image[p] = reflectivity * refl + (1.0f - reflectivity) * image[p];
   } else if (!stenciled && reflected_key[p] < main_key[p]) {
     image[p] = reflected[p];

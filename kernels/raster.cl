@@ -412,7 +412,8 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     span[a] = (uint)cv.j0 | (uint)cv.j1 << 8 | (uint)x0 << 16 | (uint)x1 << 24;
     tri_[a] = ti;
     StMaterial mt = in->materials[in->tri_material[t->prim]];
-    int flat = mt.model != ST_MODEL_PHONG;
+    uint mirror = in->tri_mirror[t->prim]; /* a reflecting mirror is shaded per lane */
+    int flat = mt.model != ST_MODEL_PHONG && (mirror == ST_NONE || !(in->mirror_weight[mirror] > 0.0f));
     flat_[a] = flat;
     /* as shade_row's lanes, premultiplied as below */
     fr_[a] = mt.r * mt.a;

@@ -191,6 +191,7 @@ inline int setup_source_triangle(__global const float* positions, __constant con
   __global const float* p = positions + 9 * (size_t)prim;
   *flags = 0;
   if (prim - sp.skip_first < sp.skip_count) return 0;
+  if (sp.keep_count && prim - sp.keep_first >= sp.keep_count) return 0;
   ClipVert poly[ST_MAX_CLIP_VERTICES];
   for (int k = 0; k < 3; ++k) {
     poly[k].c = transform_point(mvp, p[3 * k], p[3 * k + 1], p[3 * k + 2]);

@@ -17,6 +17,9 @@ typedef struct {
   __global const StMaterial* materials;
   __global const StLight* lights;
   __global const float* env;         /* the environment map's texels (envmap.cl layout) */
+  __global const uint* tri_mirror;   /* per source triangle: its mirror, or ST_NONE (shared.h) */
+  __global const float* mirror_weight;  /* per mirror: its reflection's weight in this view */
+  __global const float4* mirror_images; /* per mirror: its reflection, premultiplied */
   StShadeParams params;
 } ShadeInputs;
 
@@ -83,6 +86,32 @@ inline void source_uv_row(__global const StSetupTri* t, float16 px, float py, fl
   *v = ((t->v0 + t->vx * dx) + t->vy * dy) / iw;
 }
 
+/* A mirror's fragments in a view that renders its reflection R (premultiplied, over the
+ * environment or the background where it sees nothing; rendered before this view and read at the
+ * same pixels) take k·R.rgb + (1 − k)·c as their straight colour, c their own shaded colour and k
+ * the mirror's weight here, and keep their own alpha: docs/reflections.md. Any other fragment, or
+ * a mirror whose reflection this view does not render (k = 0), keeps `own`. */
+inline Rgba16 mirror_row(__global const StSetupTri* t, float16 px, float py, const ShadeInputs* in, Rgba16 own) {
+  uint mi = in->tri_mirror[t->prim];
+  if (mi == ST_NONE) return own;
+  float k = in->mirror_weight[mi];
+  if (!(k > 0.0f)) return own;
+  int w = in->params.image_width, y = (int)py, x0 = (int)((float*)&px)[0];
+  __global const float4* row = in->mirror_images + (size_t)mi * (size_t)w * (size_t)in->params.image_height +
+                               (size_t)y * (size_t)w;
+  float16 rr, rg, rb;
+  for (int i = 0; i < 16; ++i) {
+    float4 r = row[min(x0 + i, w - 1)]; /* lanes past the image's edge are never written */
+    ((float*)&rr)[i] = r.x;
+    ((float*)&rg)[i] = r.y;
+    ((float*)&rb)[i] = r.z;
+  }
+  own.r = k * rr + (1.0f - k) * own.r;
+  own.g = k * rg + (1.0f - k) * own.g;
+  own.b = k * rb + (1.0f - k) * own.b;
+  return own;
+}
+
 /* Shades triangle t at the pixel centres (px[lane], py). Lanes outside the triangle get values
  * too (finite: the barycentrics extrapolate); callers select the covered ones. */
 inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, const ShadeInputs* in) {
@@ -93,7 +122,7 @@ inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, cons
     out.r = (float16)m.r;
     out.g = (float16)m.g;
     out.b = (float16)m.b;
-    return out;
+    return mirror_row(t, px, py, in, out);
   }
   float16 u, v;
   source_uv_row(t, px, py, &u, &v);
@@ -171,6 +200,6 @@ inline Rgba16 shade_row(__global const StSetupTri* t, float16 px, float py, cons
   out.r = cr;
   out.g = cg;
   out.b = cb;
-  return out;
+  return mirror_row(t, px, py, in, out);
 }
 #endif

@@ -8,6 +8,7 @@ add_executable(strata_tests
   reference_test.cpp
   transparency_test.cpp
   planar_reflection_test.cpp
+  composition_test.cpp
   envmap_shading_test.cpp
   gl_coverage_test.cpp
   reference_raster.cpp

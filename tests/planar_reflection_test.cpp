@@ -265,10 +265,9 @@ TEST(PlanarReflection, AMirrorSeenFromBehindShowsItsOwnColour) {
   EXPECT_GT(image_error(front.render({}).image, front.render(off).image).max_abs, 0.05);
 }
 
-// A background with alpha a < 1 is a uniform backdrop that the image is later composited over;
-// a mirror reflects it as it is shown, premultiplied (rgb·a, a): inside the mirror the pixel is
-// k·(rgb·a, a) + (1 − k)·(own, 1), so that over any plate the mirror shows the backdrop composited
-// over that plate, as the pixels around it do. The ray tracer does the same.
+// A background with alpha a < 1: a mirror reflects it premultiplied, (rgb·a, a), where its
+// reflection sees nothing, and keeps its own alpha (a mirror is as opaque as its material):
+// inside the mirror the pixel is (k·rgb·a + (1 − k)·own, 1). The ray tracer does the same.
 // The scene rasterized (into `raster`) against its ray-traced reference (into `traced`, if given).
 ImageError raster_against_raytrace(const Scene& s, Image& raster, Image* traced = nullptr) {
   Renderer r(test::context(), s);
@@ -281,7 +280,7 @@ ImageError raster_against_raytrace(const Scene& s, Image& raster, Image* traced 
   return e;
 }
 
-TEST(PlanarReflection, TheBackgroundIsReflectedWithItsAlpha) {
+TEST(PlanarReflection, TheBackgroundIsReflectedPremultiplied) {
   Scene s = mirror_scene(160, 120);
   s.background = {0.5f, 0.6f, 0.8f, 0.4f};
   Image raster, traced;
@@ -289,46 +288,16 @@ TEST(PlanarReflection, TheBackgroundIsReflectedWithItsAlpha) {
   RecordProperty("alpha_background_rmse", std::to_string(e.rmse));
   EXPECT_LE(e.over_1_255, 0.001);
   EXPECT_LE(e.rmse, 1e-3);
-  // mirror pixels that see the sky: alpha 1 − k (1 − a) in both
-  const float k = s.mirrors[0].reflectivity, want = 1.0f - k * (1.0f - 0.4f);
-  size_t sky = 0;
-  for (size_t p = 0; p < raster.rgba.size() / 4; ++p)
-    if (std::abs(traced.rgba[4 * p + 3] - want) < 1e-6f) {
-      ++sky;
-      EXPECT_NEAR(raster.rgba[4 * p + 3], want, 1e-6f) << p;
-    }
-  EXPECT_GT(sky, 500u) << "the mirror reflects the sky somewhere";
-  // over a uniform plate, each image equals the one rendered with the backdrop composited over it
-  const Vec4 plate{0.2f, 0.1f, 0.05f, 1};
-  Scene over = s;
-  over.background = {0.4f * 0.5f + 0.6f * plate.x, 0.4f * 0.6f + 0.6f * plate.y, 0.4f * 0.8f + 0.6f * plate.z, 1};
-  Renderer ro(test::context(), over);
-  RenderOptions rto;
-  rto.reflections = "raytrace";
-  for (bool trace : {false, true}) {
-    Image a = trace ? traced : raster, b = ro.render(trace ? rto : RenderOptions{}).image;
-    for (size_t p = 0; p < a.rgba.size() / 4; ++p) {
-      float t = 1.0f - a.rgba[4 * p + 3];
-      a.rgba[4 * p + 0] += t * plate.x;
-      a.rgba[4 * p + 1] += t * plate.y;
-      a.rgba[4 * p + 2] += t * plate.z;
-      a.rgba[4 * p + 3] = 1.0f;
-    }
-    // float rounding of the two ways of mixing (values below 1): a few ulps
-    EXPECT_LT(image_error(a, b).max_abs, 1e-5) << (trace ? "raytrace" : "raster");
+  // the mirror stays opaque where it reflects the sky; the sky around it keeps alpha 0.4
+  size_t opaque = 0, sky = 0;
+  for (size_t p = 0; p < raster.rgba.size() / 4; ++p) {
+    opaque += raster.rgba[4 * p + 3] == 1.0f;
+    sky += std::abs(raster.rgba[4 * p + 3] - 0.4f) < 1e-6f;
+    EXPECT_NEAR(raster.rgba[4 * p + 3], traced.rgba[4 * p + 3], 1e-6f) << p;
   }
+  EXPECT_GT(opaque, 2000u);
+  EXPECT_GT(sky, 2000u);
 }
-
-TEST(PlanarReflection, OnlyWithTheOpaqueMethodForNow) {
-  Scene s = mirror_scene(32, 24);
-  Renderer r(test::context(), s);
-  EXPECT_THROW(r.render({.method = "abuffer"}), Error);
-  RenderOptions o;
-  o.method = "abuffer";
-  o.mirrors = false;
-  EXPECT_NO_THROW(r.render(o));
-}
-
 
 // A mirror in a scene with an environment map reflects the environment where its reflected ray
 // meets no geometry, as the ray tracer's reflected miss does — not the background.

@@ -58,9 +58,13 @@ Scene sphere_scene(float r, int w = 81, int h = 61) {
 
 Image traced(const Scene& s, RaytraceOptions o = {}) { return RayTracer(s).render(s.camera, s.width, s.height, o); }
 
-Image raster(const Scene& s) {
+// The exact method (the opaque one on an opaque scene gives the same image), `depth` mirror levels.
+Image raster(const Scene& s, int depth = 4) {
   Renderer r(test::context(), s);
-  return r.render({}).image;
+  RenderOptions o;
+  o.method = "abuffer";
+  o.reflection_depth = depth;
+  return r.render(o).image;
 }
 
 size_t pixels_differing(const Image& a, const Image& b, float by) {
@@ -75,8 +79,9 @@ size_t pixels_differing(const Image& a, const Image& b, float by) {
 }
 
 TEST(Raytrace, MatchesTheRasterizerWithoutReflections) {
-  // camera, coverage at pixel centres, two-sided Phong: the same image up to silhouette pixels
-  // (measured: 0.05% of pixels off by more than 1/255 here, RMSE 2e-3; default scene 0.07%)
+  // camera, coverage at pixel centres, two-sided Phong, every hit composited in key order: the
+  // same image up to silhouette pixels (measured: 0.05% of pixels off by more than 1/255 here,
+  // RMSE 2e-3; the transparent default scene 0.07%)
   for (const Scene& s : {mirror_scene(160, 120, false), [] {
          Scene d = default_scene();
          d.width = 160;
@@ -105,11 +110,13 @@ TEST(Raytrace, MirrorsSeeEachOther) {
   RayTracer rt(s);
   Image one = rt.render(s.camera, s.width, s.height, {.max_depth = 1});
   Image four = rt.render(s.camera, s.width, s.height, {.max_depth = 4});
-  // one bounce is what the raster technique renders (each mirror shows the other with its
-  // own colour only); more bounces show the mirrors in each other
-  ImageError e1 = image_error(raster(s), one);
+  // the raster renders the same levels: at depth 1 each mirror shows the other with its own
+  // colour only; more levels show the mirrors in each other
+  ImageError e1 = image_error(raster(s, 1), one), e4 = image_error(raster(s, 4), four);
   RecordProperty("facing_depth1_vs_raster_over_1_255", std::to_string(e1.over_1_255));
+  RecordProperty("facing_depth4_vs_raster_over_1_255", std::to_string(e4.over_1_255));
   EXPECT_LE(e1.over_1_255, 0.002);
+  EXPECT_LE(e4.over_1_255, 0.002);
   size_t differ = pixels_differing(one, four, 1.0f / 255);
   RecordProperty("facing_depth1_vs_4_pixels", std::to_string(differ));
   EXPECT_GT(differ, size_t(s.width) * size_t(s.height) / 10) << "self-reflection changes a good part of the image";

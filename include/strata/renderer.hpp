@@ -88,8 +88,9 @@ struct RenderOptions {
   int height = 0;
   // peel, peel-classic: at most this many passes (0: until a pass finds no fragment)
   int layers = 0;
-  // peel, peel-classic: also stop once every pixel's remaining transmittance is below this
-  // (0: off)
+  // peel, peel-classic: also stop once every pixel's remaining transmittance is below this.
+  // Scenes with mirrors, every method: render no reflection whose weight (the product of the
+  // reflectivities on its path) is below this. 0: off.
   float tolerance = 0.0f;
   // stipple: "checker" (3 levels), "bayer4" (17), "bayer8" (65), "random"
   std::string pattern = "bayer4";
@@ -99,14 +100,18 @@ struct RenderOptions {
   // triangles (none otherwise); if one such tile alone exceeds the budget, abuffer peels until
   // done (the same result, in O(pixels) memory). The painter's methods fail.
   uint64_t memory_budget = 0;
-  // The scene's planar mirrors (with the opaque method): rendered through their reflection
-  // matrix into a stencil mask of each mirror's visible pixels; `stencil` false renders the
-  // reflection unmasked, the seed's failure case (reflections outside the mirror).
+  // The scene's planar mirrors, under every method: each mirror's reflection is rendered with
+  // the frame's own method through the mirror's reflection matrix, over the tiles the mirror
+  // covers, and its fragments take k·reflection + (1 − k)·their own colour, composited with
+  // their own alpha like any other fragment (docs/reflections.md); mirrors seen in mirrors too,
+  // up to `reflection_depth` levels. false renders mirrors as plain surfaces. `stencil` false
+  // (the opaque method only, one bounce) renders each reflection unmasked instead, the seed's
+  // failure case (reflections outside the mirror).
   bool mirrors = true;
   bool stencil = true;
   // "raster": the methods above; "raytrace": the ray-traced reference of the same scene and
-  // shading (Embree; mirrors and reflective materials traced exactly, up to `reflection_depth`
-  // bounces, every surface opaque).
+  // shading (Embree; every hit along a ray composited front to back in the key's order, mirrors
+  // and reflective materials traced exactly, up to `reflection_depth` bounces).
   std::string reflections = "raster";
   // Scenes with an environment: the parameterization the reflective materials sample ("latlong",
   // "cube", "sphere"; "" as loaded), converted on the device.
@@ -121,6 +126,9 @@ struct RenderOptions {
   // reflection direction alone, as if the environment were infinitely far. The ray tracer always
   // honours the box.
   bool envmap_box = true;
+  // Reflections per path, in the raster (mirror levels: a mirror seen in a mirror is level 2) and
+  // the ray tracer alike; 0 renders mirrors as plain surfaces. At most 16 in the raster, 64 in
+  // the ray tracer.
   int reflection_depth = 4;
   bool read_nearest_keys = false;  // opaque: also return each pixel's nearest key
   // When set, this column-major OpenGL clip matrix (clip z in [-w, w]) replaces the scene
@@ -155,6 +163,8 @@ struct FrameStats {
   double mean_depth_complexity = 0;  // over pixels with at least one fragment
   uint32_t passes = 0;               // rasterization passes over the scene's triangles
   uint32_t layers = 0;               // layers composited (peeling: passes that found a fragment)
+  uint32_t reflection_passes = 0;    // mirror views rendered (their passes are in `passes`)
+  uint32_t reflection_levels = 0;    // the deepest mirror level rendered (0: none)
   uint32_t tile_slots = 0;           // fragment-buffer methods: tiles filled and composited at once
   uint64_t fragment_bytes = 0;       // device memory of the fragment storage (slots × largest tile)
   // bsp: the tree (built once per scene, outside the frame time) and its pieces
@@ -240,7 +250,8 @@ const std::vector<MethodInfo>& methods();
 //   the triangles' key ids    ranked by the constructor (strata::key_ids); again after
 //                             set_object_transform and set_material
 //   a `bsp` tree              built on the first bsp frame; rebuilt after set_object_transform
-//   a dynamic environment     rendered on the first frame; again after any edit of the scene
+//   a dynamic environment     rendered on the first frame with its method (again for another
+//                             method), and again after any edit of the scene
 //   the ray tracer's BVH      built on the first raytrace frame; again after any edit
 //   converted environment maps per parameterization, once
 class Renderer {
@@ -297,6 +308,7 @@ class Renderer {
   std::vector<Mirror> original_mirrors_;
   uint64_t pending_upload_bytes_ = 0;  // written by the constructor and edits since the last frame
   int image_width_ = 0, image_height_ = 0;  // the last frame's, for device_image()
+  std::string dynamic_map_method_;  // the method a dynamic environment's cube map was rendered with
   Frame raytrace(const RenderOptions& options, int width, int height);
   void scene_changed(bool geometry);
 };

@@ -83,6 +83,8 @@ typedef struct {
   st_u32 user_clip;
   st_u32 flip_winding;
   st_u32 skip_first, skip_count; /* source triangles left out of the pass */
+  st_u32 keep_first, keep_count; /* with keep_count > 0, only these source triangles (a mirror's
+                                    coverage pass) */
 } StSetupParams;
 
 /* Material as the kernels see it: straight linear colour. */
@@ -149,6 +151,13 @@ typedef struct {
   st_u32 env_kind;
   st_i32 env_width, env_height;
   float env_intensity;
+  st_i32 image_width, image_height; /* the view's image: where mirror reflections are read */
 } StShadeParams;
+
+/* Planar mirrors in a view's shading: per source triangle its mirror's index (ST_NONE for none);
+ * per mirror the weight k its reflection has in this view (0: none, the mirror shows its own
+ * colour) and, for k > 0, its reflection image R (premultiplied RGBA, mirror-major: mirror m's
+ * pixel p at m·width·height + p). A mirror fragment's straight colour becomes
+ * k·R.rgb + (1 − k)·its own, its alpha stays its own: docs/reflections.md. */
 
 #endif /* STRATA_SHARED_H */
