@@ -328,6 +328,7 @@ class Bench {
     o.height = plain.height;
     if (plain.reflection()) o.reflections = "raytrace";
     else o.method = "abuffer";
+    if (plain.reflection_depth >= 0) o.reflection_depth = plain.reflection_depth;
     Reference ref;
     for (int v = 0; v < plain.views; ++v) {
       set_view(r, plain, v);

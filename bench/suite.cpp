@@ -22,7 +22,8 @@ static const char* kCornellObj = "/usr/share/doc/python3-tinyobjloader/examples/
 
 bool SceneSpec::reflection() const {
   return family == "planar-mirror" || family == "cube-envmap" || family == "sphere-envmap" ||
-         family == "dynamic-envmap";
+         family == "dynamic-envmap" || family == "glass-and-mirrors" || family == "facing-mirrors" ||
+         family == "glass-envmap";
 }
 
 bool SceneSpec::unlit() const { return !reflection() && family != "bunny"; }
@@ -33,6 +34,7 @@ std::string SceneSpec::key() const {
   if (family == "interpenetrating") k += "-" + std::to_string(quads);
   if (family == "coplanar") k += "-" + std::to_string(quads) + "x" + std::to_string(small);
   if (views > 1) k += "-" + std::to_string(views) + "views";
+  if (reflection_depth >= 0) k += "-depth" + std::to_string(reflection_depth);
   if (object_scale != 1.0f) {
     char b[32];
     std::snprintf(b, sizeof b, "-scale%g", double(object_scale));
@@ -68,6 +70,7 @@ double RunSpec::x() const {
   if (group == "depth") return scene.quads;
   if (group == "envmap-resolution") return scene.env_size;
   if (group == "object-size") return scene.object_scale;
+  if (group == "mirror-cost") return scene.reflection_depth;
   return layers;
 }
 
@@ -81,6 +84,7 @@ RenderOptions RunSpec::options() const {
   if (!pattern.empty()) o.pattern = pattern;
   o.stencil = stencil;
   o.envmap = envmap;
+  if (scene.reflection_depth >= 0) o.reflection_depth = scene.reflection_depth;
   return o;
 }
 
@@ -171,6 +175,15 @@ void reflections(Builder& b, int w, int h) {
   for (const char* family : {"cube-envmap", "sphere-envmap"})
     for (const char* e : {"latlong", "cube", "sphere"}) b.add("methods", named(family, w, h), "opaque", 0, "", 0, true, e);
   b.add("methods", named("dynamic-envmap", w, h), "opaque");
+  // reflections and transparency in one frame, every method against the ray tracer
+  for (const char* family : {"glass-and-mirrors", "facing-mirrors", "glass-envmap"})
+    b.some_methods(named(family, w, h), false);
+  // what mirrors cost: the same frame with mirrors off (depth 0), one level, and the default
+  for (int depth : {0, 1, 4}) {
+    SceneSpec s = named("glass-and-mirrors", w, h);
+    s.reflection_depth = depth;
+    b.add("mirror-cost", s, "abuffer");
+  }
 }
 
 void envmap_resolution(Builder& b, int w, int h, const std::vector<int>& latlong, const std::vector<int>& cube,

@@ -21,7 +21,8 @@ namespace strata::bench {
 struct SceneSpec {
   // "quads" (quads + small triangles), "interpenetrating", "coplanar", "orbit" (quads seen along
   // a camera path), "bunny", "suzanne", "cornell", or an example scene: "planar-mirror",
-  // "cube-envmap", "sphere-envmap", "dynamic-envmap".
+  // "cube-envmap", "sphere-envmap", "dynamic-envmap", "glass-and-mirrors", "facing-mirrors",
+  // "glass-envmap".
   std::string family;
   int quads = 0;  // quads: large quads; interpenetrating: quads; coplanar: depths
   int small = 0;  // quads: small triangles; coplanar: quads per depth
@@ -29,6 +30,7 @@ struct SceneSpec {
   int height = 0;
   int views = 1;            // camera positions (orbit: frames along the path)
   float object_scale = 1;   // dynamic-envmap: the reflective ball's scale
+  int reflection_depth = -1;  // scenes with mirrors: RenderOptions::reflection_depth (-1: its default)
   // Reflection scenes with a static map: the map the raster samples, resampled on the device to
   // this parameterization and size ("" and 0: as loaded; the reference always traces the loaded map).
   std::string env_kind;
