@@ -26,7 +26,8 @@ std::array<double, 16> reflection_matrix(const Vec3& normal, const Vec3& point) 
 namespace strata::detail {
 
 namespace {
-constexpr size_t kLocal = 64;
+constexpr size_t kLocal = 64;     // elementwise kernels
+constexpr size_t kLocalTile = 1;  // one work-item per tile: one group each
 
 glm::dvec3 d3(const Vec3& v) { return {v.x, v.y, v.z}; }
 
@@ -104,10 +105,12 @@ void resolve_reflection(Frame& f, const View& c, uint32_t m, cl::Buffer& out) {
   const Vec4& bg = p.scene().background;
   cl_float4 background{{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
   cl::Kernel k = rt.kernel("reflection_resolve");
-  set_args(k, cl_uint(f.pixels), cl_int(f.width), cl_int(f.height), rt.buffer("image", 0), out,
-           cl_ulong(size_t(m) * f.pixels), background,
-           *env.buffer, cl_uint(env.kind), cl_int(env.width), cl_int(env.height), env.intensity, inv_vp, eye, plane);
-  rt.launch("mirror.resolve", k, f.pixels, kLocal);
+  const cl_uint tiles_x = cl_uint(f.width + ST_TILE - 1) / ST_TILE, tiles_y = cl_uint(f.height + ST_TILE - 1) / ST_TILE;
+  const cl_uint tiles = tiles_x * tiles_y;
+  set_args(k, tiles, tiles_x, cl_int(f.width), cl_int(f.height), *c.tile_mask, rt.buffer("image", 0), out,
+           cl_ulong(size_t(m) * f.pixels), background, *env.buffer, cl_uint(env.kind), cl_int(env.width),
+           cl_int(env.height), env.intensity, inv_vp, eye, plane);
+  rt.launch("mirror.resolve", k, tiles, kLocalTile);
 }
 
 // Renders view `v` into "image": its mirrors' reflections first (each a view one level down),

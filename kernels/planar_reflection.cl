@@ -42,18 +42,27 @@ inline float4 view_miss(uint p, int width, int height, float4 background, __glob
 }
 
 /* A mirror's reflection image: the reflected view's image (composited over a transparent
- * background) over what the view misses: out = image + (1 − image.α)·miss. */
-__kernel void reflection_resolve(uint pixels, int width, int height, __global const float4* image,
-                                 __global float4* out, ulong out_offset, float4 background, __global const float* env, uint env_kind,
-                                 int env_w, int env_h, float env_intensity, float16 inv_vp, float4 eye,
-                                 float4 plane) {
-  uint p = get_global_id(0);
-  if (p >= pixels) return;
-  float4 c = image[p];
-  if (c.w < 1.0f)
-    c += (1.0f - c.w) * view_miss(p, width, height, background, env, env_kind, env_w, env_h, env_intensity, inv_vp,
-                                  eye, plane);
-  out[out_offset + p] = c;
+ * background) over what the view misses: out = image + (1 − image.α)·miss. One work-item per
+ * tile of the view's mask (no mirror fragment lies outside it, so nothing else is ever read);
+ * without an environment the miss is the background, the same for every pixel. */
+__kernel void reflection_resolve(uint tiles, uint tiles_x, int width, int height, __global const uchar* tile_mask,
+                                 __global const float4* image, __global float4* out, ulong out_offset,
+                                 float4 background, __global const float* env, uint env_kind, int env_w, int env_h,
+                                 float env_intensity, float16 inv_vp, float4 eye, float4 plane) {
+  uint tile = get_global_id(0);
+  if (tile >= tiles || !tile_mask[tile]) return;
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  int x1 = min(tx0 + ST_TILE, width), y1 = min(ty0 + ST_TILE, height);
+  __global float4* dst = out + out_offset;
+  for (int y = ty0; y < y1; ++y)
+    for (int x = tx0; x < x1; ++x) {
+      uint p = (uint)y * (uint)width + (uint)x;
+      float4 c = image[p];
+      float4 miss = env_kind == ST_ENV_NONE ? background
+                                            : view_miss(p, width, height, background, env, env_kind, env_w, env_h,
+                                                        env_intensity, inv_vp, eye, plane);
+      dst[p] = c + (1.0f - c.w) * miss;
+    }
 }
 
 /* The unmasked reflection (`--no-stencil`). The mask: pixels whose nearest fragment belongs to the reflector (source triangles

@@ -226,3 +226,51 @@ TEST(Composition, ReflectiveGlassInAnEnvironmentUnderEveryMethod) {
 
 }  // namespace
 }  // namespace strata
+
+namespace strata {
+namespace {
+
+// A dynamic cube map is rendered with the frame's method: a transparent object in the room
+// appears in the ball's reflection as in the direct view (see-through under abuffer, opaque under
+// opaque), and changing the method renders the map again, once.
+TEST(Composition, DynamicCubeMapsAreRenderedWithTheFramesMethod) {
+  Scene s = example("dynamic-envmap", 120, 90);
+  for (Material& m : s.materials)
+    if (m.name == "red box" || m.name == "green torus") m.alpha = 0.4f;
+  Renderer r(test::context(), s);
+  Frame opaque = r.render({.method = "opaque"});
+  Frame exact = r.render({.method = "abuffer"});
+  Frame again = r.render({.method = "abuffer"});
+  EXPECT_TRUE(opaque.stats.environment_rendered);
+  EXPECT_TRUE(exact.stats.environment_rendered) << "another method: the map again";
+  EXPECT_FALSE(again.stats.environment_rendered) << "the same method: kept";
+  EXPECT_EQ(image_error(exact.image, again.image).max_abs, 0.0);
+  // the ball's pixels: the map seen through the transparent objects differs from the opaque one
+  RenderOptions plain;
+  plain.method = "abuffer";
+  Scene no_env = s;
+  no_env.environment = Environment{};
+  Renderer bare(test::context(), no_env);
+  Image without = bare.render(plain).image, without_opaque = bare.render({.method = "opaque"}).image;
+  size_t ball_pixels = 0, differ = 0;
+  for (size_t p = 0; p < exact.image.rgba.size() / 4; ++p) {
+    bool on_ball = false, direct_differs = false;  // the map shows here; the direct view differs here
+    for (int k = 0; k < 4; ++k) {
+      on_ball |= std::abs(exact.image.rgba[4 * p + size_t(k)] - without.rgba[4 * p + size_t(k)]) > 1e-4f;
+      direct_differs |= without.rgba[4 * p + size_t(k)] != without_opaque.rgba[4 * p + size_t(k)];
+    }
+    if (!on_ball || direct_differs) continue;
+    ++ball_pixels;
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(exact.image.rgba[4 * p + size_t(k)] - opaque.image.rgba[4 * p + size_t(k)]) > 1.0f / 255) {
+        ++differ;
+        break;
+      }
+  }
+  EXPECT_GT(ball_pixels, 200u);
+  EXPECT_GT(differ, 10u) << "the transparent objects look different in the two maps";
+  EXPECT_TRUE(all_finite(exact.image));
+}
+
+}  // namespace
+}  // namespace strata
