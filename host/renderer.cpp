@@ -17,7 +17,8 @@
 
 namespace strata {
 
-Context::Context(const std::string& device_spec) : runtime_(std::make_unique<detail::Runtime>(device_spec)) {}
+Context::Context(const std::string& device_spec, int row_width)
+    : runtime_(std::make_unique<detail::Runtime>(device_spec, row_width)) {}
 Context::Context(const OpenCLHandles& h)
     : runtime_(std::make_unique<detail::Runtime>(h.context, h.device, h.queue)) {}
 Context::~Context() = default;

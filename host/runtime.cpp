@@ -80,6 +80,7 @@ DeviceInfo describe(const cl::Platform& p, const cl::Device& d, int pi, int di) 
   info.compute_units = d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
   info.global_memory = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
   info.max_allocation = d.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
+  info.native_float_width = d.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>();
   // strip trailing NULs some drivers leave in strings
   for (std::string* s : {&info.platform, &info.name, &info.version, &info.driver})
     while (!s->empty() && s->back() == '\0') s->pop_back();
@@ -135,11 +136,13 @@ Found select_device(std::string spec) {
   throw Error("no OpenCL device matches '" + spec + "' (see `strata devices`)");
 }
 
-// Expands `#include "name"` lines from the embedded kernel files, each file once, so kernels
-// stay plain OpenCL C files that also compile on their own with -I include -I kernels.
+// Expands `#include "name"` lines from the embedded kernel files, each file once (but for
+// templates, `*.inc.cl`, instantiated at every include), so kernels stay plain OpenCL C files
+// that also compile on their own with -I include -I kernels.
 void expand(std::string_view name, std::set<std::string>& seen, std::string& out) {
   std::string base(name.substr(name.find_last_of('/') == std::string_view::npos ? 0 : name.find_last_of('/') + 1));
-  if (!seen.insert(base).second) return;
+  const bool inc = base.size() > 7 && base.compare(base.size() - 7, 7, ".inc.cl") == 0;
+  if (!seen.insert(base).second && !inc) return;
   std::string_view text = embedded_kernel(base);
   if (text.empty()) throw Error("internal: kernel file '" + base + "' is not embedded", ErrorKind::Internal);
   size_t pos = 0, line_no = 1;
@@ -165,11 +168,33 @@ void expand(std::string_view name, std::set<std::string>& seen, std::string& out
 const char* kKernelFiles[] = {"scan.cl", "setup.cl", "binning.cl", "raster.cl", "oit.cl", "composite.cl", "planar_reflection.cl", "envmap.cl"};
 const char* kBuildOptions = "-cl-std=CL1.2";
 
+// The kernels' row width (kernels/raster.cl ST_ROW_W): `requested` if not 0, else the
+// environment's STRATA_VECTOR_WIDTH, else 16 lanes on devices whose native float vectors are
+// 16 wide (512-bit units) and 8 otherwise.
+int choose_row_width(int requested, const DeviceInfo& info) {
+  std::string from = "row width";
+  if (requested == 0) {
+    const char* env = std::getenv("STRATA_VECTOR_WIDTH");
+    if (env && *env) {
+      from = "STRATA_VECTOR_WIDTH";
+      char* end = nullptr;
+      long v = std::strtol(env, &end, 10);
+      requested = (*end == '\0' && (v == 8 || v == 16)) ? int(v) : -1;
+      if (requested < 0) throw Error("STRATA_VECTOR_WIDTH='" + std::string(env) + "': expected 8 or 16");
+    }
+  }
+  if (requested == 0) return info.native_float_width >= 16 ? 16 : 8;
+  if (requested != 8 && requested != 16)
+    throw Error(from + " " + std::to_string(requested) + ": expected 8 or 16 (0: the device's)");
+  return requested;
+}
+
 }  // namespace
 
-Runtime::Runtime(const std::string& device_spec) {
+Runtime::Runtime(const std::string& device_spec, int row_width) {
   Found f = select_device(device_spec);
   info_ = f.info;
+  info_.row_width = choose_row_width(row_width, info_);
   device_ = f.device;
   cl_int err = CL_SUCCESS;
   context_ = cl::Context(device_, nullptr, nullptr, nullptr, &err);
@@ -188,6 +213,7 @@ Runtime::Runtime(cl_context context, cl_device_id device, cl_command_queue queue
     throw Error("the OpenCL device handed to strata is not a device of the handed context");
   cl::Platform platform(device_.getInfo<CL_DEVICE_PLATFORM>(), true);
   info_ = describe(platform, device_, -1, -1);
+  info_.row_width = choose_row_width(0, info_);
   // Number it as `strata devices` does, when the platform's device list has it.
   auto platforms = platforms_or_throw();
   for (size_t pi = 0; pi < platforms.size(); ++pi) {
@@ -289,7 +315,8 @@ uint64_t programs_compiled_from_source() {
 
 void Runtime::build_program() {
   auto t0 = std::chrono::steady_clock::now();
-  program_ = detail::build_program(context_, device_, kernel_source(), kBuildOptions, info_.name);
+  const std::string options = std::string(kBuildOptions) + " -DST_ROW_W=" + std::to_string(info_.row_width);
+  program_ = detail::build_program(context_, device_, kernel_source(), options, info_.name);
   build_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   built_ = true;
   ++program_builds_;

@@ -44,7 +44,8 @@ struct StageClock {
 
 class Runtime {
  public:
-  explicit Runtime(const std::string& device_spec);
+  // `row_width`: the kernels' row width, 8 or 16 (0: STRATA_VECTOR_WIDTH, else the device's).
+  explicit Runtime(const std::string& device_spec, int row_width = 0);
   // Lives inside the host's OpenCL objects (retained, released with the Runtime). A null queue
   // makes strata its own in-order profiling queue on (context, device).
   Runtime(cl_context context, cl_device_id device, cl_command_queue queue);

@@ -23,7 +23,7 @@ inline float16 view_depth(float16 zwin, float near, float far) {
 
 /* Shades every covered lane of a row and premultiplies (one call per triangle row). */
 inline Rgba16 premultiplied_row(__global const StSetupTri* t, float16 px, float py, const ShadeInputs* in) {
-  Rgba16 c = shade_row(t, px, py, in);
+  Rgba16 c = shade_row16(t, px, py, in);
   c.r *= c.a;
   c.g *= c.a;
   c.b *= c.a;

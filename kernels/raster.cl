@@ -262,7 +262,7 @@ inline uint16 bsp_row_pieces(uint root, int16 lanes, float16 z, __global const S
       int16 front;
       if (!any) {
         float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f, u, v;
-        source_uv_row(t, px, (float)y + 0.5f, &u, &v);
+        source_uv_row16(t, px, (float)y + 0.5f, &u, &v);
         front = isgreater((d->d0 + d->du * u) + d->dv * v, 0.0f);
       } else {
         int16 rest = ~have;
@@ -301,7 +301,7 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
                       __global const uint* setup_offsets, __global uint* frag_piece) {
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   FOR_EACH_COVERED_ROW({
-    Rgba16 c = shade_row(t, px, (float)(ty0 + j) + 0.5f, in);
+    Rgba16 c = shade_row16(t, px, (float)(ty0 + j) + 0.5f, in);
     c.r *= c.a; /* premultiplied */
     c.g *= c.a;
     c.b *= c.a;
@@ -365,8 +365,41 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
  * tiles from fragment lists (raster_count, raster_composite with only_flagged). */
 #define TILE_SORT_MAX 256
 
-/* Key order of 16 lanes: (z, id) before (lz, lid). */
-inline int16 key_before(float16 z, uint16 id, float16 lz, uint16 lid) {
+/* The row width: a tile row is composited as 16 / ST_ROW_W segments of ST_ROW_W lanes, so that
+ * the row's state (accumulator, transmittance, last key, two held-back fragments: 20 vectors)
+ * fits the device's registers — 16 lanes on 512-bit vector units, 8 on 256-bit ones (the host
+ * passes -DST_ROW_W from CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT, or STRATA_VECTOR_WIDTH). Every
+ * lane does the same operations at either width: the same bits. */
+#ifndef ST_ROW_W
+#define ST_ROW_W 16
+#endif
+#if ST_ROW_W == 8
+#define XF float8
+#define XI int8
+#define XU uint8
+#define X_(name) name##8
+#define XLANES ((int8)(0, 1, 2, 3, 4, 5, 6, 7))
+#define X_CONV_FLOAT convert_float8
+inline int any_lane8(int8 m) {
+  int4 b = m.lo | m.hi;
+  int2 c = b.lo | b.hi;
+  return (c.x | c.y) < 0;
+}
+#elif ST_ROW_W == 16
+#define XF float16
+#define XI int16
+#define XU uint16
+#define X_(name) name##16
+#define XLANES LANES16
+#define X_CONV_FLOAT convert_float16
+#define any_lane16 any_lane
+#else
+#error "ST_ROW_W must be 8 or 16"
+#endif
+#define X_SEGMENTS (ST_TILE / ST_ROW_W)
+
+/* Key order of the lanes: (z, id) before (lz, lid). */
+inline XI key_before(XF z, XU id, XF lz, XU lid) {
   return isless(z, lz) | (isequal(z, lz) & (id < lid));
 }
 
@@ -433,63 +466,67 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     order_z[k] = z;
     order_a[k] = a;
   }
-  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
-/* Row j's coverage mask of triangle a (the values cover_row reaches by adding the steps row by
- * row), or `continue` when it covers nothing there. */
+/* Row j's coverage mask of triangle a in the segment of lanes xo … xo + ST_ROW_W − 1 (the values
+ * cover_row reaches by adding the steps row by row), or `continue` when it covers nothing there. */
 #define ROW_MASK_(a, m)                                                                  \
   uint sp_ = span[a];                                                                   \
   int j0_ = (int)(sp_ & 0xFF), j1_ = (int)((sp_ >> 8) & 0xFF);                          \
   if (j < j0_ || j > j1_) continue;                                                     \
   int d_ = j - j0_;                                                                     \
-  int16 m = (LANES16 >= (int)((sp_ >> 16) & 0xFF)) & (LANES16 <= (int)(sp_ >> 24)) &    \
-            ((int16)(ke[0][a] + kb[0][a] * d_) + ka[0][a] * LANES16 >= 0) &             \
-            ((int16)(ke[1][a] + kb[1][a] * d_) + ka[1][a] * LANES16 >= 0) &             \
-            ((int16)(ke[2][a] + kb[2][a] * d_) + ka[2][a] * LANES16 >= 0);
-/* Triangle a's depths and premultiplied colour c = (r·α, g·α, b·α, α) on row j. */
+  XI m = (lanes >= (int)((sp_ >> 16) & 0xFF)) & (lanes <= (int)(sp_ >> 24)) &           \
+         ((XI)(ke[0][a] + kb[0][a] * d_ + ka[0][a] * xo) + ka[0][a] * XLANES >= 0) &    \
+         ((XI)(ke[1][a] + kb[1][a] * d_ + ka[1][a] * xo) + ka[1][a] * XLANES >= 0) &    \
+         ((XI)(ke[2][a] + kb[2][a] * d_ + ka[2][a] * xo) + ka[2][a] * XLANES >= 0);
+/* Triangle a's depths and premultiplied colour c = (r·α, g·α, b·α, α) on row j's segment:
+ * depth_row's and depth_columns' operations for these lanes. */
 #define ROW_FRAGMENT_(a)                                                                 \
   __global const StSetupTri* t = tris + tri_[a];                                        \
-  float16 z = depth_row(t, depth_columns(t, tx0), ty0 + j);                             \
-  uint16 kid = (uint16)key_id_of(t);                                                        \
-  float16 r, g, bl, al;                                                                 \
+  XF z = (t->z0 + t->zx * (px - t->ox)) + t->zy * (py - t->oy);                         \
+  z = select((XF)0.0f, fmin(z, 1.0f), isgreater(z, 0.0f));                             \
+  XU kid = (XU)key_id_of(t);                                                            \
+  XF r, g, bl, al;                                                                      \
   if (flat_[a]) {                                                                       \
-    r = (float16)fr_[a];                                                                \
-    g = (float16)fg_[a];                                                                \
-    bl = (float16)fb_[a];                                                               \
-    al = (float16)fa_[a];                                                               \
+    r = (XF)fr_[a];                                                                     \
+    g = (XF)fg_[a];                                                                     \
+    bl = (XF)fb_[a];                                                                    \
+    al = (XF)fa_[a];                                                                    \
   } else {                                                                              \
-    Rgba16 s_ = shade_row(t, px, py, in);                                               \
+    X_(Rgba) s_ = X_(shade_row)(t, px, py, in);                                         \
     r = s_.r * s_.a;                                                                    \
     g = s_.g * s_.a;                                                                    \
     bl = s_.b * s_.a;                                                                   \
     al = s_.a;                                                                          \
   }
   int16 cnt[ST_TILE];
-  for (int j = 0; j < ST_TILE; ++j) {
-    float16 ar = (float16)0.0f, ag = (float16)0.0f, ab = (float16)0.0f, aa = (float16)0.0f, tr = (float16)1.0f;
-    float16 last_z = (float16)-3.0f; /* in front of the placeholders */
-    uint16 last_id = (uint16)0;
+  for (int seg = 0; seg < ST_TILE * X_SEGMENTS; ++seg) {
+    const int j = seg / X_SEGMENTS, xo = (seg % X_SEGMENTS) * ST_ROW_W; /* row, first lane */
+    const XI lanes = XLANES + xo;
+    const XF px = X_CONV_FLOAT((XI)tx0 + lanes) + 0.5f;
+    XF ar = (XF)0.0f, ag = (XF)0.0f, ab = (XF)0.0f, aa = (XF)0.0f, tr = (XF)1.0f;
+    XF last_z = (XF)-3.0f; /* in front of the placeholders */
+    XU last_id = (XU)0;
     /* two fragments held back, so that one up to two places out of order still goes in front of
      * them; they start as placeholders in front of every clamped depth and transparent (α = 0) */
-    float16 hz = (float16)-2.0f, hr = (float16)0.0f, hg = (float16)0.0f, hb = (float16)0.0f, ha = (float16)0.0f;
-    uint16 hp = (uint16)0;
-    float16 h2z = (float16)-1.0f, h2r = (float16)0.0f, h2g = (float16)0.0f, h2b = (float16)0.0f, h2a = (float16)0.0f;
-    uint16 h2p = (uint16)0;
-    int16 rbad = (int16)0, rcnt = (int16)0;
+    XF hz = (XF)-2.0f, hr = (XF)0.0f, hg = (XF)0.0f, hb = (XF)0.0f, ha = (XF)0.0f;
+    XU hp = (XU)0;
+    XF h2z = (XF)-1.0f, h2r = (XF)0.0f, h2g = (XF)0.0f, h2b = (XF)0.0f, h2a = (XF)0.0f;
+    XU h2p = (XU)0;
+    XI rbad = (XI)0, rcnt = (XI)0;
     float py = (float)(ty0 + j) + 0.5f;
     for (uint q = 0; q < n; ++q) {
       uint a = order_a[q];
       ROW_MASK_(a, m)
-      if (!any_lane(m)) continue;
+      if (!X_(any_lane)(m)) continue;
       rcnt -= m; /* mask lanes are −1 */
       ROW_FRAGMENT_(a)
       /* the new fragment F and the two held back H1, H2 (H1 before H2): the front one of the
        * three is composited and the other two held back. Lanes F does not cover keep H1, H2. */
-      int16 nm = ~m;
-      int16 f1 = nm | key_before(z, kid, hz, hp), f2 = nm | key_before(z, kid, h2z, h2p);
+      XI nm = ~m;
+      XI f1 = nm | key_before(z, kid, hz, hp), f2 = nm | key_before(z, kid, h2z, h2p);
       /* emitted E = f1 ? F : H1; then H1 = f1 ? H1 : (f2 ? F : H2), H2 = f2 ? H2 : F */
-      float16 fz = select(hz, z, f1), fr = select(hr, r, f1), fg = select(hg, g, f1), fb = select(hb, bl, f1),
-              fa = select(ha, al, f1);
-      uint16 fp = select(hp, kid, f1);
+      XF fz = select(hz, z, f1), fr = select(hr, r, f1), fg = select(hg, g, f1), fb = select(hb, bl, f1),
+         fa = select(ha, al, f1);
+      XU fp = select(hp, kid, f1);
 #define SHIFT_(H1, H2, F)                      \
   H1 = select(select(H2, F, f2), H1, f1);      \
   H2 = select(F, H2, f2);
@@ -501,7 +538,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
       SHIFT_(ha, h2a, al)
 #undef SHIFT_
       /* acc += T·E; T ·= 1 − α, where F covers */
-      float16 T = tr;
+      XF T = tr;
       rbad |= m & ~key_before(last_z, last_id, fz, fp);
       ar = select(ar, ar + T * fr, m);
       ag = select(ag, ag + T * fg, m);
@@ -525,14 +562,14 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     ab = ab + tr * h2b;
     aa = aa + tr * h2a;
     tr = tr * (1.0f - h2a);
-    cnt[j] = rcnt;
-    if (any_lane(rbad)) {
+    ((XI*)&cnt[j])[seg % X_SEGMENTS] = rcnt;
+    if (X_(any_lane)(rbad)) {
       /* each lane seen out of order on its own: its fragments gathered in the sorted triangles'
        * order (so nearly in key order), sorted by the key by insertion and composited */
       float pz[TILE_SORT_MAX];
       uint pp[TILE_SORT_MAX];
       float4 pc[TILE_SORT_MAX];
-      for (int i = 0; i < ST_TILE; ++i) {
+      for (int i = 0; i < ST_ROW_W; ++i) {
         if (((int*)&rbad)[i] == 0) continue;
         uint np = 0;
         for (uint q = 0; q < n; ++q) {
@@ -567,11 +604,10 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
       }
     }
     if (ty0 + j < height) {
-      float16 T = tr;
-      float16 r = ar + T * background.x, g = ag + T * background.y, bl = ab + T * background.z,
-              a = aa + T * background.w;
-      size_t p = (size_t)(ty0 + j) * width + tx0;
-      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+      XF T = tr;
+      XF r = ar + T * background.x, g = ag + T * background.y, bl = ab + T * background.z, a = aa + T * background.w;
+      size_t p = (size_t)(ty0 + j) * width + tx0 + xo;
+      for (int i = 0; i < ST_ROW_W && tx0 + xo + i < width; ++i)
         image[p + i] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&bl)[i], ((float*)&a)[i]);
     }
   }

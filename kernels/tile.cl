@@ -122,7 +122,7 @@ inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16
       if (((int*)&remaining)[i]) id = ((uint*)&ids)[i];
     int16 lanes = remaining & (ids == (uint16)id);
     __global const StSetupTri* t = tris + id;
-    Rgba16 s = shade_row(t, px, py, in);
+    Rgba16 s = shade_row16(t, px, py, in);
     c.r = select(c.r, s.r, lanes);
     c.g = select(c.g, s.g, lanes);
     c.b = select(c.b, s.b, lanes);

@@ -1,5 +1,6 @@
-// Determinism (shared/DESIGN.md): the same scene and options give bit-identical output on every
-// run and with any number of PoCL threads, for every method.
+// Determinism: the same scene and options give bit-identical output on every run, with any
+// number of PoCL threads and at either kernel row width (STRATA_VECTOR_WIDTH 8 or 16), for every
+// method.
 //
 // PoCL reads POCL_MAX_PTHREAD_COUNT once, when the platform starts, so each thread count needs its
 // own process. The parent test re-executes this test binary (/proc/self/exe) with the variable
@@ -83,7 +84,8 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   if (!out_path) GTEST_SKIP() << "run by Determinism.EveryMethodAcrossRunsAndPoclThreadCounts";
   const std::string ex = STRATA_SOURCE_DIR "/scene/examples/";
   const Scene demo = default_scene(), mirror = load_scene(ex + "planar-mirror.json"),
-              sphere_env = load_scene(ex + "sphere-envmap.json"), dynamic_env = load_scene(ex + "dynamic-envmap.json");
+              sphere_env = load_scene(ex + "sphere-envmap.json"), dynamic_env = load_scene(ex + "dynamic-envmap.json"),
+              glass_mirrors = load_scene(ex + "glass-and-mirrors.json");
   RenderOptions small;
   small.width = 160;  // 10 × 8 tiles: enough for two threads to interleave
   small.height = 120;
@@ -93,6 +95,8 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
     o.method = m.name;
     o.mirrors = false;
     cases.push_back({"demo/" + m.name, &demo, o});
+    o.mirrors = true;  // reflections and transparency in one frame, under every method
+    cases.push_back({"glass-and-mirrors/" + m.name, &glass_mirrors, o});
   }
   RenderOptions o = small;
   o.method = "stipple";
@@ -125,6 +129,8 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   };
   const std::string units = std::to_string(test::context().device().compute_units);
   write("compute_units", std::vector<char>(units.begin(), units.end()));
+  const std::string width = std::to_string(test::context().device().row_width);
+  write("row_width", std::vector<char>(width.begin(), width.end()));
   std::map<const Scene*, std::unique_ptr<Renderer>> renderers;
   for (const Case& c : cases) {
     auto& r = renderers[c.scene];
@@ -144,13 +150,19 @@ TEST(Determinism, EveryMethodAcrossRunsAndPoclThreadCounts) {
   fs::create_directories(dir);
   struct Run {
     int threads;
+    int row_width;  // STRATA_VECTOR_WIDTH: the kernels' row width, which changes no bit either
     std::string file;
   };
-  std::vector<Run> runs = {{1, (dir / "t1.bin").string()}, {2, (dir / "t2.bin").string()}, {2, (dir / "t2b.bin").string()}};
+  std::vector<Run> runs = {{1, 16, (dir / "t1.bin").string()},
+                           {2, 16, (dir / "t2.bin").string()},
+                           {2, 16, (dir / "t2b.bin").string()},
+                           {2, 8, (dir / "t2w8.bin").string()},
+                           {1, 8, (dir / "t1w8.bin").string()}};
   std::vector<std::map<std::string, std::vector<char>>> results;
   for (const Run& run : runs) {
     const std::string log = run.file + ".log";
-    const std::string cmd = "POCL_MAX_PTHREAD_COUNT=" + std::to_string(run.threads) + " " + kOutputVariable + "='" +
+    const std::string cmd = "POCL_MAX_PTHREAD_COUNT=" + std::to_string(run.threads) +
+                            " STRATA_VECTOR_WIDTH=" + std::to_string(run.row_width) + " " + kOutputVariable + "='" +
                             run.file + "' '" + exe +
                             "' --gtest_filter=DeterminismChild.DISABLED_RenderEveryCase --gtest_also_run_disabled_tests >'" +
                             log + "' 2>&1";
@@ -164,19 +176,23 @@ TEST(Determinism, EveryMethodAcrossRunsAndPoclThreadCounts) {
     // would compare a thread count with itself.
     ASSERT_EQ(std::string(units.begin(), units.end()), std::to_string(run.threads))
         << "POCL_MAX_PTHREAD_COUNT=" << run.threads << " did not reach PoCL";
+    const auto& width = results.back()["row_width"];
+    ASSERT_EQ(std::string(width.begin(), width.end()), std::to_string(run.row_width))
+        << "STRATA_VECTOR_WIDTH=" << run.row_width << " did not reach the kernels";
   }
   ASSERT_GE(results[0].size(), methods().size() + 1);
   for (const MethodInfo& m : methods()) EXPECT_TRUE(results[0].count("demo/" + m.name)) << m.name;
   for (std::size_t i = 1; i < results.size(); ++i) {
     ASSERT_EQ(results[i].size(), results[0].size());
     for (const auto& [name, b] : results[0]) {
-      if (name == "compute_units") continue;
+      if (name == "compute_units" || name == "row_width") continue;
       const std::vector<char>& other = results[i][name];
       ASSERT_EQ(other.size(), b.size()) << name;
       std::size_t differing = 0, first = 0;
       for (std::size_t k = b.size(); k-- > 0;)
         if (b[k] != other[k]) ++differing, first = k;
-      EXPECT_EQ(differing, 0u) << name << ": " << runs[0].threads << " vs " << runs[i].threads << " PoCL threads (run " << i
+      EXPECT_EQ(differing, 0u) << name << ": " << runs[0].threads << " vs " << runs[i].threads << " PoCL threads, row width "
+                               << runs[0].row_width << " vs " << runs[i].row_width << " (run " << i
                                << "): " << differing << " bytes differ, the first at byte " << first;
     }
   }

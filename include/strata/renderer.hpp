@@ -45,6 +45,10 @@ struct DeviceInfo {
   uint32_t compute_units = 0;
   uint64_t global_memory = 0;
   uint64_t max_allocation = 0;  // the largest single buffer (CL_DEVICE_MAX_MEM_ALLOC_SIZE)
+  uint32_t native_float_width = 0;  // CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT
+  // The lanes the exact method's kernel composites a tile row in (Context): 16 on devices with
+  // 16-wide native float vectors (512-bit units), 8 otherwise; every width gives the same bits.
+  int row_width = 0;
 };
 
 // Every OpenCL device of every platform, in platform order. Throws ErrorKind::Device when there
@@ -66,7 +70,9 @@ struct DeviceImage;    // strata/opencl.hpp
 // Throws ErrorKind::BadInput when no device matches `device_spec`, Device when OpenCL fails.
 class Context {
  public:
-  explicit Context(const std::string& device_spec = "");
+  // `row_width` 8 or 16 forces the kernels' row width (DeviceInfo::row_width); 0 takes the
+  // environment variable STRATA_VECTOR_WIDTH if set, else the device's native float width.
+  explicit Context(const std::string& device_spec = "", int row_width = 0);
   // Lives inside an OpenCL application's own context, device and (optional) queue; see
   // strata/opencl.hpp.
   explicit Context(const OpenCLHandles& handles);

@@ -1,0 +1,183 @@
+/* strata — the shading of one row of RW pixel centres (RW = 16 or 8 lanes), instantiated by
+ * shade.cl once per row width: every name X here is X16 or X8 (R_), and each lane is shaded
+ * by the same operations at either width, so both give the same bits per pixel. Expects RW,
+ * RF, RI, R_AS_INT, R_AS_FLOAT, R_CONV_FLOAT, R_CONV_INT and R_(name). */
+/* Straight linear RGBA of RW lanes. */
+typedef struct {
+  RF r, g, b, a;
+} R_(Rgba);
+
+typedef struct {
+  RF x, y, z;
+} R_(Vec);
+
+inline RF R_(dot)(R_(Vec) a, R_(Vec) b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+
+/* x^y for RW lanes of x in (0, 1] and y >= 0 (the specular term): 2^(y·log2 x) in vector
+ * arithmetic only. PoCL evaluates powr, native_powr, exp2 and log2 of a vector one lane at a
+ * time; this keeps the row in SIMD registers (the demo scene's frame: 28 -> 10 ms). log2 from the
+ * exponent bits and an atanh series on the mantissa folded into [√½, √2) (|s| ≤ 0.172, terms to
+ * s^9: error ~4e-9); 2^t from rint and a degree-7 Taylor polynomial on [-½, ½] (~1.4e-8).
+ * Relative error ~1e-7, about that of a float powr; below 2^-126 the result is 0. */
+inline RF R_(pow_unit)(RF x, float y) {
+  RI bits = R_AS_INT(x);
+  RI e = ((bits >> 23) & 0xFF) - 127;
+  RF m = R_AS_FLOAT((bits & 0x007FFFFF) | 0x3F800000); /* [1, 2) */
+  RI big = isgreater(m, 1.41421356f);
+  m = select(m, m * 0.5f, big);
+  e += big & 1;
+  RF s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
+  /* ln m = 2 atanh s = 2 (s + s³/3 + s⁵/5 + s⁷/7 + s⁹/9) */
+  RF ln_m = 2.0f * s * (1.0f + s2 * (1.0f / 3 + s2 * (1.0f / 5 + s2 * (1.0f / 7 + s2 * (1.0f / 9)))));
+  RF t = y * (R_CONV_FLOAT(e) + ln_m * 1.44269504f); /* y · log2 x, ≤ 0 */
+  t = fmax(t, -126.0f);
+  RF k = rint(t), f = (t - k) * 0.693147181f; /* 2^t = 2^k e^f, |f| ≤ ln2 / 2 */
+  RF p = 1.0f + f * (1.0f + f * (1.0f / 2 + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
+              f * (1.0f / 720 + f * (1.0f / 5040)))))));
+  RF scale = R_AS_FLOAT((R_CONV_INT(k) + 127) << 23);
+  return select(p * scale, (RF)0.0f, isless(t, -125.5f));
+}
+
+inline R_(Vec) R_(normalize)(R_(Vec) v) {
+  RF len = sqrt(R_(dot)(v, v));
+  RF inv = select((RF)0.0f, 1.0f / len, isgreater(len, 0.0f));
+  R_(Vec) r = {v.x * inv, v.y * inv, v.z * inv};
+  return r;
+}
+
+/* a0 + u·(a1 − a0) + v·(a2 − a0) for the source triangle's vertex attribute `a`. */
+inline R_(Vec) R_(attribute)(__global const float* a, uint prim, RF u, RF v) {
+  __global const float* p = a + 9 * (size_t)prim;
+  R_(Vec) r;
+  r.x = (p[0] + u * (p[3] - p[0])) + v * (p[6] - p[0]);
+  r.y = (p[1] + u * (p[4] - p[1])) + v * (p[7] - p[1]);
+  r.z = (p[2] + u * (p[5] - p[2])) + v * (p[8] - p[2]);
+  return r;
+}
+
+/* Perspective-correct source barycentrics at the pixel centres (px[lane], py)
+ * (docs/rasterization.md §5). */
+inline void R_(source_uv_row)(__global const StSetupTri* t, RF px, float py, RF* u, RF* v) {
+  RF dx = px - t->ox;
+  float dy = py - t->oy;
+  RF iw = (t->w0 + t->wx * dx) + t->wy * dy;
+  *u = ((t->u0 + t->ux * dx) + t->uy * dy) / iw;
+  *v = ((t->v0 + t->vx * dx) + t->vy * dy) / iw;
+}
+
+/* A mirror's fragments in a view that renders its reflection R (premultiplied, over the
+ * environment or the background where it sees nothing; rendered before this view and read at the
+ * same pixels) take k·R.rgb + (1 − k)·c as their straight colour, c their own shaded colour and k
+ * the mirror's weight here, and keep their own alpha: docs/reflections.md. Any other fragment, or
+ * a mirror whose reflection this view does not render (k = 0), keeps `own`. */
+inline R_(Rgba) R_(mirror_row)(__global const StSetupTri* t, RF px, float py, const ShadeInputs* in, R_(Rgba) own) {
+  uint mi = in->tri_mirror[t->prim];
+  if (mi == ST_NONE) return own;
+  float k = in->mirror_weight[mi];
+  if (!(k > 0.0f)) return own;
+  int w = in->params.image_width, y = (int)py, x0 = (int)((float*)&px)[0];
+  __global const float4* row = in->mirror_images + (size_t)mi * (size_t)w * (size_t)in->params.image_height +
+                               (size_t)y * (size_t)w;
+  RF rr, rg, rb;
+  for (int i = 0; i < RW; ++i) {
+    float4 r = row[min(x0 + i, w - 1)]; /* lanes past the image's edge are never written */
+    ((float*)&rr)[i] = r.x;
+    ((float*)&rg)[i] = r.y;
+    ((float*)&rb)[i] = r.z;
+  }
+  own.r = k * rr + (1.0f - k) * own.r;
+  own.g = k * rg + (1.0f - k) * own.g;
+  own.b = k * rb + (1.0f - k) * own.b;
+  return own;
+}
+
+/* Shades triangle t at the pixel centres (px[lane], py). Lanes outside the triangle get values
+ * too (finite: the barycentrics extrapolate); callers select the covered ones. */
+inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, const ShadeInputs* in) {
+  StMaterial m = in->materials[in->tri_material[t->prim]];
+  R_(Rgba) out;
+  out.a = (RF)m.a;
+  if (m.model != ST_MODEL_PHONG) {
+    out.r = (RF)m.r;
+    out.g = (RF)m.g;
+    out.b = (RF)m.b;
+    return R_(mirror_row)(t, px, py, in, out);
+  }
+  RF u, v;
+  R_(source_uv_row)(t, px, py, &u, &v);
+  R_(Vec) P = R_(attribute)(in->positions, t->prim, u, v);
+  R_(Vec) N = R_(normalize)(R_(attribute)(in->normals, t->prim, u, v));
+  if (flags_of(t) & ST_FLAG_BACK_FACING) {
+    N.x = -N.x;
+    N.y = -N.y;
+    N.z = -N.z;
+  }
+  R_(Vec) toeye = {in->params.eye_x - P.x, in->params.eye_y - P.y, in->params.eye_z - P.z};
+  R_(Vec) V = R_(normalize)(toeye);
+  RF cr = (RF)(m.ambient * m.r), cg = (RF)(m.ambient * m.g), cb = (RF)(m.ambient * m.b);
+  for (uint i = 0; i < in->params.light_count; ++i) {
+    StLight l = in->lights[i];
+    R_(Vec) L;
+    if (l.type == ST_LIGHT_POINT) {
+      R_(Vec) d = {l.x - P.x, l.y - P.y, l.z - P.z};
+      L = R_(normalize)(d);
+    } else {
+      float3 dir = -normalize((float3)(l.x, l.y, l.z));
+      L.x = (RF)dir.x;
+      L.y = (RF)dir.y;
+      L.z = (RF)dir.z;
+    }
+    RF ndl = R_(dot)(N, L);
+    RI lit = isgreater(ndl, 0.0f);
+    RF diff = select((RF)0.0f, m.diffuse * ndl, lit);
+    RF spec = (RF)0.0f;
+    if (m.specular > 0.0f) {
+      /* the law of reflection: R = 2 (N·L) N − L */
+      R_(Vec) R = {2.0f * ndl * N.x - L.x, 2.0f * ndl * N.y - L.y, 2.0f * ndl * N.z - L.z};
+      RF rv = R_(dot)(R, V);
+      RI hit = lit & isgreater(rv, 0.0f);
+      /* rv in (0, 1] where it counts (R and V are unit vectors) */
+      spec = select((RF)0.0f, m.specular * R_(pow_unit)(fmin(select((RF)1.0f, rv, hit), 1.0f), m.shininess),
+                    hit);
+    }
+    cr += (diff * m.r + spec) * l.r;
+    cg += (diff * m.g + spec) * l.g;
+    cb += (diff * m.b + spec) * l.b;
+  }
+  if (m.reflectivity > 0.0f && in->params.env_kind != ST_ENV_NONE) {
+    /* environment mapping: the reflection vector r = 2 (N·V) N − V indexes the map; with a box
+     * (parallax correction) the map is indexed from its capture point towards where the
+     * reflected ray from P leaves the box (envmap.cl env_box_direction) */
+    RF ndv = R_(dot)(N, V);
+    RF rx = 2.0f * ndv * N.x - V.x, ry = 2.0f * ndv * N.y - V.y, rz = 2.0f * ndv * N.z - V.z;
+    int kind = (int)(in->params.env_kind & ST_ENV_KIND_MASK);
+    int w = in->params.env_width, h = in->params.env_height;
+    bool box = (in->params.env_kind & ST_ENV_BOX) != 0;
+    float3 bmin = (float3)(0.0f), bmax = (float3)(0.0f), capture = (float3)(0.0f);
+    if (box) env_box_record(in->env, kind, w, h, &bmin, &bmax, &capture);
+    if (box) { /* the lookup directions, box-projected from each lane's point */
+      for (int i = 0; i < RW; ++i) {
+        float3 d = env_box_direction((float3)(((float*)&P.x)[i], ((float*)&P.y)[i], ((float*)&P.z)[i]),
+                                     (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]), bmin, bmax, capture);
+        ((float*)&rx)[i] = d.x;
+        ((float*)&ry)[i] = d.y;
+        ((float*)&rz)[i] = d.z;
+      }
+    }
+    RF er, eg, eb;
+    for (int i = 0; i < RW; ++i) {
+      float4 e = env_sample(kind, in->env, w, h, (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]));
+      ((float*)&er)[i] = e.x;
+      ((float*)&eg)[i] = e.y;
+      ((float*)&eb)[i] = e.z;
+    }
+    float k = m.reflectivity, ke = k * in->params.env_intensity;
+    cr = (1.0f - k) * cr + ke * er;
+    cg = (1.0f - k) * cg + ke * eg;
+    cb = (1.0f - k) * cb + ke * eb;
+  }
+  out.r = cr;
+  out.g = cg;
+  out.b = cb;
+  return R_(mirror_row)(t, px, py, in, out);
+}
