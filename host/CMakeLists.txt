@@ -12,6 +12,7 @@ target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/deep_image.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/environment_map.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/raytrace.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/scene_edit.cpp
 )
 # The view-projection is part of the rasterization contract: no fused multiply-add.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/pipeline.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -137,6 +137,11 @@ std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
 }
 
 void painter(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, bool faces) {
+  // The painter's order sorts objects; triangles in no object have none (their order would be
+  // unspecified), so a scene of such triangles only is refused rather than drawn in some order.
+  if (p.scene().objects.empty() && p.scene().triangle_count() > 0)
+    throw Error("method " + o.method + ": the scene has no objects, and the painter's order sorts objects "
+                "(give its triangles an Object)");
   std::vector<uint64_t> order = painter_order(p, faces);
   if (!fragment_composite(p, g, o, s, &order))
     throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments",

@@ -7,6 +7,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "environment_map.hpp"
+#include "validate.hpp"
 
 namespace strata::detail {
 
@@ -28,13 +29,8 @@ StLight device_light(const Light& l) {
 }
 
 glm::vec3 centre_of(const Scene& sc, const Object& o) {
-  glm::dvec3 sum(0.0);
-  for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count; ++t)
-    for (int k = 0; k < 3; ++k) {
-      const Vec3& v = sc.positions[3 * size_t(t) + size_t(k)];
-      sum += glm::dvec3(v.x, v.y, v.z);
-    }
-  return o.triangle_count ? glm::vec3(sum / (3.0 * o.triangle_count)) : glm::vec3(0.0f);
+  Vec3 c = object_centre(sc, o);
+  return {c.x, c.y, c.z};
 }
 
 template <typename T>
@@ -64,14 +60,7 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   const Scene& sc = scene_;
   auto t0 = std::chrono::steady_clock::now();
   triangles_ = sc.triangle_count();
-  if (sc.positions.size() != size_t(triangles_) * 3 || sc.normals.size() != size_t(triangles_) * 3)
-    throw Error(sc.source + ": scene has " + std::to_string(triangles_) + " triangles but " +
-                std::to_string(sc.positions.size()) + " positions and " + std::to_string(sc.normals.size()) +
-                " normals (want 3 per triangle)");
-  for (uint32_t m : sc.triangle_material)
-    if (m >= sc.materials.size())
-      throw Error(sc.source + ": a triangle refers to material " + std::to_string(m) + " of " +
-                  std::to_string(sc.materials.size()));
+  // The Renderer has validated the scene (strata::validate) before any device work.
   static_assert(sizeof(Vec3) == 12);
   positions_ = upload_static(sc.positions, "positions");
   normals_ = upload_static(sc.normals, "normals");

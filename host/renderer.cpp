@@ -14,6 +14,8 @@
 #include "dynamic_cube_map.hpp"
 #include "environment_map.hpp"
 #include "raytrace.hpp"
+#include "scene_edit.hpp"
+#include "validate.hpp"
 
 namespace strata {
 
@@ -66,30 +68,6 @@ void resolve_size(const Scene& scene, const RenderOptions& o, const DeviceInfo& 
                 ErrorKind::OutOfResources);
 }
 
-bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-
-void check_material(const Material& m, uint32_t index) {
-  std::string where = "material " + std::to_string(index) + " ('" + m.name + "'): ";
-  if (!finite(m.color) || m.color.x < 0 || m.color.y < 0 || m.color.z < 0)
-    throw Error(where + "colour must be finite and non-negative");
-  if (!(m.alpha >= 0 && m.alpha <= 1)) throw Error(where + "alpha must be in [0, 1]");
-  if (!(m.reflectivity >= 0 && m.reflectivity <= 1)) throw Error(where + "reflectivity must be in [0, 1]");
-  for (float k : {m.ambient, m.diffuse, m.specular, m.shininess})
-    if (!(std::isfinite(k) && k >= 0)) throw Error(where + "ambient, diffuse, specular and shininess must be >= 0");
-}
-
-void check_light(const Light& l, uint32_t index) {
-  std::string where = "light " + std::to_string(index) + ": ";
-  if (!finite(l.color) || l.color.x < 0 || l.color.y < 0 || l.color.z < 0)
-    throw Error(where + "colour must be finite and non-negative");
-  if (l.type == LightType::Directional) {
-    if (!finite(l.direction) || (l.direction.x == 0 && l.direction.y == 0 && l.direction.z == 0))
-      throw Error(where + "direction must be finite and non-zero");
-  } else if (!finite(l.position)) {
-    throw Error(where + "position must be finite");
-  }
-}
-
 glm::mat4 clip_matrix(const Scene& scene, const RenderOptions& o, int w, int h) {
   if (!o.use_view_projection) return detail::view_projection(scene.camera, w, h);
   glm::mat4 m;
@@ -120,6 +98,7 @@ std::vector<T> read_buffer(detail::Runtime& rt, const std::string& name, size_t 
 }  // namespace
 
 Renderer::Renderer(Context& context, const Scene& scene) {
+  validate(scene);  // the loader's validation, before any device work (and before the copy)
   uint64_t before = context.runtime().uploaded_bytes();
   pipeline_ = std::make_unique<detail::Pipeline>(context.runtime(), scene);
   pending_upload_bytes_ = context.runtime().uploaded_bytes() - before;
@@ -214,7 +193,10 @@ Frame Renderer::render(const RenderOptions& options) {
   return f;
 }
 
-void Renderer::set_camera(const Camera& camera) { pipeline_->set_camera(camera); }
+void Renderer::set_camera(const Camera& camera) {
+  detail::check_camera(camera, "set_camera: camera");  // as validate() checks a scene's camera
+  pipeline_->set_camera(camera);
+}
 
 const Scene& Renderer::scene() const { return pipeline_->scene(); }
 
@@ -227,45 +209,14 @@ void Renderer::scene_changed(bool geometry) {
 
 void Renderer::set_object_transform(uint32_t object, const std::array<float, 16>& m) {
   const Scene& sc = pipeline_->scene();
-  if (object >= sc.objects.size())
-    throw Error("set_object_transform: object " + std::to_string(object) + " of " + std::to_string(sc.objects.size()));
-  for (float v : m)
-    if (!std::isfinite(v)) throw Error("set_object_transform: the matrix has a non-finite entry");
-  glm::dmat4 t;
-  for (int i = 0; i < 16; ++i) t[i / 4][i % 4] = m[size_t(i)];
-  if (t[0][3] != 0 || t[1][3] != 0 || t[2][3] != 0 || t[3][3] != 1)
-    throw Error("set_object_transform: the matrix is not affine (its last row must be 0 0 0 1)");
-  glm::dmat3 linear(t);
-  double det = glm::determinant(linear);
-  if (!(std::abs(det) > 1e-12)) throw Error("set_object_transform: the matrix is singular");
-  glm::dmat3 normal_m = glm::transpose(glm::inverse(linear));
   if (original_positions_.empty()) original_positions_ = sc.positions, original_normals_ = sc.normals;
-  const Object& o = sc.objects[object];
-  size_t first = 3 * size_t(o.first_triangle), n = 3 * size_t(o.triangle_count);
-  std::vector<Vec3> pos(n), nor(n);
-  for (size_t i = 0; i < n; ++i) {
-    const Vec3& p = original_positions_[first + i];
-    const Vec3& q = original_normals_[first + i];
-    glm::dvec3 a = glm::dvec3(t * glm::dvec4(p.x, p.y, p.z, 1.0));
-    glm::dvec3 b = normal_m * glm::dvec3(q.x, q.y, q.z);
-    double len = glm::length(b);  // keep the given length (unit normals stay unit; identity is exact)
-    if (len > 0) b *= glm::length(glm::dvec3(q.x, q.y, q.z)) / len;
-    pos[i] = {float(a.x), float(a.y), float(a.z)};
-    nor[i] = {float(b.x), float(b.y), float(b.z)};
-  }
-  uint64_t before = pipeline_->runtime().uploaded_bytes();
-  pipeline_->update_object(object, pos, nor);
-  // A mirror on this object moves with it (its plane as first given, transformed).
   if (original_mirrors_.empty()) original_mirrors_ = sc.mirrors;
-  for (size_t i = 0; i < original_mirrors_.size(); ++i) {
-    if (original_mirrors_[i].object != object) continue;
-    Mirror mi = original_mirrors_[i];
-    glm::dvec3 pt = glm::dvec3(t * glm::dvec4(mi.point.x, mi.point.y, mi.point.z, 1.0));
-    glm::dvec3 nv = glm::normalize(normal_m * glm::dvec3(mi.normal.x, mi.normal.y, mi.normal.z));
-    mi.point = {float(pt.x), float(pt.y), float(pt.z)};
-    mi.normal = {float(nv.x), float(nv.y), float(nv.z)};
-    pipeline_->set_mirror(uint32_t(i), mi);
-  }
+  // Every check first (scene_edit.cpp): a refused matrix changes nothing.
+  detail::PlacedObject placed =
+      detail::place_object(sc, original_positions_, original_normals_, original_mirrors_, object, m);
+  uint64_t before = pipeline_->runtime().uploaded_bytes();
+  pipeline_->update_object(object, placed.positions, placed.normals);
+  for (const auto& [i, mi] : placed.mirrors) pipeline_->set_mirror(i, mi);
   pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;
   scene_changed(true);
 }
@@ -273,8 +224,9 @@ void Renderer::set_object_transform(uint32_t object, const std::array<float, 16>
 void Renderer::set_material(uint32_t index, const Material& material) {
   const Scene& sc = pipeline_->scene();
   if (index >= sc.materials.size())
-    throw Error("set_material: material " + std::to_string(index) + " of " + std::to_string(sc.materials.size()));
-  check_material(material, index);
+    throw Error("set_material: index is " + std::to_string(index) + ", but the scene has " +
+                std::to_string(sc.materials.size()) + " materials");
+  detail::check_material(material, "set_material: materials[" + std::to_string(index) + "]");
   uint64_t before = pipeline_->runtime().uploaded_bytes();
   pipeline_->update_material(index, material);
   pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;
@@ -284,8 +236,9 @@ void Renderer::set_material(uint32_t index, const Material& material) {
 void Renderer::set_light(uint32_t index, const Light& light) {
   const Scene& sc = pipeline_->scene();
   if (index >= sc.lights.size())
-    throw Error("set_light: light " + std::to_string(index) + " of " + std::to_string(sc.lights.size()));
-  check_light(light, index);
+    throw Error("set_light: index is " + std::to_string(index) + ", but the scene has " +
+                std::to_string(sc.lights.size()) + " lights");
+  detail::check_light(light, "set_light: lights[" + std::to_string(index) + "]");
   uint64_t before = pipeline_->runtime().uploaded_bytes();
   pipeline_->update_light(index, light);
   pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;

@@ -692,7 +692,9 @@ Scene parse_scene(const std::string& json_text, const std::string& origin, const
     throw Error(position_prefix(origin, std::size_t(p.line), std::size_t(p.column)) + "duplicate key '" +
                 d.substr(d.rfind('/') + 1) + "' (at " + d + ")");
   }
-  return Reader(origin, base_dir, pos).scene(root);
+  Scene s = Reader(origin, base_dir, pos).scene(root);
+  validate(s);  // what a scene built in code must pass too (the Reader above gives file positions)
+  return s;
 }
 
 Scene load_scene(const std::string& path) {

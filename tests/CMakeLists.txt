@@ -19,6 +19,7 @@ add_executable(strata_tests
   hostile_input_test.cpp
   determinism_test.cpp
   api_test.cpp
+  validation_test.cpp
 )
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 # The reference rasterizer must round exactly like the kernels (FP_CONTRACT OFF there).

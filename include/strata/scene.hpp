@@ -55,6 +55,7 @@ struct Light {
   Vec3 color{1, 1, 1};
 };
 
+// Triangles [first_triangle, first_triangle + triangle_count) of the scene's list.
 struct Object {
   std::string name;
   uint32_t first_triangle = 0;
@@ -148,8 +149,44 @@ struct Scene {
 // O(n log n). Throws strata::Error for inconsistent arrays or material indices out of range.
 std::vector<uint32_t> key_ids(const Scene& scene);
 
+// Checks a scene as strata renders it: the one validation that the scene loader, the Renderer's
+// constructor and (piece by piece) the Renderer's edits run, so that a scene built in code is
+// refused exactly where a loaded one would be. Throws strata::Error with ErrorKind::BadInput,
+// one line naming the scene's source and the field, e.g.
+//   "<memory>: objects[0].triangle_count is 5: triangles 2 .. 6 run past the scene's 4 triangles"
+// What it checks:
+//   width, height       in [1, 8192] (ST_MAX_IMAGE_SIDE)
+//   background          finite, non-negative, alpha in [0, 1]
+//   camera              eye, target, up finite; fov_y_deg in (0, 180); near finite and > 0; far
+//                       finite and > near; up non-zero; target != eye; up not parallel to
+//                       target − eye; the view-projection finite in float at every image shape
+//   triangles           positions and normals 3 per entry of triangle_material; at most 2^31
+//                       triangles; every triangle_material[t] < materials.size(); normals finite
+//   materials[i]        model Unlit or Phong; color finite, >= 0; alpha, reflectivity in [0, 1];
+//                       ambient, diffuse, specular, shininess finite, >= 0
+//   lights[i]           type Directional or Point; color finite, >= 0; a directional light's
+//                       direction finite and non-zero; a point light's position finite
+//   objects[i]          first_triangle + triangle_count <= the triangle count (objects may be
+//                       empty, may overlap, and need not cover every triangle)
+//   mirrors[i]          object < objects.size() and that object has triangles; point finite;
+//                       normal a finite unit vector (within 1e-3); reflectivity in [0, 1]
+//   environment         (when present) intensity in [0, 1e6]; a map of a known kind, sides in
+//                       [1, 16384], a cube's square, 4 finite floats per texel (a dynamic map may
+//                       be empty until rendered; when given it is a cube); dynamic_object <
+//                       objects.size(), dynamic_size in [4, 2048]; box_min < box_max, finite;
+//                       capture only with a box or a dynamic map, finite, strictly inside the
+//                       box; without capture, a dynamic object's centre (the capture point)
+//                       finite and, with a box, strictly inside it
+// Not refused: non-finite vertex positions. A triangle with a NaN or infinite coordinate is
+// dropped by setup and counted in FrameStats::nan (docs/reliability.md); the scene loader never
+// makes one (it refuses transforms that overflow), and set_object_transform refuses a matrix
+// that takes a finite vertex beyond the float range. Nor does it check that a mirror's object
+// lies in the mirror's plane (the loader does, for the scenes it reads).
+void validate(const Scene& scene);
+
 // Loads a JSON scene file (docs/scene-format.md). Meshes are resolved relative to the file.
-// Throws strata::Error naming the file and the place (line:column) of the problem.
+// Throws strata::Error naming the file and the place (line:column) of the problem; the scene it
+// returns has passed validate() (which names the field where the file gives no position).
 Scene load_scene(const std::string& path);
 
 // Parses a JSON scene from text; `origin` names it in messages and `base_dir` resolves meshes.
