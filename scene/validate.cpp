@@ -2,11 +2,11 @@
 // Renderer's constructor and, piece by piece (validate.hpp), the Renderer's edits.
 #include "validate.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
-#include <sstream>
 
 #include "strata/error.hpp"
 #include "strata/shared.h"
@@ -15,18 +15,22 @@ namespace strata {
 namespace detail {
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(9);
-  s << v;
-  return s.str();
+// The shortest text that reads back as the same float ("0.6", not "0.600000024").
+std::string fmt(float v) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 std::string fmt(const Vec3& v) {
-  std::ostringstream s;
-  s.precision(9);
-  s << '[' << v.x << ", " << v.y << ", " << v.z << ']';
-  return s.str();
+  std::string s = "[";
+  s += fmt(v.x);
+  s += ", ";
+  s += fmt(v.y);
+  s += ", ";
+  s += fmt(v.z);
+  s += "]";
+  return s;
 }
 
 [[noreturn]] void fail(const std::string& where, const std::string& field, const std::string& what) {

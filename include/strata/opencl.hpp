@@ -13,10 +13,12 @@
 // the rest of the API stays usable without OpenCL headers.
 #pragma once
 
-// strata's kernels are OpenCL 1.2; a host that includes <CL/cl.h> first keeps its own target.
-#ifndef CL_TARGET_OPENCL_VERSION
-#define CL_TARGET_OPENCL_VERSION 120
-#endif
+// This header leaves the host's OpenCL target alone: it does not define
+// CL_TARGET_OPENCL_VERSION, so the includer's own (set before any OpenCL header, usually on the
+// command line) or else the OpenCL headers' default (3.0, with their note that it is not set)
+// applies, whether this header comes before <CL/cl.h> or after it. It needs nothing beyond
+// OpenCL 1.0: the types cl_context, cl_device_id, cl_command_queue and cl_mem. (strata's kernels
+// are OpenCL C 1.2, whatever the host's target.)
 #include <CL/cl.h>
 
 #include <cstddef>

@@ -24,3 +24,9 @@ find_package(OpenCL 1.2 REQUIRED)
 add_executable(strata-consumer main.cpp)
 target_compile_definitions(strata-consumer PRIVATE CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(strata-consumer PRIVATE strata::strata OpenCL::OpenCL)
+
+# Built without CL_TARGET_OPENCL_VERSION: strata/opencl.hpp, included first there, must leave the
+# includer's OpenCL target alone (the headers' default, 3.0: clCreateCommandQueueWithProperties).
+add_library(strata-consumer-cl-target OBJECT opencl_target.cpp)
+target_link_libraries(strata-consumer-cl-target PRIVATE strata::strata OpenCL::OpenCL)
+target_link_libraries(strata-consumer PRIVATE strata-consumer-cl-target)
