@@ -1,4 +1,5 @@
-# strata's scene-loader fuzzer: libFuzzer with AddressSanitizer and UndefinedBehaviorSanitizer.
+# strata's fuzzers: the scene loader (scene_loader_fuzz) and code-built scenes with edits
+# (scene_api_fuzz); libFuzzer with AddressSanitizer and UndefinedBehaviorSanitizer.
 # A project of its own (the main build uses GCC; libFuzzer needs clang):
 #   CC=clang CXX=clang++ cmake -S fuzz -B build-fuzz -DSTRATA_FUZZ=ON && cmake --build build-fuzz
 # scripts/fuzz does that and runs it for a bounded time (docs/reliability.md).
@@ -31,8 +32,11 @@ find_package(OpenCLHeaders REQUIRED)
 find_package(OpenCLHeadersCpp REQUIRED)
 
 # The scene loader and what it calls: JSON scenes, meshes (Assimp), primitives, environment-map
-# files (OpenImageIO). host/environment_map.cpp also holds the maps' device conversion, which
-# brings host/runtime.cpp and the embedded kernels into the link; the fuzzer never calls OpenCL.
+# files (OpenImageIO), the validation (scene/validate.cpp). host/environment_map.cpp also holds
+# the maps' device conversion, which brings host/runtime.cpp and the embedded kernels into the
+# link; the fuzzers never call OpenCL. For scene_api_fuzz, the Renderer's host-side work: the key
+# ids (host/key_ids.cpp, which takes the kernels' material layout from host/pipeline.cpp) and
+# set_object_transform's host half (host/scene_edit.cpp).
 file(GLOB STRATA_KERNEL_FILES ${STRATA_ROOT}/kernels/*.cl)
 list(PREPEND STRATA_KERNEL_FILES ${STRATA_ROOT}/include/strata/shared.h)
 set(STRATA_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
@@ -50,6 +54,10 @@ add_library(strata_scene_fuzzable STATIC
   ${STRATA_ROOT}/scene/json_positions.cpp
   ${STRATA_ROOT}/scene/mesh_import.cpp
   ${STRATA_ROOT}/scene/primitives.cpp
+  ${STRATA_ROOT}/scene/validate.cpp
+  ${STRATA_ROOT}/host/key_ids.cpp
+  ${STRATA_ROOT}/host/pipeline.cpp
+  ${STRATA_ROOT}/host/scene_edit.cpp
   ${STRATA_ROOT}/host/environment_map.cpp
   ${STRATA_ROOT}/host/image_io.cpp
   ${STRATA_ROOT}/host/runtime.cpp
@@ -67,3 +75,13 @@ target_include_directories(scene_loader_fuzz PRIVATE ${STRATA_ROOT}/include)
 target_compile_options(scene_loader_fuzz PRIVATE ${STRATA_SANITIZERS} -fsanitize=fuzzer)
 target_link_options(scene_loader_fuzz PRIVATE ${STRATA_SANITIZERS} -fsanitize=fuzzer)
 target_link_libraries(scene_loader_fuzz PRIVATE strata_scene_fuzzable)
+
+# Code-built scenes and edit sequences (fuzz/scene_api_fuzz.cpp): validate, the Renderer
+# constructor's host-side work and the edits' checks, without a device.
+add_executable(scene_api_fuzz scene_api_fuzz.cpp)
+target_include_directories(scene_api_fuzz PRIVATE ${STRATA_ROOT}/include ${STRATA_ROOT}/scene ${STRATA_ROOT}/host)
+target_compile_definitions(scene_api_fuzz PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
+  CL_TARGET_OPENCL_VERSION=120)
+target_compile_options(scene_api_fuzz PRIVATE ${STRATA_SANITIZERS} -fsanitize=fuzzer)
+target_link_options(scene_api_fuzz PRIVATE ${STRATA_SANITIZERS} -fsanitize=fuzzer)
+target_link_libraries(scene_api_fuzz PRIVATE strata_scene_fuzzable)

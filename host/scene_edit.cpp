@@ -1,7 +1,9 @@
 // strata — placing an object (Renderer::set_object_transform) on the host.
 #include "scene_edit.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <glm/glm.hpp>
 #include <string>
 
@@ -69,10 +71,19 @@ PlacedObject place_object(const Scene& sc, const std::vector<Vec3>& original_pos
       refuse("the matrix takes mirror " + std::to_string(i) + "'s plane beyond the float range");
     out.mirrors.emplace_back(uint32_t(i), mi);
   }
-  // A dynamic environment captured from this object's centre: the centre must stay in the box.
+  // A dynamic environment captured from its object's centre: the centre must stay in the box,
+  // whether that object is this one or shares triangles with it.
   const Environment& env = sc.environment;
-  if (env.present && env.dynamic && env.dynamic_object == object && !env.capture_set) {
-    Vec3 c = mean_of(out.positions.data(), out.positions.size());
+  const Object* d = env.present && env.dynamic && !env.capture_set && env.dynamic_object < sc.objects.size()
+                        ? &sc.objects[env.dynamic_object]
+                        : nullptr;
+  if (d && 3 * size_t(d->first_triangle) < first + n && first < 3 * (size_t(d->first_triangle) + d->triangle_count)) {
+    size_t d_first = 3 * size_t(d->first_triangle), d_n = 3 * size_t(d->triangle_count);
+    std::vector<Vec3> placed(sc.positions.begin() + std::ptrdiff_t(d_first),
+                             sc.positions.begin() + std::ptrdiff_t(d_first + d_n));
+    for (size_t i = std::max(first, d_first); i < std::min(first + n, d_first + d_n); ++i)
+      placed[i - d_first] = out.positions[i - first];
+    Vec3 c = mean_of(placed.data(), placed.size());
     try {
       check_capture(env, c, "environment");
     } catch (const Error& e) {
