@@ -83,10 +83,17 @@ class Context {
 };
 
 struct RenderOptions {
+  // One of methods() (docs/methods.md). sorted and convex blend objects in the painter's order
+  // (by the distance of each object's centre from the eye): they refuse a scene that has
+  // triangles but no objects (BadInput naming the method), and draw triangles that belong to no
+  // object behind every object, in an unspecified order among themselves.
   std::string method = "opaque";
   int width = 0;   // 0: the scene's image size
   int height = 0;
-  // peel, peel-classic: at most this many passes (0: until a pass finds no fragment)
+  // peel, peel-classic: at most this many passes, one layer each (0: until a pass finds no
+  // fragment). dual-peel: at most this many layers, peeled two a pass in ⌈layers/2⌉ passes (0:
+  // until a pass finds none). kbuffer: K, the fragments kept per pixel (0: the default, 4; at
+  // most 8). Negative values, and a nonzero value for any other method, are refused (BadInput).
   int layers = 0;
   // peel, peel-classic: also stop once every pixel's remaining transmittance is below this
   // (0: off)
@@ -148,7 +155,8 @@ struct FrameStats {
   uint32_t clipped = 0;          // source triangles that needed clipping
   uint32_t culled = 0;           // source triangles entirely outside a clip plane
   uint32_t degenerate = 0;       // zero-area setup triangles
-  uint32_t nan = 0;              // source triangles with non-finite coordinates
+  uint32_t nan = 0;              // source triangles with non-finite coordinates (dropped; validate
+                                 // accepts such vertices, scene.hpp)
   uint64_t bin_entries = 0;      // (tile, triangle) pairs
   uint64_t fragments = 0;        // covered pixels summed over all triangles
   uint32_t max_depth_complexity = 0;
@@ -247,8 +255,10 @@ class Renderer {
  public:
   // Copies the scene and uploads it (upload_ms()); the caller's Scene may go away afterwards.
   // Costs O(triangles) host work, the key ids' O(n log n) ranking (0.2 ms for 4000 triangles,
-  // 0.1 s for 10^6), and one transfer. Throws BadInput for an inconsistent scene
-  // (array sizes, material indices), Device/OutOfResources when the upload fails.
+  // 0.1 s for 10^6), and one transfer. First, before any device work, runs strata::validate
+  // (scene.hpp), the loader's validation: throws BadInput naming the field for any index, count,
+  // camera or number it refuses (a scene built in code is checked as a loaded one is);
+  // Device/OutOfResources when the upload fails.
   Renderer(Context& context, const Scene& scene);
   ~Renderer();
   Renderer(const Renderer&) = delete;
@@ -266,15 +276,24 @@ class Renderer {
   // materials; only the span of ids that changed is rewritten), and throws BadInput for an index
   // out of range or an invalid value.
   //
-  // set_camera: moves the camera (a camera path); nothing is re-uploaded or rebuilt.
+  // Every edit is checked by the same pieces as validate() before anything changes, and names
+  // the field ("set_camera: camera.fov_y_deg must be in (0, 180), got 0"); a refused edit leaves
+  // the Renderer as it was.
+  //
+  // set_camera: moves the camera (a camera path); nothing is re-uploaded or rebuilt. Checked as
+  // validate() checks a scene's camera (eye != target, up not parallel to the view, fov_y_deg in
+  // (0, 180), 0 < near < far, every number finite).
   void set_camera(const Camera& camera);
   // set_object_transform: places object `object` by the column-major 4×4 affine matrix
   // `column_major`, applied to the object's vertices as the scene first gave them (not
   // cumulative; the identity restores them). Normals follow by the inverse transpose. Mirrors
   // whose reflector is this object move with it. Rewrites the object's vertices on the device.
+  // Refuses a non-finite, non-affine or singular matrix, one that takes a finite vertex, normal or
+  // mirror plane beyond the float range, and one that moves a dynamic environment's capture
+  // point (its object's centre, without Environment::capture) out of the environment's box.
   void set_object_transform(uint32_t object, const std::array<float, 16>& column_major);
-  // set_material / set_light: replace material `index` / light `index` (colours and alpha are
-  // checked as the scene loader checks them). Rewrites one entry on the device.
+  // set_material / set_light: replace material `index` / light `index` (checked as validate()
+  // checks materials[i] / lights[i]). Rewrites one entry on the device.
   void set_material(uint32_t index, const Material& material);
   void set_light(uint32_t index, const Light& light);
 
