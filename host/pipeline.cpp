@@ -60,7 +60,7 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   const Scene& sc = scene_;
   auto t0 = std::chrono::steady_clock::now();
   triangles_ = sc.triangle_count();
-  // The Renderer has validated the scene (strata::validate) before any device work.
+  validate(sc);  // the loader's validation (scene.hpp), before any device work
   static_assert(sizeof(Vec3) == 12);
   positions_ = upload_static(sc.positions, "positions");
   normals_ = upload_static(sc.normals, "normals");

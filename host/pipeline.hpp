@@ -36,6 +36,8 @@ inline StLayerParams opaque_layer(bool keys = false, bool stencil = false) {
 
 class Pipeline {
  public:
+  // Validates the scene (strata::validate: BadInput naming the field) before any device work,
+  // then uploads it.
   Pipeline(Runtime& rt, Scene scene);
 
   // Stages shared by every method. Results stay in device buffers named below.

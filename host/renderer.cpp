@@ -98,7 +98,7 @@ std::vector<T> read_buffer(detail::Runtime& rt, const std::string& name, size_t 
 }  // namespace
 
 Renderer::Renderer(Context& context, const Scene& scene) {
-  validate(scene);  // the loader's validation, before any device work (and before the copy)
+  // The Pipeline's constructor runs strata::validate on its copy first, before any device work.
   uint64_t before = context.runtime().uploaded_bytes();
   pipeline_ = std::make_unique<detail::Pipeline>(context.runtime(), scene);
   pending_upload_bytes_ = context.runtime().uploaded_bytes() - before;
