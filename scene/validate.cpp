@@ -8,6 +8,7 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "strata/environment.hpp"
 #include "strata/error.hpp"
 #include "strata/shared.h"
 
@@ -160,19 +161,8 @@ void check_environment(const Environment& e, const Scene& s, const std::string& 
   }
   const EnvironmentMap& m = e.map;
   if (!e.dynamic || !m.rgba.empty()) {  // a dynamic map is rendered on the first frame
-    if (m.kind != EnvironmentMap::LatLong && m.kind != EnvironmentMap::Cube && m.kind != EnvironmentMap::Sphere)
-      fail(where, "map.kind", "must be LatLong, Cube or Sphere, got " + std::to_string(int(m.kind)));
+    strata::validate(m, where + ".map");  // strata/environment.hpp: kind, sizes, texel count
     if (e.dynamic && m.kind != EnvironmentMap::Cube) fail(where, "map.kind", "must be Cube for a dynamic map");
-    constexpr int kMaxSide = 16384;  // host/environment_map.hpp kMaxEnvironmentSide
-    if (m.width < 1 || m.height < 1 || m.width > kMaxSide || m.height > kMaxSide)
-      fail(where, "map.width", "and map.height must be in [1, " + std::to_string(kMaxSide) + "], got " +
-                                   std::to_string(m.width) + "x" + std::to_string(m.height));
-    if (m.kind == EnvironmentMap::Cube && m.width != m.height)
-      fail(where, "map.height", "must equal map.width for a cube map, got " + std::to_string(m.width) + "x" +
-                                    std::to_string(m.height));
-    if (m.rgba.size() != 4 * m.texel_count())
-      fail(where, "map.rgba", "has " + std::to_string(m.rgba.size()) + " floats, want 4 per texel (" +
-                                  std::to_string(4 * m.texel_count()) + ")");
     for (size_t i = 0; i < m.rgba.size(); ++i)
       if (!std::isfinite(m.rgba[i])) fail(where, indexed("map.rgba", i), "must be finite, got " + fmt(m.rgba[i]));
   }

@@ -117,14 +117,14 @@ TEST(Validation, EnvironmentMapsBoxesAndCapturePoints) {
   e.map.rgba.assign(4 * 8, 0.5f);
   EXPECT_NO_THROW(validate(s));
   e.map.rgba.pop_back();
-  EXPECT_REFUSED(validate(s), "environment.map.rgba has 31 floats, want 4 per texel (32)");
+  EXPECT_REFUSED(validate(s), "<memory>: environment.map: lat-long map holds 31 floats, its size needs 32");
   e.map.rgba.push_back(kNaN);
   EXPECT_REFUSED(validate(s), "environment.map.rgba[31] must be finite");
   e.map.rgba.back() = 0;
   e.map.kind = EnvironmentMap::Cube;
-  EXPECT_REFUSED(validate(s), "environment.map.height must equal map.width for a cube map");
+  EXPECT_REFUSED(validate(s), "environment.map: cube faces must be square, not 4x2");
   e.map.kind = EnvironmentMap::Kind(3);
-  EXPECT_REFUSED(validate(s), "environment.map.kind must be LatLong, Cube or Sphere, got 3");
+  EXPECT_REFUSED(validate(s), "environment.map: unknown environment map kind 3");
   e.map.kind = EnvironmentMap::LatLong;
   e.intensity = -1;
   EXPECT_REFUSED(validate(s), "environment.intensity must be in [0, 1e6], got -1");
