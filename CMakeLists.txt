@@ -66,14 +66,20 @@ add_custom_command(
 # --- the library --------------------------------------------------------------------------------
 add_library(strata)
 add_library(strata::strata ALIAS strata)
-target_sources(strata PRIVATE ${STRATA_EMBEDDED})
+# strata/version.hpp: the version macros, from project(VERSION); strata::version() in host/version.cpp
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/strata/version.hpp @ONLY)
+target_sources(strata PRIVATE ${STRATA_EMBEDDED} ${CMAKE_CURRENT_SOURCE_DIR}/host/version.cpp)
 add_subdirectory(host)
 add_subdirectory(scene)
 target_include_directories(strata
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR}/scene)
 target_compile_definitions(strata PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
-  CL_TARGET_OPENCL_VERSION=120 STRATA_VERSION="${PROJECT_VERSION}")
+  CL_TARGET_OPENCL_VERSION=120)
+# The public headers use C++17 (std::optional in deep_image.hpp): a consumer compiles them
+# with at least that, whatever its own CMAKE_CXX_STANDARD (tests/consumer checks it with 14).
+target_compile_features(strata PUBLIC cxx_std_17)
 target_compile_options(strata PRIVATE ${STRATA_WARNING_FLAGS})
 target_link_libraries(strata PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp glm::glm nlohmann_json::nlohmann_json
   PkgConfig::OIIO assimp::assimp)
@@ -102,6 +108,8 @@ install(TARGETS strata EXPORT strataTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/strata DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/include/strata/version.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/strata)
 install(EXPORT strataTargets NAMESPACE strata:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/strata)
 configure_package_config_file(cmake/strataConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/strataConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/strata)
@@ -109,3 +117,13 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/strataConfigVersion
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/strataConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/strataConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/strata)
+
+# pkg-config: <libdir>/pkgconfig/strata.pc, with the prefix relative to the file itself
+if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+  message(FATAL_ERROR "strata.pc needs a relative CMAKE_INSTALL_LIBDIR (got ${CMAKE_INSTALL_LIBDIR})")
+endif()
+file(RELATIVE_PATH STRATA_PC_TO_PREFIX "/prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/prefix")
+string(REGEX REPLACE "/$" "" STRATA_PC_TO_PREFIX "${STRATA_PC_TO_PREFIX}")
+configure_file(cmake/strata.pc.in ${CMAKE_CURRENT_BINARY_DIR}/strata.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/strata.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/strata)

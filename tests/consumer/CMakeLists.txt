@@ -3,8 +3,9 @@
 cmake_minimum_required(VERSION 3.25)
 project(strata_consumer LANGUAGES CXX)
 
-set(CMAKE_CXX_STANDARD 20)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
+# Deliberately older than strata's headers need: strata::strata carries cxx_std_17 as a PUBLIC
+# compile feature, which must raise this target's standard (a C++14 build of the headers fails).
+set(CMAKE_CXX_STANDARD 14)
 
 find_package(strata 0.1 REQUIRED)
 

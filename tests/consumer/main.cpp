@@ -1,15 +1,25 @@
 // Renders the built-in demo scene at 64x48 with the opaque method through an installed strata
 // and checks that the image has the requested size and is not empty; then does the same inside
 // an OpenCL context of its own, taking the image back as a cl_mem, and checks that it is the
-// same image bit for bit. Exit code 0 on success.
+// same image bit for bit; and that the installed headers' version is the library's. Exit code 0
+// on success. Built twice: with find_package(strata) and with `pkg-config --cflags --libs strata`.
+// Every public header is included, so that each compiles at the standard the package asks for.
+#include <strata/deep_image.hpp>
+#include <strata/environment.hpp>
 #include <strata/error.hpp>
 #include <strata/opencl.hpp>
+#include <strata/reference.hpp>
+#include <strata/reflection.hpp>
 #include <strata/renderer.hpp>
 #include <strata/scene.hpp>
+#include <strata/version.hpp>
 
 #include <cstdio>
 #include <cstring>
 #include <vector>
+
+// CMakeLists.txt asks for C++14; strata::strata's PUBLIC cxx_std_17 must have raised it.
+static_assert(__cplusplus >= 201703L, "strata's headers need C++17; the package should have asked for it");
 
 namespace {
 
@@ -52,6 +62,11 @@ std::vector<float> render_in_own_context(const strata::DeviceInfo& device, strat
 }  // namespace
 
 int main() {
+  if (std::strcmp(strata::version(), STRATA_VERSION_STRING) != 0) {
+    std::fprintf(stderr, "consumer: library version %s, headers %s\n", strata::version(), STRATA_VERSION_STRING);
+    return 1;
+  }
+  std::printf("consumer: strata %s (C++ standard %ld)\n", strata::version(), long(__cplusplus));
   try {
     strata::Context ctx;
     strata::Renderer renderer(ctx, strata::default_scene());
