@@ -21,6 +21,8 @@ Context::Context(const std::string& device_spec) : runtime_(std::make_unique<det
 Context::Context(const OpenCLHandles& h)
     : runtime_(std::make_unique<detail::Runtime>(h.context, h.device, h.queue)) {}
 Context::~Context() = default;
+Context::Context(Context&&) noexcept = default;
+Context& Context::operator=(Context&&) noexcept = default;
 const DeviceInfo& Context::device() const { return runtime_->info(); }
 double Context::program_build_ms() const { return runtime_->build_ms(); }
 
@@ -125,6 +127,8 @@ Renderer::Renderer(Context& context, const Scene& scene) {
   pending_upload_bytes_ = context.runtime().uploaded_bytes() - before;
 }
 Renderer::~Renderer() = default;
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
 
 Frame Renderer::render(const RenderOptions& options) {

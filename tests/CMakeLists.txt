@@ -19,6 +19,7 @@ add_executable(strata_tests
   hostile_input_test.cpp
   determinism_test.cpp
   api_test.cpp
+  conventions_test.cpp
 )
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 # The reference rasterizer must round exactly like the kernels (FP_CONTRACT OFF there).
@@ -62,3 +63,7 @@ if(TARGET strata-example-two-methods)
   set_tests_properties(strata_example_two_methods PROPERTIES TIMEOUT 120
     PASS_REGULAR_EXPRESSION "orbit 3: [0-9.]+ ms, program builds 0, scene bytes uploaded 0")
 endif()
+
+# --- scripts/run prints its usage before any setup or build ---------------------------------------
+add_test(NAME strata_scripts_run_usage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_run_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(strata_scripts_run_usage PROPERTIES TIMEOUT 60)

@@ -73,6 +73,12 @@ class Context {
   ~Context();
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
+  // Movable: the device, queue and program move with it, and Renderers made from the source
+  // keep working (they hold the device state, not the Context object). Move-assigning releases
+  // the target's own device state first, so its Renderers must be gone by then. A moved-from
+  // Context may only be destroyed or assigned to.
+  Context(Context&&) noexcept;
+  Context& operator=(Context&&) noexcept;
 
   const DeviceInfo& device() const;
   double program_build_ms() const;  // one-time: the build of the kernel program
@@ -253,6 +259,10 @@ class Renderer {
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
+  // Movable: the uploaded scene, built trees and the last frame's image move with it, nothing
+  // is copied or re-uploaded. A moved-from Renderer may only be destroyed or assigned to.
+  Renderer(Renderer&&) noexcept;
+  Renderer& operator=(Renderer&&) noexcept;
 
   // Renders one frame: setup, binning, the method's passes, compositing, and waits for the
   // result; with options.read_back (the default) copies the image to the host. Throws BadInput
