@@ -1,5 +1,6 @@
 // strata — command-line front end: render, methods, devices.
 #include <CLI/CLI.hpp>
+#include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <regex>
+#include <sstream>
 
 #include "strata/deep_image.hpp"
 #include "strata/error.hpp"
@@ -18,8 +20,59 @@
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
 #include "strata/shared.h"
+#include "strata/version.hpp"
 
 namespace {
+
+// How much the CLI says besides errors: -q nothing but errors, -v also the kernel build log.
+enum class Verbosity { Quiet, Normal, Verbose };
+Verbosity verbosity = Verbosity::Normal;
+
+// Progress of long work on the terminal: one line on stderr, redrawn in place and erased when
+// done. Only when stderr is a terminal (never in logs, pipes or tests) and not with -q.
+class Progress {
+ public:
+  Progress() : on_(verbosity != Verbosity::Quiet && ::isatty(STDERR_FILENO) == 1) {
+    const char* term = std::getenv("TERM");
+    if (term && std::string(term) == "dumb") on_ = false;
+  }
+  ~Progress() { clear(); }
+  void show(const std::string& what) {
+    if (!on_) return;
+    std::fprintf(stderr, "\r\033[Kstrata: %s", what.c_str());
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  void clear() {
+    if (!shown_) return;
+    std::fprintf(stderr, "\r\033[K");
+    std::fflush(stderr);
+    shown_ = false;
+  }
+
+ private:
+  bool on_ = false, shown_ = false;
+};
+
+// The image formats OpenImageIO can write here, by their usual extension (".exr, .tif, ...").
+std::string writable_formats() {
+  std::string formats, extensions;
+  OIIO::getattribute("output_format_list", formats);
+  OIIO::getattribute("extension_list", extensions);  // "openexr:exr,sxr;tiff:tif,tiff;..."
+  std::string out;
+  std::stringstream fs(formats);
+  for (std::string f; std::getline(fs, f, ',');) {
+    if (f == "null" || f == "term") continue;  // not image files
+    std::stringstream es(extensions);
+    for (std::string entry; std::getline(es, entry, ';');) {
+      size_t colon = entry.find(':');
+      if (colon == std::string::npos || entry.substr(0, colon) != f) continue;
+      std::string first = entry.substr(colon + 1, entry.find(',', colon) - colon - 1);
+      out += (out.empty() ? "." : ", .") + first;
+    }
+  }
+  return out.empty() ? ".exr, .png" : out;
+}
 
 using Summary = strata::TimeSummary;
 using strata::summarize;
@@ -101,11 +154,15 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   return j;
 }
 
+// Where `render` writes the image when no -o is given.
+constexpr const char* kDefaultOutput = "strata.png";
+
 struct RenderArgs {
   std::string scene, size, out, stats, device, budget, deep, layers_out;
   strata::RenderOptions options;
   int repeat = 1;
   bool reference = true;
+  bool no_image = false;
 };
 
 // "512M", "2G", "65536": bytes.
@@ -123,6 +180,12 @@ uint64_t parse_bytes(const std::string& s) {
 }
 
 int run_render(RenderArgs a) {
+  if (a.out == "-")
+    throw strata::Error("-o -: writing the image to standard output is not supported; give a file, e.g. -o out.png");
+  if (!a.out.empty() && a.no_image) throw strata::Error("-o and --no-image exclude each other");
+  const bool default_output = a.out.empty() && !a.no_image;
+  if (default_output) a.out = kDefaultOutput;
+  const bool quiet = verbosity == Verbosity::Quiet;
   const std::string& out = a.out;
   const std::string& stats_path = a.stats;
   const int repeat = a.repeat;
@@ -139,40 +202,52 @@ int run_render(RenderArgs a) {
   if (!stats_path.empty()) check_writable(stats_path);
   if (!a.deep.empty()) check_writable(a.deep);
 
+  Progress progress;
+  progress.show("building the kernels and uploading the scene");
   strata::Context ctx(a.device);
   strata::Renderer renderer(ctx, scene);
+  progress.show("warm-up frame");
   strata::Frame warm = renderer.render(opt);  // untimed: first launches pay one-time costs
   std::vector<double> times;
   strata::Frame f;
   for (int i = 0; i < repeat; ++i) {
+    if (repeat > 1) progress.show("frame " + std::to_string(i + 1) + " of " + std::to_string(repeat));
     f = renderer.render(opt);
     times.push_back(f.stats.frame_ms);
   }
+  progress.clear();
+  // -q: nothing on stdout (the summary and the "wrote" lines); errors still on stderr
+  auto say = [quiet](const char* fmt, auto... args) {
+    if (!quiet) std::printf(fmt, args...);
+  };
   Summary ms = summarize(times);
   const auto& s = f.stats;
-  std::printf("strata render: %s, method %s, %dx%d on %s (%s)\n", scene.source.c_str(), s.method.c_str(), s.width,
+  say("strata render: %s, method %s, %dx%d on %s (%s)\n", scene.source.c_str(), s.method.c_str(), s.width,
               s.height, s.device.c_str(), ctx.device().driver.c_str());
-  std::printf("  triangles %u -> %u after setup (clipped %u, culled %u, degenerate %u, nan %u), %llu bin entries\n",
+  say("  triangles %u -> %u after setup (clipped %u, culled %u, degenerate %u, nan %u), %llu bin entries\n",
               s.triangles, s.setup_triangles, s.clipped, s.culled, s.degenerate, s.nan,
               static_cast<unsigned long long>(s.bin_entries));
-  std::printf("  fragments %llu, depth complexity max %u mean %.2f, passes %u, layers %u, device memory %.1f MB\n",
+  say("  fragments %llu, depth complexity max %u mean %.2f, passes %u, layers %u, device memory %.1f MB\n",
               static_cast<unsigned long long>(s.fragments), s.max_depth_complexity, s.mean_depth_complexity, s.passes,
               s.layers, double(s.device_bytes) / 1e6);
-  std::printf("  frame ms: median %.3f, min %.3f, max %.3f over %d repeats (%.1f M fragments/s)\n", ms.median, ms.min,
+  say("  frame ms: median %.3f, min %.3f, max %.3f over %d repeats (%.1f M fragments/s)\n", ms.median, ms.min,
               ms.max, repeat, ms.median > 0 ? double(s.fragments) / (ms.median * 1e3) : 0.0);
   if (s.method == "bsp")
-    std::printf("  bsp tree (built once, %.1f ms): %u nodes, %u splits, depth %u, %u pieces\n", s.bsp_build_ms,
+    say("  bsp tree (built once, %.1f ms): %u nodes, %u splits, depth %u, %u pieces\n", s.bsp_build_ms,
                 s.bsp_nodes, s.bsp_splits, s.bsp_depth, s.bsp_pieces);
-  std::printf("  stages (last frame):");
-  for (const auto& st : s.stages) std::printf(" %s %.3f ms;", st.name.c_str(), st.ms);
-  std::printf("\n  one-time: program build %.0f ms, scene upload %.1f ms, warm-up frame %.1f ms; read-back %.1f ms\n",
+  say("  stages (last frame):");
+  for (const auto& st : s.stages) say(" %s %.3f ms;", st.name.c_str(), st.ms);
+  say("\n  one-time: program build %.0f ms, scene upload %.1f ms, warm-up frame %.1f ms; read-back %.1f ms\n",
               ctx.program_build_ms(), renderer.upload_ms(), warm.stats.frame_ms, s.readback_ms);
   nlohmann::json error_json;
   strata::Fragments fragments;  // every fragment of the frame, when something below needs them
   bool reflecting = reflects(scene, opt);
   bool need_fragments = (a.reference && opt.reflections != "raytrace" && !reflecting) || !a.deep.empty() ||
                         !a.layers_out.empty();
-  if (need_fragments) fragments = renderer.fragments(opt);
+  if (need_fragments) {
+    progress.show("reading every fragment back");
+    fragments = renderer.fragments(opt);
+  }
   // Accuracy against the reference: the ray-traced image for a scene with mirrors rendered by
   // rasterization, otherwise every fragment composited in key order in float64. A ray-traced
   // frame is itself the reference.
@@ -181,6 +256,7 @@ int run_render(RenderArgs a) {
   if (a.reference && !traced) {
     strata::Image ref;
     std::string what;
+    progress.show(mirrored ? "ray-traced reference" : "exact reference (float64 composite)");
     if (mirrored) {
       strata::RenderOptions ro = opt;
       ro.reflections = "raytrace";
@@ -190,8 +266,9 @@ int run_render(RenderArgs a) {
       ref = strata::composite_exact(fragments, scene.background);
       what = "exact composite (float64, key order)";
     }
+    progress.clear();
     strata::ImageError e = strata::image_error(f.image, ref);
-    std::printf("  accuracy against the %s: RMSE %.5f, PSNR %.2f dB, max abs %.4f, %.2f%% of pixels off by more than "
+    say("  accuracy against the %s: RMSE %.5f, PSNR %.2f dB, max abs %.4f, %.2f%% of pixels off by more than "
                 "1/255\n",
                 what.c_str(), e.rmse, e.psnr_db, e.max_abs, 100.0 * e.over_1_255);
     error_json = {{"reference", what},
@@ -202,15 +279,16 @@ int run_render(RenderArgs a) {
   }
   if (!a.deep.empty()) {
     strata::write_deep_exr(fragments, a.deep);
-    std::printf("  wrote %s (deep: every fragment, sorted by depth)\n", a.deep.c_str());
+    say("  wrote %s (deep: every fragment, sorted by depth)\n", a.deep.c_str());
   }
   if (!a.layers_out.empty()) {
     int n = strata::write_layer_images(fragments, a.layers_out, opt.layers);
-    std::printf("  wrote %d depth layers to %s/\n", n, a.layers_out.c_str());
+    say("  wrote %d depth layers to %s/\n", n, a.layers_out.c_str());
   }
   if (!out.empty()) {
+    if (default_output && !quiet) std::fprintf(stderr, "strata: no -o given: writing %s\n", kDefaultOutput);
     strata::write_image(f.image, out);
-    std::printf("  wrote %s\n", out.c_str());
+    say("  wrote %s\n", out.c_str());
   }
   if (!stats_path.empty()) {
     std::ofstream js(stats_path);
@@ -218,55 +296,106 @@ int run_render(RenderArgs a) {
     nlohmann::json j = stats_json(s, times, ctx, renderer, warm.stats.frame_ms, scene.source);
     if (!error_json.is_null()) j["error"] = error_json;
     js << j.dump(2) << "\n";
-    std::printf("  wrote %s\n", stats_path.c_str());
+    say("  wrote %s\n", stats_path.c_str());
   }
   return 0;
+}
+
+// The subcommand named on the command line (the first word that is neither an option nor the
+// value of the global --device), or "" when there is none.
+std::string named_command(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--") return i + 1 < argc ? argv[i + 1] : "";
+    if (a == "--device") {
+      ++i;
+      continue;
+    }
+    if (!a.empty() && a[0] == '-') continue;
+    return a;
+  }
+  return "";
+}
+
+// A kernel build failure's message is its first line, then the build log: the log only with -v.
+std::string error_text(const std::string& what) {
+  size_t nl = what.find('\n');
+  if (nl == std::string::npos || verbosity == Verbosity::Verbose) return what;
+  return what.substr(0, nl) + " (run with -v for the build log)";
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"strata: transparency and reflection on CPUs through OpenCL"};
+  CLI::App app{"strata " + std::string(strata::version()) +
+               ": transparency and reflection on CPUs through OpenCL.\n"
+               "Commands: render (the default method abuffer is exact), methods, devices; "
+               "`strata COMMAND --help` for each."};
   app.require_subcommand(1);
+  app.fallthrough();  // -q, -v and --device also after the command
+  app.set_version_flag("--version", std::string("strata ") + strata::version(), "print the version and exit");
   std::string device;
-  app.add_option("--device", device, "OpenCL device: P:D or a name substring (default: STRATA_DEVICE, else PoCL CPU)");
+  app.add_option("--device", device,
+                 "OpenCL device: P:D (see `strata devices`) or a name substring (default: $STRATA_DEVICE, else "
+                 "PoCL's CPU device)");
+  bool quiet = false, verbose = false;
+  auto* q = app.add_flag("-q,--quiet", quiet, "print nothing but errors: no summary, no progress (default: off)");
+  app.add_flag("-v,--verbose", verbose, "also print a kernel build failure's build log (default: off)")->excludes(q);
 
   auto* render = app.add_subcommand("render", "render a scene (the built-in demo scene when none is given)");
   RenderArgs ra;
-  render->add_option("scene", ra.scene, "scene file (JSON, docs/scene-format.md)");
-  render->add_option("--device", device, "OpenCL device (as the global --device)");
-  render->add_option("--method", ra.options.method, "method name (see `strata methods`)");
-  render->add_option("--layers", ra.options.layers, "peel, peel-classic: at most N passes (default: until done)");
+  ra.options.method = "abuffer";  // a transparency compositor's default: its exact method
+  const std::string formats = writable_formats();
+  render->add_option("scene", ra.scene, "scene file (JSON, docs/scene-format.md) (default: the built-in demo scene)");
+  render->add_option("--device", device, "OpenCL device, as the global --device (default: as there)");
+  render->add_option("--method", ra.options.method,
+                     "method name, one of `strata methods` (default: abuffer, the exact composite)");
+  render->add_option("--layers", ra.options.layers,
+                     "peel, peel-classic: at most N passes; dual-peel: at most N layers; kbuffer: K, fragments "
+                     "kept per pixel, at most 8; also caps --layers-out (default: 0 = until done; kbuffer 4)");
   render->add_option("--tolerance", ra.options.tolerance,
-                     "peel, peel-classic: stop once every pixel's remaining transmittance is below T");
-  render->add_option("--pattern", ra.options.pattern, "stipple: checker, bayer4 (default), bayer8 or random");
+                     "peel, peel-classic: stop once every pixel's remaining transmittance is below T (default: 0 = "
+                     "off)");
+  render->add_option("--pattern", ra.options.pattern,
+                     "stipple: checker, bayer4, bayer8 or random (default: bayer4)");
   render->add_option("--memory-budget", ra.budget,
-                     "abuffer, sorted, convex, bsp: most bytes of fragment storage (e.g. 256M)");
-  render->add_option("--deep", ra.deep, "also write every fragment as an OpenEXR deep image (sorted by depth)");
+                     "abuffer, sorted, convex, bsp: most bytes of fragment storage, e.g. 256M or 2G (default: no "
+                     "limit)");
+  render->add_option("--deep", ra.deep,
+                     "also write every fragment as an OpenEXR deep image, sorted by depth (default: none)");
   render->add_option("--layers-out", ra.layers_out,
-                     "also write the depth layers, one EXR each (layer-001.exr, ...; at most --layers)");
-  render->add_option("--size", ra.size, "image size WxH, overriding the scene's");
-  render->add_option("-o,--output", ra.out, "output image: .exr (float, linear) or .png (8-bit sRGB)");
-  render->add_option("--stats", ra.stats, "write statistics as JSON");
-  render->add_option("--repeat", ra.repeat, "timed repeats after one untimed warm-up");
+                     "also write the depth layers, one EXR each: DIR/layer-001.exr, ... (default: none)");
+  render->add_option("--size", ra.size, "image size WxH, e.g. 1024x768 (default: the scene's image size)");
+  render->add_option("-o,--output", ra.out,
+                     "output image, format by extension, any OpenImageIO writes: " + formats +
+                         "; .exr .hdr .tif: float linear premultiplied, others 8-bit sRGB straight alpha; "
+                         "not - (default: " + kDefaultOutput + ")");
+  render->add_flag("--no-image", ra.no_image, "render and measure, write no image (default: off)");
+  render->add_option("--stats", ra.stats, "write the statistics as JSON to this file (default: none)");
+  render->add_option("--repeat", ra.repeat, "timed frames after one untimed warm-up, at least 1 (default: 1)");
   render->add_option("--reflections", ra.options.reflections,
-                     "raster (the method; mirrors through stencil masks) or raytrace (the ray-traced reference)");
-  render->add_option("--reflection-depth", ra.options.reflection_depth, "raytrace: most reflection bounces (default 4)");
+                     "raster (the method; mirrors through stencil masks) or raytrace (the ray-traced reference) "
+                     "(default: raster)");
+  render->add_option("--reflection-depth", ra.options.reflection_depth,
+                     "raytrace: most reflection bounces (default: 4)");
   render->add_option("--envmap", ra.options.envmap,
                      "scenes with an environment: the map's parameterization for sampling: latlong, cube or sphere "
                      "(default: as loaded)");
   render->add_option("--envmap-size", ra.options.envmap_size,
-                     "resample the sampled environment map to this width (cube face, lat-long width, sphere side; "
-                     "0: as loaded)");
+                     "resample the sampled environment map to this width (cube face, lat-long width, sphere side) "
+                     "(default: 0 = as loaded)");
   bool no_envmap_box = false;
   render->add_flag("--no-envmap-box", no_envmap_box,
-                   "look environment maps up by direction alone, ignoring the scene's box (shows the parallax error)");
+                   "look environment maps up by direction alone, ignoring the scene's box (shows the parallax error) "
+                   "(default: off)");
   bool no_stencil = false;
   render->add_flag("--no-stencil", no_stencil,
-                   "mirrors: render the reflection without the stencil mask (shows reflections outside the mirror)");
+                   "mirrors: render the reflection without the stencil mask (shows reflections outside the mirror) "
+                   "(default: off)");
   bool no_reference = false;
   render->add_flag("--no-reference", no_reference,
-                   "skip the accuracy measurement against the exact composite (a fragment pass and a host sort)");
+                   "skip the accuracy measurement against the exact reference (a fragment pass and a host sort) "
+                   "(default: off)");
 
   app.add_subcommand("methods", "list the rendering methods");
   app.add_subcommand("devices", "list OpenCL devices");
@@ -277,11 +406,22 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    // one line, like every other error; usage errors exit with 2
-    std::fprintf(stderr, "strata: %s (see strata --help)\n", e.what());
+    // one line, like every other error, pointing at the help that lists the option; exit 2
+    std::string command = named_command(argc, argv);
+    bool known = command == "render" || command == "methods" || command == "devices";
+    if (command.empty())
+      std::fprintf(stderr, "strata: a command is required: render, methods or devices (see strata --help)\n");
+    else if (!known)
+      std::fprintf(stderr, "strata: unknown command '%s' (commands: render, methods, devices; see strata --help)\n",
+                   command.c_str());
+    else
+      std::fprintf(stderr, "strata: %s (see strata %s --help)\n", e.what(), command.c_str());
     return 2;
   }
+  verbosity = quiet ? Verbosity::Quiet : verbose ? Verbosity::Verbose : Verbosity::Normal;
   try {
     if (render->parsed()) {
       ra.device = device;
@@ -301,11 +441,8 @@ int main(int argc, char** argv) {
                     double(d.global_memory) / double(1ull << 30), d.platform.c_str());
       return 0;
     }
-  } catch (const strata::Error& e) {
-    std::fprintf(stderr, "strata: %s\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "strata: %s\n", e.what());
+    std::fprintf(stderr, "strata: %s\n", error_text(e.what()).c_str());
     return 1;
   }
   return 0;

@@ -11,6 +11,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
+#include <stdlib.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,6 +27,7 @@
 #include <vector>
 
 #include "strata/renderer.hpp"
+#include "strata/version.hpp"
 
 #ifndef STRATA_CLI_PATH
 #error "STRATA_CLI_PATH must name the strata executable (tests/CMakeLists.txt)"
@@ -42,8 +44,11 @@ struct RunResult {
 };
 
 // Runs the CLI with `args`; `env` entries NAME=VALUE are added to (or replace those in) the
-// parent's environment. Gives up and kills the child after two minutes.
-RunResult run_cli(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
+// parent's environment; `cwd`, if given, is the child's working folder; with `stderr_fd` >= 0
+// the child's stderr is that descriptor (a terminal) instead of a pipe, and `err` stays empty.
+// Gives up and kills the child after two minutes.
+RunResult run_cli(const std::vector<std::string>& args, const std::vector<std::string>& env = {},
+                  const std::string& cwd = "", int stderr_fd = -1) {
   std::vector<std::string> argv_s = {STRATA_CLI_PATH};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -71,7 +76,8 @@ RunResult run_cli(const std::vector<std::string>& args, const std::vector<std::s
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_adddup2(&fa, out_pipe[1], STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&fa, err_pipe[1], STDERR_FILENO);
+  posix_spawn_file_actions_adddup2(&fa, stderr_fd >= 0 ? stderr_fd : err_pipe[1], STDERR_FILENO);
+  if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&fa, cwd.c_str());
   pid_t pid = -1;
   int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&fa);
@@ -229,7 +235,9 @@ TEST_F(Cli, RenderPngAndStats) {
   for (const char* key :
        {"method", "width", "height", "triangles", "fragments", "max_depth_complexity", "passes", "ms", "device"})
     ASSERT_TRUE(j.contains(key)) << "stats lack '" << key << "':\n" << j.dump(2);
-  EXPECT_EQ(j["method"], "opaque");
+  EXPECT_EQ(j["method"], "abuffer") << "render's default method is the exact one";
+  ASSERT_TRUE(j.contains("error")) << j.dump(2);
+  EXPECT_EQ(j["error"]["fraction_over_1_255"], 0.0) << "the default method is exact on the demo scene";
   EXPECT_EQ(j["width"], 160);
   EXPECT_EQ(j["height"], 120);
   EXPECT_GT(j["triangles"].get<double>(), 0);
@@ -347,6 +355,177 @@ TEST_F(Cli, UnwritableOutput) {
 
 TEST_F(Cli, UnknownImageExtension) {
   expect_one_line_error({"render", "-o", path("x.notanimage"), "--size", "32x24"}, "x.notanimage");
+}
+
+// --- the conventions a user expects ---------------------------------------------------------------
+
+TEST_F(Cli, VersionPrintsTheVersion) {
+  RunResult r = run_cli({"--version"});
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(r.out, std::string("strata ") + STRATA_VERSION_STRING + "\n") << describe(r);
+  EXPECT_EQ(std::string(strata::version()), STRATA_VERSION_STRING);
+  EXPECT_TRUE(r.err.empty()) << describe(r);
+}
+
+TEST_F(Cli, NoCommandIsAUsageErrorNamingTheCommands) {
+  RunResult r = run_cli({});
+  EXPECT_EQ(r.exit_code, 2) << describe(r);
+  EXPECT_EQ(line_count(r.err), 1u) << describe(r);
+  EXPECT_NE(r.err.find("render, methods or devices"), std::string::npos) << describe(r);
+  EXPECT_NE(r.err.find("strata --help"), std::string::npos) << describe(r);
+}
+
+TEST_F(Cli, UnknownCommandIsNamed) {
+  RunResult r = run_cli({"frobnicate"});
+  EXPECT_EQ(r.exit_code, 2) << describe(r);
+  EXPECT_EQ(line_count(r.err), 1u) << describe(r);
+  EXPECT_NE(r.err.find("unknown command 'frobnicate'"), std::string::npos) << describe(r);
+  EXPECT_NE(r.err.find("strata --help"), std::string::npos) << describe(r);
+}
+
+// A bad option of `render` points at the help that lists render's options.
+TEST_F(Cli, RenderUsageErrorsPointAtRenderHelp) {
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"render", "--bogus"},
+                                               {"render", "--repeat", "abc", "-o", path("x.png")},
+                                               {"--device", "0:0", "render", "--size"}}) {
+    RunResult r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 2) << args[1] << "\n" << describe(r);
+    EXPECT_EQ(line_count(r.err), 1u) << describe(r);
+    EXPECT_NE(r.err.find("(see strata render --help)"), std::string::npos) << describe(r);
+  }
+  RunResult r = run_cli({"methods", "--bogus"});
+  EXPECT_EQ(r.exit_code, 2) << describe(r);
+  EXPECT_NE(r.err.find("(see strata methods --help)"), std::string::npos) << describe(r);
+}
+
+// Every option's help names its default: the blocks of the help that start with an option
+// (continuation lines included), except --help and --version.
+void expect_defaults_shown(const std::string& help, const std::string& which) {
+  std::vector<std::string> blocks;
+  size_t start = 0;
+  bool in_options = false;
+  while (start < help.size()) {
+    size_t end = help.find('\n', start);
+    std::string line = help.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    start = end == std::string::npos ? help.size() : end + 1;
+    size_t first = line.find_first_not_of(' ');
+    if (line.rfind("Options:", 0) == 0) in_options = true;
+    else if (first == 0) in_options = false;  // "Positionals:", "Subcommands:", ...
+    if (!in_options || first == std::string::npos || first == 0) continue;
+    if (line[first] == '-') blocks.push_back(line);
+    else if (!blocks.empty()) blocks.back().append(1, ' ').append(line, first, std::string::npos);
+  }
+  EXPECT_GE(blocks.size(), 3u) << which << ":\n" << help;
+  for (const std::string& b : blocks) {
+    if (b.find("--help") != std::string::npos || b.find("--version") != std::string::npos) continue;
+    EXPECT_NE(b.find("default"), std::string::npos) << which << ": no default in\n" << b;
+  }
+}
+
+TEST_F(Cli, HelpShowsEveryDefault) {
+  RunResult top = run_cli({"--help"});
+  ASSERT_EQ(top.exit_code, 0) << describe(top);
+  expect_defaults_shown(top.out, "strata --help");
+  for (const char* s : {"--version", "-q", "-v", "render", "methods", "devices"})
+    EXPECT_NE(top.out.find(s), std::string::npos) << s << "\n" << top.out;
+
+  RunResult r = run_cli({"render", "--help"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  expect_defaults_shown(r.out, "strata render --help");
+  EXPECT_NE(r.out.find("default: abuffer"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("default: strata.png"), std::string::npos) << r.out;
+  // --layers names every method that takes it; -o names formats beyond EXR and PNG
+  std::string help = r.out;
+  size_t layers = help.find("--layers ");
+  ASSERT_NE(layers, std::string::npos) << help;
+  std::string layers_help = help.substr(layers, help.find("--tolerance") - layers);
+  for (const char* m : {"peel", "peel-classic", "dual-peel", "kbuffer"})
+    EXPECT_NE(layers_help.find(m), std::string::npos) << m << " missing from\n" << layers_help;
+  for (const char* ext : {".exr", ".png", ".tif", ".jpg"}) EXPECT_NE(help.find(ext), std::string::npos) << ext;
+}
+
+TEST_F(Cli, QuietPrintsNothingButWritesTheImage) {
+  RunResult r = run_cli({"render", "-q", "--size", "32x24", "-o", path("q.png")});
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_TRUE(r.out.empty()) << describe(r);
+  EXPECT_TRUE(r.err.empty()) << describe(r);
+  EXPECT_TRUE(fs::exists(path("q.png")));
+  RunResult both = run_cli({"-q", "-v", "methods"});
+  EXPECT_EQ(both.exit_code, 2) << describe(both);
+}
+
+// Without -o, render writes strata.png in the working folder and says so on stderr.
+TEST_F(Cli, WithoutOutputWritesStrataPng) {
+  RunResult r = run_cli({"render", "--size", "32x24"}, {}, dir_.string());
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_TRUE(fs::exists(path("strata.png"))) << describe(r);
+  EXPECT_EQ(line_count(r.err), 1u) << describe(r);
+  EXPECT_NE(r.err.find("strata.png"), std::string::npos) << describe(r);
+  EXPECT_NE(r.out.find("method abuffer"), std::string::npos) << describe(r);
+
+  fs::remove(path("strata.png"));
+  RunResult none = run_cli({"render", "--size", "32x24", "--no-image"}, {}, dir_.string());
+  EXPECT_EQ(none.exit_code, 0) << describe(none);
+  EXPECT_TRUE(none.err.empty()) << describe(none);
+  EXPECT_FALSE(fs::exists(path("strata.png")));
+}
+
+TEST_F(Cli, AnyFormatOpenImageIOWrites) {
+  for (const char* name : {"x.tif", "x.jpg", "x.bmp"}) {
+    RunResult r = run_cli({"render", "--size", "32x24", "--no-reference", "-o", path(name)});
+    EXPECT_EQ(r.exit_code, 0) << name << "\n" << describe(r);
+    strata::Image img = strata::read_image(path(name));
+    EXPECT_EQ(img.width, 32) << name;
+  }
+}
+
+TEST_F(Cli, OutputToStdoutIsRefusedClearly) {
+  expect_one_line_error({"render", "--size", "32x24", "-o", "-"}, "-o -: writing the image to standard output");
+}
+
+// Progress goes to a terminal only: never to a pipe (every other test's stderr is empty), and on
+// a terminal as a line redrawn in place and erased at the end.
+// The CLI run with its stderr on a pseudo-terminal: what the terminal showed.
+std::string run_on_terminal(const std::vector<std::string>& args, RunResult& r) {
+  int master = posix_openpt(O_RDWR | O_NOCTTY);
+  if (master < 0 || grantpt(master) != 0 || unlockpt(master) != 0) {
+    ADD_FAILURE() << "posix_openpt: " << std::strerror(errno);
+    return "";
+  }
+  int slave = open(ptsname(master), O_RDWR | O_NOCTTY);
+  if (slave < 0) {
+    ADD_FAILURE() << "open pty: " << std::strerror(errno);
+    close(master);
+    return "";
+  }
+  r = run_cli(args, {"TERM=xterm"}, "", slave);
+  close(slave);
+  std::string tty;
+  char buf[4096];
+  pollfd pfd{master, POLLIN, 0};
+  while (poll(&pfd, 1, 200) > 0) {
+    ssize_t got = read(master, buf, sizeof buf);
+    if (got <= 0) break;
+    tty.append(buf, size_t(got));
+  }
+  close(master);
+  return tty;
+}
+
+// Progress goes to a terminal only: never to a pipe (every other test's stderr is empty), and on
+// a terminal as a line redrawn in place and erased at the end; -q shows none.
+TEST_F(Cli, ProgressOnlyOnATerminal) {
+  RunResult r;
+  std::string tty = run_on_terminal({"render", "--size", "32x24", "--repeat", "3", "-o", path("p.png")}, r);
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(tty.find("frame 3 of 3"), std::string::npos) << tty;
+  EXPECT_NE(tty.find("reference"), std::string::npos) << tty;
+  EXPECT_EQ(tty.substr(tty.size() >= 4 ? tty.size() - 4 : 0), "\r\033[K") << "the progress line must be erased";
+
+  RunResult q;
+  std::string quiet = run_on_terminal({"render", "-q", "--size", "32x24", "--repeat", "3", "-o", path("p.png")}, q);
+  EXPECT_EQ(q.exit_code, 0) << describe(q);
+  EXPECT_TRUE(quiet.empty()) << quiet;
 }
 
 }  // namespace
