@@ -10,7 +10,8 @@ target_compile_options(strata-raster-bench PRIVATE ${STRATA_WARNING_FLAGS})
 target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
 target_compile_definitions(strata-raster-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
-target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp strata_bench_scenes strata::strata strata_gl_baseline glm::glm nlohmann_json::nlohmann_json)
+find_package(CLI11 REQUIRED)
+target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp strata_bench_scenes strata::strata strata_gl_baseline glm::glm nlohmann_json::nlohmann_json CLI11::CLI11)
 
 # strata-kernel-shapes: the raster inner loop in several kernel shapes (docs/kernel-shapes.md).
 # Its kernels are read from bench/shapes/ in the source tree at run time.
@@ -80,6 +81,10 @@ if(STRATA_BUILD_TESTS)
       "import json,sys,shutil,subprocess; d=sys.argv[1]; o=sys.argv[2]; shutil.rmtree(o, ignore_errors=True); shutil.copytree(d, o); j=json.load(open(o+'/results.json')); del j['runs'][0]['error']['ssim']; json.dump(j, open(o+'/results.json','w')); sys.exit(0 if subprocess.run([sys.argv[3], 'check', o]).returncode != 0 else 1)"
       ${_bench_test_dir}/all ${_bench_test_dir}/broken $<TARGET_FILE:strata-bench>)
   set_tests_properties(strata_bench_check_rejects_a_broken_file PROPERTIES FIXTURES_REQUIRED bench_smoke_runs TIMEOUT 60)
+  # The command lines of both bench programs: --help, defaults, usage errors (exit 2).
+  add_test(NAME strata_bench_command_lines
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench_cli_test.sh $<TARGET_FILE:strata-raster-bench> $<TARGET_FILE:strata-bench>)
+  set_tests_properties(strata_bench_command_lines PROPERTIES TIMEOUT 120)
   # The kernel-shape experiments read their kernels at run time and include the library's: both
   # must still build and agree (each exits 1 on a build failure or an image mismatch).
   add_test(NAME strata_kernel_shapes_build_and_agree

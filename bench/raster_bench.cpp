@@ -2,8 +2,10 @@
 // of the same triangles, same camera, same resolution, timed the same way in the same run.
 //
 //   strata-raster-bench [--repeat R] [--size WxH] [--json FILE] [--methods M1,M2,...] [--no-opaque]
-//                       [--no-baseline] [--stages]
+//                       [--no-baseline] [--stages]      (--help: every option and its default)
 //
+// Usage errors (an unknown option, a repeat that is not a number from 1, a bad size, an unknown
+// method) exit with 2 and one line on stderr; failures while running with 1.
 // --methods limits the transparency part to the listed methods ("peel-8" is peel --layers 8,
 // "kbuffer-4" kbuffer --layers 4); --no-opaque skips the front-most-layer part, --no-baseline
 // llvmpipe; --stages prints each transparency method's per-stage device times (medians).
@@ -23,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "generated_scenes.hpp"
@@ -41,29 +44,44 @@ using strata::summarize;
 
 int main(int argc, char** argv) {
   int repeat = 15, w = 1024, h = 768;
-  std::string json_path, methods = "abuffer,peel,peel-8,dual-peel,kbuffer-4,wboit";
-  bool opaque = true, baseline = true, stages = false;
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
-    else if (a == "--size" && i + 1 < argc && std::sscanf(argv[++i], "%dx%d", &w, &h) == 2) {}
-    else if (a == "--json" && i + 1 < argc) json_path = argv[++i];
-    else if (a == "--methods" && i + 1 < argc) methods = argv[++i];
-    else if (a == "--no-opaque") opaque = false;
-    else if (a == "--no-baseline") baseline = false;
-    else if (a == "--stages") stages = true;
-    else {
-      std::fprintf(stderr,
-                   "usage: strata-raster-bench [--repeat R] [--size WxH] [--json FILE] [--methods M1,M2,...] "
-                   "[--no-opaque] [--no-baseline] [--stages]\n");
-      return 2;
-    }
+  std::string json_path, methods = "abuffer,peel,peel-8,dual-peel,kbuffer-4,wboit", size = "1024x768";
+  bool no_opaque = false, no_baseline = false, stages = false;
+  CLI::App app{"strata-raster-bench: the front-most-fragment pass and the transparency methods against Mesa "
+               "llvmpipe on the same triangles (docs/benchmark.md)"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--repeat", repeat, "timed repeats after a warm-up")->check(CLI::Range(1, 100000));
+  app.add_option("--size", size, "image size WxH")->check(CLI::Validator(
+      [](std::string& s) -> std::string {
+        int x = 0, y = 0;
+        char tail = 0;
+        if (std::sscanf(s.c_str(), "%dx%d%c", &x, &y, &tail) != 2 || x < 1 || y < 1 || x > 8192 || y > 8192)
+          return "expected WxH with sides in 1..8192, e.g. 1024x768";
+        return "";
+      },
+      "WxH"));
+  app.add_option("--json", json_path, "also write the numbers to this JSON file (default: none)");
+  app.add_option("--methods", methods,
+                 "transparency methods, comma-separated; NAME-N is NAME with --layers N (peel-8, kbuffer-4)");
+  app.add_flag("--no-opaque", no_opaque, "skip the front-most-layer part");
+  app.add_flag("--no-baseline", no_baseline, "skip Mesa llvmpipe");
+  app.add_flag("--stages", stages, "print each transparency method's per-stage device times (medians)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::fprintf(stderr, "strata-raster-bench: %s (see strata-raster-bench --help)\n", e.what());
+    return 2;
   }
-  // the transparency methods: "name" or "name-N" for --layers N
+  std::sscanf(size.c_str(), "%dx%d", &w, &h);
+  const bool opaque = !no_opaque, baseline = !no_baseline;
+  // the transparency methods: "name" or "name-N" for --layers N, each one strata knows
   std::vector<std::pair<std::string, int>> transparent;
+  std::string known;
+  for (const auto& m : strata::methods()) known += (known.empty() ? "" : ", ") + m.name;
   for (size_t b = 0; b <= methods.size();) {
     size_t e = std::min(methods.find(',', b), methods.size());
     std::string m = methods.substr(b, e - b);
+    std::string given = m;
     size_t dash = m.find_last_of('-');
     int layers = 0;
     if (dash != std::string::npos && dash + 1 < m.size() &&
@@ -71,7 +89,14 @@ int main(int argc, char** argv) {
       layers = std::atoi(m.c_str() + dash + 1);
       m = m.substr(0, dash);
     }
-    if (!m.empty()) transparent.push_back({m, layers});
+    bool ok = std::any_of(strata::methods().begin(), strata::methods().end(),
+                          [&](const strata::MethodInfo& mi) { return mi.name == m; });
+    if (!ok) {
+      std::fprintf(stderr, "strata-raster-bench: --methods: unknown method '%s' (known: %s; NAME-N for --layers N)\n",
+                   given.c_str(), known.c_str());
+      return 2;
+    }
+    transparent.push_back({m, layers});
     b = e + 1;
   }
   try {

@@ -619,6 +619,7 @@ int merge(const std::string& out, const std::vector<std::string>& shards, bool c
 int main(int argc, char** argv) {
   CLI::App app{"strata-bench: every method's speed against its accuracy, with baselines (docs/benchmark.md)"};
   app.require_subcommand(0, 1);
+  app.option_defaults()->always_capture_default();  // every --help shows the defaults
   std::string suite_name = "quick", out, shard, script = std::string(STRATA_BENCH_DIR) + "/charts.py",
               examples = std::string(STRATA_SOURCE_DIR) + "/scene/examples";
   int repeats = 0;
@@ -653,7 +654,9 @@ int main(int argc, char** argv) {
 #ifdef STRATA_CLI_PATH
   steady.cli = STRATA_CLI_PATH;
 #endif
-  steady_cmd->add_option("--method", steady.method, "the method")->capture_default_str();
+  std::vector<std::string> method_names;
+  for (const auto& m : strata::methods()) method_names.push_back(m.name);
+  steady_cmd->add_option("--method", steady.method, "the method")->check(CLI::IsMember(method_names))->capture_default_str();
   steady_cmd->add_option("--frames", steady.frames, "timed frames of each kind")->check(CLI::PositiveNumber)->capture_default_str();
   steady_cmd->add_option("--width", steady.width, "image width")->check(CLI::Range(1, 8192))->capture_default_str();
   steady_cmd->add_option("--height", steady.height, "image height")->check(CLI::Range(1, 8192))->capture_default_str();
@@ -666,7 +669,13 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    // one line, exit 2, pointing at the help of the subcommand at fault
+    std::string where = "strata-bench";
+    for (const CLI::App* sub : {merge_cmd, check_cmd, steady_cmd})
+      if (sub->parsed()) where += " " + sub->get_name();
+    std::fprintf(stderr, "strata-bench: %s (see %s --help)\n", e.what(), where.c_str());
+    return 2;
   }
   try {
     if (*probe_cmd) return probe_build_main();
