@@ -625,9 +625,9 @@ int main(int argc, char** argv) {
   int repeats = 0;
   bool list = false, no_charts = false;
   app.add_option("--suite", suite_name, "smoke, quick or full")->check(CLI::IsMember(strata::bench::suite_names()));
-  app.add_option("--out", out, "results folder (created)");
-  app.add_option("--shard", shard, "run only part K of N of the suite, e.g. 2/4");
-  app.add_option("--repeat", repeats, "timed repeats of every run (default: the suite's)")->check(CLI::PositiveNumber);
+  app.add_option("--out", out, "results folder, created (needed to run a suite)");
+  app.add_option("--shard", shard, "run only part K of N of the suite, e.g. 2/4 (default: all of it)");
+  app.add_option("--repeat", repeats, "timed repeats of every run (0: the suite's own)")->check(CLI::Range(0, 100000));
   app.add_flag("--list", list, "print the suite's runs (of the shard) and exit");
   app.add_flag("--no-charts", no_charts, "skip charts.py (charts and index.html)");
   app.add_option("--charts-script", script, "the chart script")->capture_default_str();
@@ -657,7 +657,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> method_names;
   for (const auto& m : strata::methods()) method_names.push_back(m.name);
   steady_cmd->add_option("--method", steady.method, "the method")->check(CLI::IsMember(method_names))->capture_default_str();
-  steady_cmd->add_option("--frames", steady.frames, "timed frames of each kind")->check(CLI::PositiveNumber)->capture_default_str();
+  steady_cmd->add_option("--frames", steady.frames, "timed frames of each kind")->check(CLI::Range(1, 100000))->capture_default_str();
   steady_cmd->add_option("--width", steady.width, "image width")->check(CLI::Range(1, 8192))->capture_default_str();
   steady_cmd->add_option("--height", steady.height, "image height")->check(CLI::Range(1, 8192))->capture_default_str();
   steady_cmd->add_option("--cli", steady.cli, "the strata CLI")->capture_default_str();
