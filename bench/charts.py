@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """strata-bench's charts and report: reads DIR/results.json and writes into DIR
 
-  pareto-<scene>.png      error against frame time, every method and parameter a point, the
-                          Pareto frontier drawn (one chart per scene of the "methods" group)
+  pareto-<scene>.png      error against frame time, every method and parameter a point, exact
+                          runs in their own band, the Pareto frontier drawn and explained (one
+                          chart per scene of the "methods" group)
   params-<scene>.png      error against layers / K (peel, dual-peel, kbuffer) and per stipple pattern
   scaling-resolution.png  time against pixels, log-log, fitted slope per method in the legend
   scaling-triangles.png   time against triangles
@@ -13,6 +14,10 @@
   index.html              the static report: headline table, charts, per scene each method's image
                           beside its error heat map
 
+Every chart names its scene in words, keeps one colour and marker per method family
+(FAMILY_STYLE), has a legend, states its axes' units, and places point labels without overlaps
+(tests/charts_test.py checks them from the figures' text boxes).
+
 Usage: python3 bench/charts.py DIR      (strata-bench runs it after a suite and after a merge)
 """
 import html
@@ -21,17 +26,55 @@ import math
 import os
 import re
 import sys
+import textwrap
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.ticker import FixedLocator, NullLocator  # noqa: E402
 
-# Errors of exactly 0 are drawn at this floor on log axes (and marked "exact").
-ERROR_FLOOR = 1e-7
 HEADLINE_SCENES = ["quads-64-0@1024x768", "quads-64-4000@1024x768"]
 # The heat maps' full scale (bench/strata_bench.cpp, kHeatFullScale).
 HEAT_FULL_SCALE = 0.25
+ERROR_UNIT = "linear premultiplied RGBA, 0–1"
+
+# One colour and one marker per method family, the same in every chart (a reader learns them
+# once). Baselines are black/grey with square/diamond markers.
+FAMILY_STYLE = {
+    "opaque": ("#7f7f7f", "v"),
+    "abuffer": ("#1f77b4", "o"),
+    "peel": ("#ff7f0e", "^"),
+    "peel-classic": ("#8c564b", "<"),
+    "dual-peel": ("#2ca02c", ">"),
+    "kbuffer": ("#9467bd", "p"),
+    "wboit": ("#e377c2", "h"),
+    "stipple": ("#bcbd22", "X"),
+    "sorted": ("#17becf", "P"),
+    "convex": ("#d62728", "*"),
+    "bsp": ("#393b79", "d"),
+    "llvmpipe-peel": ("#000000", "s"),
+    "cpu-exact": ("#555555", "D"),
+}
+FAMILY_WORDS = {
+    "opaque": "opaque (front-most fragment)",
+    "abuffer": "abuffer (exact)",
+    "peel": "peel (depth peeling)",
+    "peel-classic": "peel-classic (by depth alone)",
+    "dual-peel": "dual-peel",
+    "kbuffer": "kbuffer (K fragments)",
+    "wboit": "wboit (weighted blended)",
+    "stipple": "stipple (screen-door)",
+    "sorted": "sorted (per-object order)",
+    "convex": "convex (back, then front faces)",
+    "bsp": "bsp (BSP tree)",
+    "llvmpipe-peel": "baseline: Mesa llvmpipe peeling",
+    "cpu-exact": "baseline: C++ exact, 1 thread",
+}
+# Reflection charts' series by environment map parameterization.
+ENV_STYLE = {"latlong": ("#1f77b4", "o"), "cube": ("#ff7f0e", "s"), "sphere": ("#2ca02c", "^"), "": ("#7f7f7f", "v")}
+FRONTIER_COLOUR = "#d62728"
 
 
 def slug(s):
@@ -42,8 +85,41 @@ def is_baseline(r):
     return r["method"] in ("llvmpipe-peel", "cpu-exact")
 
 
-def floor_err(v):
-    return max(v, ERROR_FLOOR)
+def style(method):
+    return FAMILY_STYLE.get(method, ("#7f7f7f", "o"))
+
+
+def scene_words(r, with_size=True):
+    """The run's scene in words: what it is, how many triangles, the image size."""
+    fam, key = r["scene"], r["scene_key"].split("@")[0]
+    parts = key.split("-")
+    nums = [int(p) for p in re.findall(r"(?<![a-z])(\d+)(?![a-z\d])", key.replace("views", "v"))]
+    if fam == "quads" and len(nums) >= 2:
+        words = "%d large overlapping transparent quads" % nums[0]
+        if nums[1]:
+            words += " and %d small triangles" % nums[1]
+    elif fam == "orbit" and len(nums) >= 2:
+        views = re.search(r"(\d+)views", key)
+        words = "camera orbit around %d overlapping quads%s" % (
+            nums[0], (" and %d small triangles" % nums[1]) if nums[1] else "")
+        if views:
+            words += " (%s views)" % views.group(1)
+    elif fam == "interpenetrating":
+        words = "%s interpenetrating transparent quads" % (parts[1] if len(parts) > 1 else "")
+    elif fam == "coplanar":
+        words = "coplanar transparent quads (%s)" % (parts[1].replace("x", " stacks of ") if len(parts) > 1 else "")
+    else:
+        words = {"bunny": "Stanford bunny (transparent)", "suzanne": "Suzanne (transparent)",
+                 "cornell": "Cornell box (transparent)", "planar-mirror": "planar mirror example",
+                 "cube-envmap": "cube environment-map example", "sphere-envmap": "sphere environment-map example",
+                 "dynamic-envmap": "dynamic environment-map example",
+                 "room-envmap": "box-projected room environment-map example"}.get(fam, fam)
+    scale = re.search(r"scale([0-9.]+)", key)
+    if scale:
+        words += ", reflective ball ×%s" % scale.group(1)
+    if not with_size:
+        return words
+    return "%s: %s triangles, %d×%d pixels" % (words, format(r["triangles"], ","), r["width"], r["height"])
 
 
 def pareto(points):
@@ -69,131 +145,343 @@ def loglog_slope(xs, ys):
     return sum((p[0] - mx) * (p[1] - my) for p in pts) / sxx
 
 
-def chart_pareto(out, scene, runs):
-    fig, ax = plt.subplots(figsize=(9, 6))
-    pts = []
-    for r in runs:
-        t, e = r["ms"]["median"], floor_err(r["error"]["rmse"])
-        pts.append((t, e, r))
-        style = dict(marker="s", color="black") if is_baseline(r) else dict(marker="o")
-        ax.errorbar([t], [e], xerr=[[t - r["ms"]["min"]], [r["ms"]["max"] - t]], linestyle="none", capsize=2,
-                    markersize=6, **style)
-        ax.annotate(r["label"] + (" (exact)" if r["error"]["rmse"] == 0 else ""), (t, e), textcoords="offset points",
-                    xytext=(4, 3), fontsize=7)
-    front = pareto([p for p in pts if not is_baseline(p[2])])
-    if front:
-        xs, ys = [front[0][0]], [front[0][1]]
-        for p in front[1:]:
-            xs += [p[0], p[0]]
-            ys += [ys[-1], p[1]]
-        ax.plot(xs, ys, "-", color="tab:red", alpha=0.6, label="Pareto frontier (strata methods)")
+def error_axis(ax, values):
+    """Log error axis; where some errors are exactly 0, a symmetric-log axis whose bottom tick is
+    a true 0 (labelled "0, exact") instead of a made-up floor."""
+    nonzero = [v for v in values if v > 0]
+    if len(nonzero) == len(values) or not nonzero:
+        ax.set_yscale("log")
+        return
+    lin = 10 ** math.floor(math.log10(min(nonzero)))
+    ax.set_yscale("symlog", linthresh=lin, linscale=0.3)
+    ax.set_ylim(bottom=0)
+    top = 10 ** math.ceil(math.log10(max(nonzero)))
+    ticks = [0.0]
+    t = lin
+    while t <= top * 1.0001:
+        ticks.append(t)
+        t *= 10
+    ax.yaxis.set_major_locator(FixedLocator(ticks))
+    ax.yaxis.set_minor_locator(NullLocator())
+    ax.set_yticklabels(["0 (exact)"] + ["$10^{%d}$" % round(math.log10(x)) for x in ticks[1:]])
+
+
+class LabelPlacer:
+    """Places point labels so that no two text boxes overlap, nor a label and a marker, inside the
+    axes: for each point the nearest free spot on rings of growing radius (with a leader line
+    when it is not beside the point). Labels that find no spot are returned to be listed beside
+    the chart instead."""
+
+    RADII = (5, 10, 16, 24, 34, 46, 60, 76)
+    ANGLES = (20, -20, 60, -60, 90, -90, 120, -120, 160, -160, 0, 180)
+
+    def __init__(self, fig):
+        self.fig = fig
+        fig.canvas.draw()
+        self.renderer = fig.canvas.get_renderer()
+        self.taken = []  # display-space boxes: labels and markers
+
+    def add_markers(self, ax, xs, ys, size_px=5):
+        for x, y in zip(xs, ys):
+            px, py = ax.transData.transform((x, y))
+            self.taken.append((px - size_px, py - size_px, px + size_px, py + size_px))
+
+    @staticmethod
+    def overlaps(a, b, pad=1.0):
+        return not (a[2] + pad <= b[0] or b[2] + pad <= a[0] or a[3] + pad <= b[1] or b[3] + pad <= a[1])
+
+    def place(self, ax, text, x, y, fontsize=7):
+        frame = ax.get_window_extent(self.renderer)
+        for r in self.RADII:
+            for ang in self.ANGLES:
+                dx, dy = r * math.cos(math.radians(ang)), r * math.sin(math.radians(ang))
+                ha = "left" if dx > 1 else "right" if dx < -1 else "center"
+                va = "bottom" if dy > 1 else "top" if dy < -1 else "center"
+                ann = ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=fontsize,
+                                  ha=ha, va=va, annotation_clip=False)
+                bb = ann.get_window_extent(self.renderer)
+                box = (bb.x0, bb.y0, bb.x1, bb.y1)
+                inside = box[0] >= frame.x0 + 1 and box[2] <= frame.x1 - 1 and box[1] >= frame.y0 + 1 and \
+                    box[3] <= frame.y1 - 1
+                if inside and not any(self.overlaps(box, t) for t in self.taken):
+                    if r > 16:
+                        ann.remove()
+                        ann = ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points",
+                                          fontsize=fontsize, ha=ha, va=va, annotation_clip=False,
+                                          arrowprops=dict(arrowstyle="-", color="#999999", lw=0.6,
+                                                          shrinkA=0, shrinkB=3))
+                    ann.set_gid("point-label")
+                    self.taken.append(box)
+                    return ann
+                ann.remove()
+        return None
+
+
+def make_pareto_figure(scene, runs):
+    """Error against frame time for every method and parameter on one scene; exact runs in
+    their own band below the log axis."""
+    r0 = runs[0]
+    reference = "ray-traced reference" if r0.get("reference") == "raytrace" else "exact reference"
+    exact = [r for r in runs if r["error"]["rmse"] == 0]
+    inexact = [r for r in runs if r["error"]["rmse"] > 0]
+    fig = plt.figure(figsize=(13, 8.2))
+    gs = fig.add_gridspec(2, 2, height_ratios=[5, 1.1], width_ratios=[4, 1.1], hspace=0.06, wspace=0.03,
+                          left=0.08, right=0.99, top=0.9, bottom=0.16)
+    ax = fig.add_subplot(gs[0, 0])
+    band = fig.add_subplot(gs[1, 0], sharex=ax)
+    side = fig.add_subplot(gs[:, 1])
+    side.axis("off")
+
+    def draw(axis, r, y):
+        colour, marker = style(r["method"])
+        t = r["ms"]["median"]
+        axis.errorbar([t], [y], xerr=[[t - r["ms"]["min"]], [r["ms"]["max"] - t]], linestyle="none", capsize=2,
+                      marker=marker, markersize=7 if is_baseline(r) else 6.5, color=colour,
+                      markeredgecolor="black" if is_baseline(r) else colour, elinewidth=0.8)
+
+    for r in inexact:
+        draw(ax, r, r["error"]["rmse"])
+    for r in exact:
+        draw(band, r, 0.5)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("frame time, median ms (bars: min–max)")
-    ax.set_ylabel("RMSE against the reference (0 drawn at %g)" % ERROR_FLOOR)
-    ax.set_title("%s: error against time (squares: baselines)" % scene)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
+    if inexact:
+        lo = min(r["error"]["rmse"] for r in inexact)
+        hi = max(r["error"]["rmse"] for r in inexact)
+        ax.set_ylim(10 ** (math.floor(math.log10(lo)) - 0.1), 10 ** (math.ceil(math.log10(hi)) + 0.1))
+    times = [r["ms"]["min"] for r in runs] + [r["ms"]["max"] for r in runs]
+    ax.set_xlim(min(times) / 1.35, max(times) * 1.6)
+    band.set_ylim(0, 1)
+    band.set_yticks([])
+    band.set_ylabel("exact\n(RMSE 0)", rotation=0, ha="right", va="center", fontsize=9)
+    ax.tick_params(labelbottom=False)
+    ax.grid(True, which="both", alpha=0.25)
+    band.grid(True, which="both", axis="x", alpha=0.25)
+    band.set_facecolor("#f3f7fb")
+
+    # The Pareto frontier of strata's own methods (baselines excluded), exact runs included.
+    front = pareto([(r["ms"]["median"], r["error"]["rmse"], r) for r in runs if not is_baseline(r)])
+    fx, fy = [], []
+    for t, e, r in front:
+        if e == 0:
+            if fx:
+                fx.append(t)
+                fy.append(fy[-1])
+            ax.plot(fx + [t], fy + [ax.get_ylim()[0]], "-", color=FRONTIER_COLOUR, alpha=0.7, lw=1.4, zorder=0)
+            band.plot([t, t], [1, 0.5], "-", color=FRONTIER_COLOUR, alpha=0.7, lw=1.4, zorder=0)
+            fx = []
+            break
+        if fx:
+            fx.append(t)
+            fy.append(fy[-1])
+        fx.append(t)
+        fy.append(e)
+    if fx:
+        ax.plot(fx + [ax.get_xlim()[1]], fy + [fy[-1]], "-", color=FRONTIER_COLOUR, alpha=0.7, lw=1.4, zorder=0)
+    for t, e, r in front:
+        (band if e == 0 else ax).plot([t], [0.5 if e == 0 else e], "o", markersize=13, markerfacecolor="none",
+                                      markeredgecolor=FRONTIER_COLOUR, markeredgewidth=1.2, zorder=0)
+
+    ax.set_title("%s\nerror against frame time, every method and parameter: lower left is better" % scene_words(r0),
+                 fontsize=11)
+    ax.set_ylabel("RMSE against the %s\n(%s; log scale)" % (reference, ERROR_UNIT))
+    band.set_xlabel("frame time in ms: median of the timed frames after a warm-up (log scale; bars: min–max)")
+    ax.text(0.01, 0.015, "← faster    ↓ more accurate", transform=ax.transAxes, fontsize=8, color="#555555",
+            ha="left", va="bottom")
+
+    # legend: one entry per method family present, the frontier, the exact band
+    families = [m for m in FAMILY_STYLE if any(r["method"] == m for r in runs)]
+    families += sorted({r["method"] for r in runs} - set(families))
+    handles = []
+    for m in families:
+        colour, marker = style(m)
+        handles.append(Line2D([], [], linestyle="none", marker=marker, color=colour, markersize=7,
+                              markeredgecolor="black" if m in ("llvmpipe-peel", "cpu-exact") else colour,
+                              label=FAMILY_WORDS.get(m, m)))
+    handles.append(Line2D([], [], color=FRONTIER_COLOUR, alpha=0.7, lw=1.4, marker="o", markerfacecolor="none",
+                          markersize=11, label="Pareto frontier (strata methods)"))
+    legend = side.legend(handles=handles, loc="upper left", fontsize=8, title="method family", title_fontsize=9,
+                         frameon=False, borderaxespad=0)
+
+    # point labels, placed without overlaps; any that find no room are listed beside the chart
+    placer = LabelPlacer(fig)
+    placer.add_markers(ax, [r["ms"]["median"] for r in inexact], [r["error"]["rmse"] for r in inexact])
+    placer.add_markers(band, [r["ms"]["median"] for r in exact], [0.5] * len(exact))
+    note = ax.texts[0].get_window_extent(placer.renderer)
+    placer.taken.append((note.x0, note.y0, note.x1, note.y1))
+    unplaced = []
+    order = sorted(runs, key=lambda r: (r["error"]["rmse"] == 0, r["ms"]["median"]))
+    for r in order:
+        e = r["error"]["rmse"]
+        if not placer.place(band if e == 0 else ax, r["label"], r["ms"]["median"], 0.5 if e == 0 else e):
+            unplaced.append(r)
+    if unplaced:
+        lines = ["%s: %.3g ms, RMSE %s" % (r["label"], r["ms"]["median"], "0" if r["error"]["rmse"] == 0 else
+                                           "%.2g" % r["error"]["rmse"]) for r in unplaced]
+        fig.canvas.draw()
+        lb = legend.get_window_extent(placer.renderer).transformed(side.transAxes.inverted())
+        side.text(0, lb.y0 - 0.03, "not labelled on the chart:\n" + "\n".join(lines), transform=side.transAxes,
+                  fontsize=7, va="top", ha="left", gid="unplaced-labels")
+
+    caption = ("Each point is one method with one set of parameters, rendering this scene on PoCL's CPU device. "
+               "Across: the frame time. Up: the image's RMSE against the %s, over every pixel and channel (%s). "
+               "Runs that match the reference exactly (RMSE 0) sit in the shaded band \"exact\" below the axis. "
+               "Lower left is better: faster and more accurate. The red line and rings are the Pareto frontier: the "
+               "strata methods that no other strata method beats in both time and error at once; every other point "
+               "is slower, or less accurate, than some point on it. Black and grey markers are baselines, not on "
+               "the frontier." % (reference, ERROR_UNIT))
+    fig.text(0.08, 0.015, textwrap.fill(caption, 175), fontsize=8, va="bottom", ha="left", gid="caption")
+    return fig
+
+
+def chart_pareto(out, scene, runs):
+    fig = make_pareto_figure(scene, runs)
     name = "pareto-%s.png" % slug(scene)
-    fig.savefig(os.path.join(out, name), dpi=110)
+    fig.savefig(os.path.join(out, name), dpi=100)
     plt.close(fig)
     return name
 
 
-def chart_params(out, scene, runs):
+def make_params_figure(scene, runs):
     series = {}
     for r in runs:
         if r["method"] in ("peel", "dual-peel", "kbuffer") and r["params"]["tolerance"] == 0:
             n = r["params"]["layers"] if r["params"]["layers"] > 0 else r["layers"]
-            series.setdefault(r["method"], []).append((n, floor_err(r["error"]["rmse"]), r["params"]["layers"] == 0))
-    stipple = [(r["params"]["pattern"], floor_err(r["error"]["rmse"])) for r in runs if r["method"] == "stipple"]
+            series.setdefault(r["method"], []).append((n, r["error"]["rmse"], r["params"]["layers"] == 0))
+    stipple = [(r["params"]["pattern"], r["error"]["rmse"]) for r in runs if r["method"] == "stipple"]
     if not any(len(v) > 1 for v in series.values()) and len(stipple) < 2:
         return None
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5), gridspec_kw={"width_ratios": [2, 1]})
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11.5, 5), gridspec_kw={"width_ratios": [2, 1]})
+    values = []
     for m, pts in sorted(series.items()):
         pts.sort()
-        a.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=m)
+        colour, marker = style(m)
+        a.plot([p[0] for p in pts], [p[1] for p in pts], "-", marker=marker, color=colour,
+               label=FAMILY_WORDS.get(m, m))
+        values += [p[1] for p in pts]
         for p in pts:
             if p[2]:
-                a.annotate("until done", (p[0], p[1]), textcoords="offset points", xytext=(3, 3), fontsize=7)
+                a.annotate("until done", (p[0], p[1]), textcoords="offset points", xytext=(4, 4), fontsize=7)
     a.set_xscale("log", base=2)
-    a.set_yscale("log")
-    a.set_xlabel("layers (peel, dual-peel) or K (kbuffer)")
-    a.set_ylabel("RMSE (0 drawn at %g)" % ERROR_FLOOR)
+    error_axis(a, values)
+    a.set_xlabel("layers peeled (peel, dual-peel) or K, fragments kept per pixel (kbuffer); log scale")
+    a.set_ylabel("RMSE against the exact reference\n(%s)" % ERROR_UNIT)
     a.grid(True, which="both", alpha=0.3)
-    a.legend(fontsize=8)
+    a.legend(fontsize=8, title="method family", title_fontsize=8)
     if stipple:
-        b.bar([p[0] for p in stipple], [p[1] for p in stipple], color="tab:gray")
-        b.set_yscale("log")
-        b.set_title("stipple pattern", fontsize=9)
-        b.set_ylabel("RMSE")
+        colour, _ = style("stipple")
+        b.bar([p[0] for p in stipple], [p[1] for p in stipple], color=colour, label=FAMILY_WORDS["stipple"])
+        error_axis(b, [p[1] for p in stipple])
+        b.set_title("stipple: by pattern", fontsize=9)
+        b.set_xlabel("stipple pattern")
+        b.set_ylabel("RMSE (%s)" % ERROR_UNIT)
+        b.legend(fontsize=8)
     else:
         b.axis("off")
-    fig.suptitle("%s: error against layers / K / pattern" % scene)
+    fig.suptitle("%s\nerror against the number of layers or fragments kept, and against the stipple pattern: lower "
+                 "is better" % scene_words(runs[0]), fontsize=11)
     fig.tight_layout()
+    return fig
+
+
+def chart_params(out, scene, runs):
+    fig = make_params_figure(scene, runs)
+    if fig is None:
+        return None
     name = "params-%s.png" % slug(scene)
-    fig.savefig(os.path.join(out, name), dpi=110)
+    fig.savefig(os.path.join(out, name), dpi=100)
     plt.close(fig)
     return name
 
 
-def chart_scaling(out, runs, group, xkey, xlabel):
+SCALING_WORDS = {"pixels": "pixels (width × height)", "triangles": "triangles in the scene",
+                 "mean depth complexity": "mean depth complexity (fragments per covered pixel)"}
+
+
+def make_scaling_figure(runs, group, xkey, xlabel):
     rs = [r for r in runs if r["group"] == group]
     if not rs:
         return None, {}
-    fig, ax = plt.subplots(figsize=(8, 5.5))
+    fig, ax = plt.subplots(figsize=(9, 6))
     slopes = {}
     by = {}
     for r in rs:
         by.setdefault(r["label"], []).append(r)
-    for label, pts in sorted(by.items()):
+    dashes = {}
+    for label, pts in sorted(by.items(), key=lambda kv: (list(FAMILY_STYLE).index(kv[1][0]["method"])
+                                                        if kv[1][0]["method"] in FAMILY_STYLE else 99, kv[0])):
         pts.sort(key=xkey)
         xs = [xkey(r) for r in pts]
         ys = [r["ms"]["median"] for r in pts]
         s = loglog_slope(xs, ys)
         slopes[label] = s
+        method = pts[0]["method"]
+        colour, marker = style(method)
+        n = dashes.get(method, 0)  # several parameter sets of one family: one line style each
+        dashes[method] = n + 1
         ax.errorbar(xs, ys, yerr=[[r["ms"]["median"] - r["ms"]["min"] for r in pts],
                                   [r["ms"]["max"] - r["ms"]["median"] for r in pts]],
-                    marker="s" if label.startswith(("llvmpipe", "cpu-exact")) else "o", capsize=2,
+                    marker=marker, color=colour, linestyle=["-", "--", ":", "-."][n % 4], capsize=2,
+                    markeredgecolor="black" if is_baseline(pts[0]) else colour,
                     label="%s (slope %s)" % (label, "%.2f" % s if s is not None else "—"))
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("frame time, median ms")
-    ax.set_title("time against %s (log-log; slope of the least-squares line)" % xlabel)
+    ax.set_xlabel("%s (log scale)" % SCALING_WORDS.get(xlabel, xlabel))
+    ax.set_ylabel("frame time in ms, median of the timed frames (log scale)")
+    ax.set_title("%s\nframe time against %s; in the legend, the slope of the least-squares line on log-log axes "
+                 "(1: proportional)" % (scene_words(rs[0], with_size=(group != "resolution")), xlabel), fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, title="method (black/grey: baselines)", title_fontsize=8)
     fig.tight_layout()
+    return fig, slopes
+
+
+def chart_scaling(out, runs, group, xkey, xlabel):
+    fig, slopes = make_scaling_figure(runs, group, xkey, xlabel)
+    if fig is None:
+        return None, {}
     name = "scaling-%s.png" % group
-    fig.savefig(os.path.join(out, name), dpi=110)
+    fig.savefig(os.path.join(out, name), dpi=100)
     plt.close(fig)
     return name, slopes
 
 
-def chart_reflection(out, runs, group, xkey, series_key, xlabel, name, logx):
+def make_reflection_figure(runs, group, xkey, series_key, xlabel, logx):
     rs = [r for r in runs if r["group"] == group]
     if not rs:
         return None
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, ax = plt.subplots(figsize=(9, 5.5))
     by = {}
     for r in rs:
         by.setdefault(series_key(r), []).append(r)
+    values = []
     for k, pts in sorted(by.items()):
         pts.sort(key=xkey)
-        ax.plot([xkey(r) for r in pts], [floor_err(r["error"]["rmse"]) for r in pts], "o-", label="%s, RMSE" % k)
-        ax.plot([xkey(r) for r in pts], [max(r["error"]["over_1_255"], ERROR_FLOOR) for r in pts], "x--", alpha=0.6,
-                label="%s, fraction of pixels > 1/255" % k)
+        colour, marker = ENV_STYLE[k] if k in ENV_STYLE else style(pts[0]["method"])
+        rm = [r["error"]["rmse"] for r in pts]
+        over = [r["error"]["over_1_255"] for r in pts]
+        values += rm + over
+        ax.plot([xkey(r) for r in pts], rm, "-", marker=marker, color=colour, label="%s: RMSE" % k)
+        ax.plot([xkey(r) for r in pts], over, "--", marker=marker, color=colour, alpha=0.6, markerfacecolor="none",
+                label="%s: fraction of pixels off by more than 1/255" % k)
     if logx:
         ax.set_xscale("log", base=2)
-    ax.set_yscale("log")
+    error_axis(ax, values)
     ax.set_xlabel(xlabel)
-    ax.set_ylabel("error against the ray-traced reference")
+    ax.set_ylabel("error against the ray-traced reference\n(RMSE: %s; fraction: 0–1)" % ERROR_UNIT)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(rs[0]["scene"] + ": " + xlabel)
+    ax.set_title("%s\nreflection error against %s: lower is better" % (scene_words(rs[0]), xlabel.split(" (")[0]),
+                 fontsize=10)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, name), dpi=110)
+    return fig
+
+
+def chart_reflection(out, runs, group, xkey, series_key, xlabel, name, logx):
+    fig = make_reflection_figure(runs, group, xkey, series_key, xlabel, logx)
+    if fig is None:
+        return None
+    fig.savefig(os.path.join(out, name), dpi=100)
     plt.close(fig)
     return name
 

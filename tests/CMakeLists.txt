@@ -67,3 +67,11 @@ endif()
 # --- scripts/run prints its usage before any setup or build ---------------------------------------
 add_test(NAME strata_scripts_run_usage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_run_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(strata_scripts_run_usage PROPERTIES TIMEOUT 60)
+
+# --- bench/charts.py: titles in words, legends, units, the exact band, labels without overlaps,
+# checked from the figures' text boxes (matplotlib, Agg) on a fixture ------------------------------
+find_program(STRATA_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)  # Debian's, with matplotlib
+if(STRATA_PYTHON3)
+  add_test(NAME strata_charts COMMAND ${STRATA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
+  set_tests_properties(strata_charts PROPERTIES TIMEOUT 120 ENVIRONMENT MPLBACKEND=Agg)
+endif()
