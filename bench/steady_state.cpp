@@ -36,7 +36,7 @@ TimeSummary cli_frames(const std::string& cli, const std::string& method, int wi
                        const fs::path& scratch) {
   fs::path stats = scratch / "cli-stats.json";
   std::string cmd = "'" + cli + "' render --method " + method + " --size " + std::to_string(width) + "x" +
-                    std::to_string(height) + " --repeat " + std::to_string(frames) + " --no-reference --stats '" +
+                    std::to_string(height) + " --repeat " + std::to_string(frames) + " --no-image --no-reference --stats '" +
                     stats.string() + "' > /dev/null";
   if (std::system(cmd.c_str()) != 0) throw Error("steady-state: the CLI failed: " + cmd);
   std::ifstream in(stats);
