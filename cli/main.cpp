@@ -203,10 +203,10 @@ int run_render(RenderArgs a) {
   if (!a.deep.empty()) check_writable(a.deep);
 
   Progress progress;
-  progress.show("building the kernels and uploading the scene");
+  progress.show("opening the device and uploading the scene");
   strata::Context ctx(a.device);
   strata::Renderer renderer(ctx, scene);
-  progress.show("warm-up frame");
+  progress.show("building the kernels and rendering the warm-up frame");
   strata::Frame warm = renderer.render(opt);  // untimed: first launches pay one-time costs
   std::vector<double> times;
   strata::Frame f;

@@ -481,6 +481,8 @@ TEST_F(Cli, AnyFormatOpenImageIOWrites) {
 
 TEST_F(Cli, OutputToStdoutIsRefusedClearly) {
   expect_one_line_error({"render", "--size", "32x24", "-o", "-"}, "-o -: writing the image to standard output");
+  expect_one_line_error({"render", "--size", "32x24", "-o", path("x.png"), "--no-image"}, "--no-image");
+  EXPECT_FALSE(fs::exists(path("x.png")));
 }
 
 // Progress goes to a terminal only: never to a pipe (every other test's stderr is empty), and on
