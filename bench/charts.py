@@ -353,6 +353,7 @@ def make_params_figure(scene, runs):
         return None
     fig, (a, b) = plt.subplots(1, 2, figsize=(11.5, 5), gridspec_kw={"width_ratios": [2, 1]})
     values = []
+    done = {}  # (x, y) of the runs peeled until done -> their families: one label per point
     for m, pts in sorted(series.items()):
         pts.sort()
         colour, marker = style(m)
@@ -361,9 +362,13 @@ def make_params_figure(scene, runs):
         values += [p[1] for p in pts]
         for p in pts:
             if p[2]:
-                a.annotate("until done", (p[0], p[1]), textcoords="offset points", xytext=(4, 4), fontsize=7)
+                done.setdefault((p[0], p[1]), []).append(m)
     a.set_xscale("log", base=2)
     error_axis(a, values)
+    for i, ((x, y), ms) in enumerate(sorted(done.items())):
+        a.annotate("until done (%s)" % ", ".join(ms), (x, y), textcoords="offset points", xytext=(-6, 10 + 12 * i),
+                   ha="right", fontsize=7, gid="point-label",
+                   arrowprops=dict(arrowstyle="-", color="#999999", lw=0.6, shrinkA=0, shrinkB=3))
     a.set_xlabel("layers peeled (peel, dual-peel) or K, fragments kept per pixel (kbuffer); log scale")
     a.set_ylabel("RMSE against the exact reference\n(%s)" % ERROR_UNIT)
     a.grid(True, which="both", alpha=0.3)
