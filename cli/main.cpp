@@ -24,15 +24,16 @@
 
 namespace {
 
-// How much the CLI says besides errors: -q nothing but errors, -v also the kernel build log.
+// How much the CLI says besides errors: -q nothing but errors; -v also progress (on a terminal)
+// and a kernel build failure's log.
 enum class Verbosity { Quiet, Normal, Verbose };
 Verbosity verbosity = Verbosity::Normal;
 
-// Progress of long work on the terminal: one line on stderr, redrawn in place and erased when
-// done. Only when stderr is a terminal (never in logs, pipes or tests) and not with -q.
+// Progress of long work with -v: one line on stderr, redrawn in place and erased when done. Only
+// when stderr is a terminal, never in logs, pipes or tests.
 class Progress {
  public:
-  Progress() : on_(verbosity != Verbosity::Quiet && ::isatty(STDERR_FILENO) == 1) {
+  Progress() : on_(verbosity == Verbosity::Verbose && ::isatty(STDERR_FILENO) == 1) {
     const char* term = std::getenv("TERM");
     if (term && std::string(term) == "dumb") on_ = false;
   }
@@ -339,8 +340,10 @@ int main(int argc, char** argv) {
                  "OpenCL device: P:D (see `strata devices`) or a name substring (default: $STRATA_DEVICE, else "
                  "PoCL's CPU device)");
   bool quiet = false, verbose = false;
-  auto* q = app.add_flag("-q,--quiet", quiet, "print nothing but errors: no summary, no progress (default: off)");
-  app.add_flag("-v,--verbose", verbose, "also print a kernel build failure's build log (default: off)")->excludes(q);
+  auto* q = app.add_flag("-q,--quiet", quiet, "print nothing but errors: no summary, no notes (default: off)");
+  app.add_flag("-v,--verbose", verbose,
+               "also show progress on a terminal (stderr) and a kernel build failure's build log (default: off)")
+      ->excludes(q);
 
   auto* render = app.add_subcommand("render", "render a scene (the built-in demo scene when none is given)");
   RenderArgs ra;

@@ -514,20 +514,27 @@ std::string run_on_terminal(const std::vector<std::string>& args, RunResult& r) 
   return tty;
 }
 
-// Progress goes to a terminal only: never to a pipe (every other test's stderr is empty), and on
-// a terminal as a line redrawn in place and erased at the end; -q shows none.
-TEST_F(Cli, ProgressOnlyOnATerminal) {
+// Progress is shown with -v, on a terminal only: as a line redrawn in place and erased at the
+// end; never to a pipe (even with -v), and not without -v.
+TEST_F(Cli, ProgressWithVerboseOnATerminalOnly) {
   RunResult r;
-  std::string tty = run_on_terminal({"render", "--size", "32x24", "--repeat", "3", "-o", path("p.png")}, r);
+  std::string tty = run_on_terminal({"render", "-v", "--size", "32x24", "--repeat", "3", "-o", path("p.png")}, r);
   EXPECT_EQ(r.exit_code, 0) << describe(r);
   EXPECT_NE(tty.find("frame 3 of 3"), std::string::npos) << tty;
   EXPECT_NE(tty.find("reference"), std::string::npos) << tty;
   EXPECT_EQ(tty.substr(tty.size() >= 4 ? tty.size() - 4 : 0), "\r\033[K") << "the progress line must be erased";
 
-  RunResult q;
-  std::string quiet = run_on_terminal({"render", "-q", "--size", "32x24", "--repeat", "3", "-o", path("p.png")}, q);
-  EXPECT_EQ(q.exit_code, 0) << describe(q);
-  EXPECT_TRUE(quiet.empty()) << quiet;
+  RunResult piped = run_cli({"render", "-v", "--size", "32x24", "--repeat", "3", "-o", path("p.png")});
+  EXPECT_EQ(piped.exit_code, 0) << describe(piped);
+  EXPECT_TRUE(piped.err.empty()) << "no progress into a pipe or log\n" << describe(piped);
+
+  for (std::vector<std::string> args : {std::vector<std::string>{"render"}, {"render", "-q"}}) {  // default, -q
+    args.insert(args.end(), {"--size", "32x24", "--repeat", "3", "-o", path("p.png")});
+    RunResult q;
+    std::string none = run_on_terminal(args, q);
+    EXPECT_EQ(q.exit_code, 0) << args[1] << "\n" << describe(q);
+    EXPECT_TRUE(none.empty()) << args[1] << ": " << none;
+  }
 }
 
 }  // namespace
