@@ -147,7 +147,7 @@ def loglog_slope(xs, ys):
 
 def error_axis(ax, values):
     """Log error axis; where some errors are exactly 0, a symmetric-log axis whose bottom tick is
-    a true 0 (labelled "0, exact") instead of a made-up floor."""
+    a true 0 (labelled "0 (exact)") instead of a made-up floor."""
     nonzero = [v for v in values if v > 0]
     if len(nonzero) == len(values) or not nonzero:
         ax.set_yscale("log")
