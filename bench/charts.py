@@ -33,7 +33,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.ticker import FixedLocator, NullLocator  # noqa: E402
+from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator  # noqa: E402
 
 HEADLINE_SCENES = ["quads-64-0@1024x768", "quads-64-4000@1024x768"]
 # The heat maps' full scale (bench/strata_bench.cpp, kHeatFullScale).
@@ -89,7 +89,7 @@ def style(method):
     return FAMILY_STYLE.get(method, ("#7f7f7f", "o"))
 
 
-def scene_words(r, with_size=True):
+def scene_words(r, with_size=True, with_scale=True):
     """The run's scene in words: what it is, how many triangles, the image size."""
     fam, key = r["scene"], r["scene_key"].split("@")[0]
     parts = key.split("-")
@@ -115,7 +115,7 @@ def scene_words(r, with_size=True):
                  "dynamic-envmap": "dynamic environment-map example",
                  "room-envmap": "box-projected room environment-map example"}.get(fam, fam)
     scale = re.search(r"scale([0-9.]+)", key)
-    if scale:
+    if scale and with_scale:
         words += ", reflective ball ×%s" % scale.group(1)
     if not with_size:
         return words
@@ -254,7 +254,13 @@ def make_pareto_figure(scene, runs):
     band.set_ylim(0, 1)
     band.set_yticks([])
     band.set_ylabel("exact\n(RMSE 0)", rotation=0, ha="right", va="center", fontsize=9)
-    ax.tick_params(labelbottom=False)
+    ax.tick_params(which="both", labelbottom=False)
+    plain = FuncFormatter(lambda v, _: "%g" % v)
+    band.xaxis.set_major_formatter(plain)
+    band.xaxis.set_minor_formatter(FuncFormatter(lambda v, _: "%g" % v if str("%g" % v)[0] in "25" else ""))
+    if not exact:
+        band.text(0.5, 0.5, "no run matches the reference exactly", transform=band.transAxes, ha="center",
+                  va="center", fontsize=8, color="#777777")
     ax.grid(True, which="both", alpha=0.25)
     band.grid(True, which="both", axis="x", alpha=0.25)
     band.set_facecolor("#f3f7fb")
@@ -403,6 +409,29 @@ SCALING_WORDS = {"pixels": "pixels (width × height)", "triangles": "triangles i
                  "mean depth complexity": "mean depth complexity (fragments per covered pixel)"}
 
 
+def sweep_words(rs, group):
+    """What a sweep's runs have in common, and what varies, in words."""
+    r0 = rs[0]
+    size = "%d×%d pixels" % (r0["width"], r0["height"])
+    tris = sorted({r["triangles"] for r in rs})
+    span = (lambda lo, hi: format(lo, ",") if lo == hi else "%s to %s" % (format(lo, ","), format(hi, ",")))
+    if group == "resolution":
+        px = sorted({(r["width"] * r["height"], r["width"], r["height"]) for r in rs})
+        return "%s: %s triangles, %d×%d to %d×%d pixels" % (scene_words(r0, with_size=False), span(tris[0], tris[-1]),
+                                                            px[0][1], px[0][2], px[-1][1], px[-1][2])
+    counts = [re.match(r"quads-(\d+)-(\d+)", r["scene_key"]) for r in rs]
+    if all(counts):
+        quads = sorted({int(m.group(1)) for m in counts})
+        small = sorted({int(m.group(2)) for m in counts})
+        parts = []
+        if quads[-1] > 0:
+            parts.append("%s large overlapping transparent quads" % span(quads[0], quads[-1]))
+        if small[-1] > 0:
+            parts.append("%s small transparent triangles" % span(small[0], small[-1]))
+        return "%s: %s triangles, %s" % (" and ".join(parts), span(tris[0], tris[-1]), size)
+    return "%s: %s triangles, %s" % (scene_words(r0, with_size=False, with_scale=False), span(tris[0], tris[-1]), size)
+
+
 def make_scaling_figure(runs, group, xkey, xlabel):
     rs = [r for r in runs if r["group"] == group]
     if not rs:
@@ -433,8 +462,8 @@ def make_scaling_figure(runs, group, xkey, xlabel):
     ax.set_yscale("log")
     ax.set_xlabel("%s (log scale)" % SCALING_WORDS.get(xlabel, xlabel))
     ax.set_ylabel("frame time in ms, median of the timed frames (log scale)")
-    ax.set_title("%s\nframe time against %s; in the legend, the slope of the least-squares line on log-log axes "
-                 "(1: proportional)" % (scene_words(rs[0], with_size=(group != "resolution")), xlabel), fontsize=10)
+    ax.set_title("%s\nframe time against %s (legend: slope of the log-log least-squares line; 1 = proportional)"
+                 % (sweep_words(rs, group), xlabel), fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, title="method (black/grey: baselines)", title_fontsize=8)
     fig.tight_layout()
@@ -476,7 +505,7 @@ def make_reflection_figure(runs, group, xkey, series_key, xlabel, logx):
     ax.set_ylabel("error against the ray-traced reference\n(RMSE: %s; fraction: 0–1)" % ERROR_UNIT)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title("%s\nreflection error against %s: lower is better" % (scene_words(rs[0]), xlabel.split(" (")[0]),
+    ax.set_title("%s\nreflection error against %s: lower is better" % (sweep_words(rs, group), xlabel.split(" (")[0]),
                  fontsize=10)
     fig.tight_layout()
     return fig

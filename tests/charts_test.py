@@ -4,6 +4,7 @@
 a fixture shaped like the quick suite with its most crowded scene.
 
   python3 tests/charts_test.py        (CTest: strata_charts)
+  STRATA_CHARTS_RESULTS=bench-quick python3 tests/charts_test.py   also checks a real suite's charts
 """
 import importlib.util
 import itertools
@@ -39,7 +40,11 @@ def scene_runs(runs, key):
 
 
 def box(artist, renderer):
-    b = artist.get_window_extent(renderer)
+    """The text's own box (an Annotation's get_window_extent also spans its leader line)."""
+    if isinstance(artist, matplotlib.text.Annotation):
+        b = matplotlib.text.Text.get_window_extent(artist, renderer)
+    else:
+        b = artist.get_window_extent(renderer)
     return (b.x0, b.y0, b.x1, b.y1)
 
 
@@ -169,9 +174,18 @@ class EveryChart(unittest.TestCase):
         plt.close(fig)
 
     def test_script_writes_readable_charts(self):
+        self.check_script(FIXTURE, ("pareto-quads-64-4000-1024x768.png", "pareto-quads-64-0-1024x768.png",
+                                    "params-quads-64-4000-1024x768.png", "scaling-resolution.png",
+                                    "envmap-resolution.png"))
+
+    @unittest.skipUnless(os.environ.get("STRATA_CHARTS_RESULTS"), "STRATA_CHARTS_RESULTS=DIR of a real suite's results")
+    def test_real_results(self):
+        self.check_script(os.path.join(os.environ["STRATA_CHARTS_RESULTS"], "results.json"), ())
+
+    def check_script(self, results, expected):
         out = tempfile.mkdtemp(prefix="strata-charts-test-")
         try:
-            shutil.copy(FIXTURE, out)
+            shutil.copy(results, os.path.join(out, "results.json"))
             figures = []
             real_savefig = matplotlib.figure.Figure.savefig
 
@@ -205,8 +219,8 @@ class EveryChart(unittest.TestCase):
             finally:
                 sys.argv = argv
                 matplotlib.figure.Figure.savefig = real_savefig
-            for name in ("pareto-quads-64-4000-1024x768.png", "pareto-quads-64-0-1024x768.png",
-                         "params-quads-64-4000-1024x768.png", "scaling-resolution.png", "envmap-resolution.png"):
+            self.assertTrue(figures, "no chart written")
+            for name in expected:
                 self.assertIn(name, figures)
                 self.assertGreater(os.path.getsize(os.path.join(out, name)), 10000, name)
             self.assertTrue(os.path.exists(os.path.join(out, "index.html")))
