@@ -38,7 +38,7 @@ from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator  # noqa: 
 HEADLINE_SCENES = ["quads-64-0@1024x768", "quads-64-4000@1024x768"]
 # The heat maps' full scale (bench/strata_bench.cpp, kHeatFullScale).
 HEAT_FULL_SCALE = 0.25
-ERROR_UNIT = "linear premultiplied RGBA, 0–1"
+ERROR_UNIT = "linear premultiplied RGBA, 0–1 = black–white"
 
 # One colour and one marker per method family, the same in every chart (a reader learns them
 # once). Baselines are black/grey with square/diamond markers.
@@ -502,7 +502,7 @@ def make_reflection_figure(runs, group, xkey, series_key, xlabel, logx):
         ax.set_xscale("log", base=2)
     error_axis(ax, values)
     ax.set_xlabel(xlabel)
-    ax.set_ylabel("error against the ray-traced reference\n(RMSE: %s; fraction: 0–1)" % ERROR_UNIT)
+    ax.set_ylabel("error against the ray-traced reference\n(RMSE: %s, HDR above 1; fraction: 0–1)" % ERROR_UNIT)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("%s\nreflection error against %s: lower is better" % (sweep_words(rs, group), xlabel.split(" (")[0]),

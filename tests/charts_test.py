@@ -85,7 +85,7 @@ class ParetoChart(unittest.TestCase):
     def test_axes_state_units(self):
         ax, band = self.fig.axes[0], self.fig.axes[1]
         self.assertIn("RMSE", ax.get_ylabel())
-        self.assertIn("linear premultiplied RGBA, 0–1", ax.get_ylabel())
+        self.assertIn("linear premultiplied RGBA, 0–1 = black–white", ax.get_ylabel())
         self.assertIn("frame time in ms", band.get_xlabel())
 
     def test_exact_runs_in_their_own_band(self):
@@ -148,7 +148,7 @@ class ParetoChart(unittest.TestCase):
         self.assertIn("Pareto frontier", c)
         self.assertIn("no other strata method beats in both time and error", c)
         self.assertIn("Lower left is better", c)
-        self.assertIn("linear premultiplied RGBA, 0–1", c)
+        self.assertIn("linear premultiplied RGBA, 0–1 = black–white", c)
         # the caption fits in the figure
         fb = self.fig.bbox
         cb = box([t for t in all_texts(self.fig) if t.get_gid() == "caption"][0], self.renderer)
