@@ -21,6 +21,7 @@ add_executable(strata_tests
   determinism_test.cpp
   api_test.cpp
   validation_test.cpp
+  conventions_test.cpp
 )
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 # The reference rasterizer must round exactly like the kernels (FP_CONTRACT OFF there).
@@ -46,6 +47,8 @@ add_test(NAME strata_install_consumer
     -DSTRATA_BINARY_DIR=${PROJECT_BINARY_DIR}
     -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-test
+    -DSTRATA_INSTALL_LIBDIR=${CMAKE_INSTALL_LIBDIR}
+    -DSTRATA_VERSION=${PROJECT_VERSION}
     -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
     -DCMAKE_BUILD_TYPE=$<IF:$<CONFIG:>,Release,$<CONFIG>>
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
@@ -61,4 +64,16 @@ if(TARGET strata-example-two-methods)
   add_test(NAME strata_example_two_methods COMMAND strata-example-two-methods wboit ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(strata_example_two_methods PROPERTIES TIMEOUT 120
     PASS_REGULAR_EXPRESSION "orbit 3: [0-9.]+ ms, program builds 0, scene bytes uploaded 0")
+endif()
+
+# --- scripts/run prints its usage before any setup or build ---------------------------------------
+add_test(NAME strata_scripts_run_usage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_run_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(strata_scripts_run_usage PROPERTIES TIMEOUT 60)
+
+# --- bench/charts.py: titles in words, legends, units, the exact band, labels without overlaps,
+# checked from the figures' text boxes (matplotlib, Agg) on a fixture ------------------------------
+find_program(STRATA_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)  # Debian's, with matplotlib
+if(STRATA_PYTHON3)
+  add_test(NAME strata_charts COMMAND ${STRATA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
+  set_tests_properties(strata_charts PROPERTIES TIMEOUT 120 ENVIRONMENT MPLBACKEND=Agg)
 endif()
