@@ -23,38 +23,11 @@ typedef struct {
   StShadeParams params;
 } ShadeInputs;
 
-#define R_(name) name##16
+/* the row functions at 16 lanes (every per-tile kernel) and 8 (raster_exact on 256-bit units) */
 #define RW 16
-#define RF float16
-#define RI int16
-#define R_AS_INT as_int16
-#define R_AS_FLOAT as_float16
-#define R_CONV_FLOAT convert_float16
-#define R_CONV_INT convert_int16
 #include "shade_row.inc.cl"
-#undef R_
 #undef RW
-#undef RF
-#undef RI
-#undef R_AS_INT
-#undef R_AS_FLOAT
-#undef R_CONV_FLOAT
-#undef R_CONV_INT
-#define R_(name) name##8
 #define RW 8
-#define RF float8
-#define RI int8
-#define R_AS_INT as_int8
-#define R_AS_FLOAT as_float8
-#define R_CONV_FLOAT convert_float8
-#define R_CONV_INT convert_int8
 #include "shade_row.inc.cl"
-#undef R_
 #undef RW
-#undef RF
-#undef RI
-#undef R_AS_INT
-#undef R_AS_FLOAT
-#undef R_CONV_FLOAT
-#undef R_CONV_INT
 #endif

@@ -1,7 +1,15 @@
 /* strata — the shading of one row of RW pixel centres (RW = 16 or 8 lanes), instantiated by
  * shade.cl once per row width: every name X here is X16 or X8 (R_), and each lane is shaded
- * by the same operations at either width, so both give the same bits per pixel. Expects RW,
- * RF, RI, R_AS_INT, R_AS_FLOAT, R_CONV_FLOAT, R_CONV_INT and R_(name). */
+ * by the same operations at either width, so both give the same bits per pixel. Expects RW. */
+#define R_CAT_(a, b) a##b
+#define R_CAT(a, b) R_CAT_(a, b)
+#define R_(name) R_CAT(name, RW)
+#define RF R_CAT(float, RW)
+#define RI R_CAT(int, RW)
+#define R_AS_INT R_CAT(as_int, RW)
+#define R_AS_FLOAT R_CAT(as_float, RW)
+#define R_CONV_FLOAT R_CAT(convert_float, RW)
+#define R_CONV_INT R_CAT(convert_int, RW)
 /* Straight linear RGBA of RW lanes. */
 typedef struct {
   RF r, g, b, a;
@@ -181,3 +189,13 @@ inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, con
   out.b = cb;
   return R_(mirror_row)(t, px, py, in, out);
 }
+
+#undef R_CAT_
+#undef R_CAT
+#undef R_
+#undef RF
+#undef RI
+#undef R_AS_INT
+#undef R_AS_FLOAT
+#undef R_CONV_FLOAT
+#undef R_CONV_INT
