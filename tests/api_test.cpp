@@ -21,18 +21,9 @@ Camera orbit(const Camera& base, double angle) {
   return c;
 }
 
-RenderOptions small(const std::string& method) {
-  RenderOptions o;
-  o.method = method;
-  o.width = 160;
-  o.height = 120;
-  return o;
-}
+RenderOptions small(const std::string& method) { return test::sized(method, 160, 120); }
 
-bool same_bits(const Image& a, const Image& b) {
-  return a.width == b.width && a.height == b.height && a.rgba.size() == b.rgba.size() &&
-         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
-}
+using test::same_bits;
 
 std::array<float, 16> translation(float x, float y, float z) {
   return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, x, y, z, 1};

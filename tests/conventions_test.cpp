@@ -13,6 +13,7 @@
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
 #include "strata/version.hpp"
+#include "test_support.hpp"
 
 namespace strata {
 namespace {
@@ -25,18 +26,9 @@ static_assert(!std::is_copy_constructible_v<Context> && !std::is_copy_assignable
 static_assert(!std::is_copy_constructible_v<Renderer> && !std::is_copy_assignable_v<Renderer>);
 static_assert(STRATA_VERSION_NUMBER == STRATA_VERSION_MAJOR * 10000 + STRATA_VERSION_MINOR * 100 + STRATA_VERSION_PATCH);
 
-RenderOptions small(const std::string& method) {
-  RenderOptions o;
-  o.method = method;
-  o.width = 96;
-  o.height = 72;
-  return o;
-}
+RenderOptions small(const std::string& method) { return test::sized(method, 96, 72); }
 
-bool same_bits(const Image& a, const Image& b) {
-  return a.width == b.width && a.height == b.height && a.rgba.size() == b.rgba.size() &&
-         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
-}
+using test::same_bits;
 
 TEST(Version, MacrosMatchTheLibrary) {
   EXPECT_STREQ(version(), STRATA_VERSION_STRING);

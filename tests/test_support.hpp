@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <random>
 #include <string>
@@ -56,6 +57,21 @@ inline void random_unlit_materials(Scene& s, std::mt19937& rng, float alpha_lo, 
     for (uint32_t k = t; k < t + per && k < s.triangle_count(); ++k)
       s.triangle_material[k] = uint32_t(s.materials.size() - 1);
   }
+}
+
+// `method` at width × height.
+inline RenderOptions sized(const std::string& method, int width, int height) {
+  RenderOptions o;
+  o.method = method;
+  o.width = width;
+  o.height = height;
+  return o;
+}
+
+// Whether two images are the same size and the same bits.
+inline bool same_bits(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height && a.rgba.size() == b.rgba.size() &&
+         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
 }
 
 inline RenderOptions with_matrix(const glm::mat4& m) {

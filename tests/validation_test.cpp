@@ -278,13 +278,7 @@ TEST(Validation, PlacingAnObjectIsChecked) {
 
 // ---- through a Renderer ----------------------------------------------------------------------
 
-RenderOptions small(const std::string& method) {
-  RenderOptions o;
-  o.method = method;
-  o.width = 32;
-  o.height = 24;
-  return o;
-}
+RenderOptions small(const std::string& method) { return test::sized(method, 32, 24); }
 
 TEST(RendererValidation, TheConstructorRefusesBeforeAnyDeviceWork) {
   Context& ctx = test::context();
