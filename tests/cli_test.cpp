@@ -1,7 +1,7 @@
 // strata tests — the `strata` command line as a user runs it: a child process per invocation,
 // stdout and stderr captured separately, files written under a per-test temporary directory.
 //
-// Contract (docs/cli.md, shared/DESIGN.md): exit code 0 on success; for any bad input a non-zero
+// Contract (docs/cli.md): exit code 0 on success; for any bad input a non-zero
 // exit code and exactly one line on stderr naming the problem; the stats JSON keys; PNG is 8-bit
 // sRGB, EXR float linear; output bit-identical for any number of PoCL threads.
 #include <gtest/gtest.h>
