@@ -43,20 +43,37 @@ struct View {
   const cl::Buffer* tile_mask = nullptr;
 };
 
-// A frame's reflection work: per level the mirrors' reflection images and the tile mask of the
-// view being rendered there; the host copies of the per-view mirror weights stay alive until the
-// frame is done (the queue reads them later).
+// A frame's reflection work; the per-view mirror weights' device copies are kept until the frame
+// is done, as the queued passes read them.
 struct Frame {
   Pipeline& p;
   const RenderOptions& o;
   const BspState* bsp;
   int width, height;
   size_t pixels;
-  std::deque<std::vector<float>> weights;
   std::deque<cl::Buffer> weight_buffers;
   FrameStats& stats;
   uint32_t reflected_passes = 0;
 };
+
+// What kernels/planar_reflection.cl view_miss needs to see what reflected view `c` misses: the
+// environment (none for a dynamic one: the scene itself, which the view has drawn), the view's
+// inverse clip matrix and eye, and its mirror's plane.
+struct ViewMiss {
+  Pipeline::EnvironmentView env;
+  cl_float16 inv_vp;
+  cl_float4 eye, plane;
+};
+
+ViewMiss view_miss(const Pipeline& p, const View& c) {
+  ViewMiss m{p.environment_view(), {}, {}, {}};
+  if (p.scene().environment.dynamic) m.env.kind = ST_ENV_NONE;
+  glm::mat4 inv = glm::mat4(glm::inverse(c.vp));  // its rays are the reflected ones
+  for (int i = 0; i < 16; ++i) m.inv_vp.s[i] = inv[i / 4][i % 4];
+  m.eye = {{float(c.eye.x), float(c.eye.y), float(c.eye.z), 1.0f}};
+  m.plane = {{float(c.plane.x), float(c.plane.y), float(c.plane.z), float(c.plane.w)}};
+  return m;
+}
 
 StSetupParams setup_params(const Scene& sc, const View& v) {
   StSetupParams sp{};
@@ -95,21 +112,15 @@ View reflected(const Scene& sc, const View& v, uint32_t m) {
 void resolve_reflection(Frame& f, const View& c, uint32_t m, cl::Buffer& out) {
   Pipeline& p = f.p;
   Runtime& rt = p.runtime();
-  Pipeline::EnvironmentView env = p.environment_view();
-  if (p.scene().environment.dynamic) env.kind = ST_ENV_NONE;  // the scene itself: the pass drew it
-  glm::mat4 inv = glm::mat4(glm::inverse(c.vp));
-  cl_float16 inv_vp;
-  for (int i = 0; i < 16; ++i) inv_vp.s[i] = inv[i / 4][i % 4];
-  cl_float4 eye{{float(c.eye.x), float(c.eye.y), float(c.eye.z), 1.0f}};
-  cl_float4 plane{{float(c.plane.x), float(c.plane.y), float(c.plane.z), float(c.plane.w)}};
+  const ViewMiss miss = view_miss(p, c);
   const Vec4& bg = p.scene().background;
   cl_float4 background{{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
   cl::Kernel k = rt.kernel("reflection_resolve");
   const cl_uint tiles_x = cl_uint(f.width + ST_TILE - 1) / ST_TILE, tiles_y = cl_uint(f.height + ST_TILE - 1) / ST_TILE;
   const cl_uint tiles = tiles_x * tiles_y;
   set_args(k, tiles, tiles_x, cl_int(f.width), cl_int(f.height), *c.tile_mask, rt.buffer("image", 0), out,
-           cl_ulong(size_t(m) * f.pixels), background, *env.buffer, cl_uint(env.kind), cl_int(env.width),
-           cl_int(env.height), env.intensity, inv_vp, eye, plane);
+           cl_ulong(size_t(m) * f.pixels), background, *miss.env.buffer, cl_uint(miss.env.kind),
+           cl_int(miss.env.width), cl_int(miss.env.height), miss.env.intensity, miss.inv_vp, miss.eye, miss.plane);
   rt.launch("mirror.resolve", k, tiles, kLocalTile);
 }
 
@@ -125,7 +136,7 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
   state.eye = glm::vec3(v.eye);
   state.transparent_background = v.level > 0;
   state.tile_mask = v.tile_mask;
-  std::vector<float>& weight = f.weights.emplace_back(std::max<size_t>(mirrors, 1), 0.0f);
+  std::vector<float> weight(std::max<size_t>(mirrors, 1), 0.0f);
   cl::Buffer* images = nullptr;
   if (v.level < f.o.reflection_depth) {
     for (uint32_t m = 0; m < mirrors; ++m) {
@@ -142,9 +153,9 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
         StSetupParams sp = setup_params(sc, v);
         const Object& obj = sc.objects[mr.object];
         sp.keep_first = obj.first_triangle;
-        sp.keep_count = std::max<uint32_t>(obj.triangle_count, 1);
+        sp.keep_count = obj.triangle_count;  // validated: a mirror's object has triangles
         cover = p.setup_and_bin(glm::mat4(v.vp), f.width, f.height, sp);
-        if (cover.bin_entries == 0 || obj.triangle_count == 0) continue;  // not in view: costs nothing more
+        if (cover.bin_entries == 0) continue;  // not in view: costs nothing more
         cl::Kernel k = rt.kernel("mirror_tile_mask");
         set_args(k, cl_uint(cover.tiles), rt.buffer("bin.tile_start", 0), rt.buffer(mask_name, cover.tiles));
         rt.launch("mirror.tiles", k, cover.tiles, kLocal);
@@ -184,7 +195,7 @@ void render_frame(Pipeline& p, const glm::mat4& vp, int width, int height, const
                   FrameStats& stats, const BspState* bsp, Pipeline::Geometry& main_geometry) {
   RenderOptions o = options;
   if (!options.mirrors) o.reflection_depth = 0;
-  Frame f{p, o, bsp, width, height, size_t(width) * size_t(height), {}, {}, stats};
+  Frame f{p, o, bsp, width, height, size_t(width) * size_t(height), {}, stats};
   View v;
   v.vp = glm::dmat4(vp);
   v.eye = d3(p.scene().camera.eye);
@@ -217,20 +228,13 @@ void unmasked_reflections(Pipeline& p, const glm::mat4& vp, int width, int heigh
       auto g = p.setup_and_bin(glm::mat4(c.vp), width, height, setup_params(sc, c));
       p.raster_layer(g, opaque_layer(true, false), "raster.reflected", "mirror.image", "mirror.key", "mirror.stencil");
     }
-    // where nothing is reflected: a static environment in the reflected direction, else the
-    // background (a dynamic environment is the scene itself, which the reflected pass has drawn)
-    Pipeline::EnvironmentView env = p.environment_view();
-    if (sc.environment.dynamic) env.kind = ST_ENV_NONE;
-    glm::mat4 inv = glm::mat4(glm::inverse(c.vp));  // the reflected view's: its rays are the reflected ones
-    cl_float16 inv_vp;
-    for (int i = 0; i < 16; ++i) inv_vp.s[i] = inv[i / 4][i % 4];
-    cl_float4 eye4{{float(c.eye.x), float(c.eye.y), float(c.eye.z), 1.0f}};
-    cl_float4 plane4{{float(c.plane.x), float(c.plane.y), float(c.plane.z), float(c.plane.w)}};
+    // where nothing is reflected: what the reflected view misses, as in the masked path
+    const ViewMiss miss = view_miss(p, c);
     cl::Kernel kb = rt.kernel("mirror_blend");
     set_args(kb, pixels, cl_int(width), cl_int(height), rt.buffer("image", 0), rt.buffer("mirror.image", 0),
              rt.buffer("mirror.stencil", 0), rt.buffer("nearest_key", 0), rt.buffer("mirror.key", 0), mr.reflectivity,
-             cl_uint(0), *env.buffer, cl_uint(env.kind), cl_int(env.width), cl_int(env.height), env.intensity, inv_vp,
-             eye4, plane4);
+             cl_uint(0), *miss.env.buffer, cl_uint(miss.env.kind), cl_int(miss.env.width), cl_int(miss.env.height),
+             miss.env.intensity, miss.inv_vp, miss.eye, miss.plane);
     rt.launch("mirror.blend", kb, pixels, kLocal);
     s.passes += 1;
   }
