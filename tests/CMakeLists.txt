@@ -22,6 +22,7 @@ add_executable(strata_tests
   api_test.cpp
   validation_test.cpp
   conventions_test.cpp
+  pinned_images_test.cpp
 )
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 # The reference rasterizer must round exactly like the kernels (FP_CONTRACT OFF there).
@@ -29,7 +30,7 @@ set_source_files_properties(reference_raster.cpp PROPERTIES COMPILE_OPTIONS "-ff
 target_compile_definitions(strata_tests PRIVATE STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_TARGET_OPENCL_VERSION=120)
 target_include_directories(strata_tests PRIVATE ${PROJECT_SOURCE_DIR}/scene ${PROJECT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(strata_tests PRIVATE strata::strata strata_gl_baseline PkgConfig::OIIO OpenCL::OpenCL OpenCL::HeadersCpp GTest::gtest_main glm::glm nlohmann_json::nlohmann_json OpenEXR::OpenEXR)
+target_link_libraries(strata_tests PRIVATE strata::strata strata_gl_baseline strata_bench_scenes PkgConfig::OIIO OpenCL::OpenCL OpenCL::HeadersCpp GTest::gtest_main glm::glm nlohmann_json::nlohmann_json OpenEXR::OpenEXR)
 gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # --- the command line, run as a child process (cli_test.cpp) -------------------------------------
