@@ -49,8 +49,15 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shade_row.inc.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/tile.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/blend.cl
-  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raster.cl
-  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/oit.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/layer.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/fragments.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/abuffer.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/bsp.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/dual_peel.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/kbuffer.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/peel.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/stipple.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/wboit.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/composite.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/planar_reflection.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/envmap.cl

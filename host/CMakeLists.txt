@@ -3,7 +3,18 @@ target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/pipeline.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/key_ids.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/renderer.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/methods.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/device_scene.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fragment_lists.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/registry.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/opaque.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/abuffer.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/peel.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/dual_peel.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/wboit.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/kbuffer.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/stipple.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/sorted.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/bsp.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/planar_reflection.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dynamic_cube_map.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/image_io.cpp

@@ -6,7 +6,7 @@
 namespace strata::detail {
 
 EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, uint32_t skip_first, uint32_t skip_count,
-                               const RenderOptions& options, const BspState* bsp) {
+                               const RenderOptions& options, Method& method) {
   // Per face (+x, −x, +y, −y, +z, −z): the view axis and the directions of the face's s and t
   // (OpenGL's cube-map table, kernels/envmap.cl env_cube_face_st). A camera looking along the
   // axis with `up` = t's direction has s to its right and t upwards, so its image is the face
@@ -32,9 +32,9 @@ EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, u
     sp.skip_count = skip_count;
     auto g = p.setup_and_bin(glm::mat4(vp), size, size, sp);
     FrameStats stats;
-    run_method(p, g, options, stats, bsp);
+    method.render(p, g, options, stats);
     std::vector<float> face(size_t(size) * size_t(size) * 4);
-    cl_check(rt.queue().enqueueReadBuffer(rt.buffer("image", 0), CL_TRUE, 0, face.size() * sizeof(float), face.data()),
+    cl_check(rt.queue().enqueueReadBuffer(p.image(g), CL_TRUE, 0, face.size() * sizeof(float), face.data()),
              "clEnqueueReadBuffer(dynamic cube face)");
     size_t row = size_t(size) * 4, base = size_t(f) * size_t(size) * row;
     for (int y = 0; y < size; ++y)

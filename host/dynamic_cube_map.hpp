@@ -4,7 +4,7 @@
 
 #include <glm/glm.hpp>
 
-#include "methods.hpp"
+#include "methods/method.hpp"
 #include "pipeline.hpp"
 #include "strata/scene.hpp"
 
@@ -16,6 +16,6 @@ namespace strata::detail {
 // [skip_first, skip_first + skip_count) out, as a cube EnvironmentMap in OpenGL's face order and
 // orientation. `bsp` is needed by the bsp method only.
 EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, uint32_t skip_first, uint32_t skip_count,
-                               const RenderOptions& options, const BspState* bsp);
+                               const RenderOptions& options, Method& method);
 
 }  // namespace strata::detail

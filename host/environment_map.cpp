@@ -129,8 +129,17 @@ EnvironmentMap cube_from_cross(const Image& cross, const std::string& what) {
 
 namespace {
 
-cl::Buffer& upload(Runtime& rt, const std::string& name, const void* data, size_t bytes) {
-  cl::Buffer& b = rt.buffer(name, bytes);
+// The buffers of these one-off conversions and lookups live for one call; the ray tracer's
+// environment (DeviceEnvironment) keeps its texels.
+cl::Buffer scratch(Runtime& rt, size_t bytes, const char* what) {
+  cl_int err = CL_SUCCESS;
+  cl::Buffer b(rt.context(), CL_MEM_READ_WRITE, std::max<size_t>(bytes, 16), nullptr, &err);
+  cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
+  return b;
+}
+
+cl::Buffer upload(Runtime& rt, const char* what, const void* data, size_t bytes) {
+  cl::Buffer b = scratch(rt, bytes, what);
   if (bytes) STRATA_CL_CHECK(rt.queue().enqueueWriteBuffer(b, CL_TRUE, 0, bytes, data));
   return b;
 }
@@ -156,7 +165,7 @@ std::vector<float> device_texels(const EnvironmentMap& map) {
 
 namespace {
 
-cl::Buffer& upload_map(Runtime& rt, const std::string& name, const EnvironmentMap& map) {
+cl::Buffer upload_map(Runtime& rt, const char* name, const EnvironmentMap& map) {
   std::vector<float> texels = device_texels(map);
   return upload(rt, name, texels.data(), texels.size() * sizeof(float));
 }
@@ -192,8 +201,8 @@ EnvironmentMap convert_environment(Runtime& rt, const EnvironmentMap& source, En
   size_t texels = out.texel_count();
   if (texels > size_t(1) << 28) throw Error("environment map conversion: target is too large");
   out.rgba.resize(texels * 4);
-  cl::Buffer& src = upload_map(rt, "envmap.source", source);
-  cl::Buffer& dst = rt.buffer("envmap.target", out.rgba.size() * sizeof(float));
+  cl::Buffer src = upload_map(rt, "environment texels", source);
+  cl::Buffer dst = scratch(rt, out.rgba.size() * sizeof(float), "environment lookups");
   cl::Kernel k = rt.kernel("envmap_resample");
   set_args(k, cl_int(source.kind), src, cl_int(source.width), cl_int(source.height), cl_int(kind), cl_int(out.width),
            cl_int(out.height), cl_int(texels), dst);
@@ -208,9 +217,9 @@ std::vector<Vec4> sample_environment(Runtime& rt, const EnvironmentMap& map, con
   std::vector<Vec4> out(directions.size());
   if (count == 0) return out;
   std::vector<float> d = pack_directions(directions);
-  cl::Buffer& data = upload_map(rt, "envmap.source", map);
-  cl::Buffer& dirs = upload(rt, "envmap.queries", d.data(), d.size() * sizeof(float));
-  cl::Buffer& res = rt.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Buffer data = upload_map(rt, "environment texels", map);
+  cl::Buffer dirs = upload(rt, "environment queries", d.data(), d.size() * sizeof(float));
+  cl::Buffer res = scratch(rt, out.size() * sizeof(Vec4), "environment lookups");
   cl::Kernel k = rt.kernel("envmap_sample");
   set_args(k, cl_int(map.kind), data, cl_int(map.width), cl_int(map.height), cl_int(count), dirs, res);
   rt.launch("envmap.sample", k, size_t(count), 64);
@@ -278,11 +287,11 @@ std::vector<Vec4> sample_environment_box(Runtime& rt, const EnvironmentMap& map,
   std::vector<float> texels = device_texels(map), rec = box_record(box);
   texels.insert(texels.end(), rec.begin(), rec.end());
   std::vector<float> pp = pack_directions(points), dd = pack_directions(dirs);
-  cl::Buffer& data = upload(rt, "envmap.source", texels.data(), texels.size() * sizeof(float));
-  cl::Buffer& pb = upload(rt, "envmap.points", pp.data(), pp.size() * sizeof(float));
-  cl::Buffer& db = upload(rt, "envmap.queries", dd.data(), dd.size() * sizeof(float));
-  cl::Buffer& res = rt.buffer("envmap.results", out.size() * sizeof(Vec4));
-  cl::Buffer& res_dir = rt.buffer("envmap.result_dirs", out.size() * sizeof(Vec4));
+  cl::Buffer data = upload(rt, "environment texels", texels.data(), texels.size() * sizeof(float));
+  cl::Buffer pb = upload(rt, "environment points", pp.data(), pp.size() * sizeof(float));
+  cl::Buffer db = upload(rt, "environment queries", dd.data(), dd.size() * sizeof(float));
+  cl::Buffer res = scratch(rt, out.size() * sizeof(Vec4), "environment lookups");
+  cl::Buffer res_dir = scratch(rt, out.size() * sizeof(Vec4), "environment lookups");
   cl::Kernel k = rt.kernel("envmap_sample_box");
   set_args(k, cl_int(map.kind), data, cl_int(map.width), cl_int(map.height), cl_int(count), pb, db, res, res_dir);
   rt.launch("envmap.sample_box", k, size_t(count), 64);
@@ -310,9 +319,9 @@ std::vector<Vec4> DeviceEnvironment::sample(const std::vector<Vec3>& directions)
   std::vector<Vec4> out(directions.size());
   if (count == 0) return out;
   std::vector<float> d = pack_directions(directions);
-  cl::Buffer& dirs = rt_.buffer("envmap.queries", d.size() * sizeof(float));
+  cl::Buffer dirs = scratch(rt_, d.size() * sizeof(float), "environment lookups");
   rt_.write(dirs, 0, d.size() * sizeof(float), d.data(), "environment queries");
-  cl::Buffer& res = rt_.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Buffer res = scratch(rt_, out.size() * sizeof(Vec4), "environment lookups");
   cl::Kernel k = rt_.kernel("envmap_sample");
   set_args(k, cl_int(kind_), texels_, cl_int(width_), cl_int(height_), cl_int(count), dirs, res);
   rt_.launch("envmap.sample", k, size_t(count), 64);
@@ -326,8 +335,8 @@ std::vector<Vec4> environment_address(Runtime& rt, EnvironmentMap::Kind kind, in
   std::vector<Vec4> out(directions.size());
   if (count == 0) return out;
   std::vector<float> d = pack_directions(directions);
-  cl::Buffer& dirs = upload(rt, "envmap.queries", d.data(), d.size() * sizeof(float));
-  cl::Buffer& res = rt.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Buffer dirs = upload(rt, "environment queries", d.data(), d.size() * sizeof(float));
+  cl::Buffer res = scratch(rt, out.size() * sizeof(Vec4), "environment lookups");
   cl::Kernel k = rt.kernel("envmap_address");
   set_args(k, cl_int(kind), cl_int(width), cl_int(height), cl_int(count), dirs, res);
   rt.launch("envmap.address", k, size_t(count), 64);
@@ -339,8 +348,8 @@ std::vector<Vec4> environment_direction(Runtime& rt, EnvironmentMap::Kind kind, 
   int count = checked_count(coords.size(), "environment_direction");
   std::vector<Vec4> out(coords.size());
   if (count == 0) return out;
-  cl::Buffer& in = upload(rt, "envmap.queries", coords.data(), coords.size() * sizeof(Vec4));
-  cl::Buffer& res = rt.buffer("envmap.results", out.size() * sizeof(Vec4));
+  cl::Buffer in = upload(rt, "environment queries", coords.data(), coords.size() * sizeof(Vec4));
+  cl::Buffer res = scratch(rt, out.size() * sizeof(Vec4), "environment lookups");
   cl::Kernel k = rt.kernel("envmap_direction");
   set_args(k, cl_int(kind), cl_int(count), in, res);
   rt.launch("envmap.direction", k, size_t(count), 64);

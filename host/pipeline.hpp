@@ -1,164 +1,136 @@
-// strata — one frame's stages on the device: setup, binning, per-tile rasterization.
-// Each stage has one kernel file in kernels/; this class owns their buffers and launches.
+// strata — the stages every method shares, for one view of a frame: setup and binning
+// (kernels/setup.cl, binning.cl), the per-tile kernels' common arguments, the one-layer pass
+// (kernels/layer.cl: opaque, stipple, a peel pass), the frame's shared buffers and the view
+// state (a reflected view, a dynamic cube map's face). The methods (host/methods/) run their own
+// passes on top of it.
 #pragma once
 
-#include <utility>
+#include <deque>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 
+#include "device_scene.hpp"
 #include "runtime.hpp"
-#include "strata/scene.hpp"
 #include "strata/shared.h"
 
 namespace strata::detail {
 
+class FragmentLists;
+
 // The view-projection of docs/rasterization.md §1: computed in double, rounded to float.
 glm::mat4 view_projection(const Camera& camera, int width, int height);
 
-// A material as the kernels see it.
-StMaterial device_material(const Material& m);
+// Launch shapes: elementwise kernels in groups of 64; per-tile (or per-chunk) kernels one
+// work-item a group.
+constexpr size_t kLocal1D = 64;
+constexpr size_t kLocalTile = 1;
 
-// The parameters of one raster_layer pass (the background is filled in by raster_layer).
-inline StLayerParams layer_params(uint32_t peel, uint32_t stipple, uint32_t resolve, bool keys, bool stencil = false) {
+// The parameters of one raster_layer pass: which fragments compete for a pixel (all, those
+// behind the previous layer, those a stipple pattern lets through) and what happens to the
+// winner (written opaque, or under-composited); `keys`: also write each pixel's nearest key.
+inline StLayerParams layer_params(uint32_t peel, uint32_t stipple, uint32_t resolve, bool keys) {
   StLayerParams lp{};
   lp.peel = peel;
   lp.stipple = stipple;
   lp.resolve = resolve;
   lp.write_keys = keys ? 1u : 0u;
-  lp.use_stencil = stencil ? 1u : 0u;
   return lp;
-}
-
-// An opaque pass: the nearest fragment, shaded.
-inline StLayerParams opaque_layer(bool keys = false, bool stencil = false) {
-  return layer_params(ST_PEEL_NONE, ST_STIPPLE_NONE, ST_RESOLVE_OPAQUE, keys, stencil);
 }
 
 class Pipeline {
  public:
   // Validates the scene (strata::validate: BadInput naming the field) before any device work,
-  // then uploads it.
+  // then uploads it (DeviceScene).
   Pipeline(Runtime& rt, Scene scene);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
 
-  // Stages shared by every method. Results stay in device buffers named below.
+  Runtime& runtime() { return rt_; }
+  DeviceScene& device_scene() { return scene_; }
+  const DeviceScene& device_scene() const { return scene_; }
+  const Scene& scene() const { return scene_.scene(); }
+
+  // One view's setup and binning; the results stay in the pipeline's buffers for the passes.
   struct Geometry {
     int width = 0, height = 0;
     uint32_t tiles_x = 0, tiles_y = 0, tiles = 0;
     uint32_t setup_triangles = 0;
     uint64_t bin_entries = 0;
     uint32_t counters[ST_STAT_COUNT] = {};
+    size_t pixels() const { return size_t(width) * size_t(height); }
   };
   Geometry setup_and_bin(const glm::mat4& view_projection, int width, int height, const StSetupParams& sp = {});
+  // The binned tiles of the last setup_and_bin: each tile's first bin entry (tiles + 1 entries).
+  cl::Buffer& tile_start() { return tile_start_.get(rt_); }
 
+  // What the per-tile passes report (ST_TILE_STATS per tile, summed on the host).
   struct Coverage {
     uint64_t fragments = 0;
     uint32_t max_depth_complexity = 0;
     uint64_t covered_pixels = 0;
   };
-  struct LayerResult {
-    Coverage coverage;             // of all fragments the pass rasterized
-    uint64_t won = 0;              // pixels that got a fragment in this pass (raster_exact: tiles
-                                   // left to the fragment lists)
+  struct TileResults {
+    Coverage coverage;               // of all fragments the pass rasterized
+    uint64_t won = 0;                // ST_TS_WON summed: pixels that got a fragment (a layer pass),
+                                     // tiles left to the fragment lists (the exact pass)
     uint64_t flagged_fragments = 0;  // fragments of the tiles with a nonzero ST_TS_WON
-    float max_transmittance = 0;   // left where a fragment won (under-compositing)
+    float max_transmittance = 0;     // left where a fragment won (under-compositing)
   };
+  // Reads the tile statistics the last per-tile pass wrote (waits for it).
+  TileResults tile_results(const Geometry& g);
 
-  // One layer per pixel (kernels/raster.cl raster_layer): opaque, one peel pass, stipple.
-  // Writes "image" (opaque: colour; under: the accumulator) and, when asked, "nearest_key".
-  // `out` and `keys` name the image and key buffers (a reflected pass renders beside the main
-  // image); `stencil` the mask buffer when params.use_stencil.
-  LayerResult raster_layer(const Geometry& g, const StLayerParams& params, const std::string& stage,
-                           const std::string& out = "image", const std::string& keys = "nearest_key",
-                           const std::string& stencil = "mirror.stencil");
-  void peel_init(const Geometry& g);     // accumulator 0, transmittance 1, no previous layer
-  void finish_under(const Geometry& g);  // image = accumulator + transmittance · background
+  // The arguments every per-tile kernel starts with (kernels/tile.cl TILE_ARGS: tris, bins,
+  // tile_start, tiles_x, width, height, then SHADE_INPUT_ARGS); returns the next argument's index.
+  cl_uint set_tile_args(cl::Kernel& k, const Geometry& g);
 
-  // Single-pass approximations (kernels/oit.cl), straight to "image".
-  LayerResult raster_wboit(const Geometry& g);
-  LayerResult raster_kbuffer(const Geometry& g, uint32_t k_slots);
-  // Dual depth peeling: state init, one pass (front and back layer), and the final blend.
-  void dual_init(const Geometry& g);
-  LayerResult raster_dual_peel(const Geometry& g);
-  void finish_dual(const Geometry& g);
+  // The frame's shared buffers, sized for `g`: the premultiplied image every method writes, the
+  // per-tile statistics, each pixel's nearest key (the opaque pass, when asked).
+  cl::Buffer& image(const Geometry& g) { return image_.ensure(rt_, g.pixels() * sizeof(cl_float4)); }
+  cl::Buffer& tile_stats(const Geometry& g) {
+    return tile_stats_.ensure(rt_, size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t));
+  }
+  cl::Buffer& nearest_keys(const Geometry& g) { return nearest_key_.ensure(rt_, g.pixels() * sizeof(uint64_t)); }
+  // The image (and keys) as the last frame left them.
+  cl::Buffer& image() { return image_.get(rt_); }
+  cl::Buffer& nearest_keys() { return nearest_key_.get(rt_); }
+  // A 16-byte buffer for the arguments a pass does not use.
+  cl::Buffer& unused() { return unused_.get(rt_); }
+  // The per-pixel fragment lists (count, fill, composite) that abuffer, sorted, convex and bsp share.
+  FragmentLists& fragment_lists() { return *fragments_; }
 
-  // The exact method with no fragment storage (raster.cl raster_exact), straight to "image";
-  // `won` counts the tiles of more triangles than it sorts, which it leaves unwritten.
-  LayerResult raster_exact(const Geometry& g);
-  // Fragment buffer, count pass: "pixel_count" and the fragments' start per tile (host copy).
-  // With `only_flagged`, only the tiles raster_exact left to the lists (the others count 0 and
-  // keep raster_exact's statistics); the coverage returned is still the whole frame's.
-  Coverage count_fragments(const Geometry& g, std::vector<uint32_t>& tile_frag_start, bool only_flagged = false);
-  // Fill pass of the whole frame, for reading back: "pixel_offset", "frag_key", "frag_color".
-  void fill_fragments(const Geometry& g, uint32_t frag_count);
-  // The fragment-buffer methods in one kernel (raster.cl raster_composite): `slots` work-items
-  // each composite tiles into "image", with a scratch of `capacity` fragments each: each
-  // pixel's fragments filled into the scratch and sorted — by the depth key; or by a draw
-  // order, table[2·key id + back_facing]; or with `pieces` (the BSP tree's device data),
-  // table[the fragment's piece].
-  struct Pieces {
-    const cl::Buffer* root;                 // per source triangle: a piece or its first decision
-    const cl::Buffer* decisions;            // StBspDecision
-    const cl::Buffer* candidates;           // scene triangles, as the decisions list them
-    const std::vector<uint8_t>* eye_front;  // per BSP node, this view: the eye on its front side
+  // The one-layer pass (kernels/layer.cl raster_layer): per pixel the nearest competing fragment,
+  // shaded; `targets` are where it writes (null: not written).
+  struct LayerTargets {
+    cl::Buffer* image = nullptr;          // opaque: the colour; under: the accumulator
+    cl::Buffer* transmittance = nullptr;  // under
+    cl::Buffer* layer_z = nullptr;        // peeling: the previous layer, then this one
+    cl::Buffer* layer_id = nullptr;
+    cl::Buffer* keys = nullptr;           // each pixel's nearest key, when params.write_keys
   };
-  // With `only_flagged`, only the tiles raster_exact left to the lists.
-  void fill_and_composite(const Geometry& g, uint32_t slots, uint32_t capacity, const std::vector<uint64_t>* order,
-                          const Pieces* pieces, bool only_flagged = false);
+  TileResults raster_layer(const Geometry& g, const StLayerParams& params, const std::string& stage,
+                           const LayerTargets& targets);
+
+  // The background the view composites over, premultiplied: the scene's, or (0, 0, 0, 0) for a
+  // reflection (ViewState::transparent_background).
+  cl_float4 background() const;
 
   // Exclusive scan of n uints from `in` into `out` (n + 1 entries); returns the total, read
   // back (a wait for the queue), or 0 without `read_total`.
   uint64_t scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out, bool read_total = true);
 
-  Runtime& runtime() { return rt_; }
-  // The arguments every per-tile kernel starts with (raster.cl: tris, bins, tile_start,
-  // tiles_x, width, height, SHADE_INPUT_ARGS); returns the next argument's index
-  // (kTileArgCount). Public for the benchmark's kernels (bench/kernel_shapes.cpp).
-  static constexpr cl_uint kTileArgCount = 16;
-  cl_uint set_tile_args(cl::Kernel& k, const Geometry& g);
-
-  // A read-only device copy of static per-scene data (counted in scene_bytes).
-  template <typename T>
-  cl::Buffer upload_static(const std::vector<T>& v, const char* what);
-  const Scene& scene() const { return scene_; }
-  void set_camera(const Camera& c) { scene_.camera = c; }
-  // Scene changes between frames, written in place into the uploaded buffers (the scene's copy
-  // follows). update_object replaces object `object`'s vertices (3 per triangle, its triangle
-  // count unchanged) and its centre. Both it and update_material rank the triangles again (the
-  // key ids are a function of positions, normals and materials).
-  void update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals);
-  void update_material(uint32_t index, const Material& m);
-  void update_light(uint32_t index, const Light& l);
-  void set_mirror(uint32_t index, const Mirror& m) { scene_.mirrors.at(index) = m; }
-  // The environment map the shading samples, converted to `kind` ("latlong", "cube", "sphere";
-  // "" as the scene gives it) at `size` (RenderOptions::envmap_size; 0: the default size) and,
-  // with `box` and a scene box, looked up box-projected; uploaded once per (kind, size, box).
-  void use_environment(const std::string& kind, int size = 0, bool box = true);
-  // A dynamic environment's cube map, once rendered (dynamic_cube_map.cpp); it is uploaded anew.
-  // An empty map (to be rendered again) means no environment until then.
-  void set_environment_map(EnvironmentMap map) {
-    scene_.environment.map = std::move(map);
-    env_uploaded_ = false;
-    if (scene_.environment.map.rgba.empty()) env_kind_ = ST_ENV_NONE;
-  }
-  // The environment the shading samples now (after use_environment), for kernels beyond shading.
-  struct EnvironmentView {
-    const cl::Buffer* buffer;
-    uint32_t kind;  // ST_ENV_NONE, or the kind with ST_ENV_BOX for a box-projected lookup
-    int width, height;
-    float intensity;
-  };
-  EnvironmentView environment_view() const {
-    return {&env_, env_kind_, env_width_, env_height_, scene_.environment.intensity};
-  }
   // What one view's passes see beyond the camera's (a reflected view, a dynamic cube map's face),
   // set for a scope by ViewScope and restored when it ends, also on an exception.
   struct ViewState {
     bool has_eye = false;
-    glm::vec3 eye{0.0f};                       // shading and the painter's and bsp's order
-    bool transparent_background = false;       // composite over (0, 0, 0, 0): a reflection
-    const cl::Buffer* tile_mask = nullptr;     // bin only the tiles whose byte is set
-    const cl::Buffer* mirror_weight = nullptr; // per mirror: its reflection's weight (shared.h)
-    const cl::Buffer* mirror_images = nullptr; // per mirror: its reflection image
+    glm::vec3 eye{0.0f};                        // shading and the painter's and bsp's order
+    bool transparent_background = false;        // composite over (0, 0, 0, 0): a reflection
+    const cl::Buffer* tile_mask = nullptr;      // bin only the tiles whose byte is set
+    const cl::Buffer* mirror_weight = nullptr;  // per mirror: its reflection's weight (shared.h)
+    const cl::Buffer* mirror_images = nullptr;  // per mirror: its reflection image
   };
   class ViewScope {
    public:
@@ -173,59 +145,44 @@ class Pipeline {
   };
   // The eye the current view is seen from: the camera's, or a reflected view's mirrored eye.
   glm::vec3 view_eye() const;
-  // Per source triangle: the index of the mirror it belongs to, or ST_NONE (uploaded).
-  const std::vector<uint32_t>& triangle_mirror() const { return tri_mirror_; }
-  double upload_ms() const { return upload_ms_; }
-  // The key id of each triangle (strata::key_ids of the scene as edited) and its inverse (key id →
-  // triangle index), on the host and on the device; rank_ms() is the last ranking's host time.
-  const std::vector<uint32_t>& key_ids() const { return key_ids_; }
-  const std::vector<uint32_t>& primitive_of_key() const { return primitive_of_key_; }
-  cl::Buffer& primitive_of_key_buffer() { return primitive_of_key_buf_; }
-  double rank_ms() const { return rank_ms_; }
-  // The host time of every ranking since the last call (the first upload's, then edits').
-  double take_rank_ms() { return std::exchange(pending_rank_ms_, 0.0); }
-  size_t scene_bytes() const { return scene_bytes_; }
-  // Each object's centre: the mean of its vertices (the painter's methods sort by it).
-  const std::vector<glm::vec3>& object_centres() const { return object_centres_; }
+
+  // The planar reflections' buffers (planar_reflection.cpp): per reflection level, the tiles a
+  // mirror covers and the mirrors' reflection images; the unmasked path's stencil, image and keys.
+  struct ReflectionBuffers {
+    std::deque<DeviceBuffer> tile_masks, images;  // by level; deque: references stay valid
+    DeviceBuffer stencil{"mirror stencil"}, image{"mirror image"}, keys{"mirror keys"};
+    DeviceBuffer& tile_mask(size_t level) { return at(tile_masks, level, "mirror tile mask"); }
+    DeviceBuffer& level_images(size_t level) { return at(images, level, "mirror images"); }
+
+   private:
+    static DeviceBuffer& at(std::deque<DeviceBuffer>& v, size_t level, const char* what) {
+      while (v.size() <= level) v.emplace_back(what);
+      return v[level];
+    }
+  };
+  ReflectionBuffers& reflection_buffers() { return reflection_; }
 
  private:
   void set_shade_args(cl::Kernel& k, cl_uint first, const Geometry& g);
-  LayerResult tile_results(uint32_t tiles);
-  cl_float4 background() const;
-  void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
 
   Runtime& rt_;
-  Scene scene_;  // owned: frames outlive the caller's scene
-  cl::Buffer positions_, normals_, tri_material_, materials_, lights_;
-  std::vector<uint32_t> key_ids_, primitive_of_key_;
-  cl::Buffer key_ids_buf_, primitive_of_key_buf_;
-  double rank_ms_ = 0, pending_rank_ms_ = 0;
-  uint32_t triangles_ = 0;
-  uint32_t light_count_ = 0;
-  double upload_ms_ = 0;
-  size_t scene_bytes_ = 0;
-  std::vector<glm::vec3> object_centres_;
-  glm::mat4 frame_mvp_{1.0f};
-  std::vector<uint32_t> tri_mirror_;
-  cl::Buffer tri_mirror_buf_, no_mirror_weight_, no_mirror_images_;
+  DeviceScene scene_;
   ViewState view_;
-  cl::Buffer env_;
-  uint32_t env_kind_ = ST_ENV_NONE;  // with ST_ENV_BOX for a box-projected lookup
-  int env_width_ = 0, env_height_ = 0;
-  std::string env_request_;  // the (kind, size, box) the upload was made for
-  bool env_uploaded_ = false;
+  glm::mat4 frame_mvp_{1.0f};
   uint32_t frame_counters_[ST_STAT_COUNT] = {};
-};
+  cl::Buffer no_mirror_weight_, no_mirror_images_;
+  // setup and binning
+  DeviceBuffer mvp_{"view-projection"}, setup_stats_{"setup counters"}, setup_counts_{"setup counts"},
+      setup_offsets_{"setup offsets"}, key_flags_{"setup key flags"}, triangles_{"setup records"},
+      scan_sums_{"scan block sums"}, bin_work_{"binning work"}, bin_work_start_{"binning work starts"},
+      bin_bounds_{"binning chunk bounds"}, bin_counts_{"binning counts"}, bin_totals_{"binning totals"},
+      tile_start_{"tile starts"}, bin_entries_{"bin entries"};
+  // the frame's shared outputs
+  DeviceBuffer image_{"image"}, tile_stats_{"tile statistics"}, nearest_key_{"nearest keys"}, unused_{"unused"};
+  std::unique_ptr<FragmentLists> fragments_;
+  ReflectionBuffers reflection_;
 
-template <typename T>
-cl::Buffer Pipeline::upload_static(const std::vector<T>& v, const char* what) {
-  cl_int err = CL_SUCCESS;
-  size_t bytes = std::max<size_t>(v.size() * sizeof(T), 16);
-  cl::Buffer b(rt_.context(), CL_MEM_READ_ONLY, bytes, nullptr, &err);
-  cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
-  rt_.write(b, 0, v.size() * sizeof(T), v.data(), what);
-  scene_bytes_ += bytes;
-  return b;
-}
+  friend class FragmentLists;
+};
 
 }  // namespace strata::detail

@@ -26,8 +26,6 @@ std::array<double, 16> reflection_matrix(const Vec3& normal, const Vec3& point) 
 namespace strata::detail {
 
 namespace {
-constexpr size_t kLocal = 64;     // elementwise kernels
-constexpr size_t kLocalTile = 1;  // one work-item per tile: one group each
 
 glm::dvec3 d3(const Vec3& v) { return {v.x, v.y, v.z}; }
 
@@ -48,7 +46,7 @@ struct View {
 struct Frame {
   Pipeline& p;
   const RenderOptions& o;
-  const BspState* bsp;
+  Method& method;
   int width, height;
   size_t pixels;
   std::deque<cl::Buffer> weight_buffers;
@@ -60,13 +58,13 @@ struct Frame {
 // environment (none for a dynamic one: the scene itself, which the view has drawn), the view's
 // inverse clip matrix and eye, and its mirror's plane.
 struct ViewMiss {
-  Pipeline::EnvironmentView env;
+  DeviceScene::EnvironmentView env;
   cl_float16 inv_vp;
   cl_float4 eye, plane;
 };
 
 ViewMiss view_miss(const Pipeline& p, const View& c) {
-  ViewMiss m{p.environment_view(), {}, {}, {}};
+  ViewMiss m{p.device_scene().environment_view(), {}, {}, {}};
   if (p.scene().environment.dynamic) m.env.kind = ST_ENV_NONE;
   glm::mat4 inv = glm::mat4(glm::inverse(c.vp));  // its rays are the reflected ones
   for (int i = 0; i < 16; ++i) m.inv_vp.s[i] = inv[i / 4][i % 4];
@@ -118,7 +116,7 @@ void resolve_reflection(Frame& f, const View& c, uint32_t m, cl::Buffer& out) {
   cl::Kernel k = rt.kernel("reflection_resolve");
   const cl_uint tiles_x = cl_uint(f.width + ST_TILE - 1) / ST_TILE, tiles_y = cl_uint(f.height + ST_TILE - 1) / ST_TILE;
   const cl_uint tiles = tiles_x * tiles_y;
-  set_args(k, tiles, tiles_x, cl_int(f.width), cl_int(f.height), *c.tile_mask, rt.buffer("image", 0), out,
+  set_args(k, tiles, tiles_x, cl_int(f.width), cl_int(f.height), *c.tile_mask, p.image(), out,
            cl_ulong(size_t(m) * f.pixels), background, *miss.env.buffer, cl_uint(miss.env.kind),
            cl_int(miss.env.width), cl_int(miss.env.height), miss.env.intensity, miss.inv_vp, miss.eye, miss.plane);
   rt.launch("mirror.resolve", k, tiles, kLocalTile);
@@ -146,7 +144,7 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
       // a mirror reflects on its front only: seen from behind (or edge-on) it shows its own colour
       if (!(glm::dot(glm::normalize(d3(mr.normal)), v.eye - d3(mr.point)) > 0)) continue;
       // the tiles the mirror covers in this view: its own triangles set up and binned alone
-      const std::string mask_name = "mirror.tile_mask." + std::to_string(v.level + 1);
+      DeviceBuffer& mask = p.reflection_buffers().tile_mask(size_t(v.level) + 1);
       Pipeline::Geometry cover;
       {
         Pipeline::ViewScope scope(p, state);
@@ -157,17 +155,17 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
         cover = p.setup_and_bin(glm::mat4(v.vp), f.width, f.height, sp);
         if (cover.bin_entries == 0) continue;  // not in view: costs nothing more
         cl::Kernel k = rt.kernel("mirror_tile_mask");
-        set_args(k, cl_uint(cover.tiles), rt.buffer("bin.tile_start", 0), rt.buffer(mask_name, cover.tiles));
-        rt.launch("mirror.tiles", k, cover.tiles, kLocal);
+        set_args(k, cl_uint(cover.tiles), p.tile_start(), mask.ensure(rt, cover.tiles));
+        rt.launch("mirror.tiles", k, cover.tiles, kLocal1D);
       }
       View c = reflected(sc, v, m);
-      c.tile_mask = &rt.buffer(mask_name, 0);
+      c.tile_mask = &mask.get(rt);
       FrameStats cs;
       render_view(f, c, cs, nullptr);
       f.reflected_passes += 1;
       f.stats.reflection_levels = std::max<uint32_t>(f.stats.reflection_levels, uint32_t(c.level));
       f.stats.passes += cs.passes;
-      images = &rt.buffer("mirror.images." + std::to_string(v.level), mirrors * f.pixels * sizeof(cl_float4));
+      images = &p.reflection_buffers().level_images(size_t(v.level)).ensure(rt, mirrors * f.pixels * sizeof(cl_float4));
       resolve_reflection(f, c, m, *images);
       weight[m] = mr.reflectivity;
     }
@@ -184,7 +182,7 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
   Pipeline::Geometry g = p.setup_and_bin(glm::mat4(v.vp), f.width, f.height, setup_params(sc, v));
   uint32_t before = s.passes;
   s.passes = 0;
-  run_method(p, g, f.o, s, f.bsp);
+  f.method.render(p, g, f.o, s);
   s.passes += before;
   if (geometry) *geometry = g;
 }
@@ -192,10 +190,10 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
 }  // namespace
 
 void render_frame(Pipeline& p, const glm::mat4& vp, int width, int height, const RenderOptions& options,
-                  FrameStats& stats, const BspState* bsp, Pipeline::Geometry& main_geometry) {
+                  FrameStats& stats, Method& method, Pipeline::Geometry& main_geometry) {
   RenderOptions o = options;
   if (!options.mirrors) o.reflection_depth = 0;
-  Frame f{p, o, bsp, width, height, size_t(width) * size_t(height), {}, stats};
+  Frame f{p, o, method, width, height, size_t(width) * size_t(height), {}, stats};
   View v;
   v.vp = glm::dmat4(vp);
   v.eye = d3(p.scene().camera.eye);
@@ -211,10 +209,12 @@ void unmasked_reflections(Pipeline& p, const glm::mat4& vp, int width, int heigh
     glm::dvec3 front(mr.normal.x, mr.normal.y, mr.normal.z), viewer = d3(sc.camera.eye);
     if (!(glm::dot(front, viewer - d3(mr.point)) > 0)) continue;
     const Object& obj = sc.objects[mr.object];
+    Pipeline::ReflectionBuffers& rb = p.reflection_buffers();
+    cl::Buffer& stencil = rb.stencil.ensure(rt, pixels);
     cl::Kernel ks = rt.kernel("mirror_stencil");
-    set_args(ks, pixels, rt.buffer("nearest_key", 0), p.primitive_of_key_buffer(), obj.first_triangle,
-             obj.triangle_count, rt.buffer("mirror.stencil", pixels));
-    rt.launch("mirror.stencil", ks, pixels, kLocal);
+    set_args(ks, pixels, p.nearest_keys(), p.device_scene().primitive_of_key_buffer(), obj.first_triangle,
+             obj.triangle_count, stencil);
+    rt.launch("mirror.stencil", ks, pixels, kLocal1D);
 
     View camera;
     camera.vp = glm::dmat4(vp);
@@ -226,16 +226,18 @@ void unmasked_reflections(Pipeline& p, const glm::mat4& vp, int width, int heigh
     {
       Pipeline::ViewScope scope(p, state);
       auto g = p.setup_and_bin(glm::mat4(c.vp), width, height, setup_params(sc, c));
-      p.raster_layer(g, opaque_layer(true, false), "raster.reflected", "mirror.image", "mirror.key", "mirror.stencil");
+      Pipeline::LayerTargets to;
+      to.image = &rb.image.ensure(rt, g.pixels() * sizeof(cl_float4));
+      to.keys = &rb.keys.ensure(rt, g.pixels() * sizeof(uint64_t));
+      p.raster_layer(g, layer_params(ST_PEEL_NONE, ST_STIPPLE_NONE, ST_RESOLVE_OPAQUE, true), "raster.reflected", to);
     }
     // where nothing is reflected: what the reflected view misses, as in the masked path
     const ViewMiss miss = view_miss(p, c);
     cl::Kernel kb = rt.kernel("mirror_blend");
-    set_args(kb, pixels, cl_int(width), cl_int(height), rt.buffer("image", 0), rt.buffer("mirror.image", 0),
-             rt.buffer("mirror.stencil", 0), rt.buffer("nearest_key", 0), rt.buffer("mirror.key", 0), mr.reflectivity,
-             cl_uint(0), *miss.env.buffer, cl_uint(miss.env.kind), cl_int(miss.env.width), cl_int(miss.env.height),
-             miss.env.intensity, miss.inv_vp, miss.eye, miss.plane);
-    rt.launch("mirror.blend", kb, pixels, kLocal);
+    set_args(kb, pixels, cl_int(width), cl_int(height), p.image(), rb.image.get(rt), stencil, p.nearest_keys(),
+             rb.keys.get(rt), mr.reflectivity, *miss.env.buffer, cl_uint(miss.env.kind), cl_int(miss.env.width),
+             cl_int(miss.env.height), miss.env.intensity, miss.inv_vp, miss.eye, miss.plane);
+    rt.launch("mirror.blend", kb, pixels, kLocal1D);
     s.passes += 1;
   }
 }

@@ -3,7 +3,7 @@
 
 #include <glm/glm.hpp>
 
-#include "methods.hpp"
+#include "methods/method.hpp"
 #include "pipeline.hpp"
 #include "strata/renderer.hpp"
 
@@ -22,9 +22,9 @@ namespace strata::detail {
 // composited by the method like any other fragment. Leaves the image in "image" and the main
 // view's statistics in `stats`, with the reflected views' passes added to stats.passes and
 // counted in stats.reflection_passes / reflection_levels. Without mirrors (or with
-// options.mirrors false) it is run_method on one setup.
+// options.mirrors false) it is the method on one setup.
 void render_frame(Pipeline& p, const glm::mat4& vp, int width, int height, const RenderOptions& options,
-                  FrameStats& stats, const BspState* bsp, Pipeline::Geometry& main_geometry);
+                  FrameStats& stats, Method& method, Pipeline::Geometry& main_geometry);
 
 // The seed's unmasked reflection (`stencil` false; the opaque method, one bounce): after an
 // opaque frame rendered with nearest keys, each mirror's reflected pass is rendered everywhere

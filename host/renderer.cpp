@@ -7,8 +7,8 @@
 
 #include "strata/opencl.hpp"
 
-#include "bsp_tree.hpp"
-#include "methods.hpp"
+#include "fragment_lists.hpp"
+#include "methods/method.hpp"
 #include "pipeline.hpp"
 #include "planar_reflection.hpp"
 #include "dynamic_cube_map.hpp"
@@ -90,11 +90,11 @@ void fill_geometry_stats(FrameStats& s, const detail::Pipeline::Geometry& g) {
 }
 
 template <typename T>
-std::vector<T> read_buffer(detail::Runtime& rt, const std::string& name, size_t count) {
+std::vector<T> read_buffer(detail::Runtime& rt, cl::Buffer& b, size_t count, const char* what) {
   std::vector<T> v(count);
   if (count)
-    detail::cl_check(rt.queue().enqueueReadBuffer(rt.buffer(name, 0), CL_TRUE, 0, count * sizeof(T), v.data()),
-                     ("clEnqueueReadBuffer(" + name + ")").c_str());
+    detail::cl_check(rt.queue().enqueueReadBuffer(b, CL_TRUE, 0, count * sizeof(T), v.data()),
+                     (std::string("clEnqueueReadBuffer(") + what + ")").c_str());
   return v;
 }
 
@@ -104,12 +104,13 @@ Renderer::Renderer(Context& context, const Scene& scene) {
   // The Pipeline's constructor runs strata::validate on its copy first, before any device work.
   uint64_t before = context.runtime().uploaded_bytes();
   pipeline_ = std::make_unique<detail::Pipeline>(context.runtime(), scene);
+  methods_ = std::make_unique<detail::MethodSet>();
   pending_upload_bytes_ = context.runtime().uploaded_bytes() - before;
 }
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
-double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
+double Renderer::upload_ms() const { return pipeline_->device_scene().upload_ms(); }
 
 Frame Renderer::render(const RenderOptions& options) {
   if (options.reflections != "raster" && options.reflections != "raytrace")
@@ -120,12 +121,15 @@ Frame Renderer::render(const RenderOptions& options) {
     Frame f = raytrace(options, rw, rh);
     f.stats.scene_upload_bytes = pending_upload_bytes_;
     pending_upload_bytes_ = 0;
-    f.stats.key_rank_ms = pipeline_->take_rank_ms();
+    f.stats.key_rank_ms = pipeline_->device_scene().take_rank_ms();
     image_width_ = rw, image_height_ = rh;
     if (!options.read_back) {  // the traced image is made on the host: hand it over in device memory too
       detail::Runtime& rt = pipeline_->runtime();
       size_t bytes = f.image.rgba.size() * sizeof(float);
-      detail::cl_check(rt.queue().enqueueWriteBuffer(rt.buffer("image", bytes), CL_TRUE, 0, bytes, f.image.rgba.data()),
+      detail::Pipeline::Geometry g;
+      g.width = rw;
+      g.height = rh;
+      detail::cl_check(rt.queue().enqueueWriteBuffer(pipeline_->image(g), CL_TRUE, 0, bytes, f.image.rgba.data()),
                        "clEnqueueWriteBuffer(image)");
       f.image.rgba.clear();
     }
@@ -139,12 +143,11 @@ Frame Renderer::render(const RenderOptions& options) {
                 options.method + "' renders mirrors masked");
   detail::Runtime& rt = pipeline_->runtime();
   const uint64_t builds_before = rt.program_builds(), uploads_before = rt.uploaded_bytes();
-  bool bsp_built = false, environment_rendered = false;
-  if (detail::uses_bsp(options.method) && !bsp_) {  // one-time
-    bsp_ = detail::make_bsp_state(*pipeline_);
-    bsp_built = true;
-  }
+  bool environment_rendered = false;
   detail::Pipeline& p = *pipeline_;
+  detail::DeviceScene& ds = p.device_scene();
+  detail::Method& method = methods_->get(options.method);
+  const bool bsp_built = method.prepare(p);  // one-time work (the BSP tree) outside the frame time
   int w = 0, h = 0;
   resolve_size(p.scene(), options, rt.info(), w, h);
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
@@ -152,19 +155,19 @@ Frame Renderer::render(const RenderOptions& options) {
   // one-time per method: the scene is static, and the map is rendered with the frame's method
   if (env.present && env.dynamic && (env.map.rgba.empty() || dynamic_map_method_ != options.method)) {
     const Object& o = p.scene().objects[env.dynamic_object];
-    glm::vec3 c = p.object_centres()[env.dynamic_object];
+    glm::vec3 c = ds.object_centres()[env.dynamic_object];
     Vec3 at = env.box ? detail::environment_box(env, {c.x, c.y, c.z}, p.scene().source).capture
                       : detail::capture_point(env, {c.x, c.y, c.z});
-    p.set_environment_map(EnvironmentMap{});  // the faces see no environment of their own
-    p.use_environment(options.envmap, options.envmap_size, options.envmap_box);
+    ds.set_environment_map(EnvironmentMap{});  // the faces see no environment of their own
+    ds.use_environment(options.envmap, options.envmap_size, options.envmap_box);
     RenderOptions face = options;
     face.read_nearest_keys = false;
-    p.set_environment_map(detail::render_cube_map(p, glm::vec3(at.x, at.y, at.z), env.dynamic_size, o.first_triangle,
-                                                  o.triangle_count, face, bsp_.get()));
+    ds.set_environment_map(detail::render_cube_map(p, glm::vec3(at.x, at.y, at.z), env.dynamic_size, o.first_triangle,
+                                                   o.triangle_count, face, method));
     dynamic_map_method_ = options.method;
     environment_rendered = true;
   }
-  p.use_environment(options.envmap, options.envmap_size, options.envmap_box);  // one-time per (kind, size, box)
+  ds.use_environment(options.envmap, options.envmap_size, options.envmap_box);  // one-time per (kind, size, box)
   rt.take_stage_times();
 
   Frame f;
@@ -176,12 +179,12 @@ Frame Renderer::render(const RenderOptions& options) {
     RenderOptions run = options;
     run.read_nearest_keys = true;  // the mirrors' visible pixels come from the nearest fragments
     g = p.setup_and_bin(vp, w, h);
-    detail::run_method(p, g, run, f.stats, bsp_.get());
+    method.render(p, g, run, f.stats);
     detail::unmasked_reflections(p, vp, w, h, f.stats);
   } else {
     RenderOptions run = options;
     run.mirrors = mirrors;
-    detail::render_frame(p, vp, w, h, run, f.stats, bsp_.get(), g);
+    detail::render_frame(p, vp, w, h, run, f.stats, method, g);
   }
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -190,22 +193,22 @@ Frame Renderer::render(const RenderOptions& options) {
   f.stats.device = rt.info().name;
   f.stats.triangles = p.scene().triangle_count();
   fill_geometry_stats(f.stats, g);
-  f.stats.device_bytes = rt.peak_device_bytes() + p.scene_bytes();
+  f.stats.device_bytes = rt.peak_device_bytes() + ds.scene_bytes();
   f.stats.program_builds = uint32_t(rt.program_builds() - builds_before);
   f.stats.scene_upload_bytes = pending_upload_bytes_ + (rt.uploaded_bytes() - uploads_before);
   pending_upload_bytes_ = 0;
-  f.stats.key_rank_ms = p.take_rank_ms();
+  f.stats.key_rank_ms = ds.take_rank_ms();
   f.stats.bsp_built = bsp_built;
   f.stats.environment_rendered = environment_rendered;
   f.image.width = image_width_ = w;
   f.image.height = image_height_ = h;
   auto t1 = std::chrono::steady_clock::now();
-  if (options.read_back) f.image.rgba = read_buffer<float>(rt, "image", size_t(w) * h * 4);
+  if (options.read_back) f.image.rgba = read_buffer<float>(rt, p.image(), size_t(w) * h * 4, "image");
   if (options.read_nearest_keys) {
     if (options.method != "opaque" && options.method != "stipple")
       throw Error("read_nearest_keys: method '" + options.method + "' keeps no single nearest fragment");
-    f.nearest_key = read_buffer<uint64_t>(rt, "nearest_key", size_t(w) * h);
-    f.primitive_of_key = p.primitive_of_key();
+    f.nearest_key = read_buffer<uint64_t>(rt, p.nearest_keys(), size_t(w) * h, "nearest keys");
+    f.primitive_of_key = ds.primitive_of_key();
   }
   f.stats.readback_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
   return f;
@@ -213,16 +216,16 @@ Frame Renderer::render(const RenderOptions& options) {
 
 void Renderer::set_camera(const Camera& camera) {
   detail::check_camera(camera, "set_camera: camera");  // as validate() checks a scene's camera
-  pipeline_->set_camera(camera);
+  pipeline_->device_scene().set_camera(camera);
 }
 
 const Scene& Renderer::scene() const { return pipeline_->scene(); }
 
 void Renderer::scene_changed(bool geometry) {
-  if (geometry) bsp_.reset();  // the tree's planes are the triangles'
+  if (geometry) methods_->geometry_changed();  // the BSP tree's planes are the triangles'
   tracer_.reset();             // the BVH and the traced materials and lights
   const Environment& env = pipeline_->scene().environment;
-  if (env.present && env.dynamic) pipeline_->set_environment_map(EnvironmentMap{});  // rendered again
+  if (env.present && env.dynamic) pipeline_->device_scene().set_environment_map(EnvironmentMap{});  // rendered again
   dynamic_map_method_.clear();
 }
 
@@ -234,8 +237,8 @@ void Renderer::set_object_transform(uint32_t object, const std::array<float, 16>
   detail::PlacedObject placed =
       detail::place_object(sc, original_positions_, original_normals_, original_mirrors_, object, m);
   uint64_t before = pipeline_->runtime().uploaded_bytes();
-  pipeline_->update_object(object, placed.positions, placed.normals);
-  for (const auto& [i, mi] : placed.mirrors) pipeline_->set_mirror(i, mi);
+  pipeline_->device_scene().update_object(object, placed.positions, placed.normals);
+  for (const auto& [i, mi] : placed.mirrors) pipeline_->device_scene().set_mirror(i, mi);
   pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;
   scene_changed(true);
 }
@@ -247,7 +250,7 @@ void Renderer::set_material(uint32_t index, const Material& material) {
                 std::to_string(sc.materials.size()) + " materials");
   detail::check_material(material, "set_material: materials[" + std::to_string(index) + "]");
   uint64_t before = pipeline_->runtime().uploaded_bytes();
-  pipeline_->update_material(index, material);
+  pipeline_->device_scene().update_material(index, material);
   pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;
   scene_changed(false);
 }
@@ -259,7 +262,7 @@ void Renderer::set_light(uint32_t index, const Light& light) {
                 std::to_string(sc.lights.size()) + " lights");
   detail::check_light(light, "set_light: lights[" + std::to_string(index) + "]");
   uint64_t before = pipeline_->runtime().uploaded_bytes();
-  pipeline_->update_light(index, light);
+  pipeline_->device_scene().update_light(index, light);
   pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;
   scene_changed(false);
 }
@@ -267,7 +270,7 @@ void Renderer::set_light(uint32_t index, const Light& light) {
 DeviceImage Renderer::device_image() const {
   if (!image_width_) throw Error("device_image: no frame rendered yet");
   DeviceImage d;
-  d.buffer = pipeline_->runtime().buffer("image", size_t(image_width_) * size_t(image_height_) * 16)();
+  d.buffer = pipeline_->image()();
   d.width = image_width_;
   d.height = image_height_;
   d.row_pitch = size_t(image_width_) * 16;
@@ -313,8 +316,9 @@ Fragments Renderer::fragments(const RenderOptions& options) {
   resolve_size(p.scene(), options, rt.info(), w, h);
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
   std::vector<uint32_t> start;
-  auto cov = p.count_fragments(g, start);
-  p.fill_fragments(g, uint32_t(cov.fragments));
+  detail::FragmentLists& lists = p.fragment_lists();
+  auto cov = lists.count(g, start);
+  lists.fill(g, uint32_t(cov.fragments));
   Fragments out;
   out.stats.stages = rt.take_stage_times();
   out.stats.method = "fragments";
@@ -328,11 +332,11 @@ Fragments Renderer::fragments(const RenderOptions& options) {
   out.width = w;
   out.height = h;
   size_t pixels = size_t(w) * h;
-  out.count = read_buffer<uint32_t>(rt, "pixel_count", pixels);
-  out.offset = read_buffer<uint32_t>(rt, "pixel_offset", pixels);
-  out.key = read_buffer<uint64_t>(rt, "frag_key", cov.fragments);
-  out.rgba = read_buffer<float>(rt, "frag_color", cov.fragments * 4);
-  out.primitive_of_key = p.primitive_of_key();
+  out.count = read_buffer<uint32_t>(rt, lists.pixel_counts(), pixels, "fragments per pixel");
+  out.offset = read_buffer<uint32_t>(rt, lists.pixel_offsets(), pixels, "fragment offsets");
+  out.key = read_buffer<uint64_t>(rt, lists.keys(), cov.fragments, "fragment keys");
+  out.rgba = read_buffer<float>(rt, lists.colors(), cov.fragments * 4, "fragment colours");
+  out.primitive_of_key = p.device_scene().primitive_of_key();
   return out;
 }
 

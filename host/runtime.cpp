@@ -165,10 +165,14 @@ void expand(std::string_view name, std::set<std::string>& seen, std::string& out
   }
 }
 
-const char* kKernelFiles[] = {"scan.cl", "setup.cl", "binning.cl", "raster.cl", "oit.cl", "composite.cl", "planar_reflection.cl", "envmap.cl"};
+// The program's files; each includes what it needs (once). Methods' kernels are in methods/.
+const char* kKernelFiles[] = {"scan.cl",           "setup.cl",           "binning.cl",           "layer.cl",
+                              "fragments.cl",      "methods/abuffer.cl", "methods/peel.cl",      "methods/dual_peel.cl",
+                              "methods/wboit.cl",  "methods/kbuffer.cl", "planar_reflection.cl", "envmap.cl",
+                              "composite.cl"};
 const char* kBuildOptions = "-cl-std=CL1.2";
 
-// The kernels' row width (kernels/raster.cl ST_ROW_W): `requested` if not 0, else the
+// The kernels' row width (kernels/methods/abuffer.cl ST_ROW_W): `requested` if not 0, else the
 // environment's STRATA_VECTOR_WIDTH, else 16 lanes on devices whose native float vectors are
 // 16 wide (512-bit units) and 8 otherwise.
 int choose_row_width(int requested, const DeviceInfo& info) {
@@ -377,21 +381,13 @@ std::vector<StageTiming> Runtime::take_stage_times() {
   return out;
 }
 
-cl::Buffer& Runtime::buffer(const std::string& name, size_t bytes) {
-  bytes = std::max<size_t>(bytes, 16);
-  auto& b = buffers_[name];
-  if (b.bytes < bytes) {
-    device_bytes_ -= b.bytes;
-    b.buffer = cl::Buffer();  // release before allocating the larger one
-    b.bytes = 0;              // so that a failed allocation leaves no stale size behind
-    cl_int err = CL_SUCCESS;
-    b.buffer = cl::Buffer(context_, CL_MEM_READ_WRITE, bytes, nullptr, &err);
-    cl_check(err, ("clCreateBuffer(" + name + ", " + std::to_string(bytes) + " bytes)").c_str());
-    b.bytes = bytes;
-    device_bytes_ += bytes;
-    peak_device_bytes_ = std::max(peak_device_bytes_, device_bytes_);
-  }
-  return b.buffer;
+cl::Buffer Runtime::allocate(size_t bytes, const char* what) {
+  cl_int err = CL_SUCCESS;
+  cl::Buffer b(context_, CL_MEM_READ_WRITE, bytes, nullptr, &err);
+  cl_check(err, ("clCreateBuffer(" + std::string(what) + ", " + std::to_string(bytes) + " bytes)").c_str());
+  device_bytes_ += bytes;
+  peak_device_bytes_ = std::max(peak_device_bytes_, device_bytes_);
+  return b;
 }
 
 }  // namespace strata::detail

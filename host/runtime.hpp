@@ -9,6 +9,8 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <algorithm>
 #include <vector>
 
 #include "strata/error.hpp"
@@ -75,8 +77,10 @@ class Runtime {
   // Device time per stage since the last call (waits for the queue).
   std::vector<StageTiming> take_stage_times();
 
-  // Device buffers, reused across frames and grown only when a frame needs more.
-  cl::Buffer& buffer(const std::string& name, size_t bytes);
+  // A new read-write device buffer of `bytes`, counted in device_bytes() until release(bytes);
+  // DeviceBuffer is its one user.
+  cl::Buffer allocate(size_t bytes, const char* what);
+  void release(size_t bytes) { device_bytes_ -= bytes; }
   size_t device_bytes() const { return device_bytes_; }
   size_t peak_device_bytes() const { return peak_device_bytes_; }
 
@@ -95,13 +99,46 @@ class Runtime {
   uint64_t uploaded_bytes_ = 0;
   std::map<std::string, cl::Kernel> kernels_;
   std::vector<StageClock> stages_;
-  struct Sized {
-    cl::Buffer buffer;
-    size_t bytes = 0;
-  };
-  std::map<std::string, Sized> buffers_;
   size_t device_bytes_ = 0;
   size_t peak_device_bytes_ = 0;
+};
+
+// A device buffer a frame writes and later frames reuse: grown (its contents dropped) only when a
+// frame needs more than it has. Each has one owner (the pipeline, a method, the reflections),
+// which names it by a member, not by a string.
+class DeviceBuffer {
+ public:
+  explicit DeviceBuffer(const char* what) : what_(what) {}
+  ~DeviceBuffer() {
+    if (rt_) rt_->release(bytes_);
+  }
+  DeviceBuffer(const DeviceBuffer&) = delete;
+  DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+  DeviceBuffer(DeviceBuffer&& o) noexcept
+      : what_(o.what_), rt_(std::exchange(o.rt_, nullptr)), buffer_(std::move(o.buffer_)), bytes_(std::exchange(o.bytes_, 0)) {}
+
+  // At least `bytes` (16 at least), allocated on `rt`.
+  cl::Buffer& ensure(Runtime& rt, size_t bytes) {
+    bytes = std::max<size_t>(bytes, 16);
+    if (bytes_ < bytes) {
+      if (rt_) rt_->release(bytes_);
+      buffer_ = cl::Buffer();  // release before allocating the larger one
+      bytes_ = 0;              // so that a failed allocation leaves no stale size behind
+      buffer_ = rt.allocate(bytes, what_);
+      rt_ = &rt;
+      bytes_ = bytes;
+    }
+    return buffer_;
+  }
+  // The buffer as an earlier ensure() left it (a 16-byte one if none did).
+  cl::Buffer& get(Runtime& rt) { return ensure(rt, 0); }
+  size_t bytes() const { return bytes_; }
+
+ private:
+  const char* what_;
+  Runtime* rt_ = nullptr;
+  cl::Buffer buffer_;
+  size_t bytes_ = 0;
 };
 
 // Sets kernel arguments in order from index `first`, checking each.

@@ -1,13 +1,10 @@
-/* strata — compositing one pixel's fragments: sorted (by the depth key or by a draw order
- * table), then blended front to back. Shared by the exact method's tile kernel (raster.cl) and
- * the stand-alone composite (composite.cl). */
+/* strata — compositing one pixel's fragments: sorted (by the depth key, a draw-order table or
+ * the BSP pieces' order: ST_ORDER_*), then blended front to back (fragments.cl raster_composite;
+ * the exact pass, methods/abuffer.cl, does the same operations in registers). */
 #ifndef STRATA_BLEND_CL
 #define STRATA_BLEND_CL
 #include "common.cl"
 
-#define ST_ORDER_KEY 0u   /* the depth key: the exact A-buffer */
-#define ST_ORDER_TABLE 1u /* table[2·key id + back_facing]: the painter's draw order */
-#define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece], then the key */
 #define SORT_PRIVATE 64   /* pixels with at most this many fragments sort in private memory */
 
 /* key_flags[key id]: setup_count's ST_FLAG_* of the key id's primitive. */

@@ -75,14 +75,15 @@ __kernel void mirror_stencil(uint pixels, __global const ulong* nearest_key, __g
   stencil[p] = (k != ~0UL && primitive_of_key[(uint)k] - first < count) ? 1 : 0;
 }
 
-/* Inside the mask: reflectivity · reflection + (1 − reflectivity) · the reflector's own colour,
- * the reflection's misses seen by view_miss for the reflected view (inv_vp, eye: its own).
- * Without the mask (`stenciled` 0, the seed's failure case), the reflected geometry also shows
- * wherever it is nearer than the scene's own nearest fragment: reflections outside the mirror. */
+/* The unmasked reflection (RenderOptions::stencil false, the opaque method, one bounce): on the
+ * mirror's own pixels (`stencil`), reflectivity · reflection + (1 − reflectivity) · the
+ * reflector's own colour, the reflection's misses seen by view_miss for the reflected view
+ * (inv_vp, eye: its own); elsewhere the reflected geometry also shows wherever it is nearer than
+ * the scene's own nearest fragment: the reflections outside the mirror that a stencil prevents. */
 __kernel void mirror_blend(uint pixels, int width, int height, __global float4* image,
                            __global const float4* reflected, __global const uchar* stencil,
                            __global const ulong* main_key, __global const ulong* reflected_key, float reflectivity,
-                           uint stenciled, __global const float* env, uint env_kind, int env_w, int env_h,
+                           __global const float* env, uint env_kind, int env_w, int env_h,
                            float env_intensity, float16 inv_vp, float4 eye, float4 plane) {
   uint p = get_global_id(0);
   if (p >= pixels) return;
@@ -91,7 +92,7 @@ __kernel void mirror_blend(uint pixels, int width, int height, __global float4* 
                                            : view_miss(p, width, height, reflected[p], env, env_kind, env_w,
                                                        env_h, env_intensity, inv_vp, eye, plane);
     image[p] = reflectivity * refl + (1.0f - reflectivity) * image[p];
-  } else if (!stenciled && reflected_key[p] < main_key[p]) {
+  } else if (reflected_key[p] < main_key[p]) {
     image[p] = reflected[p];
   }
 }

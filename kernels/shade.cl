@@ -4,7 +4,7 @@
  *
  * Shading works on one tile row at a time: 16 pixel centres of ONE triangle as float16 lanes, so
  * PoCL emits wide SIMD code for the whole illumination model. Rows covered by several triangles
- * are shaded once per distinct triangle (see raster.cl). */
+ * are shaded once per distinct triangle (see layer.cl). */
 #ifndef STRATA_SHADE_CL
 #define STRATA_SHADE_CL
 #include "common.cl"

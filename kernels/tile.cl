@@ -133,23 +133,60 @@ inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16
   return c;
 }
 
-/* The loop every per-tile kernel runs: the tile's bin in key-id order; for each triangle `t`
- * (setup index `ti`) that covers the tile and each row `j` with a covered lane, the body sees the
- * row's coverage mask `m` and depths `z`. `tx0`, `ty0` (the tile's origin), `tile`, `tris`,
- * `bins` and `tile_start` must be in scope. */
-#define FOR_EACH_COVERED_ROW(...)                                        \
-  for (uint b_ = tile_start[tile]; b_ < tile_start[tile + 1]; ++b_) {    \
-    uint ti = bins[b_];                                                  \
-    __global const StSetupTri* t = tris + ti;                            \
-    TileCover c_;                                                        \
-    if (!tile_cover(t, tx0, ty0, &c_)) continue;                         \
-    float16 zcol_ = depth_columns(t, tx0);                               \
-    for (int j = c_.j0; j <= c_.j1; ++j) {                               \
-      int16 m = cover_row(&c_);                                          \
-      if (!any_lane(m)) continue;                                        \
-      float16 z = depth_row(t, zcol_, ty0 + j);                          \
-      __VA_ARGS__                                                        \
-    }                                                                    \
+/* The walk every per-tile kernel makes: the tile's bin in key-id order, stopping at each
+ * triangle that covers the tile, then its rows:
+ *
+ *   BinWalk w = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+ *   while (next_covering(&w))
+ *     for (int j = w.c.j0; j <= w.c.j1; ++j) {
+ *       int16 m = cover_row(&w.c);
+ *       if (!any_lane(m)) continue;
+ *       float16 z = depth_row(w.t, w.zcol, ty0 + j);
+ *       ...
+ *     }
+ */
+typedef struct {
+  __global const StSetupTri* t; /* the triangle (setup index ti) */
+  uint ti;
+  TileCover c;                  /* its cover of the tile */
+  float16 zcol;                 /* its depth_columns */
+  __global const StSetupTri* tris;
+  __global const uint* bins;
+  uint b, end; /* the next bin entry, the tile's last */
+  int tx0, ty0;
+} BinWalk;
+
+inline BinWalk bin_walk(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
+                        uint tile, int tx0, int ty0) {
+  BinWalk w;
+  w.tris = tris;
+  w.bins = bins;
+  w.b = tile_start[tile];
+  w.end = tile_start[tile + 1];
+  w.tx0 = tx0;
+  w.ty0 = ty0;
+  return w;
+}
+
+inline int next_covering(BinWalk* w) {
+  while (w->b < w->end) {
+    w->ti = w->bins[w->b++];
+    w->t = w->tris + w->ti;
+    if (tile_cover(w->t, w->tx0, w->ty0, &w->c)) {
+      w->zcol = depth_columns(w->t, w->tx0);
+      return 1;
+    }
   }
+  return 0;
+}
+
+/* Shades every covered lane of a row and premultiplies (one call per triangle row). */
+inline Rgba16 premultiplied_row(__global const StSetupTri* t, float16 px, float py, const ShadeInputs* in) {
+  Rgba16 c = shade_row16(t, px, py, in);
+  c.r *= c.a;
+  c.g *= c.a;
+  c.b *= c.a;
+  return c;
+}
 
 #endif

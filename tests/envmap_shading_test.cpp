@@ -185,9 +185,10 @@ Scene room(float radius, const std::string& ball_at = "[0,0,0]", const std::stri
 TEST(DynamicCubeMap, FacesSeeTheWallsInTheirDirections) {
   Scene s = room(0.3f);
   detail::Pipeline p(test::context().runtime(), s);
+  auto opaque = detail::find_method("opaque").make();
   const Object& ball = s.objects.back();
   EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 32, ball.first_triangle, ball.triangle_count,
-                                                RenderOptions{.method = "opaque"}, nullptr);
+                                                RenderOptions{.method = "opaque"}, *opaque);
   ASSERT_EQ(cube.kind, EnvironmentMap::Cube);
   // looked up through the library in directions into each wall's two halves, the map shows the
   // wall's colour at full and at half brightness: the faces are where and how OpenGL has them
@@ -286,9 +287,10 @@ TEST(EnvBox, AnOffCentreObjectIsCloserToTheRayTracerWithBoxProjection) {
 TEST(EnvBox, AStaticBoxedMapIsTracedAndRasterizedAlike) {
   Scene walls = room(0.9f, "[1.1,-0.8,-0.9]");
   detail::Pipeline p(test::context().runtime(), walls);
+  auto opaque = detail::find_method("opaque").make();
   const Object& ball = walls.objects.back();
   EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 128, ball.first_triangle, ball.triangle_count,
-                                                RenderOptions{.method = "opaque"}, nullptr);
+                                                RenderOptions{.method = "opaque"}, *opaque);
   Scene alone = parse_scene(R"({"camera":{"eye":[0.5,0.4,2.5],"target":[1.1,-0.8,-0.9],"fov_y_deg":45,"near":0.1,"far":20},
     "image":{"width":96,"height":72,"background":[0,0,0,1]}, "lights":[],
     "objects":[{"name":"ball","primitive":{"type":"sphere","radius":0.9,"segments":48,"rings":24},

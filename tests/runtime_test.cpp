@@ -68,7 +68,9 @@ TEST(Runtime, BuildFailureReportsOptionsAndLog) {
 TEST(Runtime, KernelFilesBuildOnTheirOwn) {
   detail::Runtime& rt = test::context().runtime();
   const std::string opts = "-cl-std=CL1.2 -I " STRATA_SOURCE_DIR "/include -I " STRATA_SOURCE_DIR "/kernels";
-  for (const char* f : {"scan.cl", "setup.cl", "binning.cl", "tile.cl", "blend.cl", "raster.cl", "oit.cl", "composite.cl", "planar_reflection.cl", "envmap.cl"}) {
+  for (const char* f : {"scan.cl", "setup.cl", "binning.cl", "tile.cl", "blend.cl", "layer.cl", "fragments.cl",
+                        "abuffer.cl", "bsp.cl", "dual_peel.cl", "kbuffer.cl", "peel.cl", "stipple.cl", "wboit.cl",
+                        "composite.cl", "planar_reflection.cl", "envmap.cl"}) {
     std::string src(detail::embedded_kernel(f));
     ASSERT_FALSE(src.empty()) << f;
     EXPECT_NO_THROW(detail::build_program(rt.context(), rt.device(), src, opts, rt.info().name)) << f;

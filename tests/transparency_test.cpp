@@ -559,7 +559,7 @@ TEST(ABuffer, ACrowdedTileGoesToFragmentListsSizedByTheLargestTileAndTheBudget) 
 
 // The exact method composites each tile's triangles in the order of their depth and composites a
 // pixel again on its own, from its fragments sorted in private memory, when that order fails it;
-// a tile of more than 256 triangles goes to the fragment lists (kernels/raster.cl raster_exact,
+// a tile of more than 256 triangles goes to the fragment lists (kernels/methods/abuffer.cl raster_exact,
 // raster_composite). A fan of 100 planes through one vertical line reverses their order across
 // the line, inside a tile: the pixels on one side see 100 fragments out of order. Alone, the fan
 // takes the per-pixel path of the register pass; with 300 tiny triangles crowded into the fan's

@@ -30,7 +30,7 @@ namespace strata {
 namespace detail {
 class Runtime;
 class Pipeline;
-struct BspState;
+class MethodSet;
 class RayTracer;
 }  // namespace detail
 
@@ -337,7 +337,7 @@ class Renderer {
 
  private:
   std::unique_ptr<detail::Pipeline> pipeline_;
-  std::unique_ptr<detail::BspState> bsp_;  // built on the first `bsp` frame, then reused
+  std::unique_ptr<detail::MethodSet> methods_;  // made on first use, with what each prepared (the BSP tree)
   std::unique_ptr<detail::RayTracer> tracer_;  // built on the first ray-traced frame
   std::vector<Vec3> original_positions_, original_normals_;  // as given, for set_object_transform
   std::vector<Mirror> original_mirrors_;

@@ -127,8 +127,23 @@ typedef struct {
   st_u32 resolve;
   st_u32 write_keys;
   float bg_r, bg_g, bg_b, bg_a; /* premultiplied background (ST_RESOLVE_OPAQUE) */
-  st_u32 use_stencil;           /* only pixels whose stencil byte is set take fragments */
 } StLayerParams;
+
+/* The fragment lists' composite (fragments.cl raster_composite): the order of a pixel's fragments. */
+#define ST_ORDER_KEY 0u   /* the depth key: the exact A-buffer */
+#define ST_ORDER_TABLE 1u /* table[2·key id + back_facing]: the painter's draw order */
+#define ST_ORDER_PIECE 2u /* table[the fragment's BSP piece], then the key */
+
+/* The exact pass (methods/abuffer.cl raster_exact) sorts at most this many triangles a tile; a
+ * tile with more goes to the fragment lists. */
+#define ST_TILE_SORT_MAX 256
+
+/* kbuffer keeps at most this many fragments a pixel (256 pixels × 8 slots × 24 bytes = 48 KB of
+ * private memory a tile). */
+#define ST_KBUFFER_MAX 8
+
+/* The arguments SHADE_INPUT_ARGS (tile.cl) stands for, after a per-tile kernel's first six. */
+#define ST_SHADE_ARG_COUNT 10
 
 /* Per-tile statistics written by the raster kernels (ST_TILE_STATS uints a tile). */
 #define ST_TS_FRAGMENTS 0  /* covered (pixel, triangle) pairs */

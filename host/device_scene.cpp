@@ -1,0 +1,173 @@
+// strata — the scene on the device: uploads, edits, key ids, the environment map.
+#include "device_scene.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "environment_map.hpp"
+#include "validate.hpp"
+
+namespace strata::detail {
+
+static_assert(sizeof(StMaterial) == 48, "StMaterial must match its OpenCL C layout");
+static_assert(sizeof(StLight) == 32, "StLight must match its OpenCL C layout");
+
+namespace {
+
+glm::vec3 centre_of(const Scene& sc, const Object& o) {
+  Vec3 c = object_centre(sc, o);
+  return {c.x, c.y, c.z};
+}
+
+}  // namespace
+
+StLight device_light(const Light& l) {
+  const Vec3& v = l.type == LightType::Point ? l.position : l.direction;
+  return {v.x, v.y, v.z, l.color.x, l.color.y, l.color.z,
+          l.type == LightType::Point ? ST_LIGHT_POINT : ST_LIGHT_DIRECTIONAL, 0};
+}
+
+StMaterial device_material(const Material& m) {
+  return {m.color.x, m.color.y, m.color.z, m.alpha, m.ambient, m.diffuse, m.specular, m.shininess,
+          m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT, 0, 0};
+}
+
+DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene)) {
+  const Scene& sc = scene_;
+  auto t0 = std::chrono::steady_clock::now();
+  validate(sc);  // the loader's validation (scene.hpp), before any device work
+  static_assert(sizeof(Vec3) == 12);
+  positions_ = upload_static(sc.positions, "positions");
+  normals_ = upload_static(sc.normals, "normals");
+  tri_material_ = upload_static(sc.triangle_material, "triangle materials");
+  std::vector<StMaterial> mats;
+  for (const Material& m : sc.materials) mats.push_back(device_material(m));
+  materials_ = upload_static(mats, "materials");
+  std::vector<StLight> lights;
+  for (const Light& l : sc.lights) lights.push_back(device_light(l));
+  lights_ = upload_static(lights, "lights");
+  rank_triangles();
+  use_environment("");
+  for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
+  const uint32_t triangles = sc.triangle_count();
+  tri_mirror_.assign(triangles, ST_NONE);
+  for (size_t m = 0; m < sc.mirrors.size(); ++m) {
+    const Object& o = sc.objects.at(sc.mirrors[m].object);
+    for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count && t < triangles; ++t)
+      tri_mirror_[t] = uint32_t(m);
+  }
+  tri_mirror_buf_ = upload_static(tri_mirror_, "triangle mirrors");
+  cl_check(rt.queue().finish(), "clFinish");
+  upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void DeviceScene::update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals) {
+  const Object& o = scene_.objects.at(object);
+  size_t first = 3 * size_t(o.first_triangle), n = 3 * size_t(o.triangle_count);
+  if (positions.size() != n || normals.size() != n)
+    throw Error("internal: update_object needs 3 positions and normals per triangle", ErrorKind::Internal);
+  std::copy(positions.begin(), positions.end(), scene_.positions.begin() + std::ptrdiff_t(first));
+  std::copy(normals.begin(), normals.end(), scene_.normals.begin() + std::ptrdiff_t(first));
+  rt_.write(positions_, first * sizeof(Vec3), n * sizeof(Vec3), positions.data(), "positions");
+  rt_.write(normals_, first * sizeof(Vec3), n * sizeof(Vec3), normals.data(), "normals");
+  object_centres_[object] = centre_of(scene_, o);
+  rank_triangles();  // the key ids follow the positions and normals
+}
+
+void DeviceScene::update_material(uint32_t index, const Material& m) {
+  scene_.materials.at(index) = m;
+  StMaterial d = device_material(m);
+  rt_.write(materials_, index * sizeof(StMaterial), sizeof d, &d, "materials");
+  rank_triangles();  // and the materials' parameters
+}
+
+void DeviceScene::rank_triangles() {
+  auto t0 = std::chrono::steady_clock::now();
+  std::vector<uint32_t> ids = strata::key_ids(scene_);
+  std::vector<uint32_t> prims(ids.size());
+  for (uint32_t t = 0; t < ids.size(); ++t) prims[ids[t]] = t;
+  pending_rank_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!key_ids_buf_()) {  // the first upload
+    key_ids_buf_ = upload_static(ids, "key ids");
+    primitive_of_key_buf_ = upload_static(prims, "primitives by key id");
+  } else {
+    // an edit: rewrite only the span of ids that changed (none when the order stayed)
+    auto rewrite = [&](cl::Buffer& b, const std::vector<uint32_t>& old, const std::vector<uint32_t>& now,
+                       const char* what) {
+      auto first = std::mismatch(old.begin(), old.end(), now.begin()).first;
+      if (first == old.end()) return;
+      auto last = std::mismatch(old.rbegin(), old.rend(), now.rbegin()).first.base();
+      size_t i = size_t(first - old.begin()), count = size_t(last - first);
+      rt_.write(b, i * sizeof(uint32_t), count * sizeof(uint32_t), now.data() + i, what);
+    };
+    rewrite(key_ids_buf_, key_ids_, ids, "key ids");
+    rewrite(primitive_of_key_buf_, primitive_of_key_, prims, "primitives by key id");
+  }
+  key_ids_ = std::move(ids);
+  primitive_of_key_ = std::move(prims);
+}
+
+void DeviceScene::update_light(uint32_t index, const Light& l) {
+  scene_.lights.at(index) = l;
+  StLight d = device_light(l);
+  rt_.write(lights_, index * sizeof(StLight), sizeof d, &d, "lights");
+}
+
+void DeviceScene::use_environment(const std::string& kind, int size, bool box) {
+  const Environment& env = scene_.environment;
+  if (size < 0 || size > kMaxEnvironmentSide)
+    throw Error("--envmap-size " + std::to_string(size) + ": expected 0 (the default size) or 1.." +
+                std::to_string(kMaxEnvironmentSide));
+  if (!env.present || env.map.rgba.empty()) {  // none, or a dynamic map not rendered yet
+    if (!kind.empty() && !env.present) throw Error("--envmap " + kind + ": the scene has no environment");
+    if (env_kind_ == ST_ENV_NONE && env_uploaded_) return;
+    env_ = upload_static(std::vector<float>(4, 0.0f), "no environment");
+    env_kind_ = ST_ENV_NONE;
+    env_request_.clear();
+    env_uploaded_ = true;
+    return;
+  }
+  EnvironmentMap::Kind want = env.map.kind;
+  if (kind == "latlong") want = EnvironmentMap::LatLong;
+  else if (kind == "cube") want = EnvironmentMap::Cube;
+  else if (kind == "sphere") want = EnvironmentMap::Sphere;
+  else if (!kind.empty()) throw Error("--envmap '" + kind + "': expected latlong, cube or sphere");
+  bool boxed = box && env.box;
+  std::string request = std::to_string(int(want)) + "/" + std::to_string(size) + "/" + (boxed ? "box" : "distant");
+  if (env_uploaded_ && env_request_ == request) return;
+  const EnvironmentMap& src = env.map;
+  int w = src.width, h = src.height;
+  if (size > 0) {  // the map's width: a cube's face, a lat-long's width (height half of it), a sphere map's side
+    w = size;
+    h = want == EnvironmentMap::LatLong ? std::max(size / 2, 1) : size;
+  } else if (want != src.kind) {
+    // the same detail at each parameterization: a cube face a quarter of a lat-long's width, a
+    // sphere map as tall as the lat-long, and back
+    int base = src.kind == EnvironmentMap::LatLong ? src.width / 4 : src.kind == EnvironmentMap::Cube ? src.width : src.width / 2;
+    if (want == EnvironmentMap::Cube) w = h = std::max(base, 4);
+    else if (want == EnvironmentMap::Sphere) w = h = std::max(2 * base, 8);
+    else w = std::max(4 * base, 8), h = w / 2;
+  }
+  bool as_loaded = want == src.kind && w == src.width && h == src.height;
+  EnvironmentMap m = as_loaded ? src : convert_environment(rt_, src, want, w, h);
+  std::vector<float> texels = device_texels(m);
+  if (boxed) {
+    glm::vec3 c = env.dynamic ? object_centres_.at(env.dynamic_object) : glm::vec3(0.0f);
+    std::vector<float> rec = box_record(environment_box(env, {c.x, c.y, c.z}, scene_.source));
+    texels.insert(texels.end(), rec.begin(), rec.end());
+  }
+  env_ = upload_static(texels, "environment map");
+  env_kind_ = uint32_t(m.kind) | (boxed ? ST_ENV_BOX : 0u);
+  env_width_ = m.width;
+  env_height_ = m.height;
+  env_request_ = request;
+  env_uploaded_ = true;
+}
+
+void DeviceScene::set_environment_map(EnvironmentMap map) {
+  scene_.environment.map = std::move(map);
+  env_uploaded_ = false;
+  if (scene_.environment.map.rgba.empty()) env_kind_ = ST_ENV_NONE;
+}
+
+}  // namespace strata::detail

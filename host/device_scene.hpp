@@ -1,0 +1,121 @@
+// strata — the scene on the device: its uploads, its edits between frames, the triangles' key
+// ids and the environment map the shading samples. A Renderer owns one; every frame's passes
+// (Pipeline) read it.
+#pragma once
+
+#include <utility>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "runtime.hpp"
+#include "strata/scene.hpp"
+#include "strata/shared.h"
+
+namespace strata::detail {
+
+// A material and a light as the kernels see them.
+StMaterial device_material(const Material& m);
+StLight device_light(const Light& l);
+
+class DeviceScene {
+ public:
+  // Validates the scene (strata::validate: BadInput naming the field) before any device work,
+  // then uploads it.
+  DeviceScene(Runtime& rt, Scene scene);
+  DeviceScene(const DeviceScene&) = delete;
+  DeviceScene& operator=(const DeviceScene&) = delete;
+
+  Runtime& runtime() const { return rt_; }
+  const Scene& scene() const { return scene_; }
+
+  // Scene changes between frames, written in place into the uploaded buffers (the scene's copy
+  // follows). update_object replaces object `object`'s vertices (3 per triangle, its triangle
+  // count unchanged) and its centre. Both it and update_material rank the triangles again (the
+  // key ids are a function of positions, normals and materials).
+  void update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals);
+  void update_material(uint32_t index, const Material& m);
+  void update_light(uint32_t index, const Light& l);
+  void set_camera(const Camera& c) { scene_.camera = c; }
+  void set_mirror(uint32_t index, const Mirror& m) { scene_.mirrors.at(index) = m; }
+
+  // The environment map the shading samples, converted to `kind` ("latlong", "cube", "sphere";
+  // "" as the scene gives it) at `size` (RenderOptions::envmap_size; 0: the default size) and,
+  // with `box` and a scene box, looked up box-projected; uploaded once per (kind, size, box).
+  void use_environment(const std::string& kind, int size = 0, bool box = true);
+  // A dynamic environment's cube map, once rendered (dynamic_cube_map.cpp); it is uploaded anew.
+  // An empty map (to be rendered again) means no environment until then.
+  void set_environment_map(EnvironmentMap map);
+  // The environment the shading samples now (after use_environment).
+  struct EnvironmentView {
+    const cl::Buffer* buffer;
+    uint32_t kind;  // ST_ENV_NONE, or the kind with ST_ENV_BOX for a box-projected lookup
+    int width, height;
+    float intensity;
+  };
+  EnvironmentView environment_view() const {
+    return {&env_, env_kind_, env_width_, env_height_, scene_.environment.intensity};
+  }
+
+  // The device copies the shading reads (kernels/tile.cl SHADE_INPUT_ARGS).
+  const cl::Buffer& positions() const { return positions_; }
+  const cl::Buffer& normals() const { return normals_; }
+  const cl::Buffer& triangle_materials() const { return tri_material_; }
+  const cl::Buffer& materials() const { return materials_; }
+  const cl::Buffer& lights() const { return lights_; }
+  uint32_t light_count() const { return uint32_t(scene_.lights.size()); }
+  // Per source triangle: the index of the mirror it belongs to, or ST_NONE.
+  const cl::Buffer& triangle_mirrors() const { return tri_mirror_buf_; }
+  const std::vector<uint32_t>& triangle_mirror() const { return tri_mirror_; }
+
+  // The key id of each triangle (strata::key_ids of the scene as edited) and its inverse (key id →
+  // triangle index), on the host and on the device.
+  const std::vector<uint32_t>& key_ids() const { return key_ids_; }
+  const std::vector<uint32_t>& primitive_of_key() const { return primitive_of_key_; }
+  const cl::Buffer& key_ids_buffer() const { return key_ids_buf_; }
+  const cl::Buffer& primitive_of_key_buffer() const { return primitive_of_key_buf_; }
+  // The host time of every ranking since the last call (the first upload's, then edits').
+  double take_rank_ms() { return std::exchange(pending_rank_ms_, 0.0); }
+
+  // Each object's centre: the mean of its vertices (the painter's methods sort by it).
+  const std::vector<glm::vec3>& object_centres() const { return object_centres_; }
+
+  // A read-only device copy of static per-scene data (counted in scene_bytes).
+  template <typename T>
+  cl::Buffer upload_static(const std::vector<T>& v, const char* what);
+  size_t scene_bytes() const { return scene_bytes_; }
+  double upload_ms() const { return upload_ms_; }
+
+ private:
+  void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
+
+  Runtime& rt_;
+  Scene scene_;  // owned: frames outlive the caller's scene
+  cl::Buffer positions_, normals_, tri_material_, materials_, lights_;
+  std::vector<uint32_t> key_ids_, primitive_of_key_;
+  cl::Buffer key_ids_buf_, primitive_of_key_buf_;
+  double pending_rank_ms_ = 0;
+  double upload_ms_ = 0;
+  size_t scene_bytes_ = 0;
+  std::vector<glm::vec3> object_centres_;
+  std::vector<uint32_t> tri_mirror_;
+  cl::Buffer tri_mirror_buf_;
+  cl::Buffer env_;
+  uint32_t env_kind_ = ST_ENV_NONE;  // with ST_ENV_BOX for a box-projected lookup
+  int env_width_ = 0, env_height_ = 0;
+  std::string env_request_;  // the (kind, size, box) the upload was made for
+  bool env_uploaded_ = false;
+};
+
+template <typename T>
+cl::Buffer DeviceScene::upload_static(const std::vector<T>& v, const char* what) {
+  cl_int err = CL_SUCCESS;
+  size_t bytes = std::max<size_t>(v.size() * sizeof(T), 16);
+  cl::Buffer b(rt_.context(), CL_MEM_READ_ONLY, bytes, nullptr, &err);
+  cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
+  rt_.write(b, 0, v.size() * sizeof(T), v.data(), what);
+  scene_bytes_ += bytes;
+  return b;
+}
+
+}  // namespace strata::detail

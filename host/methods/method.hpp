@@ -1,0 +1,60 @@
+// strata — a rendering method: one class behind this interface, in host/methods/<name>.cpp with
+// its kernels in kernels/methods/<name>.cl, listed in registry.cpp. A method runs its passes on
+// a view that the pipeline has set up and binned, and leaves the premultiplied image in the
+// pipeline's image buffer. Adding one touches its two files and the registry.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "../fragment_lists.hpp"
+#include "../pipeline.hpp"
+#include "strata/renderer.hpp"
+
+namespace strata::detail {
+
+class Method {
+ public:
+  virtual ~Method() = default;
+  // One-time work for the scene before a frame's clock starts (the BSP tree); true when it was
+  // done by this call.
+  virtual bool prepare(Pipeline&) { return false; }
+  // Renders the view set up and binned as `g` into p.image(g), and fills the method's statistics
+  // (passes, layers, fragments, depth complexity, memory).
+  virtual void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) = 0;
+  // The scene's geometry changed: drop what prepare() built from it.
+  virtual void geometry_changed() {}
+};
+
+// What the registry knows of a method before making one.
+struct MethodEntry {
+  MethodInfo info;
+  bool takes_layers = false;  // RenderOptions::layers
+  int max_layers = 0;         // 0: no bound
+  bool front_to_back = false;  // composites front to back, so a tolerance can end it early
+  void (*check)(const RenderOptions&) = nullptr;  // its own options, before any device work
+  std::unique_ptr<Method> (*make)() = nullptr;
+};
+
+// Every method, in the order `strata methods` lists them.
+const std::vector<MethodEntry>& method_registry();
+// Throws BadInput naming the known methods for an unknown name.
+const MethodEntry& find_method(const std::string& name);
+
+// Throws BadInput for an unknown method or an option the method does not take; `mirrors`: the
+// frame renders mirrors (the tolerance then also bounds their reflections, under any method).
+void check_method_options(const RenderOptions& options, bool mirrors = false);
+
+// The methods a Renderer has made, each on first use and kept (with what it prepared) until the
+// scene's geometry changes.
+class MethodSet {
+ public:
+  Method& get(const std::string& name);
+  void geometry_changed();
+
+ private:
+  std::vector<std::pair<std::string, std::unique_ptr<Method>>> made_;
+};
+
+}  // namespace strata::detail

@@ -1,0 +1,32 @@
+// strata — opaque: the nearest fragment per pixel by the (depth, key id) key, shaded, alpha
+// ignored. One pass of the shared one-layer kernel (kernels/layer.cl).
+#include "method.hpp"
+
+namespace strata::detail {
+
+namespace {
+
+class Opaque final : public Method {
+ public:
+  void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
+    Pipeline::LayerTargets to;
+    to.image = &p.image(g);
+    if (o.read_nearest_keys) to.keys = &p.nearest_keys(g);
+    auto r = p.raster_layer(g, layer_params(ST_PEEL_NONE, ST_STIPPLE_NONE, ST_RESOLVE_OPAQUE, o.read_nearest_keys),
+                            "raster.layer", to);
+    record_coverage(s, r.coverage);
+    s.passes = 1;
+    s.layers = 1;
+  }
+};
+
+}  // namespace
+
+MethodEntry opaque_method() {
+  MethodEntry e;
+  e.info = {"opaque", "nearest fragment per pixel by the (depth, id) key, shaded; alpha ignored"};
+  e.make = [] { return std::unique_ptr<Method>(new Opaque); };
+  return e;
+}
+
+}  // namespace strata::detail

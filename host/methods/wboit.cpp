@@ -1,0 +1,33 @@
+// strata — weighted blended OIT (McGuire & Bavoil 2013): one pass, an order-independent
+// depth-weighted average of the fragments (kernels/methods/wboit.cl); approximate.
+#include "method.hpp"
+
+namespace strata::detail {
+
+namespace {
+
+class Wboit final : public Method {
+ public:
+  void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&, FrameStats& s) override {
+    Runtime& rt = p.runtime();
+    cl::Kernel k = rt.kernel("raster_wboit");
+    cl_uint i = p.set_tile_args(k, g);
+    const Camera& cam = p.scene().camera;
+    set_args_from(k, i, p.background(), cam.near, cam.far, p.image(g), p.tile_stats(g));
+    rt.launch("raster.wboit", k, g.tiles, kLocalTile);
+    record_coverage(s, p.tile_results(g).coverage);
+    s.passes = 1;
+    s.layers = 1;
+  }
+};
+
+}  // namespace
+
+MethodEntry wboit_method() {
+  MethodEntry e;
+  e.info = {"wboit", "weighted blended OIT: one pass, a depth-weighted average; approximate"};
+  e.make = [] { return std::unique_ptr<Method>(new Wboit); };
+  return e;
+}
+
+}  // namespace strata::detail

@@ -1,0 +1,148 @@
+/* strata — per-pixel fragment lists, one work-item per 16×16 tile (host/fragment_lists.cpp):
+ *
+ * raster_count:     fragments per pixel and per tile (the count pass).
+ * raster_fill:      every fragment's key and shaded colour, per pixel in key-id order, at
+ *                   offsets from the scanned counts: storage is exactly the scene's fragments
+ *                   (read back by Renderer::fragments).
+ * raster_composite: each tile's fragments filled into a reused scratch and composited per
+ *                   pixel at once, in the key's order (abuffer's crowded tiles), a draw order
+ *                   (the painter's methods) or the BSP pieces' order (bsp). */
+#include "blend.cl"
+#include "methods/bsp.cl"
+#include "tile.cl"
+
+/* With `only_flagged`, only the tiles raster_exact left to the fragment lists (ST_TS_WON = 1)
+ * are counted; the others get a tile count of 0 and keep their statistics. */
+__kernel void raster_count(__global const StSetupTri* tris, __global const uint* bins,
+                           __global const uint* tile_start, uint tiles_x, int width, int height,
+                           __global uint* pixel_count, __global uint* tile_count,
+                           __global uint* tile_stats, uint only_flagged) {
+  uint tile = get_global_id(0);
+  if (only_flagged && tile_stats[ST_TILE_STATS * tile + ST_TS_WON] == 0) {
+    tile_count[tile] = 0;
+    return;
+  }
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) cnt[j] = (int16)0;
+  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+    __global const StSetupTri* t = tris + bins[b];
+    TileCover c;
+    if (!tile_cover(t, tx0, ty0, &c)) continue;
+    for (int j = c.j0; j <= c.j1; ++j) cnt[j] -= cover_row(&c); /* mask lanes are −1 */
+  }
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+      pixel_count[(size_t)(ty0 + j) * width + tx0 + i] = (uint)((int*)&cnt[j])[i];
+  write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
+  tile_count[tile] = tile_stats[ST_TILE_STATS * tile + ST_TS_FRAGMENTS];
+}
+
+/* Writes the tile's fragments: each pixel's from cursor[pixel] on, in key-id order — key,
+ * premultiplied colour and, with `bsp`, the BSP piece that holds it. */
+inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
+                      uint tile, int tx0, int ty0, const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
+                      __global float4* frag_color, uint bsp, __global const uint* bsp_root,
+                      __global const StBspDecision* bsp_decisions, __global const uint* bsp_candidates,
+                      __global const uchar* bsp_eye_front, __global const uint* key_ids,
+                      __global const uint* setup_offsets, __global uint* frag_piece) {
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  while (next_covering(&bw)) {
+    __global const StSetupTri* t = bw.t;
+    for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
+      int16 m = cover_row(&bw.c);
+      if (!any_lane(m)) continue;
+      float16 z = depth_row(t, bw.zcol, ty0 + j);
+      Rgba16 c = shade_row16(t, px, (float)(ty0 + j) + 0.5f, in);
+      c.r *= c.a; /* premultiplied */
+      c.g *= c.a;
+      c.b *= c.a;
+      uint16 piece = (uint16)0;
+      if (bsp) {
+        uint root = bsp_root[t->prim];
+        piece = (root & ST_BSP_DECISION) ? bsp_row_pieces(root, m, z, bsp_decisions, bsp_candidates, bsp_eye_front, tris,
+                                                          key_ids, setup_offsets, t, tx0, ty0 + j)
+                                         : (uint16)root;
+      }
+      for (int i = 0; i < ST_TILE; ++i) {
+        if (((int*)&m)[i] == 0) continue;
+        uint slot = cursor[j * ST_TILE + i]++;
+        frag_key[slot] = depth_key(((float*)&z)[i], key_id_of(t));
+        frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+        if (bsp) frag_piece[slot] = ((uint*)&piece)[i];
+      }
+    }
+  }
+}
+
+/* Per-pixel starts of the tile's fragments from `base` on, in row-major pixel order. */
+inline void tile_cursors(__global const uint* pixel_count, int tx0, int ty0, int width, int height, uint base,
+                         uint* cursor) {
+  for (int j = 0; j < ST_TILE; ++j)
+    for (int i = 0; i < ST_TILE; ++i) {
+      int x = tx0 + i, y = ty0 + j;
+      cursor[j * ST_TILE + i] = base;
+      if (x < width && y < height) base += pixel_count[(size_t)y * width + x];
+    }
+}
+
+/* The fragment buffer for reading back: every tile's fragments at their scanned offsets. */
+__kernel void raster_fill(__global const StSetupTri* tris, __global const uint* bins,
+                          __global const uint* tile_start, uint tiles_x, int width, int height,
+                          SHADE_INPUT_ARGS, __global const uint* pixel_count,
+                          __global const uint* tile_frag_start, __global uint* pixel_offset,
+                          __global ulong* frag_key, __global float4* frag_color) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  uint cursor[ST_TILE * ST_TILE];
+  tile_cursors(pixel_count, tx0, ty0, width, height, tile_frag_start[tile], cursor);
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+      pixel_offset[(size_t)(ty0 + j) * width + tx0 + i] = cursor[j * ST_TILE + i];
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0, 0, 0, 0, 0);
+}
+
+/* The fragment-buffer methods (abuffer, sorted, convex, bsp) in one pass over the tiles: each of
+ * `slots` work-items takes the tiles slot, slot + slots, … and composites each while its
+ * fragments are in cache: the tile's fragments are filled into the slot's scratch (`capacity`
+ * fragments: the largest tile's) and each pixel sorted (by the key, a draw order or the BSP
+ * pieces' order) and composited.
+ * Device memory is slots × capacity fragments, not the frame's. With `only_flagged`, only the
+ * tiles raster_exact left to the lists (tile_stats: ST_TS_WON = 1). */
+__kernel void raster_composite(__global const StSetupTri* tris, __global const uint* bins,
+                               __global const uint* tile_start, uint tiles_x, int width, int height,
+                               SHADE_INPUT_ARGS, __global const uint* pixel_count, uint tiles, uint slots,
+                               uint capacity, __global ulong* frag_key, __global float4* frag_color,
+                               __global uint* frag_piece, uint mode, __global const ulong* table,
+                               __global const uint* key_flags, __global const uint* bsp_root,
+                               __global const StBspDecision* bsp_decisions, __global const uint* bsp_candidates,
+                               __global const uchar* bsp_eye_front, __global const uint* key_ids,
+                               __global const uint* setup_offsets, float4 background, __global float4* image,
+                               uint only_flagged,
+                               __global const uint* tile_stats) {
+  uint slot = get_global_id(0);
+  size_t base = (size_t)slot * capacity;
+  __global ulong* k = frag_key + base;
+  __global float4* c = frag_color + base;
+  __global uint* pc = frag_piece + (mode == ST_ORDER_PIECE ? base : 0);
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  for (uint tile = slot; tile < tiles; tile += slots) {
+    if (only_flagged && tile_stats[ST_TILE_STATS * tile + ST_TS_WON] == 0) continue;
+    int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+    uint cursor[ST_TILE * ST_TILE];
+    tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
+    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, bsp_root,
+              bsp_decisions, bsp_candidates, bsp_eye_front, key_ids, setup_offsets, pc);
+    uint start = 0;
+    for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
+      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+        size_t p = (size_t)(ty0 + j) * width + tx0 + i;
+        uint n = pixel_count[p];
+        image[p] = composite_pixel(k + start, c + start, pc + (mode == ST_ORDER_PIECE ? start : 0), n, mode, table,
+                                   key_flags, background);
+        start += n;
+      }
+  }
+}

@@ -1,0 +1,111 @@
+/* strata — the one-layer pass, one work-item per 16×16 tile (docs/rasterization.md §4): per
+ * pixel the nearest fragment among those that compete, shaded. The opaque method is one such
+ * pass, stipple one through a threshold pattern (methods/stipple.cl), depth peeling one a layer
+ * (methods/peel.cl). */
+#include "methods/stipple.cl"
+#include "tile.cl"
+
+/* One layer per pixel: the nearest fragment among those that compete (all of them, or only
+ * those behind the previous layer when peeling, or only those a stipple pattern lets through),
+ * then the winner is shaded and either written opaque or under-composited (depth peeling). */
+__kernel void raster_layer(__global const StSetupTri* tris, __global const uint* bins,
+                           __global const uint* tile_start, uint tiles_x, int width, int height,
+                           SHADE_INPUT_ARGS, StLayerParams lp, __global float4* image,
+                           __global float* transmittance, __global float* layer_z, __global uint* layer_id,
+                           __global ulong* nearest_key, __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  float zbuf[ST_TILE * ST_TILE];
+  uint ibuf[ST_TILE * ST_TILE];
+  float pz[ST_TILE * ST_TILE]; /* the previous layer, when peeling */
+  uint pp[ST_TILE * ST_TILE]; /* its key ids */
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) {
+    vstore16((float16)2.0f, j, zbuf); /* farther than any clamped depth */
+    vstore16((uint16)ST_NONE, j, ibuf);
+    cnt[j] = (int16)0;
+    if (lp.peel != ST_PEEL_NONE) {
+      for (int i = 0; i < ST_TILE; ++i) {
+        int x = tx0 + i, y = ty0 + j;
+        size_t p = (size_t)y * width + x;
+        int in_image = x < width && y < height;
+        pz[j * ST_TILE + i] = in_image ? layer_z[p] : 2.0f;
+        pp[j * ST_TILE + i] = in_image ? layer_id[p] : ST_NONE;
+      }
+    }
+  }
+  __global const StMaterial* mats = materials;
+  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+    uint ti = bins[b];
+    __global const StSetupTri* t = tris + ti;
+    TileCover c;
+    if (!tile_cover(t, tx0, ty0, &c)) continue;
+    float16 zcol = depth_columns(t, tx0);
+    float alpha = lp.stipple != ST_STIPPLE_NONE ? mats[tri_material[t->prim]].a : 1.0f;
+    uint key_id = key_id_of(t);
+    for (int j = c.j0; j <= c.j1; ++j) {
+      int16 m = cover_row(&c);
+      if (!any_lane(m)) continue;
+      cnt[j] -= m; /* mask lanes are −1 */
+      float16 z = depth_row(t, zcol, ty0 + j);
+      if (lp.peel != ST_PEEL_NONE) {
+        float16 prev_z = vload16(j, pz);
+        int16 behind = isgreater(z, prev_z);
+        if (lp.peel == ST_PEEL_KEY) behind |= isequal(z, prev_z) & ((uint16)key_id > vload16(j, pp));
+        m &= behind;
+      }
+      if (lp.stipple != ST_STIPPLE_NONE) m &= isless(stipple_row(lp.stipple, tx0, ty0 + j, key_id), alpha);
+      float16 zb = vload16(j, zbuf);
+      /* strict less in arrival (key-id) order is the key order: a later triangle at equal depth
+       * has the larger key id */
+      int16 win = m & isless(z, zb);
+      vstore16(select(zb, z, win), j, zbuf);
+      vstore16(select(vload16(j, ibuf), (uint16)ti, win), j, ibuf);
+    }
+  }
+  /* deferred shading, one row at a time */
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  uint won = 0;
+  float max_t = 0.0f;
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+    int y = ty0 + j;
+    uint16 ids = vload16(j, ibuf), key;
+    Rgba16 bg = {(float16)lp.bg_r, (float16)lp.bg_g, (float16)lp.bg_b, (float16)lp.bg_a};
+    Rgba16 c = shade_winners(tris, ids, px, (float)y + 0.5f, &in, bg, &key);
+    if (lp.resolve == ST_RESOLVE_OPAQUE) c.a = select(c.a, (float16)1.0f, ids != (uint16)ST_NONE); /* alpha ignored */
+    size_t row = (size_t)y * width + tx0;
+    float16 z = vload16(j, zbuf);
+    if (lp.resolve == ST_RESOLVE_OPAQUE) {
+      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+        image[row + i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+    } else {
+      /* under: acc += T·(c·α, α), T ·= 1 − α — the same operations, in the same order, as
+       * compositing a sorted fragment list (blend.cl composite_pixel), so the results are bit-identical */
+      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+        uint kid = ((uint*)&key)[i];
+        if (kid == ST_NONE) continue;
+        float a = ((float*)&c.a)[i];
+        float4 col = (float4)(((float*)&c.r)[i] * a, ((float*)&c.g)[i] * a, ((float*)&c.b)[i] * a, a);
+        float T = transmittance[row + i];
+        image[row + i] += T * col;
+        T *= 1.0f - a;
+        transmittance[row + i] = T;
+        layer_z[row + i] = ((float*)&z)[i];
+        layer_id[row + i] = kid;
+        ++won;
+        max_t = fmax(max_t, T);
+      }
+    }
+    if (lp.write_keys) {
+      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+        uint kid = ((uint*)&key)[i];
+        nearest_key[row + i] = kid == ST_NONE ? ~0UL : depth_key(((float*)&z)[i], kid);
+      }
+    }
+  }
+  __global uint* ts = tile_stats + ST_TILE_STATS * tile;
+  write_coverage_stats(cnt, ts);
+  ts[ST_TS_WON] = won;
+  ts[ST_TS_MAX_T] = as_uint(max_t);
+}

@@ -1,0 +1,347 @@
+/* strata — abuffer, the exact method: every fragment of each pixel composited in the key's
+ * order, in one pass with no fragment storage (host/methods/abuffer.cpp). */
+#include "tile.cl"
+
+/* The exact method, one work-item per tile, with no fragment storage: the tile's triangles
+ * sorted by their depth planes at the centre of each one's bounding box within the tile (then
+ * by id) and composited front to back in that order, one row at a time (rows outer, triangles
+ * inner), so that the row's 16 lanes of (colour, transmittance), the last key and two fragments
+ * held back stay in registers. That is each pixel's key order unless two of its triangles'
+ * planes cross inside the tile, or their reference points rank them otherwise; holding two
+ * fragments back puts one that arrives up to two places late in front of them. Each lane checks that every fragment's key (depth, id) comes
+ * after the one composited before it; each lane that saw a fragment out of order is composited
+ * again on its own, from its fragments gathered into private memory and sorted by the key.
+ * Both paths use composite_pixel's operations in the key order, so they give its bits.
+ * Writes the tile's coverage statistics and ST_TS_WON = 0; when the tile has more than
+ * ST_TILE_SORT_MAX triangles, nothing but zeros and ST_TS_WON = 1: the host then composites those
+ * tiles from fragment lists (raster_count, raster_composite with only_flagged). */
+
+/* The row width: a tile row is composited as 16 / ST_ROW_W segments of ST_ROW_W lanes, so that
+ * the row's state (accumulator, transmittance, last key, two held-back fragments: 20 vectors)
+ * fits the device's registers — 16 lanes on 512-bit vector units, 8 on 256-bit ones (the host
+ * passes -DST_ROW_W from CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT, or STRATA_VECTOR_WIDTH). Every
+ * lane does the same operations at either width: the same bits. */
+#ifndef ST_ROW_W
+#define ST_ROW_W 16
+#endif
+#if ST_ROW_W == 8
+#define XF float8
+#define XI int8
+#define XU uint8
+#define X_(name) name##8
+#define XLANES ((int8)(0, 1, 2, 3, 4, 5, 6, 7))
+#define X_CONV_FLOAT convert_float8
+inline int any_lane8(int8 m) {
+  int4 b = m.lo | m.hi;
+  int2 c = b.lo | b.hi;
+  return (c.x | c.y) < 0;
+}
+#elif ST_ROW_W == 16
+#define XF float16
+#define XI int16
+#define XU uint16
+#define X_(name) name##16
+#define XLANES LANES16
+#define X_CONV_FLOAT convert_float16
+#define any_lane16 any_lane
+#else
+#error "ST_ROW_W must be 8 or 16"
+#endif
+#define X_SEGMENTS (ST_TILE / ST_ROW_W)
+
+/* Key order of the lanes: (z, id) before (lz, lid). */
+inline XI key_before(XF z, XU id, XF lz, XU lid) {
+  return isless(z, lz) | (isequal(z, lz) & (id < lid));
+}
+
+/* A tile's covering triangles as the exact pass keeps them (one work-item's private memory), in
+ * bin (key-id) order a = 0 … n − 1: per edge the value at the first covered row's lane 0 and the
+ * steps (0, 0, 0 for an edge containing the tile), the rows and columns, and for a material shaded
+ * alike at every pixel (unlit, no reflection) its premultiplied colour; `order` lists them
+ * sorted by their depth at the centre of their bounding box within the tile. */
+typedef struct {
+  int ke[3][ST_TILE_SORT_MAX], ka[3][ST_TILE_SORT_MAX], kb[3][ST_TILE_SORT_MAX];
+  uint span[ST_TILE_SORT_MAX]; /* j0 | j1 << 8 | x0 << 16 | x1 << 24 */
+  uint tri[ST_TILE_SORT_MAX];
+  float fr[ST_TILE_SORT_MAX], fg[ST_TILE_SORT_MAX], fb[ST_TILE_SORT_MAX], fa[ST_TILE_SORT_MAX];
+  int flat[ST_TILE_SORT_MAX];
+  uint order[ST_TILE_SORT_MAX];
+  uint n;
+} SortedTile;
+
+/* Keeps triangle t (setup index ti, covering the tile as cv) as entry a of the tile. */
+inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t, uint ti, const TileCover* cv, int tx0,
+                          const ShadeInputs* in) {
+  int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
+  for (int e = 0; e < 3; ++e) {
+    st->ke[e][a] = cv->erow[e];
+    st->ka[e][a] = cv->ea[e].s1; /* lane i holds A·i */
+    st->kb[e][a] = cv->eb[e];
+  }
+  st->span[a] = (uint)cv->j0 | (uint)cv->j1 << 8 | (uint)x0 << 16 | (uint)x1 << 24;
+  st->tri[a] = ti;
+  StMaterial mt = in->materials[in->tri_material[t->prim]];
+  uint mirror = in->tri_mirror[t->prim]; /* a reflecting mirror is shaded per lane */
+  st->flat[a] = mt.model != ST_MODEL_PHONG && (mirror == ST_NONE || !(in->mirror_weight[mirror] > 0.0f));
+  /* as shade_row's lanes, premultiplied as row_fragment does */
+  st->fr[a] = mt.r * mt.a;
+  st->fg[a] = mt.g * mt.a;
+  st->fb[a] = mt.b * mt.a;
+  st->fa[a] = mt.a;
+}
+
+/* The tile's covering triangles, sorted (by insertion: equal depths stay in bin order, which is
+ * id order) by the depth at the centre of each one's bounding box within the tile: the tile's
+ * centre for a triangle over all of it, a point near a small one (its plane extrapolated to the
+ * tile's centre may be far from any depth it has). Returns 0 when there are more than
+ * ST_TILE_SORT_MAX. */
+inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global const uint* bins,
+                     __global const uint* tile_start, uint tile, int tx0, int ty0, const ShadeInputs* in) {
+  float order_z[ST_TILE_SORT_MAX];
+  uint n = 0;
+  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+    uint ti = bins[b];
+    __global const StSetupTri* t = tris + ti;
+    TileCover cv;
+    if (!tile_cover(t, tx0, ty0, &cv)) continue;
+    if (n == ST_TILE_SORT_MAX) return 0;
+    uint a = n++;
+    keep_triangle(st, a, t, ti, &cv, tx0, in);
+    int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
+    float rx = (float)tx0 + (float)(x0 + x1 + 1) * 0.5f, ry = (float)ty0 + (float)(cv.j0 + cv.j1 + 1) * 0.5f;
+    float z = (t->z0 + t->zx * (rx - t->ox)) + t->zy * (ry - t->oy);
+    uint k = a;
+    for (; k > 0 && order_z[k - 1] > z; --k) {
+      order_z[k] = order_z[k - 1];
+      st->order[k] = st->order[k - 1];
+    }
+    order_z[k] = z;
+    st->order[k] = a;
+  }
+  st->n = n;
+  return 1;
+}
+
+/* Row j's coverage mask of entry a in the segment of lanes xo … xo + ST_ROW_W − 1 (the values
+ * cover_row reaches by adding the steps row by row); 0 outside its rows. */
+inline XI segment_mask(const SortedTile* st, uint a, int j, int xo, XI lanes) {
+  uint sp = st->span[a];
+  int j0 = (int)(sp & 0xFF), j1 = (int)((sp >> 8) & 0xFF);
+  if (j < j0 || j > j1) return (XI)0;
+  int d = j - j0;
+  return (lanes >= (int)((sp >> 16) & 0xFF)) & (lanes <= (int)(sp >> 24)) &
+         ((XI)(st->ke[0][a] + st->kb[0][a] * d + st->ka[0][a] * xo) + st->ka[0][a] * XLANES >= 0) &
+         ((XI)(st->ke[1][a] + st->kb[1][a] * d + st->ka[1][a] * xo) + st->ka[1][a] * XLANES >= 0) &
+         ((XI)(st->ke[2][a] + st->kb[2][a] * d + st->ka[2][a] * xo) + st->ka[2][a] * XLANES >= 0);
+}
+
+/* One triangle's fragments on a segment: depth, key id, premultiplied colour (r·α, g·α, b·α, α). */
+typedef struct {
+  XF z;
+  XU id;
+  XF r, g, b, a;
+} SegmentFragment;
+
+/* Entry a's fragments on the segment at pixel centres (px, py): depth_row's and depth_columns'
+ * operations for these lanes, and shade_row's colour (or the flat one). */
+inline SegmentFragment segment_fragment(const SortedTile* st, uint a, __global const StSetupTri* tris, XF px, float py,
+                                        const ShadeInputs* in) {
+  __global const StSetupTri* t = tris + st->tri[a];
+  SegmentFragment f;
+  XF z = (t->z0 + t->zx * (px - t->ox)) + t->zy * (py - t->oy);
+  f.z = select((XF)0.0f, fmin(z, 1.0f), isgreater(z, 0.0f));
+  f.id = (XU)key_id_of(t);
+  if (st->flat[a]) {
+    f.r = (XF)st->fr[a];
+    f.g = (XF)st->fg[a];
+    f.b = (XF)st->fb[a];
+    f.a = (XF)st->fa[a];
+  } else {
+    X_(Rgba) s = X_(shade_row)(t, px, py, in);
+    f.r = s.r * s.a;
+    f.g = s.g * s.a;
+    f.b = s.b * s.a;
+    f.a = s.a;
+  }
+  return f;
+}
+
+/* A segment's compositing state: the accumulator and transmittance, the key last composited,
+ * two fragments held back (H1 before H2) so that one arriving up to two places out of order
+ * still goes in front of them, the lanes that saw a fragment out of order, and the count. */
+typedef struct {
+  XF ar, ag, ab, aa, tr;
+  XF last_z;
+  XU last_id;
+  SegmentFragment h1, h2;
+  XI bad, count;
+} Segment;
+
+inline Segment segment_start(void) {
+  Segment s;
+  s.ar = s.ag = s.ab = s.aa = (XF)0.0f;
+  s.tr = (XF)1.0f;
+  s.last_z = (XF)-3.0f; /* in front of the placeholders */
+  s.last_id = (XU)0;
+  /* the held-back placeholders: in front of every clamped depth, and transparent (α = 0) */
+  SegmentFragment none = {(XF)-2.0f, (XU)0, (XF)0.0f, (XF)0.0f, (XF)0.0f, (XF)0.0f};
+  s.h1 = none;
+  s.h2 = none;
+  s.h2.z = (XF)-1.0f;
+  s.bad = s.count = (XI)0;
+  return s;
+}
+
+/* Of a, b, c: per lane a where ta, else b where tb, else c. */
+inline XF pick3(XF a, XI ta, XF b, XI tb, XF c) { return select(select(c, b, tb), a, ta); }
+inline XU pick3u(XU a, XI ta, XU b, XI tb, XU c) { return select(select(c, b, tb), a, ta); }
+
+/* The new fragment F where m covers, against the two held back: the front one of the three is
+ * composited (acc += T·E; T ·= 1 − α) and the other two held back. Lanes F does not cover keep
+ * H1 and H2 and composite nothing. */
+inline void segment_add(Segment* s, const SegmentFragment* f, XI m) {
+  XI nm = ~m;
+  XI f1 = nm | key_before(f->z, f->id, s->h1.z, s->h1.id), f2 = nm | key_before(f->z, f->id, s->h2.z, s->h2.id);
+  /* emitted E = f1 ? F : H1; then H1 = f1 ? H1 : (f2 ? F : H2), H2 = f2 ? H2 : F */
+  SegmentFragment e = {select(s->h1.z, f->z, f1), select(s->h1.id, f->id, f1), select(s->h1.r, f->r, f1),
+                       select(s->h1.g, f->g, f1), select(s->h1.b, f->b, f1), select(s->h1.a, f->a, f1)};
+  SegmentFragment h1 = {pick3(s->h1.z, f1, f->z, f2, s->h2.z), pick3u(s->h1.id, f1, f->id, f2, s->h2.id),
+                        pick3(s->h1.r, f1, f->r, f2, s->h2.r),  pick3(s->h1.g, f1, f->g, f2, s->h2.g),
+                        pick3(s->h1.b, f1, f->b, f2, s->h2.b),  pick3(s->h1.a, f1, f->a, f2, s->h2.a)};
+  SegmentFragment h2 = {select(f->z, s->h2.z, f2), select(f->id, s->h2.id, f2), select(f->r, s->h2.r, f2),
+                        select(f->g, s->h2.g, f2), select(f->b, s->h2.b, f2), select(f->a, s->h2.a, f2)};
+  s->h1 = h1;
+  s->h2 = h2;
+  XF T = s->tr;
+  s->bad |= m & ~key_before(s->last_z, s->last_id, e.z, e.id);
+  s->ar = select(s->ar, s->ar + T * e.r, m);
+  s->ag = select(s->ag, s->ag + T * e.g, m);
+  s->ab = select(s->ab, s->ab + T * e.b, m);
+  s->aa = select(s->aa, s->aa + T * e.a, m);
+  s->tr = select(T, T * (1.0f - e.a), m);
+  s->last_z = select(s->last_z, e.z, m);
+  s->last_id = select(s->last_id, e.id, m);
+}
+
+/* acc += T·h; T ·= 1 − α on every lane (a placeholder adds T·0 and multiplies by 1 − 0: every
+ * bit stays as it is). */
+inline void segment_flush(Segment* s, const SegmentFragment* h) {
+  s->ar = s->ar + s->tr * h->r;
+  s->ag = s->ag + s->tr * h->g;
+  s->ab = s->ab + s->tr * h->b;
+  s->aa = s->aa + s->tr * h->a;
+  s->tr = s->tr * (1.0f - h->a);
+}
+
+/* The two fragments still held back, front first, checked for order like the others. */
+inline void segment_finish(Segment* s) {
+  s->bad |= ~key_before(s->last_z, s->last_id, s->h1.z, s->h1.id);
+  s->bad |= ~key_before(s->h1.z, s->h1.id, s->h2.z, s->h2.id);
+  segment_flush(s, &s->h1);
+  segment_flush(s, &s->h2);
+}
+
+/* Lane i of a segment composited on its own: its fragments gathered in the sorted triangles'
+ * order (so nearly in key order), sorted by the key by insertion and composited with
+ * composite_pixel's operations; returns the accumulator and sets *T. Out of line: the rare path
+ * keeps its arrays off the hot loop's frame, and the segment's state never leaves registers. */
+__attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __global const StSetupTri* tris, int j,
+                                               int xo, XF px, float py, const ShadeInputs* in, float* T_out) {
+  const XI lanes = XLANES + xo;
+  float pz[ST_TILE_SORT_MAX];
+  uint pp[ST_TILE_SORT_MAX];
+  float4 pc[ST_TILE_SORT_MAX];
+  uint np = 0;
+  for (uint q = 0; q < st->n; ++q) {
+    uint a = st->order[q];
+    XI m = segment_mask(st, a, j, xo, lanes);
+    if (((int*)&m)[i] == 0) continue;
+    SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
+    float zi = ((float*)&f.z)[i];
+    uint pi = ((uint*)&f.id)[i];
+    uint k = np++;
+    for (; k > 0 && (pz[k - 1] > zi || (pz[k - 1] == zi && pp[k - 1] > pi)); --k) {
+      pz[k] = pz[k - 1];
+      pp[k] = pp[k - 1];
+      pc[k] = pc[k - 1];
+    }
+    pz[k] = zi;
+    pp[k] = pi;
+    pc[k] = (float4)(((float*)&f.r)[i], ((float*)&f.g)[i], ((float*)&f.b)[i], ((float*)&f.a)[i]);
+  }
+  float4 acc = (float4)(0.0f);
+  float T = 1.0f;
+  for (uint k = 0; k < np; ++k) {
+    acc += T * pc[k];
+    T *= 1.0f - pc[k].w;
+  }
+  *T_out = T;
+  return acc;
+}
+
+/* The lanes of the segment that saw a fragment out of order, each composited again on its own
+ * (set by select, not through a pointer: the state stays in registers). */
+inline void segment_resort(Segment* s, const SortedTile* st, __global const StSetupTri* tris, int j, int xo, XF px,
+                           float py, const ShadeInputs* in) {
+  XI bad = s->bad;
+  for (int i = 0; i < ST_ROW_W; ++i) {
+    if (((int*)&bad)[i] == 0) continue;
+    float T;
+    float4 acc = lane_resorted(i, st, tris, j, xo, px, py, in, &T);
+    XI at = XLANES == (XI)i;
+    s->ar = select(s->ar, (XF)acc.x, at);
+    s->ag = select(s->ag, (XF)acc.y, at);
+    s->ab = select(s->ab, (XF)acc.z, at);
+    s->aa = select(s->aa, (XF)acc.w, at);
+    s->tr = select(s->tr, (XF)T, at);
+  }
+}
+
+/* The segment over the background, into the image (pixels p … within the image's width). */
+inline void segment_write(const Segment* s, float4 background, __global float4* image, size_t p, int lanes_in_image) {
+  XF T = s->tr;
+  XF r = s->ar + T * background.x, g = s->ag + T * background.y, b = s->ab + T * background.z,
+     a = s->aa + T * background.w;
+  for (int i = 0; i < ST_ROW_W && i < lanes_in_image; ++i)
+    image[p + i] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&b)[i], ((float*)&a)[i]);
+}
+
+__kernel void raster_exact(__global const StSetupTri* tris, __global const uint* bins,
+                           __global const uint* tile_start, uint tiles_x, int width, int height,
+                           SHADE_INPUT_ARGS, float4 background, __global float4* image,
+                           __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  __global uint* ts = tile_stats + ST_TILE_STATS * tile;
+  ShadeInputs sin_ = SHADE_INPUTS_INIT;
+  const ShadeInputs* in = &sin_;
+  SortedTile st;
+  if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in)) {
+    ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = ts[ST_TS_MAX_T] = 0; /* the count pass's */
+    ts[ST_TS_WON] = 1;
+    return;
+  }
+  int16 cnt[ST_TILE];
+  for (int seg = 0; seg < ST_TILE * X_SEGMENTS; ++seg) {
+    const int j = seg / X_SEGMENTS, xo = (seg % X_SEGMENTS) * ST_ROW_W; /* row, first lane */
+    const XI lanes = XLANES + xo;
+    const XF px = X_CONV_FLOAT((XI)tx0 + lanes) + 0.5f;
+    const float py = (float)(ty0 + j) + 0.5f;
+    Segment s = segment_start();
+    for (uint q = 0; q < st.n; ++q) {
+      uint a = st.order[q];
+      XI m = segment_mask(&st, a, j, xo, lanes);
+      if (!X_(any_lane)(m)) continue;
+      s.count -= m; /* mask lanes are −1 */
+      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in);
+      segment_add(&s, &f, m);
+    }
+    segment_finish(&s);
+    ((XI*)&cnt[j])[seg % X_SEGMENTS] = s.count;
+    if (X_(any_lane)(s.bad)) segment_resort(&s, &st, tris, j, xo, px, py, in);
+    if (ty0 + j < height) segment_write(&s, background, image, (size_t)(ty0 + j) * width + tx0 + xo, width - tx0 - xo);
+  }
+  write_coverage_stats(cnt, ts);
+  ts[ST_TS_WON] = 0;
+  ts[ST_TS_MAX_T] = 0;
+}

@@ -1,0 +1,80 @@
+/* strata — kbuffer: the K nearest fragments per pixel kept sorted, the rest merged into the
+ * farthest slot as they arrive (multi-layer alpha blending, Salvi & Vaidyanathan 2014): exact
+ * while a pixel has at most K fragments. Each tile keeps its pixels' slots in private memory. */
+#include "tile.cl"
+
+__kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uint* bins,
+                             __global const uint* tile_start, uint tiles_x, int width, int height,
+                             SHADE_INPUT_ARGS, float4 background, uint K, __global float4* image,
+                             __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  /* slot s of pixel p at [s * 256 + p]: depth key and premultiplied colour, nearest first */
+  ulong key[ST_KBUFFER_MAX * ST_TILE * ST_TILE];
+  float4 col[ST_KBUFFER_MAX * ST_TILE * ST_TILE];
+  uchar used[ST_TILE * ST_TILE];
+  int16 cnt[ST_TILE];
+  for (int p = 0; p < ST_TILE * ST_TILE; ++p) used[p] = 0;
+  for (int j = 0; j < ST_TILE; ++j) cnt[j] = (int16)0;
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  while (next_covering(&bw)) {
+    __global const StSetupTri* t = bw.t;
+    for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
+      int16 m = cover_row(&bw.c);
+      if (!any_lane(m)) continue;
+      float16 z = depth_row(t, bw.zcol, ty0 + j);
+      cnt[j] -= m;
+      Rgba16 c = premultiplied_row(t, px, (float)(ty0 + j) + 0.5f, &in);
+      for (int i = 0; i < ST_TILE; ++i) {
+        if (((int*)&m)[i] == 0) continue;
+        int p = j * ST_TILE + i;
+        ulong k = depth_key(((float*)&z)[i], key_id_of(t));
+        float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+        uint n = used[p];
+        /* insert in key order; a full buffer first makes room by merging its two farthest */
+        if (n == K) {
+          uint s = K - 1;
+          if (k > key[s * 256 + p]) { /* the newcomer is the farthest: merge it behind slot K−1 */
+            col[s * 256 + p] += (1.0f - col[s * 256 + p].w) * v;
+            continue;
+          }
+          if (K >= 2) {
+            float4 near_c = col[(s - 1) * 256 + p];
+            col[(s - 1) * 256 + p] = near_c + (1.0f - near_c.w) * col[s * 256 + p];
+            n = K - 1;
+          } else { /* K == 1: the newcomer is nearer; the old one goes behind it */
+            col[p] = v + (1.0f - v.w) * col[p];
+            key[p] = k;
+            continue;
+          }
+        }
+        uint s = n;
+        while (s > 0 && key[(s - 1) * 256 + p] > k) {
+          key[s * 256 + p] = key[(s - 1) * 256 + p];
+          col[s * 256 + p] = col[(s - 1) * 256 + p];
+          --s;
+        }
+        key[s * 256 + p] = k;
+        col[s * 256 + p] = v;
+        used[p] = (uchar)(n + 1);
+      }
+    }
+  }
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+    size_t row = (size_t)(ty0 + j) * width + tx0;
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      int p = j * ST_TILE + i;
+      float4 acc = (float4)(0.0f);
+      float T = 1.0f;
+      for (uint s = 0; s < used[p]; ++s) {
+        float4 v = col[s * 256 + p];
+        acc += T * v;
+        T *= 1.0f - v.w;
+      }
+      image[row + i] = acc + T * background;
+    }
+  }
+  write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
+}

@@ -1,0 +1,59 @@
+/* strata — wboit, weighted blended OIT (McGuire & Bavoil 2013): one pass accumulating
+ * Σ w·α·C, Σ w·α and Π (1 − α) per pixel in private memory, then the resolve. */
+#include "tile.cl"
+
+/* View-space distance from window depth (OpenGL projection). */
+inline float16 view_depth(float16 zwin, float near, float far) {
+  float16 zndc = 2.0f * zwin - 1.0f;
+  return (2.0f * near * far) / ((far + near) - zndc * (far - near));
+}
+
+__kernel void raster_wboit(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
+                           uint tiles_x, int width, int height, SHADE_INPUT_ARGS, float4 background, float near,
+                           float far, __global float4* image, __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aw[ST_TILE], reveal[ST_TILE];
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) {
+    ar[j] = ag[j] = ab[j] = aw[j] = (float16)0.0f;
+    reveal[j] = (float16)1.0f;
+    cnt[j] = (int16)0;
+  }
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  while (next_covering(&bw)) {
+    __global const StSetupTri* t = bw.t;
+    for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
+      int16 m = cover_row(&bw.c);
+      if (!any_lane(m)) continue;
+      float16 z = depth_row(t, bw.zcol, ty0 + j);
+      cnt[j] -= m;
+      Rgba16 c = premultiplied_row(t, px, (float)(ty0 + j) + 0.5f, &in);
+      /* equation (7) of the paper: the weight falls with view distance */
+      float16 d = view_depth(z, near, far);
+      float16 d5 = d * (1.0f / 5.0f), d200 = d * (1.0f / 200.0f);
+      float16 d200_3 = d200 * d200 * d200;
+      float16 w = c.a * clamp(10.0f / (1e-5f + d5 * d5 + d200_3 * d200_3), 1e-2f, 3e3f);
+      w = select((float16)0.0f, w, m);
+      ar[j] += w * c.r;
+      ag[j] += w * c.g;
+      ab[j] += w * c.b;
+      aw[j] += w * c.a;
+      reveal[j] *= select((float16)1.0f, 1.0f - c.a, m);
+    }
+  }
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+    float16 inv = 1.0f / fmax(aw[j], 1e-5f);
+    float16 cover = 1.0f - reveal[j];
+    size_t row = (size_t)(ty0 + j) * width + tx0;
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      float k = ((float*)&inv)[i] * ((float*)&cover)[i];
+      float4 avg = (float4)(((float*)&ar[j])[i] * k, ((float*)&ag[j])[i] * k, ((float*)&ab[j])[i] * k,
+                            ((float*)&cover)[i]);
+      image[row + i] = avg + ((float*)&reveal[j])[i] * background;
+    }
+  }
+  write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
+}
