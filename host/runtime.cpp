@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <mutex>
@@ -273,9 +274,7 @@ BinaryCache& binary_cache() {
 
 [[noreturn]] void throw_build_error(cl_int err, const cl::Program& p, const cl::Device& d, const std::string& options,
                                     const std::string& device_name) {
-  std::string log;
-  p.getBuildInfo(d, CL_PROGRAM_BUILD_LOG, &log);
-  while (!log.empty() && (log.back() == '\0' || log.back() == '\n')) log.pop_back();
+  const std::string log = build_log(p, d);
   std::ostringstream s;
   s << "clBuildProgram failed: " << cl_error_name(err) << " (" << err << ") with options '" << options << "' on "
     << device_name << "; build log:\n"
@@ -284,6 +283,13 @@ BinaryCache& binary_cache() {
 }
 
 }  // namespace
+
+std::string build_log(const cl::Program& p, const cl::Device& d) {
+  std::string log;
+  p.getBuildInfo(d, CL_PROGRAM_BUILD_LOG, &log);
+  while (!log.empty() && (log.back() == '\0' || log.back() == '\n')) log.pop_back();
+  return log;
+}
 
 cl::Program build_program(cl::Context& context, cl::Device& device, const std::string& source,
                           const std::string& options, const std::string& device_name) {
@@ -319,8 +325,19 @@ uint64_t programs_compiled_from_source() {
 
 void Runtime::build_program() {
   auto t0 = std::chrono::steady_clock::now();
-  const std::string options = std::string(kBuildOptions) + " -DST_ROW_W=" + std::to_string(info_.row_width);
+  // Quiet unless asked (STRATA_KERNEL_BUILD_LOG, the CLI's -v): the only warnings the kernels
+  // give are clang's notes that 16-wide vector arguments change the ABI without AVX-512, which
+  // do not apply to functions that are all inlined (Runtime.KernelBuildWarnsOfNothingElse checks).
+  const char* show = std::getenv("STRATA_KERNEL_BUILD_LOG");
+  const bool show_log = show && *show && std::string(show) != "0";
+  const std::string options =
+      std::string(kBuildOptions) + " -DST_ROW_W=" + std::to_string(info_.row_width) + (show_log ? "" : " -w");
   program_ = detail::build_program(context_, device_, kernel_source(), options, info_.name);
+  if (show_log) {
+    const std::string log = build_log(program_, device_);
+    std::fprintf(stderr, "strata: kernel program build log on %s (options '%s'):\n%s\n", info_.name.c_str(),
+                 options.c_str(), log.empty() ? "(empty)" : log.c_str());
+  }
   build_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   built_ = true;
   ++program_builds_;

@@ -35,6 +35,9 @@ std::string kernel_source();
 cl::Program build_program(cl::Context& context, cl::Device& device, const std::string& source,
                           const std::string& options, const std::string& device_name);
 
+// The program's build log on `device` (trailing newlines and NULs removed).
+std::string build_log(const cl::Program& program, const cl::Device& device);
+
 // How many programs this process compiled from source (cache misses of build_program).
 uint64_t programs_compiled_from_source();
 

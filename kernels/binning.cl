@@ -25,26 +25,48 @@ inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, in
   return 1;
 }
 
-/* Calls BODY(tile index) for every tile the triangle touches, in row-major order, among the
- * tiles whose `tile_mask` byte is set (every tile when tile_mask is 0: a view with no mask). */
-#define FOR_EACH_TOUCHED_TILE(t, tiles_x, tile_mask, BODY)                       \
-  {                                                                             \
-    int tx0_ = (t)->bbox[0] >> ST_TILE_SHIFT, ty0_ = (t)->bbox[1] >> ST_TILE_SHIFT; \
-    int tx1_ = (t)->bbox[2] >> ST_TILE_SHIFT, ty1_ = (t)->bbox[3] >> ST_TILE_SHIFT; \
-    int single_ = (tx0_ == tx1_ && ty0_ == ty1_);                               \
-    for (int ty_ = ty0_; ty_ <= ty1_; ++ty_)                                    \
-      for (int tx_ = tx0_; tx_ <= tx1_; ++tx_) {                                \
-        int px0_ = max((t)->bbox[0], tx_ * ST_TILE);                             \
-        int py0_ = max((t)->bbox[1], ty_ * ST_TILE);                             \
-        int px1_ = min((t)->bbox[2], tx_ * ST_TILE + ST_TILE - 1);               \
-        int py1_ = min((t)->bbox[3], ty_ * ST_TILE + ST_TILE - 1);               \
-        uint tile_ = (uint)(ty_ * (tiles_x) + tx_);                             \
-        if ((!(tile_mask) || (tile_mask)[tile_]) &&                             \
-            (single_ || tile_touched((t), px0_, py0_, px1_, py1_))) {           \
-          BODY;                                                                 \
-        }                                                                       \
-      }                                                                         \
+/* The tiles a triangle touches, in row-major order, among those whose `mask` byte is set (every
+ * tile when mask is 0: a view with no mask):
+ *
+ *   TouchedTiles w = touched_tiles(t);
+ *   uint tile;
+ *   while (next_touched_tile(&w, t, tiles_x, mask, &tile)) ...
+ */
+typedef struct {
+  int tx0, tx1, ty1; /* the tiles its bounding box spans */
+  int tx, ty;        /* the last tile visited */
+  int single;        /* one tile only: the box decides */
+} TouchedTiles;
+
+inline TouchedTiles touched_tiles(__global const StSetupTri* t) {
+  TouchedTiles w;
+  w.tx0 = t->bbox[0] >> ST_TILE_SHIFT;
+  w.tx1 = t->bbox[2] >> ST_TILE_SHIFT;
+  w.ty1 = t->bbox[3] >> ST_TILE_SHIFT;
+  w.tx = w.tx0 - 1;
+  w.ty = t->bbox[1] >> ST_TILE_SHIFT;
+  w.single = w.tx0 == w.tx1 && w.ty == w.ty1;
+  return w;
+}
+
+inline int next_touched_tile(TouchedTiles* w, __global const StSetupTri* t, uint tiles_x, __global const uchar* mask,
+                             uint* tile) {
+  for (;;) {
+    if (++w->tx > w->tx1) {
+      w->tx = w->tx0;
+      if (++w->ty > w->ty1) return 0;
+    }
+    uint k = (uint)(w->ty * (int)tiles_x + w->tx);
+    if (mask && !mask[k]) continue;
+    if (!w->single) {
+      int px0 = max(t->bbox[0], w->tx * ST_TILE), py0 = max(t->bbox[1], w->ty * ST_TILE);
+      int px1 = min(t->bbox[2], w->tx * ST_TILE + ST_TILE - 1), py1 = min(t->bbox[3], w->ty * ST_TILE + ST_TILE - 1);
+      if (!tile_touched(t, px0, py0, px1, py1)) continue;
+    }
+    *tile = k;
+    return 1;
   }
+}
 
 /* bounds[c] for c = 0..chunks: the first triangle of chunk c (bounds[chunks] = count), from the
  * exclusive prefix of the work (count + 1 entries; every triangle's work is at least 1, so the
@@ -74,7 +96,9 @@ __kernel void bin_count(__global const StSetupTri* tris, __global const uint* bo
   uint begin = bounds[c], end = bounds[c + 1];
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
-    FOR_EACH_TOUCHED_TILE(t, tiles_x, tile_mask, row[tile_] += 1);
+    TouchedTiles w = touched_tiles(t);
+    uint k;
+    while (next_touched_tile(&w, t, tiles_x, tile_mask, &k)) row[k] += 1;
   }
 }
 
@@ -100,8 +124,8 @@ __kernel void bin_fill(__global const StSetupTri* tris, __global const uint* bou
   __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
-    FOR_EACH_TOUCHED_TILE(t, tiles_x, tile_mask, {
-      bins[tile_start[tile_] + cursor[tile_]++] = i;
-    });
+    TouchedTiles w = touched_tiles(t);
+    uint k;
+    while (next_touched_tile(&w, t, tiles_x, tile_mask, &k)) bins[tile_start[k] + cursor[k]++] = i;
   }
 }

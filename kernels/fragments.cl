@@ -39,13 +39,10 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
 }
 
 /* Writes the tile's fragments: each pixel's from cursor[pixel] on, in key-id order — key,
- * premultiplied colour and, with `bsp`, the BSP piece that holds it. */
+ * premultiplied colour and, with a BSP tree (bsp not 0), the piece that holds it. */
 inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                       uint tile, int tx0, int ty0, const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
-                      __global float4* frag_color, uint bsp, __global const uint* bsp_root,
-                      __global const StBspDecision* bsp_decisions, __global const uint* bsp_candidates,
-                      __global const uchar* bsp_eye_front, __global const uint* key_ids,
-                      __global const uint* setup_offsets, __global uint* frag_piece) {
+                      __global float4* frag_color, const BspTree* bsp, __global uint* frag_piece) {
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
@@ -60,10 +57,8 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
       c.b *= c.a;
       uint16 piece = (uint16)0;
       if (bsp) {
-        uint root = bsp_root[t->prim];
-        piece = (root & ST_BSP_DECISION) ? bsp_row_pieces(root, m, z, bsp_decisions, bsp_candidates, bsp_eye_front, tris,
-                                                          key_ids, setup_offsets, t, tx0, ty0 + j)
-                                         : (uint16)root;
+        uint root = bsp->root[t->prim];
+        piece = (root & ST_BSP_DECISION) ? bsp_row_pieces(root, m, z, bsp, tris, t, tx0, ty0 + j) : (uint16)root;
       }
       for (int i = 0; i < ST_TILE; ++i) {
         if (((int*)&m)[i] == 0) continue;
@@ -101,7 +96,7 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
       pixel_offset[(size_t)(ty0 + j) * width + tx0 + i] = cursor[j * ST_TILE + i];
   ShadeInputs in = SHADE_INPUTS_INIT;
-  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, 0, 0, 0, 0, 0, 0);
+  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0);
 }
 
 /* The fragment-buffer methods (abuffer, sorted, convex, bsp) in one pass over the tiles: each of
@@ -128,13 +123,14 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
   __global float4* c = frag_color + base;
   __global uint* pc = frag_piece + (mode == ST_ORDER_PIECE ? base : 0);
   ShadeInputs in = SHADE_INPUTS_INIT;
+  const BspTree tree = {bsp_root, bsp_decisions, bsp_candidates, bsp_eye_front, key_ids, setup_offsets};
+  const BspTree* bsp = mode == ST_ORDER_PIECE ? &tree : 0;
   for (uint tile = slot; tile < tiles; tile += slots) {
     if (only_flagged && tile_stats[ST_TILE_STATS * tile + ST_TS_WON] == 0) continue;
     int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
     uint cursor[ST_TILE * ST_TILE];
     tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
-    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, mode == ST_ORDER_PIECE, bsp_root,
-              bsp_decisions, bsp_candidates, bsp_eye_front, key_ids, setup_offsets, pc);
+    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, bsp, pc);
     uint start = 0;
     for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {

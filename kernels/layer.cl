@@ -5,6 +5,44 @@
 #include "methods/stipple.cl"
 #include "tile.cl"
 
+/* The previous layer's depths and key ids over the tile (beyond everything outside the image). */
+inline void load_previous_layer(__global const float* layer_z, __global const uint* layer_id, int tx0, int ty0,
+                                int width, int height, float* pz, uint* pp) {
+  for (int j = 0; j < ST_TILE; ++j)
+    for (int i = 0; i < ST_TILE; ++i) {
+      int x = tx0 + i, y = ty0 + j;
+      size_t p = (size_t)y * width + x;
+      int in_image = x < width && y < height;
+      pz[j * ST_TILE + i] = in_image ? layer_z[p] : 2.0f;
+      pp[j * ST_TILE + i] = in_image ? layer_id[p] : ST_NONE;
+    }
+}
+
+/* Under-composites a row's winners (straight colour c, key ids `key`, depths z) into the
+ * accumulator at `row`: acc += T·(c·α, α), T ·= 1 − α — the same operations, in the same order,
+ * as compositing a sorted fragment list (blend.cl composite_pixel), so the results are
+ * bit-identical — and records the layer. Returns the pixels that took a fragment; raises *max_t
+ * to the transmittance left at them. */
+inline uint under_row(Rgba16 c, uint16 key, float16 z, size_t row, int lanes, __global float4* acc,
+                      __global float* transmittance, __global float* layer_z, __global uint* layer_id, float* max_t) {
+  uint won = 0;
+  for (int i = 0; i < ST_TILE && i < lanes; ++i) {
+    uint kid = ((uint*)&key)[i];
+    if (kid == ST_NONE) continue;
+    float a = ((float*)&c.a)[i];
+    float4 col = (float4)(((float*)&c.r)[i] * a, ((float*)&c.g)[i] * a, ((float*)&c.b)[i] * a, a);
+    float T = transmittance[row + i];
+    acc[row + i] += T * col;
+    T *= 1.0f - a;
+    transmittance[row + i] = T;
+    layer_z[row + i] = ((float*)&z)[i];
+    layer_id[row + i] = kid;
+    ++won;
+    *max_t = fmax(*max_t, T);
+  }
+  return won;
+}
+
 /* One layer per pixel: the nearest fragment among those that compete (all of them, or only
  * those behind the previous layer when peeling, or only those a stipple pattern lets through),
  * then the winner is shaded and either written opaque or under-composited (depth peeling). */
@@ -18,36 +56,24 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
   float zbuf[ST_TILE * ST_TILE];
   uint ibuf[ST_TILE * ST_TILE];
   float pz[ST_TILE * ST_TILE]; /* the previous layer, when peeling */
-  uint pp[ST_TILE * ST_TILE]; /* its key ids */
+  uint pp[ST_TILE * ST_TILE];  /* its key ids */
   int16 cnt[ST_TILE];
   for (int j = 0; j < ST_TILE; ++j) {
     vstore16((float16)2.0f, j, zbuf); /* farther than any clamped depth */
     vstore16((uint16)ST_NONE, j, ibuf);
     cnt[j] = (int16)0;
-    if (lp.peel != ST_PEEL_NONE) {
-      for (int i = 0; i < ST_TILE; ++i) {
-        int x = tx0 + i, y = ty0 + j;
-        size_t p = (size_t)y * width + x;
-        int in_image = x < width && y < height;
-        pz[j * ST_TILE + i] = in_image ? layer_z[p] : 2.0f;
-        pp[j * ST_TILE + i] = in_image ? layer_id[p] : ST_NONE;
-      }
-    }
   }
-  __global const StMaterial* mats = materials;
-  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
-    uint ti = bins[b];
-    __global const StSetupTri* t = tris + ti;
-    TileCover c;
-    if (!tile_cover(t, tx0, ty0, &c)) continue;
-    float16 zcol = depth_columns(t, tx0);
-    float alpha = lp.stipple != ST_STIPPLE_NONE ? mats[tri_material[t->prim]].a : 1.0f;
+  if (lp.peel != ST_PEEL_NONE) load_previous_layer(layer_z, layer_id, tx0, ty0, width, height, pz, pp);
+  BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  while (next_covering(&bw)) {
+    __global const StSetupTri* t = bw.t;
+    float alpha = lp.stipple != ST_STIPPLE_NONE ? materials[tri_material[t->prim]].a : 1.0f;
     uint key_id = key_id_of(t);
-    for (int j = c.j0; j <= c.j1; ++j) {
-      int16 m = cover_row(&c);
+    for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
+      int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       cnt[j] -= m; /* mask lanes are −1 */
-      float16 z = depth_row(t, zcol, ty0 + j);
+      float16 z = depth_row(t, bw.zcol, ty0 + j);
       if (lp.peel != ST_PEEL_NONE) {
         float16 prev_z = vload16(j, pz);
         int16 behind = isgreater(z, prev_z);
@@ -60,7 +86,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
        * has the larger key id */
       int16 win = m & isless(z, zb);
       vstore16(select(zb, z, win), j, zbuf);
-      vstore16(select(vload16(j, ibuf), (uint16)ti, win), j, ibuf);
+      vstore16(select(vload16(j, ibuf), (uint16)bw.ti, win), j, ibuf);
     }
   }
   /* deferred shading, one row at a time */
@@ -68,41 +94,25 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   uint won = 0;
   float max_t = 0.0f;
+  const Rgba16 bg = {(float16)lp.bg_r, (float16)lp.bg_g, (float16)lp.bg_b, (float16)lp.bg_a};
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
-    int y = ty0 + j;
+    const int y = ty0 + j, lanes = width - tx0;
     uint16 ids = vload16(j, ibuf), key;
-    Rgba16 bg = {(float16)lp.bg_r, (float16)lp.bg_g, (float16)lp.bg_b, (float16)lp.bg_a};
     Rgba16 c = shade_winners(tris, ids, px, (float)y + 0.5f, &in, bg, &key);
-    if (lp.resolve == ST_RESOLVE_OPAQUE) c.a = select(c.a, (float16)1.0f, ids != (uint16)ST_NONE); /* alpha ignored */
     size_t row = (size_t)y * width + tx0;
     float16 z = vload16(j, zbuf);
     if (lp.resolve == ST_RESOLVE_OPAQUE) {
-      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
+      c.a = select(c.a, (float16)1.0f, ids != (uint16)ST_NONE); /* alpha ignored */
+      for (int i = 0; i < ST_TILE && i < lanes; ++i)
         image[row + i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
     } else {
-      /* under: acc += T·(c·α, α), T ·= 1 − α — the same operations, in the same order, as
-       * compositing a sorted fragment list (blend.cl composite_pixel), so the results are bit-identical */
-      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
-        uint kid = ((uint*)&key)[i];
-        if (kid == ST_NONE) continue;
-        float a = ((float*)&c.a)[i];
-        float4 col = (float4)(((float*)&c.r)[i] * a, ((float*)&c.g)[i] * a, ((float*)&c.b)[i] * a, a);
-        float T = transmittance[row + i];
-        image[row + i] += T * col;
-        T *= 1.0f - a;
-        transmittance[row + i] = T;
-        layer_z[row + i] = ((float*)&z)[i];
-        layer_id[row + i] = kid;
-        ++won;
-        max_t = fmax(max_t, T);
-      }
+      won += under_row(c, key, z, row, lanes, image, transmittance, layer_z, layer_id, &max_t);
     }
-    if (lp.write_keys) {
-      for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+    if (lp.write_keys)
+      for (int i = 0; i < ST_TILE && i < lanes; ++i) {
         uint kid = ((uint*)&key)[i];
         nearest_key[row + i] = kid == ST_NONE ? ~0UL : depth_key(((float*)&z)[i], kid);
       }
-    }
   }
   __global uint* ts = tile_stats + ST_TILE_STATS * tile;
   write_coverage_stats(cnt, ts);

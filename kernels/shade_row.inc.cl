@@ -99,6 +99,42 @@ inline R_(Rgba) R_(mirror_row)(__global const StSetupTri* t, RF px, float py, co
   return own;
 }
 
+/* Environment mapping of a lit colour (cr, cg, cb) at points P with unit normals N and unit
+ * directions V towards the eye: (1 − k)·colour + k·intensity·env(r). */
+inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Vec) N, R_(Vec) V, RF* cr, RF* cg,
+                                RF* cb) {
+  /* environment mapping: the reflection vector r = 2 (N·V) N − V indexes the map; with a box
+   * (parallax correction) the map is indexed from its capture point towards where the
+   * reflected ray from P leaves the box (envmap.cl env_box_direction) */
+  RF ndv = R_(dot)(N, V);
+  RF rx = 2.0f * ndv * N.x - V.x, ry = 2.0f * ndv * N.y - V.y, rz = 2.0f * ndv * N.z - V.z;
+  int kind = (int)(in->params.env_kind & ST_ENV_KIND_MASK);
+  int w = in->params.env_width, h = in->params.env_height;
+  bool box = (in->params.env_kind & ST_ENV_BOX) != 0;
+  float3 bmin = (float3)(0.0f), bmax = (float3)(0.0f), capture = (float3)(0.0f);
+  if (box) env_box_record(in->env, kind, w, h, &bmin, &bmax, &capture);
+  if (box) { /* the lookup directions, box-projected from each lane's point */
+    for (int i = 0; i < RW; ++i) {
+      float3 d = env_box_direction((float3)(((float*)&P.x)[i], ((float*)&P.y)[i], ((float*)&P.z)[i]),
+                                   (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]), bmin, bmax, capture);
+      ((float*)&rx)[i] = d.x;
+      ((float*)&ry)[i] = d.y;
+      ((float*)&rz)[i] = d.z;
+    }
+  }
+  RF er, eg, eb;
+  for (int i = 0; i < RW; ++i) {
+    float4 e = env_sample(kind, in->env, w, h, (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]));
+    ((float*)&er)[i] = e.x;
+    ((float*)&eg)[i] = e.y;
+    ((float*)&eb)[i] = e.z;
+  }
+  float ke = k * in->params.env_intensity;
+  *cr = (1.0f - k) * *cr + ke * er;
+  *cg = (1.0f - k) * *cg + ke * eg;
+  *cb = (1.0f - k) * *cb + ke * eb;
+}
+
 /* Shades triangle t at the pixel centres (px[lane], py). Lanes outside the triangle get values
  * too (finite: the barycentrics extrapolate); callers select the covered ones. */
 inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, const ShadeInputs* in) {
@@ -152,38 +188,8 @@ inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, con
     cg += (diff * m.g + spec) * l.g;
     cb += (diff * m.b + spec) * l.b;
   }
-  if (m.reflectivity > 0.0f && in->params.env_kind != ST_ENV_NONE) {
-    /* environment mapping: the reflection vector r = 2 (N·V) N − V indexes the map; with a box
-     * (parallax correction) the map is indexed from its capture point towards where the
-     * reflected ray from P leaves the box (envmap.cl env_box_direction) */
-    RF ndv = R_(dot)(N, V);
-    RF rx = 2.0f * ndv * N.x - V.x, ry = 2.0f * ndv * N.y - V.y, rz = 2.0f * ndv * N.z - V.z;
-    int kind = (int)(in->params.env_kind & ST_ENV_KIND_MASK);
-    int w = in->params.env_width, h = in->params.env_height;
-    bool box = (in->params.env_kind & ST_ENV_BOX) != 0;
-    float3 bmin = (float3)(0.0f), bmax = (float3)(0.0f), capture = (float3)(0.0f);
-    if (box) env_box_record(in->env, kind, w, h, &bmin, &bmax, &capture);
-    if (box) { /* the lookup directions, box-projected from each lane's point */
-      for (int i = 0; i < RW; ++i) {
-        float3 d = env_box_direction((float3)(((float*)&P.x)[i], ((float*)&P.y)[i], ((float*)&P.z)[i]),
-                                     (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]), bmin, bmax, capture);
-        ((float*)&rx)[i] = d.x;
-        ((float*)&ry)[i] = d.y;
-        ((float*)&rz)[i] = d.z;
-      }
-    }
-    RF er, eg, eb;
-    for (int i = 0; i < RW; ++i) {
-      float4 e = env_sample(kind, in->env, w, h, (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]));
-      ((float*)&er)[i] = e.x;
-      ((float*)&eg)[i] = e.y;
-      ((float*)&eb)[i] = e.z;
-    }
-    float k = m.reflectivity, ke = k * in->params.env_intensity;
-    cr = (1.0f - k) * cr + ke * er;
-    cg = (1.0f - k) * cg + ke * eg;
-    cb = (1.0f - k) * cb + ke * eb;
-  }
+  if (m.reflectivity > 0.0f && in->params.env_kind != ST_ENV_NONE)
+    R_(environment_row)(in, m.reflectivity, P, N, V, &cr, &cg, &cb);
   out.r = cr;
   out.g = cg;
   out.b = cb;

@@ -2,6 +2,8 @@
 // kernel files that compile on their own.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <cstdlib>
 
 #include "runtime.hpp"
@@ -74,6 +76,29 @@ TEST(Runtime, KernelFilesBuildOnTheirOwn) {
     std::string src(detail::embedded_kernel(f));
     ASSERT_FALSE(src.empty()) << f;
     EXPECT_NO_THROW(detail::build_program(rt.context(), rt.device(), src, opts, rt.info().name)) << f;
+  }
+}
+
+// The library builds its program with -w (quiet); built with warnings on, the kernels may warn of
+// one thing only: clang's note that a 16-wide vector argument changes the ABI without AVX-512
+// (-Wpsabi, which PoCL does not let a build option turn off), moot as every function is inlined.
+// Any other warning is a defect in the kernels.
+TEST(Runtime, KernelBuildWarnsOfNothingElse) {
+  detail::Runtime& rt = test::context().runtime();
+  for (int width : {8, 16}) {
+    const std::string opts = "-cl-std=CL1.2 -DST_ROW_W=" + std::to_string(width);
+    cl::Program p = detail::build_program(rt.context(), rt.device(), detail::kernel_source(), opts, rt.info().name);
+    std::istringstream log(detail::build_log(p, rt.device()));
+    int abi_notes = 0;
+    for (std::string line; std::getline(log, line);) {
+      if (line.find("warning:") == std::string::npos) continue;
+      if (line.find("without 'avx512f' enabled changes the ABI") != std::string::npos) {
+        ++abi_notes;
+        continue;
+      }
+      ADD_FAILURE() << "row width " << width << ": " << line;
+    }
+    RecordProperty("abi_notes_w" + std::to_string(width), abi_notes);
   }
 }
 

@@ -5,6 +5,16 @@
 #define STRATA_BSP_CL
 #include "tile.cl"
 
+/* The BSP tree's device data a view classifies fragments with (host/methods/bsp.cpp). */
+typedef struct {
+  __global const uint* root;               /* per source triangle: its piece, or ST_BSP_DECISION | first decision */
+  __global const StBspDecision* decisions;
+  __global const uint* candidates;         /* scene triangles, as the decisions list them */
+  __global const uchar* eye_front;         /* per node: the eye on its front side, this view */
+  __global const uint* key_ids;            /* per scene triangle */
+  __global const uint* setup_offsets;      /* per key id: its first setup record (setup.cl) */
+} BspTree;
+
 /* The lanes of tile row y (pixels tx0 + lane) that setup record r covers: its bounding box and
  * edge functions there, the same integers tile_cover and cover_row evaluate. */
 inline int16 cover_lanes(__global const StSetupTri* r, int tx0, int y) {
@@ -36,10 +46,13 @@ inline int16 cover_lanes(__global const StSetupTri* r, int tx0, int y) {
  * distance at its barycentrics instead.
  * The row's lanes walk together: each decision is evaluated once for all lanes at it, and lanes
  * that part go on as separate groups (at most 16, so the stack holds 15). */
-inline uint16 bsp_row_pieces(uint root, int16 lanes, float16 z, __global const StBspDecision* decisions,
-                             __global const uint* candidates, __global const uchar* eye_front,
-                             __global const StSetupTri* tris, __global const uint* key_ids,
-                             __global const uint* setup_offsets, __global const StSetupTri* t, int tx0, int y) {
+inline uint16 bsp_row_pieces(uint root, int16 lanes, float16 z, const BspTree* bsp, __global const StSetupTri* tris,
+                             __global const StSetupTri* t, int tx0, int y) {
+  __global const StBspDecision* decisions = bsp->decisions;
+  __global const uint* candidates = bsp->candidates;
+  __global const uchar* eye_front = bsp->eye_front;
+  __global const uint* key_ids = bsp->key_ids;
+  __global const uint* setup_offsets = bsp->setup_offsets;
   uint16 piece = (uint16)0;
   uint stack_target[ST_TILE];
   int16 stack_lanes[ST_TILE];

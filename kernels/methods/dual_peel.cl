@@ -3,6 +3,40 @@
  * under-composited at the front and over-composited at the back; then the two are blended. */
 #include "tile.cl"
 
+/* One row's pass: the front winners (colours cn, key ids near_key) under-composited and the
+ * back ones (cx, far_key) over-composited at `row`, the layers recorded (nz, xz from tile row
+ * offset j0). Returns the pixels that took a front fragment. */
+inline uint dual_row(Rgba16 cn, uint16 near_key, Rgba16 cx, uint16 far_key, const float* nz, const float* xz, int j0,
+                     size_t row, int lanes, __global float* front_z, __global uint* front_id, __global float* back_z,
+                     __global uint* back_id, __global float4* front_acc, __global float* front_t,
+                     __global float4* back_acc) {
+  uint won = 0;
+  for (int i = 0; i < ST_TILE && i < lanes; ++i) {
+    int p = j0 + i;
+    uint np = ((uint*)&near_key)[i], xp = ((uint*)&far_key)[i];
+    if (np == ST_NONE) continue;
+    ++won;
+    float an = ((float*)&cn.a)[i];
+    float4 vn = (float4)(((float*)&cn.r)[i] * an, ((float*)&cn.g)[i] * an, ((float*)&cn.b)[i] * an, an);
+    float T = front_t[row + i];
+    front_acc[row + i] += T * vn;
+    front_t[row + i] = T * (1.0f - an);
+    front_z[row + i] = nz[p];
+    front_id[row + i] = np;
+    if (xp != ST_NONE) {
+      float ax = ((float*)&cx.a)[i];
+      float4 vx = (float4)(((float*)&cx.r)[i] * ax, ((float*)&cx.g)[i] * ax, ((float*)&cx.b)[i] * ax, ax);
+      back_acc[row + i] = vx + (1.0f - ax) * back_acc[row + i];
+      back_z[row + i] = xz[p];
+      back_id[row + i] = xp;
+    } else { /* the layers meet */
+      back_z[row + i] = nz[p];
+      back_id[row + i] = np;
+    }
+  }
+  return won;
+}
+
 /* Dual peeling state per pixel: the previous front and back layers (depth, key id; the back
  * one starts beyond everything), the front accumulator (premultiplied, transmittance in .w's
  * place kept separately) and the back accumulator (premultiplied, composited over). */
@@ -73,29 +107,8 @@ __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const u
     /* a distinct back fragment, unless only one was left between the layers */
     uint16 back_ids = select(far_ids, (uint16)ST_NONE, far_ids == near_ids);
     Rgba16 cx = shade_winners(tris, back_ids, px, (float)y + 0.5f, &in, none, &far_key);
-    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
-      int p = j * ST_TILE + i;
-      uint np = ((uint*)&near_key)[i], xp = ((uint*)&far_key)[i];
-      if (np == ST_NONE) continue;
-      ++won;
-      float an = ((float*)&cn.a)[i];
-      float4 vn = (float4)(((float*)&cn.r)[i] * an, ((float*)&cn.g)[i] * an, ((float*)&cn.b)[i] * an, an);
-      float T = front_t[row + i];
-      front_acc[row + i] += T * vn;
-      front_t[row + i] = T * (1.0f - an);
-      front_z[row + i] = nz[p];
-      front_id[row + i] = np;
-      if (xp != ST_NONE) {
-        float ax = ((float*)&cx.a)[i];
-        float4 vx = (float4)(((float*)&cx.r)[i] * ax, ((float*)&cx.g)[i] * ax, ((float*)&cx.b)[i] * ax, ax);
-        back_acc[row + i] = vx + (1.0f - ax) * back_acc[row + i];
-        back_z[row + i] = xz[p];
-        back_id[row + i] = xp;
-      } else { /* the layers meet */
-        back_z[row + i] = nz[p];
-        back_id[row + i] = np;
-      }
-    }
+    won += dual_row(cn, near_key, cx, far_key, nz, xz, j * ST_TILE, row, width - tx0, front_z, front_id, back_z,
+                    back_id, front_acc, front_t, back_acc);
   }
   __global uint* ts = tile_stats + ST_TILE_STATS * tile;
   write_coverage_stats(cnt, ts);
