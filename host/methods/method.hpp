@@ -46,6 +46,11 @@ const MethodEntry& find_method(const std::string& name);
 // frame renders mirrors (the tolerance then also bounds their reflections, under any method).
 void check_method_options(const RenderOptions& options, bool mirrors = false);
 
+// One opaque pass of the one-layer kernel through stipple `pattern` (ST_STIPPLE_NONE: none), with
+// each pixel's nearest key when RenderOptions::read_nearest_keys (opaque.cpp; opaque and stipple).
+void render_one_layer(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s,
+                      uint32_t pattern, const char* stage);
+
 // The methods a Renderer has made, each on first use and kept (with what it prepared) until the
 // scene's geometry changes.
 class MethodSet {

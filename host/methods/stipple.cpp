@@ -18,15 +18,7 @@ uint32_t stipple_pattern(const std::string& name) {
 class Stipple final : public Method {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
-    Pipeline::LayerTargets to;
-    to.image = &p.image(g);
-    if (o.read_nearest_keys) to.keys = &p.nearest_keys(g);
-    auto r = p.raster_layer(
-        g, layer_params(ST_PEEL_NONE, stipple_pattern(o.pattern), ST_RESOLVE_OPAQUE, o.read_nearest_keys),
-        "raster.stipple", to);
-    record_coverage(s, r.coverage);
-    s.passes = 1;
-    s.layers = 1;
+    render_one_layer(p, g, o, s, stipple_pattern(o.pattern), "raster.stipple");
   }
 };
 
