@@ -317,15 +317,16 @@ inline void env_box_record(__global const float* data, int kind, int w, int h, f
 /* ---- kernels ---------------------------------------------------------------------------------- */
 
 /* Resampling: every texel of the destination takes the bilinear source sample in its texel
- * centre's direction; sphere texels outside the unit disc become transparent black. */
+ * centre's direction. A sphere map's texels outside the unit disc take the source's value in the
+ * rim's direction (−z, where every direction near the rim tends): the bilinear lookups near the
+ * rim read them, and they then blend in the limit of the values inside instead of black. */
 __kernel void envmap_resample(int src_kind, __global const float* src, int src_w, int src_h, int dst_kind,
                               int dst_w, int dst_h, int dst_texels, __global float* dst) {
   int gid = (int)get_global_id(0);
   if (gid >= dst_texels) return;
   float3 d;
-  float4 c = (float4)(0.0f);
-  if (env_texel_direction(dst_kind, dst_w, dst_h, gid, &d)) c = env_sample(src_kind, src, src_w, src_h, d);
-  vstore4(c, (size_t)gid, dst);
+  if (!env_texel_direction(dst_kind, dst_w, dst_h, gid, &d)) d = (float3)(0.0f, 0.0f, -1.0f);
+  vstore4(env_sample(src_kind, src, src_w, src_h, d), (size_t)gid, dst);
 }
 
 /* Test entry points: one sample per direction (xyz of a float4). */

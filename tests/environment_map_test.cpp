@@ -498,9 +498,6 @@ TEST(EnvConvert, CubeToSphereSamplesLikeTheCubeAwayFromTheRim) {
   EnvironmentMap cube = make_cube(64, [](D3 d, int, int, int) { return smooth(d); });
   EnvironmentMap ball = cube_to_sphere(test::context(), cube, 256);
   ASSERT_EQ(ball.kind, EnvironmentMap::Sphere);
-  // outside the unit disc: transparent black
-  EXPECT_EQ(max_channel_diff(texel(ball, 0, 0, 0), {0, 0, 0, 0}), 0.0f);
-  EXPECT_EQ(max_channel_diff(texel(ball, 0, 255, 255), {0, 0, 0, 0}), 0.0f);
   std::vector<Vec3> all = random_directions(42, 6000), dirs;
   for (Vec3 d : all)
     if (d.z > -0.5f) dirs.push_back(d);  // within 120° of the map's centre direction +z
@@ -518,6 +515,48 @@ TEST(EnvConvert, CubeToSphereSamplesLikeTheCubeAwayFromTheRim) {
   double max2 = 0;
   for (size_t k = 0; k < dirs.size(); ++k) max2 = std::max(max2, double(max_channel_diff(a[k], c[k])));
   EXPECT_LT(max2, 3e-3);
+}
+
+// Near the singular direction −z every texel of a sphere map is near the rim, and a bilinear
+// lookup there also reads texels whose centres lie outside the disc. Those texels carry the
+// source's value in the rim's direction (−z), the limit of the values inside, so the lookups
+// stay close to the source there too. Measured per cone around −z: the share of directions off
+// by more than 1/255 against the cube it was converted from, and the largest difference.
+TEST(EnvConvert, SphereMapsStayCloseNearTheSingularDirection) {
+  EnvironmentMap cube = make_cube(64, [](D3 d, int, int, int) { return smooth(d); });
+  EnvironmentMap ball = cube_to_sphere(test::context(), cube, 256);
+  // outside the disc: the cube's value at −z
+  std::vector<Vec4> rim = sample_environment(test::context(), cube, {{0, 0, -1}});
+  EXPECT_LT(max_channel_diff(texel(ball, 0, 0, 0), rim[0]), 1e-6f);
+  EXPECT_LT(max_channel_diff(texel(ball, 0, 255, 255), rim[0]), 1e-6f);
+  std::vector<Vec3> all = random_directions(43, 400000);
+  const double kDeg = 3.14159265358979323846 / 180.0;
+  for (int cone = 0; cone < 3; ++cone) {
+    std::vector<Vec3> dirs;
+    for (Vec3 d : all) {
+      double len = std::sqrt(double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z);
+      double angle = std::acos(std::clamp(-double(d.z) / len, -1.0, 1.0));
+      if (angle >= cone * 5 * kDeg && angle < (cone + 1) * 5 * kDeg) dirs.push_back(d);
+    }
+    ASSERT_GT(dirs.size(), 100u);
+    std::vector<Vec4> a = sample_environment(test::context(), cube, dirs);
+    std::vector<Vec4> b = sample_environment(test::context(), ball, dirs);
+    size_t off = 0;
+    double worst = 0;
+    for (size_t k = 0; k < dirs.size(); ++k) {
+      double d = max_channel_diff(a[k], b[k]);
+      off += d > 1.0 / 255.0;
+      worst = std::max(worst, d);
+    }
+    const double share = double(off) / double(dirs.size());
+    std::printf("  sphere 256 from cube 64, %d-%d deg from -z: %.1f%% of %zu directions off by > 1/255, max %.4f\n",
+                cone * 5, cone * 5 + 5, 100.0 * share, dirs.size(), worst);
+    // What remains is the map's resolution there: the last 1.5 texels of a 256-texel sphere map
+    // span the 17.6° around −z, across which this environment changes by up to ~0.1. Measured:
+    // 0.063, 0.033, 0.017 (with black outside the disc, as before: 0.97, 0.83, 0.47).
+    const double bound[3] = {0.08, 0.045, 0.025};
+    EXPECT_LT(worst, bound[cone]) << cone * 5 << "-" << cone * 5 + 5 << " deg";
+  }
 }
 
 TEST(EnvConvert, RejectsBadSizesAndKinds) {
