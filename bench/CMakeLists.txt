@@ -13,15 +13,6 @@ target_compile_definitions(strata-raster-bench PRIVATE CL_HPP_TARGET_OPENCL_VERS
 find_package(CLI11 REQUIRED)
 target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp strata_bench_scenes strata::strata strata_gl_baseline glm::glm nlohmann_json::nlohmann_json CLI11::CLI11)
 
-# strata-kernel-shapes: the raster inner loop in several kernel shapes (docs/kernel-shapes.md).
-# Its kernels are read from bench/shapes/ in the source tree at run time.
-add_executable(strata-kernel-shapes kernel_shapes.cpp)
-target_compile_options(strata-kernel-shapes PRIVATE ${STRATA_WARNING_FLAGS})
-target_include_directories(strata-kernel-shapes PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/include)
-target_compile_definitions(strata-kernel-shapes PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
-  CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_TARGET_OPENCL_VERSION=120 STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(strata-kernel-shapes PRIVATE strata_bench_scenes strata::strata OpenCL::OpenCL OpenCL::HeadersCpp glm::glm)
-
 # strata-bench: the benchmark suite (docs/benchmark.md). The single-threaded exact baseline
 # reuses the test suite's scalar reference rasterizer, compiled by path.
 find_package(CLI11 REQUIRED)
@@ -85,12 +76,4 @@ if(STRATA_BUILD_TESTS)
   add_test(NAME strata_bench_command_lines
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench_cli_test.sh $<TARGET_FILE:strata-raster-bench> $<TARGET_FILE:strata-bench>)
   set_tests_properties(strata_bench_command_lines PROPERTIES TIMEOUT 120)
-  # The kernel-shape experiments read their kernels at run time and include the library's: both
-  # must still build and agree (each exits 1 on a build failure or an image mismatch).
-  add_test(NAME strata_kernel_shapes_build_and_agree
-    COMMAND strata-kernel-shapes --repeat 1 --size 256x192)
-  add_test(NAME strata_kernel_shapes_composite_agrees
-    COMMAND strata-kernel-shapes --composite --repeat 1 --size 256x192)
-  set_tests_properties(strata_kernel_shapes_build_and_agree strata_kernel_shapes_composite_agrees
-    PROPERTIES TIMEOUT 120)
 endif()

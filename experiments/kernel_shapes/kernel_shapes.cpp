@@ -6,7 +6,7 @@
 // --composite times the exact method's tile kernel instead (composite_experiment below).
 //
 // strata's own setup and binning produce the input ("setup.triangles", "bin.entries",
-// "bin.tile_start"); the shapes in bench/shapes/*.cl are built from the source tree at run time.
+// "bin.tile_start"); the shapes in shapes/*.cl beside this file are built from the source tree at run time.
 // Every shape must reproduce, bit for bit, the library's raster_count counts and the depth bits
 // of the opaque raster_layer's keys, and shape (c); otherwise the program stops with status 1. Times are
 // device times from profiling events: the checked first launch is the warm-up and is excluded;
@@ -35,7 +35,7 @@
 #include "runtime.hpp"
 
 #ifndef STRATA_SOURCE_DIR
-#error "STRATA_SOURCE_DIR must name the source tree (bench/CMakeLists.txt sets it)"
+#error "STRATA_SOURCE_DIR must name the source tree (experiments/kernel_shapes/CMakeLists.txt sets it)"
 #endif
 
 namespace {
@@ -50,7 +50,7 @@ enum class Map { Pixel, Tile, Row };  // work-item per pixel (16×16 groups), pe
 
 struct Shape {
   const char* key;
-  const char* file;  // in bench/shapes/
+  const char* file;  // in experiments/kernel_shapes/shapes/
   const char* kernel;
   Map map;
   size_t local;  // work-group size (Pixel: always 16×16)
@@ -87,7 +87,7 @@ std::string read_text(const std::string& path) {
   return s.str();
 }
 
-// Programs of bench/shapes/, built once each.
+// Programs of experiments/kernel_shapes/shapes/, built once each.
 class Shapes {
  public:
   explicit Shapes(Runtime& rt) : rt_(rt) {}
@@ -95,9 +95,9 @@ class Shapes {
     auto it = programs_.find(s.file);
     if (it == programs_.end()) {
       std::string root = STRATA_SOURCE_DIR;
-      std::string opts = "-cl-std=CL1.2 -I " + root + "/include -I " + root + "/kernels -I " + root + "/bench/shapes";
+      std::string opts = "-cl-std=CL1.2 -I " + root + "/include -I " + root + "/kernels -I " + root + "/experiments/kernel_shapes/shapes";
       cl_int err = CL_SUCCESS;
-      cl::Program p(rt_.context(), read_text(root + "/bench/shapes/" + s.file), false, &err);
+      cl::Program p(rt_.context(), read_text(root + "/experiments/kernel_shapes/shapes/" + s.file), false, &err);
       cl_check(err, "clCreateProgramWithSource");
       auto t0 = std::chrono::steady_clock::now();
       err = p.build({rt_.device()}, opts.c_str());
@@ -105,9 +105,9 @@ class Shapes {
       if (err != CL_SUCCESS) {
         std::string log;
         p.getBuildInfo(rt_.device(), CL_PROGRAM_BUILD_LOG, &log);
-        throw strata::Error(std::string("building bench/shapes/") + s.file + " failed:\n" + log);
+        throw strata::Error(std::string("building experiments/kernel_shapes/shapes/") + s.file + " failed:\n" + log);
       }
-      std::printf("built bench/shapes/%s in %.0f ms\n", s.file, ms);
+      std::printf("built shapes/%s in %.0f ms\n", s.file, ms);
       it = programs_.emplace(s.file, p).first;
     }
     cl_int err = CL_SUCCESS;
@@ -198,7 +198,7 @@ void print_row(const char* key, const char* what, const Stats& s, double edge_te
 
 // The exact method's tile kernel (raster.cl raster_exact: each tile's triangles sorted and
 // composited in registers, a pixel sorted on its own only where they cross; no count pass, no
-// fragment storage) against the fragment lists (bench/shapes/composite.cl: every pixel's
+// fragment storage) against the fragment lists (shapes/composite.cl: every pixel's
 // fragments filled into lists and insertion-sorted, after the count pass that sizes them). Both images must be bit-identical; rounds alternate the two. Besides device time, the
 // process's CPU time around each launch: what the kernel costs, less disturbed by other load.
 int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) {
