@@ -5,13 +5,32 @@ target_compile_options(strata_bench_scenes PRIVATE ${STRATA_WARNING_FLAGS})
 target_link_libraries(strata_bench_scenes PUBLIC strata::strata PRIVATE glm::glm)
 target_include_directories(strata_bench_scenes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
-add_executable(strata-raster-bench raster_bench.cpp streaming_bound.cpp)
+# The streaming bound (streaming_bound.cpp): the bench's own kernel, bench/kernels/stream_blend.cl,
+# embedded as a string at build time and built as a program of its own through strata's runtime.
+set(_bench_kernels ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_command(
+  OUTPUT ${_bench_kernels}/stream_blend_cl.hpp
+  COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/kernels/stream_blend.cl
+          -DOUT=${_bench_kernels}/stream_blend_cl.hpp -DNAME=kStreamBlendSource
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/kernels/embed.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/stream_blend.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/embed.cmake
+  COMMENT "Embedding bench/kernels/stream_blend.cl"
+  VERBATIM)
+add_library(strata_bench_bound STATIC streaming_bound.cpp ${_bench_kernels}/stream_blend_cl.hpp)
+target_compile_options(strata_bench_bound PRIVATE ${STRATA_WARNING_FLAGS})
+target_include_directories(strata_bench_bound PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  PRIVATE ${PROJECT_SOURCE_DIR}/host ${_bench_kernels})
+target_compile_definitions(strata_bench_bound PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
+  CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(strata_bench_bound PUBLIC strata::strata PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp)
+
+add_executable(strata-raster-bench raster_bench.cpp)
 target_compile_options(strata-raster-bench PRIVATE ${STRATA_WARNING_FLAGS})
 target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
 target_compile_definitions(strata-raster-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
 find_package(CLI11 REQUIRED)
-target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp strata_bench_scenes strata::strata strata_gl_baseline glm::glm nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp strata_bench_scenes strata_bench_bound strata::strata strata_gl_baseline glm::glm nlohmann_json::nlohmann_json CLI11::CLI11)
 
 # strata-bench: the benchmark suite (docs/benchmark.md). The single-threaded exact baseline
 # reuses the test suite's scalar reference rasterizer, compiled by path.
@@ -21,7 +40,7 @@ execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse HEAD OUTPUT_VARIA
 if(NOT _strata_git_status EQUAL 0)
   set(STRATA_GIT_REVISION "")
 endif()
-add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp streaming_bound.cpp steady_state.cpp
+add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp steady_state.cpp
   ${PROJECT_SOURCE_DIR}/tests/reference_raster.cpp)
 set_source_files_properties(${PROJECT_SOURCE_DIR}/tests/reference_raster.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_compile_options(strata-bench PRIVATE ${STRATA_WARNING_FLAGS})
@@ -33,7 +52,7 @@ if(TARGET strata_cli)  # steady-state compares with the CLI's frames
   target_compile_definitions(strata-bench PRIVATE STRATA_CLI_PATH="$<TARGET_FILE:strata_cli>")
   add_dependencies(strata-bench strata_cli)
 endif()
-target_link_libraries(strata-bench PRIVATE strata_bench_scenes strata::strata strata_gl_baseline CLI11::CLI11
+target_link_libraries(strata-bench PRIVATE strata_bench_scenes strata_bench_bound strata::strata strata_gl_baseline CLI11::CLI11
   nlohmann_json::nlohmann_json glm::glm OpenCL::OpenCL OpenCL::HeadersCpp)
 
 # The smoke suite end to end: a full run, its two shards and their merge, then every field of

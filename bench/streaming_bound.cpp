@@ -1,11 +1,13 @@
 // The one place the bench goes below the public API: the bound is a bare kernel launch, which
-// the Renderer does not offer, so it runs the library's own stream_blend through the Context's
-// runtime (the launch machinery every strata frame uses).
+// the Renderer does not offer. Its kernel is the bench's own (bench/kernels/stream_blend.cl,
+// embedded at build time), built as a small program of its own and launched through the
+// Context's runtime (the program cache and profiled launches every strata frame uses).
 #include "streaming_bound.hpp"
 
 #include <vector>
 
 #include "runtime.hpp"
+#include "stream_blend_cl.hpp"
 #include "strata/error.hpp"
 
 namespace strata::bench {
@@ -13,7 +15,7 @@ namespace strata::bench {
 struct StreamingBoundProbe::Impl {
   detail::Runtime& rt;
   cl::Buffer in, out;
-  cl::Kernel kernel;
+  cl::Kernel kernel;  // keeps its program alive
 };
 
 StreamingBoundProbe::StreamingBoundProbe(Context& ctx, int width, int height, int layers)
@@ -26,7 +28,11 @@ StreamingBoundProbe::StreamingBoundProbe(Context& ctx, int width, int height, in
   detail::cl_check(err, "clCreateBuffer(streaming bound layers)");
   cl::Buffer out(rt.context(), CL_MEM_WRITE_ONLY, size_t(pixels) * 16, nullptr, &err);
   detail::cl_check(err, "clCreateBuffer(streaming bound image)");
-  cl::Kernel k = rt.kernel("stream_blend");
+  // The library's build options, so the bound is compiled as strata's kernels are.
+  cl::Program program = detail::build_program(rt.context(), rt.device(), kStreamBlendSource, "-cl-std=CL1.2",
+                                              rt.info().name);
+  cl::Kernel k(program, "stream_blend", &err);
+  detail::cl_check(err, "clCreateKernel(stream_blend)");
   detail::set_args(k, in, pixels, n, cl_float4{{0, 0, 0, 1}}, out);
   impl_.reset(new Impl{rt, in, out, k});
 }

@@ -1,6 +1,6 @@
 // strata-bench — the machine's streaming bound for compositing: presorted premultiplied layers
-// read once and blended front to back, one work-item per pixel (the library's stream_blend
-// kernel, as strata-raster-bench measures it). No method can composite fragments faster than
+// read once and blended front to back, one work-item per pixel (bench/kernels/stream_blend.cl,
+// as strata-raster-bench measures it too). No method can composite fragments faster than
 // this, so each method's fragments/s is reported as a fraction of it. The bound moves with the
 // machine's load, so the bench times it beside every frame of a run as well as once per process.
 #pragma once
