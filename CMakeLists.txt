@@ -92,8 +92,11 @@ set_target_properties(strata PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${P
 if(STRATA_BUILD_CLI)
   add_subdirectory(cli)
 endif()
-# The OpenGL baseline (Mesa llvmpipe) serves both the benchmarks and the coverage tests.
-include(bench/gl_baseline.cmake)
+# The reference rasterizer and the OpenGL baseline (Mesa llvmpipe): what both the tests and the
+# benchmarks compare strata with (testsupport/, the static library strata_test_support).
+if(STRATA_BUILD_TESTS OR STRATA_BUILD_BENCH)
+  add_subdirectory(testsupport)
+endif()
 if(STRATA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

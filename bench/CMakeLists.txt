@@ -24,27 +24,30 @@ target_compile_definitions(strata_bench_bound PRIVATE CL_HPP_TARGET_OPENCL_VERSI
   CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(strata_bench_bound PUBLIC strata::strata PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp)
 
+# strata-gl-check: smoke test and numbers for the OpenGL-on-CPU baseline alone.
+add_executable(strata-gl-check gl_baseline_check.cpp)
+target_compile_options(strata-gl-check PRIVATE ${STRATA_WARNING_FLAGS})
+target_link_libraries(strata-gl-check PRIVATE strata_test_support)
+
 add_executable(strata-raster-bench raster_bench.cpp)
 target_compile_options(strata-raster-bench PRIVATE ${STRATA_WARNING_FLAGS})
 target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
 target_compile_definitions(strata-raster-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
 find_package(CLI11 REQUIRED)
-target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp strata_bench_scenes strata_bench_bound strata::strata strata_gl_baseline glm::glm nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp strata_bench_scenes strata_bench_bound strata::strata strata_test_support glm::glm nlohmann_json::nlohmann_json CLI11::CLI11)
 
-# strata-bench: the benchmark suite (docs/benchmark.md). The single-threaded exact baseline
-# reuses the test suite's scalar reference rasterizer, compiled by path.
+# strata-bench: the benchmark suite (docs/benchmark.md). The single-threaded exact baseline is
+# the scalar reference rasterizer of strata_test_support (testsupport/).
 find_package(CLI11 REQUIRED)
 execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse HEAD OUTPUT_VARIABLE STRATA_GIT_REVISION
   OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _strata_git_status)
 if(NOT _strata_git_status EQUAL 0)
   set(STRATA_GIT_REVISION "")
 endif()
-add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp steady_state.cpp
-  ${PROJECT_SOURCE_DIR}/tests/reference_raster.cpp)
-set_source_files_properties(${PROJECT_SOURCE_DIR}/tests/reference_raster.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp steady_state.cpp)
 target_compile_options(strata-bench PRIVATE ${STRATA_WARNING_FLAGS})
-target_include_directories(strata-bench PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/tests)
+target_include_directories(strata-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
 target_compile_definitions(strata-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120 STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" STRATA_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   STRATA_GIT_REVISION="${STRATA_GIT_REVISION}")
@@ -52,7 +55,7 @@ if(TARGET strata_cli)  # steady-state compares with the CLI's frames
   target_compile_definitions(strata-bench PRIVATE STRATA_CLI_PATH="$<TARGET_FILE:strata_cli>")
   add_dependencies(strata-bench strata_cli)
 endif()
-target_link_libraries(strata-bench PRIVATE strata_bench_scenes strata_bench_bound strata::strata strata_gl_baseline CLI11::CLI11
+target_link_libraries(strata-bench PRIVATE strata_bench_scenes strata_bench_bound strata::strata strata_test_support CLI11::CLI11
   nlohmann_json::nlohmann_json glm::glm OpenCL::OpenCL OpenCL::HeadersCpp)
 
 # The smoke suite end to end: a full run, its two shards and their merge, then every field of

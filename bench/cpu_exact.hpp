@@ -1,5 +1,5 @@
 // strata-bench — the plain single-threaded C++ baseline of the exact method: rasterize every
-// triangle (tests/reference_raster, the scalar reference of the rasterization contract), sort
+// triangle (testsupport/reference_raster, the scalar reference of the rasterization contract), sort
 // each pixel's fragments by the key (depth, key id) and composite them front to back
 // (strata::composite_exact, float64).
 #pragma once

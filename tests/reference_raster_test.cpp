@@ -1,4 +1,4 @@
-// strata — unit tests of the scalar reference rasterizer (tests/reference_raster.*) against
+// strata — unit tests of the scalar reference rasterizer (testsupport/reference_raster.*) against
 // hand-computed truths and analytic geometry. The device rasterizer is checked against this
 // reference elsewhere; here the reference itself is checked against docs/rasterization.md.
 #include "reference_raster.hpp"
@@ -149,7 +149,7 @@ size_t check_against_rays(const std::vector<Vec3>& pos, const glm::mat4& m, int 
 }
 
 TEST(ReferenceRaster, BuiltWithoutFpContraction) {
-  EXPECT_TRUE(R::fp_contract_is_off()) << "compile tests/reference_raster.cpp with -ffp-contract=off";
+  EXPECT_TRUE(R::fp_contract_is_off()) << "compile testsupport/reference_raster.cpp with -ffp-contract=off";
 }
 
 // ---- §1 ----------------------------------------------------------------------------------------
