@@ -487,14 +487,16 @@ std::string python() {
   return fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
 }
 
-void run_charts(const std::string& dir, const std::string& script) {
+// `results_doc`: also write the run as one Markdown page there (docs/results.md), or "" for none.
+void run_charts(const std::string& dir, const std::string& script, const std::string& results_doc = "") {
   std::string cmd = shell_quote(python()) + " " + shell_quote(script) + " " + shell_quote(dir);
+  if (!results_doc.empty()) cmd += " --results-doc " + shell_quote(results_doc);
   int st = std::system(cmd.c_str());
   if (st != 0) throw strata::Error("charts: '" + cmd + "' failed (status " + std::to_string(st) + ")");
 }
 
 int run_suite(const std::string& suite_name, const std::string& out, const std::string& shard_text, int repeats,
-              bool charts, const std::string& script, const std::string& examples) {
+              bool charts, const std::string& script, const std::string& examples, const std::string& results_doc) {
   auto [k, n] = parse_shard(shard_text);
   std::vector<RunSpec> all = strata::bench::suite(suite_name, repeats);
   std::vector<size_t> mine = strata::bench::shard_indices(all.size(), k, n);
@@ -565,7 +567,7 @@ int run_suite(const std::string& suite_name, const std::string& out, const std::
   fs::remove_all(fs::path(out) / "scratch");
   std::fprintf(stderr, "strata-bench: %zu runs in %.0f s; results in %s\n", runs.size(), meta["elapsed_s"].get<double>(),
                (fs::path(out) / "results.json").c_str());
-  if (charts) run_charts(out, script);
+  if (charts) run_charts(out, script, results_doc);
   return 0;
 }
 
@@ -622,7 +624,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(0, 1);
   app.option_defaults()->always_capture_default();  // every --help shows the defaults
   std::string suite_name = "quick", out, shard, script = std::string(STRATA_BENCH_DIR) + "/charts.py",
-              examples = std::string(STRATA_SOURCE_DIR) + "/scene/examples";
+              examples = std::string(STRATA_SOURCE_DIR) + "/scene/examples", results_doc;
   int repeats = 0;
   bool list = false, no_charts = false;
   app.add_option("--suite", suite_name, "smoke, quick or full")->check(CLI::IsMember(strata::bench::suite_names()));
@@ -630,9 +632,12 @@ int main(int argc, char** argv) {
   app.add_option("--shard", shard, "run only part K of N of the suite, e.g. 2/4 (default: all of it)");
   app.add_option("--repeat", repeats, "timed repeats of every run (0: the suite's own)")->check(CLI::Range(0, 100000));
   app.add_flag("--list", list, "print the suite's runs (of the shard) and exit");
-  app.add_flag("--no-charts", no_charts, "skip charts.py (charts and index.html)");
+  CLI::Option* no_charts_flag = app.add_flag("--no-charts", no_charts, "skip charts.py (charts and index.html)");
   app.add_option("--charts-script", script, "the chart script")->capture_default_str();
   app.add_option("--examples", examples, "folder of the example scenes")->capture_default_str();
+  app.add_option("--results-doc", results_doc,
+                 "also write the run as a Markdown page to this file (scripts/run bench-suite: docs/results.md)")
+      ->excludes(no_charts_flag);
 
   CLI::App* merge_cmd = app.add_subcommand("merge", "join shard folders into OUTDIR and regenerate charts and report");
   std::string merge_out;
@@ -698,7 +703,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (out.empty()) throw strata::Error("--out DIR is needed to run a suite (or --list)");
-    return run_suite(suite_name, out, shard, repeats, !no_charts, script, examples);
+    return run_suite(suite_name, out, shard, repeats, !no_charts, script, examples, results_doc);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "strata-bench: %s\n", e.what());
     return 1;

@@ -46,6 +46,7 @@ expect 2 "--suite" "$bench" --suite nope --list
 expect 2 "nope" "$bench" steady-state --method nope
 expect 2 "--frames" "$bench" steady-state --frames x
 expect 2 "--bogus" "$bench" --bogus
+expect 2 "--results-doc" "$bench" --suite smoke --out /nonexistent/x --results-doc /nonexistent/r.md --no-charts
 
 [ "$failures" -eq 0 ] || exit 1
 echo "bench_cli_test: every check passed"
