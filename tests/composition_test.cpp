@@ -82,8 +82,8 @@ TEST(Composition, ApproximateMethodsWithMirrorsStayFinite) {
   EXPECT_GT(worst, 0.05) << "the measure does tell an approximation from the exact answer";
 }
 
-// Two facing mirrors: each reflection holds the other mirror, which holds the first again — the
-// seed's nested stencil masks, `reflection_depth` levels deep in raster and ray tracer alike.
+// Two facing mirrors: each reflection holds the other mirror, which holds the first again — nested
+// stencil masks, `reflection_depth` levels deep in raster and ray tracer alike.
 TEST(Composition, FacingMirrorsNestToTheReflectionDepth) {
   Scene s = example("facing-mirrors", 200, 150);
   Renderer r(test::context(), s);

@@ -1,5 +1,5 @@
 // Environment maps: addressing against OpenEXR's CubeMap helpers and OpenImageIO's
-// TextureSystem::environment(), the sphere-map formula of the seed, seamless cube filtering,
+// TextureSystem::environment(), the classic sphere-map formula, seamless cube filtering,
 // the converters and the loaders. Maps are small and synthetic (colour = f(direction) or random
 // texels) so that every expected value is known.
 #include <gtest/gtest.h>
@@ -342,7 +342,7 @@ TEST(EnvSphere, FormulaMatchesTheSeedAndRoundTrips) {
     double m = 2 * std::sqrt(r.x * r.x + r.y * r.y + (r.z + 1) * (r.z + 1));
     double u = r.x / m + 0.5, v = r.y / m + 0.5;
     ASSERT_EQ(uv[k].z, 1.0f);
-    // the seed's (u, v) is ill-conditioned only right at the singular direction
+    // the sphere map's (u, v) is ill-conditioned only right at the singular direction
     if (r.z > -0.999) max_uv = std::max({max_uv, std::abs(u - uv[k].x), std::abs(v - uv[k].y)});
     if (r.z > -0.99) {
       coords.push_back(uv[k]);
@@ -355,7 +355,7 @@ TEST(EnvSphere, FormulaMatchesTheSeedAndRoundTrips) {
     max_rt = std::max({max_rt, double(std::abs(back[k].x - kept[k].x)), double(std::abs(back[k].y - kept[k].y)),
                        double(std::abs(back[k].z - kept[k].z))});
   }
-  std::printf("  sphere (u,v) vs the seed's formula (double): max |Δ| = %.3g; dir->(u,v)->dir for r_z > -0.99: max "
+  std::printf("  sphere (u,v) vs the classic formula (double): max |Δ| = %.3g; dir->(u,v)->dir for r_z > -0.99: max "
               "|Δ| = %.3g over %zu\n",
               max_uv, max_rt, back.size());
   EXPECT_LT(max_uv, 1e-6);

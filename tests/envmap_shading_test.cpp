@@ -119,9 +119,9 @@ ImageError env_vs_raytrace(const std::string& primitive, double* fraction_off) {
   return e;
 }
 
-// The seed: environment mapping "approximates reflections off arbitrary surfaces" — exact for a
-// convex object in a distant environment, with "issues with self-reflections and non-convex
-// objects". Both as measured numbers.
+// Environment mapping approximates reflections off arbitrary surfaces: exact for a convex
+// object in a distant environment, wrong where a non-convex object sees itself. Both as
+// measured numbers.
 TEST(EnvShading, ExactForAConvexObjectWrongWhereAConcaveOneSeesItself) {
   double sphere_off = 0, torus_off = 0;
   ImageError sphere = env_vs_raytrace(R"({"type":"sphere","radius":1,"segments":48,"rings":24})", &sphere_off);
@@ -230,7 +230,7 @@ TEST(DynamicCubeMap, ErrorGrowsWithTheObjectsSizeAgainstItsEnvironment) {
   }
   RecordProperty("radius_0.25_rmse", std::to_string(small));
   RecordProperty("radius_1.5_rmse", std::to_string(large));
-  EXPECT_GT(large, 1.5 * small) << "the seed: the object should be small compared to the environment";
+  EXPECT_GT(large, 1.5 * small) << "environment mapping: the object should be small compared to the environment";
 }
 
 }  // namespace

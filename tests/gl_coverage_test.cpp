@@ -11,7 +11,7 @@
 namespace strata {
 namespace {
 
-constexpr double kMaxDifferingFraction = 0.0005;  // the bar of the foundation issue
+constexpr double kMaxDifferingFraction = 0.0005;  // at most 0.05 % of pixels may differ from llvmpipe
 
 double differing_fraction(const Scene& scene, size_t* compared) {
   std::string why;

@@ -1,4 +1,4 @@
-// Planar mirrors: the reflection matrix M(n, p), the stencil mask, the seed's failure without
+// Planar mirrors: the reflection matrix M(n, p), the stencil mask, the classic failure without
 // it, and the rasterized reflection against a ray-traced one of the same scene and shading.
 #include <gtest/gtest.h>
 
@@ -99,7 +99,7 @@ TEST(PlanarReflection, WithoutTheStencilReflectionsAppearOutsideTheMirror) {
   MirrorRun m = run(mirror_scene(), false);
   size_t outside = changed(m, false);
   RecordProperty("pixels_outside_mirror_without_stencil", std::to_string(outside));
-  EXPECT_GT(outside, 200u) << "the seed's failure case: reflected geometry beyond the mirror's edges";
+  EXPECT_GT(outside, 200u) << "the unmasked failure case: reflected geometry beyond the mirror's edges";
 }
 
 // --- a ray-traced reference of the same scene and shading (kernels/shade.cl's model) -----------

@@ -20,7 +20,7 @@ namespace strata {
 namespace {
 
 // float32 front-to-back compositing against the float64 reference: each layer adds a rounding
-// of ~6e-8 relative; 2^-10 is the bar and leaves room for hundreds of layers.
+// of ~6e-8 relative; 2^-10 is the bound docs/methods.md gives and leaves room for hundreds of layers.
 constexpr double kExactTolerance = 1.0 / 1024;
 
 // Random intersecting triangles, each with its own colour and alpha in [0.2, 0.8], and
@@ -255,7 +255,7 @@ TEST(Transparency, WeightedBlendedOitFailsAtHighAlpha) {
   EXPECT_GT(high, 0.3) << "high alpha: the front surface should win, the average does not let it";
 }
 
-// The property: reversing the triangle list changes no bit of the exact methods, on a
+// Order independence: reversing the triangle list changes no bit of the exact methods, on a
 // scene with intersecting triangles and exact coplanar duplicates of other colours. Equal depths
 // are ordered by the key id, a rank of the triangles by content (strata::key_ids), and setup
 // emits the triangles in key-id order, so every tile sees the same triangles in the same order
