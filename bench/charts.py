@@ -606,10 +606,15 @@ def results_doc(path, meta, runs, rows):
                 100 * r["fraction_of_bound"]))
     cost = [r for r in runs if r["group"] == "mirror-cost"]
     if cost:
-        L += ["", "## Cost of mirrors", "", "| scene | run | ms median (min–max) | pixels > 1/255 |", "|---|---|---|---|"]
+        L += ["", "## Cost of mirrors", "",
+              "`%s` under `%s` at each reflection depth (0: the mirrors drawn as plain surfaces)." %
+              (cost[0]["scene"], cost[0]["method"]), "",
+              "| reflection depth | ms median (min–max) | ÷ depth 0 | pixels > 1/255 |", "|---|---|---|---|"]
+        base = next((r["ms"]["median"] for r in cost if r["x"] == 0), None)
         for r in cost:
-            L.append("| %s | %s | %s (%s–%s) | %.2f%% |" % (r["scene_key"], r["label"], fmt(r["ms"]["median"]),
-                     fmt(r["ms"]["min"]), fmt(r["ms"]["max"]), 100 * r["error"]["over_1_255"]))
+            L.append("| %g | %s (%s–%s) | %s | %.2f%% |" % (r["x"], fmt(r["ms"]["median"]), fmt(r["ms"]["min"]),
+                     fmt(r["ms"]["max"]), "%.2f×" % (r["ms"]["median"] / base) if base else "—",
+                     100 * r["error"]["over_1_255"]))
     with open(path, "w") as f:
         f.write("\n".join(L) + "\n")
 
