@@ -98,6 +98,14 @@ json machine_json() {
   return {{"hostname", host}, {"cpu_model", model}, {"cores", std::thread::hardware_concurrency()}};
 }
 
+// The 1-minute load average (/proc/loadavg), or null: how busy the machine was around a run.
+json load_average() {
+  std::ifstream f("/proc/loadavg");
+  double one = 0;
+  if (f >> one) return one;
+  return nullptr;
+}
+
 // The source tree's revision at run time (read-only git commands), else the one configured at
 // build time, else "unknown" (not a git checkout).
 json git_json() {
@@ -506,7 +514,8 @@ int run_suite(const std::string& suite_name, const std::string& out, const std::
   auto t_start = Clock::now();
 
   json meta = {{"tool", "strata-bench"}, {"suite", suite_name}, {"shard", std::to_string(k) + "/" + std::to_string(n)},
-               {"runs_in_suite", all.size()}, {"started", when}, {"machine", machine_json()}, {"git", git_json()}};
+               {"runs_in_suite", all.size()}, {"started", when}, {"machine", machine_json()}, {"git", git_json()},
+               {"load_average_start", load_average()}};
   // Cold and cached kernel builds in child processes, before this process builds its own.
   fs::path cold_cache = fs::temp_directory_path() / ("strata-bench-pocl-" + std::to_string(getpid()));
   fs::create_directories(cold_cache);
@@ -563,6 +572,7 @@ int run_suite(const std::string& suite_name, const std::string& out, const std::
   progress.finish();
   strata::bench::link_baselines(runs);
   meta["elapsed_s"] = ms_since(t_start) / 1000.0;
+  meta["load_average_end"] = load_average();
   strata::bench::write_results(out, meta, runs);
   fs::remove_all(fs::path(out) / "scratch");
   std::fprintf(stderr, "strata-bench: %zu runs in %.0f s; results in %s\n", runs.size(), meta["elapsed_s"].get<double>(),
