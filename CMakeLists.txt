@@ -13,6 +13,7 @@ option(STRATA_BUILD_CLI "Build the strata command-line tool" ON)
 option(STRATA_BUILD_TESTS "Build the test suite (GoogleTest, runs on PoCL)" ON)
 option(STRATA_BUILD_BENCH "Build strata-bench and the micro-benchmarks" ON)
 option(STRATA_BUILD_EXAMPLES "Build the example programs (examples/)" ON)
+option(STRATA_BUILD_EXPERIMENTS "Build the design experiments in experiments/ (needs STRATA_BUILD_BENCH)" OFF)
 option(STRATA_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 set(STRATA_SANITIZE "" CACHE STRING "Sanitizers for strata's own targets, e.g. address,undefined (cmake/sanitize.cmake)")
 include(cmake/sanitize.cmake)
@@ -58,7 +59,6 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/peel.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/stipple.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/wboit.cl
-  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/composite.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/planar_reflection.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/envmap.cl
 )
@@ -98,13 +98,22 @@ set_target_properties(strata PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${P
 if(STRATA_BUILD_CLI)
   add_subdirectory(cli)
 endif()
-# The OpenGL baseline (Mesa llvmpipe) serves both the benchmarks and the coverage tests.
-include(bench/gl_baseline.cmake)
+# The reference rasterizer and the OpenGL baseline (Mesa llvmpipe): what both the tests and the
+# benchmarks compare strata with (testsupport/, the static library strata_test_support).
+if(STRATA_BUILD_TESTS OR STRATA_BUILD_BENCH)
+  add_subdirectory(testsupport)
+endif()
 if(STRATA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 if(STRATA_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(STRATA_BUILD_EXPERIMENTS)
+  if(NOT STRATA_BUILD_BENCH)
+    message(FATAL_ERROR "STRATA_BUILD_EXPERIMENTS needs STRATA_BUILD_BENCH (the experiments use its generated scenes)")
+  endif()
+  add_subdirectory(experiments)
 endif()
 if(STRATA_BUILD_TESTS)
   enable_testing()
