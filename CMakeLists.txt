@@ -40,7 +40,7 @@ endif()
 
 # --- kernels: plain OpenCL C embedded into the library ------------------------------------------
 set(STRATA_KERNEL_FILES
-  ${CMAKE_CURRENT_SOURCE_DIR}/include/strata/shared.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shared.h
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/common.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/scan.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/setup.cl
@@ -75,7 +75,7 @@ add_subdirectory(scene)
 target_include_directories(strata
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR}/scene)
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR}/scene ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_compile_definitions(strata PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
 # The public headers use C++17 (std::optional in deep_image.hpp): a consumer compiles them

@@ -7,7 +7,7 @@ target_include_directories(strata_bench_scenes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 
 add_executable(strata-raster-bench raster_bench.cpp streaming_bound.cpp)
 target_compile_options(strata-raster-bench PRIVATE ${STRATA_WARNING_FLAGS})
-target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
+target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
 target_compile_definitions(strata-raster-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
 find_package(CLI11 REQUIRED)
@@ -17,7 +17,7 @@ target_link_libraries(strata-raster-bench PRIVATE OpenCL::OpenCL OpenCL::Headers
 # Its kernels are read from bench/shapes/ in the source tree at run time.
 add_executable(strata-kernel-shapes kernel_shapes.cpp)
 target_compile_options(strata-kernel-shapes PRIVATE ${STRATA_WARNING_FLAGS})
-target_include_directories(strata-kernel-shapes PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/include)
+target_include_directories(strata-kernel-shapes PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
 target_compile_definitions(strata-kernel-shapes PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
   CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_TARGET_OPENCL_VERSION=120 STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(strata-kernel-shapes PRIVATE strata_bench_scenes strata::strata OpenCL::OpenCL OpenCL::HeadersCpp glm::glm)
@@ -34,7 +34,7 @@ add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp c
   ${PROJECT_SOURCE_DIR}/tests/reference_raster.cpp)
 set_source_files_properties(${PROJECT_SOURCE_DIR}/tests/reference_raster.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_compile_options(strata-bench PRIVATE ${STRATA_WARNING_FLAGS})
-target_include_directories(strata-bench PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/tests)
+target_include_directories(strata-bench PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(strata-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120 STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" STRATA_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   STRATA_GIT_REVISION="${STRATA_GIT_REVISION}")

@@ -95,7 +95,7 @@ class Shapes {
     auto it = programs_.find(s.file);
     if (it == programs_.end()) {
       std::string root = STRATA_SOURCE_DIR;
-      std::string opts = "-cl-std=CL1.2 -I " + root + "/include -I " + root + "/kernels -I " + root + "/bench/shapes";
+      std::string opts = "-cl-std=CL1.2 -I " + root + "/kernels -I " + root + "/bench/shapes";
       cl_int err = CL_SUCCESS;
       cl::Program p(rt_.context(), read_text(root + "/bench/shapes/" + s.file), false, &err);
       cl_check(err, "clCreateProgramWithSource");

@@ -19,7 +19,6 @@
 #include "strata/reference.hpp"
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
-#include "strata/shared.h"
 #include "strata/version.hpp"
 
 namespace {
@@ -84,8 +83,8 @@ void parse_size(const std::string& s, int& w, int& h) {
   if (!std::regex_match(s, m, re)) throw strata::Error("--size '" + s + "': expected WxH, e.g. 1024x768");
   w = std::stoi(m[1]);
   h = std::stoi(m[2]);
-  if (w < 1 || h < 1 || w > ST_MAX_IMAGE_SIDE || h > ST_MAX_IMAGE_SIDE)
-    throw strata::Error("--size '" + s + "': width and height must be 1.." + std::to_string(ST_MAX_IMAGE_SIDE));
+  if (w < 1 || h < 1 || w > strata::max_image_side || h > strata::max_image_side)
+    throw strata::Error("--size '" + s + "': width and height must be 1.." + std::to_string(strata::max_image_side));
 }
 
 // Whether the frame shows reflections (mirrors, or environment-mapped materials), whose

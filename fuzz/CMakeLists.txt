@@ -38,7 +38,7 @@ find_package(OpenCLHeadersCpp REQUIRED)
 # ids (host/key_ids.cpp, which takes the kernels' material layout from host/pipeline.cpp) and
 # set_object_transform's host half (host/scene_edit.cpp).
 file(GLOB STRATA_KERNEL_FILES ${STRATA_ROOT}/kernels/*.cl)
-list(PREPEND STRATA_KERNEL_FILES ${STRATA_ROOT}/include/strata/shared.h)
+list(PREPEND STRATA_KERNEL_FILES ${STRATA_ROOT}/kernels/shared.h)
 set(STRATA_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
 add_custom_command(
   OUTPUT ${STRATA_EMBEDDED}
@@ -62,7 +62,8 @@ add_library(strata_scene_fuzzable STATIC
   ${STRATA_ROOT}/host/image_io.cpp
   ${STRATA_ROOT}/host/runtime.cpp
   ${STRATA_EMBEDDED})
-target_include_directories(strata_scene_fuzzable PUBLIC ${STRATA_ROOT}/include PRIVATE ${STRATA_ROOT}/scene ${STRATA_ROOT}/host)
+target_include_directories(strata_scene_fuzzable PUBLIC ${STRATA_ROOT}/include PRIVATE ${STRATA_ROOT}/scene ${STRATA_ROOT}/host
+  ${STRATA_ROOT}/kernels)
 target_compile_definitions(strata_scene_fuzzable PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120 STRATA_VERSION="fuzz")
 # Coverage instrumentation for libFuzzer without its main(); sanitizers on strata's code only.
@@ -79,7 +80,8 @@ target_link_libraries(scene_loader_fuzz PRIVATE strata_scene_fuzzable)
 # Code-built scenes and edit sequences (fuzz/scene_api_fuzz.cpp): validate, the Renderer
 # constructor's host-side work and the edits' checks, without a device.
 add_executable(scene_api_fuzz scene_api_fuzz.cpp)
-target_include_directories(scene_api_fuzz PRIVATE ${STRATA_ROOT}/include ${STRATA_ROOT}/scene ${STRATA_ROOT}/host)
+target_include_directories(scene_api_fuzz PRIVATE ${STRATA_ROOT}/include ${STRATA_ROOT}/scene ${STRATA_ROOT}/host
+  ${STRATA_ROOT}/kernels)
 target_compile_definitions(scene_api_fuzz PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
 target_compile_options(scene_api_fuzz PRIVATE ${STRATA_SANITIZERS} -fsanitize=fuzzer)

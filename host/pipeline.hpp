@@ -8,7 +8,7 @@
 
 #include "runtime.hpp"
 #include "strata/scene.hpp"
-#include "strata/shared.h"
+#include "shared.h"
 
 namespace strata::detail {
 

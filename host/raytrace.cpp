@@ -21,7 +21,7 @@
 #include "environment_map.hpp"
 #include "strata/error.hpp"
 #include "strata/scene.hpp"
-#include "strata/shared.h"
+#include "shared.h"
 
 namespace strata::detail {
 

@@ -19,6 +19,8 @@
 
 namespace strata {
 
+static_assert(max_image_side == ST_MAX_IMAGE_SIDE, "strata/renderer.hpp and kernels/shared.h disagree");
+
 Context::Context(const std::string& device_spec, int row_width)
     : runtime_(std::make_unique<detail::Runtime>(device_spec, row_width)) {}
 Context::Context(const OpenCLHandles& h)

@@ -138,7 +138,7 @@ Found select_device(std::string spec) {
 
 // Expands `#include "name"` lines from the embedded kernel files, each file once (but for
 // templates, `*.inc.cl`, instantiated at every include), so kernels stay plain OpenCL C files
-// that also compile on their own with -I include -I kernels.
+// that also compile on their own with -I kernels.
 void expand(std::string_view name, std::set<std::string>& seen, std::string& out) {
   std::string base(name.substr(name.find_last_of('/') == std::string_view::npos ? 0 : name.find_last_of('/') + 1));
   const bool inc = base.size() > 7 && base.compare(base.size() - 7, 7, ".inc.cl") == 0;

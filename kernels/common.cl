@@ -2,7 +2,7 @@
 #ifndef STRATA_COMMON_CL
 #define STRATA_COMMON_CL
 
-#include "strata/shared.h"
+#include "shared.h"
 
 /* Results must match the scalar reference bit for bit: no contraction into fma. */
 #pragma OPENCL FP_CONTRACT OFF

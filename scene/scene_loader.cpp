@@ -20,7 +20,7 @@
 #include "strata/error.hpp"
 #include "strata/environment.hpp"
 #include "strata/scene.hpp"
-#include "strata/shared.h"
+#include "shared.h"
 
 namespace strata {
 namespace {

@@ -10,7 +10,7 @@
 
 #include "strata/environment.hpp"
 #include "strata/error.hpp"
-#include "strata/shared.h"
+#include "shared.h"
 
 namespace strata {
 namespace detail {

@@ -28,7 +28,8 @@ target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 set_source_files_properties(reference_raster.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_compile_definitions(strata_tests PRIVATE STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_TARGET_OPENCL_VERSION=120)
-target_include_directories(strata_tests PRIVATE ${PROJECT_SOURCE_DIR}/scene ${PROJECT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(strata_tests PRIVATE ${PROJECT_SOURCE_DIR}/scene ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels
+  ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(strata_tests PRIVATE strata::strata strata_gl_baseline PkgConfig::OIIO OpenCL::OpenCL OpenCL::HeadersCpp GTest::gtest_main glm::glm nlohmann_json::nlohmann_json OpenEXR::OpenEXR)
 gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 

@@ -20,7 +20,7 @@
 #include "strata/reference.hpp"
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
-#include "strata/shared.h"
+#include "shared.h"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;

@@ -34,6 +34,9 @@ struct BspState;
 class RayTracer;
 }  // namespace detail
 
+// The largest image side strata renders (width and height each in 1..max_image_side).
+inline constexpr int max_image_side = 8192;
+
 struct DeviceInfo {
   int platform_index = -1;
   int device_index = -1;

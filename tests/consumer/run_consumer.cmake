@@ -32,6 +32,13 @@ function(step name)
 endfunction()
 
 step(install ${CMAKE_COMMAND} --install ${STRATA_BINARY_DIR} --prefix ${prefix} --config ${CMAKE_BUILD_TYPE})
+# Only the public headers: not the kernels' layouts (kernels/shared.h) nor strata's internals.
+file(GLOB_RECURSE installed_headers RELATIVE ${prefix} ${prefix}/*.h ${prefix}/*.hpp)
+foreach(h IN LISTS installed_headers)
+  if(NOT h MATCHES "/strata/(types|renderer|image_io|scene|error|opencl|reference|deep_image|environment|reflection|version)\\.hpp$")
+    message(FATAL_ERROR "consumer test: the install has a header that is not public: ${h}")
+  endif()
+endforeach()
 
 set(configure_args -S ${CONSUMER_SOURCE_DIR} -B ${build} -DCMAKE_PREFIX_PATH=${prefix}
     -DSTRATA_EXPECTED_PREFIX=${prefix} -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
