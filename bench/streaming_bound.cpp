@@ -1,10 +1,11 @@
 // The one place the bench goes below the public API: the bound is a bare kernel launch, which
 // the Renderer does not offer, so it runs the library's own stream_blend through the Context's
-// runtime (the launch machinery every strata frame uses).
+// runtime (the launch machinery every strata frame uses; host/context_access.hpp).
 #include "streaming_bound.hpp"
 
 #include <vector>
 
+#include "context_access.hpp"
 #include "runtime.hpp"
 #include "strata/error.hpp"
 
@@ -18,7 +19,7 @@ struct StreamingBoundProbe::Impl {
 
 StreamingBoundProbe::StreamingBoundProbe(Context& ctx, int width, int height, int layers)
     : pixels_(width * height), layers_(layers) {
-  detail::Runtime& rt = ctx.runtime();
+  detail::Runtime& rt = detail::runtime_of(ctx);
   const cl_uint pixels = cl_uint(pixels_), n = cl_uint(layers_);
   std::vector<float> data(size_t(pixels) * n * 4, 0.25f);
   cl_int err = CL_SUCCESS;

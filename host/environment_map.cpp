@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 
+#include "context_access.hpp"
 #include "runtime.hpp"
 #include "strata/error.hpp"
 
@@ -368,7 +369,7 @@ EnvironmentMap load_cube_map(const std::string& cross_path) {
 
 EnvironmentMap convert_environment(Context& ctx, const EnvironmentMap& source, EnvironmentMap::Kind kind, int width,
                                    int height) {
-  return detail::convert_environment(ctx.runtime(), source, kind, width, height);
+  return detail::convert_environment(detail::runtime_of(ctx), source, kind, width, height);
 }
 
 EnvironmentMap latlong_to_cube(Context& ctx, const EnvironmentMap& latlong, int face_size) {
@@ -387,7 +388,7 @@ EnvironmentMap latlong_to_sphere(Context& ctx, const EnvironmentMap& latlong, in
 }
 
 std::vector<Vec4> sample_environment(Context& ctx, const EnvironmentMap& map, const std::vector<Vec3>& directions) {
-  return detail::sample_environment(ctx.runtime(), map, directions);
+  return detail::sample_environment(detail::runtime_of(ctx), map, directions);
 }
 
 }  // namespace strata

@@ -8,6 +8,7 @@
 #include "strata/opencl.hpp"
 
 #include "bsp_tree.hpp"
+#include "context_access.hpp"
 #include "methods.hpp"
 #include "pipeline.hpp"
 #include "planar_reflection.hpp"
@@ -104,9 +105,10 @@ std::vector<T> read_buffer(detail::Runtime& rt, const std::string& name, size_t 
 
 Renderer::Renderer(Context& context, const Scene& scene) {
   // The Pipeline's constructor runs strata::validate on its copy first, before any device work.
-  uint64_t before = context.runtime().uploaded_bytes();
-  pipeline_ = std::make_unique<detail::Pipeline>(context.runtime(), scene);
-  pending_upload_bytes_ = context.runtime().uploaded_bytes() - before;
+  detail::Runtime& rt = detail::runtime_of(context);
+  uint64_t before = rt.uploaded_bytes();
+  pipeline_ = std::make_unique<detail::Pipeline>(rt, scene);
+  pending_upload_bytes_ = rt.uploaded_bytes() - before;
 }
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;

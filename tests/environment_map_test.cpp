@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "context_access.hpp"
 #include "environment_map.hpp"
 #include "runtime.hpp"
 #include "strata/environment.hpp"
@@ -28,7 +29,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-detail::Runtime& rt() { return test::context().runtime(); }
+detail::Runtime& rt() { return detail::runtime_of(test::context()); }
 
 struct D3 {
   double x, y, z;

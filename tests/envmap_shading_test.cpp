@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "context_access.hpp"
 #include "strata/environment.hpp"
 #include "strata/error.hpp"
 #include "strata/reference.hpp"
@@ -184,7 +185,7 @@ Scene room(float radius, const std::string& ball_at = "[0,0,0]", const std::stri
 
 TEST(DynamicCubeMap, FacesSeeTheWallsInTheirDirections) {
   Scene s = room(0.3f);
-  detail::Pipeline p(test::context().runtime(), s);
+  detail::Pipeline p(detail::runtime_of(test::context()), s);
   const Object& ball = s.objects.back();
   EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 32, ball.first_triangle, ball.triangle_count,
                                                 RenderOptions{.method = "opaque"}, nullptr);
@@ -285,7 +286,7 @@ TEST(EnvBox, AnOffCentreObjectIsCloserToTheRayTracerWithBoxProjection) {
 // ray tracer model the same room; the distant lookup does not.
 TEST(EnvBox, AStaticBoxedMapIsTracedAndRasterizedAlike) {
   Scene walls = room(0.9f, "[1.1,-0.8,-0.9]");
-  detail::Pipeline p(test::context().runtime(), walls);
+  detail::Pipeline p(detail::runtime_of(test::context()), walls);
   const Object& ball = walls.objects.back();
   EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 128, ball.first_triangle, ball.triangle_count,
                                                 RenderOptions{.method = "opaque"}, nullptr);

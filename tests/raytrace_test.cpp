@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string>
 
+#include "context_access.hpp"
 #include "raytrace.hpp"
 #include "runtime.hpp"
 #include "strata/reference.hpp"
@@ -185,7 +186,7 @@ TEST(Raytrace, KeepsTheEnvironmentOnTheDeviceAcrossFrames) {
   RenderOptions o;
   o.reflections = "raytrace";
   Image first = r.render(o).image;
-  detail::Runtime& runtime = test::context().runtime();
+  detail::Runtime& runtime = detail::runtime_of(test::context());
   uint64_t before = runtime.uploaded_bytes();
   Image second = r.render(o).image;
   uint64_t sent = runtime.uploaded_bytes() - before;

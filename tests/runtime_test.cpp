@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 
+#include "context_access.hpp"
 #include "runtime.hpp"
 #include "test_support.hpp"
 
@@ -54,7 +55,7 @@ TEST(Runtime, ProgramIsCompiledOncePerProcess) {
 }
 
 TEST(Runtime, BuildFailureReportsOptionsAndLog) {
-  detail::Runtime& rt = test::context().runtime();
+  detail::Runtime& rt = detail::runtime_of(test::context());
   const std::string broken = "__kernel void k(__global float* x) { x[0] = undefined_symbol_q; }\n";
   std::string msg = error_message([&] {
     detail::build_program(rt.context(), rt.device(), broken, "-cl-std=CL1.2 -DSTRATA_PROBE=1", rt.info().name);
@@ -66,7 +67,7 @@ TEST(Runtime, BuildFailureReportsOptionsAndLog) {
 
 // Each kernel file is plain OpenCL C that builds by itself with -I include -I kernels.
 TEST(Runtime, KernelFilesBuildOnTheirOwn) {
-  detail::Runtime& rt = test::context().runtime();
+  detail::Runtime& rt = detail::runtime_of(test::context());
   const std::string opts = "-cl-std=CL1.2 -I " STRATA_SOURCE_DIR "/include -I " STRATA_SOURCE_DIR "/kernels";
   for (const char* f : {"scan.cl", "setup.cl", "binning.cl", "tile.cl", "blend.cl", "raster.cl", "oit.cl", "composite.cl", "planar_reflection.cl", "envmap.cl"}) {
     std::string src(detail::embedded_kernel(f));

@@ -13,6 +13,7 @@
 #include <random>
 #include <string>
 
+#include "context_access.hpp"
 #include "runtime.hpp"
 #include "scene_edit.hpp"
 #include "strata/error.hpp"
@@ -282,7 +283,7 @@ RenderOptions small(const std::string& method) { return test::sized(method, 32, 
 
 TEST(RendererValidation, TheConstructorRefusesBeforeAnyDeviceWork) {
   Context& ctx = test::context();
-  const uint64_t before = ctx.runtime().uploaded_bytes();
+  const uint64_t before = detail::runtime_of(ctx).uploaded_bytes();
   Scene s = two_objects();
   s.objects[1].triangle_count = 3;
   EXPECT_REFUSED((Renderer(ctx, s)), "<memory>: objects[1].triangle_count is 3");
@@ -296,7 +297,7 @@ TEST(RendererValidation, TheConstructorRefusesBeforeAnyDeviceWork) {
   s.environment = {};
   s.camera.target = s.camera.eye;
   EXPECT_REFUSED((Renderer(ctx, s)), "camera.target must differ from eye");
-  EXPECT_EQ(ctx.runtime().uploaded_bytes(), before) << "a refused scene uploads nothing";
+  EXPECT_EQ(detail::runtime_of(ctx).uploaded_bytes(), before) << "a refused scene uploads nothing";
   // The Context is as it was: the fixed scene renders.
   s.camera = Camera{};
   Renderer r(ctx, s);

@@ -27,11 +27,12 @@
 
 namespace strata {
 
-namespace detail {
+namespace detail {  // the private implementation, held by pointer
 class Runtime;
 class Pipeline;
 struct BspState;
 class RayTracer;
+struct ContextAccess;
 }  // namespace detail
 
 // The largest image side strata renders (width and height each in 1..max_image_side).
@@ -91,9 +92,9 @@ class Context {
 
   const DeviceInfo& device() const;
   double program_build_ms() const;  // one-time: the build of the kernel program
-  detail::Runtime& runtime() { return *runtime_; }
 
  private:
+  friend struct detail::ContextAccess;  // strata's own code reaches the device state through it
   std::unique_ptr<detail::Runtime> runtime_;
 };
 
