@@ -1,4 +1,4 @@
-// strata — the rendering methods of the seed, each one function over the pipeline's stages.
+// strata — the rendering methods, each one function over the pipeline's stages.
 #include "methods.hpp"
 
 #include <algorithm>

@@ -176,7 +176,7 @@ Frame Renderer::render(const RenderOptions& options) {
   glm::mat4 vp = clip_matrix(p.scene(), options, w, h);
   bool mirrors = options.mirrors && !p.scene().mirrors.empty() && options.reflection_depth > 0;
   detail::Pipeline::Geometry g;
-  if (mirrors && !options.stencil) {  // the seed's unmasked reflection (checked above: opaque)
+  if (mirrors && !options.stencil) {  // the unmasked reflection (checked above: opaque)
     RenderOptions run = options;
     run.read_nearest_keys = true;  // the mirrors' visible pixels come from the nearest fragments
     g = p.setup_and_bin(vp, w, h);

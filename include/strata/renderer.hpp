@@ -128,8 +128,8 @@ struct RenderOptions {
   // covers, and its fragments take k·reflection + (1 − k)·their own colour, composited with
   // their own alpha like any other fragment (docs/reflections.md); mirrors seen in mirrors too,
   // up to `reflection_depth` levels. false renders mirrors as plain surfaces. `stencil` false
-  // (the opaque method only, one bounce) renders each reflection unmasked instead, the seed's
-  // failure case (reflections outside the mirror).
+  // (the opaque method only, one bounce) renders each reflection unmasked instead, to show
+  // what the mask is for (the reflection then also appears outside the mirror).
   bool mirrors = true;
   bool stencil = true;
   // "raster": the methods above; "raytrace": the ray-traced reference of the same scene and

@@ -62,7 +62,7 @@ struct Object {
   uint32_t triangle_count = 0;
 };
 
-// A planar reflector (the seed's stencil-masked planar reflection): the object's pixels show
+// A planar reflector (planar reflection masked by a stencil): the object's pixels show
 // the scene mirrored in the plane, blended over the object's own colour.
 struct Mirror {
   uint32_t object = 0;        // the reflector: an index into Scene::objects
@@ -93,9 +93,10 @@ struct Environment {
   std::string source;     // the file(s) it came from
   EnvironmentMap map;
   float intensity = 1.0f; // a multiplier of the map's colours
-  // A dynamic cube map (the seed's "place a viewer in the scene"): rendered by strata from the
-  // centre of object `dynamic_object`, leaving that object out, with faces of `dynamic_size`
-  // pixels; generated on the first frame of a Renderer and kept (the scene is static).
+  // A dynamic cube map (the surroundings as a viewer inside the scene sees them): rendered by
+  // strata from the centre of object `dynamic_object`, leaving that object out, with faces of
+  // `dynamic_size` pixels; generated on the first frame of a Renderer and kept (the scene is
+  // static).
   bool dynamic = false;
   uint32_t dynamic_object = 0;
   int dynamic_size = 128;
