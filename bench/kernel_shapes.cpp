@@ -33,6 +33,7 @@
 #include "generated_scenes.hpp"
 #include "pipeline.hpp"
 #include "runtime.hpp"
+#include "strata/renderer.hpp"
 
 #ifndef STRATA_SOURCE_DIR
 #error "STRATA_SOURCE_DIR must name the source tree (bench/CMakeLists.txt sets it)"

@@ -186,7 +186,7 @@ int main(int argc, char** argv) {
       strata::Scene s = strata::bench::quads_and_small(c.quads, c.small, w, h, false, true);
       strata::Renderer r(ctx, s);
       strata::RenderOptions exact_o;
-      exact_o.method = "abuffer";
+      exact_o.method = strata::Method::abuffer;
       strata::Frame exact = r.render(exact_o);
       struct Baseline {
         int layers;
@@ -213,7 +213,7 @@ int main(int argc, char** argv) {
       }
       for (auto& [method, layers] : transparent) {
         strata::RenderOptions o;
-        o.method = method;
+        o.method = strata::parse_method(method);
         o.layers = layers;
         r.render(o);  // warm-up
         std::vector<double> ms, bound_ms;

@@ -57,7 +57,7 @@ int steady_state_main(const SteadyStateOptions& o) {
   Scene scene = default_scene();
   Renderer r(ctx, scene);
   RenderOptions opt;
-  opt.method = o.method;
+  opt.method = parse_method(o.method);
   opt.width = o.width;
   opt.height = o.height;
   Frame first = r.render(opt);

@@ -326,8 +326,8 @@ class Bench {
     strata::RenderOptions o;
     o.width = plain.width;
     o.height = plain.height;
-    if (plain.reflection()) o.reflections = "raytrace";
-    else o.method = "abuffer";
+    if (plain.reflection()) o.reflections = strata::ReflectionMode::raytrace;
+    else o.method = strata::Method::abuffer;
     if (plain.reflection_depth >= 0) o.reflection_depth = plain.reflection_depth;
     Reference ref;
     for (int v = 0; v < plain.views; ++v) {

@@ -76,14 +76,14 @@ double RunSpec::x() const {
 
 RenderOptions RunSpec::options() const {
   RenderOptions o;
-  o.method = method;
+  o.method = parse_method(method);
   o.width = scene.width;
   o.height = scene.height;
   o.layers = layers;
   o.tolerance = tolerance;
-  if (!pattern.empty()) o.pattern = pattern;
+  if (!pattern.empty()) o.pattern = parse_stipple_pattern(pattern);
   o.stencil = stencil;
-  o.envmap = envmap;
+  o.envmap = parse_envmap_kind(envmap);
   if (scene.reflection_depth >= 0) o.reflection_depth = scene.reflection_depth;
   return o;
 }

@@ -161,11 +161,26 @@ constexpr const char* kDefaultOutput = "strata.png";
 
 struct RenderArgs {
   std::string scene, size, out, stats, device, budget, deep, layers_out;
+  // the library's names (strata/types.hpp), parsed by run_render
+  std::string method = "abuffer";  // a transparency compositor's default: its exact method
+  std::string pattern = strata::to_string(strata::RenderOptions{}.pattern);
+  std::string reflections = strata::to_string(strata::RenderOptions{}.reflections);
+  std::string envmap;  // as loaded
   strata::RenderOptions options;
   int repeat = 1;
   bool reference = true;
   bool no_image = false;
 };
+
+// `parse` of a flag's value; its error names the flag.
+template <typename Parse>
+auto parse_flag(const char* flag, const std::string& value, Parse parse) {
+  try {
+    return parse(value);
+  } catch (const strata::Error& e) {
+    throw strata::Error(std::string(flag) + ": " + e.what(), e.kind());
+  }
+}
 
 // "512M", "2G", "65536": bytes.
 uint64_t parse_bytes(const std::string& s) {
@@ -193,6 +208,10 @@ int run_render(RenderArgs a) {
   const int repeat = a.repeat;
   strata::Scene scene = a.scene.empty() ? strata::default_scene() : strata::load_scene(a.scene);
   strata::RenderOptions opt = a.options;
+  opt.method = parse_flag("--method", a.method, strata::parse_method);
+  opt.pattern = parse_flag("--pattern", a.pattern, strata::parse_stipple_pattern);
+  opt.reflections = parse_flag("--reflections", a.reflections, strata::parse_reflection_mode);
+  opt.envmap = parse_flag("--envmap", a.envmap, strata::parse_envmap_kind);
   if (!a.size.empty()) parse_size(a.size, opt.width, opt.height);
   if (!a.budget.empty()) opt.memory_budget = parse_bytes(a.budget);
   if (repeat < 1) throw strata::Error("--repeat must be at least 1");
@@ -244,8 +263,8 @@ int run_render(RenderArgs a) {
   nlohmann::json error_json;
   strata::Fragments fragments;  // every fragment of the frame, when something below needs them
   bool reflecting = reflects(scene, opt);
-  bool need_fragments = (a.reference && opt.reflections != "raytrace" && !reflecting) || !a.deep.empty() ||
-                        !a.layers_out.empty();
+  bool traced = opt.reflections == strata::ReflectionMode::raytrace;
+  bool need_fragments = (a.reference && !traced && !reflecting) || !a.deep.empty() || !a.layers_out.empty();
   if (need_fragments) {
     progress.show("reading every fragment back");
     fragments = renderer.fragments(opt);
@@ -253,7 +272,6 @@ int run_render(RenderArgs a) {
   // Accuracy against the reference: the ray-traced image for a scene with mirrors rendered by
   // rasterization, otherwise every fragment composited in key order in float64. A ray-traced
   // frame is itself the reference.
-  bool traced = opt.reflections == "raytrace";
   bool mirrored = reflecting && !traced;
   if (a.reference && !traced) {
     strata::Image ref;
@@ -261,7 +279,7 @@ int run_render(RenderArgs a) {
     progress.show(mirrored ? "ray-traced reference" : "exact reference (float64 composite)");
     if (mirrored) {
       strata::RenderOptions ro = opt;
-      ro.reflections = "raytrace";
+      ro.reflections = strata::ReflectionMode::raytrace;
       ref = renderer.render(ro).image;
       what = "ray-traced reference (" + std::to_string(ro.reflection_depth) + " bounces)";
     } else {
@@ -348,11 +366,10 @@ int main(int argc, char** argv) {
 
   auto* render = app.add_subcommand("render", "render a scene (the built-in demo scene when none is given)");
   RenderArgs ra;
-  ra.options.method = "abuffer";  // a transparency compositor's default: its exact method
   const std::string formats = writable_formats();
   render->add_option("scene", ra.scene, "scene file (JSON, docs/scene-format.md) (default: the built-in demo scene)");
   render->add_option("--device", device, "OpenCL device, as the global --device (default: as there)");
-  render->add_option("--method", ra.options.method,
+  render->add_option("--method", ra.method,
                      "method name, one of `strata methods` (default: abuffer, the exact composite)");
   render->add_option("--layers", ra.options.layers,
                      "peel, peel-classic: at most N passes; dual-peel: at most N layers; kbuffer: K, fragments "
@@ -360,7 +377,7 @@ int main(int argc, char** argv) {
   render->add_option("--tolerance", ra.options.tolerance,
                      "peel, peel-classic: stop once every pixel's remaining transmittance is below T; "
                      "scenes with mirrors: render no reflection whose weight is below T (default: 0 = off)");
-  render->add_option("--pattern", ra.options.pattern,
+  render->add_option("--pattern", ra.pattern,
                      "stipple: checker, bayer4, bayer8 or random (default: bayer4)");
   render->add_option("--memory-budget", ra.budget,
                      "abuffer, sorted, convex, bsp: most bytes of fragment storage, e.g. 256M or 2G (default: no "
@@ -377,12 +394,12 @@ int main(int argc, char** argv) {
   render->add_flag("--no-image", ra.no_image, "render and measure, write no image (default: off)");
   render->add_option("--stats", ra.stats, "write the statistics as JSON to this file (default: none)");
   render->add_option("--repeat", ra.repeat, "timed frames after one untimed warm-up, at least 1 (default: 1)");
-  render->add_option("--reflections", ra.options.reflections,
+  render->add_option("--reflections", ra.reflections,
                      "raster (the method, mirrors included) or raytrace (the ray-traced reference) "
                      "(default: raster)");
   render->add_option("--reflection-depth", ra.options.reflection_depth,
                      "mirror levels in the raster, reflection bounces in the ray tracer (default: 4)");
-  render->add_option("--envmap", ra.options.envmap,
+  render->add_option("--envmap", ra.envmap,
                      "scenes with an environment: the map's parameterization for sampling: latlong, cube or sphere "
                      "(default: as loaded)");
   render->add_option("--envmap-size", ra.options.envmap_size,

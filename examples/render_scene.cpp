@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
     strata::Renderer renderer(ctx, scene);
 
     strata::RenderOptions options;
-    options.method = method;  // width/height 0: the scene's image size
+    options.method = strata::parse_method(method);  // "opaque", "dual-peel", ...; width/height 0: the scene's image size
     strata::Frame frame = renderer.render(options);
 
     // frame.image is linear, premultiplied RGBA; write_image converts for 8-bit formats.

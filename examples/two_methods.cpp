@@ -83,9 +83,9 @@ int main(int argc, char** argv) {
     strata::Renderer renderer(ctx, scene);  // one upload; every frame below reuses it
 
     strata::RenderOptions exact;
-    exact.method = "abuffer";
+    exact.method = strata::Method::abuffer;
     strata::RenderOptions fast;
-    fast.method = approx;
+    fast.method = strata::parse_method(approx);  // the names `strata methods` lists
 
     strata::Frame a = renderer.render(exact);  // the first frame pays the program build
     strata::Frame b = renderer.render(fast);

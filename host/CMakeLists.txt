@@ -4,6 +4,7 @@ target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/key_ids.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/renderer.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/options.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/planar_reflection.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dynamic_cube_map.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/image_io.cpp

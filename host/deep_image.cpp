@@ -20,6 +20,8 @@
 #include <system_error>
 #include <vector>
 
+#include "strata/image_io.hpp"
+
 namespace strata {
 
 namespace {

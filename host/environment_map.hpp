@@ -9,7 +9,7 @@
 
 #include "runtime.hpp"
 #include "strata/environment.hpp"
-#include "strata/renderer.hpp"
+#include "strata/types.hpp"
 
 namespace strata::detail {
 

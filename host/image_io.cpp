@@ -6,7 +6,7 @@
 #include <filesystem>
 
 #include "strata/error.hpp"
-#include "strata/renderer.hpp"
+#include "strata/image_io.hpp"
 
 namespace strata {
 

@@ -23,12 +23,14 @@ void opaque(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Fr
   s.layers = 1;
 }
 
-uint32_t stipple_pattern(const std::string& name) {
-  if (name == "checker") return ST_STIPPLE_CHECKER;
-  if (name == "bayer4") return ST_STIPPLE_BAYER4;
-  if (name == "bayer8") return ST_STIPPLE_BAYER8;
-  if (name == "random") return ST_STIPPLE_RANDOM;
-  throw Error("--pattern '" + name + "': expected checker, bayer4, bayer8 or random");
+uint32_t stipple_pattern(StipplePattern pattern) {
+  switch (pattern) {
+    case StipplePattern::checker: return ST_STIPPLE_CHECKER;
+    case StipplePattern::bayer4: return ST_STIPPLE_BAYER4;
+    case StipplePattern::bayer8: return ST_STIPPLE_BAYER8;
+    case StipplePattern::random: return ST_STIPPLE_RANDOM;
+  }
+  throw Error("RenderOptions::pattern: no such stipple pattern (" + std::to_string(int(pattern)) + ")");
 }
 
 // Screen-door transparency: one opaque pass in which a fragment survives where the pattern's
@@ -140,7 +142,7 @@ void painter(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, F
   // The painter's order sorts objects; triangles in no object have none (their order would be
   // unspecified), so a scene of such triangles only is refused rather than drawn in some order.
   if (p.scene().objects.empty() && p.scene().triangle_count() > 0)
-    throw Error("method " + o.method + ": the scene has no objects, and the painter's order sorts objects "
+    throw Error("method " + to_string(o.method) + ": the scene has no objects, and the painter's order sorts objects "
                 "(give its triangles an Object)");
   std::vector<uint64_t> order = painter_order(p, faces);
   if (!fragment_composite(p, g, o, s, &order))
@@ -224,71 +226,73 @@ void bsp(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, Frame
   s.bsp_pieces = st.output_triangles;
 }
 
-struct Method {
+struct MethodEntry {
   MethodInfo info;
   bool takes_layers;
   void (*run)(Pipeline&, const Pipeline::Geometry&, const RenderOptions&, FrameStats&);
 };
 
-const std::vector<Method>& registry() {
-  static const std::vector<Method> m = {
-      {{"opaque", "nearest fragment per pixel by the (depth, id) key, shaded; alpha ignored"}, false, opaque},
-      {{"abuffer", "exact: every fragment of a pixel, sorted by the key, composited; --memory-budget"},
+MethodInfo info(Method method, const char* summary) { return {method, to_string(method), summary}; }
+
+// In the order of Method.
+const std::vector<MethodEntry>& registry() {
+  static const std::vector<MethodEntry> m = {
+      {info(Method::opaque, "nearest fragment per pixel by the (depth, id) key, shaded; alpha ignored"), false, opaque},
+      {info(Method::abuffer, "exact: every fragment of a pixel, sorted by the key, composited; --memory-budget"),
        false, abuffer},
-      {{"peel", "depth peeling by the (depth, id) key: a pass per layer; --layers N, --tolerance T"}, true,
+      {info(Method::peel, "depth peeling by the (depth, id) key: a pass per layer; --layers N, --tolerance T"), true,
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          depth_peeling(p, g, o, s, false);
        }},
-      {{"peel-classic", "depth peeling comparing depth only: loses coplanar fragments"}, true,
+      {info(Method::peel_classic, "depth peeling comparing depth only: loses coplanar fragments"), true,
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          depth_peeling(p, g, o, s, true);
        }},
-      {{"dual-peel", "dual depth peeling: nearest and farthest layer per pass, N/2+1 passes; --layers N"}, true,
-       dual_peeling},
-      {{"wboit", "weighted blended OIT: one pass, a depth-weighted average; approximate"}, false, wboit},
-      {{"kbuffer", "the K nearest fragments per pixel, the rest merged behind them; --layers K (default 4)"}, true,
-       kbuffer},
-      {{"stipple", "screen-door: one opaque pass through a threshold pattern (--pattern)"}, false, stipple},
-      {{"sorted", "painter's: objects back to front by centre distance, blended in that order"}, false,
+      {info(Method::dual_peel, "dual depth peeling: nearest and farthest layer per pass, N/2+1 passes; --layers N"),
+       true, dual_peeling},
+      {info(Method::wboit, "weighted blended OIT: one pass, a depth-weighted average; approximate"), false, wboit},
+      {info(Method::kbuffer, "the K nearest fragments per pixel, the rest merged behind them; --layers K (default 4)"),
+       true, kbuffer},
+      {info(Method::stipple, "screen-door: one opaque pass through a threshold pattern (--pattern)"), false, stipple},
+      {info(Method::sorted, "painter's: objects back to front by centre distance, blended in that order"), false,
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          painter(p, g, o, s, false);
        }},
-      {{"convex", "objects sorted, each drawn back faces first, then front faces (exact for convex)"}, false,
+      {info(Method::convex, "objects sorted, each drawn back faces first, then front faces (exact for convex)"), false,
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          painter(p, g, o, s, true);
        }},
-      {{"bsp", "BSP tree of the scene's triangles (split where they straddle), blended back to front"}, false,
+      {info(Method::bsp, "BSP tree of the scene's triangles (split where they straddle), blended back to front"), false,
        nullptr},
   };
   return m;
 }
 
-const Method& find(const std::string& name) {
+const MethodEntry& find(Method method) {
   for (const auto& m : registry())
-    if (m.info.name == name) return m;
-  std::string known;
-  for (const auto& m : registry()) known += (known.empty() ? "" : ", ") + m.info.name;
-  throw Error("unknown method '" + name + "' (known: " + known + ")");
+    if (m.info.method == method) return m;
+  throw Error("RenderOptions::method: no such method (" + std::to_string(int(method)) + ")");
 }
 
 }  // namespace
 
 void check_method_options(const RenderOptions& o, bool mirrors) {
-  const Method& m = find(o.method);
+  const MethodEntry& m = find(o.method);
+  const std::string name = m.info.name;
   if (o.layers < 0) throw Error("--layers must not be negative");
-  if (o.layers > 0 && !m.takes_layers) throw Error("--layers: method '" + o.method + "' does not take a layer count");
+  if (o.layers > 0 && !m.takes_layers) throw Error("--layers: method '" + name + "' does not take a layer count");
   if (!(o.tolerance >= 0.0f && o.tolerance < 1.0f)) throw Error("--tolerance must be in [0, 1)");
-  if (o.tolerance > 0 && o.method != "peel" && o.method != "peel-classic" && !mirrors)
-    throw Error("tolerance: method '" + o.method + "' does not peel front to back, and the scene has no mirrors");
-  if (o.method == "kbuffer" && o.layers > kKBufferMax)
+  if (o.tolerance > 0 && o.method != Method::peel && o.method != Method::peel_classic && !mirrors)
+    throw Error("tolerance: method '" + name + "' does not peel front to back, and the scene has no mirrors");
+  if (o.method == Method::kbuffer && o.layers > kKBufferMax)
     throw Error("--layers: kbuffer keeps at most " + std::to_string(kKBufferMax) + " fragments a pixel");
-  if (o.method == "stipple") stipple_pattern(o.pattern);
+  if (o.method == Method::stipple) stipple_pattern(o.pattern);
 }
 
 void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspState* b) {
-  const Method& m = find(o.method);
+  const MethodEntry& m = find(o.method);
   if (m.run) return m.run(p, g, o, s);
-  if (!b) throw Error("internal: method '" + o.method + "' needs its BSP tree");
+  if (!b) throw Error("internal: method '" + m.info.name + "' needs its BSP tree", ErrorKind::Internal);
   bsp(p, g, o, s, *b);
 }
 
@@ -315,7 +319,7 @@ std::unique_ptr<BspState> make_bsp_state(Pipeline& p) {
   return b;
 }
 
-bool uses_bsp(const std::string& method) { return method == "bsp"; }
+bool uses_bsp(Method method) { return method == Method::bsp; }
 
 }  // namespace strata::detail
 

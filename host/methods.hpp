@@ -3,7 +3,7 @@
 
 #include "bsp_tree.hpp"
 #include "pipeline.hpp"
-#include "strata/renderer.hpp"
+#include "strata/types.hpp"
 
 namespace strata::detail {
 
@@ -26,7 +26,7 @@ void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o
                 const BspState* bsp = nullptr);
 
 // Whether the method needs the BSP tree.
-bool uses_bsp(const std::string& method);
+bool uses_bsp(Method method);
 
 // Throws strata::Error for an unknown method or an option the method does not take; `mirrors`:
 // the frame renders mirrors (the tolerance then also bounds their reflections, under any method).

@@ -73,7 +73,7 @@ Pipeline::Pipeline(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene))
   light_count_ = uint32_t(lights.size());
   lights_ = upload_static(lights, "lights");
   rank_triangles();
-  use_environment("");
+  use_environment(EnvmapKind::as_loaded);
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
   tri_mirror_.assign(triangles_, ST_NONE);
   for (size_t m = 0; m < sc.mirrors.size(); ++m) {
@@ -142,13 +142,14 @@ void Pipeline::update_light(uint32_t index, const Light& l) {
   rt_.write(lights_, index * sizeof(StLight), sizeof d, &d, "lights");
 }
 
-void Pipeline::use_environment(const std::string& kind, int size, bool box) {
+void Pipeline::use_environment(EnvmapKind kind, int size, bool box) {
   const Environment& env = scene_.environment;
   if (size < 0 || size > kMaxEnvironmentSide)
     throw Error("--envmap-size " + std::to_string(size) + ": expected 0 (the default size) or 1.." +
                 std::to_string(kMaxEnvironmentSide));
   if (!env.present || env.map.rgba.empty()) {  // none, or a dynamic map not rendered yet
-    if (!kind.empty() && !env.present) throw Error("--envmap " + kind + ": the scene has no environment");
+    if (kind != EnvmapKind::as_loaded && !env.present)
+      throw Error("--envmap " + to_string(kind) + ": the scene has no environment");
     if (env_kind_ == ST_ENV_NONE && env_uploaded_) return;
     env_ = upload_static(std::vector<float>(4, 0.0f), "no environment");
     env_kind_ = ST_ENV_NONE;
@@ -157,10 +158,11 @@ void Pipeline::use_environment(const std::string& kind, int size, bool box) {
     return;
   }
   EnvironmentMap::Kind want = env.map.kind;
-  if (kind == "latlong") want = EnvironmentMap::LatLong;
-  else if (kind == "cube") want = EnvironmentMap::Cube;
-  else if (kind == "sphere") want = EnvironmentMap::Sphere;
-  else if (!kind.empty()) throw Error("--envmap '" + kind + "': expected latlong, cube or sphere");
+  if (kind == EnvmapKind::latlong) want = EnvironmentMap::LatLong;
+  else if (kind == EnvmapKind::cube) want = EnvironmentMap::Cube;
+  else if (kind == EnvmapKind::sphere) want = EnvironmentMap::Sphere;
+  else if (kind != EnvmapKind::as_loaded)
+    throw Error("RenderOptions::envmap: no such environment map kind (" + std::to_string(int(kind)) + ")");
   bool boxed = box && env.box;
   std::string request = std::to_string(int(want)) + "/" + std::to_string(size) + "/" + (boxed ? "box" : "distant");
   if (env_uploaded_ && env_request_ == request) return;

@@ -129,10 +129,10 @@ class Pipeline {
   void update_material(uint32_t index, const Material& m);
   void update_light(uint32_t index, const Light& l);
   void set_mirror(uint32_t index, const Mirror& m) { scene_.mirrors.at(index) = m; }
-  // The environment map the shading samples, converted to `kind` ("latlong", "cube", "sphere";
-  // "" as the scene gives it) at `size` (RenderOptions::envmap_size; 0: the default size) and,
-  // with `box` and a scene box, looked up box-projected; uploaded once per (kind, size, box).
-  void use_environment(const std::string& kind, int size = 0, bool box = true);
+  // The environment map the shading samples, converted to `kind` (RenderOptions::envmap) at
+  // `size` (RenderOptions::envmap_size; 0: the default size) and, with `box` and a scene box,
+  // looked up box-projected; uploaded once per (kind, size, box).
+  void use_environment(EnvmapKind kind, int size = 0, bool box = true);
   // A dynamic environment's cube map, once rendered (dynamic_cube_map.cpp); it is uploaded anew.
   // An empty map (to be rendered again) means no environment until then.
   void set_environment_map(EnvironmentMap map) {

@@ -5,7 +5,7 @@
 
 #include "methods.hpp"
 #include "pipeline.hpp"
-#include "strata/renderer.hpp"
+#include "strata/types.hpp"
 
 namespace strata::detail {
 

@@ -35,7 +35,7 @@
 #include <functional>
 #include <memory>
 
-#include "strata/renderer.hpp"
+#include "strata/types.hpp"
 #include "strata/scene.hpp"
 
 namespace strata::detail {

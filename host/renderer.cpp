@@ -20,7 +20,7 @@
 
 namespace strata {
 
-static_assert(max_image_side == ST_MAX_IMAGE_SIDE, "strata/renderer.hpp and kernels/shared.h disagree");
+static_assert(max_image_side == ST_MAX_IMAGE_SIDE, "strata/types.hpp and kernels/shared.h disagree");
 
 Context::Context(const std::string& device_spec, int row_width)
     : runtime_(std::make_unique<detail::Runtime>(device_spec, row_width)) {}
@@ -116,9 +116,10 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
 
 Frame Renderer::render(const RenderOptions& options) {
-  if (options.reflections != "raster" && options.reflections != "raytrace")
-    throw Error("--reflections '" + options.reflections + "': expected raster or raytrace");
-  if (options.reflections == "raytrace") {
+  if (options.reflections != ReflectionMode::raster && options.reflections != ReflectionMode::raytrace)
+    throw Error("RenderOptions::reflections: no such reflection mode (" + std::to_string(int(options.reflections)) +
+                ")");
+  if (options.reflections == ReflectionMode::raytrace) {
     int rw = 0, rh = 0;
     resolve_size(pipeline_->scene(), options, pipeline_->runtime().info(), rw, rh);
     Frame f = raytrace(options, rw, rh);
@@ -136,11 +137,12 @@ Frame Renderer::render(const RenderOptions& options) {
     return f;
   }
   detail::check_method_options(options, options.mirrors && !pipeline_->scene().mirrors.empty());
+  const std::string method = to_string(options.method);
   if (options.reflection_depth < 0 || options.reflection_depth > 16)
     throw Error("reflection depth must be in 0..16 for the raster, got " + std::to_string(options.reflection_depth));
-  if (!options.stencil && options.mirrors && !pipeline_->scene().mirrors.empty() && options.method != "opaque")
+  if (!options.stencil && options.mirrors && !pipeline_->scene().mirrors.empty() && options.method != Method::opaque)
     throw Error("stencil off (the unmasked reflection, one bounce) is shown with the opaque method only; method '" +
-                options.method + "' renders mirrors masked");
+                method + "' renders mirrors masked");
   detail::Runtime& rt = pipeline_->runtime();
   const uint64_t builds_before = rt.program_builds(), uploads_before = rt.uploaded_bytes();
   bool bsp_built = false, environment_rendered = false;
@@ -154,7 +156,7 @@ Frame Renderer::render(const RenderOptions& options) {
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
   const Environment& env = p.scene().environment;
   // one-time per method: the scene is static, and the map is rendered with the frame's method
-  if (env.present && env.dynamic && (env.map.rgba.empty() || dynamic_map_method_ != options.method)) {
+  if (env.present && env.dynamic && (env.map.rgba.empty() || dynamic_map_method_ != method)) {
     const Object& o = p.scene().objects[env.dynamic_object];
     glm::vec3 c = p.object_centres()[env.dynamic_object];
     Vec3 at = env.box ? detail::environment_box(env, {c.x, c.y, c.z}, p.scene().source).capture
@@ -165,7 +167,7 @@ Frame Renderer::render(const RenderOptions& options) {
     face.read_nearest_keys = false;
     p.set_environment_map(detail::render_cube_map(p, glm::vec3(at.x, at.y, at.z), env.dynamic_size, o.first_triangle,
                                                   o.triangle_count, face, bsp_.get()));
-    dynamic_map_method_ = options.method;
+    dynamic_map_method_ = method;
     environment_rendered = true;
   }
   p.use_environment(options.envmap, options.envmap_size, options.envmap_box);  // one-time per (kind, size, box)
@@ -190,7 +192,7 @@ Frame Renderer::render(const RenderOptions& options) {
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
-  f.stats.method = options.method;
+  f.stats.method = method;
   f.stats.device = rt.info().name;
   f.stats.triangles = p.scene().triangle_count();
   fill_geometry_stats(f.stats, g);
@@ -206,8 +208,8 @@ Frame Renderer::render(const RenderOptions& options) {
   auto t1 = std::chrono::steady_clock::now();
   if (options.read_back) f.image.rgba = read_buffer<float>(rt, "image", size_t(w) * h * 4);
   if (options.read_nearest_keys) {
-    if (options.method != "opaque" && options.method != "stipple")
-      throw Error("read_nearest_keys: method '" + options.method + "' keeps no single nearest fragment");
+    if (options.method != Method::opaque && options.method != Method::stipple)
+      throw Error("read_nearest_keys: method '" + method + "' keeps no single nearest fragment");
     f.nearest_key = read_buffer<uint64_t>(rt, "nearest_key", size_t(w) * h);
     f.primitive_of_key = p.primitive_of_key();
   }

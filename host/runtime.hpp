@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "strata/error.hpp"
-#include "strata/renderer.hpp"
+#include "strata/types.hpp"
 
 namespace strata::detail {
 

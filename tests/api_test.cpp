@@ -120,13 +120,15 @@ TEST(Api, ErrorsCarryTheirKindAndLeaveTheRendererUsable) {
   auto expect_kind = [&](const RenderOptions& o, ErrorKind kind) {
     try {
       r.render(o);
-      ADD_FAILURE() << "no error for method " << o.method;
+      ADD_FAILURE() << "no error for method " << int(o.method);
     } catch (const Error& e) {
       EXPECT_EQ(e.kind(), kind) << e.what();
     }
-    EXPECT_TRUE(same_bits(good.image, r.render(small("abuffer")).image)) << "after: " << o.method;
+    EXPECT_TRUE(same_bits(good.image, r.render(small("abuffer")).image)) << "after: " << int(o.method);
   };
-  expect_kind(small("no-such-method"), ErrorKind::BadInput);
+  RenderOptions unknown = small("abuffer");
+  unknown.method = Method(99);  // no such enumerator
+  expect_kind(unknown, ErrorKind::BadInput);
   RenderOptions negative = small("abuffer");
   negative.width = -4;
   expect_kind(negative, ErrorKind::BadInput);
@@ -143,6 +145,50 @@ TEST(Api, ErrorsCarryTheirKindAndLeaveTheRendererUsable) {
         }
       },
       Error);
+}
+
+// The option enums' names are the command line's: to_string and parse_* invert each other, and
+// methods() lists the methods in the enum's order under those names.
+TEST(Api, OptionNamesRoundTrip) {
+  const std::vector<MethodInfo>& all = methods();
+  ASSERT_EQ(all.size(), size_t(Method::bsp) + 1);
+  for (size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(all[i].method, Method(i)) << all[i].name;
+    EXPECT_EQ(to_string(all[i].method), all[i].name);
+    EXPECT_EQ(parse_method(all[i].name), all[i].method);
+  }
+  EXPECT_EQ(parse_method("dual-peel"), Method::dual_peel);
+  EXPECT_EQ(to_string(Method::peel_classic), "peel-classic");
+  for (StipplePattern p : {StipplePattern::checker, StipplePattern::bayer4, StipplePattern::bayer8, StipplePattern::random})
+    EXPECT_EQ(parse_stipple_pattern(to_string(p)), p);
+  for (ReflectionMode m : {ReflectionMode::raster, ReflectionMode::raytrace}) EXPECT_EQ(parse_reflection_mode(to_string(m)), m);
+  for (EnvmapKind k : {EnvmapKind::as_loaded, EnvmapKind::latlong, EnvmapKind::cube, EnvmapKind::sphere})
+    EXPECT_EQ(parse_envmap_kind(to_string(k)), k);
+  EXPECT_EQ(parse_envmap_kind(""), EnvmapKind::as_loaded);
+  EXPECT_EQ(to_string(StipplePattern::bayer8), "bayer8");
+  EXPECT_EQ(to_string(ReflectionMode::raytrace), "raytrace");
+  EXPECT_EQ(to_string(EnvmapKind::cube), "cube");
+
+  auto message = [](auto parse) -> std::string {
+    try {
+      parse();
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
+      return e.what();
+    }
+    ADD_FAILURE() << "no error";
+    return "";
+  };
+  std::string m = message([] { parse_method("dual_peel"); });
+  EXPECT_NE(m.find("unknown method 'dual_peel'"), std::string::npos) << m;
+  for (const MethodInfo& info : all) EXPECT_NE(m.find(info.name), std::string::npos) << info.name << " missing: " << m;
+  m = message([] { parse_stipple_pattern("plaid"); });
+  EXPECT_NE(m.find("'plaid'"), std::string::npos) << m;
+  EXPECT_NE(m.find("checker, bayer4, bayer8, random"), std::string::npos) << m;
+  m = message([] { parse_reflection_mode("path"); });
+  EXPECT_NE(m.find("raster, raytrace"), std::string::npos) << m;
+  m = message([] { parse_envmap_kind("octahedral"); });
+  EXPECT_NE(m.find("latlong, cube, sphere"), std::string::npos) << m;
 }
 
 // The host's own OpenCL objects: PoCL's CPU device, found with the C API as an application would.
@@ -252,7 +298,7 @@ TEST(Api, RaytracedFramesCanStayOnTheDeviceToo) {
   Scene scene = default_scene();
   Renderer r(test::context(), scene);
   RenderOptions o = small("opaque");
-  o.reflections = "raytrace";
+  o.reflections = ReflectionMode::raytrace;
   Frame host = r.render(o);
   o.read_back = false;
   Frame dev = r.render(o);

@@ -34,7 +34,7 @@ bool all_finite(const Image& im) {
 
 Image traced(Renderer& r, int depth, float tolerance = 0) {
   RenderOptions o;
-  o.reflections = "raytrace";
+  o.reflections = ReflectionMode::raytrace;
   o.reflection_depth = depth;
   o.tolerance = tolerance;
   return r.render(o).image;
@@ -51,7 +51,7 @@ TEST(Composition, ExactMethodsWithGlassAndMirrorsAgreeWithTheRayTracer) {
   Image ref = traced(r, 4);
   ASSERT_TRUE(all_finite(ref));
   for (const std::string& m : kExact) {
-    Frame f = r.render({.method = m});
+    Frame f = r.render({.method = parse_method(m)});
     ImageError e = image_error(f.image, ref);
     RecordProperty(m + "_over_1_255", std::to_string(e.over_1_255));
     EXPECT_LE(e.over_1_255, 0.01) << m;
@@ -60,7 +60,7 @@ TEST(Composition, ExactMethodsWithGlassAndMirrorsAgreeWithTheRayTracer) {
   }
   // the mirrors really show something: without them the image is far from the reference
   RenderOptions off;
-  off.method = "abuffer";
+  off.method = Method::abuffer;
   off.mirrors = false;
   EXPECT_GT(image_error(r.render(off).image, ref).over_1_255, 0.05);
 }
@@ -73,7 +73,7 @@ TEST(Composition, ApproximateMethodsWithMirrorsStayFinite) {
   Image ref = traced(r, 4);
   double worst = 0;
   for (const std::string& m : kApproximate) {
-    Frame f = r.render({.method = m});
+    Frame f = r.render({.method = parse_method(m)});
     ASSERT_TRUE(all_finite(f.image)) << m;
     ImageError e = image_error(f.image, ref);
     RecordProperty(m + "_rmse", std::to_string(e.rmse));
@@ -91,7 +91,7 @@ TEST(Composition, FacingMirrorsNestToTheReflectionDepth) {
     Image ref = traced(r, depth);
     for (const std::string& m : kExact) {
       RenderOptions o;
-      o.method = m;
+      o.method = parse_method(m);
       o.reflection_depth = depth;
       Frame f = r.render(o);
       ImageError e = image_error(f.image, ref);
@@ -101,7 +101,7 @@ TEST(Composition, FacingMirrorsNestToTheReflectionDepth) {
     }
   }
   RenderOptions one, three;
-  one.method = three.method = "abuffer";
+  one.method = three.method = Method::abuffer;
   one.reflection_depth = 1;
   three.reflection_depth = 3;
   Frame f1 = r.render(one), f3 = r.render(three);
@@ -116,7 +116,7 @@ TEST(Composition, ToleranceStopsWeakReflectionsEarly) {
   Scene s = example("facing-mirrors", 160, 120);
   Renderer r(test::context(), s);
   RenderOptions o;
-  o.method = "abuffer";
+  o.method = Method::abuffer;
   o.reflection_depth = 16;
   o.tolerance = 0.5f;
   Frame f = r.render(o);
@@ -134,11 +134,11 @@ TEST(Composition, AMirrorOutOfViewCostsNothing) {
   s.camera.up = {0.0f, 0.0f, -1.0f};
   Renderer r(test::context(), s);
   RenderOptions off;
-  off.method = "abuffer";
+  off.method = Method::abuffer;
   off.mirrors = false;
   for (const char* m : {"abuffer", "peel"}) {
-    off.method = m;
-    Frame a = r.render({.method = m}), b = r.render(off);
+    off.method = parse_method(m);
+    Frame a = r.render({.method = parse_method(m)}), b = r.render(off);
     EXPECT_EQ(a.stats.reflection_passes, 0u) << m;
     EXPECT_EQ(a.stats.passes, b.stats.passes) << m;
     EXPECT_EQ(image_error(a.image, b.image).max_abs, 0.0) << m;
@@ -167,15 +167,15 @@ TEST(Composition, TransparencyInFrontOfAndInTheMirror) {
   Renderer r(test::context(), with_pane);
   Image ref = traced(r, 4);
   for (const std::string& m : kExact) {
-    ImageError e = image_error(r.render({.method = m}).image, ref);
+    ImageError e = image_error(r.render({.method = parse_method(m)}).image, ref);
     RecordProperty(m + "_over_1_255", std::to_string(e.over_1_255));
     EXPECT_LE(e.over_1_255, 0.01) << m;
   }
   // the pane's pixels over the mirror change when the mirror reflects: it is not hidden
   RenderOptions off;
-  off.method = "abuffer";
+  off.method = Method::abuffer;
   off.mirrors = false;
-  Frame on = r.render({.method = "abuffer"}), plain = r.render(off);
+  Frame on = r.render({.method = Method::abuffer}), plain = r.render(off);
   EXPECT_GT(image_error(on.image, plain.image).over_1_255, 0.05);
 }
 
@@ -183,11 +183,11 @@ TEST(Composition, TheUnmaskedReflectionIsTheOpaqueMethodsOnly) {
   Scene s = test::mirror_scene(32, 24);
   Renderer r(test::context(), s);
   RenderOptions o;
-  o.method = "abuffer";
+  o.method = Method::abuffer;
   o.stencil = false;
   std::string msg = test::error_message([&] { r.render(o); });
   EXPECT_NE(msg.find("opaque method only"), std::string::npos) << msg;
-  o.method = "opaque";
+  o.method = Method::opaque;
   EXPECT_NO_THROW(r.render(o));
   o.reflection_depth = 17;
   EXPECT_THROW(r.render(o), Error);
@@ -200,7 +200,7 @@ TEST(Composition, TheRayTracerCompositesTransparencyLikeTheExactMethod) {
   s.width = 160;
   s.height = 120;
   Renderer r(test::context(), s);
-  ImageError e = image_error(r.render({.method = "abuffer"}).image, traced(r, 4));
+  ImageError e = image_error(r.render({.method = Method::abuffer}).image, traced(r, 4));
   RecordProperty("demo_over_1_255", std::to_string(e.over_1_255));
   EXPECT_LE(e.over_1_255, 0.01);
 }
@@ -216,12 +216,12 @@ TEST(Composition, ReflectiveGlassInAnEnvironmentUnderEveryMethod) {
     m.reflectivity = 0.4f;
   }
   Renderer r(test::context(), s);
-  Image exact = r.render({.method = "abuffer"}).image;
+  Image exact = r.render({.method = Method::abuffer}).image;
   for (const std::string& m : kExact) {
-    Image im = r.render({.method = m}).image;
+    Image im = r.render({.method = parse_method(m)}).image;
     EXPECT_LT(image_error(im, exact).max_abs, 1.0 / 1024) << m;
   }
-  for (const std::string& m : kApproximate) EXPECT_TRUE(all_finite(r.render({.method = m}).image)) << m;
+  for (const std::string& m : kApproximate) EXPECT_TRUE(all_finite(r.render({.method = parse_method(m)}).image)) << m;
 }
 
 }  // namespace
@@ -238,20 +238,20 @@ TEST(Composition, DynamicCubeMapsAreRenderedWithTheFramesMethod) {
   for (Material& m : s.materials)
     if (m.name == "red box" || m.name == "green torus") m.alpha = 0.4f;
   Renderer r(test::context(), s);
-  Frame opaque = r.render({.method = "opaque"});
-  Frame exact = r.render({.method = "abuffer"});
-  Frame again = r.render({.method = "abuffer"});
+  Frame opaque = r.render({.method = Method::opaque});
+  Frame exact = r.render({.method = Method::abuffer});
+  Frame again = r.render({.method = Method::abuffer});
   EXPECT_TRUE(opaque.stats.environment_rendered);
   EXPECT_TRUE(exact.stats.environment_rendered) << "another method: the map again";
   EXPECT_FALSE(again.stats.environment_rendered) << "the same method: kept";
   EXPECT_EQ(image_error(exact.image, again.image).max_abs, 0.0);
   // the ball's pixels: the map seen through the transparent objects differs from the opaque one
   RenderOptions plain;
-  plain.method = "abuffer";
+  plain.method = Method::abuffer;
   Scene no_env = s;
   no_env.environment = Environment{};
   Renderer bare(test::context(), no_env);
-  Image without = bare.render(plain).image, without_opaque = bare.render({.method = "opaque"}).image;
+  Image without = bare.render(plain).image, without_opaque = bare.render({.method = Method::opaque}).image;
   size_t ball_pixels = 0, differ = 0;
   for (size_t p = 0; p < exact.image.rgba.size() / 4; ++p) {
     bool on_ball = false, direct_differs = false;  // the map shows here; the direct view differs here

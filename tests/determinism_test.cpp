@@ -92,18 +92,18 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   std::vector<Case> cases;
   for (const MethodInfo& m : methods()) {
     RenderOptions o = small;
-    o.method = m.name;
+    o.method = strata::parse_method(m.name);
     o.mirrors = false;
     cases.push_back({"demo/" + m.name, &demo, o});
     o.mirrors = true;  // reflections and transparency in one frame, under every method
     cases.push_back({"glass-and-mirrors/" + m.name, &glass_mirrors, o});
   }
   RenderOptions o = small;
-  o.method = "stipple";
-  o.pattern = "random";
+  o.method = strata::Method::stipple;
+  o.pattern = strata::StipplePattern::random;
   cases.push_back({"demo/stipple-random", &demo, o});
   o = small;
-  o.method = "peel";
+  o.method = strata::Method::peel;
   o.layers = 3;
   cases.push_back({"demo/peel-3-layers", &demo, o});
   cases.push_back({"demo/fragments", &demo, small, true});
@@ -112,10 +112,10 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   o.stencil = false;
   cases.push_back({"mirror/opaque-no-stencil", &mirror, o});
   o = small;
-  o.reflections = "raytrace";
+  o.reflections = strata::ReflectionMode::raytrace;
   cases.push_back({"mirror/raytrace", &mirror, o});
   o = small;
-  o.envmap = "cube";
+  o.envmap = strata::EnvmapKind::cube;
   cases.push_back({"sphere-envmap/opaque-cube", &sphere_env, o});
   o = small;
   cases.push_back({"dynamic-envmap/opaque", &dynamic_env, o});

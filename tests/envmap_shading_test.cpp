@@ -68,11 +68,11 @@ TEST(EnvShading, EveryParameterizationShowsTheSameSurroundings) {
   Scene s = reflective_quad();
   Renderer r(test::context(), s);
   RenderOptions o;
-  o.envmap = "latlong";
+  o.envmap = EnvmapKind::latlong;
   Image latlong = r.render(o).image;
-  o.envmap = "cube";
+  o.envmap = EnvmapKind::cube;
   Image cube = r.render(o).image;
-  o.envmap = "sphere";
+  o.envmap = EnvmapKind::sphere;
   Image sphere = r.render(o).image;
   double ec = image_error(cube, latlong).max_abs, es = image_error(sphere, latlong).max_abs;
   RecordProperty("cube_vs_latlong_max_abs", std::to_string(ec));
@@ -81,7 +81,8 @@ TEST(EnvShading, EveryParameterizationShowsTheSameSurroundings) {
   EXPECT_LE(ec, 5e-3);
   EXPECT_LE(es, 5e-3);
   EXPECT_GT(ec + es, 0.0) << "the conversions really ran";
-  o.envmap = "octahedral";
+  EXPECT_THROW(parse_envmap_kind("octahedral"), Error);
+  o.envmap = EnvmapKind(99);
   EXPECT_THROW(r.render(o), Error);
 }
 
@@ -113,7 +114,7 @@ ImageError env_vs_raytrace(const std::string& primitive, double* fraction_off) {
   Renderer r(test::context(), s);
   Image raster = r.render({}).image;
   RenderOptions rt;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   Image traced = r.render(rt).image;
   ImageError e = image_error(raster, traced);
   *fraction_off = e.over_1_255;
@@ -188,7 +189,7 @@ TEST(DynamicCubeMap, FacesSeeTheWallsInTheirDirections) {
   detail::Pipeline p(detail::runtime_of(test::context()), s);
   const Object& ball = s.objects.back();
   EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 32, ball.first_triangle, ball.triangle_count,
-                                                RenderOptions{.method = "opaque"}, nullptr);
+                                                RenderOptions{.method = Method::opaque}, nullptr);
   ASSERT_EQ(cube.kind, EnvironmentMap::Cube);
   // looked up through the library in directions into each wall's two halves, the map shows the
   // wall's colour at full and at half brightness: the faces are where and how OpenGL has them
@@ -214,7 +215,7 @@ TEST(DynamicCubeMap, FacesSeeTheWallsInTheirDirections) {
   // with the ball at the centre, its reflection against the ray-traced one
   Renderer r(test::context(), s);
   RenderOptions rt;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   ImageError err = image_error(r.render({}).image, r.render(rt).image);
   RecordProperty("small_sphere_rmse", std::to_string(err.rmse));
   EXPECT_LE(err.rmse, 0.05) << "a small sphere: the map from its centre is nearly what it reflects";
@@ -226,7 +227,7 @@ TEST(DynamicCubeMap, ErrorGrowsWithTheObjectsSizeAgainstItsEnvironment) {
     Scene s = room(radius);
     Renderer r(test::context(), s);
     RenderOptions rt;
-    rt.reflections = "raytrace";
+    rt.reflections = ReflectionMode::raytrace;
     *err = image_error(r.render({}).image, r.render(rt).image).rmse;
   }
   RecordProperty("radius_0.25_rmse", std::to_string(small));
@@ -251,7 +252,7 @@ BoxErrors box_errors(const Scene& s, const RenderOptions& base = {}) {
   Renderer r(test::context(), s);
   RenderOptions with = base, without = base, rt;
   without.envmap_box = false;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   Image traced = r.render(rt).image, boxed = r.render(with).image, distant = r.render(without).image;
   return {image_error(boxed, traced).rmse, image_error(distant, traced).rmse, image_error(boxed, distant).rmse};
 }
@@ -289,7 +290,7 @@ TEST(EnvBox, AStaticBoxedMapIsTracedAndRasterizedAlike) {
   detail::Pipeline p(detail::runtime_of(test::context()), walls);
   const Object& ball = walls.objects.back();
   EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 128, ball.first_triangle, ball.triangle_count,
-                                                RenderOptions{.method = "opaque"}, nullptr);
+                                                RenderOptions{.method = Method::opaque}, nullptr);
   Scene alone = parse_scene(R"({"camera":{"eye":[0.5,0.4,2.5],"target":[1.1,-0.8,-0.9],"fov_y_deg":45,"near":0.1,"far":20},
     "image":{"width":96,"height":72,"background":[0,0,0,1]}, "lights":[],
     "objects":[{"name":"ball","primitive":{"type":"sphere","radius":0.9,"segments":48,"rings":24},
@@ -311,7 +312,7 @@ TEST(EnvBox, AStaticBoxedMapIsTracedAndRasterizedAlike) {
   Renderer real(test::context(), room(0.9f, "[1.1,-0.8,-0.9]", "", "[1.1,-0.8,-0.9]"));
   Renderer model(test::context(), alone);
   RenderOptions rt;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   Image a = model.render(rt).image, b = real.render(rt).image;
   std::vector<bool> on_ball;
   for (uint64_t k : model.render({.read_nearest_keys = true}).nearest_key) on_ball.push_back(k != ~0ull);
@@ -350,7 +351,7 @@ TEST(EnvShading, ErrorAgainstTheRayTracerFallsWithTheMapResolution) {
   s.environment.map = checker_latlong(512);
   Renderer r(test::context(), s);
   RenderOptions rt;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   Image traced = r.render(rt).image;
   for (const char* kind : {"cube", "latlong"}) {
     std::vector<int> sizes = std::string(kind) == "cube" ? std::vector<int>{8, 16, 32, 64, 128, 256}
@@ -358,7 +359,7 @@ TEST(EnvShading, ErrorAgainstTheRayTracerFallsWithTheMapResolution) {
     std::vector<double> err;
     for (int n : sizes) {
       RenderOptions o;
-      o.envmap = kind;
+      o.envmap = parse_envmap_kind(kind);
       o.envmap_size = n;
       err.push_back(image_error(r.render(o).image, traced).rmse);
       RecordProperty(std::string(kind) + "_" + std::to_string(n) + "_rmse", std::to_string(err.back()));

@@ -570,7 +570,7 @@ TEST(BoundedResources, ThreeThousandLayersInEveryPixelAreCompositedExactly) {
   ASSERT_EQ(frags.key.size(), std::size_t(layers) * w * h);
   const Image exact = composite_exact(frags, s.background);
   for (const char* method : {"abuffer", "peel", "dual-peel"}) {
-    Frame f = r.render({.method = method});
+    Frame f = r.render({.method = strata::parse_method(method)});
     const ImageError e = image_error(f.image, exact);
     EXPECT_LE(e.max_abs, 1.0 / 1024) << method;
     EXPECT_EQ(f.stats.max_depth_complexity, uint32_t(layers)) << method;
@@ -588,11 +588,11 @@ TEST(BoundedResources, BudgetBelowTheDeepestTileKeepsTheBits) {
   const int layers = 3000, w = 40, h = 20;  // 3 × 2 tiles
   Scene s = stacked_quads(layers, w, h);
   Renderer r(test::context(), s);
-  Frame whole = r.render({.method = "abuffer"});
+  Frame whole = r.render({.method = strata::Method::abuffer});
   ASSERT_GE(whole.stats.tile_slots, 1u);
   const uint64_t per_tile = whole.stats.fragment_bytes / whole.stats.tile_slots;
   EXPECT_GE(per_tile, uint64_t(24) * layers * 16 * 16) << "a full tile holds 3000 fragments per pixel";
-  RenderOptions o{.method = "abuffer"};
+  RenderOptions o{.method = strata::Method::abuffer};
   o.memory_budget = per_tile;  // one tile at a time
   Frame one = r.render(o);
   EXPECT_EQ(one.stats.tile_slots, 1u);

@@ -273,7 +273,7 @@ ImageError raster_against_raytrace(const Scene& s, Image& raster, Image* traced 
   Renderer r(test::context(), s);
   raster = r.render({}).image;
   RenderOptions rto;
-  rto.reflections = "raytrace";
+  rto.reflections = ReflectionMode::raytrace;
   Image t = r.render(rto).image;
   ImageError e = image_error(raster, t);
   if (traced) *traced = std::move(t);

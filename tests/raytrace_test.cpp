@@ -63,7 +63,7 @@ Image traced(const Scene& s, RaytraceOptions o = {}) { return RayTracer(s).rende
 Image raster(const Scene& s, int depth = 4) {
   Renderer r(test::context(), s);
   RenderOptions o;
-  o.method = "abuffer";
+  o.method = Method::abuffer;
   o.reflection_depth = depth;
   return r.render(o).image;
 }
@@ -184,7 +184,7 @@ TEST(Raytrace, KeepsTheEnvironmentOnTheDeviceAcrossFrames) {
   s.environment.map.rgba.assign(size_t(512) * 256 * 4, 0.5f);
   Renderer r(test::context(), s);
   RenderOptions o;
-  o.reflections = "raytrace";
+  o.reflections = ReflectionMode::raytrace;
   Image first = r.render(o).image;
   detail::Runtime& runtime = detail::runtime_of(test::context());
   uint64_t before = runtime.uploaded_bytes();

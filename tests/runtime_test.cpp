@@ -44,12 +44,12 @@ TEST(Runtime, DeviceSelection) {
 TEST(Runtime, ProgramIsCompiledOncePerProcess) {
   Scene s = default_scene();
   Renderer a(test::context(), s);
-  Frame fa = a.render({.method = "opaque", .width = 64, .height = 48});
+  Frame fa = a.render({.method = Method::opaque, .width = 64, .height = 48});
   uint64_t compiled = detail::programs_compiled_from_source();
   EXPECT_GE(compiled, 1u);
   Context other;  // a second context on the same device loads the binary
   Renderer b(other, s);
-  Frame fb = b.render({.method = "opaque", .width = 64, .height = 48});
+  Frame fb = b.render({.method = Method::opaque, .width = 64, .height = 48});
   EXPECT_EQ(detail::programs_compiled_from_source(), compiled);
   EXPECT_EQ(fa.image.rgba, fb.image.rgba);
 }
@@ -79,7 +79,7 @@ TEST(Runtime, KernelFilesBuildOnTheirOwn) {
 TEST(Runtime, StageTimesAreNamedAndPositive) {
   Scene s = default_scene();
   Renderer r(test::context(), s);
-  Frame f = r.render({.method = "opaque", .width = 128, .height = 96});
+  Frame f = r.render({.method = Method::opaque, .width = 128, .height = 96});
   std::vector<std::string> names;
   for (const auto& st : f.stats.stages) {
     names.push_back(st.name);

@@ -59,10 +59,10 @@ inline void random_unlit_materials(Scene& s, std::mt19937& rng, float alpha_lo, 
   }
 }
 
-// `method` at width × height.
+// `method` (its name, as parse_method takes it) at width × height.
 inline RenderOptions sized(const std::string& method, int width, int height) {
   RenderOptions o;
-  o.method = method;
+  o.method = parse_method(method);
   o.width = width;
   o.height = height;
   return o;

@@ -42,7 +42,7 @@ Scene transparent_triangles(uint32_t seed, int count, int duplicates, int w = 16
 Image render(Renderer& r, const std::string& method, int layers = 0, float tolerance = 0.0f,
              FrameStats* stats = nullptr) {
   RenderOptions o;
-  o.method = method;
+  o.method = parse_method(method);
   o.layers = layers;
   o.tolerance = tolerance;
   Frame f = r.render(o);
@@ -284,8 +284,8 @@ TEST(Transparency, ReversedTriangleOrderChangesNoBit) {
   for (auto [method, pattern] : {std::pair{"abuffer", ""}, {"peel", ""}, {"dual-peel", ""}, {"opaque", ""},
                                  {"kbuffer", ""}, {"wboit", ""}, {"stipple", "bayer4"}, {"stipple", "random"}, {"bsp", ""}}) {
     RenderOptions o;
-    o.method = method;
-    if (*pattern) o.pattern = pattern;
+    o.method = parse_method(method);
+    if (*pattern) o.pattern = parse_stipple_pattern(pattern);
     Image x = a.render(o).image, y = b.render(o).image;
     ASSERT_EQ(x.rgba.size(), y.rgba.size());
     size_t differ = 0;
@@ -362,8 +362,8 @@ TEST(Transparency, PeelToleranceBoundsTheError) {
 // period): the stipple coverage, as the fraction of lit pixels.
 double stipple_coverage(Renderer& r, Scene& s, const std::string& pattern) {
   RenderOptions o;
-  o.method = "stipple";
-  o.pattern = pattern;
+  o.method = Method::stipple;
+  o.pattern = parse_stipple_pattern(pattern);
   Frame f = r.render(o);
   double lit = 0;
   for (size_t p = 0; p < f.image.rgba.size(); p += 4) lit += f.image.rgba[p];
@@ -399,8 +399,8 @@ TEST(Stipple, EqualAlphaSurfacesHideEachOtherWithAnOrderedPattern) {
   Renderer r(test::context(), s);
   auto red_pixels = [&](const std::string& pattern) {
     RenderOptions o;
-    o.method = "stipple";
-    o.pattern = pattern;
+    o.method = Method::stipple;
+    o.pattern = parse_stipple_pattern(pattern);
     Frame f = r.render(o);
     expect_finite_in_range(f.image, pattern);
     size_t n = 0;
@@ -512,13 +512,13 @@ TEST(ABuffer, StoresNoFragmentsUnlessATileHoldsMoreThanItSorts) {
   // up to 256 triangles a tile: one pass, composited in registers, no fragment storage
   Scene s = transparent_triangles(8, 300, 10, 200, 150);
   Renderer r(test::context(), s);
-  Frame whole = r.render({.method = "abuffer"});
+  Frame whole = r.render({.method = Method::abuffer});
   EXPECT_EQ(whole.stats.passes, 1u);
   EXPECT_EQ(whole.stats.tile_slots, 0u);
   EXPECT_EQ(whole.stats.fragment_bytes, 0u);
   EXPECT_EQ(whole.image.rgba, render(r, "peel").rgba) << "the same operations in the same order";
   RenderOptions o;
-  o.method = "abuffer";
+  o.method = Method::abuffer;
   o.memory_budget = 24;  // one fragment: nothing is stored, so nothing changes
   Frame tight = r.render(o);
   EXPECT_EQ(tight.stats.passes, 1u);
@@ -529,7 +529,7 @@ TEST(ABuffer, ACrowdedTileGoesToFragmentListsSizedByTheLargestTileAndTheBudget) 
   std::mt19937 rng(23);
   Scene s = crowded_tile(300, rng);
   Renderer r(test::context(), s);
-  Frame lists = r.render({.method = "abuffer"});
+  Frame lists = r.render({.method = Method::abuffer});
   EXPECT_EQ(lists.stats.passes, 3u) << "the register pass finds the crowded tile; count, fill";
   // scratch for the largest tile's fragments, once per tile in flight: less than the frame's
   ASSERT_GE(lists.stats.tile_slots, 1u);
@@ -541,7 +541,7 @@ TEST(ABuffer, ACrowdedTileGoesToFragmentListsSizedByTheLargestTileAndTheBudget) 
   EXPECT_EQ(lists.image.rgba, pl.rgba) << "the same operations in the same order";
   EXPECT_LE(image_error(lists.image, composite_exact(r.fragments({}), s.background)).max_abs, kExactTolerance);
   RenderOptions o;
-  o.method = "abuffer";
+  o.method = Method::abuffer;
   o.memory_budget = 2 * per_slot;  // two tiles at a time
   Frame tight = r.render(o);
   EXPECT_EQ(tight.stats.tile_slots, 2u);
@@ -553,7 +553,7 @@ TEST(ABuffer, ACrowdedTileGoesToFragmentListsSizedByTheLargestTileAndTheBudget) 
   EXPECT_EQ(peeled.stats.fragment_bytes, 0u);
   EXPECT_GT(peeled.stats.passes, lists.stats.max_depth_complexity);
   EXPECT_EQ(peeled.image.rgba, lists.image.rgba);
-  o.method = "sorted";
+  o.method = Method::sorted;
   EXPECT_THROW(r.render(o), Error) << "the painter's methods have no fallback below one tile";
 }
 
@@ -634,14 +634,14 @@ TEST(ABuffer, TileOrderFallbacksAreExact) {
 TEST(Methods, OptionsAreCheckedPerMethod) {
   Scene s = separated_quads();
   Renderer r(test::context(), s);
-  EXPECT_THROW(r.render({.method = "abuffer", .layers = 3}), Error);
-  EXPECT_THROW(r.render({.method = "no-such-method"}), Error);
+  EXPECT_THROW(r.render({.method = Method::abuffer, .layers = 3}), Error);
+  EXPECT_THROW(r.render({.method = Method(99)}), Error);
   RenderOptions o;
-  o.method = "stipple";
-  o.pattern = "plaid";
+  o.method = Method::stipple;
+  o.pattern = StipplePattern(99);
   EXPECT_THROW(r.render(o), Error);
-  o.method = "peel";
-  o.pattern = "bayer4";
+  o.method = Method::peel;
+  o.pattern = StipplePattern::bayer4;
   o.tolerance = 1.5f;
   EXPECT_THROW(r.render(o), Error);
 }
@@ -721,12 +721,12 @@ TEST(Methods, EveryMethodOnEveryExampleScene) {
     base.width = 96;
     base.height = 72;
     RenderOptions ao = base;
-    ao.method = "abuffer";
+    ao.method = Method::abuffer;
     ao.mirrors = false;
     Frame exact = r.render(ao);
     for (const MethodInfo& m : methods()) {
       RenderOptions o = base;
-      o.method = m.name;
+      o.method = m.method;
       o.mirrors = m.name == "opaque";  // planar reflections run with the opaque method
       Frame f = r.render(o);
       expect_finite_in_range(f.image, s.source + " " + m.name, 1e4f);  // HDR environments exceed 1

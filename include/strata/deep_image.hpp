@@ -13,7 +13,7 @@
 #include <string>
 
 #include "strata/error.hpp"
-#include "strata/renderer.hpp"
+#include "strata/types.hpp"
 
 namespace strata {
 

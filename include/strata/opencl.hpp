@@ -5,7 +5,7 @@
 //
 //   strata::Context ctx(strata::OpenCLHandles{my_context, my_device, my_queue});
 //   strata::Renderer r(ctx, scene);
-//   r.render({.method = "abuffer", .read_back = false});
+//   r.render({.method = strata::Method::abuffer, .read_back = false});
 //   strata::DeviceImage img = r.device_image();   // img.buffer: float RGBA, premultiplied
 //   clEnqueueNDRangeKernel(my_queue, my_kernel_reading(img.buffer), ...);
 //

@@ -6,7 +6,8 @@
 #pragma once
 
 #include "strata/error.hpp"
-#include "strata/renderer.hpp"
+#include "strata/scene.hpp"
+#include "strata/types.hpp"
 
 namespace strata {
 

@@ -100,7 +100,11 @@ int main() {
     strata::Context ctx;
     strata::Renderer renderer(ctx, strata::default_scene());
     strata::RenderOptions options;
-    options.method = "opaque";
+    options.method = strata::parse_method("opaque");  // the command line's names
+    if (strata::to_string(options.method) != "opaque" || strata::parse_method("dual-peel") != strata::Method::dual_peel) {
+      std::fprintf(stderr, "consumer: method names do not round-trip\n");
+      return 1;
+    }
     options.width = 64;
     options.height = 48;
     strata::Frame frame = renderer.render(options);
