@@ -238,9 +238,9 @@ MethodInfo info(Method method, const char* summary) { return {method, to_string(
 const std::vector<MethodEntry>& registry() {
   static const std::vector<MethodEntry> m = {
       {info(Method::opaque, "nearest fragment per pixel by the (depth, id) key, shaded; alpha ignored"), false, opaque},
-      {info(Method::abuffer, "exact: every fragment of a pixel, sorted by the key, composited; --memory-budget"),
+      {info(Method::abuffer, "exact: every fragment of a pixel, sorted by the key, composited; memory budget"),
        false, abuffer},
-      {info(Method::peel, "depth peeling by the (depth, id) key: a pass per layer; --layers N, --tolerance T"), true,
+      {info(Method::peel, "depth peeling by the (depth, id) key: a pass per layer; layers N, tolerance T"), true,
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          depth_peeling(p, g, o, s, false);
        }},
@@ -248,12 +248,14 @@ const std::vector<MethodEntry>& registry() {
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          depth_peeling(p, g, o, s, true);
        }},
-      {info(Method::dual_peel, "dual depth peeling: nearest and farthest layer per pass, N/2+1 passes; --layers N"),
+      {info(Method::dual_peel, "dual depth peeling: nearest and farthest layer per pass, N/2+1 passes; layers N"),
        true, dual_peeling},
       {info(Method::wboit, "weighted blended OIT: one pass, a depth-weighted average; approximate"), false, wboit},
-      {info(Method::kbuffer, "the K nearest fragments per pixel, the rest merged behind them; --layers K (default 4)"),
+      {info(Method::kbuffer, "the K nearest fragments per pixel, the rest merged behind them; layers K (default 4)"),
        true, kbuffer},
-      {info(Method::stipple, "screen-door: one opaque pass through a threshold pattern (--pattern)"), false, stipple},
+      {info(Method::stipple, "screen-door: one opaque pass through a threshold pattern (checker, bayer4, bayer8, "
+                             "random)"),
+       false, stipple},
       {info(Method::sorted, "painter's: objects back to front by centre distance, blended in that order"), false,
        [](Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) {
          painter(p, g, o, s, false);
@@ -279,13 +281,15 @@ const MethodEntry& find(Method method) {
 void check_method_options(const RenderOptions& o, bool mirrors) {
   const MethodEntry& m = find(o.method);
   const std::string name = m.info.name;
-  if (o.layers < 0) throw Error("--layers must not be negative");
-  if (o.layers > 0 && !m.takes_layers) throw Error("--layers: method '" + name + "' does not take a layer count");
-  if (!(o.tolerance >= 0.0f && o.tolerance < 1.0f)) throw Error("--tolerance must be in [0, 1)");
+  if (o.layers < 0) throw Error("RenderOptions::layers must not be negative, got " + std::to_string(o.layers));
+  if (o.layers > 0 && !m.takes_layers) throw Error("layers: method '" + name + "' does not take a layer count");
+  if (!(o.tolerance >= 0.0f && o.tolerance < 1.0f))
+    throw Error("RenderOptions::tolerance must be in [0, 1), got " + std::to_string(o.tolerance));
   if (o.tolerance > 0 && o.method != Method::peel && o.method != Method::peel_classic && !mirrors)
     throw Error("tolerance: method '" + name + "' does not peel front to back, and the scene has no mirrors");
   if (o.method == Method::kbuffer && o.layers > kKBufferMax)
-    throw Error("--layers: kbuffer keeps at most " + std::to_string(kKBufferMax) + " fragments a pixel");
+    throw Error("layers: kbuffer keeps at most " + std::to_string(kKBufferMax) + " fragments a pixel, got " +
+                std::to_string(o.layers));
   if (o.method == Method::stipple) stipple_pattern(o.pattern);
 }
 

@@ -144,12 +144,8 @@ void Pipeline::update_light(uint32_t index, const Light& l) {
 
 void Pipeline::use_environment(EnvmapKind kind, int size, bool box) {
   const Environment& env = scene_.environment;
-  if (size < 0 || size > kMaxEnvironmentSide)
-    throw Error("--envmap-size " + std::to_string(size) + ": expected 0 (the default size) or 1.." +
-                std::to_string(kMaxEnvironmentSide));
+  check_environment_request(env, kind, size);
   if (!env.present || env.map.rgba.empty()) {  // none, or a dynamic map not rendered yet
-    if (kind != EnvmapKind::as_loaded && !env.present)
-      throw Error("--envmap " + to_string(kind) + ": the scene has no environment");
     if (env_kind_ == ST_ENV_NONE && env_uploaded_) return;
     env_ = upload_static(std::vector<float>(4, 0.0f), "no environment");
     env_kind_ = ST_ENV_NONE;
@@ -161,8 +157,6 @@ void Pipeline::use_environment(EnvmapKind kind, int size, bool box) {
   if (kind == EnvmapKind::latlong) want = EnvironmentMap::LatLong;
   else if (kind == EnvmapKind::cube) want = EnvironmentMap::Cube;
   else if (kind == EnvmapKind::sphere) want = EnvironmentMap::Sphere;
-  else if (kind != EnvmapKind::as_loaded)
-    throw Error("RenderOptions::envmap: no such environment map kind (" + std::to_string(int(kind)) + ")");
   bool boxed = box && env.box;
   std::string request = std::to_string(int(want)) + "/" + std::to_string(size) + "/" + (boxed ? "box" : "distant");
   if (env_uploaded_ && env_request_ == request) return;
@@ -193,6 +187,17 @@ void Pipeline::use_environment(EnvmapKind kind, int size, bool box) {
   env_height_ = m.height;
   env_request_ = request;
   env_uploaded_ = true;
+}
+
+void check_environment_request(const Environment& env, EnvmapKind kind, int size) {
+  if (size < 0 || size > kMaxEnvironmentSide)
+    throw Error("RenderOptions::envmap_size is " + std::to_string(size) + ": expected 0 (the default size) or 1.." +
+                std::to_string(kMaxEnvironmentSide));
+  if (kind != EnvmapKind::as_loaded && kind != EnvmapKind::latlong && kind != EnvmapKind::cube &&
+      kind != EnvmapKind::sphere)
+    throw Error("RenderOptions::envmap: no such environment map kind (" + std::to_string(int(kind)) + ")");
+  if (kind != EnvmapKind::as_loaded && !env.present)
+    throw Error("envmap " + to_string(kind) + ": the scene has no environment");
 }
 
 uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl::Buffer& out, bool read_total) {

@@ -18,6 +18,10 @@ glm::mat4 view_projection(const Camera& camera, int width, int height);
 // A material as the kernels see it.
 StMaterial device_material(const Material& m);
 
+// Throws BadInput, before any device work, for an environment request (RenderOptions::envmap,
+// envmap_size) that use_environment would refuse.
+void check_environment_request(const Environment& env, EnvmapKind kind, int size);
+
 // The parameters of one raster_layer pass (the background is filled in by raster_layer).
 inline StLayerParams layer_params(uint32_t peel, uint32_t stipple, uint32_t resolve, bool keys, bool stencil = false) {
   StLayerParams lp{};
@@ -131,7 +135,7 @@ class Pipeline {
   void set_mirror(uint32_t index, const Mirror& m) { scene_.mirrors.at(index) = m; }
   // The environment map the shading samples, converted to `kind` (RenderOptions::envmap) at
   // `size` (RenderOptions::envmap_size; 0: the default size) and, with `box` and a scene box,
-  // looked up box-projected; uploaded once per (kind, size, box).
+  // looked up box-projected; uploaded once per (kind, size, box). Checks check_environment_request.
   void use_environment(EnvmapKind kind, int size = 0, bool box = true);
   // A dynamic environment's cube map, once rendered (dynamic_cube_map.cpp); it is uploaded anew.
   // An empty map (to be rendered again) means no environment until then.

@@ -116,13 +116,15 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 double Renderer::upload_ms() const { return pipeline_->upload_ms(); }
 
 Frame Renderer::render(const RenderOptions& options) {
+  // Every option is checked first, before any device work (a refused frame changes nothing).
   if (options.reflections != ReflectionMode::raster && options.reflections != ReflectionMode::raytrace)
     throw Error("RenderOptions::reflections: no such reflection mode (" + std::to_string(int(options.reflections)) +
                 ")");
+  int w = 0, h = 0;
+  resolve_size(pipeline_->scene(), options, pipeline_->runtime().info(), w, h);
   if (options.reflections == ReflectionMode::raytrace) {
-    int rw = 0, rh = 0;
-    resolve_size(pipeline_->scene(), options, pipeline_->runtime().info(), rw, rh);
-    Frame f = raytrace(options, rw, rh);
+    const int rw = w, rh = h;
+    Frame f = raytrace(options, rw, rh);  // checks the ray tracer's options first
     f.stats.scene_upload_bytes = pending_upload_bytes_;
     pending_upload_bytes_ = 0;
     f.stats.key_rank_ms = pipeline_->take_rank_ms();
@@ -139,10 +141,14 @@ Frame Renderer::render(const RenderOptions& options) {
   detail::check_method_options(options, options.mirrors && !pipeline_->scene().mirrors.empty());
   const std::string method = to_string(options.method);
   if (options.reflection_depth < 0 || options.reflection_depth > 16)
-    throw Error("reflection depth must be in 0..16 for the raster, got " + std::to_string(options.reflection_depth));
+    throw Error("RenderOptions::reflection_depth must be in 0..16 for the raster, got " +
+                std::to_string(options.reflection_depth));
   if (!options.stencil && options.mirrors && !pipeline_->scene().mirrors.empty() && options.method != Method::opaque)
     throw Error("stencil off (the unmasked reflection, one bounce) is shown with the opaque method only; method '" +
                 method + "' renders mirrors masked");
+  if (options.read_nearest_keys && options.method != Method::opaque && options.method != Method::stipple)
+    throw Error("read_nearest_keys: method '" + method + "' keeps no single nearest fragment");
+  detail::check_environment_request(pipeline_->scene().environment, options.envmap, options.envmap_size);
   detail::Runtime& rt = pipeline_->runtime();
   const uint64_t builds_before = rt.program_builds(), uploads_before = rt.uploaded_bytes();
   bool bsp_built = false, environment_rendered = false;
@@ -151,8 +157,6 @@ Frame Renderer::render(const RenderOptions& options) {
     bsp_built = true;
   }
   detail::Pipeline& p = *pipeline_;
-  int w = 0, h = 0;
-  resolve_size(p.scene(), options, rt.info(), w, h);
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
   const Environment& env = p.scene().environment;
   // one-time per method: the scene is static, and the map is rendered with the frame's method
@@ -208,8 +212,6 @@ Frame Renderer::render(const RenderOptions& options) {
   auto t1 = std::chrono::steady_clock::now();
   if (options.read_back) f.image.rgba = read_buffer<float>(rt, "image", size_t(w) * h * 4);
   if (options.read_nearest_keys) {
-    if (options.method != Method::opaque && options.method != Method::stipple)
-      throw Error("read_nearest_keys: method '" + method + "' keeps no single nearest fragment");
     f.nearest_key = read_buffer<uint64_t>(rt, "nearest_key", size_t(w) * h);
     f.primitive_of_key = p.primitive_of_key();
   }
@@ -281,10 +283,13 @@ DeviceImage Renderer::device_image() const {
 }
 
 Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
-  if (options.use_view_projection) throw Error("--reflections raytrace: renders the scene camera, not a given matrix");
+  if (options.use_view_projection)
+    throw Error("reflections raytrace: renders the scene camera, not RenderOptions::view_projection");
   if (options.reflection_depth < 0 || options.reflection_depth > 64)
-    throw Error("reflection depth must be in 0..64 for the ray tracer, got " + std::to_string(options.reflection_depth));
-  if (!(options.tolerance >= 0.0f && options.tolerance < 1.0f)) throw Error("tolerance must be in [0, 1)");
+    throw Error("RenderOptions::reflection_depth must be in 0..64 for the ray tracer, got " +
+                std::to_string(options.reflection_depth));
+  if (!(options.tolerance >= 0.0f && options.tolerance < 1.0f))
+    throw Error("RenderOptions::tolerance must be in [0, 1), got " + std::to_string(options.tolerance));
   if (!tracer_) {  // one-time: the BVH and the environment's upload; a dynamic environment is the
                    // scene itself, traced exactly
     Scene traced = pipeline_->scene();

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "context_access.hpp"
+#include "runtime.hpp"
 #include "strata/opencl.hpp"
 #include "test_support.hpp"
 
@@ -189,6 +191,51 @@ TEST(Api, OptionNamesRoundTrip) {
   EXPECT_NE(m.find("raster, raytrace"), std::string::npos) << m;
   m = message([] { parse_envmap_kind("octahedral"); });
   EXPECT_NE(m.find("latlong, cube, sphere"), std::string::npos) << m;
+}
+
+// render() checks every option before any device work: a refused frame builds no program,
+// uploads nothing (no bsp tree, no environment map) and names the option in library terms, not
+// as a command-line flag.
+TEST(Api, OptionsAreCheckedBeforeAnyDeviceWork) {
+  Context ctx;  // its own: no frame has built the program yet
+  Renderer r(ctx, default_scene());
+  detail::Runtime& rt = detail::runtime_of(ctx);
+  const uint64_t uploaded = rt.uploaded_bytes(), builds = rt.program_builds();
+  auto refused = [&](RenderOptions o, const std::string& names) {
+    SCOPED_TRACE(names);
+    try {
+      r.render(o);
+      ADD_FAILURE() << "not refused";
+    } catch (const Error& e) {
+      std::string what = e.what();
+      EXPECT_EQ(e.kind(), ErrorKind::BadInput) << what;
+      EXPECT_NE(what.find(names), std::string::npos) << what;
+      EXPECT_EQ(what.find("--"), std::string::npos) << "a library error names no command-line flag: " << what;
+    }
+    EXPECT_EQ(rt.uploaded_bytes(), uploaded);
+    EXPECT_EQ(rt.program_builds(), builds);
+  };
+  refused({.method = Method::peel, .layers = -1}, "RenderOptions::layers");
+  refused({.method = Method::wboit, .layers = 2}, "layers: method 'wboit'");
+  refused({.method = Method::kbuffer, .layers = 9}, "kbuffer keeps at most 8");
+  refused({.method = Method::peel, .tolerance = 1.5f}, "RenderOptions::tolerance");
+  refused({.method = Method::bsp, .width = -4}, "negative");  // before the bsp tree is built
+  refused({.method = Method::bsp, .layers = 3}, "layers: method 'bsp'");
+  refused({.method = Method::stipple, .pattern = StipplePattern(99)}, "RenderOptions::pattern");
+  refused({.method = Method(99)}, "RenderOptions::method");
+  refused({.reflections = ReflectionMode(99)}, "RenderOptions::reflections");
+  refused({.envmap = EnvmapKind::cube}, "the scene has no environment");
+  refused({.envmap = EnvmapKind(99)}, "RenderOptions::envmap");
+  refused({.envmap_size = -1}, "RenderOptions::envmap_size");
+  refused({.reflection_depth = 17}, "RenderOptions::reflection_depth");
+  refused({.method = Method::abuffer, .read_nearest_keys = true}, "read_nearest_keys: method 'abuffer'");
+  RenderOptions traced;
+  traced.reflections = ReflectionMode::raytrace;
+  traced.use_view_projection = true;
+  refused(traced, "RenderOptions::view_projection");
+  traced.use_view_projection = false;
+  traced.reflection_depth = 65;
+  refused(traced, "RenderOptions::reflection_depth");
 }
 
 // The host's own OpenCL objects: PoCL's CPU device, found with the C API as an application would.
