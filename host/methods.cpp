@@ -138,12 +138,16 @@ std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
   return table;
 }
 
-void painter(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, bool faces) {
-  // The painter's order sorts objects; triangles in no object have none (their order would be
-  // unspecified), so a scene of such triangles only is refused rather than drawn in some order.
-  if (p.scene().objects.empty() && p.scene().triangle_count() > 0)
-    throw Error("method " + to_string(o.method) + ": the scene has no objects, and the painter's order sorts objects "
+// The painter's order sorts objects; triangles in no object have none (their order would be
+// unspecified), so a scene of such triangles only is refused rather than drawn in some order.
+void check_painter_scene(const Scene& sc, Method method) {
+  if (sc.objects.empty() && sc.triangle_count() > 0)
+    throw Error("method " + to_string(method) + ": the scene has no objects, and the painter's order sorts objects "
                 "(give its triangles an Object)");
+}
+
+void painter(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, bool faces) {
+  check_painter_scene(p.scene(), o.method);
   std::vector<uint64_t> order = painter_order(p, faces);
   if (!fragment_composite(p, g, o, s, &order))
     throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments",
@@ -278,7 +282,7 @@ const MethodEntry& find(Method method) {
 
 }  // namespace
 
-void check_method_options(const RenderOptions& o, bool mirrors) {
+void check_method_options(const RenderOptions& o, const Scene& scene, bool mirrors) {
   const MethodEntry& m = find(o.method);
   const std::string name = m.info.name;
   if (o.layers < 0) throw Error("RenderOptions::layers must not be negative, got " + std::to_string(o.layers));
@@ -291,6 +295,7 @@ void check_method_options(const RenderOptions& o, bool mirrors) {
     throw Error("layers: kbuffer keeps at most " + std::to_string(kKBufferMax) + " fragments a pixel, got " +
                 std::to_string(o.layers));
   if (o.method == Method::stipple) stipple_pattern(o.pattern);
+  if (o.method == Method::sorted || o.method == Method::convex) check_painter_scene(scene, o.method);
 }
 
 void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s, const BspState* b) {

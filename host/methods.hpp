@@ -28,8 +28,9 @@ void run_method(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o
 // Whether the method needs the BSP tree.
 bool uses_bsp(Method method);
 
-// Throws strata::Error for an unknown method or an option the method does not take; `mirrors`:
-// the frame renders mirrors (the tolerance then also bounds their reflections, under any method).
-void check_method_options(const RenderOptions& options, bool mirrors = false);
+// Throws strata::Error for an unknown method, an option the method does not take, or a scene the
+// method refuses (the painter's methods: triangles but no objects); `mirrors`: the frame renders
+// mirrors (the tolerance then also bounds their reflections, under any method).
+void check_method_options(const RenderOptions& options, const Scene& scene, bool mirrors = false);
 
 }  // namespace strata::detail

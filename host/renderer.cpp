@@ -138,7 +138,7 @@ Frame Renderer::render(const RenderOptions& options) {
     }
     return f;
   }
-  detail::check_method_options(options, options.mirrors && !pipeline_->scene().mirrors.empty());
+  detail::check_method_options(options, pipeline_->scene(), options.mirrors && !pipeline_->scene().mirrors.empty());
   const std::string method = to_string(options.method);
   if (options.reflection_depth < 0 || options.reflection_depth > 16)
     throw Error("RenderOptions::reflection_depth must be in 0..16 for the raster, got " +

@@ -344,13 +344,15 @@ TEST(RendererValidation, EveryEditIsCheckedAndARefusedEditChangesNothing) {
 }
 
 // The painter's methods sort objects: a scene of triangles in no object is refused, naming the
-// method, rather than drawn in an unspecified order.
+// method, rather than drawn in an unspecified order; before any device work.
 TEST(RendererValidation, PainterMethodsNeedObjects) {
   Scene s = two_objects();
   s.objects.clear();
-  Renderer r(test::context(), s);
+  Context ctx;  // its own: no frame has built the program yet
+  Renderer r(ctx, s);
   EXPECT_REFUSED(r.render(small("sorted")), "method sorted: the scene has no objects");
   EXPECT_REFUSED(r.render(small("convex")), "method convex: the scene has no objects");
+  EXPECT_EQ(detail::runtime_of(ctx).program_builds(), 0u) << "refused before any device work";
   EXPECT_EQ(r.render(small("abuffer")).image.width, 32);  // still usable; other methods need none
 }
 

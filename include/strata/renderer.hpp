@@ -127,9 +127,11 @@ class Renderer {
   Renderer& operator=(Renderer&&) noexcept;
 
   // Renders one frame: setup, binning, the method's passes, compositing, and waits for the
-  // result; with options.read_back (the default) copies the image to the host. Throws BadInput
-  // for unknown methods and invalid options (naming them), OutOfResources when the frame's
-  // buffers don't fit the device (the message gives the size), Device for other OpenCL errors.
+  // result; with options.read_back (the default) copies the image to the host. Every option is
+  // checked first, before any device work: BadInput names the invalid one (a value out of its
+  // range, a method given an option it does not take, an enum value cast out of range), and the
+  // Renderer is left as it was. Then OutOfResources when the frame's buffers don't fit the device
+  // (the message gives the size), Device for other OpenCL errors.
   Frame render(const RenderOptions& options);
 
   // Scene edits for the next frames; each is O(what it changes), plus for set_object_transform
