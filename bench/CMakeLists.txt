@@ -25,7 +25,7 @@ target_link_libraries(strata-gl-check PRIVATE strata_test_support)
 
 add_executable(strata-raster-bench raster_bench.cpp)
 target_compile_options(strata-raster-bench PRIVATE ${STRATA_WARNING_FLAGS})
-target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
+target_include_directories(strata-raster-bench PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
 target_compile_definitions(strata-raster-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
 find_package(CLI11 REQUIRED)
@@ -41,7 +41,7 @@ if(NOT _strata_git_status EQUAL 0)
 endif()
 add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp steady_state.cpp)
 target_compile_options(strata-bench PRIVATE ${STRATA_WARNING_FLAGS})
-target_include_directories(strata-bench PRIVATE ${PROJECT_SOURCE_DIR}/host)
+target_include_directories(strata-bench PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
 target_compile_definitions(strata-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120 STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" STRATA_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   STRATA_GIT_REVISION="${STRATA_GIT_REVISION}")

@@ -1,11 +1,12 @@
 // The one place the bench goes below the public API: the bound is a bare kernel launch, which
 // the Renderer does not offer. Its kernel is the bench's own (bench/kernels/stream_blend.cl,
 // embedded at build time), built as a small program of its own and launched through the
-// Context's runtime (the program cache and profiled launches every strata frame uses).
+// Context's runtime (host/context_access.hpp: the program cache and profiled launches every strata frame uses).
 #include "streaming_bound.hpp"
 
 #include <vector>
 
+#include "context_access.hpp"
 #include "runtime.hpp"
 #include "stream_blend_cl.hpp"
 #include "strata/error.hpp"
@@ -20,7 +21,7 @@ struct StreamingBoundProbe::Impl {
 
 StreamingBoundProbe::StreamingBoundProbe(Context& ctx, int width, int height, int layers)
     : pixels_(width * height), layers_(layers) {
-  detail::Runtime& rt = ctx.runtime();
+  detail::Runtime& rt = detail::runtime_of(ctx);
   const cl_uint pixels = cl_uint(pixels_), n = cl_uint(layers_);
   std::vector<float> data(size_t(pixels) * n * 4, 0.25f);
   cl_int err = CL_SUCCESS;

@@ -15,6 +15,7 @@ target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/stipple.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/sorted.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/bsp.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/options.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/planar_reflection.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dynamic_cube_map.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/image_io.cpp

@@ -47,7 +47,7 @@ DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(s
   for (const Light& l : sc.lights) lights.push_back(device_light(l));
   lights_ = upload_static(lights, "lights");
   rank_triangles();
-  use_environment("");
+  use_environment(EnvmapKind::as_loaded);
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
   const uint32_t triangles = sc.triangle_count();
   tri_mirror_.assign(triangles, ST_NONE);
@@ -113,13 +113,10 @@ void DeviceScene::update_light(uint32_t index, const Light& l) {
   rt_.write(lights_, index * sizeof(StLight), sizeof d, &d, "lights");
 }
 
-void DeviceScene::use_environment(const std::string& kind, int size, bool box) {
+void DeviceScene::use_environment(EnvmapKind kind, int size, bool box) {
   const Environment& env = scene_.environment;
-  if (size < 0 || size > kMaxEnvironmentSide)
-    throw Error("--envmap-size " + std::to_string(size) + ": expected 0 (the default size) or 1.." +
-                std::to_string(kMaxEnvironmentSide));
+  check_environment_request(env, kind, size);
   if (!env.present || env.map.rgba.empty()) {  // none, or a dynamic map not rendered yet
-    if (!kind.empty() && !env.present) throw Error("--envmap " + kind + ": the scene has no environment");
     if (env_kind_ == ST_ENV_NONE && env_uploaded_) return;
     env_ = upload_static(std::vector<float>(4, 0.0f), "no environment");
     env_kind_ = ST_ENV_NONE;
@@ -128,10 +125,9 @@ void DeviceScene::use_environment(const std::string& kind, int size, bool box) {
     return;
   }
   EnvironmentMap::Kind want = env.map.kind;
-  if (kind == "latlong") want = EnvironmentMap::LatLong;
-  else if (kind == "cube") want = EnvironmentMap::Cube;
-  else if (kind == "sphere") want = EnvironmentMap::Sphere;
-  else if (!kind.empty()) throw Error("--envmap '" + kind + "': expected latlong, cube or sphere");
+  if (kind == EnvmapKind::latlong) want = EnvironmentMap::LatLong;
+  else if (kind == EnvmapKind::cube) want = EnvironmentMap::Cube;
+  else if (kind == EnvmapKind::sphere) want = EnvironmentMap::Sphere;
   bool boxed = box && env.box;
   std::string request = std::to_string(int(want)) + "/" + std::to_string(size) + "/" + (boxed ? "box" : "distant");
   if (env_uploaded_ && env_request_ == request) return;
@@ -162,6 +158,17 @@ void DeviceScene::use_environment(const std::string& kind, int size, bool box) {
   env_height_ = m.height;
   env_request_ = request;
   env_uploaded_ = true;
+}
+
+void check_environment_request(const Environment& env, EnvmapKind kind, int size) {
+  if (size < 0 || size > kMaxEnvironmentSide)
+    throw Error("RenderOptions::envmap_size is " + std::to_string(size) + ": expected 0 (the default size) or 1.." +
+                std::to_string(kMaxEnvironmentSide));
+  if (kind != EnvmapKind::as_loaded && kind != EnvmapKind::latlong && kind != EnvmapKind::cube &&
+      kind != EnvmapKind::sphere)
+    throw Error("RenderOptions::envmap: no such environment map kind (" + std::to_string(int(kind)) + ")");
+  if (kind != EnvmapKind::as_loaded && !env.present)
+    throw Error("envmap " + to_string(kind) + ": the scene has no environment");
 }
 
 void DeviceScene::set_environment_map(EnvironmentMap map) {

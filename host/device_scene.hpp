@@ -10,13 +10,18 @@
 
 #include "runtime.hpp"
 #include "strata/scene.hpp"
-#include "strata/shared.h"
+#include "strata/types.hpp"
+#include "shared.h"
 
 namespace strata::detail {
 
 // A material and a light as the kernels see them.
 StMaterial device_material(const Material& m);
 StLight device_light(const Light& l);
+
+// Throws BadInput, before any device work, for an environment request (RenderOptions::envmap,
+// envmap_size) that use_environment would refuse.
+void check_environment_request(const Environment& env, EnvmapKind kind, int size);
 
 class DeviceScene {
  public:
@@ -39,10 +44,10 @@ class DeviceScene {
   void set_camera(const Camera& c) { scene_.camera = c; }
   void set_mirror(uint32_t index, const Mirror& m) { scene_.mirrors.at(index) = m; }
 
-  // The environment map the shading samples, converted to `kind` ("latlong", "cube", "sphere";
-  // "" as the scene gives it) at `size` (RenderOptions::envmap_size; 0: the default size) and,
-  // with `box` and a scene box, looked up box-projected; uploaded once per (kind, size, box).
-  void use_environment(const std::string& kind, int size = 0, bool box = true);
+  // The environment map the shading samples, converted to `kind` (RenderOptions::envmap) at
+  // `size` (RenderOptions::envmap_size; 0: the default size) and, with `box` and a scene box,
+  // looked up box-projected; uploaded once per (kind, size, box). Checks check_environment_request.
+  void use_environment(EnvmapKind kind, int size = 0, bool box = true);
   // A dynamic environment's cube map, once rendered (dynamic_cube_map.cpp); it is uploaded anew.
   // An empty map (to be rendered again) means no environment until then.
   void set_environment_map(EnvironmentMap map);

@@ -6,7 +6,7 @@
 namespace strata::detail {
 
 EnvironmentMap render_cube_map(Pipeline& p, const glm::vec3& centre, int size, uint32_t skip_first, uint32_t skip_count,
-                               const RenderOptions& options, Method& method) {
+                               const RenderOptions& options, RenderingMethod& method) {
   // Per face (+x, −x, +y, −y, +z, −z): the view axis and the directions of the face's s and t
   // (OpenGL's cube-map table, kernels/envmap.cl env_cube_face_st). A camera looking along the
   // axis with `up` = t's direction has s to its right and t upwards, so its image is the face

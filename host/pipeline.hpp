@@ -14,7 +14,7 @@
 
 #include "device_scene.hpp"
 #include "runtime.hpp"
-#include "strata/shared.h"
+#include "shared.h"
 
 namespace strata::detail {
 

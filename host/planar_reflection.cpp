@@ -46,7 +46,7 @@ struct View {
 struct Frame {
   Pipeline& p;
   const RenderOptions& o;
-  Method& method;
+  RenderingMethod& method;
   int width, height;
   size_t pixels;
   std::deque<cl::Buffer> weight_buffers;
@@ -190,7 +190,7 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
 }  // namespace
 
 void render_frame(Pipeline& p, const glm::mat4& vp, int width, int height, const RenderOptions& options,
-                  FrameStats& stats, Method& method, Pipeline::Geometry& main_geometry) {
+                  FrameStats& stats, RenderingMethod& method, Pipeline::Geometry& main_geometry) {
   RenderOptions o = options;
   if (!options.mirrors) o.reflection_depth = 0;
   Frame f{p, o, method, width, height, size_t(width) * size_t(height), {}, stats};

@@ -5,7 +5,7 @@
 
 #include "methods/method.hpp"
 #include "pipeline.hpp"
-#include "strata/renderer.hpp"
+#include "strata/types.hpp"
 
 namespace strata::detail {
 
@@ -24,7 +24,7 @@ namespace strata::detail {
 // counted in stats.reflection_passes / reflection_levels. Without mirrors (or with
 // options.mirrors false) it is the method on one setup.
 void render_frame(Pipeline& p, const glm::mat4& vp, int width, int height, const RenderOptions& options,
-                  FrameStats& stats, Method& method, Pipeline::Geometry& main_geometry);
+                  FrameStats& stats, RenderingMethod& method, Pipeline::Geometry& main_geometry);
 
 // The seed's unmasked reflection (`stencil` false; the opaque method, one bounce): after an
 // opaque frame rendered with nearest keys, each mirror's reflected pass is rendered everywhere

@@ -7,6 +7,7 @@
 
 #include "strata/opencl.hpp"
 
+#include "context_access.hpp"
 #include "fragment_lists.hpp"
 #include "methods/method.hpp"
 #include "pipeline.hpp"
@@ -18,6 +19,8 @@
 #include "validate.hpp"
 
 namespace strata {
+
+static_assert(max_image_side == ST_MAX_IMAGE_SIDE, "strata/types.hpp and kernels/shared.h disagree");
 
 Context::Context(const std::string& device_spec, int row_width)
     : runtime_(std::make_unique<detail::Runtime>(device_spec, row_width)) {}
@@ -102,10 +105,11 @@ std::vector<T> read_buffer(detail::Runtime& rt, cl::Buffer& b, size_t count, con
 
 Renderer::Renderer(Context& context, const Scene& scene) {
   // The Pipeline's constructor runs strata::validate on its copy first, before any device work.
-  uint64_t before = context.runtime().uploaded_bytes();
-  pipeline_ = std::make_unique<detail::Pipeline>(context.runtime(), scene);
+  detail::Runtime& rt = detail::runtime_of(context);
+  uint64_t before = rt.uploaded_bytes();
+  pipeline_ = std::make_unique<detail::Pipeline>(rt, scene);
   methods_ = std::make_unique<detail::MethodSet>();
-  pending_upload_bytes_ = context.runtime().uploaded_bytes() - before;
+  pending_upload_bytes_ = rt.uploaded_bytes() - before;
 }
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
@@ -113,12 +117,15 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 double Renderer::upload_ms() const { return pipeline_->device_scene().upload_ms(); }
 
 Frame Renderer::render(const RenderOptions& options) {
-  if (options.reflections != "raster" && options.reflections != "raytrace")
-    throw Error("--reflections '" + options.reflections + "': expected raster or raytrace");
-  if (options.reflections == "raytrace") {
-    int rw = 0, rh = 0;
-    resolve_size(pipeline_->scene(), options, pipeline_->runtime().info(), rw, rh);
-    Frame f = raytrace(options, rw, rh);
+  // Every option is checked first, before any device work (a refused frame changes nothing).
+  if (options.reflections != ReflectionMode::raster && options.reflections != ReflectionMode::raytrace)
+    throw Error("RenderOptions::reflections: no such reflection mode (" + std::to_string(int(options.reflections)) +
+                ")");
+  int w = 0, h = 0;
+  resolve_size(pipeline_->scene(), options, pipeline_->runtime().info(), w, h);
+  if (options.reflections == ReflectionMode::raytrace) {
+    const int rw = w, rh = h;
+    Frame f = raytrace(options, rw, rh);  // checks the ray tracer's options first
     f.stats.scene_upload_bytes = pending_upload_bytes_;
     pending_upload_bytes_ = 0;
     f.stats.key_rank_ms = pipeline_->device_scene().take_rank_ms();
@@ -135,25 +142,28 @@ Frame Renderer::render(const RenderOptions& options) {
     }
     return f;
   }
-  detail::check_method_options(options, options.mirrors && !pipeline_->scene().mirrors.empty());
+  detail::check_method_options(options, pipeline_->scene(), options.mirrors && !pipeline_->scene().mirrors.empty());
+  const std::string method = to_string(options.method);
   if (options.reflection_depth < 0 || options.reflection_depth > 16)
-    throw Error("reflection depth must be in 0..16 for the raster, got " + std::to_string(options.reflection_depth));
-  if (!options.stencil && options.mirrors && !pipeline_->scene().mirrors.empty() && options.method != "opaque")
+    throw Error("RenderOptions::reflection_depth must be in 0..16 for the raster, got " +
+                std::to_string(options.reflection_depth));
+  if (!options.stencil && options.mirrors && !pipeline_->scene().mirrors.empty() && options.method != Method::opaque)
     throw Error("stencil off (the unmasked reflection, one bounce) is shown with the opaque method only; method '" +
-                options.method + "' renders mirrors masked");
+                method + "' renders mirrors masked");
+  if (options.read_nearest_keys && options.method != Method::opaque && options.method != Method::stipple)
+    throw Error("read_nearest_keys: method '" + method + "' keeps no single nearest fragment");
+  detail::check_environment_request(pipeline_->scene().environment, options.envmap, options.envmap_size);
   detail::Runtime& rt = pipeline_->runtime();
   const uint64_t builds_before = rt.program_builds(), uploads_before = rt.uploaded_bytes();
   bool environment_rendered = false;
   detail::Pipeline& p = *pipeline_;
   detail::DeviceScene& ds = p.device_scene();
-  detail::Method& method = methods_->get(options.method);
-  const bool bsp_built = method.prepare(p);  // one-time work (the BSP tree) outside the frame time
-  int w = 0, h = 0;
-  resolve_size(p.scene(), options, rt.info(), w, h);
+  detail::RenderingMethod& renderer = methods_->get(options.method);
+  const bool bsp_built = renderer.prepare(p);  // one-time work (the BSP tree) outside the frame time
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
   const Environment& env = p.scene().environment;
   // one-time per method: the scene is static, and the map is rendered with the frame's method
-  if (env.present && env.dynamic && (env.map.rgba.empty() || dynamic_map_method_ != options.method)) {
+  if (env.present && env.dynamic && (env.map.rgba.empty() || dynamic_map_method_ != method)) {
     const Object& o = p.scene().objects[env.dynamic_object];
     glm::vec3 c = ds.object_centres()[env.dynamic_object];
     Vec3 at = env.box ? detail::environment_box(env, {c.x, c.y, c.z}, p.scene().source).capture
@@ -163,8 +173,8 @@ Frame Renderer::render(const RenderOptions& options) {
     RenderOptions face = options;
     face.read_nearest_keys = false;
     ds.set_environment_map(detail::render_cube_map(p, glm::vec3(at.x, at.y, at.z), env.dynamic_size, o.first_triangle,
-                                                   o.triangle_count, face, method));
-    dynamic_map_method_ = options.method;
+                                                   o.triangle_count, face, renderer));
+    dynamic_map_method_ = method;
     environment_rendered = true;
   }
   ds.use_environment(options.envmap, options.envmap_size, options.envmap_box);  // one-time per (kind, size, box)
@@ -175,21 +185,21 @@ Frame Renderer::render(const RenderOptions& options) {
   glm::mat4 vp = clip_matrix(p.scene(), options, w, h);
   bool mirrors = options.mirrors && !p.scene().mirrors.empty() && options.reflection_depth > 0;
   detail::Pipeline::Geometry g;
-  if (mirrors && !options.stencil) {  // the seed's unmasked reflection (checked above: opaque)
+  if (mirrors && !options.stencil) {  // the unmasked reflection (checked above: opaque)
     RenderOptions run = options;
     run.read_nearest_keys = true;  // the mirrors' visible pixels come from the nearest fragments
     g = p.setup_and_bin(vp, w, h);
-    method.render(p, g, run, f.stats);
+    renderer.render(p, g, run, f.stats);
     detail::unmasked_reflections(p, vp, w, h, f.stats);
   } else {
     RenderOptions run = options;
     run.mirrors = mirrors;
-    detail::render_frame(p, vp, w, h, run, f.stats, method, g);
+    detail::render_frame(p, vp, w, h, run, f.stats, renderer, g);
   }
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
-  f.stats.method = options.method;
+  f.stats.method = method;
   f.stats.device = rt.info().name;
   f.stats.triangles = p.scene().triangle_count();
   fill_geometry_stats(f.stats, g);
@@ -205,8 +215,6 @@ Frame Renderer::render(const RenderOptions& options) {
   auto t1 = std::chrono::steady_clock::now();
   if (options.read_back) f.image.rgba = read_buffer<float>(rt, p.image(), size_t(w) * h * 4, "image");
   if (options.read_nearest_keys) {
-    if (options.method != "opaque" && options.method != "stipple")
-      throw Error("read_nearest_keys: method '" + options.method + "' keeps no single nearest fragment");
     f.nearest_key = read_buffer<uint64_t>(rt, p.nearest_keys(), size_t(w) * h, "nearest keys");
     f.primitive_of_key = ds.primitive_of_key();
   }
@@ -278,10 +286,13 @@ DeviceImage Renderer::device_image() const {
 }
 
 Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
-  if (options.use_view_projection) throw Error("--reflections raytrace: renders the scene camera, not a given matrix");
+  if (options.use_view_projection)
+    throw Error("reflections raytrace: renders the scene camera, not RenderOptions::view_projection");
   if (options.reflection_depth < 0 || options.reflection_depth > 64)
-    throw Error("reflection depth must be in 0..64 for the ray tracer, got " + std::to_string(options.reflection_depth));
-  if (!(options.tolerance >= 0.0f && options.tolerance < 1.0f)) throw Error("tolerance must be in [0, 1)");
+    throw Error("RenderOptions::reflection_depth must be in 0..64 for the ray tracer, got " +
+                std::to_string(options.reflection_depth));
+  if (!(options.tolerance >= 0.0f && options.tolerance < 1.0f))
+    throw Error("RenderOptions::tolerance must be in [0, 1), got " + std::to_string(options.tolerance));
   if (!tracer_) {  // one-time: the BVH and the environment's upload; a dynamic environment is the
                    // scene itself, traced exactly
     Scene traced = pipeline_->scene();

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "context_access.hpp"
+#include "runtime.hpp"
 #include "strata/opencl.hpp"
 #include "test_support.hpp"
 
@@ -120,13 +122,15 @@ TEST(Api, ErrorsCarryTheirKindAndLeaveTheRendererUsable) {
   auto expect_kind = [&](const RenderOptions& o, ErrorKind kind) {
     try {
       r.render(o);
-      ADD_FAILURE() << "no error for method " << o.method;
+      ADD_FAILURE() << "no error for method " << int(o.method);
     } catch (const Error& e) {
       EXPECT_EQ(e.kind(), kind) << e.what();
     }
-    EXPECT_TRUE(same_bits(good.image, r.render(small("abuffer")).image)) << "after: " << o.method;
+    EXPECT_TRUE(same_bits(good.image, r.render(small("abuffer")).image)) << "after: " << int(o.method);
   };
-  expect_kind(small("no-such-method"), ErrorKind::BadInput);
+  RenderOptions unknown = small("abuffer");
+  unknown.method = Method(99);  // no such enumerator
+  expect_kind(unknown, ErrorKind::BadInput);
   RenderOptions negative = small("abuffer");
   negative.width = -4;
   expect_kind(negative, ErrorKind::BadInput);
@@ -143,6 +147,95 @@ TEST(Api, ErrorsCarryTheirKindAndLeaveTheRendererUsable) {
         }
       },
       Error);
+}
+
+// The option enums' names are the command line's: to_string and parse_* invert each other, and
+// methods() lists the methods in the enum's order under those names.
+TEST(Api, OptionNamesRoundTrip) {
+  const std::vector<MethodInfo>& all = methods();
+  ASSERT_EQ(all.size(), size_t(Method::bsp) + 1);
+  for (size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(all[i].method, Method(i)) << all[i].name;
+    EXPECT_EQ(to_string(all[i].method), all[i].name);
+    EXPECT_EQ(parse_method(all[i].name), all[i].method);
+  }
+  EXPECT_EQ(parse_method("dual-peel"), Method::dual_peel);
+  EXPECT_EQ(to_string(Method::peel_classic), "peel-classic");
+  for (StipplePattern p : {StipplePattern::checker, StipplePattern::bayer4, StipplePattern::bayer8, StipplePattern::random})
+    EXPECT_EQ(parse_stipple_pattern(to_string(p)), p);
+  for (ReflectionMode m : {ReflectionMode::raster, ReflectionMode::raytrace}) EXPECT_EQ(parse_reflection_mode(to_string(m)), m);
+  for (EnvmapKind k : {EnvmapKind::as_loaded, EnvmapKind::latlong, EnvmapKind::cube, EnvmapKind::sphere})
+    EXPECT_EQ(parse_envmap_kind(to_string(k)), k);
+  EXPECT_EQ(parse_envmap_kind(""), EnvmapKind::as_loaded);
+  EXPECT_EQ(to_string(StipplePattern::bayer8), "bayer8");
+  EXPECT_EQ(to_string(ReflectionMode::raytrace), "raytrace");
+  EXPECT_EQ(to_string(EnvmapKind::cube), "cube");
+
+  auto message = [](auto parse) -> std::string {
+    try {
+      parse();
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
+      return e.what();
+    }
+    ADD_FAILURE() << "no error";
+    return "";
+  };
+  std::string m = message([] { parse_method("dual_peel"); });
+  EXPECT_NE(m.find("unknown method 'dual_peel'"), std::string::npos) << m;
+  for (const MethodInfo& info : all) EXPECT_NE(m.find(info.name), std::string::npos) << info.name << " missing: " << m;
+  m = message([] { parse_stipple_pattern("plaid"); });
+  EXPECT_NE(m.find("'plaid'"), std::string::npos) << m;
+  EXPECT_NE(m.find("checker, bayer4, bayer8, random"), std::string::npos) << m;
+  m = message([] { parse_reflection_mode("path"); });
+  EXPECT_NE(m.find("raster, raytrace"), std::string::npos) << m;
+  m = message([] { parse_envmap_kind("octahedral"); });
+  EXPECT_NE(m.find("latlong, cube, sphere"), std::string::npos) << m;
+}
+
+// render() checks every option before any device work: a refused frame builds no program,
+// uploads nothing (no bsp tree, no environment map) and names the option in library terms, not
+// as a command-line flag.
+TEST(Api, OptionsAreCheckedBeforeAnyDeviceWork) {
+  Context ctx;  // its own: no frame has built the program yet
+  Renderer r(ctx, default_scene());
+  detail::Runtime& rt = detail::runtime_of(ctx);
+  const uint64_t uploaded = rt.uploaded_bytes(), builds = rt.program_builds();
+  auto refused = [&](RenderOptions o, const std::string& names) {
+    SCOPED_TRACE(names);
+    try {
+      r.render(o);
+      ADD_FAILURE() << "not refused";
+    } catch (const Error& e) {
+      std::string what = e.what();
+      EXPECT_EQ(e.kind(), ErrorKind::BadInput) << what;
+      EXPECT_NE(what.find(names), std::string::npos) << what;
+      EXPECT_EQ(what.find("--"), std::string::npos) << "a library error names no command-line flag: " << what;
+    }
+    EXPECT_EQ(rt.uploaded_bytes(), uploaded);
+    EXPECT_EQ(rt.program_builds(), builds);
+  };
+  refused({.method = Method::peel, .layers = -1}, "RenderOptions::layers");
+  refused({.method = Method::wboit, .layers = 2}, "layers: method 'wboit'");
+  refused({.method = Method::kbuffer, .layers = 9}, "kbuffer keeps at most 8");
+  refused({.method = Method::peel, .tolerance = 1.5f}, "RenderOptions::tolerance");
+  refused({.method = Method::bsp, .width = -4}, "negative");  // before the bsp tree is built
+  refused({.method = Method::bsp, .layers = 3}, "layers: method 'bsp'");
+  refused({.method = Method::stipple, .pattern = StipplePattern(99)}, "RenderOptions::pattern");
+  refused({.method = Method(99)}, "RenderOptions::method");
+  refused({.reflections = ReflectionMode(99)}, "RenderOptions::reflections");
+  refused({.envmap = EnvmapKind::cube}, "the scene has no environment");
+  refused({.envmap = EnvmapKind(99)}, "RenderOptions::envmap");
+  refused({.envmap_size = -1}, "RenderOptions::envmap_size");
+  refused({.reflection_depth = 17}, "RenderOptions::reflection_depth");
+  refused({.method = Method::abuffer, .read_nearest_keys = true}, "read_nearest_keys: method 'abuffer'");
+  RenderOptions traced;
+  traced.reflections = ReflectionMode::raytrace;
+  traced.use_view_projection = true;
+  refused(traced, "RenderOptions::view_projection");
+  traced.use_view_projection = false;
+  traced.reflection_depth = 65;
+  refused(traced, "RenderOptions::reflection_depth");
 }
 
 // The host's own OpenCL objects: PoCL's CPU device, found with the C API as an application would.
@@ -252,7 +345,7 @@ TEST(Api, RaytracedFramesCanStayOnTheDeviceToo) {
   Scene scene = default_scene();
   Renderer r(test::context(), scene);
   RenderOptions o = small("opaque");
-  o.reflections = "raytrace";
+  o.reflections = ReflectionMode::raytrace;
   Frame host = r.render(o);
   o.read_back = false;
   Frame dev = r.render(o);

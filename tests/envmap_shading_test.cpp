@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "context_access.hpp"
 #include "strata/environment.hpp"
 #include "strata/error.hpp"
 #include "strata/reference.hpp"
@@ -67,11 +68,11 @@ TEST(EnvShading, EveryParameterizationShowsTheSameSurroundings) {
   Scene s = reflective_quad();
   Renderer r(test::context(), s);
   RenderOptions o;
-  o.envmap = "latlong";
+  o.envmap = EnvmapKind::latlong;
   Image latlong = r.render(o).image;
-  o.envmap = "cube";
+  o.envmap = EnvmapKind::cube;
   Image cube = r.render(o).image;
-  o.envmap = "sphere";
+  o.envmap = EnvmapKind::sphere;
   Image sphere = r.render(o).image;
   double ec = image_error(cube, latlong).max_abs, es = image_error(sphere, latlong).max_abs;
   RecordProperty("cube_vs_latlong_max_abs", std::to_string(ec));
@@ -80,7 +81,8 @@ TEST(EnvShading, EveryParameterizationShowsTheSameSurroundings) {
   EXPECT_LE(ec, 5e-3);
   EXPECT_LE(es, 5e-3);
   EXPECT_GT(ec + es, 0.0) << "the conversions really ran";
-  o.envmap = "octahedral";
+  EXPECT_THROW(parse_envmap_kind("octahedral"), Error);
+  o.envmap = EnvmapKind(99);
   EXPECT_THROW(r.render(o), Error);
 }
 
@@ -112,7 +114,7 @@ ImageError env_vs_raytrace(const std::string& primitive, double* fraction_off) {
   Renderer r(test::context(), s);
   Image raster = r.render({}).image;
   RenderOptions rt;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   Image traced = r.render(rt).image;
   ImageError e = image_error(raster, traced);
   *fraction_off = e.over_1_255;
@@ -184,11 +186,11 @@ Scene room(float radius, const std::string& ball_at = "[0,0,0]", const std::stri
 
 TEST(DynamicCubeMap, FacesSeeTheWallsInTheirDirections) {
   Scene s = room(0.3f);
-  detail::Pipeline p(test::context().runtime(), s);
-  auto opaque = detail::find_method("opaque").make();
+  detail::Pipeline p(detail::runtime_of(test::context()), s);
+  auto opaque = detail::find_method(Method::opaque).make();
   const Object& ball = s.objects.back();
   EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 32, ball.first_triangle, ball.triangle_count,
-                                                RenderOptions{.method = "opaque"}, *opaque);
+                                                RenderOptions{.method = Method::opaque}, *opaque);
   ASSERT_EQ(cube.kind, EnvironmentMap::Cube);
   // looked up through the library in directions into each wall's two halves, the map shows the
   // wall's colour at full and at half brightness: the faces are where and how OpenGL has them
@@ -214,7 +216,7 @@ TEST(DynamicCubeMap, FacesSeeTheWallsInTheirDirections) {
   // with the ball at the centre, its reflection against the ray-traced one
   Renderer r(test::context(), s);
   RenderOptions rt;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   ImageError err = image_error(r.render({}).image, r.render(rt).image);
   RecordProperty("small_sphere_rmse", std::to_string(err.rmse));
   EXPECT_LE(err.rmse, 0.05) << "a small sphere: the map from its centre is nearly what it reflects";
@@ -226,7 +228,7 @@ TEST(DynamicCubeMap, ErrorGrowsWithTheObjectsSizeAgainstItsEnvironment) {
     Scene s = room(radius);
     Renderer r(test::context(), s);
     RenderOptions rt;
-    rt.reflections = "raytrace";
+    rt.reflections = ReflectionMode::raytrace;
     *err = image_error(r.render({}).image, r.render(rt).image).rmse;
   }
   RecordProperty("radius_0.25_rmse", std::to_string(small));
@@ -251,7 +253,7 @@ BoxErrors box_errors(const Scene& s, const RenderOptions& base = {}) {
   Renderer r(test::context(), s);
   RenderOptions with = base, without = base, rt;
   without.envmap_box = false;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   Image traced = r.render(rt).image, boxed = r.render(with).image, distant = r.render(without).image;
   return {image_error(boxed, traced).rmse, image_error(distant, traced).rmse, image_error(boxed, distant).rmse};
 }
@@ -286,11 +288,11 @@ TEST(EnvBox, AnOffCentreObjectIsCloserToTheRayTracerWithBoxProjection) {
 // ray tracer model the same room; the distant lookup does not.
 TEST(EnvBox, AStaticBoxedMapIsTracedAndRasterizedAlike) {
   Scene walls = room(0.9f, "[1.1,-0.8,-0.9]");
-  detail::Pipeline p(test::context().runtime(), walls);
-  auto opaque = detail::find_method("opaque").make();
+  detail::Pipeline p(detail::runtime_of(test::context()), walls);
+  auto opaque = detail::find_method(Method::opaque).make();
   const Object& ball = walls.objects.back();
   EnvironmentMap cube = detail::render_cube_map(p, glm::vec3(0), 128, ball.first_triangle, ball.triangle_count,
-                                                RenderOptions{.method = "opaque"}, *opaque);
+                                                RenderOptions{.method = Method::opaque}, *opaque);
   Scene alone = parse_scene(R"({"camera":{"eye":[0.5,0.4,2.5],"target":[1.1,-0.8,-0.9],"fov_y_deg":45,"near":0.1,"far":20},
     "image":{"width":96,"height":72,"background":[0,0,0,1]}, "lights":[],
     "objects":[{"name":"ball","primitive":{"type":"sphere","radius":0.9,"segments":48,"rings":24},
@@ -312,7 +314,7 @@ TEST(EnvBox, AStaticBoxedMapIsTracedAndRasterizedAlike) {
   Renderer real(test::context(), room(0.9f, "[1.1,-0.8,-0.9]", "", "[1.1,-0.8,-0.9]"));
   Renderer model(test::context(), alone);
   RenderOptions rt;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   Image a = model.render(rt).image, b = real.render(rt).image;
   std::vector<bool> on_ball;
   for (uint64_t k : model.render({.read_nearest_keys = true}).nearest_key) on_ball.push_back(k != ~0ull);
@@ -351,7 +353,7 @@ TEST(EnvShading, ErrorAgainstTheRayTracerFallsWithTheMapResolution) {
   s.environment.map = checker_latlong(512);
   Renderer r(test::context(), s);
   RenderOptions rt;
-  rt.reflections = "raytrace";
+  rt.reflections = ReflectionMode::raytrace;
   Image traced = r.render(rt).image;
   for (const char* kind : {"cube", "latlong"}) {
     std::vector<int> sizes = std::string(kind) == "cube" ? std::vector<int>{8, 16, 32, 64, 128, 256}
@@ -359,7 +361,7 @@ TEST(EnvShading, ErrorAgainstTheRayTracerFallsWithTheMapResolution) {
     std::vector<double> err;
     for (int n : sizes) {
       RenderOptions o;
-      o.envmap = kind;
+      o.envmap = parse_envmap_kind(kind);
       o.envmap_size = n;
       err.push_back(image_error(r.render(o).image, traced).rmse);
       RecordProperty(std::string(kind) + "_" + std::to_string(n) + "_rmse", std::to_string(err.back()));

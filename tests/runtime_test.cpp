@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 
+#include "context_access.hpp"
 #include "runtime.hpp"
 #include "test_support.hpp"
 
@@ -45,18 +46,18 @@ TEST(Runtime, DeviceSelection) {
 TEST(Runtime, ProgramIsCompiledOncePerProcess) {
   Scene s = default_scene();
   Renderer a(test::context(), s);
-  Frame fa = a.render({.method = "opaque", .width = 64, .height = 48});
+  Frame fa = a.render({.method = Method::opaque, .width = 64, .height = 48});
   uint64_t compiled = detail::programs_compiled_from_source();
   EXPECT_GE(compiled, 1u);
   Context other;  // a second context on the same device loads the binary
   Renderer b(other, s);
-  Frame fb = b.render({.method = "opaque", .width = 64, .height = 48});
+  Frame fb = b.render({.method = Method::opaque, .width = 64, .height = 48});
   EXPECT_EQ(detail::programs_compiled_from_source(), compiled);
   EXPECT_EQ(fa.image.rgba, fb.image.rgba);
 }
 
 TEST(Runtime, BuildFailureReportsOptionsAndLog) {
-  detail::Runtime& rt = test::context().runtime();
+  detail::Runtime& rt = detail::runtime_of(test::context());
   const std::string broken = "__kernel void k(__global float* x) { x[0] = undefined_symbol_q; }\n";
   std::string msg = error_message([&] {
     detail::build_program(rt.context(), rt.device(), broken, "-cl-std=CL1.2 -DSTRATA_PROBE=1", rt.info().name);
@@ -68,7 +69,7 @@ TEST(Runtime, BuildFailureReportsOptionsAndLog) {
 
 // Each kernel file is plain OpenCL C that builds by itself with -I include -I kernels.
 TEST(Runtime, KernelFilesBuildOnTheirOwn) {
-  detail::Runtime& rt = test::context().runtime();
+  detail::Runtime& rt = detail::runtime_of(test::context());
   const std::string opts = "-cl-std=CL1.2 -I " STRATA_SOURCE_DIR "/include -I " STRATA_SOURCE_DIR "/kernels";
   for (const char* f : {"scan.cl", "setup.cl", "binning.cl", "tile.cl", "blend.cl", "layer.cl", "fragments.cl",
                         "abuffer.cl", "bsp.cl", "dual_peel.cl", "kbuffer.cl", "peel.cl", "stipple.cl", "wboit.cl",
@@ -84,7 +85,7 @@ TEST(Runtime, KernelFilesBuildOnTheirOwn) {
 // (-Wpsabi, which PoCL does not let a build option turn off), moot as every function is inlined.
 // Any other warning is a defect in the kernels.
 TEST(Runtime, KernelBuildWarnsOfNothingElse) {
-  detail::Runtime& rt = test::context().runtime();
+  detail::Runtime& rt = detail::runtime_of(test::context());
   for (int width : {8, 16}) {
     const std::string opts = "-cl-std=CL1.2 -DST_ROW_W=" + std::to_string(width);
     cl::Program p = detail::build_program(rt.context(), rt.device(), detail::kernel_source(), opts, rt.info().name);
@@ -105,7 +106,7 @@ TEST(Runtime, KernelBuildWarnsOfNothingElse) {
 TEST(Runtime, StageTimesAreNamedAndPositive) {
   Scene s = default_scene();
   Renderer r(test::context(), s);
-  Frame f = r.render({.method = "opaque", .width = 128, .height = 96});
+  Frame f = r.render({.method = Method::opaque, .width = 128, .height = 96});
   std::vector<std::string> names;
   for (const auto& st : f.stats.stages) {
     names.push_back(st.name);

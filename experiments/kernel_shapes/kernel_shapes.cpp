@@ -33,6 +33,7 @@
 #include "generated_scenes.hpp"
 #include "pipeline.hpp"
 #include "runtime.hpp"
+#include "strata/renderer.hpp"
 
 #ifndef STRATA_SOURCE_DIR
 #error "STRATA_SOURCE_DIR must name the source tree (experiments/kernel_shapes/CMakeLists.txt sets it)"
@@ -95,7 +96,11 @@ class Shapes {
     auto it = programs_.find(s.file);
     if (it == programs_.end()) {
       std::string root = STRATA_SOURCE_DIR;
+<<<<<<< HEAD:experiments/kernel_shapes/kernel_shapes.cpp
       std::string opts = "-cl-std=CL1.2 -I " + root + "/include -I " + root + "/kernels -I " + root + "/experiments/kernel_shapes/shapes";
+=======
+      std::string opts = "-cl-std=CL1.2 -I " + root + "/kernels -I " + root + "/bench/shapes";
+>>>>>>> api-headers:bench/kernel_shapes.cpp
       cl_int err = CL_SUCCESS;
       cl::Program p(rt_.context(), read_text(root + "/experiments/kernel_shapes/shapes/" + s.file), false, &err);
       cl_check(err, "clCreateProgramWithSource");

@@ -9,7 +9,7 @@ namespace strata::detail {
 
 namespace {
 
-class ABuffer final : public Method {
+class ABuffer final : public RenderingMethod {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
     Runtime& rt = p.runtime();
@@ -30,7 +30,7 @@ class ABuffer final : public Method {
       return;
     }
     // one tile's fragments exceed the budget: peel until done (same order, same arithmetic)
-    if (!peel_) peel_ = find_method("peel").make();
+    if (!peel_) peel_ = find_method(Method::peel).make();
     FrameStats peel;
     peel_->render(p, g, RenderOptions{}, peel);
     s.passes += peel.passes;
@@ -40,15 +40,15 @@ class ABuffer final : public Method {
   }
 
  private:
-  std::unique_ptr<Method> peel_;
+  std::unique_ptr<RenderingMethod> peel_;
 };
 
 }  // namespace
 
 MethodEntry abuffer_method() {
   MethodEntry e;
-  e.info = {"abuffer", "exact: every fragment of a pixel, sorted by the key, composited; --memory-budget"};
-  e.make = [] { return std::unique_ptr<Method>(new ABuffer); };
+  e.info = method_info(Method::abuffer, "exact: every fragment of a pixel, sorted by the key, composited; memory budget");
+  e.make = [] { return std::unique_ptr<RenderingMethod>(new ABuffer); };
   return e;
 }
 

@@ -15,7 +15,7 @@ static_assert(sizeof(StBspDecision) == 32, "StBspDecision must match its OpenCL 
 
 namespace {
 
-class Bsp final : public Method {
+class Bsp final : public RenderingMethod {
  public:
   bool prepare(Pipeline& p) override {
     if (tree_) return false;
@@ -92,8 +92,8 @@ class Bsp final : public Method {
 
 MethodEntry bsp_method() {
   MethodEntry e;
-  e.info = {"bsp", "BSP tree of the scene's triangles (split where they straddle), blended back to front"};
-  e.make = [] { return std::unique_ptr<Method>(new Bsp); };
+  e.info = method_info(Method::bsp, "BSP tree of the scene's triangles (split where they straddle), blended back to front");
+  e.make = [] { return std::unique_ptr<RenderingMethod>(new Bsp); };
   return e;
 }
 

@@ -7,7 +7,7 @@ namespace strata::detail {
 
 namespace {
 
-class DualPeel final : public Method {
+class DualPeel final : public RenderingMethod {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
     Runtime& rt = p.runtime();
@@ -48,9 +48,9 @@ class DualPeel final : public Method {
 
 MethodEntry dual_peel_method() {
   MethodEntry e;
-  e.info = {"dual-peel", "dual depth peeling: nearest and farthest layer per pass, N/2+1 passes; --layers N"};
+  e.info = method_info(Method::dual_peel, "dual depth peeling: nearest and farthest layer per pass, N/2+1 passes; layers N");
   e.takes_layers = true;
-  e.make = [] { return std::unique_ptr<Method>(new DualPeel); };
+  e.make = [] { return std::unique_ptr<RenderingMethod>(new DualPeel); };
   return e;
 }
 

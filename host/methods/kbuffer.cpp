@@ -8,7 +8,7 @@ namespace {
 
 constexpr int kKBufferDefault = 4;
 
-class KBuffer final : public Method {
+class KBuffer final : public RenderingMethod {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
     Runtime& rt = p.runtime();
@@ -27,10 +27,10 @@ class KBuffer final : public Method {
 
 MethodEntry kbuffer_method() {
   MethodEntry e;
-  e.info = {"kbuffer", "the K nearest fragments per pixel, the rest merged behind them; --layers K (default 4)"};
+  e.info = method_info(Method::kbuffer, "the K nearest fragments per pixel, the rest merged behind them; layers K (default 4)");
   e.takes_layers = true;
   e.max_layers = ST_KBUFFER_MAX;
-  e.make = [] { return std::unique_ptr<Method>(new KBuffer); };
+  e.make = [] { return std::unique_ptr<RenderingMethod>(new KBuffer); };
   return e;
 }
 

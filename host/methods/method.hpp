@@ -10,13 +10,13 @@
 
 #include "../fragment_lists.hpp"
 #include "../pipeline.hpp"
-#include "strata/renderer.hpp"
+#include "strata/types.hpp"
 
 namespace strata::detail {
 
-class Method {
+class RenderingMethod {
  public:
-  virtual ~Method() = default;
+  virtual ~RenderingMethod() = default;
   // One-time work for the scene before a frame's clock starts (the BSP tree); true when it was
   // done by this call.
   virtual bool prepare(Pipeline&) { return false; }
@@ -33,18 +33,22 @@ struct MethodEntry {
   bool takes_layers = false;  // RenderOptions::layers
   int max_layers = 0;         // 0: no bound
   bool front_to_back = false;  // composites front to back, so a tolerance can end it early
-  void (*check)(const RenderOptions&) = nullptr;  // its own options, before any device work
-  std::unique_ptr<Method> (*make)() = nullptr;
+  // its own options and what it needs of the scene, checked before any device work
+  void (*check)(const RenderOptions&, const Scene&) = nullptr;
+  std::unique_ptr<RenderingMethod> (*make)() = nullptr;
 };
 
 // Every method, in the order `strata methods` lists them.
 const std::vector<MethodEntry>& method_registry();
-// Throws BadInput naming the known methods for an unknown name.
-const MethodEntry& find_method(const std::string& name);
+// Throws BadInput for a value outside Method.
+const MethodEntry& find_method(Method method);
+// A method's MethodInfo: its name as to_string gives it, and `summary`.
+MethodInfo method_info(Method method, const char* summary);
 
-// Throws BadInput for an unknown method or an option the method does not take; `mirrors`: the
-// frame renders mirrors (the tolerance then also bounds their reflections, under any method).
-void check_method_options(const RenderOptions& options, bool mirrors = false);
+// Throws BadInput for an unknown method, an option the method does not take, or a scene the
+// method refuses (the painter's methods: triangles but no objects); `mirrors`: the frame renders
+// mirrors (the tolerance then also bounds their reflections, under any method).
+void check_method_options(const RenderOptions& options, const Scene& scene, bool mirrors = false);
 
 // One opaque pass of the one-layer kernel through stipple `pattern` (ST_STIPPLE_NONE: none), with
 // each pixel's nearest key when RenderOptions::read_nearest_keys (opaque.cpp; opaque and stipple).
@@ -55,11 +59,11 @@ void render_one_layer(Pipeline& p, const Pipeline::Geometry& g, const RenderOpti
 // scene's geometry changes.
 class MethodSet {
  public:
-  Method& get(const std::string& name);
+  RenderingMethod& get(Method method);
   void geometry_changed();
 
  private:
-  std::vector<std::pair<std::string, std::unique_ptr<Method>>> made_;
+  std::vector<std::pair<Method, std::unique_ptr<RenderingMethod>>> made_;
 };
 
 }  // namespace strata::detail

@@ -18,7 +18,7 @@ void render_one_layer(Pipeline& p, const Pipeline::Geometry& g, const RenderOpti
 
 namespace {
 
-class Opaque final : public Method {
+class Opaque final : public RenderingMethod {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
     render_one_layer(p, g, o, s, ST_STIPPLE_NONE, "raster.layer");
@@ -29,8 +29,8 @@ class Opaque final : public Method {
 
 MethodEntry opaque_method() {
   MethodEntry e;
-  e.info = {"opaque", "nearest fragment per pixel by the (depth, id) key, shaded; alpha ignored"};
-  e.make = [] { return std::unique_ptr<Method>(new Opaque); };
+  e.info = method_info(Method::opaque, "nearest fragment per pixel by the (depth, id) key, shaded; alpha ignored");
+  e.make = [] { return std::unique_ptr<RenderingMethod>(new Opaque); };
   return e;
 }
 

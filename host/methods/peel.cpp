@@ -9,7 +9,7 @@ namespace strata::detail {
 
 namespace {
 
-class Peel final : public Method {
+class Peel final : public RenderingMethod {
  public:
   explicit Peel(bool classic) : classic_(classic) {}
 
@@ -48,12 +48,12 @@ class Peel final : public Method {
 
 MethodEntry peel_method(bool classic) {
   MethodEntry e;
-  e.info = classic ? MethodInfo{"peel-classic", "depth peeling comparing depth only: loses coplanar fragments"}
-                   : MethodInfo{"peel", "depth peeling by the (depth, id) key: a pass per layer; --layers N, --tolerance T"};
+  e.info = classic ? method_info(Method::peel_classic, "depth peeling comparing depth only: loses coplanar fragments")
+                   : method_info(Method::peel, "depth peeling by the (depth, id) key: a pass per layer; layers N, tolerance T");
   e.takes_layers = true;
   e.front_to_back = true;
-  e.make = classic ? +[] { return std::unique_ptr<Method>(new Peel(true)); }
-                   : +[] { return std::unique_ptr<Method>(new Peel(false)); };
+  e.make = classic ? +[] { return std::unique_ptr<RenderingMethod>(new Peel(true)); }
+                   : +[] { return std::unique_ptr<RenderingMethod>(new Peel(false)); };
   return e;
 }
 

@@ -18,37 +18,40 @@ MethodEntry bsp_method();
 
 const std::vector<MethodEntry>& method_registry() {
   static const std::vector<MethodEntry> m = {
-      opaque_method(),      abuffer_method(), peel_method(false),    peel_method(true),   dual_peel_method(),
-      wboit_method(),       kbuffer_method(), stipple_method(),      sorted_method(false), sorted_method(true),
-      bsp_method(),
+      // in the order of Method
+      opaque_method(), abuffer_method(), peel_method(false),   peel_method(true),   dual_peel_method(), wboit_method(),
+      kbuffer_method(), stipple_method(), sorted_method(false), sorted_method(true), bsp_method(),
   };
   return m;
 }
 
-const MethodEntry& find_method(const std::string& name) {
+const MethodEntry& find_method(Method method) {
   for (const auto& m : method_registry())
-    if (m.info.name == name) return m;
-  std::string known;
-  for (const auto& m : method_registry()) known += (known.empty() ? "" : ", ") + m.info.name;
-  throw Error("unknown method '" + name + "' (known: " + known + ")");
+    if (m.info.method == method) return m;
+  throw Error("RenderOptions::method: no such method (" + std::to_string(int(method)) + ")");
 }
 
-void check_method_options(const RenderOptions& o, bool mirrors) {
+MethodInfo method_info(Method method, const char* summary) { return {method, to_string(method), summary}; }
+
+void check_method_options(const RenderOptions& o, const Scene& scene, bool mirrors) {
   const MethodEntry& m = find_method(o.method);
-  if (o.layers < 0) throw Error("--layers must not be negative");
-  if (o.layers > 0 && !m.takes_layers) throw Error("--layers: method '" + o.method + "' does not take a layer count");
+  const std::string& name = m.info.name;
+  if (o.layers < 0) throw Error("RenderOptions::layers must not be negative, got " + std::to_string(o.layers));
+  if (o.layers > 0 && !m.takes_layers) throw Error("layers: method '" + name + "' does not take a layer count");
   if (m.max_layers > 0 && o.layers > m.max_layers)
-    throw Error("--layers: " + o.method + " keeps at most " + std::to_string(m.max_layers) + " fragments a pixel");
-  if (!(o.tolerance >= 0.0f && o.tolerance < 1.0f)) throw Error("--tolerance must be in [0, 1)");
+    throw Error("layers: " + name + " keeps at most " + std::to_string(m.max_layers) + " fragments a pixel, got " +
+                std::to_string(o.layers));
+  if (!(o.tolerance >= 0.0f && o.tolerance < 1.0f))
+    throw Error("RenderOptions::tolerance must be in [0, 1), got " + std::to_string(o.tolerance));
   if (o.tolerance > 0 && !m.front_to_back && !mirrors)
-    throw Error("tolerance: method '" + o.method + "' does not peel front to back, and the scene has no mirrors");
-  if (m.check) m.check(o);
+    throw Error("tolerance: method '" + name + "' does not peel front to back, and the scene has no mirrors");
+  if (m.check) m.check(o, scene);
 }
 
-Method& MethodSet::get(const std::string& name) {
+RenderingMethod& MethodSet::get(Method method) {
   for (auto& [n, m] : made_)
-    if (n == name) return *m;
-  made_.emplace_back(name, find_method(name).make());
+    if (n == method) return *m;
+  made_.emplace_back(method, find_method(method).make());
   return *made_.back().second;
 }
 

@@ -39,16 +39,20 @@ std::vector<uint64_t> painter_order(const Pipeline& p, bool faces) {
   return table;
 }
 
-class Painter final : public Method {
+// The painter's order sorts objects; triangles in no object have none (their order would be
+// unspecified), so a scene of such triangles only is refused rather than drawn in some order.
+void check_painter_scene(const RenderOptions& o, const Scene& sc) {
+  if (sc.objects.empty() && sc.triangle_count() > 0)
+    throw Error("method " + to_string(o.method) + ": the scene has no objects, and the painter's order sorts objects "
+                "(give its triangles an Object)");
+}
+
+class Painter final : public RenderingMethod {
  public:
   explicit Painter(bool faces) : faces_(faces) {}
 
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
-    // The painter's order sorts objects; triangles in no object have none (their order would be
-    // unspecified), so a scene of such triangles only is refused rather than drawn in some order.
-    if (p.scene().objects.empty() && p.scene().triangle_count() > 0)
-      throw Error("method " + o.method + ": the scene has no objects, and the painter's order sorts objects "
-                  "(give its triangles an Object)");
+    check_painter_scene(o, p.scene());  // checked before the frame too; edits keep objects
     const std::vector<uint64_t> table = painter_order(p, faces_);
     FragmentLists::Order order;
     order.table = &table;
@@ -65,10 +69,11 @@ class Painter final : public Method {
 
 MethodEntry sorted_method(bool convex) {
   MethodEntry e;
-  e.info = convex ? MethodInfo{"convex", "objects sorted, each drawn back faces first, then front faces (exact for convex)"}
-                  : MethodInfo{"sorted", "painter's: objects back to front by centre distance, blended in that order"};
-  e.make = convex ? +[] { return std::unique_ptr<Method>(new Painter(true)); }
-                  : +[] { return std::unique_ptr<Method>(new Painter(false)); };
+  e.info = convex ? method_info(Method::convex, "objects sorted, each drawn back faces first, then front faces (exact for convex)")
+                  : method_info(Method::sorted, "painter's: objects back to front by centre distance, blended in that order");
+  e.check = check_painter_scene;
+  e.make = convex ? +[] { return std::unique_ptr<RenderingMethod>(new Painter(true)); }
+                  : +[] { return std::unique_ptr<RenderingMethod>(new Painter(false)); };
   return e;
 }
 

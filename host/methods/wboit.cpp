@@ -6,7 +6,7 @@ namespace strata::detail {
 
 namespace {
 
-class Wboit final : public Method {
+class Wboit final : public RenderingMethod {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&, FrameStats& s) override {
     Runtime& rt = p.runtime();
@@ -25,8 +25,8 @@ class Wboit final : public Method {
 
 MethodEntry wboit_method() {
   MethodEntry e;
-  e.info = {"wboit", "weighted blended OIT: one pass, a depth-weighted average; approximate"};
-  e.make = [] { return std::unique_ptr<Method>(new Wboit); };
+  e.info = method_info(Method::wboit, "weighted blended OIT: one pass, a depth-weighted average; approximate");
+  e.make = [] { return std::unique_ptr<RenderingMethod>(new Wboit); };
   return e;
 }
 
