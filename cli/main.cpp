@@ -361,8 +361,8 @@ int main(int argc, char** argv) {
   bool quiet = false, verbose = false;
   auto* q = app.add_flag("-q,--quiet", quiet, "print nothing but errors: no summary, no notes (default: off)");
   app.add_flag("-v,--verbose", verbose,
-               "also show progress on a terminal (stderr) and the kernel program's build log, warnings included "
-               "(default: off)")
+               "also show progress on a terminal (stderr) (default: off; STRATA_KERNEL_BUILD_LOG=1 prints the "
+               "kernel program's build log)")
       ->excludes(q);
 
   auto* render = app.add_subcommand("render", "render a scene (the built-in demo scene when none is given)");
@@ -444,7 +444,6 @@ int main(int argc, char** argv) {
     return 2;
   }
   verbosity = quiet ? Verbosity::Quiet : verbose ? Verbosity::Verbose : Verbosity::Normal;
-  if (verbose) setenv("STRATA_KERNEL_BUILD_LOG", "1", 0);  // the Context's program build prints its log
   try {
     if (render->parsed()) {
       ra.device = device;

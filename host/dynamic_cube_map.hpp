@@ -1,4 +1,4 @@
-// strata — dynamic cube maps: the seed's "place a viewer in the scene, generate the environment
+// strata — dynamic cube maps: the classic "place a viewer in the scene, generate the environment
 // texture from six view directions, apply it to an object at the viewer's position".
 #pragma once
 

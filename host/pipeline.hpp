@@ -64,7 +64,10 @@ class Pipeline {
     size_t pixels() const { return size_t(width) * size_t(height); }
   };
   Geometry setup_and_bin(const glm::mat4& view_projection, int width, int height, const StSetupParams& sp = {});
-  // The binned tiles of the last setup_and_bin: each tile's first bin entry (tiles + 1 entries).
+  // The last setup_and_bin's output: the setup records (StSetupTri, key-id order), each tile's
+  // bin entries (setup indices) and each tile's first entry (tiles + 1).
+  cl::Buffer& setup_records() { return triangles_.get(rt_); }
+  cl::Buffer& bins() { return bin_entries_.get(rt_); }
   cl::Buffer& tile_start() { return tile_start_.get(rt_); }
 
   // What the per-tile passes report (ST_TILE_STATS per tile, summed on the host).

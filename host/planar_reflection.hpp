@@ -26,7 +26,7 @@ namespace strata::detail {
 void render_frame(Pipeline& p, const glm::mat4& vp, int width, int height, const RenderOptions& options,
                   FrameStats& stats, RenderingMethod& method, Pipeline::Geometry& main_geometry);
 
-// The seed's unmasked reflection (`stencil` false; the opaque method, one bounce): after an
+// The unmasked reflection (`stencil` false; the opaque method, one bounce): after an
 // opaque frame rendered with nearest keys, each mirror's reflected pass is rendered everywhere
 // and shows wherever it is nearer than the scene's own nearest fragment, beyond the mirror's
 // edges; inside the mirror's visible pixels it is blended by the reflectivity.

@@ -324,7 +324,7 @@ uint64_t programs_compiled_from_source() {
 
 void Runtime::build_program() {
   auto t0 = std::chrono::steady_clock::now();
-  // Quiet unless asked (STRATA_KERNEL_BUILD_LOG, the CLI's -v): the only warnings the kernels
+  // Quiet unless asked (STRATA_KERNEL_BUILD_LOG=1): the only warnings the kernels
   // give are clang's notes that 16-wide vector arguments change the ABI without AVX-512, which
   // do not apply to functions that are all inlined (Runtime.KernelBuildWarnsOfNothingElse checks).
   const char* show = std::getenv("STRATA_KERNEL_BUILD_LOG");

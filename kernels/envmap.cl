@@ -14,7 +14,7 @@
  *     t = 0 is row 0 of the face. Ties of the major axis go to x, then y (as OpenEXR).
  *     Bilinear taps that fall off a face are fetched from the adjacent face; a tap off a corner
  *     is the average of the three texels that meet there.
- *   - sphere (ST_ENV_SPHERE): the seed's u = r_x / m + 1/2, v = r_y / m + 1/2 with
+ *   - sphere (ST_ENV_SPHERE): the classic u = r_x / m + 1/2, v = r_y / m + 1/2 with
  *     m = 2 sqrt(r_x^2 + r_y^2 + (r_z + 1)^2), r normalized, in the map's frame (viewer on +z);
  *     v = 1 is the top row. At the singular direction r = (0, 0, -1) the result is the rim
  *     average: the mean of ST_ENV_RIM_SAMPLES bilinear samples on the circle 1.5 texels inside
@@ -186,7 +186,7 @@ inline float4 env_sample_cube(__global const float* data, int n, float3 d) {
 
 /* ---- sphere ----------------------------------------------------------------------------------- */
 
-/* The seed's (u, v) of a reflection direction; returns 0 at the singular direction (0, 0, -1),
+/* The classic sphere-map (u, v) of a reflection direction; returns 0 at the singular direction (0, 0, -1),
  * where (u, v) is undefined (any point of the rim), 1 elsewhere. */
 inline int env_sphere_uv(float3 r, float2* uv) {
   float len = length(r);

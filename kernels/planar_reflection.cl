@@ -3,7 +3,7 @@
  * its plane, over the tiles the mirror covers (mirror_tile_mask); reflection_resolve puts what
  * that view saw over what it missed and stores it as the mirror's reflection image, which the
  * shading of the mirror's fragments reads (shade.cl mirror_row). mirror_stencil and mirror_blend
- * are the seed's unmasked reflection (`--no-stencil`, the opaque method only): the reflection
+ * are the unmasked reflection (`--no-stencil`, the opaque method only): the reflection
  * blended by nearest keys instead. docs/reflections.md. */
 #include "common.cl"
 #include "envmap.cl"

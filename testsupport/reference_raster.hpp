@@ -1,6 +1,6 @@
 // strata — an independent scalar reference of the rasterization contract (docs/rasterization.md).
 //
-// Written from the document alone, not from kernels/setup.cl or kernels/raster.cl, so that the
+// Written from the document alone, not from kernels/setup.cl or kernels/tile.cl, so that the
 // test suite can check the device rasterizer against it: identical coverage and primitives,
 // depth and barycentrics within a bound. Everything here is deliberately plain and slow: every
 // pixel of a triangle's bounding box is tested with the exact 64-bit integer edge equations

@@ -31,6 +31,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "generated_scenes.hpp"
+#include "fragment_lists.hpp"
 #include "pipeline.hpp"
 #include "runtime.hpp"
 #include "strata/renderer.hpp"
@@ -96,11 +97,7 @@ class Shapes {
     auto it = programs_.find(s.file);
     if (it == programs_.end()) {
       std::string root = STRATA_SOURCE_DIR;
-<<<<<<< HEAD:experiments/kernel_shapes/kernel_shapes.cpp
-      std::string opts = "-cl-std=CL1.2 -I " + root + "/include -I " + root + "/kernels -I " + root + "/experiments/kernel_shapes/shapes";
-=======
-      std::string opts = "-cl-std=CL1.2 -I " + root + "/kernels -I " + root + "/bench/shapes";
->>>>>>> api-headers:bench/kernel_shapes.cpp
+      std::string opts = "-cl-std=CL1.2 -I " + root + "/kernels -I " + root + "/experiments/kernel_shapes/shapes";
       cl_int err = CL_SUCCESS;
       cl::Program p(rt_.context(), read_text(root + "/experiments/kernel_shapes/shapes/" + s.file), false, &err);
       cl_check(err, "clCreateProgramWithSource");
@@ -144,19 +141,45 @@ std::string compare(const Result& got, const Result& want, int w) {
   return "";
 }
 
+// The library's passes the experiments compare with (host/fragment_lists.hpp, host/methods/).
+Pipeline::Coverage count_fragments(Pipeline& p, const Pipeline::Geometry& g, std::vector<uint32_t>& starts) {
+  return p.fragment_lists().count(g, starts);
+}
+void opaque_layer(Pipeline& p, const Pipeline::Geometry& g, bool keys) {
+  Pipeline::LayerTargets to;
+  to.image = &p.image(g);
+  if (keys) to.keys = &p.nearest_keys(g);
+  p.raster_layer(g, strata::detail::layer_params(ST_PEEL_NONE, ST_STIPPLE_NONE, ST_RESOLVE_OPAQUE, keys), "raster.layer",
+                 to);
+}
+Pipeline::TileResults raster_exact(Pipeline& p, const Pipeline::Geometry& g) {
+  Runtime& rt = p.runtime();
+  cl::Kernel k = rt.kernel("raster_exact");
+  cl_uint i = p.set_tile_args(k, g);
+  strata::detail::set_args_from(k, i, p.background(), p.image(g), p.tile_stats(g));
+  rt.launch("raster.exact", k, g.tiles, 1);
+  return p.tile_results(g);
+}
+cl::Buffer scratch(Runtime& rt, size_t bytes) {
+  cl_int err = CL_SUCCESS;
+  cl::Buffer b(rt.context(), CL_MEM_READ_WRITE, bytes, nullptr, &err);
+  cl_check(err, "clCreateBuffer(experiment scratch)");
+  return b;
+}
+
 // The library's answer: raster_count's "pixel_count" and the depth bits of the opaque layer's keys.
 Result library_reference(Pipeline& p, const Pipeline::Geometry& g) {
   Runtime& rt = p.runtime();
   size_t pixels = size_t(g.width) * size_t(g.height);
   std::vector<uint32_t> starts;
-  p.count_fragments(g, starts);
-  p.raster_layer(g, strata::detail::opaque_layer(true), "raster.layer");
+  count_fragments(p, g, starts);
+  opaque_layer(p, g, true);
   rt.take_stage_times();
   Result r{std::vector<uint32_t>(pixels), std::vector<float>(pixels)};
   std::vector<uint64_t> keys(pixels);
-  cl_check(rt.queue().enqueueReadBuffer(rt.buffer("pixel_count", 0), CL_TRUE, 0, pixels * 4, r.count.data()),
+  cl_check(rt.queue().enqueueReadBuffer(p.fragment_lists().pixel_counts(), CL_TRUE, 0, pixels * 4, r.count.data()),
            "clEnqueueReadBuffer(pixel_count)");
-  cl_check(rt.queue().enqueueReadBuffer(rt.buffer("nearest_key", 0), CL_TRUE, 0, pixels * 8, keys.data()),
+  cl_check(rt.queue().enqueueReadBuffer(p.nearest_keys(), CL_TRUE, 0, pixels * 8, keys.data()),
            "clEnqueueReadBuffer(nearest_key)");
   for (size_t i = 0; i < pixels; ++i) {
     uint32_t bits = keys[i] == ~uint64_t(0) ? 0x40000000u : uint32_t(keys[i] >> 32);  // none: 2.0f
@@ -201,7 +224,7 @@ void print_row(const char* key, const char* what, const Stats& s, double edge_te
               edge_tests / (s.median * 1e6), fragments / (s.median * 1e3));
 }
 
-// The exact method's tile kernel (raster.cl raster_exact: each tile's triangles sorted and
+// The exact method's tile kernel (kernels/methods/abuffer.cl raster_exact: each tile's triangles sorted and
 // composited in registers, a pixel sorted on its own only where they cross; no count pass, no
 // fragment storage) against the fragment lists (shapes/composite.cl: every pixel's
 // fragments filled into lists and insertion-sorted, after the count pass that sizes them). Both images must be bit-identical; rounds alternate the two. Besides device time, the
@@ -216,18 +239,16 @@ int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) 
     Pipeline p(rt, std::move(scene));
     Pipeline::Geometry g = p.setup_and_bin(vp, w, h);
     std::vector<uint32_t> starts;
-    Pipeline::Coverage cov = p.count_fragments(g, starts);
+    Pipeline::Coverage cov = count_fragments(p, g, starts);
     uint32_t capacity = 1;
     for (uint32_t t = 0; t < g.tiles; ++t) capacity = std::max(capacity, starts[t + 1] - starts[t]);
     const uint32_t slots = std::min<uint32_t>(64, g.tiles);
     size_t pixels = size_t(w) * size_t(h);
     cl::Kernel old_kernel = shapes.kernel(lists);
     cl_uint arg = p.set_tile_args(old_kernel, g);
-    strata::detail::set_args_from(old_kernel, arg, rt.buffer("pixel_count", 0), g.tiles, slots, capacity,
-                                  rt.buffer("frag_key", size_t(slots) * capacity * 8),
-                                  rt.buffer("frag_color", size_t(slots) * capacity * 16),
-                                  cl_float4{{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}},
-                                  rt.buffer("image", pixels * 16));
+    cl::Buffer frag_key = scratch(rt, size_t(slots) * capacity * 8), frag_color = scratch(rt, size_t(slots) * capacity * 16);
+    strata::detail::set_args_from(old_kernel, arg, p.fragment_lists().pixel_counts(), g.tiles, slots, capacity, frag_key,
+                                  frag_color, cl_float4{{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}}, p.image(g));
     auto run_old = [&] {
       cl::Event ev;
       cl_check(rt.queue().enqueueNDRangeKernel(old_kernel, cl::NullRange, cl::NDRange(slots), cl::NDRange(1), nullptr,
@@ -238,12 +259,12 @@ int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) 
     };
     auto image = [&] {
       std::vector<float> img(pixels * 4);
-      cl_check(rt.queue().enqueueReadBuffer(rt.buffer("image", 0), CL_TRUE, 0, img.size() * 4, img.data()),
+      cl_check(rt.queue().enqueueReadBuffer(p.image(), CL_TRUE, 0, img.size() * 4, img.data()),
                "clEnqueueReadBuffer(image)");
       return img;
     };
     rt.take_stage_times();
-    if (p.raster_exact(g).won != 0) {  // warm-up of each, checked
+    if (raster_exact(p, g).won != 0) {  // warm-up of each, checked
       std::fprintf(stderr, "strata-kernel-shapes: %s has tiles of more than 256 triangles, which raster_exact "
                            "leaves to the fragment lists\n", name.c_str());
       return 1;
@@ -272,8 +293,8 @@ int composite_experiment(Runtime& rt, Shapes& shapes, int w, int h, int repeat) 
     rt.take_stage_times();
     CpuTimes before = cpu_times();
     for (int r = 0; r < repeat; ++r) {
-      cpu_ms([&] { p.count_fragments(g, starts); }, count_cpu);
-      cpu_ms([&] { p.raster_exact(g); }, new_cpu);
+      cpu_ms([&] { count_fragments(p, g, starts); }, count_cpu);
+      cpu_ms([&] { raster_exact(p, g); }, new_cpu);
       for (auto& st : rt.take_stage_times()) {
         if (st.name == "raster.count") count_ms.push_back(st.ms);
         if (st.name == "raster.exact") new_ms.push_back(st.ms);
@@ -350,8 +371,7 @@ int main(int argc, char** argv) {
 
       // Check every shape on its first (warm-up) launch, outputs poisoned before.
       size_t pixels = size_t(w) * size_t(h);
-      cl::Buffer& out_count = rt.buffer("shapes.count", pixels * 4);
-      cl::Buffer& out_depth = rt.buffer("shapes.depth", pixels * 4);
+      cl::Buffer out_count = scratch(rt, pixels * 4), out_depth = scratch(rt, pixels * 4);
       struct Launch {
         cl::Kernel kernel;
         cl::NDRange global, local;
@@ -366,8 +386,8 @@ int main(int argc, char** argv) {
       Result shape_c;
       for (const Shape& s : kShapes) {
         Launch l{shapes.kernel(s), {}, {}};
-        strata::detail::set_args(l.kernel, rt.buffer("setup.triangles", 0), rt.buffer("bin.entries", 0),
-                                 rt.buffer("bin.tile_start", 0), g.tiles_x, w, h, out_count, out_depth);
+        strata::detail::set_args(l.kernel, p.setup_records(), p.bins(), p.tile_start(), g.tiles_x, w, h, out_count,
+                                 out_depth);
         size_t n = s.map == Map::Row ? size_t(g.tiles) * ST_TILE : g.tiles;
         if (s.map != Map::Pixel && n % s.local)
           throw strata::Error(std::string("shape ") + s.key + ": local size must divide the work-items");
@@ -406,9 +426,9 @@ int main(int argc, char** argv) {
         cl_check(rt.queue().finish(), "clFinish");
         for (size_t i = 0; i < evs.size(); ++i) ms[i].push_back(event_ms(evs[i]));
         std::vector<uint32_t> starts;
-        p.count_fragments(g, starts);
+        count_fragments(p, g, starts);
         lib_count.push_back(stage_ms("raster.count"));
-        p.raster_layer(g, strata::detail::opaque_layer(false), "raster.layer");
+        opaque_layer(p, g, false);
         lib_nearest.push_back(stage_ms("raster.layer"));
       }
       std::printf("  other processes meanwhile: %.2f cores busy on average\n", other_cores(before, cpu_times()));

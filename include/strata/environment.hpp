@@ -41,7 +41,8 @@ EnvironmentMap load_sphere_map(const std::string& path);
 
 // --- converting on the device -------------------------------------------------------------------
 // Every texel of the result takes the bilinear (for cubes: seamless) sample of `source` in the
-// direction of the texel's centre; sphere-map texels outside the unit disc are transparent black.
+// direction of the texel's centre; sphere-map texels outside the unit disc take the source's value at
+// −z (the rim's direction), which bilinear lookups near the rim blend in.
 
 EnvironmentMap convert_environment(Context& ctx, const EnvironmentMap& source, EnvironmentMap::Kind kind,
                                    int width, int height);
