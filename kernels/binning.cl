@@ -25,47 +25,33 @@ inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, in
   return 1;
 }
 
-/* The tiles a triangle touches, in row-major order, among those whose `mask` byte is set (every
- * tile when mask is 0: a view with no mask):
- *
- *   TouchedTiles w = touched_tiles(t);
- *   uint tile;
- *   while (next_touched_tile(&w, t, tiles_x, mask, &tile)) ...
- */
+/* The tiles a triangle's bounding box spans (tx0 … tx1, ty0 … ty1). */
 typedef struct {
-  int tx0, tx1, ty1; /* the tiles its bounding box spans */
-  int tx, ty;        /* the last tile visited */
-  int single;        /* one tile only: the box decides */
-} TouchedTiles;
+  int tx0, ty0, tx1, ty1;
+} TileSpan;
 
-inline TouchedTiles touched_tiles(__global const StSetupTri* t) {
-  TouchedTiles w;
-  w.tx0 = t->bbox[0] >> ST_TILE_SHIFT;
-  w.tx1 = t->bbox[2] >> ST_TILE_SHIFT;
-  w.ty1 = t->bbox[3] >> ST_TILE_SHIFT;
-  w.tx = w.tx0 - 1;
-  w.ty = t->bbox[1] >> ST_TILE_SHIFT;
-  w.single = w.tx0 == w.tx1 && w.ty == w.ty1;
-  return w;
+inline TileSpan tile_span(__global const StSetupTri* t) {
+  TileSpan s = {t->bbox[0] >> ST_TILE_SHIFT, t->bbox[1] >> ST_TILE_SHIFT, t->bbox[2] >> ST_TILE_SHIFT,
+                t->bbox[3] >> ST_TILE_SHIFT};
+  return s;
 }
 
-inline int next_touched_tile(TouchedTiles* w, __global const StSetupTri* t, uint tiles_x, __global const uchar* mask,
-                             uint* tile) {
-  for (;;) {
-    if (++w->tx > w->tx1) {
-      w->tx = w->tx0;
-      if (++w->ty > w->ty1) return 0;
-    }
-    uint k = (uint)(w->ty * (int)tiles_x + w->tx);
-    if (mask && !mask[k]) continue;
-    if (!w->single) {
-      int px0 = max(t->bbox[0], w->tx * ST_TILE), py0 = max(t->bbox[1], w->ty * ST_TILE);
-      int px1 = min(t->bbox[2], w->tx * ST_TILE + ST_TILE - 1), py1 = min(t->bbox[3], w->ty * ST_TILE + ST_TILE - 1);
-      if (!tile_touched(t, px0, py0, px1, py1)) continue;
-    }
-    *tile = k;
-    return 1;
-  }
+/* Whether the triangle touches tile (tx, ty) of its span, among the tiles whose `mask` byte is set
+ * (every tile when mask is 0: a view with no mask). A span of one tile needs no edge test. Walked
+ * in row-major order by both binning kernels:
+ *
+ *   TileSpan s = tile_span(t);
+ *   for (int ty = s.ty0; ty <= s.ty1; ++ty)
+ *     for (int tx = s.tx0; tx <= s.tx1; ++tx)
+ *       if (touches_tile(t, &s, tx, ty, tiles_x, mask)) ...
+ */
+inline int touches_tile(__global const StSetupTri* t, const TileSpan* s, int tx, int ty, uint tiles_x,
+                        __global const uchar* mask) {
+  if (mask && !mask[ty * (int)tiles_x + tx]) return 0;
+  if (s->tx0 == s->tx1 && s->ty0 == s->ty1) return 1;
+  int px0 = max(t->bbox[0], tx * ST_TILE), py0 = max(t->bbox[1], ty * ST_TILE);
+  int px1 = min(t->bbox[2], tx * ST_TILE + ST_TILE - 1), py1 = min(t->bbox[3], ty * ST_TILE + ST_TILE - 1);
+  return tile_touched(t, px0, py0, px1, py1);
 }
 
 /* bounds[c] for c = 0..chunks: the first triangle of chunk c (bounds[chunks] = count), from the
@@ -96,9 +82,10 @@ __kernel void bin_count(__global const StSetupTri* tris, __global const uint* bo
   uint begin = bounds[c], end = bounds[c + 1];
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
-    TouchedTiles w = touched_tiles(t);
-    uint k;
-    while (next_touched_tile(&w, t, tiles_x, tile_mask, &k)) row[k] += 1;
+    TileSpan sp = tile_span(t);
+    for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
+      for (int tx = sp.tx0; tx <= sp.tx1; ++tx)
+        if (touches_tile(t, &sp, tx, ty, tiles_x, tile_mask)) row[ty * (int)tiles_x + tx] += 1;
   }
 }
 
@@ -124,8 +111,12 @@ __kernel void bin_fill(__global const StSetupTri* tris, __global const uint* bou
   __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
-    TouchedTiles w = touched_tiles(t);
-    uint k;
-    while (next_touched_tile(&w, t, tiles_x, tile_mask, &k)) bins[tile_start[k] + cursor[k]++] = i;
+    TileSpan sp = tile_span(t);
+    for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
+      for (int tx = sp.tx0; tx <= sp.tx1; ++tx) {
+        if (!touches_tile(t, &sp, tx, ty, tiles_x, tile_mask)) continue;
+        uint k = (uint)(ty * (int)tiles_x + tx);
+        bins[tile_start[k] + cursor[k]++] = i;
+      }
   }
 }

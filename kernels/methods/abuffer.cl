@@ -122,13 +122,17 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
   return 1;
 }
 
-/* Row j's coverage mask of entry a in the segment of lanes xo … xo + ST_ROW_W − 1 (the values
- * cover_row reaches by adding the steps row by row); 0 outside its rows. */
+/* Whether entry a has row j among its rows. */
+inline int spans_row(const SortedTile* st, uint a, int j) {
+  uint sp = st->span[a];
+  return j >= (int)(sp & 0xFF) && j <= (int)((sp >> 8) & 0xFF);
+}
+
+/* Row j's coverage mask of entry a (spans_row) in the segment of lanes xo … xo + ST_ROW_W − 1:
+ * the values cover_row reaches by adding the steps row by row. */
 inline XI segment_mask(const SortedTile* st, uint a, int j, int xo, XI lanes) {
   uint sp = st->span[a];
-  int j0 = (int)(sp & 0xFF), j1 = (int)((sp >> 8) & 0xFF);
-  if (j < j0 || j > j1) return (XI)0;
-  int d = j - j0;
+  int d = j - (int)(sp & 0xFF);
   return (lanes >= (int)((sp >> 16) & 0xFF)) & (lanes <= (int)(sp >> 24)) &
          ((XI)(st->ke[0][a] + st->kb[0][a] * d + st->ka[0][a] * xo) + st->ka[0][a] * XLANES >= 0) &
          ((XI)(st->ke[1][a] + st->kb[1][a] * d + st->ka[1][a] * xo) + st->ka[1][a] * XLANES >= 0) &
@@ -254,6 +258,7 @@ __attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __gl
   uint np = 0;
   for (uint q = 0; q < st->n; ++q) {
     uint a = st->order[q];
+    if (!spans_row(st, a, j)) continue;
     XI m = segment_mask(st, a, j, xo, lanes);
     if (((int*)&m)[i] == 0) continue;
     SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
@@ -330,6 +335,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     Segment s = segment_start();
     for (uint q = 0; q < st.n; ++q) {
       uint a = st.order[q];
+      if (!spans_row(&st, a, j)) continue;
       XI m = segment_mask(&st, a, j, xo, lanes);
       if (!X_(any_lane)(m)) continue;
       s.count -= m; /* mask lanes are −1 */
