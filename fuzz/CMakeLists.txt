@@ -56,6 +56,7 @@ add_library(strata_scene_fuzzable STATIC
   ${STRATA_ROOT}/scene/primitives.cpp
   ${STRATA_ROOT}/scene/validate.cpp
   ${STRATA_ROOT}/host/key_ids.cpp
+  ${STRATA_ROOT}/host/device_scene.cpp
   ${STRATA_ROOT}/host/pipeline.cpp
   ${STRATA_ROOT}/host/options.cpp
   ${STRATA_ROOT}/host/scene_edit.cpp
