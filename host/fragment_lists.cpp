@@ -23,7 +23,7 @@ Pipeline::Coverage FragmentLists::count(const Pipeline::Geometry& g, std::vector
   cl::Buffer& tile_count = tile_count_.ensure(rt, size_t(g.tiles) * sizeof(uint32_t));
   cl::Buffer& start = tile_start_.ensure(rt, (size_t(g.tiles) + 1) * sizeof(uint32_t));
   cl::Kernel k = rt.kernel("raster_count");
-  set_args(k, p_.triangles_.get(rt), p_.bin_entries_.get(rt), p_.tile_start(), g.tiles_x, g.width, g.height,
+  set_args(k, p_.setup_records(), p_.bins(), p_.tile_start(), g.tiles_x, g.width, g.height,
            pixel_count, tile_count, p_.tile_stats(g), cl_uint(only_flagged));
   rt.launch("raster.count", k, g.tiles, kLocalTile);
   uint64_t fragments = p_.scan("frag.scan", tile_count, g.tiles, start);
@@ -90,9 +90,9 @@ void FragmentLists::run_composite(const Pipeline::Geometry& g, uint32_t slots, u
   set_args_from(k, i, pixel_count_.get(rt), g.tiles, slots, capacity, key_.ensure(rt, scratch * sizeof(uint64_t)),
                 color_.ensure(rt, scratch * sizeof(cl_float4)),
                 pieces ? piece_.ensure(rt, scratch * sizeof(uint32_t)) : p_.unused(), mode, order_buf,
-                p_.key_flags_.get(rt), pieces ? *pieces->root : p_.unused(), pieces ? *pieces->decisions : p_.unused(),
+                p_.key_flags(), pieces ? *pieces->root : p_.unused(), pieces ? *pieces->decisions : p_.unused(),
                 pieces ? *pieces->candidates : p_.unused(), eye_front, p_.device_scene().key_ids_buffer(),
-                p_.setup_offsets_.get(rt), p_.background(), p_.image(g), cl_uint(only_flagged), p_.tile_stats(g));
+                p_.setup_offsets(), p_.background(), p_.image(g), cl_uint(only_flagged), p_.tile_stats(g));
   rt.launch("raster.composite", k, slots, kLocalTile);
 }
 

@@ -69,6 +69,10 @@ class Pipeline {
   cl::Buffer& setup_records() { return triangles_.get(rt_); }
   cl::Buffer& bins() { return bin_entries_.get(rt_); }
   cl::Buffer& tile_start() { return tile_start_.get(rt_); }
+  // Per key id: the first setup record (triangles + 1 entries; setup.cl), and the ST_FLAG_* of its
+  // triangle in this view (the painter's order tells faces apart by it).
+  cl::Buffer& setup_offsets() { return setup_offsets_.get(rt_); }
+  cl::Buffer& key_flags() { return key_flags_.get(rt_); }
 
   // What the per-tile passes report (ST_TILE_STATS per tile, summed on the host).
   struct Coverage {
@@ -185,7 +189,6 @@ class Pipeline {
   std::unique_ptr<FragmentLists> fragments_;
   ReflectionBuffers reflection_;
 
-  friend class FragmentLists;
 };
 
 }  // namespace strata::detail
