@@ -50,13 +50,13 @@ DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(s
   use_environment(EnvmapKind::as_loaded);
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
   const uint32_t triangles = sc.triangle_count();
-  tri_mirror_.assign(triangles, ST_NONE);
+  std::vector<uint32_t> tri_mirror(triangles, ST_NONE);
   for (size_t m = 0; m < sc.mirrors.size(); ++m) {
     const Object& o = sc.objects.at(sc.mirrors[m].object);
     for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count && t < triangles; ++t)
-      tri_mirror_[t] = uint32_t(m);
+      tri_mirror[t] = uint32_t(m);
   }
-  tri_mirror_buf_ = upload_static(tri_mirror_, "triangle mirrors");
+  tri_mirror_buf_ = upload_static(tri_mirror, "triangle mirrors");
   cl_check(rt.queue().finish(), "clFinish");
   upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }

@@ -31,7 +31,6 @@ class DeviceScene {
   DeviceScene(const DeviceScene&) = delete;
   DeviceScene& operator=(const DeviceScene&) = delete;
 
-  Runtime& runtime() const { return rt_; }
   const Scene& scene() const { return scene_; }
 
   // Scene changes between frames, written in place into the uploaded buffers (the scene's copy
@@ -71,7 +70,6 @@ class DeviceScene {
   uint32_t light_count() const { return uint32_t(scene_.lights.size()); }
   // Per source triangle: the index of the mirror it belongs to, or ST_NONE.
   const cl::Buffer& triangle_mirrors() const { return tri_mirror_buf_; }
-  const std::vector<uint32_t>& triangle_mirror() const { return tri_mirror_; }
 
   // The key id of each triangle (strata::key_ids of the scene as edited) and its inverse (key id →
   // triangle index), on the host and on the device.
@@ -103,7 +101,6 @@ class DeviceScene {
   double upload_ms_ = 0;
   size_t scene_bytes_ = 0;
   std::vector<glm::vec3> object_centres_;
-  std::vector<uint32_t> tri_mirror_;
   cl::Buffer tri_mirror_buf_;
   cl::Buffer env_;
   uint32_t env_kind_ = ST_ENV_NONE;  // with ST_ENV_BOX for a box-projected lookup

@@ -10,6 +10,11 @@ constexpr uint64_t kFragmentBytes = sizeof(uint64_t) + 4 * sizeof(float);  // ke
 constexpr uint32_t kMaxSlots = 64;  // enough to balance the threads; more only costs memory
 }  // namespace
 
+Error budget_below_a_tile(uint64_t memory_budget) {
+  return Error("memory budget of " + std::to_string(memory_budget) + " bytes is below one tile's fragments",
+               ErrorKind::OutOfResources);
+}
+
 void record_coverage(FrameStats& s, const Pipeline::Coverage& c) {
   s.fragments = c.fragments;
   s.max_depth_complexity = c.max_depth_complexity;

@@ -62,6 +62,9 @@ class FragmentLists {
       color_{"fragment colours"}, piece_{"fragment pieces"}, order_{"draw order"}, eye_front_{"bsp eye sides"};
 };
 
+// The error of a method that cannot do without the fragment lists when composite() returned false.
+Error budget_below_a_tile(uint64_t memory_budget);
+
 // FrameStats' fragment counts from a pass's coverage.
 void record_coverage(FrameStats& s, const Pipeline::Coverage& c);
 

@@ -187,14 +187,9 @@ Pipeline::TileResults Pipeline::raster_layer(const Geometry& g, const StLayerPar
   lp.bg_g = bg.s[1];
   lp.bg_b = bg.s[2];
   lp.bg_a = bg.s[3];
-  cl::Kernel k = rt_.kernel("raster_layer");
-  cl_uint i = set_tile_args(k, g);
-  cl_check(k.setArg(i++, lp), "clSetKernelArg(layer params)");
-  for (cl::Buffer* b : {to.image, to.transmittance, to.layer_z, to.layer_id, to.keys})
-    cl_check(k.setArg(i++, b ? *b : unused()), "clSetKernelArg(raster_layer buffers)");
-  cl_check(k.setArg(i++, tile_stats(g)), "clSetKernelArg(raster_layer tile stats)");
-  rt_.launch(stage, k, g.tiles, kLocalTile);
-  return tile_results(g);
+  auto or_unused = [&](cl::Buffer* b) -> cl::Buffer& { return b ? *b : unused(); };
+  return tile_pass("raster_layer", stage.c_str(), g, lp, or_unused(to.image), or_unused(to.transmittance),
+                   or_unused(to.layer_z), or_unused(to.layer_id), or_unused(to.keys));
 }
 
 glm::vec3 Pipeline::view_eye() const {

@@ -94,6 +94,17 @@ class Pipeline {
   // tile_start, tiles_x, width, height, then SHADE_INPUT_ARGS); returns the next argument's index.
   cl_uint set_tile_args(cl::Kernel& k, const Geometry& g);
 
+  // One per-tile pass that reports tile statistics: kernel `name` with the tile arguments, then
+  // `args`, then the tile statistics (every such kernel's last argument), launched as `stage`
+  // over the tiles; returns the statistics it wrote.
+  template <typename... Args>
+  TileResults tile_pass(const char* name, const char* stage, const Geometry& g, const Args&... args) {
+    cl::Kernel k = rt_.kernel(name);
+    set_args_from(k, set_tile_args(k, g), args..., tile_stats(g));
+    rt_.launch(stage, k, g.tiles, kLocalTile);
+    return tile_results(g);
+  }
+
   // The frame's shared buffers, sized for `g`: the premultiplied image every method writes, the
   // per-tile statistics, each pixel's nearest key (the opaque pass, when asked).
   cl::Buffer& image(const Geometry& g) { return image_.ensure(rt_, g.pixels() * sizeof(cl_float4)); }

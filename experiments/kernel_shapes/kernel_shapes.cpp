@@ -153,12 +153,7 @@ void opaque_layer(Pipeline& p, const Pipeline::Geometry& g, bool keys) {
                  to);
 }
 Pipeline::TileResults raster_exact(Pipeline& p, const Pipeline::Geometry& g) {
-  Runtime& rt = p.runtime();
-  cl::Kernel k = rt.kernel("raster_exact");
-  cl_uint i = p.set_tile_args(k, g);
-  strata::detail::set_args_from(k, i, p.background(), p.image(g), p.tile_stats(g));
-  rt.launch("raster.exact", k, g.tiles, 1);
-  return p.tile_results(g);
+  return p.tile_pass("raster_exact", "raster.exact", g, p.background(), p.image(g));
 }
 cl::Buffer scratch(Runtime& rt, size_t bytes) {
   cl_int err = CL_SUCCESS;

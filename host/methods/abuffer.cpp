@@ -12,12 +12,8 @@ namespace {
 class ABuffer final : public RenderingMethod {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
-    Runtime& rt = p.runtime();
-    cl::Kernel k = rt.kernel("raster_exact");
-    cl_uint i = p.set_tile_args(k, g);
-    set_args_from(k, i, p.background(), p.image(g), p.tile_stats(g));
-    rt.launch("raster.exact", k, g.tiles, kLocalTile);
-    auto r = p.tile_results(g);  // won: the tiles of more than ST_TILE_SORT_MAX triangles
+    // won: the tiles of more than ST_TILE_SORT_MAX triangles
+    auto r = p.tile_pass("raster_exact", "raster.exact", g, p.background(), p.image(g));
     record_coverage(s, r.coverage);
     s.passes = 1;
     s.layers = s.max_depth_complexity;

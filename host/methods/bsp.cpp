@@ -71,8 +71,7 @@ class Bsp final : public RenderingMethod {
     FragmentLists::Pieces pieces{&root_, &decisions_, &candidates_, &eye_front};
     FragmentLists::Order order{&table, &pieces};
     if (!p.fragment_lists().composite(g, order, o.memory_budget, s))
-      throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments",
-                  ErrorKind::OutOfResources);
+      throw budget_below_a_tile(o.memory_budget);
     const BspStats& st = tree.stats();
     s.bsp_build_ms = st.build_ms;
     s.bsp_nodes = st.nodes;

@@ -22,12 +22,8 @@ class DualPeel final : public RenderingMethod {
     rt.launch("dual.init", init, pixels, kLocal1D);
     const uint32_t max_passes = o.layers > 0 ? uint32_t(o.layers + 1) / 2 : ~0u;
     for (uint32_t pass = 1;; ++pass) {
-      cl::Kernel k = rt.kernel("raster_dual_peel");
-      cl_uint i = p.set_tile_args(k, g);
-      for (cl::Buffer* b : state) cl_check(k.setArg(i++, *b), "clSetKernelArg(raster_dual_peel)");
-      cl_check(k.setArg(i++, p.tile_stats(g)), "clSetKernelArg(raster_dual_peel)");
-      rt.launch("raster.dual_peel", k, g.tiles, kLocalTile);
-      auto r = p.tile_results(g);
+      auto r = p.tile_pass("raster_dual_peel", "raster.dual_peel", g, *state[0], *state[1], *state[2], *state[3],
+                           *state[4], *state[5], *state[6]);
       s.passes = pass;
       if (pass == 1) record_coverage(s, r.coverage);
       if (r.won == 0) break;

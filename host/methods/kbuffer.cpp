@@ -11,13 +11,9 @@ constexpr int kKBufferDefault = 4;
 class KBuffer final : public RenderingMethod {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
-    Runtime& rt = p.runtime();
     const uint32_t k_slots = uint32_t(o.layers > 0 ? o.layers : kKBufferDefault);
-    cl::Kernel k = rt.kernel("raster_kbuffer");
-    cl_uint i = p.set_tile_args(k, g);
-    set_args_from(k, i, p.background(), cl_uint(k_slots), p.image(g), p.tile_stats(g));
-    rt.launch("raster.kbuffer", k, g.tiles, kLocalTile);
-    record_coverage(s, p.tile_results(g).coverage);
+    record_coverage(s, p.tile_pass("raster_kbuffer", "raster.kbuffer", g, p.background(), cl_uint(k_slots), p.image(g))
+                           .coverage);
     s.passes = 1;
     s.layers = k_slots;
   }

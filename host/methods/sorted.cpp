@@ -57,8 +57,7 @@ class Painter final : public RenderingMethod {
     FragmentLists::Order order;
     order.table = &table;
     if (!p.fragment_lists().composite(g, order, o.memory_budget, s))
-      throw Error("memory budget of " + std::to_string(o.memory_budget) + " bytes is below one tile's fragments",
-                  ErrorKind::OutOfResources);
+      throw budget_below_a_tile(o.memory_budget);
   }
 
  private:

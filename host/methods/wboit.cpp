@@ -9,13 +9,9 @@ namespace {
 class Wboit final : public RenderingMethod {
  public:
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&, FrameStats& s) override {
-    Runtime& rt = p.runtime();
-    cl::Kernel k = rt.kernel("raster_wboit");
-    cl_uint i = p.set_tile_args(k, g);
     const Camera& cam = p.scene().camera;
-    set_args_from(k, i, p.background(), cam.near, cam.far, p.image(g), p.tile_stats(g));
-    rt.launch("raster.wboit", k, g.tiles, kLocalTile);
-    record_coverage(s, p.tile_results(g).coverage);
+    record_coverage(s, p.tile_pass("raster_wboit", "raster.wboit", g, p.background(), cam.near, cam.far, p.image(g))
+                           .coverage);
     s.passes = 1;
     s.layers = 1;
   }
