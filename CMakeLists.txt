@@ -43,6 +43,7 @@ endif()
 set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shared.h
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/common.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/lanes.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/scan.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/setup.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/binning.cl

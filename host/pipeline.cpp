@@ -100,9 +100,10 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& counts = setup_counts_.ensure(rt_, size_t(triangles) * sizeof(uint32_t));
   cl::Buffer& offsets = setup_offsets_.ensure(rt_, (size_t(triangles) + 1) * sizeof(uint32_t));
   cl::Kernel k = rt_.kernel("setup_count");
-  set_args(k, scene_.positions(), triangles, mvp, width, height, sp, scene_.key_ids_buffer(), counts, stats,
+  set_args(k, scene_.positions(), triangles, mvp, width, height, sp, scene_.primitive_of_key_buffer(), counts, stats,
            key_flags_.ensure(rt_, size_t(triangles) * sizeof(uint32_t)));
-  rt_.launch("setup.count", k, triangles, kLocal1D);
+  const size_t blocks = (size_t(triangles) + rt_.info().row_width - 1) / rt_.info().row_width;  // setup.cl
+  rt_.launch("setup.count", k, blocks, kLocalSetup);
   uint64_t total = scan("setup.scan", counts, triangles, offsets);
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = triangles_.ensure(rt_, size_t(total) * sizeof(StSetupTri));
@@ -111,7 +112,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
   set_args(k, scene_.positions(), triangles, mvp, width, height, sp, scene_.primitive_of_key_buffer(), offsets, tris,
            work, work_cap);
-  rt_.launch("setup.emit", k, triangles, kLocal1D);
+  rt_.launch("setup.emit", k, blocks, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
 

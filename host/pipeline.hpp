@@ -27,6 +27,7 @@ glm::mat4 view_projection(const Camera& camera, int width, int height);
 // work-item a group.
 constexpr size_t kLocal1D = 64;
 constexpr size_t kLocalTile = 1;
+constexpr size_t kLocalSetup = 8;  // blocks of row-width triangles (setup.cl) per work-group
 
 // The parameters of one raster_layer pass: which fragments compete for a pixel (all, those
 // behind the previous layer, those a stipple pattern lets through) and what happens to the

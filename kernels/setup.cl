@@ -1,14 +1,22 @@
 /* strata — vertex transform and triangle setup (docs/rasterization.md §1–§5).
  *
  * setup_count: per source triangle, how many setup triangles it yields (0..7) and the counters,
- *              stored at the triangle's key id (its canonical rank, key_ids[prim]).
+ *              stored at the triangle's key id (its canonical rank).
  * setup_emit:  the same work again, writing the triangles at the offsets scanned in key-id
  *              order, so the output is in key-id order and sized exactly (no per-triangle
  *              worst-case slots). Binning keeps that order, so every tile sees its triangles in
  *              key-id order: a strict depth comparison in arrival order is the key's order, and
  *              no per-tile loop depends on where a triangle sits in the scene's list. It also
- *              writes each one's binning work: the tiles its bounding box spans. */
-#include "common.cl"
+ *              writes each one's binning work: the tiles its bounding box spans.
+ *
+ * Both work on blocks of ST_ROW_W key ids, one triangle per vector lane (lanes.cl): transform,
+ * the clip test, snapping, orientation, the bounding box and the record are vector arithmetic.
+ * A triangle that crosses a clip plane (or has a vertex at w = 0) leaves its lane for the scalar
+ * clipper below, out of line: few triangles need it, and its arrays stay off the block's frame.
+ * The two paths do the same float operations, so a triangle's record has the same bits on
+ * either. Recomputing the transform in setup_emit costs less than storing and reloading the
+ * snapped vertices would (they are 48 bytes a triangle; the positions are 36). */
+#include "lanes.cl"
 
 typedef struct {
   float4 c;  /* clip position */
@@ -183,8 +191,9 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
 }
 
 /* Clips and sets up source triangle `prim` (key id `key_id`); writes up to 7 records to out
- * (when out != 0) and returns how many were accepted. Counters go to stats (when stats != 0). */
-inline int setup_source_triangle(__global const float* positions, __constant const float* mvp,
+ * (when out != 0) and returns how many were accepted. Counters go to stats (when stats != 0).
+ * The scalar path: the blocks below send it only the triangles that need clipping. */
+__attribute__((noinline)) int setup_source_triangle(__global const float* positions, __constant const float* mvp,
                                  uint prim, uint key_id, int width, int height, StSetupParams sp,
                                  __global StSetupTri* out, __global uint* work, volatile __global uint* stats,
                                  uint* flags) {
@@ -248,30 +257,245 @@ inline int setup_source_triangle(__global const float* positions, __constant con
   return accepted;
 }
 
-/* counts[key] and key_flags[key], key = key_ids[prim]: the setup triangles the primitive yields
- * and the ST_FLAG_* of its first accepted one (its facing, for methods that order by face). */
-__kernel void setup_count(__global const float* positions, uint triangles, __constant const float* mvp,
-                          int width, int height, StSetupParams sp, __global const uint* key_ids,
-                          __global uint* counts, volatile __global uint* stats, __global uint* key_flags) {
-  uint prim = get_global_id(0);
-  if (prim >= triangles) return;
-  uint key = key_ids[prim], flags;
-  counts[key] = (uint)setup_source_triangle(positions, mvp, prim, key, width, height, sp, 0, 0, stats, &flags);
-  key_flags[key] = flags;
+/* A block of ST_ROW_W triangles after transform, snapping and orientation, one per lane. Lanes
+ * are -1 (true) or 0 in the masks. */
+typedef struct {
+  XI X[3], Y[3];          /* snapped, 8 sub-pixel bits; oriented so that area2 < 0 */
+  XF z[3], iw[3], uw[3], vw[3];
+  XD area2;               /* exact (products of 24-bit integers) */
+  XI flags;               /* ST_FLAG_* */
+  XI bx0, by0, bx1, by1;  /* inclusive pixels, clamped to the image */
+  XI accepted;            /* one setup triangle from the vector path */
+  XI slow;                /* the lane needs the clipper: setup_source_triangle */
+  XI nan, degenerate;     /* for the counters */
+} SetupBlock;
+
+/* Clip-space position of one vertex of each lane. */
+typedef struct {
+  XF x, y, z, w;
+} XClip;
+
+inline XClip x_transform(__constant const float* m, XF x, XF y, XF z) {
+  XClip c;
+  c.x = ((m[0] * x + m[4] * y) + m[8] * z) + m[12];
+  c.y = ((m[1] * x + m[5] * y) + m[9] * z) + m[13];
+  c.z = ((m[2] * x + m[6] * y) + m[10] * z) + m[14];
+  c.w = ((m[3] * x + m[7] * y) + m[11] * z) + m[15];
+  return c;
 }
 
-/* One work-item per key id (primitive_of_key[key]: its triangle), so the records are written in
- * order and only the vertices are read out of order. Each record's work is capped at work_cap
- * (the host's (2^32 − 1) / records), so that its 32-bit prefix cannot wrap. */
+/* Lanes where the vertex is outside one of the planes clip_polygon tests (plane_distance's
+ * arithmetic), or at w <= 0 (where projecting would divide by zero: the scalar path decides). */
+inline XI x_outside(XClip c, float gx, float gy, float4 user, uint user_clip) {
+  XI out = isless(c.z + c.w, 0.0f) | isless(c.w - c.z, 0.0f) | isless(c.x + gx * c.w, 0.0f) |
+           isless(gx * c.w - c.x, 0.0f) | isless(c.y + gy * c.w, 0.0f) | isless(gy * c.w - c.y, 0.0f) |
+           islessequal(c.w, 0.0f);
+  if (user_clip) out |= isless(((user.x * c.x + user.y * c.y) + user.z * c.z) + user.w * c.w, 0.0f);
+  return out;
+}
+
+inline XI x_finite(XClip c) { return isfinite(c.x) & isfinite(c.y) & isfinite(c.z) & isfinite(c.w); }
+
+/* Swaps vertices 1 and 2 where m is set. */
+inline void swap12_i(XI* v, XI m) {
+  XI t = v[1];
+  v[1] = select(v[1], v[2], m);
+  v[2] = select(v[2], t, m);
+}
+inline void swap12_f(XF* v, XI m) {
+  XF t = v[1];
+  v[1] = select(v[1], v[2], m);
+  v[2] = select(v[2], t, m);
+}
+
+/* The lanes' source triangles (prims; valid lanes only) through project_xy, project_rest and
+ * triangle_accepted, vector for vector. */
+__attribute__((always_inline)) inline void setup_block(__global const float* positions, __constant const float* mvp,
+                                                       XU prims, XI valid, int width, int height, StSetupParams sp,
+                                                       SetupBlock* b) {
+  uint at[ST_ROW_W]; /* each lane's first position (lanes that are not valid read triangle 0's) */
+  X_VSTORE(select((XU)0u, prims * 9u, X_AS_UINT(valid)), 0, at);
+  const float gx = 2.0f * ST_GUARD_BAND_PX / (float)width, gy = 2.0f * ST_GUARD_BAND_PX / (float)height;
+  const float4 user = (float4)(sp.clip_x, sp.clip_y, sp.clip_z, sp.clip_w);
+  const float half_w = 0.5f * (float)width, half_h = 0.5f * (float)height;
+  XI finite = valid, outside = (XI)0;
+  for (int k = 0; k < 3; ++k) {
+    __global const float* p = positions + 3 * k;
+    XClip c = x_transform(mvp, x_gather(p, at), x_gather(p + 1, at), x_gather(p + 2, at));
+    finite &= x_finite(c);
+    outside |= x_outside(c, gx, gy, user, sp.user_clip);
+    XF x_px = (c.x / c.w + 1.0f) * half_w, y_px = (1.0f - c.y / c.w) * half_h;
+    b->X[k] = X_CONV_INT(rint(x_px * 256.0f));
+    b->Y[k] = X_CONV_INT(rint(y_px * 256.0f));
+    b->z[k] = (c.z / c.w) * 0.5f + 0.5f;
+    b->iw[k] = 1.0f / c.w;
+  }
+  /* u/w, v/w of the barycentrics (0,0), (1,0), (0,1): 0/w is +0 for w > 0, 1/w is iw */
+  b->uw[0] = b->uw[2] = b->vw[0] = b->vw[1] = (XF)0.0f;
+  b->uw[1] = b->iw[1];
+  b->vw[2] = b->iw[2];
+  b->nan = valid & ~finite;
+  b->slow = finite & outside;
+  XI fast = finite & ~outside;
+  XD a2 = X_CONV_DOUBLE(b->X[1] - b->X[0]) * X_CONV_DOUBLE(b->Y[2] - b->Y[0]) -
+          X_CONV_DOUBLE(b->X[2] - b->X[0]) * X_CONV_DOUBLE(b->Y[1] - b->Y[0]);
+  XI zero = X_CONV_INT(a2 == 0.0), back = X_CONV_INT(a2 > 0.0); /* long masks, as int masks */
+  b->degenerate = fast & zero;
+  swap12_i(b->X, back);
+  swap12_i(b->Y, back);
+  swap12_f(b->z, back);
+  swap12_f(b->iw, back);
+  swap12_f(b->uw, back);
+  swap12_f(b->vw, back);
+  b->area2 = select(a2, -a2, a2 > 0.0);
+  b->flags = (back & (XI)ST_FLAG_BACK_FACING) ^ (XI)(sp.flip_winding ? ST_FLAG_BACK_FACING : 0u);
+  XI minX = min(b->X[0], min(b->X[1], b->X[2])), maxX = max(b->X[0], max(b->X[1], b->X[2]));
+  XI minY = min(b->Y[0], min(b->Y[1], b->Y[2])), maxY = max(b->Y[0], max(b->Y[1], b->Y[2]));
+  /* pixel i is a candidate iff its centre 256 i + 128 lies in [minX, maxX]; >> 8 floors */
+  b->bx0 = max((minX - 128 + 255) >> 8, 0);
+  b->bx1 = min((maxX - 128) >> 8, width - 1);
+  b->by0 = max((minY - 128 + 255) >> 8, 0);
+  b->by1 = min((maxY - 128) >> 8, height - 1);
+  b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1);
+}
+
+/* The block of key ids key0 … key0 + ST_ROW_W − 1: their primitives (*prims) and the lanes that
+ * are triangles of the pass (below `triangles`, not left out by sp). */
+inline XI block_prims(uint key0, uint triangles, __global const uint* primitive_of_key, StSetupParams sp,
+                      XU* prims) {
+  uint p[ST_ROW_W];
+  int v[ST_ROW_W];
+  for (int i = 0; i < ST_ROW_W; ++i) {
+    uint key = key0 + (uint)i;
+    uint prim = key < triangles ? primitive_of_key[key] : 0u;
+    int kept = !(prim - sp.skip_first < sp.skip_count) && !(sp.keep_count && prim - sp.keep_first >= sp.keep_count);
+    p[i] = prim;
+    v[i] = key < triangles && kept ? -1 : 0;
+  }
+  *prims = X_VLOAD(0, p);
+  return X_VLOAD(0, v);
+}
+
+/* counts[key] and key_flags[key] for a block of key ids: the setup triangles each one's
+ * primitive yields and the ST_FLAG_* of its first accepted one (its facing, for methods that
+ * order by face). */
+__kernel void setup_count(__global const float* positions, uint triangles, __constant const float* mvp,
+                          int width, int height, StSetupParams sp, __global const uint* primitive_of_key,
+                          __global uint* counts, volatile __global uint* stats, __global uint* key_flags) {
+  uint key0 = get_global_id(0) * ST_ROW_W;
+  if (key0 >= triangles) return;
+  XU prims;
+  XI valid = block_prims(key0, triangles, primitive_of_key, sp, &prims);
+  SetupBlock b;
+  setup_block(positions, mvp, prims, valid, width, height, sp, &b);
+  uint n[ST_ROW_W], f[ST_ROW_W];
+  X_VSTORE(X_AS_UINT(b.accepted & 1), 0, n);
+  X_VSTORE(X_AS_UINT(b.accepted & b.flags), 0, f);
+  for (int i = 0; i < ST_ROW_W; ++i)
+    if (((int*)&b.slow)[i])
+      n[i] = (uint)setup_source_triangle(positions, mvp, X_LANE_U(prims, i), key0 + (uint)i, width, height, sp, 0, 0,
+                                         stats, &f[i]);
+  uint nan = 0, degenerate = 0;
+  for (int i = 0; i < ST_ROW_W && key0 + (uint)i < triangles; ++i) {
+    counts[key0 + i] = n[i];
+    key_flags[key0 + i] = f[i];
+    nan += ((int*)&b.nan)[i] & 1;
+    degenerate += ((int*)&b.degenerate)[i] & 1;
+  }
+  if (nan) atomic_add(&stats[ST_STAT_NAN], nan);
+  if (degenerate) atomic_add(&stats[ST_STAT_DEGENERATE], degenerate);
+}
+
+/* The setup records of a block's vector lanes: setup_triangle's arithmetic, vector for vector.
+ * The edge constants are exact in double (products of 24-bit integers, and floor of a division
+ * by 256). */
+typedef struct {
+  XD K[3];
+  XI A[3], B[3];
+  XF ox, oy, pz[3], pw[3], pu[3], pv[3]; /* plane origin; planes as (value, d/dx, d/dy) */
+  XI work;                               /* the tiles the bounding box spans */
+} XRecord;
+
+inline void x_plane(XF* out, const XF* f, XF x10, XF y10, XF x20, XF y20, XF D) {
+  out[0] = f[0];
+  out[1] = ((f[1] - f[0]) * y20 - (f[2] - f[0]) * y10) / D;
+  out[2] = ((f[2] - f[0]) * x10 - (f[1] - f[0]) * x20) / D;
+}
+
+__attribute__((always_inline)) inline void x_record(const SetupBlock* b, XRecord* r) {
+  for (int e = 0; e < 3; ++e) {
+    int i = e, j = (e + 1) % 3;
+    XI dx = b->X[j] - b->X[i], dy = b->Y[j] - b->Y[i];
+    XI bias = ((dy > 0) | ((dy == 0) & (dx < 0))) + 1; /* top-left rule: 0 on top and left edges */
+    XD c = X_CONV_DOUBLE(dy) * X_CONV_DOUBLE(128 - b->X[i]) - X_CONV_DOUBLE(dx) * X_CONV_DOUBLE(128 - b->Y[i]);
+    r->K[e] = floor((c - X_CONV_DOUBLE(bias)) * (1.0 / 256.0));
+    r->A[e] = dy;
+    r->B[e] = -dx;
+  }
+  XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
+  XF x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - x0, y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - y0;
+  XF x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - x0, y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - y0;
+  XF D = X_CONV_FLOAT(b->area2) * (1.0f / 65536.0f); /* exact area: float products cancel on slivers */
+  r->ox = x0;
+  r->oy = y0;
+  x_plane(r->pz, b->z, x10, y10, x20, y20, D);
+  x_plane(r->pw, b->iw, x10, y10, x20, y20, D);
+  x_plane(r->pu, b->uw, x10, y10, x20, y20, D);
+  x_plane(r->pv, b->vw, x10, y10, x20, y20, D);
+  r->work = ((b->bx1 >> ST_TILE_SHIFT) - (b->bx0 >> ST_TILE_SHIFT) + 1) *
+            ((b->by1 >> ST_TILE_SHIFT) - (b->by0 >> ST_TILE_SHIFT) + 1);
+}
+
+/* Lane i of a block as setup record *t (setup_triangle's fields), written field by field: a
+ * record assembled in private memory and copied stalls on store forwarding. */
+inline void lane_record(const SetupBlock* b, const XRecord* r, int i, uint prim, uint key_id, __global StSetupTri* t) {
+  for (int e = 0; e < 3; ++e) {
+    t->K[e] = (long)((const double*)&r->K[e])[i];
+    t->A[e] = X_LANE_I(r->A[e], i);
+    t->B[e] = X_LANE_I(r->B[e], i);
+  }
+  t->bbox[0] = X_LANE_I(b->bx0, i);
+  t->bbox[1] = X_LANE_I(b->by0, i);
+  t->bbox[2] = X_LANE_I(b->bx1, i);
+  t->bbox[3] = X_LANE_I(b->by1, i);
+  t->ox = X_LANE_F(r->ox, i);
+  t->oy = X_LANE_F(r->oy, i);
+  t->z0 = X_LANE_F(r->pz[0], i); t->zx = X_LANE_F(r->pz[1], i); t->zy = X_LANE_F(r->pz[2], i);
+  t->w0 = X_LANE_F(r->pw[0], i); t->wx = X_LANE_F(r->pw[1], i); t->wy = X_LANE_F(r->pw[2], i);
+  t->u0 = X_LANE_F(r->pu[0], i); t->ux = X_LANE_F(r->pu[1], i); t->uy = X_LANE_F(r->pu[2], i);
+  t->v0 = X_LANE_F(r->pv[0], i); t->vx = X_LANE_F(r->pv[1], i); t->vy = X_LANE_F(r->pv[2], i);
+  t->prim = prim;
+  t->id_flags = key_id << ST_FLAG_BITS | (uint)X_LANE_I(b->flags, i);
+}
+
+/* A block of key ids, so the records are written in order and only the vertices are read out of
+ * order. Each record's work is capped at work_cap (the host's (2^32 − 1) / records), so that its
+ * 32-bit prefix cannot wrap. */
 __kernel void setup_emit(__global const float* positions, uint triangles, __constant const float* mvp,
                          int width, int height, StSetupParams sp, __global const uint* primitive_of_key,
                          __global const uint* offsets, __global StSetupTri* out, __global uint* work,
                          uint work_cap) {
-  uint key = get_global_id(0);
-  if (key >= triangles) return;
-  uint first = offsets[key], n = offsets[key + 1] - first;
-  if (n == 0) return;
-  uint prim = primitive_of_key[key], flags;
-  setup_source_triangle(positions, mvp, prim, key, width, height, sp, out + first, work + first, 0, &flags);
-  for (uint k = first; k < first + n; ++k) work[k] = min(work[k], work_cap);
+  uint key0 = get_global_id(0) * ST_ROW_W;
+  if (key0 >= triangles) return;
+  uint end = min(key0 + ST_ROW_W, triangles);
+  if (offsets[end] == offsets[key0]) return; /* nothing of the block is in view */
+  XU prims;
+  XI valid = block_prims(key0, triangles, primitive_of_key, sp, &prims);
+  SetupBlock b;
+  setup_block(positions, mvp, prims, valid, width, height, sp, &b);
+  XRecord r;
+  x_record(&b, &r);
+  for (uint key = key0; key < end; ++key) {
+    int i = (int)(key - key0);
+    uint first = offsets[key], n = offsets[key + 1] - first, prim = X_LANE_U(prims, i);
+    if (n == 0) continue;
+    if (X_LANE_I(b.slow, i)) {
+      uint flags;
+      setup_source_triangle(positions, mvp, prim, key, width, height, sp, out + first, work + first, 0, &flags);
+      for (uint k = first; k < first + n; ++k) work[k] = min(work[k], work_cap);
+      continue;
+    }
+    lane_record(&b, &r, i, prim, key, out + first);
+    work[first] = min((uint)X_LANE_I(r.work, i), work_cap);
+  }
 }

@@ -3,16 +3,8 @@
  * statistics, and the shading inputs. */
 #ifndef STRATA_TILE_CL
 #define STRATA_TILE_CL
+#include "lanes.cl"
 #include "shade.cl"
-
-/* Whether any lane of a mask is set: a reduction PoCL compiles to a few vector ors, where its
- * any() tests the 16 lanes one by one. */
-inline int any_lane(int16 m) {
-  int8 a = m.lo | m.hi;
-  int4 b = a.lo | a.hi;
-  int2 c = b.lo | b.hi;
-  return (c.x | c.y) < 0;
-}
 
 /* Whether every lane of a mask is set. */
 inline int all_lanes(int16 m) {

@@ -16,37 +16,9 @@
  * ST_TILE_SORT_MAX triangles, nothing but zeros and ST_TS_WON = 1: the host then composites those
  * tiles from fragment lists (raster_count, raster_composite with only_flagged). */
 
-/* The row width: a tile row is composited as 16 / ST_ROW_W segments of ST_ROW_W lanes, so that
- * the row's state (accumulator, transmittance, last key, two held-back fragments: 20 vectors)
- * fits the device's registers — 16 lanes on 512-bit vector units, 8 on 256-bit ones (the host
- * passes -DST_ROW_W from CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT, or STRATA_VECTOR_WIDTH). Every
- * lane does the same operations at either width: the same bits. */
-#ifndef ST_ROW_W
-#define ST_ROW_W 16
-#endif
-#if ST_ROW_W == 8
-#define XF float8
-#define XI int8
-#define XU uint8
-#define X_(name) name##8
-#define XLANES ((int8)(0, 1, 2, 3, 4, 5, 6, 7))
-#define X_CONV_FLOAT convert_float8
-inline int any_lane8(int8 m) {
-  int4 b = m.lo | m.hi;
-  int2 c = b.lo | b.hi;
-  return (c.x | c.y) < 0;
-}
-#elif ST_ROW_W == 16
-#define XF float16
-#define XI int16
-#define XU uint16
-#define X_(name) name##16
-#define XLANES LANES16
-#define X_CONV_FLOAT convert_float16
-#define any_lane16 any_lane
-#else
-#error "ST_ROW_W must be 8 or 16"
-#endif
+/* The row width (lanes.cl): a tile row is composited as 16 / ST_ROW_W segments of ST_ROW_W lanes,
+ * so that the row's state (accumulator, transmittance, last key, two held-back fragments: 20
+ * vectors) fits the device's registers. */
 #define X_SEGMENTS (ST_TILE / ST_ROW_W)
 
 /* Key order of the lanes: (z, id) before (lz, lid). */
