@@ -31,6 +31,30 @@ int compare_vertices(const Vec3* a, const Vec3* b) {
   return 0;
 }
 
+// A float's bits mapped so that unsigned order is numeric order (−0 just below +0).
+uint32_t ordered(float f) {
+  uint32_t b = bits(f);
+  return (b & 0x80000000u) ? ~b : b | 0x80000000u;
+}
+
+// Bits 0..20 of v spread to every third bit.
+uint64_t spread3(uint32_t v) {
+  uint64_t x = v & 0x1fffffu;
+  x = (x | x << 32) & 0x1f00000000ffffull;
+  x = (x | x << 16) & 0x1f0000ff0000ffull;
+  x = (x | x << 8) & 0x100f00f00f00f00full;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ull;
+  x = (x | x << 2) & 0x1249249249249249ull;
+  return x;
+}
+
+// The Morton code of a position's top 21 ordered bits per axis (sign, exponent and 12 mantissa
+// bits): triangles near each other in space get near codes at every scale, so the records that
+// setup writes in key-id order, and each tile's bin, lie close together in memory.
+uint64_t morton(const Vec3& v) {
+  return spread3(ordered(v.x) >> 11) << 2 | spread3(ordered(v.y) >> 11) << 1 | spread3(ordered(v.z) >> 11);
+}
+
 // StMaterial as 32-bit words (floats by their bits): the material as the kernels read it.
 constexpr size_t kMaterialWords = sizeof(StMaterial) / sizeof(uint32_t);
 static_assert(sizeof(StMaterial) % sizeof(uint32_t) == 0);
@@ -68,17 +92,14 @@ std::vector<uint32_t> key_ids(const Scene& sc) {
     material_class[by_content[i]] =
         material_class[by_content[i - 1]] + (words[by_content[i]] != words[by_content[i - 1]] ? 1u : 0u);
 
-  // Triangles by (positions, normals, material class, index); the first two coordinates' bits
-  // travel with the index so that most comparisons stay in the array being sorted.
+  // Triangles by (vertex 0's Morton code, positions, normals, material class, index); the code
+  // travels with the index so that most comparisons stay in the array being sorted.
   struct Item {
     uint64_t head;
     uint32_t t;
   };
   std::vector<Item> items(n);
-  for (size_t t = 0; t < n; ++t) {
-    const Vec3& v = sc.positions[3 * t];
-    items[t] = {uint64_t(bits(v.x)) << 32 | bits(v.y), uint32_t(t)};
-  }
+  for (size_t t = 0; t < n; ++t) items[t] = {morton(sc.positions[3 * t]), uint32_t(t)};
   std::sort(items.begin(), items.end(), [&](const Item& a, const Item& b) {
     if (a.head != b.head) return a.head < b.head;
     size_t i = a.t, j = b.t;
