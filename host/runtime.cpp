@@ -193,12 +193,24 @@ int choose_row_width(int requested, const DeviceInfo& info) {
   return requested;
 }
 
+// The fragments the exact method holds back (kernels/methods/abuffer.cl ST_HOLD): the
+// environment's STRATA_HOLD_BACK, else 2 at 16 lanes and 1 at 8.
+int choose_held_back(int row_width) {
+  const char* env = std::getenv("STRATA_HOLD_BACK");
+  if (env && *env) {
+    if ((env[0] == '0' || env[0] == '1' || env[0] == '2') && env[1] == '\0') return env[0] - '0';
+    throw Error("STRATA_HOLD_BACK='" + std::string(env) + "': expected 0, 1 or 2");
+  }
+  return row_width >= 16 ? 2 : 1;
+}
+
 }  // namespace
 
 Runtime::Runtime(const std::string& device_spec, int row_width) {
   Found f = select_device(device_spec);
   info_ = f.info;
   info_.row_width = choose_row_width(row_width, info_);
+  info_.held_back = choose_held_back(info_.row_width);
   device_ = f.device;
   cl_int err = CL_SUCCESS;
   context_ = cl::Context(device_, nullptr, nullptr, nullptr, &err);
@@ -218,6 +230,7 @@ Runtime::Runtime(cl_context context, cl_device_id device, cl_command_queue queue
   cl::Platform platform(device_.getInfo<CL_DEVICE_PLATFORM>(), true);
   info_ = describe(platform, device_, -1, -1);
   info_.row_width = choose_row_width(0, info_);
+  info_.held_back = choose_held_back(info_.row_width);
   // Number it as `strata devices` does, when the platform's device list has it.
   auto platforms = platforms_or_throw();
   for (size_t pi = 0; pi < platforms.size(); ++pi) {
@@ -330,7 +343,8 @@ void Runtime::build_program() {
   const char* show = std::getenv("STRATA_KERNEL_BUILD_LOG");
   const bool show_log = show && *show && std::string(show) != "0";
   const std::string options =
-      std::string(kBuildOptions) + " -DST_ROW_W=" + std::to_string(info_.row_width) + (show_log ? "" : " -w");
+      std::string(kBuildOptions) + " -DST_ROW_W=" + std::to_string(info_.row_width) +
+                              " -DST_HOLD=" + std::to_string(info_.held_back) + (show_log ? "" : " -w");
   program_ = detail::build_program(context_, device_, kernel_source(), options, info_.name);
   if (show_log) {
     const std::string log = build_log(program_, device_);

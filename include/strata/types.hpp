@@ -65,6 +65,10 @@ struct DeviceInfo {
   // The lanes the exact method's kernel composites a tile row in (Context): 16 on devices with
   // 16-wide native float vectors (512-bit units), 8 otherwise; every width gives the same bits.
   int row_width = 0;
+  // Fragments the exact method holds back per lane so that one arriving late still goes in front
+  // (0, 1 or 2): 2 where the row's state fits the registers (16 lanes: 32 512-bit registers), 1 on
+  // 256-bit units (16 registers; measured: a second one spills). Any count gives the same bits.
+  int held_back = 0;
 };
 
 struct MethodInfo {

@@ -4,22 +4,28 @@
 
 /* The exact method, one work-item per tile, with no fragment storage: the tile's triangles
  * sorted by their depth planes at the centre of each one's bounding box within the tile (then
- * by id) and composited front to back in that order, one row at a time (rows outer, triangles
- * inner), so that the row's 16 lanes of (colour, transmittance), the last key and two fragments
- * held back stay in registers. That is each pixel's key order unless two of its triangles'
- * planes cross inside the tile, or their reference points rank them otherwise; holding two
- * fragments back puts one that arrives up to two places late in front of them. Each lane checks that every fragment's key (depth, id) comes
- * after the one composited before it; each lane that saw a fragment out of order is composited
- * again on its own, from its fragments gathered into private memory and sorted by the key.
- * Both paths use composite_pixel's operations in the key order, so they give its bits.
+ * by id) and composited front to back in that order, one row segment of ST_ROW_W lanes at a time
+ * (segments outer, the row's triangles inner), so that the segment's (colour, transmittance), the
+ * last key and ST_HOLD fragments held back stay in registers. That is each pixel's key order
+ * unless two of its triangles' planes cross inside the tile, or their reference points rank them
+ * otherwise; holding fragments back puts one that arrives up to ST_HOLD places late in front of
+ * them. Each lane checks that every fragment's key (depth, id) comes after the one composited
+ * before it; each lane that saw a fragment out of order is composited again on its own, from its
+ * fragments gathered into private memory and sorted by the key. Both paths use composite_pixel's
+ * operations in the key order, so they give its bits, whatever the width, the order or ST_HOLD.
  * Writes the tile's coverage statistics and ST_TS_WON = 0; when the tile has more than
  * ST_TILE_SORT_MAX triangles, nothing but zeros and ST_TS_WON = 1: the host then composites those
  * tiles from fragment lists (raster_count, raster_composite with only_flagged). */
 
 /* The row width (lanes.cl): a tile row is composited as 16 / ST_ROW_W segments of ST_ROW_W lanes,
- * so that the row's state (accumulator, transmittance, last key, two held-back fragments: 20
- * vectors) fits the device's registers. */
+ * so that the segment's state (accumulator, transmittance, last key, the held-back fragments:
+ * 7 + 6·ST_HOLD vectors, and the masks) fits the device's registers. */
 #define X_SEGMENTS (ST_TILE / ST_ROW_W)
+/* Fragments held back per lane (0, 1 or 2), from the host: as many as the registers hold with
+ * the row's state (DeviceInfo::held_back). */
+#ifndef ST_HOLD
+#define ST_HOLD 1
+#endif
 
 /* Key order of the lanes: (z, id) before (lz, lid). */
 inline XI key_before(XF z, XU id, XF lz, XU lid) {
@@ -39,7 +45,12 @@ typedef struct {
   int flat[ST_TILE_SORT_MAX];
   uint order[ST_TILE_SORT_MAX];
   uint n;
+  uchar row[ST_TILE][ST_TILE_SORT_MAX]; /* per row, the entries that span it, in `order` */
+  uint row_n[ST_TILE];
 } SortedTile;
+#if ST_TILE_SORT_MAX > 256
+#error "SortedTile::row holds entries as uchar"
+#endif
 
 /* Keeps triangle t (setup index ti, covering the tile as cv) as entry a of the tile. */
 inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t, uint ti, const TileCover* cv, int tx0,
@@ -62,14 +73,41 @@ inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t, 
   st->fa[a] = mt.a;
 }
 
-/* The tile's covering triangles, sorted (by insertion: equal depths stay in bin order, which is
- * id order) by the depth at the centre of each one's bounding box within the tile: the tile's
- * centre for a triangle over all of it, a point near a small one (its plane extrapolated to the
- * tile's centre may be far from any depth it has). Returns 0 when there are more than
- * ST_TILE_SORT_MAX. */
+/* keys[0 … n) in ascending order, by bottom-up merging through tmp (both ST_TILE_SORT_MAX long);
+ * returns the array that holds the result. */
+inline ulong* merge_sort(ulong* keys, ulong* tmp, uint n) {
+  for (uint w = 1; w < n; w *= 2) {
+    for (uint lo = 0; lo < n; lo += 2 * w) {
+      uint mid = min(lo + w, n), hi = min(lo + 2 * w, n), i = lo, j = mid;
+      for (uint k = lo; k < hi; ++k) {
+        int left = j >= hi || (i < mid && keys[i] <= keys[j]);
+        tmp[k] = left ? keys[i] : keys[j];
+        i += left;
+        j += 1 - left;
+      }
+    }
+    ulong* t = keys;
+    keys = tmp;
+    tmp = t;
+  }
+  return keys;
+}
+
+/* A float's bits mapped so that unsigned order is numeric order. */
+inline uint ordered_bits(float f) {
+  uint b = as_uint(f);
+  return (b & 0x80000000u) ? ~b : b | 0x80000000u;
+}
+
+/* The tile's covering triangles, sorted by the depth at the centre of each one's bounding box
+ * within the tile (equal depths in bin order, which is id order): the tile's centre for a
+ * triangle over all of it, a point near a small one (its plane extrapolated to the tile's centre
+ * may be far from any depth it has); then each row's list of the entries spanning it, in that
+ * order. Returns 0 when there are more than ST_TILE_SORT_MAX. The order only decides which lanes
+ * composite in the fast path: every order gives the same bits. */
 inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global const uint* bins,
                      __global const uint* tile_start, uint tile, int tx0, int ty0, const ShadeInputs* in) {
-  float order_z[ST_TILE_SORT_MAX];
+  ulong keys[ST_TILE_SORT_MAX], tmp[ST_TILE_SORT_MAX]; /* ordered depth << 32 | entry */
   uint n = 0;
   for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
     uint ti = bins[b];
@@ -82,25 +120,26 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
     int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
     float rx = (float)tx0 + (float)(x0 + x1 + 1) * 0.5f, ry = (float)ty0 + (float)(cv.j0 + cv.j1 + 1) * 0.5f;
     float z = (t->z0 + t->zx * (rx - t->ox)) + t->zy * (ry - t->oy);
-    uint k = a;
-    for (; k > 0 && order_z[k - 1] > z; --k) {
-      order_z[k] = order_z[k - 1];
-      st->order[k] = st->order[k - 1];
-    }
-    order_z[k] = z;
-    st->order[k] = a;
+    keys[a] = (ulong)ordered_bits(z) << 32 | a;
   }
   st->n = n;
+  ulong* sorted = merge_sort(keys, tmp, n);
+  for (int j = 0; j < ST_TILE; ++j) st->row_n[j] = 0;
+  for (uint q = 0; q < n; ++q) {
+    uint a = (uint)sorted[q], sp = st->span[a];
+    st->order[q] = a;
+    for (uint j = sp & 0xFF; j <= ((sp >> 8) & 0xFF); ++j) st->row[j][st->row_n[j]++] = (uchar)a;
+  }
   return 1;
 }
 
-/* Whether entry a has row j among its rows. */
-inline int spans_row(const SortedTile* st, uint a, int j) {
+/* Whether entry a's columns reach the segment of lanes xo … xo + ST_ROW_W − 1. */
+inline int reaches_segment(const SortedTile* st, uint a, int xo) {
   uint sp = st->span[a];
-  return j >= (int)(sp & 0xFF) && j <= (int)((sp >> 8) & 0xFF);
+  return (int)(sp >> 24) >= xo && (int)((sp >> 16) & 0xFF) < xo + ST_ROW_W;
 }
 
-/* Row j's coverage mask of entry a (spans_row) in the segment of lanes xo … xo + ST_ROW_W − 1:
+/* Row j's coverage mask of entry a (one of row j's entries) in the segment of lanes xo … xo + ST_ROW_W − 1:
  * the values cover_row reaches by adding the steps row by row. */
 inline XI segment_mask(const SortedTile* st, uint a, int j, int xo, XI lanes) {
   uint sp = st->span[a];
@@ -172,11 +211,12 @@ inline Segment segment_start(void) {
 inline XF pick3(XF a, XI ta, XF b, XI tb, XF c) { return select(select(c, b, tb), a, ta); }
 inline XU pick3u(XU a, XI ta, XU b, XI tb, XU c) { return select(select(c, b, tb), a, ta); }
 
-/* The new fragment F where m covers, against the two held back: the front one of the three is
- * composited (acc += T·E; T ·= 1 − α) and the other two held back. Lanes F does not cover keep
- * H1 and H2 and composite nothing. */
+/* The new fragment F where m covers, against the ST_HOLD held back: the front one of them is
+ * composited (acc += T·E; T ·= 1 − α) and the others held back. Lanes F does not cover keep
+ * what they hold and composite nothing. */
 inline void segment_add(Segment* s, const SegmentFragment* f, XI m) {
   XI nm = ~m;
+#if ST_HOLD == 2
   XI f1 = nm | key_before(f->z, f->id, s->h1.z, s->h1.id), f2 = nm | key_before(f->z, f->id, s->h2.z, s->h2.id);
   /* emitted E = f1 ? F : H1; then H1 = f1 ? H1 : (f2 ? F : H2), H2 = f2 ? H2 : F */
   SegmentFragment e = {select(s->h1.z, f->z, f1), select(s->h1.id, f->id, f1), select(s->h1.r, f->r, f1),
@@ -188,6 +228,17 @@ inline void segment_add(Segment* s, const SegmentFragment* f, XI m) {
                         select(f->g, s->h2.g, f2), select(f->b, s->h2.b, f2), select(f->a, s->h2.a, f2)};
   s->h1 = h1;
   s->h2 = h2;
+#elif ST_HOLD == 1
+  XI f1 = nm | key_before(f->z, f->id, s->h1.z, s->h1.id);
+  /* emitted E = f1 ? F : H1; then H1 = f1 ? H1 : F */
+  SegmentFragment e = {select(s->h1.z, f->z, f1), select(s->h1.id, f->id, f1), select(s->h1.r, f->r, f1),
+                       select(s->h1.g, f->g, f1), select(s->h1.b, f->b, f1), select(s->h1.a, f->a, f1)};
+  SegmentFragment h1 = {select(f->z, s->h1.z, f1), select(f->id, s->h1.id, f1), select(f->r, s->h1.r, f1),
+                        select(f->g, s->h1.g, f1), select(f->b, s->h1.b, f1), select(f->a, s->h1.a, f1)};
+  s->h1 = h1;
+#else
+  SegmentFragment e = *f;
+#endif
   XF T = s->tr;
   s->bad |= m & ~key_before(s->last_z, s->last_id, e.z, e.id);
   s->ar = select(s->ar, s->ar + T * e.r, m);
@@ -211,10 +262,14 @@ inline void segment_flush(Segment* s, const SegmentFragment* h) {
 
 /* The two fragments still held back, front first, checked for order like the others. */
 inline void segment_finish(Segment* s) {
+#if ST_HOLD >= 1
   s->bad |= ~key_before(s->last_z, s->last_id, s->h1.z, s->h1.id);
-  s->bad |= ~key_before(s->h1.z, s->h1.id, s->h2.z, s->h2.id);
   segment_flush(s, &s->h1);
+#endif
+#if ST_HOLD == 2
+  s->bad |= ~key_before(s->h1.z, s->h1.id, s->h2.z, s->h2.id);
   segment_flush(s, &s->h2);
+#endif
 }
 
 /* Lane i of a segment composited on its own: its fragments gathered in the sorted triangles'
@@ -228,9 +283,8 @@ __attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __gl
   uint pp[ST_TILE_SORT_MAX];
   float4 pc[ST_TILE_SORT_MAX];
   uint np = 0;
-  for (uint q = 0; q < st->n; ++q) {
-    uint a = st->order[q];
-    if (!spans_row(st, a, j)) continue;
+  for (uint q = 0; q < st->row_n[j]; ++q) {
+    uint a = st->row[j][q];
     XI m = segment_mask(st, a, j, xo, lanes);
     if (((int*)&m)[i] == 0) continue;
     SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
@@ -305,9 +359,9 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     const XF px = X_CONV_FLOAT((XI)tx0 + lanes) + 0.5f;
     const float py = (float)(ty0 + j) + 0.5f;
     Segment s = segment_start();
-    for (uint q = 0; q < st.n; ++q) {
-      uint a = st.order[q];
-      if (!spans_row(&st, a, j)) continue;
+    for (uint q = 0; q < st.row_n[j]; ++q) {
+      uint a = st.row[j][q];
+      if (!reaches_segment(&st, a, xo)) continue;
       XI m = segment_mask(&st, a, j, xo, lanes);
       if (!X_(any_lane)(m)) continue;
       s.count -= m; /* mask lanes are −1 */
