@@ -100,7 +100,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& counts = setup_counts_.ensure(rt_, size_t(triangles) * sizeof(uint32_t));
   cl::Buffer& offsets = setup_offsets_.ensure(rt_, (size_t(triangles) + 1) * sizeof(uint32_t));
   cl::Kernel k = rt_.kernel("setup_count");
-  set_args(k, scene_.positions(), triangles, mvp, width, height, sp, scene_.primitive_of_key_buffer(), counts, stats,
+  set_args(k, scene_.positions(), triangles, mvp, width, height, sp, scene_.key_ids_buffer(), counts, stats,
            key_flags_.ensure(rt_, size_t(triangles) * sizeof(uint32_t)));
   const size_t blocks = (size_t(triangles) + rt_.info().row_width - 1) / rt_.info().row_width;  // setup.cl
   rt_.launch("setup.count", k, blocks, kLocalSetup);

@@ -16,7 +16,7 @@
 
 /* Is any pixel centre of the tile's part of the bounding box inside all three edges?
  * (Exact 64-bit test at the box corners that maximise each edge function.) */
-inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, int y1) {
+__attribute__((always_inline)) inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, int y1) {
   for (int e = 0; e < 3; ++e) {
     long A = t->A[e], B = t->B[e];
     long best = t->K[e] + A * (A > 0 ? x1 : x0) + B * (B > 0 ? y1 : y0);
@@ -45,7 +45,7 @@ inline TileSpan tile_span(__global const StSetupTri* t) {
  *     for (int tx = s.tx0; tx <= s.tx1; ++tx)
  *       if (touches_tile(t, &s, tx, ty, tiles_x, mask)) ...
  */
-inline int touches_tile(__global const StSetupTri* t, const TileSpan* s, int tx, int ty, uint tiles_x,
+__attribute__((always_inline)) inline int touches_tile(__global const StSetupTri* t, const TileSpan* s, int tx, int ty, uint tiles_x,
                         __global const uchar* mask) {
   if (mask && !mask[ty * (int)tiles_x + tx]) return 0;
   if (s->tx0 == s->tx1 && s->ty0 == s->ty1) return 1;

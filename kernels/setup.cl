@@ -359,15 +359,16 @@ __attribute__((always_inline)) inline void setup_block(__global const float* pos
   b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1);
 }
 
-/* The block of key ids key0 … key0 + ST_ROW_W − 1: their primitives (*prims) and the lanes that
- * are triangles of the pass (below `triangles`, not left out by sp). */
+/* The block of key ids key0 … key0 + ST_ROW_W − 1 (primitives, when primitive_of_key is 0): their
+ * primitives (*prims) and the lanes that are triangles of the pass (below `triangles`, not left
+ * out by sp). */
 inline XI block_prims(uint key0, uint triangles, __global const uint* primitive_of_key, StSetupParams sp,
                       XU* prims) {
   uint p[ST_ROW_W];
   int v[ST_ROW_W];
   for (int i = 0; i < ST_ROW_W; ++i) {
     uint key = key0 + (uint)i;
-    uint prim = key < triangles ? primitive_of_key[key] : 0u;
+    uint prim = key >= triangles ? 0u : primitive_of_key ? primitive_of_key[key] : key;
     int kept = !(prim - sp.skip_first < sp.skip_count) && !(sp.keep_count && prim - sp.keep_first >= sp.keep_count);
     p[i] = prim;
     v[i] = key < triangles && kept ? -1 : 0;
@@ -376,31 +377,30 @@ inline XI block_prims(uint key0, uint triangles, __global const uint* primitive_
   return X_VLOAD(0, v);
 }
 
-/* counts[key] and key_flags[key] for a block of key ids: the setup triangles each one's
- * primitive yields and the ST_FLAG_* of its first accepted one (its facing, for methods that
- * order by face). */
+/* counts[key] and key_flags[key], key = key_ids[prim], for a block of primitives (their positions
+ * are contiguous): the setup triangles each one yields and the ST_FLAG_* of its first accepted
+ * one (its facing, for methods that order by face). */
 __kernel void setup_count(__global const float* positions, uint triangles, __constant const float* mvp,
-                          int width, int height, StSetupParams sp, __global const uint* primitive_of_key,
+                          int width, int height, StSetupParams sp, __global const uint* key_ids,
                           __global uint* counts, volatile __global uint* stats, __global uint* key_flags) {
-  uint key0 = get_global_id(0) * ST_ROW_W;
-  if (key0 >= triangles) return;
+  uint prim0 = get_global_id(0) * ST_ROW_W;
+  if (prim0 >= triangles) return;
   XU prims;
-  XI valid = block_prims(key0, triangles, primitive_of_key, sp, &prims);
+  XI valid = block_prims(prim0, triangles, 0, sp, &prims);
   SetupBlock b;
   setup_block(positions, mvp, prims, valid, width, height, sp, &b);
   uint n[ST_ROW_W], f[ST_ROW_W];
   X_VSTORE(X_AS_UINT(b.accepted & 1), 0, n);
   X_VSTORE(X_AS_UINT(b.accepted & b.flags), 0, f);
-  for (int i = 0; i < ST_ROW_W; ++i)
-    if (((int*)&b.slow)[i])
-      n[i] = (uint)setup_source_triangle(positions, mvp, X_LANE_U(prims, i), key0 + (uint)i, width, height, sp, 0, 0,
-                                         stats, &f[i]);
   uint nan = 0, degenerate = 0;
-  for (int i = 0; i < ST_ROW_W && key0 + (uint)i < triangles; ++i) {
-    counts[key0 + i] = n[i];
-    key_flags[key0 + i] = f[i];
-    nan += ((int*)&b.nan)[i] & 1;
-    degenerate += ((int*)&b.degenerate)[i] & 1;
+  for (int i = 0; i < ST_ROW_W && prim0 + (uint)i < triangles; ++i) {
+    uint prim = prim0 + (uint)i, key = key_ids[prim];
+    if (X_LANE_I(b.slow, i)) n[i] = (uint)setup_source_triangle(positions, mvp, prim, key, width, height, sp, 0, 0,
+                                                                stats, &f[i]);
+    counts[key] = n[i];
+    key_flags[key] = f[i];
+    nan += X_LANE_I(b.nan, i) & 1;
+    degenerate += X_LANE_I(b.degenerate, i) & 1;
   }
   if (nan) atomic_add(&stats[ST_STAT_NAN], nan);
   if (degenerate) atomic_add(&stats[ST_STAT_DEGENERATE], degenerate);

@@ -172,9 +172,36 @@ inline int next_covering(BinWalk* w) {
   return 0;
 }
 
-/* Shades every covered lane of a row and premultiplies (one call per triangle row). */
-inline Rgba16 premultiplied_row(__global const StSetupTri* t, float16 px, float py, const ShadeInputs* in) {
-  Rgba16 c = shade_row16(t, px, py, in);
+/* A triangle's colour where it is shaded alike at every pixel (an unlit material, and not a mirror
+ * that reflects in this view): `flat` and the premultiplied colour (shade_row's values, times
+ * alpha). Looked up once per triangle and tile, not per row. */
+typedef struct {
+  int flat;
+  float4 c;
+} FlatColour;
+
+inline FlatColour flat_colour(__global const StSetupTri* t, const ShadeInputs* in) {
+  StMaterial mt = in->materials[in->tri_material[t->prim]];
+  uint mirror = in->tri_mirror[t->prim];
+  FlatColour f;
+  f.flat = mt.model != ST_MODEL_PHONG && (mirror == ST_NONE || !(in->mirror_weight[mirror] > 0.0f));
+  f.c = (float4)(mt.r * mt.a, mt.g * mt.a, mt.b * mt.a, mt.a);
+  return f;
+}
+
+/* Shades every covered lane of a row and premultiplies (one call per triangle row; a flat
+ * colour is only broadcast). */
+inline Rgba16 premultiplied_row(__global const StSetupTri* t, const FlatColour* fc, float16 px, float py,
+                                const ShadeInputs* in) {
+  Rgba16 c;
+  if (fc->flat) {
+    c.r = (float16)fc->c.x;
+    c.g = (float16)fc->c.y;
+    c.b = (float16)fc->c.z;
+    c.a = (float16)fc->c.w;
+    return c;
+  }
+  c = shade_row16(t, px, py, in);
   c.r *= c.a;
   c.g *= c.a;
   c.b *= c.a;

@@ -43,6 +43,7 @@ typedef struct {
   uint tri[ST_TILE_SORT_MAX];
   float fr[ST_TILE_SORT_MAX], fg[ST_TILE_SORT_MAX], fb[ST_TILE_SORT_MAX], fa[ST_TILE_SORT_MAX];
   int flat[ST_TILE_SORT_MAX];
+  int inside[ST_TILE_SORT_MAX]; /* every edge contains the tile's rows j0 … j1: columns decide */
   uint order[ST_TILE_SORT_MAX];
   uint n;
   uchar row[ST_TILE][ST_TILE_SORT_MAX]; /* per row, the entries that span it, in `order` */
@@ -56,6 +57,9 @@ typedef struct {
 inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t, uint ti, const TileCover* cv, int tx0,
                           const ShadeInputs* in) {
   int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
+  /* tile_cover zeroes the value and both steps of an edge that contains the rows */
+  st->inside[a] = (cv->eb[0] | cv->eb[1] | cv->eb[2] | cv->erow[0] | cv->erow[1] | cv->erow[2] | cv->ea[0].s1 |
+                   cv->ea[1].s1 | cv->ea[2].s1) == 0;
   for (int e = 0; e < 3; ++e) {
     st->ke[e][a] = cv->erow[e];
     st->ka[e][a] = cv->ea[e].s1; /* lane i holds A·i */
@@ -63,14 +67,12 @@ inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t, 
   }
   st->span[a] = (uint)cv->j0 | (uint)cv->j1 << 8 | (uint)x0 << 16 | (uint)x1 << 24;
   st->tri[a] = ti;
-  StMaterial mt = in->materials[in->tri_material[t->prim]];
-  uint mirror = in->tri_mirror[t->prim]; /* a reflecting mirror is shaded per lane */
-  st->flat[a] = mt.model != ST_MODEL_PHONG && (mirror == ST_NONE || !(in->mirror_weight[mirror] > 0.0f));
-  /* as shade_row's lanes, premultiplied as row_fragment does */
-  st->fr[a] = mt.r * mt.a;
-  st->fg[a] = mt.g * mt.a;
-  st->fb[a] = mt.b * mt.a;
-  st->fa[a] = mt.a;
+  FlatColour fc = flat_colour(t, in);
+  st->flat[a] = fc.flat;
+  st->fr[a] = fc.c.x;
+  st->fg[a] = fc.c.y;
+  st->fb[a] = fc.c.z;
+  st->fa[a] = fc.c.w;
 }
 
 /* keys[0 … n) in ascending order, by bottom-up merging through tmp (both ST_TILE_SORT_MAX long);
@@ -143,8 +145,10 @@ inline int reaches_segment(const SortedTile* st, uint a, int xo) {
  * the values cover_row reaches by adding the steps row by row. */
 inline XI segment_mask(const SortedTile* st, uint a, int j, int xo, XI lanes) {
   uint sp = st->span[a];
+  XI cols = (lanes >= (int)((sp >> 16) & 0xFF)) & (lanes <= (int)(sp >> 24));
+  if (st->inside[a]) return cols;
   int d = j - (int)(sp & 0xFF);
-  return (lanes >= (int)((sp >> 16) & 0xFF)) & (lanes <= (int)(sp >> 24)) &
+  return cols &
          ((XI)(st->ke[0][a] + st->kb[0][a] * d + st->ka[0][a] * xo) + st->ka[0][a] * XLANES >= 0) &
          ((XI)(st->ke[1][a] + st->kb[1][a] * d + st->ka[1][a] * xo) + st->ka[1][a] * XLANES >= 0) &
          ((XI)(st->ke[2][a] + st->kb[2][a] * d + st->ka[2][a] * xo) + st->ka[2][a] * XLANES >= 0);

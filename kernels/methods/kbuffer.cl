@@ -21,12 +21,13 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
+    FlatColour fc = flat_colour(t, &in);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       float16 z = depth_row(t, bw.zcol, ty0 + j);
       cnt[j] -= m;
-      Rgba16 c = premultiplied_row(t, px, (float)(ty0 + j) + 0.5f, &in);
+      Rgba16 c = premultiplied_row(t, &fc, px, (float)(ty0 + j) + 0.5f, &in);
       for (int i = 0; i < ST_TILE; ++i) {
         if (((int*)&m)[i] == 0) continue;
         int p = j * ST_TILE + i;
