@@ -108,11 +108,16 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = triangles_.ensure(rt_, size_t(total) * sizeof(StSetupTri));
   cl::Buffer& work = bin_work_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
+  cl::Buffer& record_key = setup_record_key_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
+  k = rt_.kernel("setup_record_keys");
+  set_args(k, offsets, triangles, record_key);
+  rt_.launch("setup.keys", k, triangles, kLocal1D);
   k = rt_.kernel("setup_emit");
   const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
-  set_args(k, scene_.positions(), triangles, mvp, width, height, sp, scene_.primitive_of_key_buffer(), offsets, tris,
-           work, work_cap);
-  rt_.launch("setup.emit", k, blocks, kLocalSetup);
+  set_args(k, scene_.positions(), g.setup_triangles, mvp, width, height, sp, record_key,
+           scene_.primitive_of_key_buffer(), offsets, tris, work, work_cap);
+  const size_t record_blocks = (size_t(total) + rt_.info().row_width - 1) / rt_.info().row_width;
+  rt_.launch("setup.emit", k, record_blocks, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
 

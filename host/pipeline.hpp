@@ -192,7 +192,8 @@ class Pipeline {
   cl::Buffer no_mirror_weight_, no_mirror_images_;
   // setup and binning
   DeviceBuffer mvp_{"view-projection"}, setup_stats_{"setup counters"}, setup_counts_{"setup counts"},
-      setup_offsets_{"setup offsets"}, key_flags_{"setup key flags"}, triangles_{"setup records"},
+      setup_offsets_{"setup offsets"}, key_flags_{"setup key flags"}, setup_record_key_{"setup record keys"},
+      triangles_{"setup records"},
       scan_sums_{"scan block sums"}, bin_work_{"binning work"}, bin_work_start_{"binning work starts"},
       bin_bounds_{"binning chunk bounds"}, bin_counts_{"binning counts"}, bin_totals_{"binning totals"},
       tile_start_{"tile starts"}, bin_entries_{"bin entries"};

@@ -47,14 +47,12 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
+    FlatColour fc = flat_colour(t, in);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       float16 z = depth_row(t, bw.zcol, ty0 + j);
-      Rgba16 c = shade_row16(t, px, (float)(ty0 + j) + 0.5f, in);
-      c.r *= c.a; /* premultiplied */
-      c.g *= c.a;
-      c.b *= c.a;
+      Rgba16 c = premultiplied_row(t, &fc, px, (float)(ty0 + j) + 0.5f, in);
       uint16 piece = (uint16)0;
       if (bsp) {
         uint root = bsp->root[t->prim];

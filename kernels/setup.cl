@@ -308,6 +308,35 @@ inline void swap12_f(XF* v, XI m) {
   v[2] = select(v[2], t, m);
 }
 
+/* Lanes whose triangle covers a pixel centre, or whose bounding box is larger than 2×2 pixels
+ * (then the raster decides): a small triangle between pixel centres yields no record at all,
+ * so a mesh of sub-pixel triangles writes and bins only those that make fragments. The box's
+ * corners are all its candidate pixels when it is at most 2×2. The edge function at pixel
+ * (i, j) in sub-pixel units, F = dy·(256 i + 128 − Xa) − dx·(256 j + 128 − Ya), covers iff
+ * F − bias ≥ 0 (the raster's test: setup_triangle's K is ⌊(F(0, 0) − bias) / 256⌋); for a
+ * box of at most 2×2 every factor is below 2^11, so F is exact in 32 bits (larger boxes are
+ * zeroed first and ignored). */
+inline XI covers_a_centre(const SetupBlock* b) {
+  XI small = (b->bx1 - b->bx0 <= 1) & (b->by1 - b->by0 <= 1), hit = (XI)0;
+  XI dx[3], dy[3], bias[3];
+  for (int e = 0; e < 3; ++e) {
+    int j = (e + 1) % 3;
+    dx[e] = select((XI)0, b->X[j] - b->X[e], small);
+    dy[e] = select((XI)0, b->Y[j] - b->Y[e], small);
+    bias[e] = ((dy[e] > 0) | ((dy[e] == 0) & (dx[e] < 0))) + 1;
+  }
+  for (int k = 0; k < 4; ++k) {
+    XI cx = (((k & 1) ? b->bx1 : b->bx0) << 8) + 128, cy = (((k & 2) ? b->by1 : b->by0) << 8) + 128;
+    XI in = (XI)-1;
+    for (int e = 0; e < 3; ++e) {
+      XI ox = select((XI)0, cx - b->X[e], small), oy = select((XI)0, cy - b->Y[e], small);
+      in &= dy[e] * ox - dx[e] * oy - bias[e] >= 0;
+    }
+    hit |= in;
+  }
+  return ~small | hit;
+}
+
 /* The lanes' source triangles (prims; valid lanes only) through project_xy, project_rest and
  * triangle_accepted, vector for vector. */
 __attribute__((always_inline)) inline void setup_block(__global const float* positions, __constant const float* mvp,
@@ -356,7 +385,7 @@ __attribute__((always_inline)) inline void setup_block(__global const float* pos
   b->bx1 = min((maxX - 128) >> 8, width - 1);
   b->by0 = max((minY - 128 + 255) >> 8, 0);
   b->by1 = min((maxY - 128) >> 8, height - 1);
-  b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1);
+  b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1) & covers_a_centre(b);
 }
 
 /* The block of key ids key0 … key0 + ST_ROW_W − 1 (primitives, when primitive_of_key is 0): their
@@ -468,34 +497,47 @@ inline void lane_record(const SetupBlock* b, const XRecord* r, int i, uint prim,
   t->id_flags = key_id << ST_FLAG_BITS | (uint)X_LANE_I(b->flags, i);
 }
 
-/* A block of key ids, so the records are written in order and only the vertices are read out of
+/* record_key[r] for every record r: the key id whose first record r is, ST_NONE for the further
+ * records of a clipped triangle (setup_emit writes those with the first). */
+__kernel void setup_record_keys(__global const uint* offsets, uint triangles, __global uint* record_key) {
+  uint key = get_global_id(0);
+  if (key >= triangles) return;
+  uint first = offsets[key], end = offsets[key + 1];
+  for (uint r = first; r < end; ++r) record_key[r] = r == first ? key : ST_NONE;
+}
+
+/* A block of ST_ROW_W records, so the records are written in order, every lane one of them
+ * (sub-pixel meshes leave many key ids without a record), and only the vertices are read out of
  * order. Each record's work is capped at work_cap (the host's (2^32 − 1) / records), so that its
  * 32-bit prefix cannot wrap. */
-__kernel void setup_emit(__global const float* positions, uint triangles, __constant const float* mvp,
-                         int width, int height, StSetupParams sp, __global const uint* primitive_of_key,
-                         __global const uint* offsets, __global StSetupTri* out, __global uint* work,
-                         uint work_cap) {
-  uint key0 = get_global_id(0) * ST_ROW_W;
-  if (key0 >= triangles) return;
-  uint end = min(key0 + ST_ROW_W, triangles);
-  if (offsets[end] == offsets[key0]) return; /* nothing of the block is in view */
-  XU prims;
-  XI valid = block_prims(key0, triangles, primitive_of_key, sp, &prims);
+__kernel void setup_emit(__global const float* positions, uint records, __constant const float* mvp,
+                         int width, int height, StSetupParams sp, __global const uint* record_key,
+                         __global const uint* primitive_of_key, __global const uint* offsets,
+                         __global StSetupTri* out, __global uint* work, uint work_cap) {
+  uint r0 = get_global_id(0) * ST_ROW_W;
+  if (r0 >= records) return;
+  uint key[ST_ROW_W], p[ST_ROW_W];
+  int v[ST_ROW_W];
+  for (int i = 0; i < ST_ROW_W; ++i) {
+    key[i] = r0 + (uint)i < records ? record_key[r0 + i] : ST_NONE;
+    v[i] = key[i] != ST_NONE ? -1 : 0;
+    p[i] = v[i] ? primitive_of_key[key[i]] : 0u;
+  }
+  XU prims = X_VLOAD(0, p);
   SetupBlock b;
-  setup_block(positions, mvp, prims, valid, width, height, sp, &b);
-  XRecord r;
-  x_record(&b, &r);
-  for (uint key = key0; key < end; ++key) {
-    int i = (int)(key - key0);
-    uint first = offsets[key], n = offsets[key + 1] - first, prim = X_LANE_U(prims, i);
-    if (n == 0) continue;
+  setup_block(positions, mvp, prims, X_VLOAD(0, v), width, height, sp, &b);
+  XRecord rec;
+  x_record(&b, &rec);
+  for (int i = 0; i < ST_ROW_W; ++i) {
+    if (!v[i]) continue;
+    uint r = r0 + (uint)i;
     if (X_LANE_I(b.slow, i)) {
-      uint flags;
-      setup_source_triangle(positions, mvp, prim, key, width, height, sp, out + first, work + first, 0, &flags);
+      uint first = offsets[key[i]], n = offsets[key[i] + 1] - first, flags;
+      setup_source_triangle(positions, mvp, p[i], key[i], width, height, sp, out + first, work + first, 0, &flags);
       for (uint k = first; k < first + n; ++k) work[k] = min(work[k], work_cap);
       continue;
     }
-    lane_record(&b, &r, i, prim, key, out + first);
-    work[first] = min((uint)X_LANE_I(r.work, i), work_cap);
+    lane_record(&b, &rec, i, p[i], key[i], out + r);
+    work[r] = min((uint)X_LANE_I(rec.work, i), work_cap);
   }
 }
