@@ -23,15 +23,6 @@ typedef struct {
   float u, v; /* source-triangle barycentric */
 } ClipVert;
 
-inline float4 transform_point(__constant const float* m, float x, float y, float z) {
-  float4 c;
-  c.x = ((m[0] * x + m[4] * y) + m[8] * z) + m[12];
-  c.y = ((m[1] * x + m[5] * y) + m[9] * z) + m[13];
-  c.z = ((m[2] * x + m[6] * y) + m[10] * z) + m[14];
-  c.w = ((m[3] * x + m[7] * y) + m[11] * z) + m[15];
-  return c;
-}
-
 inline float plane_distance(int p, float4 c, float gx, float gy, float4 user) {
   switch (p) {
     case 0: return c.z + c.w;
@@ -190,29 +181,21 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
   return 1;
 }
 
-/* Clips and sets up source triangle `prim` (key id `key_id`); writes up to 7 records to out
- * (when out != 0) and returns how many were accepted. Counters go to stats (when stats != 0).
- * The scalar path: the blocks below send it only the triangles that need clipping. */
-__attribute__((noinline)) int setup_source_triangle(__global const float* positions, __constant const float* mvp,
-                                 uint prim, uint key_id, int width, int height, StSetupParams sp,
-                                 __global StSetupTri* out, __global uint* work, volatile __global uint* stats,
-                                 uint* flags) {
-  __global const float* p = positions + 9 * (size_t)prim;
+/* Clips and sets up source triangle `prim` (key id `key_id`) from its vertices' clip-space
+ * positions (setup_block's); writes up to 7 records to out (when out != 0) and returns how many
+ * were accepted. Counters go to stats (when stats != 0). The scalar path: the blocks below send
+ * it only the triangles that need clipping. */
+__attribute__((noinline)) int setup_source_triangle(const float4* clip, uint prim, uint key_id, int width, int height,
+                                                    StSetupParams sp, __global StSetupTri* out, __global uint* work,
+                                                    volatile __global uint* stats, uint* flags) {
   *flags = 0;
-  if (prim - sp.skip_first < sp.skip_count) return 0;
-  if (sp.keep_count && prim - sp.keep_first >= sp.keep_count) return 0;
   ClipVert poly[ST_MAX_CLIP_VERTICES];
   for (int k = 0; k < 3; ++k) {
-    poly[k].c = transform_point(mvp, p[3 * k], p[3 * k + 1], p[3 * k + 2]);
+    poly[k].c = clip[k];
     poly[k].u = (k == 1) ? 1.0f : 0.0f;
     poly[k].v = (k == 2) ? 1.0f : 0.0f;
   }
-  int finite = 1;
-  for (int k = 0; k < 3; ++k) finite &= all(isfinite(poly[k].c));
-  if (!finite) {
-    if (stats) atomic_inc(&stats[ST_STAT_NAN]);
-    return 0;
-  }
+  /* finite: the block counts the others as nan */
   float gx = 2.0f * ST_GUARD_BAND_PX / (float)width;
   float gy = 2.0f * ST_GUARD_BAND_PX / (float)height;
   int needed_clip;
@@ -268,6 +251,7 @@ typedef struct {
   XI accepted;            /* one setup triangle from the vector path */
   XI slow;                /* the lane needs the clipper: setup_source_triangle */
   XI nan, degenerate;     /* for the counters */
+  XF cx[3], cy[3], cz[3], cw[3]; /* clip-space positions, for the clipper */
 } SetupBlock;
 
 /* Clip-space position of one vertex of each lane. */
@@ -351,6 +335,10 @@ __attribute__((always_inline)) inline void setup_block(__global const float* pos
   for (int k = 0; k < 3; ++k) {
     __global const float* p = positions + 3 * k;
     XClip c = x_transform(mvp, x_gather(p, at), x_gather(p + 1, at), x_gather(p + 2, at));
+    b->cx[k] = c.x;
+    b->cy[k] = c.y;
+    b->cz[k] = c.z;
+    b->cw[k] = c.w;
     finite &= x_finite(c);
     outside |= x_outside(c, gx, gy, user, sp.user_clip);
     XF x_px = (c.x / c.w + 1.0f) * half_w, y_px = (1.0f - c.y / c.w) * half_h;
@@ -386,6 +374,15 @@ __attribute__((always_inline)) inline void setup_block(__global const float* pos
   b->by0 = max((minY - 128 + 255) >> 8, 0);
   b->by1 = min((maxY - 128) >> 8, height - 1);
   b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1) & covers_a_centre(b);
+}
+
+/* Lane i of a block through the clipper (setup_source_triangle). */
+inline int lane_clipped(const SetupBlock* b, int i, uint prim, uint key_id, int width, int height, StSetupParams sp,
+                        __global StSetupTri* out, __global uint* work, volatile __global uint* stats, uint* flags) {
+  float4 clip[3];
+  for (int k = 0; k < 3; ++k)
+    clip[k] = (float4)(X_LANE_F(b->cx[k], i), X_LANE_F(b->cy[k], i), X_LANE_F(b->cz[k], i), X_LANE_F(b->cw[k], i));
+  return setup_source_triangle(clip, prim, key_id, width, height, sp, out, work, stats, flags);
 }
 
 /* The block of key ids key0 … key0 + ST_ROW_W − 1 (primitives, when primitive_of_key is 0): their
@@ -424,8 +421,7 @@ __kernel void setup_count(__global const float* positions, uint triangles, __con
   uint nan = 0, degenerate = 0;
   for (int i = 0; i < ST_ROW_W && prim0 + (uint)i < triangles; ++i) {
     uint prim = prim0 + (uint)i, key = key_ids[prim];
-    if (X_LANE_I(b.slow, i)) n[i] = (uint)setup_source_triangle(positions, mvp, prim, key, width, height, sp, 0, 0,
-                                                                stats, &f[i]);
+    if (X_LANE_I(b.slow, i)) n[i] = (uint)lane_clipped(&b, i, prim, key, width, height, sp, 0, 0, stats, &f[i]);
     counts[key] = n[i];
     key_flags[key] = f[i];
     nan += X_LANE_I(b.nan, i) & 1;
@@ -533,7 +529,7 @@ __kernel void setup_emit(__global const float* positions, uint records, __consta
     uint r = r0 + (uint)i;
     if (X_LANE_I(b.slow, i)) {
       uint first = offsets[key[i]], n = offsets[key[i] + 1] - first, flags;
-      setup_source_triangle(positions, mvp, p[i], key[i], width, height, sp, out + first, work + first, 0, &flags);
+      lane_clipped(&b, i, p[i], key[i], width, height, sp, out + first, work + first, 0, &flags);
       for (uint k = first; k < first + n; ++k) work[k] = min(work[k], work_cap);
       continue;
     }

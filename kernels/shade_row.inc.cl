@@ -63,14 +63,19 @@ inline R_(Vec) R_(attribute)(__global const float* a, uint prim, RF u, RF v) {
   return r;
 }
 
-/* Perspective-correct source barycentrics at the pixel centres (px[lane], py)
+/* Perspective-correct source barycentrics at the pixel centres (px[lane], py[lane])
  * (docs/rasterization.md §5). */
-inline void R_(source_uv_row)(__global const StSetupTri* t, RF px, float py, RF* u, RF* v) {
+inline void R_(source_uv)(__global const StSetupTri* t, RF px, RF py, RF* u, RF* v) {
   RF dx = px - t->ox;
-  float dy = py - t->oy;
+  RF dy = py - t->oy;
   RF iw = (t->w0 + t->wx * dx) + t->wy * dy;
   *u = ((t->u0 + t->ux * dx) + t->uy * dy) / iw;
   *v = ((t->v0 + t->vx * dx) + t->vy * dy) / iw;
+}
+
+/* The same along one row (py for every lane). */
+inline void R_(source_uv_row)(__global const StSetupTri* t, RF px, float py, RF* u, RF* v) {
+  R_(source_uv)(t, px, (RF)py, u, v);
 }
 
 /* A mirror's fragments in a view that renders its reflection R (premultiplied, over the
@@ -135,9 +140,10 @@ inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Ve
   *cb = (1.0f - k) * *cb + ke * eb;
 }
 
-/* Shades triangle t at the pixel centres (px[lane], py). Lanes outside the triangle get values
- * too (finite: the barycentrics extrapolate); callers select the covered ones. */
-inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, const ShadeInputs* in) {
+/* Triangle t's own colour at the pixel centres (px[lane], py[lane]): shade_row without a mirror's
+ * reflection. Lanes outside the triangle get values too (finite: the barycentrics extrapolate);
+ * callers select the covered ones. */
+inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, const ShadeInputs* in) {
   StMaterial m = in->materials[in->tri_material[t->prim]];
   R_(Rgba) out;
   out.a = (RF)m.a;
@@ -145,10 +151,10 @@ inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, con
     out.r = (RF)m.r;
     out.g = (RF)m.g;
     out.b = (RF)m.b;
-    return R_(mirror_row)(t, px, py, in, out);
+    return out;
   }
   RF u, v;
-  R_(source_uv_row)(t, px, py, &u, &v);
+  R_(source_uv)(t, px, py, &u, &v);
   R_(Vec) P = R_(attribute)(in->positions, t->prim, u, v);
   R_(Vec) N = R_(normalize)(R_(attribute)(in->normals, t->prim, u, v));
   if (flags_of(t) & ST_FLAG_BACK_FACING) {
@@ -193,7 +199,12 @@ inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, con
   out.r = cr;
   out.g = cg;
   out.b = cb;
-  return R_(mirror_row)(t, px, py, in, out);
+  return out;
+}
+
+/* Shades triangle t at the pixel centres (px[lane], py), a mirror with its reflection. */
+inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, const ShadeInputs* in) {
+  return R_(mirror_row)(t, px, py, in, R_(shade_points)(t, px, (RF)py, in));
 }
 
 #undef R_CAT_

@@ -177,6 +177,7 @@ inline int next_covering(BinWalk* w) {
  * alpha). Looked up once per triangle and tile, not per row. */
 typedef struct {
   int flat;
+  int reflects; /* a mirror whose reflection this view renders: shaded per row (mirror_row) */
   float4 c;
 } FlatColour;
 
@@ -184,27 +185,110 @@ inline FlatColour flat_colour(__global const StSetupTri* t, const ShadeInputs* i
   StMaterial mt = in->materials[in->tri_material[t->prim]];
   uint mirror = in->tri_mirror[t->prim];
   FlatColour f;
-  f.flat = mt.model != ST_MODEL_PHONG && (mirror == ST_NONE || !(in->mirror_weight[mirror] > 0.0f));
+  f.reflects = mirror != ST_NONE && in->mirror_weight[mirror] > 0.0f;
+  f.flat = mt.model != ST_MODEL_PHONG && !f.reflects;
   f.c = (float4)(mt.r * mt.a, mt.g * mt.a, mt.b * mt.a, mt.a);
   return f;
 }
 
-/* Shades every covered lane of a row and premultiplies (one call per triangle row; a flat
- * colour is only broadcast). */
-inline Rgba16 premultiplied_row(__global const StSetupTri* t, const FlatColour* fc, float16 px, float py,
-                                const ShadeInputs* in) {
+/* A small triangle's covered pixels in the tile, packed into 8 or 16 lanes and shaded in one call
+ * (premultiplied), then handed out row by row in the same order: a triangle of a few pixels
+ * over several rows costs one shading call, not one a row. Each lane gets shade_row's bits. */
+typedef struct {
   Rgba16 c;
-  if (fc->flat) {
-    c.r = (float16)fc->c.x;
-    c.g = (float16)fc->c.y;
-    c.b = (float16)fc->c.z;
-    c.a = (float16)fc->c.w;
+  int count; /* the packed lanes */
+  int next;  /* the next one to hand out */
+} PackedShade;
+
+/* Packs and shades the covered lanes of the triangle's rows (its cover cv, not advanced); 0 when
+ * it is flat, a reflecting mirror, or covers more than 16 of the tile's pixels (then shade by
+ * rows). Out of line, and called only for triangles shaded per pixel: flat ones keep the row
+ * loop as lean as without it. */
+__attribute__((noinline)) int pack_and_shade(__global const StSetupTri* t, const TileCover* cv, int tx0, int ty0,
+                                             const ShadeInputs* in, PackedShade* ps) {
+  float x[16], y[16];
+  int k = 0;
+  TileCover c = *cv;
+  for (int j = cv->j0; j <= cv->j1; ++j) {
+    int16 m = cover_row(&c);
+    for (int i = 0; i < ST_TILE; ++i) {
+      if (!((const int*)&m)[i]) continue;
+      if (k == 16) return 0;
+      x[k] = (float)(tx0 + i) + 0.5f;
+      y[k] = (float)(ty0 + j) + 0.5f;
+      ++k;
+    }
+  }
+  if (k == 0) return 0;
+  for (int q = k; q < 16; ++q) { /* finite values for the spare lanes */
+    x[q] = x[0];
+    y[q] = y[0];
+  }
+  Rgba16 s;
+  if (k <= 8) {
+    Rgba8 h = shade_points8(t, vload8(0, x), vload8(0, y), in);
+    s.r = (float16)(h.r, h.r);
+    s.g = (float16)(h.g, h.g);
+    s.b = (float16)(h.b, h.b);
+    s.a = (float16)(h.a, h.a);
+  } else {
+    s = shade_points16(t, vload16(0, x), vload16(0, y), in);
+  }
+  ps->c.r = s.r * s.a;
+  ps->c.g = s.g * s.a;
+  ps->c.b = s.b * s.a;
+  ps->c.a = s.a;
+  ps->count = k;
+  ps->next = 0;
+  return 1;
+}
+
+/* Whether pack_and_shade may take the triangle. */
+inline int packable(const FlatColour* fc) { return !fc->flat && !fc->reflects; }
+
+/* The next row's colours from the packed lanes: its covered lanes (m) in order; others are 0. */
+__attribute__((noinline)) Rgba16 unpack_row(PackedShade* ps, int16 m) {
+  Rgba16 c = {(float16)0.0f, (float16)0.0f, (float16)0.0f, (float16)0.0f};
+  for (int i = 0; i < ST_TILE; ++i) {
+    if (!((int*)&m)[i]) continue;
+    int k = ps->next++;
+    ((float*)&c.r)[i] = ((float*)&ps->c.r)[k];
+    ((float*)&c.g)[i] = ((float*)&ps->c.g)[k];
+    ((float*)&c.b)[i] = ((float*)&ps->c.b)[k];
+    ((float*)&c.a)[i] = ((float*)&ps->c.a)[k];
+  }
+  return c;
+}
+
+/* The non-flat part of premultiplied_row.
+ * lean as without it. */
+inline Rgba16 shaded_row(__global const StSetupTri* t, int16 m, float16 px, float py,
+                                            const ShadeInputs* in) {
+  Rgba16 c;
+  int lo = any_lane8(m.lo), hi = any_lane8(m.hi);
+  if (lo != hi) { /* the covered lanes are in one half: shade it at 8 lanes, copy it to the other */
+    Rgba8 h = shade_row8(t, lo ? px.lo : px.hi, py, in);
+    c.r = (float16)(h.r * h.a, h.r * h.a);
+    c.g = (float16)(h.g * h.a, h.g * h.a);
+    c.b = (float16)(h.b * h.a, h.b * h.a);
+    c.a = (float16)(h.a, h.a);
     return c;
   }
   c = shade_row16(t, px, py, in);
   c.r *= c.a;
   c.g *= c.a;
   c.b *= c.a;
+  return c;
+}
+
+/* Shades every covered lane (m) of a row and premultiplies (one call per triangle row; a flat
+ * colour is only broadcast). A row whose covered lanes are all in one half shades that half at 8
+ * lanes (the same bits per lane): small triangles cover a few pixels of a row. Uncovered lanes
+ * get finite values. */
+inline Rgba16 premultiplied_row(__global const StSetupTri* t, const FlatColour* fc, int16 m, float16 px, float py,
+                                const ShadeInputs* in) {
+  if (!fc->flat) return shaded_row(t, m, px, py, in);
+  Rgba16 c = {(float16)fc->c.x, (float16)fc->c.y, (float16)fc->c.z, (float16)fc->c.w};
   return c;
 }
 

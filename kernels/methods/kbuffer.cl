@@ -22,12 +22,14 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, &in);
+    PackedShade ps;
+    int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       float16 z = depth_row(t, bw.zcol, ty0 + j);
       cnt[j] -= m;
-      Rgba16 c = premultiplied_row(t, &fc, px, (float)(ty0 + j) + 0.5f, &in);
+      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
       for (int i = 0; i < ST_TILE; ++i) {
         if (((int*)&m)[i] == 0) continue;
         int p = j * ST_TILE + i;

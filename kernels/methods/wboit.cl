@@ -26,12 +26,14 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, &in);
+    PackedShade ps;
+    int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       float16 z = depth_row(t, bw.zcol, ty0 + j);
       cnt[j] -= m;
-      Rgba16 c = premultiplied_row(t, &fc, px, (float)(ty0 + j) + 0.5f, &in);
+      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
       /* equation (7) of the paper: the weight falls with view distance */
       float16 d = view_depth(z, near, far);
       float16 d5 = d * (1.0f / 5.0f), d200 = d * (1.0f / 200.0f);
