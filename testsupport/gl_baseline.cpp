@@ -157,6 +157,35 @@ bool has_ext(const char* list, const char* name) {
   X(PFNGLENDQUERYPROC, EndQuery)                                                                   \
   X(PFNGLGETQUERYOBJECTUIVPROC, GetQueryObjectuiv)
 
+// GL 4.x entry points, loaded when the 4.3 context is made (has_gl43).
+#define STRATA_GL43_FUNCS(X)                                                                       \
+  X(PFNGLBINDIMAGETEXTUREPROC, BindImageTexture)                                                   \
+  X(PFNGLBINDBUFFERBASEPROC, BindBufferBase)                                                       \
+  X(PFNGLMEMORYBARRIERPROC, MemoryBarrier)                                                         \
+  X(PFNGLCLEARTEXIMAGEPROC, ClearTexImage)                                                         \
+  X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                                                         \
+  X(PFNGLGETBUFFERSUBDATAPROC, GetBufferSubData)                                                   \
+  X(PFNGLBLENDFUNCIPROC, BlendFunci)                                                               \
+  X(PFNGLUNIFORM1FPROC, Uniform1f)                                                                 \
+  X(PFNGLUNIFORM1UIPROC, Uniform1ui)                                                               \
+  X(PFNGLUNIFORM4FVPROC, Uniform4fv)                                                               \
+  X(PFNGLCOLORMASKPROC, ColorMask)                                                                 \
+  X(PFNGLGETTEXIMAGEPROC, GetTexImage)
+
+struct Gl43Funcs {
+#define STRATA_GL_DECL(type, name) type name = nullptr;
+  STRATA_GL43_FUNCS(STRATA_GL_DECL)
+#undef STRATA_GL_DECL
+
+  void load() {
+#define STRATA_GL_LOAD(type, name)                                                                 \
+  name = reinterpret_cast<type>(eglGetProcAddress("gl" #name));                                    \
+  if (!name) throw std::runtime_error("strata::gl: eglGetProcAddress(\"gl" #name "\") returned NULL");
+    STRATA_GL43_FUNCS(STRATA_GL_LOAD)
+#undef STRATA_GL_LOAD
+  }
+};
+
 struct GlFuncs {
 #define STRATA_GL_DECL(type, name) type name = nullptr;
   STRATA_GL_FUNCS(STRATA_GL_DECL)
@@ -238,6 +267,118 @@ layout(location = 0) out vec4 o_col;
 void main() { o_col = texelFetch(u_layer, ivec2(gl_FragCoord.xy), 0); }
 )";
 
+// ---- shaders of the GL 4.3 context (GLSL 4.30 core) --------------------------------------------
+const char* const kFlatVs = R"(#version 430 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec4 a_col;
+uniform mat4 u_mvp;
+flat out vec4 v_col;
+void main() { v_col = a_col; gl_Position = u_mvp * vec4(a_pos, 1.0); }
+)";
+const char* const kFullScreenVs = R"(#version 430 core
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+// Linked list, geometry pass. u_count_only: the sizing pass (per-pixel counts in u_heads).
+const char* const kListAppendFs = R"(#version 430 core
+flat in vec4 v_col;
+layout(r32ui, binding = 0) uniform coherent uimage2D u_heads;
+layout(binding = 0, offset = 0) uniform atomic_uint u_count;
+struct Node { vec4 color; float depth; uint next; uint prim; uint pad; };
+layout(std430, binding = 1) buffer Nodes { Node nodes[]; };
+uniform uint u_count_only;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  if (u_count_only != 0u) {
+    imageAtomicAdd(u_heads, p, 1u);
+    atomicCounterIncrement(u_count);
+    return;
+  }
+  uint i = atomicCounterIncrement(u_count);
+  if (i >= uint(nodes.length())) return;
+  uint prev = imageAtomicExchange(u_heads, p, i);
+  nodes[i].color = v_col;
+  nodes[i].depth = gl_FragCoord.z;
+  nodes[i].next = prev;
+  nodes[i].prim = uint(gl_PrimitiveID);
+}
+)";
+// Linked list, resolve pass; MAX_FRAGS is defined before this text (the longest list).
+const char* const kListResolveFs = R"(
+layout(r32ui, binding = 0) uniform readonly uimage2D u_heads;
+layout(r32ui, binding = 1) uniform writeonly uimage2D u_tie;
+struct Node { vec4 color; float depth; uint next; uint prim; uint pad; };
+layout(std430, binding = 1) readonly buffer Nodes { Node nodes[]; };
+uniform vec4 u_background;
+uniform uint u_ties;
+layout(location = 0) out vec4 o_col;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  float depth[MAX_FRAGS];
+  uint prim[MAX_FRAGS], idx[MAX_FRAGS];
+  int n = 0;
+  for (uint i = imageLoad(u_heads, p).r; i != 0xFFFFFFFFu && n < MAX_FRAGS; i = nodes[i].next) {
+    float d = nodes[i].depth;
+    uint q = nodes[i].prim;
+    int k = n++;
+    for (; k > 0 && (depth[k - 1] > d || (depth[k - 1] == d && prim[k - 1] > q)); --k) {
+      depth[k] = depth[k - 1];
+      prim[k] = prim[k - 1];
+      idx[k] = idx[k - 1];
+    }
+    depth[k] = d;
+    prim[k] = q;
+    idx[k] = i;
+  }
+  vec4 c = vec4(0.0);
+  float T = 1.0;
+  uint tie = 0u;
+  for (int k = 0; k < n; ++k) {
+    vec4 f = nodes[idx[k]].color;
+    float wa = T * f.a;
+    c += vec4(wa * f.rgb, wa);
+    T *= 1.0 - f.a;
+    if (k > 0 && depth[k] == depth[k - 1]) tie = 1u;
+  }
+  o_col = c + T * u_background;
+  if (u_ties != 0u) imageStore(u_tie, p, uvec4(tie));
+}
+)";
+// WBOIT, geometry pass: wboit.cl's weight (equation 7 of McGuire & Bavoil 2013).
+const char* const kWboitFs = R"(#version 430 core
+flat in vec4 v_col;
+uniform float u_near;
+uniform float u_far;
+layout(location = 0) out vec4 o_accum;
+layout(location = 1) out vec4 o_reveal;
+void main() {
+  float a = v_col.a;
+  float zndc = 2.0 * gl_FragCoord.z - 1.0;
+  float d = (2.0 * u_near * u_far) / ((u_far + u_near) - zndc * (u_far - u_near));
+  float d5 = d * (1.0 / 5.0), d200 = d * (1.0 / 200.0);
+  float d200_3 = d200 * d200 * d200;
+  float w = a * clamp(10.0 / (1e-5 + d5 * d5 + d200_3 * d200_3), 1e-2, 3e3);
+  o_accum = vec4(v_col.rgb * a * w, a * w);
+  o_reveal = vec4(a);
+}
+)";
+const char* const kWboitResolveFs = R"(#version 430 core
+layout(binding = 0) uniform sampler2D u_accum;
+layout(binding = 1) uniform sampler2D u_reveal;
+uniform vec4 u_background;
+layout(location = 0) out vec4 o_col;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  vec4 acc = texelFetch(u_accum, p, 0);
+  float reveal = texelFetch(u_reveal, p, 0).r;
+  float cover = 1.0 - reveal;
+  float k = (1.0 / max(acc.a, 1e-5)) * cover;
+  o_col = vec4(acc.rgb * k, cover) + reveal * u_background;
+}
+)";
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -265,6 +406,16 @@ struct Baseline::Impl {
   GLint id_mvp = -1, shade_mvp = -1, peel_mvp = -1, peel_prev = -1, peel_first = -1, comp_layer = -1;
   GLuint empty_vao = 0;
 
+  // the GL 4.3 core context (has_gl43), on the same display
+  EGLConfig config = nullptr;
+  EGLContext ctx43 = EGL_NO_CONTEXT;
+  bool tried43 = false;
+  std::string why43;
+  Gl43Funcs g4;
+  GLuint prog_append = 0, prog_wboit = 0, prog_wboit_resolve = 0, empty_vao43 = 0;
+  GLint append_mvp = -1, append_count_only = -1, wboit_mvp = -1, wboit_near = -1, wboit_far = -1,
+        wboit_bg = -1;
+
   ~Impl() { release(); }
 
   // --- error checking ---
@@ -283,7 +434,56 @@ struct Baseline::Impl {
     if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) egl_fail("eglMakeCurrent");
   }
 
+  // Creates (once) and makes current the GL 4.3 core context; false with why43 when impossible.
+  bool make_current43() {
+    if (!tried43) {
+      tried43 = true;
+      const EGLint attr[] = {EGL_CONTEXT_MAJOR_VERSION_KHR, 4, EGL_CONTEXT_MINOR_VERSION_KHR, 3,
+                             EGL_CONTEXT_OPENGL_PROFILE_MASK_KHR,
+                             EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT_KHR, EGL_NONE};
+      ctx43 = eglCreateContext(dpy, config, EGL_NO_CONTEXT, attr);
+      if (ctx43 == EGL_NO_CONTEXT) {
+        why43 = "eglCreateContext(OpenGL 4.3 core) failed: " + egl_error_name(eglGetError());
+        return false;
+      }
+      try {
+        if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx43))
+          egl_fail("eglMakeCurrent(OpenGL 4.3 core)");
+        g4.load();
+        while (g.GetError() != GL_NO_ERROR) {
+        }
+        prog_append = program(kFlatVs, kListAppendFs, "linked_list append");
+        append_mvp = uniform(prog_append, "u_mvp");
+        append_count_only = uniform(prog_append, "u_count_only");
+        prog_wboit = program(kFlatVs, kWboitFs, "wboit accumulate");
+        wboit_mvp = uniform(prog_wboit, "u_mvp");
+        wboit_near = uniform(prog_wboit, "u_near");
+        wboit_far = uniform(prog_wboit, "u_far");
+        prog_wboit_resolve = program(kFullScreenVs, kWboitResolveFs, "wboit resolve");
+        wboit_bg = uniform(prog_wboit_resolve, "u_background");
+        g.GenVertexArrays(1, &empty_vao43);
+        check("glGenVertexArrays");
+      } catch (const std::exception& e) {
+        why43 = e.what();
+        eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+        eglDestroyContext(dpy, ctx43);
+        ctx43 = EGL_NO_CONTEXT;
+        return false;
+      }
+    }
+    if (ctx43 == EGL_NO_CONTEXT) return false;
+    if (eglGetCurrentContext() != ctx43 &&
+        !eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx43))
+      egl_fail("eglMakeCurrent(OpenGL 4.3 core)");
+    return true;
+  }
+
   void release() noexcept {
+    if (ctx43 != EGL_NO_CONTEXT) {  // its programs and objects go with it
+      eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+      eglDestroyContext(dpy, ctx43);
+      ctx43 = EGL_NO_CONTEXT;
+    }
     if (ctx != EGL_NO_CONTEXT) {
       if (eglGetCurrentContext() == ctx ||
           eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) {
@@ -352,7 +552,7 @@ struct Baseline::Impl {
 
     if (!eglBindAPI(EGL_OPENGL_API)) egl_fail("eglBindAPI(EGL_OPENGL_API)");
 
-    EGLConfig config = nullptr; // EGL_NO_CONFIG_KHR
+    config = nullptr; // EGL_NO_CONFIG_KHR
     if (!has_ext(dpy_ext, "EGL_KHR_no_config_context")) {
       const EGLint cfg_attr[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
       EGLint n = 0;
@@ -862,6 +1062,278 @@ PeelResult Baseline::depth_peel(const std::vector<float>& positions,
   g.BindTexture(GL_TEXTURE_2D, 0);
   g.Disable(GL_BLEND);
   m.check("glDisable(GL_BLEND)");
+  return res;
+}
+
+bool Baseline::has_gl43(std::string* why_not) {
+  Impl& m = *impl_;
+  const bool ok = m.make_current43();
+  if (!ok && why_not) *why_not = m.why43;
+  return ok;
+}
+
+struct OitSetup {
+  std::size_t ntri = 0;
+  std::vector<float> vcol;  // the triangle colour on its three vertices
+};
+
+// The RGBA32F colour attachment 0 of the bound framebuffer, flipped to row 0 = top.
+namespace {
+std::vector<float> read_rgba_top_down(const GlFuncs& g, Baseline::Impl& m, int w, int h) {
+  std::vector<float> rows(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4);
+  g.PixelStorei(GL_PACK_ALIGNMENT, 4);
+  m.check("glPixelStorei");
+  g.ReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, rows.data());
+  m.check("glReadPixels(GL_RGBA, GL_FLOAT)");
+  std::vector<float> out(rows.size());
+  const std::size_t row = static_cast<std::size_t>(w) * 4;
+  for (std::size_t y = 0; y < static_cast<std::size_t>(h); ++y)
+    std::copy_n(rows.data() + (static_cast<std::size_t>(h) - 1 - y) * row, row, out.data() + y * row);
+  return out;
+}
+} // namespace
+
+static OitSetup oit_inputs(Baseline::Impl& m, const std::vector<float>& positions,
+                           const std::vector<float>& colors_rgba, const float* mvp, int w, int h,
+                           int repeats) {
+  m.validate(positions, mvp, w, h);
+  OitSetup o;
+  o.ntri = positions.size() / 9;
+  if (colors_rgba.size() != o.ntri * 4)
+    throw std::invalid_argument("strata::gl: colors_rgba.size() = " +
+                                std::to_string(colors_rgba.size()) + ", expected 4 per triangle (" +
+                                std::to_string(o.ntri * 4) + ")");
+  if (repeats < 1) throw std::invalid_argument("strata::gl: repeats must be >= 1");
+  if (!m.make_current43()) throw std::runtime_error("strata::gl: no OpenGL 4.3 context: " + m.why43);
+  o.vcol.resize(o.ntri * 12);
+  for (std::size_t t = 0; t < o.ntri; ++t)
+    for (std::size_t v = 0; v < 3; ++v)
+      std::copy_n(colors_rgba.data() + t * 4, 4, o.vcol.data() + (t * 3 + v) * 4);
+  return o;
+}
+
+OitResult Baseline::linked_list(const std::vector<float>& positions,
+                                const std::vector<float>& colors_rgba, const float mvp[16], int w,
+                                int h, const float background_premul[4], int repeats) {
+  Impl& m = *impl_;
+  OitSetup in = oit_inputs(m, positions, colors_rgba, mvp, w, h, repeats);
+  const GlFuncs& g = m.g;
+  const Gl43Funcs& g4 = m.g4;
+  Impl::Scratch s(&m);
+  const std::size_t npix = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+
+  const GLuint out_tex = m.texture(s, GL_RGBA32F, GL_RGBA, GL_FLOAT, w, h, "resolve RGBA32F");
+  const GLuint heads = m.texture(s, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, w, h, "heads R32UI");
+  const GLuint ties = m.texture(s, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, w, h, "ties R32UI");
+  const GLuint fbo = m.framebuffer(s, out_tex, 0, "resolve RGBA32F");
+  const GLuint vao = m.mesh(s, positions, &in.vcol);
+  GLuint bufs[2] = {0, 0};  // the atomic counter, the nodes
+  g.GenBuffers(2, bufs);
+  m.check("glGenBuffers");
+  s.buf.insert(s.buf.end(), bufs, bufs + 2);
+  const GLuint zero = 0;
+  g.BindBuffer(GL_ATOMIC_COUNTER_BUFFER, bufs[0]);
+  g.BufferData(GL_ATOMIC_COUNTER_BUFFER, sizeof(GLuint), &zero, GL_DYNAMIC_DRAW);
+  m.check("glBufferData(GL_ATOMIC_COUNTER_BUFFER)");
+  g4.BindBufferBase(GL_ATOMIC_COUNTER_BUFFER, 0, bufs[0]);
+  m.check("glBindBufferBase(GL_ATOMIC_COUNTER_BUFFER)");
+  g.BindBuffer(GL_SHADER_STORAGE_BUFFER, bufs[1]);
+  g.BufferData(GL_SHADER_STORAGE_BUFFER, 32, nullptr, GL_DYNAMIC_DRAW);  // resized below
+  m.check("glBufferData(GL_SHADER_STORAGE_BUFFER)");
+  g4.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, bufs[1]);
+  m.check("glBindBufferBase(GL_SHADER_STORAGE_BUFFER)");
+  g4.BindImageTexture(0, heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+  g4.BindImageTexture(1, ties, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_R32UI);
+  m.check("glBindImageTexture");
+
+  m.common_state(w, h);
+  g.Disable(GL_DEPTH_TEST);
+  g.DepthMask(GL_FALSE);
+  m.check("glDisable(GL_DEPTH_TEST)");
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+  m.check("glBindFramebuffer");
+  g.UseProgram(m.prog_append);
+  g.UniformMatrix4fv(m.append_mvp, 1, GL_FALSE, mvp);
+  m.check("glUniformMatrix4fv(append)");
+  const GLsizei count = static_cast<GLsizei>(in.ntri * 3);
+  const GLuint empty = 0xFFFFFFFFu;
+
+  // --- sizing, untimed: fragments per pixel in the head image, their total in the counter ---
+  g4.ClearTexImage(heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+  m.check("glClearTexImage(heads)");
+  g.UseProgram(m.prog_append);
+  g4.Uniform1ui(m.append_count_only, 1u);
+  m.check("glUniform1ui(u_count_only)");
+  g4.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  g.BindVertexArray(vao);
+  g.DrawArrays(GL_TRIANGLES, 0, count);
+  m.check("glDrawArrays(count)");
+  g4.MemoryBarrier(GL_ALL_BARRIER_BITS);
+  OitResult res;
+  {
+    GLuint total = 0;
+    g4.GetBufferSubData(GL_ATOMIC_COUNTER_BUFFER, 0, sizeof total, &total);
+    m.check("glGetBufferSubData(counter)");
+    std::vector<GLuint> per_pixel(npix);
+    g.BindTexture(GL_TEXTURE_2D, heads);
+    g.PixelStorei(GL_PACK_ALIGNMENT, 4);
+    g4.GetTexImage(GL_TEXTURE_2D, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, per_pixel.data());
+    m.check("glGetTexImage(heads)");
+    g.BindTexture(GL_TEXTURE_2D, 0);
+    res.fragments = total;
+    for (GLuint c : per_pixel) res.max_list = std::max<uint32_t>(res.max_list, c);
+  }
+  const std::size_t capacity = std::max<std::size_t>(1, res.fragments);
+  if (capacity * 32 > static_cast<std::size_t>(std::numeric_limits<GLsizeiptr>::max()))
+    throw std::runtime_error("strata::gl: linked list: too many fragments");
+  g.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(capacity * 32), nullptr, GL_DYNAMIC_DRAW);
+  m.check("glBufferData(nodes)");
+  g4.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, bufs[1]);
+  m.check("glBindBufferBase(nodes)");
+  const std::string resolve_src = "#version 430 core\n#define MAX_FRAGS " +
+                                  std::to_string(std::max<uint32_t>(1, res.max_list)) + "\n" +
+                                  kListResolveFs;
+  const GLuint resolve = m.program(kFullScreenVs, resolve_src.c_str(), "linked_list resolve");
+  struct ProgramGuard {
+    const GlFuncs& g;
+    GLuint p;
+    ~ProgramGuard() { g.DeleteProgram(p); }
+  } guard{g, resolve};
+  const GLint res_bg = m.uniform(resolve, "u_background");
+  const GLint res_ties = m.uniform(resolve, "u_ties");
+  g.UseProgram(resolve);
+  g4.Uniform4fv(res_bg, 1, background_premul);
+  m.check("glUniform4fv(u_background)");
+  g.UseProgram(m.prog_append);
+  g4.Uniform1ui(m.append_count_only, 0u);
+  m.check("glUniform1ui(u_count_only)");
+
+  double mid = 0;
+  auto run = [&](bool with_ties) {
+    g4.ClearTexImage(heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &empty);
+    m.check("glClearTexImage(heads)");
+    g4.BufferSubData(GL_ATOMIC_COUNTER_BUFFER, 0, sizeof zero, &zero);
+    m.check("glBufferSubData(counter)");
+    g.UseProgram(m.prog_append);
+    g4.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    g.BindVertexArray(vao);
+    g.DrawArrays(GL_TRIANGLES, 0, count);
+    m.check("glDrawArrays(append)");
+    g4.MemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT);
+    m.finish();  // the resolve needs every node anyway; this bound splits the frame's time
+    mid = now_ms();
+    g4.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    g.UseProgram(resolve);
+    g4.Uniform1ui(res_ties, with_ties ? 1u : 0u);
+    g.BindVertexArray(m.empty_vao43);
+    g.DrawArrays(GL_TRIANGLES, 0, 3);
+    m.check("glDrawArrays(resolve)");
+    m.finish();
+  };
+  run(false);  // warm-up
+  res.ms.reserve(static_cast<std::size_t>(repeats));
+  for (int r = 0; r < repeats; ++r) {
+    const double t0 = now_ms();
+    run(false);
+    const double t1 = now_ms();
+    res.ms.push_back(t1 - t0);
+    res.append_ms.push_back(mid - t0);
+    res.resolve_ms.push_back(t1 - mid);
+  }
+  run(true);  // untimed: the same image, and the pixels with fragments at equal depths
+  g4.MemoryBarrier(GL_ALL_BARRIER_BITS);
+  res.rgba = read_rgba_top_down(g, m, w, h);
+  std::vector<GLuint> tie_rows(npix);
+  g.BindTexture(GL_TEXTURE_2D, ties);
+  g4.GetTexImage(GL_TEXTURE_2D, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, tie_rows.data());
+  m.check("glGetTexImage(ties)");
+  g.BindTexture(GL_TEXTURE_2D, 0);
+  res.tie.resize(npix);
+  const std::size_t W = static_cast<std::size_t>(w);
+  for (std::size_t y = 0; y < static_cast<std::size_t>(h); ++y)
+    for (std::size_t x = 0; x < W; ++x)
+      res.tie[y * W + x] = tie_rows[(static_cast<std::size_t>(h) - 1 - y) * W + x] ? 1 : 0;
+  g.DepthMask(GL_TRUE);
+  return res;
+}
+
+OitResult Baseline::wboit(const std::vector<float>& positions, const std::vector<float>& colors_rgba,
+                          const float mvp[16], int w, int h, float near, float far,
+                          const float background_premul[4], int repeats) {
+  Impl& m = *impl_;
+  OitSetup in = oit_inputs(m, positions, colors_rgba, mvp, w, h, repeats);
+  const GlFuncs& g = m.g;
+  const Gl43Funcs& g4 = m.g4;
+  Impl::Scratch s(&m);
+
+  const GLuint accum = m.texture(s, GL_RGBA32F, GL_RGBA, GL_FLOAT, w, h, "accum RGBA32F");
+  const GLuint reveal = m.texture(s, GL_R32F, GL_RED, GL_FLOAT, w, h, "revealage R32F");
+  const GLuint out_tex = m.texture(s, GL_RGBA32F, GL_RGBA, GL_FLOAT, w, h, "resolve RGBA32F");
+  const GLuint acc_fbo = m.framebuffer(s, accum, 0, "accum RGBA32F + revealage R32F");
+  g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, reveal, 0);
+  m.check("glFramebufferTexture2D(GL_COLOR_ATTACHMENT1)");
+  const GLenum draw2[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+  g.DrawBuffers(2, draw2);
+  m.check("glDrawBuffers(2)");
+  const GLenum st = g.CheckFramebufferStatus(GL_FRAMEBUFFER);
+  if (st != GL_FRAMEBUFFER_COMPLETE)
+    throw std::runtime_error("strata::gl: wboit framebuffer incomplete: " + fbo_status_name(st));
+  const GLuint out_fbo = m.framebuffer(s, out_tex, 0, "resolve RGBA32F");
+  const GLuint vao = m.mesh(s, positions, &in.vcol);
+
+  m.common_state(w, h);
+  g.Disable(GL_DEPTH_TEST);
+  g.DepthMask(GL_FALSE);
+  g.UseProgram(m.prog_wboit);
+  g.UniformMatrix4fv(m.wboit_mvp, 1, GL_FALSE, mvp);
+  g4.Uniform1f(m.wboit_near, near);
+  g4.Uniform1f(m.wboit_far, far);
+  m.check("glUniform(wboit)");
+  g.UseProgram(m.prog_wboit_resolve);
+  g4.Uniform4fv(m.wboit_bg, 1, background_premul);
+  m.check("glUniform4fv(wboit resolve)");
+  const GLsizei count = static_cast<GLsizei>(in.ntri * 3);
+  const GLfloat zero4[4] = {0.f, 0.f, 0.f, 0.f}, one4[4] = {1.f, 1.f, 1.f, 1.f};
+
+  auto run = [&] {
+    g.BindFramebuffer(GL_FRAMEBUFFER, acc_fbo);
+    g.ClearBufferfv(GL_COLOR, 0, zero4);
+    g.ClearBufferfv(GL_COLOR, 1, one4);
+    m.check("glClearBufferfv(wboit)");
+    g.Enable(GL_BLEND);
+    g4.BlendFunci(0, GL_ONE, GL_ONE);
+    g4.BlendFunci(1, GL_ZERO, GL_ONE_MINUS_SRC_COLOR);
+    m.check("glBlendFunci");
+    g.UseProgram(m.prog_wboit);
+    g.BindVertexArray(vao);
+    g.DrawArrays(GL_TRIANGLES, 0, count);
+    m.check("glDrawArrays(wboit)");
+    g.Disable(GL_BLEND);
+    g.BindFramebuffer(GL_FRAMEBUFFER, out_fbo);
+    g.UseProgram(m.prog_wboit_resolve);
+    g.ActiveTexture(GL_TEXTURE0);
+    g.BindTexture(GL_TEXTURE_2D, accum);
+    g.ActiveTexture(GL_TEXTURE1);
+    g.BindTexture(GL_TEXTURE_2D, reveal);
+    g.BindVertexArray(m.empty_vao43);
+    g.DrawArrays(GL_TRIANGLES, 0, 3);
+    m.check("glDrawArrays(wboit resolve)");
+    m.finish();
+    g.BindTexture(GL_TEXTURE_2D, 0);
+    g.ActiveTexture(GL_TEXTURE0);
+    g.BindTexture(GL_TEXTURE_2D, 0);
+  };
+  OitResult res;
+  run();  // warm-up
+  res.ms.reserve(static_cast<std::size_t>(repeats));
+  for (int r = 0; r < repeats; ++r) {
+    const double t0 = now_ms();
+    run();
+    res.ms.push_back(now_ms() - t0);
+  }
+  g.BindFramebuffer(GL_FRAMEBUFFER, out_fbo);
+  res.rgba = read_rgba_top_down(g, m, w, h);
+  g.DepthMask(GL_TRUE);
   return res;
 }
 

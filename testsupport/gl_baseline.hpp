@@ -30,6 +30,18 @@ struct PeelResult {
   std::vector<float> rgba; // final image, premultiplied RGBA float, w*h*4, row 0 = top
 };
 
+// The order-independent transparency methods of the GL 4.3 context (linked_list, wboit).
+struct OitResult {
+  std::vector<double> ms;    // per repeat: geometry pass + resolve pass, glFinish-bounded
+  std::vector<float> rgba;   // premultiplied RGBA float, w*h*4, row 0 = top
+  std::vector<uint8_t> tie;  // linked_list: per pixel, 1 where two of its fragments have exactly
+                             // equal depth (gl_FragCoord.z); empty for wboit
+  uint64_t fragments = 0;    // linked_list: nodes appended (counting pass)
+  uint32_t max_list = 0;     // linked_list: the longest per-pixel list (counting pass)
+  std::vector<double> append_ms, resolve_ms;  // linked_list: the two passes of each timed frame
+                                              // (a glFinish between them bounds the first)
+};
+
 class Baseline {
 public:
   // Sets up EGL (surfaceless) + a GL 3.3 core context on llvmpipe. Returns std::nullopt and, when
@@ -71,6 +83,34 @@ public:
   // repeats timed runs after one untimed warm-up.
   PeelResult depth_peel(const std::vector<float>& positions, const std::vector<float>& colors_rgba,
                         const float mvp[16], int w, int h, int max_layers, int repeats);
+
+  // A second context, desktop OpenGL 4.3 core (llvmpipe in Mesa 22.3 offers 4.5), created on
+  // first use for the methods below. false (and why_not) when llvmpipe cannot make one.
+  bool has_gl43(std::string* why_not = nullptr);
+
+  // Per-pixel linked lists (an A-buffer, Yang et al. 2010): one geometry pass appends a node
+  // {straight colour, gl_FragCoord.z, next, gl_PrimitiveID} per fragment to an SSBO (index from
+  // an atomic counter; imageAtomicExchange on an r32ui head image links it in front of the
+  // pixel's list; no depth test, no culling); then one full-screen pass walks each pixel's list
+  // into a local array sorted by (depth, primitive) by insertion and composites front to back,
+  // C += T·a·c, T *= 1 − a, then C += T·background. The node buffer and the resolve's array are
+  // sized by an untimed counting pass (the same geometry pass counting fragments per pixel with
+  // imageAtomicAdd, no nodes written) done once before the warm-up: timed frames are clear +
+  // append + resolve + glFinish, as an application with a known budget renders them.
+  // colors_rgba: one straight-alpha float4 per triangle; background_premul: premultiplied RGBA.
+  OitResult linked_list(const std::vector<float>& positions, const std::vector<float>& colors_rgba,
+                        const float mvp[16], int w, int h, const float background_premul[4],
+                        int repeats);
+
+  // Weighted blended OIT (McGuire & Bavoil 2013) as strata's kernels/methods/wboit.cl computes it:
+  // weight w = a·clamp(10 / (1e-5 + (d/5)² + (d/200)⁶), 1e-2, 3e3) (their equation 7) with d the
+  // view distance recovered from gl_FragCoord.z and the camera's near and far; two float targets
+  // (RGBA32F Σ w·(a·c, a) with glBlendFunci ONE, ONE; R32F Π(1 − a) with ZERO,
+  // ONE_MINUS_SRC_COLOR), then a full-screen resolve: C = Σwac / max(Σwa, 1e-5) · (1 − Π),
+  // A = 1 − Π, plus Π · background.
+  OitResult wboit(const std::vector<float>& positions, const std::vector<float>& colors_rgba,
+                  const float mvp[16], int w, int h, float near, float far,
+                  const float background_premul[4], int repeats);
 
   struct Impl;
 
