@@ -7,6 +7,7 @@
 #                       tests' coverage comparison; the bench's llvmpipe methods)
 #   embree_allhits.*    the ray-traced exact compositor baseline: Embree 3 all hits per pixel
 #                       (libembree-dev, found by the top-level CMakeLists.txt)
+#   mesh_scenes.*       the bench's real meshes: glmark2-data's bunny, python-kivy-examples' Suzanne
 # Added from the top-level CMakeLists.txt when the tests or the bench are built.
 #
 # Build: Debian libegl-dev (EGL headers + libEGL.so), libgl-dev (GL/glcorearb.h, KHR/khrplatform.h),
@@ -17,7 +18,7 @@
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
 
 add_library(strata_test_support STATIC reference_raster.cpp reference_raster.hpp gl_baseline.cpp gl_baseline.hpp
-  generated_scenes.cpp generated_scenes.hpp embree_allhits.cpp embree_allhits.hpp)
+  generated_scenes.cpp generated_scenes.hpp embree_allhits.cpp embree_allhits.hpp mesh_scenes.cpp mesh_scenes.hpp)
 target_include_directories(strata_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(strata_test_support PUBLIC cxx_std_20)
 target_compile_options(strata_test_support PRIVATE ${STRATA_WARNING_FLAGS})
@@ -25,5 +26,5 @@ target_compile_options(strata_test_support PRIVATE ${STRATA_WARNING_FLAGS})
 # one IEEE binary32 rounding per operation, no fused multiply-add.
 set_source_files_properties(reference_raster.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_link_libraries(strata_test_support PUBLIC strata::strata glm::glm OpenGL::EGL OpenGL::OpenGL
-  PRIVATE embree)
+  PRIVATE embree nlohmann_json::nlohmann_json)
 set_target_properties(strata_test_support PROPERTIES POSITION_INDEPENDENT_CODE ON)
