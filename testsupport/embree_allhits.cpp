@@ -119,11 +119,12 @@ EmbreeAllHits::~EmbreeAllHits() = default;
 double EmbreeAllHits::build_ms() const { return impl_->build_ms; }
 unsigned EmbreeAllHits::threads() const { return impl_->threads; }
 
-EmbreeAllHits::Frame EmbreeAllHits::render(int w, int h) {
+EmbreeAllHits::Frame EmbreeAllHits::render(int w, int h, bool keep_hits) {
   Impl& I = *impl_;
   Frame f;
   f.rgba.assign(size_t(w) * size_t(h) * 4, 0.0f);
   f.tie.assign(size_t(w) * size_t(h), 0);
+  f.count.assign(size_t(w) * size_t(h), 0);
   auto t0 = std::chrono::steady_clock::now();
   // The scene's view-projection (as strata rounds it to float), inverted in double.
   std::array<float, 16> vp = view_projection(I.camera, w, h);
@@ -137,6 +138,7 @@ EmbreeAllHits::Frame EmbreeAllHits::render(int w, int h) {
   };
   const glm::vec4 bg(I.background.x * I.background.w, I.background.y * I.background.w,
                      I.background.z * I.background.w, I.background.w);
+  std::vector<std::vector<uint32_t>> kept(keep_hits ? size_t(w) * size_t(h) : 0);
   const int blocks_x = (w + 7) / 8;
   const int blocks = blocks_x * h;
   std::atomic<int> next{0};
@@ -205,6 +207,11 @@ EmbreeAllHits::Frame EmbreeAllHits::render(int w, int h) {
         f.rgba[4 * p + 2] = c.b;
         f.rgba[4 * p + 3] = c.a;
         f.tie[p] = tie;
+        f.count[p] = uint32_t(L.size());
+        if (keep_hits) {
+          for (const HitRec& hr : L) kept[p].push_back(hr.prim);
+          std::sort(kept[p].begin(), kept[p].end());
+        }
         hits += L.size();
         most = std::max(most, uint32_t(L.size()));
       }
@@ -218,6 +225,13 @@ EmbreeAllHits::Frame EmbreeAllHits::render(int w, int h) {
   worker();
   for (auto& t : pool) t.join();
   f.ms = ms_since(t0);
+  if (keep_hits) {
+    f.offset.resize(kept.size());
+    for (size_t p = 0; p < kept.size(); ++p) {
+      f.offset[p] = f.prims.size();
+      f.prims.insert(f.prims.end(), kept[p].begin(), kept[p].end());
+    }
+  }
   I.check("rtcIntersect8");
   f.hits = total_hits;
   f.max_hits = max_hits;

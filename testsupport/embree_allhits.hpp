@@ -40,12 +40,16 @@ public:
   struct Frame {
     std::vector<float> rgba;        // premultiplied, w*h*4, row 0 = top
     std::vector<uint8_t> tie;       // per pixel: 1 where two of its hits have exactly equal t
+    std::vector<uint32_t> count;    // per pixel: its hits
+    std::vector<uint32_t> prims;    // keep_hits: pixel p's triangles (ascending) are
+    std::vector<uint64_t> offset;   //   prims[offset[p] .. offset[p] + count[p])
     uint64_t hits = 0;              // fragments: hits summed over all pixels
     uint32_t max_hits = 0;          // the most hits of one pixel
     double ms = 0;                  // wall time of the frame (rays, hits, sort, composite)
   };
-  // One frame at w×h with the scene's camera and background.
-  Frame render(int w, int h);
+  // One frame at w×h with the scene's camera and background; keep_hits also returns each
+  // pixel's triangles (for the image check; not done in timed frames).
+  Frame render(int w, int h, bool keep_hits = false);
 
   struct Impl;
 
