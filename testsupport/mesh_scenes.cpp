@@ -37,6 +37,22 @@ Scene load_mesh(const std::string& obj, const std::string& name, const nlohmann:
   return parse_scene(j.dump(2), "<" + name + " benchmark scene>", fs::path(obj).parent_path().string());
 }
 
+// Eight unlit materials of alpha 0.35 and different colours, triangle t taking material t % 8: with
+// one colour every order of the fragments would composite to the same image, and neither the
+// exact baselines' order nor WBOIT's error would show.
+void colour_triangles(Scene& s) {
+  s.materials.clear();
+  for (int i = 0; i < 8; ++i) {
+    Material m;
+    m.name = "mesh " + std::to_string(i);
+    m.model = ShadingModel::Unlit;
+    m.color = {0.15f + 0.1f * float(i), 0.85f - 0.1f * float(i), 0.3f + 0.6f * float(i % 2)};
+    m.alpha = 0.35f;
+    s.materials.push_back(m);
+  }
+  for (uint32_t t = 0; t < s.triangle_count(); ++t) s.triangle_material[t] = t % 8;
+}
+
 }  // namespace
 
 Scene bunny_grid(int copies, int width, int height) {
@@ -45,6 +61,7 @@ Scene bunny_grid(int copies, int width, int height) {
   Scene one = load_mesh(kBunnyObj, "bunny", cam, width, height);
   if (copies <= 1) {
     one.source = "bunny";
+    colour_triangles(one);
     return one;
   }
   int rows = 1;
@@ -75,6 +92,7 @@ Scene bunny_grid(int copies, int width, int height) {
   s.camera.near = 0.5f * scale;
   s.camera.far = 10.0f * scale;
   s.source = "bunny x" + std::to_string(copies);
+  colour_triangles(s);
   validate(s);
   return s;
 }
@@ -125,13 +143,14 @@ Scene suzanne(int subdivisions, int width, int height) {
     s.triangle_material = std::move(m);
   }
   s.objects = {{"suzanne", 0, s.triangle_count()}};
-  s.source = subdivisions ? "suzanne /" + std::to_string(1 << (2 * subdivisions)) : "suzanne";
+  s.source = subdivisions ? "suzanne sub" + std::to_string(subdivisions) : "suzanne";
+  colour_triangles(s);
   validate(s);
   return s;
 }
 
 std::vector<MeshCase> mesh_series() {
-  return {{"suzanne /4", 0, 1}, {"bunny", 1, 0}, {"bunny x2", 2, 0}, {"bunny x4", 4, 0}, {"bunny x8", 8, 0}, {"bunny x16", 16, 0}};
+  return {{"suzanne sub1", 0, 1}, {"bunny", 1, 0}, {"bunny x2", 2, 0}, {"bunny x4", 4, 0}, {"bunny x8", 8, 0}, {"bunny x16", 16, 0}};
 }
 
 Scene make_mesh_scene(const MeshCase& c, int width, int height) {

@@ -1,6 +1,7 @@
 // strata benchmarks — real meshes from Debian packages as transparency scenes, and a mesh
 // scaling series built from them (docs/benchmark.md, "Meshes"). Every triangle is unlit with
-// alpha 0.35; the background is transparent black.
+// alpha 0.35, in one of eight colours (triangle t has colour t % 8, so that the order of the
+// fragments shows in the image); the background is transparent black.
 #pragma once
 
 #include <string>
