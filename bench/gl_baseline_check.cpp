@@ -1,10 +1,10 @@
 // strata-gl-check: smoke test and numbers for the OpenGL-on-CPU baseline (Mesa llvmpipe).
 //
-// First two tiny correctness checks (orientation of nearest_ids, exact depth-peel compositing of
-// three stacked screen quads), then a seeded scene at 1024x768: 64 large overlapping quads
-// (2 triangles each) and 4000 small triangles, timed as a single layer (10 repeats) and as classic
-// depth peeling with 8 layers and until done. Exit code 0 on success, 1 on a failed check,
-// 2 when llvmpipe/EGL is unavailable.
+// First tiny correctness checks (orientation of nearest_ids, exact depth-peel compositing of three
+// stacked screen quads, the GL 4.3 linked list and WBOIT on the same three), then a seeded scene at
+// 1024x768: 64 large overlapping quads (2 triangles each) and 4000 small triangles, timed as a
+// single layer (10 repeats) and as classic depth peeling with 8 layers and until done. Exit code 0
+// on success, 1 on a failed check, 2 when llvmpipe/EGL is unavailable.
 //
 // usage: strata-gl-check [repeats=10]
 #include "gl_baseline.hpp"
@@ -161,6 +161,54 @@ void check_peel(strata::gl::Baseline& gl) {
   expect(r2.layers == 2, "depth_peel: max_layers = 2 stops after 2 layers");
 }
 
+// The GL 4.3 methods on the same three stacked full-screen triangles: the linked list composites
+// exactly what depth peeling does; WBOIT gives 1 - prod(1 - a) as alpha and the weighted mean of
+// the premultiplied colours (wboit.cl's weight) times that as colour.
+void check_oit(strata::gl::Baseline& gl) {
+  std::string why;
+  if (!gl.has_gl43(&why)) {
+    expect(false, "OpenGL 4.3 context: " + why);
+    return;
+  }
+  const float ident[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  const int w = 32, h = 32;
+  std::vector<float> p, c;
+  const float zs[3] = {0.5f, -0.5f, 0.0f};
+  const float cols[3][4] = {{1, 0, 0, 0.5f}, {0, 1, 0, 0.25f}, {0, 0, 1, 0.75f}};
+  for (int i = 0; i < 3; ++i) {
+    push(p, -1, -1, zs[i]), push(p, 3, -1, zs[i]), push(p, -1, 3, zs[i]);
+    c.insert(c.end(), cols[i], cols[i] + 4);
+  }
+  float C[3] = {0, 0, 0}, A = 0;
+  for (int i : {1, 2, 0}) {
+    const float a = cols[i][3];
+    for (int k = 0; k < 3; ++k) C[k] += (1 - A) * a * cols[i][k];
+    A += (1 - A) * a;
+  }
+  const float bg[4] = {0, 0, 0, 0};
+  const strata::gl::OitResult ll = gl.linked_list(p, c, ident, w, h, bg, 1);
+  const float* px = ll.rgba.data() + (5 * w + 7) * 4;
+  expect(std::fabs(px[0] - C[0]) < 1e-6f && std::fabs(px[1] - C[1]) < 1e-6f && std::fabs(px[2] - C[2]) < 1e-6f &&
+             std::fabs(px[3] - A) < 1e-6f,
+         "linked_list: composites the three layers as depth peeling does");
+  expect(ll.fragments == 3u * w * h && ll.max_list == 3, "linked_list: counts 3 fragments in every pixel");
+  const float n = 1.0f, f = 10.0f;
+  double acc[4] = {0, 0, 0, 0}, reveal = 1;
+  for (int i = 0; i < 3; ++i) {
+    const double a = cols[i][3], d = 2.0 * n * f / ((f + n) - zs[i] * (f - n));
+    const double d5 = d / 5, d200 = d / 200, d200_3 = d200 * d200 * d200;
+    const double wt = a * std::clamp(10.0 / (1e-5 + d5 * d5 + d200_3 * d200_3), 1e-2, 3e3);
+    for (int k = 0; k < 3; ++k) acc[k] += wt * a * cols[i][k];
+    acc[3] += wt * a;
+    reveal *= 1 - a;
+  }
+  const strata::gl::OitResult wb = gl.wboit(p, c, ident, w, h, n, f, bg, 1);
+  const float* q = wb.rgba.data() + (5 * w + 7) * 4;
+  bool ok = std::fabs(q[3] - (1 - reveal)) < 1e-5;
+  for (int k = 0; k < 3; ++k) ok = ok && std::fabs(q[k] - acc[k] / acc[3] * (1 - reveal)) < 1e-4;
+  expect(ok, "wboit: alpha 1 - prod(1 - a), colour the weighted mean (equation 7 weight)");
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -180,6 +228,7 @@ int main(int argc, char** argv) {
     std::printf("checks:\n");
     check_orientation(*gl);
     check_peel(*gl);
+    check_oit(*gl);
 
     // --- the scene ---
     const int w = 1024, h = 768;
