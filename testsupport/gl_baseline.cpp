@@ -172,33 +172,28 @@ bool has_ext(const char* list, const char* name) {
   X(PFNGLCOLORMASKPROC, ColorMask)                                                                 \
   X(PFNGLGETTEXIMAGEPROC, GetTexImage)
 
-struct Gl43Funcs {
-#define STRATA_GL_DECL(type, name) type name = nullptr;
-  STRATA_GL43_FUNCS(STRATA_GL_DECL)
-#undef STRATA_GL_DECL
+// One GL entry point through EGL, or an error naming it.
+template <typename F>
+void load_gl(F& fn, const char* name) {
+  fn = reinterpret_cast<F>(eglGetProcAddress(name));
+  if (!fn) throw std::runtime_error(std::string("strata::gl: eglGetProcAddress(\"") + name + "\") returned NULL");
+}
 
-  void load() {
-#define STRATA_GL_LOAD(type, name)                                                                 \
-  name = reinterpret_cast<type>(eglGetProcAddress("gl" #name));                                    \
-  if (!name) throw std::runtime_error("strata::gl: eglGetProcAddress(\"gl" #name "\") returned NULL");
-    STRATA_GL43_FUNCS(STRATA_GL_LOAD)
-#undef STRATA_GL_LOAD
-  }
+#define STRATA_GL_DECL(type, name) type name = nullptr;
+#define STRATA_GL_LOAD(type, name) load_gl(name, "gl" #name);
+
+struct Gl43Funcs {
+  STRATA_GL43_FUNCS(STRATA_GL_DECL)
+  void load() { STRATA_GL43_FUNCS(STRATA_GL_LOAD) }
 };
 
 struct GlFuncs {
-#define STRATA_GL_DECL(type, name) type name = nullptr;
   STRATA_GL_FUNCS(STRATA_GL_DECL)
-#undef STRATA_GL_DECL
-
-  void load() {
-#define STRATA_GL_LOAD(type, name)                                                                 \
-  name = reinterpret_cast<type>(eglGetProcAddress("gl" #name));                                    \
-  if (!name) throw std::runtime_error("strata::gl: eglGetProcAddress(\"gl" #name "\") returned NULL");
-    STRATA_GL_FUNCS(STRATA_GL_LOAD)
-#undef STRATA_GL_LOAD
-  }
+  void load() { STRATA_GL_FUNCS(STRATA_GL_LOAD) }
 };
+
+#undef STRATA_GL_DECL
+#undef STRATA_GL_LOAD
 
 // EGLDisplay handles are process-wide (the surfaceless display is one per process), so terminate
 // only when the last Baseline using it goes away.
