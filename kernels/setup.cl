@@ -292,16 +292,19 @@ inline void swap12_f(XF* v, XI m) {
   v[2] = select(v[2], t, m);
 }
 
-/* Lanes whose triangle covers a pixel centre, or whose bounding box is larger than 2×2 pixels
- * (then the raster decides): a small triangle between pixel centres yields no record at all,
- * so a mesh of sub-pixel triangles writes and bins only those that make fragments. The box's
- * corners are all its candidate pixels when it is at most 2×2. The edge function at pixel
- * (i, j) in sub-pixel units, F = dy·(256 i + 128 − Xa) − dx·(256 j + 128 − Ya), covers iff
- * F − bias ≥ 0 (the raster's test: setup_triangle's K is ⌊(F(0, 0) − bias) / 256⌋); for a
- * box of at most 2×2 every factor is below 2^11, so F is exact in 32 bits (larger boxes are
- * zeroed first and ignored). */
+/* Lanes whose triangle covers a pixel centre, unless it is small (then the raster decides): a
+ * small triangle between pixel centres yields no record at all, so a mesh of sub-pixel triangles
+ * writes and bins only those that make fragments. Small: a box of at most 2×2 pixels, clamped to
+ * the image (its corners are then all the candidate pixels), and vertices less than 4 pixels
+ * apart on each axis (a huge triangle whose corner just reaches into the image also has a 2×2
+ * box). The edge function at pixel (i, j) in sub-pixel units,
+ * F = dy·(256 i + 128 − Xa) − dx·(256 j + 128 − Ya), covers iff F − bias ≥ 0 (the raster's test:
+ * setup_triangle's K is ⌊(F(0, 0) − bias) / 256⌋); for a small triangle every factor is below
+ * 2^10, so F is exact in 32 bits (other lanes are zeroed first and ignored). */
 inline XI covers_a_centre(const SetupBlock* b) {
-  XI small = (b->bx1 - b->bx0 <= 1) & (b->by1 - b->by0 <= 1), hit = (XI)0;
+  XI span_x = max(b->X[0], max(b->X[1], b->X[2])) - min(b->X[0], min(b->X[1], b->X[2]));
+  XI span_y = max(b->Y[0], max(b->Y[1], b->Y[2])) - min(b->Y[0], min(b->Y[1], b->Y[2]));
+  XI small = (b->bx1 - b->bx0 <= 1) & (b->by1 - b->by0 <= 1) & (span_x < 1024) & (span_y < 1024), hit = (XI)0;
   XI dx[3], dy[3], bias[3];
   for (int e = 0; e < 3; ++e) {
     int j = (e + 1) % 3;

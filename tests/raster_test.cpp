@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <random>
 
 #include "reference_raster.hpp"
 #include "test_support.hpp"
@@ -104,6 +105,53 @@ TEST(Raster, MatchesReferenceAtOddSizesAndTileEdges) {
     EXPECT_EQ(c.pixels_differing_coverage, 0u) << w << "x" << h;
     EXPECT_LE(c.max_depth_error, kDepthTolerance);
   }
+}
+
+// Long slivers reaching in from far outside the image (inside the guard band, so unclipped), their
+// base a pixel or two long and about a pixel inside a border: their box, clamped to the image, is
+// at most 2×2 pixels, while their vertices are thousands of pixels apart. Setup tests small boxes for a covered
+// pixel centre before writing a record (kernels/setup.cl covers_a_centre); that test must not
+// take such a triangle for a small one. Positions are in clip space (identity matrix, w = 1).
+TEST(Raster, SliversFromOutsideTheImageKeepTheirBorderPixels) {
+  const int w = 64, h = 48;
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<Vec3> pos;
+  for (int t = 0; t < 400; ++t) {
+    // the apex 20..60 image-widths out (at most ~1900 pixels: inside the guard band) and level
+    // with the base, the base 1..2.5 pixels long and 0.5..1.5 pixels inside one of the borders
+    float far = 20.0f + 40.0f * u(rng), in = 0.5f + u(rng), len = 1.0f + 1.5f * u(rng), z = u(rng) - 0.5f;
+    float a = 1.6f * u(rng) - 0.8f;
+    float ix = -1.0f + 2.0f * in / float(w), iy = -1.0f + 2.0f * in / float(h);
+    float lx = 2.0f * len / float(w), ly = 2.0f * len / float(h);
+    // corner bases 0.5..0.9 pixels in, half as long: the clamped box is 2×2 at most
+    float cx = -1.0f + (1.0f + 0.8f * u(rng)) / float(w), cy = -1.0f + (1.0f + 0.8f * u(rng)) / float(h);
+    switch (t % 6) {
+      case 0: pos.insert(pos.end(), {{-far, a + 0.5f * ly, z}, {ix, a + ly, z}, {ix, a, z}}); break;
+      case 1: pos.insert(pos.end(), {{far, a + 0.5f * ly, z}, {-ix, a, z}, {-ix, a + ly, z}}); break;
+      case 2: pos.insert(pos.end(), {{a + 0.5f * lx, -far, z}, {a, iy, z}, {a + lx, iy, z}}); break;
+      case 3: pos.insert(pos.end(), {{a + 0.5f * lx, far, z}, {a + lx, -iy, z}, {a, -iy, z}}); break;
+      // from far out beyond a corner, the base across the corner pixel: both edge steps and both
+      // offsets are thousands of pixels (products beyond 32 bits)
+      case 4: pos.insert(pos.end(), {{-far, -far, z}, {cx + 0.5f * lx, cy, z}, {cx, cy + 0.5f * ly, z}}); break;
+      default: pos.insert(pos.end(), {{far, far, z}, {-cx - 0.5f * lx, -cy, z}, {-cx, -cy - 0.5f * ly, z}}); break;
+    }
+  }
+  // big triangles with one corner just inside the image's corner: the clamped box is at most
+  // 2×2, and the far edge is thousands of pixels from its pixels
+  for (int t = 0; t < 40; ++t) {
+    float far = 20.0f + 40.0f * u(rng), z = u(rng) - 0.5f;
+    float cx = -1.0f + (1.0f + 0.8f * u(rng)) / float(w), cy = -1.0f + (1.0f + 0.8f * u(rng)) / float(h);
+    if (t % 2) pos.insert(pos.end(), {{cx, cy, z}, {cx, -far, z}, {-far, cy, z}});
+    else pos.insert(pos.end(), {{-cx, -cy, z}, {-cx, far, z}, {far, -cy, z}});
+  }
+  ref::RefStats rs;
+  FrameStats ds;
+  Comparison c = compare_with_reference(pos, glm::mat4(1.0f), w, h, &rs, &ds);
+  EXPECT_EQ(c.pixels_differing_coverage, 0u);
+  EXPECT_LE(c.max_depth_error, kDepthTolerance);
+  EXPECT_EQ(ds.clipped, 0u) << "the slivers should stay inside the guard band";
+  EXPECT_GT(ds.fragments, 200u) << "the slivers should cover pixels at the border";
 }
 
 // A fan of triangles around a centre at odd sub-pixel offsets: every pixel inside the fan's
