@@ -33,11 +33,12 @@ inline int any_lane(int16 m) { return any_lane8(m.lo | m.hi); }
 #define X_CONV_INT convert_int8
 #define X_CONV_DOUBLE convert_double8
 #define X_AS_UINT as_uint8
-/* base[at[i]] in lane i: loads inserted into a vector (a vector load of values just stored one
- * by one would stall on store forwarding) */
-inline float8 x_gather(__global const float* base, const uint* at) {
-  return (float8)(base[at[0]], base[at[1]], base[at[2]], base[at[3]], base[at[4]], base[at[5]], base[at[6]],
-                  base[at[7]]);
+/* base[9·prim[i]] in lane i (one coordinate of each lane's triangle, 9 floats a triangle; the
+ * offset in size_t: 9·prim passes 2^32 from 477M triangles on): loads inserted into a vector (a
+ * vector load of values just stored one by one would stall on store forwarding) */
+#define X_AT(i) base[9 * (size_t)prim[i]]
+inline float8 x_gather(__global const float* base, const uint* prim) {
+  return (float8)(X_AT(0), X_AT(1), X_AT(2), X_AT(3), X_AT(4), X_AT(5), X_AT(6), X_AT(7));
 }
 #define X_VLOAD vload8
 #define X_VSTORE vstore8
@@ -52,16 +53,17 @@ inline float8 x_gather(__global const float* base, const uint* at) {
 #define X_CONV_INT convert_int16
 #define X_CONV_DOUBLE convert_double16
 #define X_AS_UINT as_uint16
-inline float16 x_gather(__global const float* base, const uint* at) {
-  return (float16)(base[at[0]], base[at[1]], base[at[2]], base[at[3]], base[at[4]], base[at[5]], base[at[6]],
-                   base[at[7]], base[at[8]], base[at[9]], base[at[10]], base[at[11]], base[at[12]], base[at[13]],
-                   base[at[14]], base[at[15]]);
+#define X_AT(i) base[9 * (size_t)prim[i]]
+inline float16 x_gather(__global const float* base, const uint* prim) {
+  return (float16)(X_AT(0), X_AT(1), X_AT(2), X_AT(3), X_AT(4), X_AT(5), X_AT(6), X_AT(7), X_AT(8), X_AT(9),
+                   X_AT(10), X_AT(11), X_AT(12), X_AT(13), X_AT(14), X_AT(15));
 }
 #define X_VLOAD vload16
 #define X_VSTORE vstore16
 #else
 #error "ST_ROW_W must be 8 or 16"
 #endif
+#undef X_AT
 
 /* Lane i of a vector (in private memory). */
 #define X_LANE_F(v, i) (((const float*)&(v))[i])

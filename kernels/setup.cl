@@ -329,8 +329,8 @@ inline XI covers_a_centre(const SetupBlock* b) {
 __attribute__((always_inline)) inline void setup_block(__global const float* positions, __constant const float* mvp,
                                                        XU prims, XI valid, int width, int height, StSetupParams sp,
                                                        SetupBlock* b) {
-  uint at[ST_ROW_W]; /* each lane's first position (lanes that are not valid read triangle 0's) */
-  X_VSTORE(select((XU)0u, prims * 9u, X_AS_UINT(valid)), 0, at);
+  uint at[ST_ROW_W]; /* each lane's triangle (lanes that are not valid read triangle 0) */
+  X_VSTORE(select((XU)0u, prims, X_AS_UINT(valid)), 0, at);
   const float gx = 2.0f * ST_GUARD_BAND_PX / (float)width, gy = 2.0f * ST_GUARD_BAND_PX / (float)height;
   const float4 user = (float4)(sp.clip_x, sp.clip_y, sp.clip_z, sp.clip_w);
   const float half_w = 0.5f * (float)width, half_h = 0.5f * (float)height;
@@ -344,7 +344,11 @@ __attribute__((always_inline)) inline void setup_block(__global const float* pos
     b->cw[k] = c.w;
     finite &= x_finite(c);
     outside |= x_outside(c, gx, gy, user, sp.user_clip);
-    XF x_px = (c.x / c.w + 1.0f) * half_w, y_px = (1.0f - c.y / c.w) * half_h;
+    /* clamped to ±2^20 pixels, NaN to a bound, so that no lane converts a value beyond int (the
+     * lanes inside the guard band are within ±24576 and keep their bits; the others are not
+     * accepted) */
+    XF x_px = clamp((c.x / c.w + 1.0f) * half_w, -1048576.0f, 1048576.0f);
+    XF y_px = clamp((1.0f - c.y / c.w) * half_h, -1048576.0f, 1048576.0f);
     b->X[k] = X_CONV_INT(rint(x_px * 256.0f));
     b->Y[k] = X_CONV_INT(rint(y_px * 256.0f));
     b->z[k] = (c.z / c.w) * 0.5f + 0.5f;
