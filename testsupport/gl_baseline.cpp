@@ -263,19 +263,8 @@ void main() { o_col = texelFetch(u_layer, ivec2(gl_FragCoord.xy), 0); }
 )";
 
 // ---- shaders of the GL 4.3 context (GLSL 4.30 core) --------------------------------------------
-const char* const kFlatVs = R"(#version 430 core
-layout(location = 0) in vec3 a_pos;
-layout(location = 1) in vec4 a_col;
-uniform mat4 u_mvp;
-flat out vec4 v_col;
-void main() { v_col = a_col; gl_Position = u_mvp * vec4(a_pos, 1.0); }
-)";
-const char* const kFullScreenVs = R"(#version 430 core
-void main() {
-  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
-  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
-}
-)";
+// The 4.3 programs reuse the 3.3 vertex shaders kPeelVs (flat per-triangle colour) and kCompVs
+// (the full-screen triangle): shaders of different core versions link together.
 // Linked list, geometry pass. u_count_only: the sizing pass (per-pixel counts in u_heads).
 const char* const kListAppendFs = R"(#version 430 core
 flat in vec4 v_col;
@@ -447,14 +436,14 @@ struct Baseline::Impl {
         g4.load();
         while (g.GetError() != GL_NO_ERROR) {
         }
-        prog_append = program(kFlatVs, kListAppendFs, "linked_list append");
+        prog_append = program(kPeelVs, kListAppendFs, "linked_list append");
         append_mvp = uniform(prog_append, "u_mvp");
         append_count_only = uniform(prog_append, "u_count_only");
-        prog_wboit = program(kFlatVs, kWboitFs, "wboit accumulate");
+        prog_wboit = program(kPeelVs, kWboitFs, "wboit accumulate");
         wboit_mvp = uniform(prog_wboit, "u_mvp");
         wboit_near = uniform(prog_wboit, "u_near");
         wboit_far = uniform(prog_wboit, "u_far");
-        prog_wboit_resolve = program(kFullScreenVs, kWboitResolveFs, "wboit resolve");
+        prog_wboit_resolve = program(kCompVs, kWboitResolveFs, "wboit resolve");
         wboit_bg = uniform(prog_wboit_resolve, "u_background");
         g.GenVertexArrays(1, &empty_vao43);
         check("glGenVertexArrays");
@@ -1188,7 +1177,7 @@ OitResult Baseline::linked_list(const std::vector<float>& positions,
   const std::string resolve_src = "#version 430 core\n#define MAX_FRAGS " +
                                   std::to_string(std::max<uint32_t>(1, res.max_list)) + "\n" +
                                   kListResolveFs;
-  const GLuint resolve = m.program(kFullScreenVs, resolve_src.c_str(), "linked_list resolve");
+  const GLuint resolve = m.program(kCompVs, resolve_src.c_str(), "linked_list resolve");
   struct ProgramGuard {
     const GlFuncs& g;
     GLuint p;
