@@ -257,6 +257,7 @@ void Renderer::set_material(uint32_t index, const Material& material) {
     throw Error("set_material: index is " + std::to_string(index) + ", but the scene has " +
                 std::to_string(sc.materials.size()) + " materials");
   detail::check_material(material, "set_material: materials[" + std::to_string(index) + "]");
+  detail::check_material_texture(material, sc, "set_material: materials[" + std::to_string(index) + "]");
   uint64_t before = pipeline_->runtime().uploaded_bytes();
   pipeline_->device_scene().update_material(index, material);
   pending_upload_bytes_ += pipeline_->runtime().uploaded_bytes() - before;

@@ -27,6 +27,7 @@ typedef uint64_t st_u64;
 #define ST_SUBPIXEL_BITS 8
 #define ST_GUARD_BAND_PX 16384.0f
 #define ST_MAX_IMAGE_SIDE 8192
+#define ST_MAX_TEXTURE_SIDE 16384
 #define ST_MAX_CLIP_TRIANGLES 8  /* 7 from the six planes, 8 with a mirror's plane */
 #define ST_MAX_CLIP_VERTICES 10  /* 9 from the six planes, 10 with a mirror's plane */
 

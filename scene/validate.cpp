@@ -99,6 +99,28 @@ void check_material(const Material& m, const std::string& where) {
   non_negative(m.diffuse, where, "diffuse");
   non_negative(m.specular, where, "specular");
   non_negative(m.shininess, where, "shininess");
+  if (!(std::isfinite(m.alpha_cutoff) && m.alpha_cutoff <= 1))
+    fail(where, "alpha_cutoff", "must be finite and <= 1 (< 0: no alpha test), got " + fmt(m.alpha_cutoff));
+  if (m.texture < -1) fail(where, "texture", "must be -1 (none) or a texture index, got " + std::to_string(m.texture));
+}
+
+void check_material_texture(const Material& m, const Scene& s, const std::string& where) {
+  if (m.texture >= 0 && size_t(m.texture) >= s.textures.size())
+    fail(where, "texture", "is " + std::to_string(m.texture) + ", but the scene has " +
+                               std::to_string(s.textures.size()) + " textures");
+}
+
+void check_texture(const Texture& t, const std::string& where) {
+  if (t.width < 1 || t.height < 1 || t.width > ST_MAX_TEXTURE_SIDE || t.height > ST_MAX_TEXTURE_SIDE)
+    fail(where, "width", "and height must be in [1, " + std::to_string(ST_MAX_TEXTURE_SIDE) + "], got " +
+                             std::to_string(t.width) + "x" + std::to_string(t.height));
+  if (t.rgba.size() != 4 * t.texel_count())
+    fail(where, "rgba", "has " + std::to_string(t.rgba.size()) + " bytes, want 4 per texel (" +
+                            std::to_string(4 * t.texel_count()) + ")");
+  for (TextureWrap w : {t.wrap_s, t.wrap_t})
+    if (w != TextureWrap::Repeat && w != TextureWrap::ClampToEdge && w != TextureWrap::MirroredRepeat)
+      fail(where, "wrap_s", "and wrap_t must be Repeat, ClampToEdge or MirroredRepeat, got " +
+                                std::to_string(uint32_t(w)));
 }
 
 void check_light(const Light& l, const std::string& where) {
@@ -220,7 +242,18 @@ void validate(const Scene& s) {
   for (size_t v = 0; v < s.normals.size(); ++v)
     if (!detail::finite(s.normals[v])) fail(detail::indexed("normals", v), "must be finite, got " + detail::fmt(s.normals[v]));
 
-  for (size_t i = 0; i < s.materials.size(); ++i) detail::check_material(s.materials[i], at + detail::indexed("materials", i));
+  if (!s.uvs.empty() && s.uvs.size() != 3 * n)
+    fail("uvs", "has " + std::to_string(s.uvs.size()) + " entries, want none or 3 per triangle (" +
+                    std::to_string(3 * n) + " for the " + std::to_string(n) + " of triangle_material)");
+  for (size_t v = 0; v < s.uvs.size(); ++v)
+    if (!(std::isfinite(s.uvs[v].x) && std::isfinite(s.uvs[v].y)))
+      fail(detail::indexed("uvs", v), "must be finite, got [" + detail::fmt(s.uvs[v].x) + ", " +
+                                          detail::fmt(s.uvs[v].y) + "]");
+  for (size_t i = 0; i < s.textures.size(); ++i) detail::check_texture(s.textures[i], at + detail::indexed("textures", i));
+  for (size_t i = 0; i < s.materials.size(); ++i) {
+    detail::check_material(s.materials[i], at + detail::indexed("materials", i));
+    detail::check_material_texture(s.materials[i], s, at + detail::indexed("materials", i));
+  }
   for (size_t i = 0; i < s.lights.size(); ++i) detail::check_light(s.lights[i], at + detail::indexed("lights", i));
   for (size_t i = 0; i < s.objects.size(); ++i) {
     const Object& o = s.objects[i];

@@ -17,6 +17,9 @@ namespace strata::detail {
 
 void check_camera(const Camera& camera, const std::string& where);
 void check_material(const Material& material, const std::string& where);
+// The material's texture index against the scene's textures.
+void check_material_texture(const Material& material, const Scene& scene, const std::string& where);
+void check_texture(const Texture& texture, const std::string& where);
 void check_light(const Light& light, const std::string& where);
 // A mirror's own numbers and its object index (into scene.objects, which must have triangles).
 void check_mirror(const Mirror& mirror, const Scene& scene, const std::string& where);

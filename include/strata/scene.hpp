@@ -21,6 +21,9 @@ struct Vec3 {
 struct Vec4 {
   float x = 0, y = 0, z = 0, w = 0;
 };
+struct Vec2 {
+  float x = 0, y = 0;
+};
 
 struct Camera {
   Vec3 eye{0, 0, 5};
@@ -33,6 +36,27 @@ struct Camera {
 
 enum class ShadingModel : uint32_t { Unlit = 0, Phong = 1 };
 
+// How a texture coordinate outside [0, 1] is brought back (glTF's sampler wrap modes).
+enum class TextureWrap : uint32_t { Repeat = 0, ClampToEdge = 1, MirroredRepeat = 2 };
+
+// An 8-bit RGBA image that materials sample (docs/textures.md): row 0 is the top row, texture
+// coordinate (0, 0) its top-left corner and (1, 1) its bottom-right (glTF's convention; loaders
+// convert other conventions). Colour channels are sRGB-encoded when `srgb` (base-colour
+// textures), else linear; alpha is linear and straight (not premultiplied). The renderer
+// samples it bilinearly between the two nearest levels of its mip chain (trilinear), built on
+// upload from this image in linear light.
+struct Texture {
+  std::string name;  // the file it came from, for messages
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgba;  // width·height·4 bytes, row-major
+  bool srgb = true;
+  TextureWrap wrap_s = TextureWrap::Repeat;  // along u (the image's x)
+  TextureWrap wrap_t = TextureWrap::Repeat;  // along v (the image's y, downwards)
+
+  size_t texel_count() const { return size_t(width) * size_t(height); }
+};
+
 // Straight (non-premultiplied) linear colour; alpha is opacity.
 struct Material {
   std::string name;
@@ -44,6 +68,14 @@ struct Material {
   float specular = 0.0f;    // k_s: white highlight
   float shininess = 32.0f;  // Phong exponent
   float reflectivity = 0.0f;
+  // A base-colour texture: an index into Scene::textures, or -1 for none. Its texel at the
+  // fragment's texture coordinate (Scene::uvs) multiplies `color` and `alpha` (glTF's
+  // baseColorFactor times baseColorTexture).
+  int32_t texture = -1;
+  // Alpha testing (glTF alphaMode MASK): with alpha_cutoff >= 0 a fragment's alpha (alpha times
+  // the texel's) becomes 1 where it is >= alpha_cutoff and 0 elsewhere, so the material is
+  // either opaque or absent at each pixel; < 0 (the default) blends with the alpha as it is.
+  float alpha_cutoff = -1.0f;
 };
 
 enum class LightType : uint32_t { Directional = 0, Point = 1 };
@@ -130,6 +162,10 @@ struct Scene {
   std::vector<Vec3> positions;
   std::vector<Vec3> normals;
   std::vector<uint32_t> triangle_material;
+  // Texture coordinates, one per vertex like the normals (3 per triangle), or empty: then every
+  // vertex has (0, 0), which is all a scene without textures needs.
+  std::vector<Vec2> uvs;
+  std::vector<Texture> textures;
 
   uint32_t triangle_count() const { return static_cast<uint32_t>(triangle_material.size()); }
 };
@@ -164,7 +200,10 @@ std::vector<uint32_t> key_ids(const Scene& scene);
 //   triangles           positions and normals 3 per entry of triangle_material; at most 2^31
 //                       triangles; every triangle_material[t] < materials.size(); normals finite
 //   materials[i]        model Unlit or Phong; color finite, >= 0; alpha, reflectivity in [0, 1];
-//                       ambient, diffuse, specular, shininess finite, >= 0
+//                       ambient, diffuse, specular, shininess finite, >= 0; alpha_cutoff
+//                       finite, <= 1; texture -1 or < textures.size()
+//   uvs                 empty or 3 per triangle, finite
+//   textures[i]         sides in [1, 16384] (ST_MAX_TEXTURE_SIDE), 4 bytes per texel, known wraps
 //   lights[i]           type Directional or Point; color finite, >= 0; a directional light's
 //                       direction finite and non-zero; a point light's position finite
 //   objects[i]          first_triangle + triangle_count <= the triangle count (objects may be
