@@ -49,6 +49,7 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/binning.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shade.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shade_row.inc.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/texture.h
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/tile.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/blend.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/layer.cl

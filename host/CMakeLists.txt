@@ -25,6 +25,9 @@ target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/environment_map.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/raytrace.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scene_edit.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/texture.cpp
 )
 # The view-projection is part of the rasterization contract: no fused multiply-add.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/pipeline.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# kernels/texture.h gives the kernels' bits on the host only without fused multiply-add.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/texture.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -5,12 +5,14 @@
 #include <chrono>
 
 #include "environment_map.hpp"
+#include "texture.hpp"
 #include "validate.hpp"
 
 namespace strata::detail {
 
 static_assert(sizeof(StMaterial) == 48, "StMaterial must match its OpenCL C layout");
 static_assert(sizeof(StLight) == 32, "StLight must match its OpenCL C layout");
+static_assert(sizeof(StTexture) == 80, "StTexture must match its OpenCL C layout");
 
 namespace {
 
@@ -28,8 +30,12 @@ StLight device_light(const Light& l) {
 }
 
 StMaterial device_material(const Material& m) {
-  return {m.color.x, m.color.y, m.color.z, m.alpha, m.ambient, m.diffuse, m.specular, m.shininess,
-          m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT, 0, 0};
+  // an untextured alpha test is decided here, once: its alpha is 0 or 1 at every pixel
+  const bool tested = m.alpha_cutoff >= 0.0f;
+  float alpha = tested && m.texture < 0 ? (m.alpha >= m.alpha_cutoff ? 1.0f : 0.0f) : m.alpha;
+  return {m.color.x, m.color.y, m.color.z, alpha, m.ambient, m.diffuse, m.specular, m.shininess,
+          m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT,
+          m.texture < 0 ? ST_NONE : uint32_t(m.texture), tested ? m.alpha_cutoff : -1.0f};
 }
 
 DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene)) {
@@ -46,6 +52,7 @@ DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(s
   std::vector<StLight> lights;
   for (const Light& l : sc.lights) lights.push_back(device_light(l));
   lights_ = upload_static(lights, "lights");
+  upload_textures();
   rank_triangles();
   use_environment(EnvmapKind::as_loaded);
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
@@ -59,6 +66,25 @@ DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(s
   tri_mirror_buf_ = upload_static(tri_mirror, "triangle mirrors");
   cl_check(rt.queue().finish(), "clFinish");
   upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void DeviceScene::upload_textures() {
+  const Scene& sc = scene_;
+  const size_t before = scene_bytes_;
+  // texture coordinates only where a texture reads them (6 floats per triangle, (0, 0) where the
+  // scene has none)
+  const bool textured = !sc.textures.empty();  // materials may take one later (set_material)
+  if (textured && !sc.uvs.empty()) {
+    static_assert(sizeof(Vec2) == 8);
+    uvs_ = upload_static(sc.uvs, "texture coordinates");
+  } else {
+    uvs_ = upload_static(std::vector<float>(textured ? 6 * size_t(sc.triangle_count()) : 4, 0.0f), "texture coordinates");
+  }
+  TexturePool pool = build_texture_pool(sc.textures);
+  textures_ = upload_static(pool.textures, "textures");
+  texels_ = upload_static(pool.texels, "texels");
+  tex_decode_ = upload_static(texture_decode_table(), "texture decode table");
+  texture_bytes_ = scene_bytes_ - before;
 }
 
 void DeviceScene::update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals) {

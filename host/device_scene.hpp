@@ -68,6 +68,14 @@ class DeviceScene {
   const cl::Buffer& materials() const { return materials_; }
   const cl::Buffer& lights() const { return lights_; }
   uint32_t light_count() const { return uint32_t(scene_.lights.size()); }
+  // Texturing: 6 floats of texture coordinates per source triangle, the StTexture records, the
+  // texel pool with every mip level, the decode table (kernels/texture.h).
+  const cl::Buffer& uvs() const { return uvs_; }
+  const cl::Buffer& textures() const { return textures_; }
+  const cl::Buffer& texels() const { return texels_; }
+  const cl::Buffer& texture_decode() const { return tex_decode_; }
+  // The device memory they take (counted in scene_bytes too).
+  size_t texture_bytes() const { return texture_bytes_; }
   // Per source triangle: the index of the mirror it belongs to, or ST_NONE.
   const cl::Buffer& triangle_mirrors() const { return tri_mirror_buf_; }
 
@@ -90,11 +98,14 @@ class DeviceScene {
   double upload_ms() const { return upload_ms_; }
 
  private:
+  void upload_textures();
   void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
 
   Runtime& rt_;
   Scene scene_;  // owned: frames outlive the caller's scene
   cl::Buffer positions_, normals_, tri_material_, materials_, lights_;
+  cl::Buffer uvs_, textures_, texels_, tex_decode_;
+  size_t texture_bytes_ = 0;
   std::vector<uint32_t> key_ids_, primitive_of_key_;
   cl::Buffer key_ids_buf_, primitive_of_key_buf_;
   double pending_rank_ms_ = 0;

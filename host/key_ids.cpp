@@ -92,7 +92,8 @@ std::vector<uint32_t> key_ids(const Scene& sc) {
     material_class[by_content[i]] =
         material_class[by_content[i - 1]] + (words[by_content[i]] != words[by_content[i - 1]] ? 1u : 0u);
 
-  // Triangles by (vertex 0's Morton code, positions, normals, material class, index); the code
+  // Triangles by (vertex 0's Morton code, positions, normals, material class, texture coordinates,
+  // index); the code
   // travels with the index so that most comparisons stay in the array being sorted.
   struct Item {
     uint64_t head;
@@ -107,6 +108,12 @@ std::vector<uint32_t> key_ids(const Scene& sc) {
     if (int c = compare_vertices(&sc.normals[3 * i], &sc.normals[3 * j])) return c < 0;
     uint32_t mi = material_class[sc.triangle_material[i]], mj = material_class[sc.triangle_material[j]];
     if (mi != mj) return mi < mj;
+    if (!sc.uvs.empty())
+      for (size_t k = 0; k < 3; ++k) {
+        const Vec2 &p = sc.uvs[3 * i + k], &q = sc.uvs[3 * j + k];
+        if (bits(p.x) != bits(q.x)) return bits(p.x) < bits(q.x);
+        if (bits(p.y) != bits(q.y)) return bits(p.y) < bits(q.y);
+      }
     return a.t < b.t;  // identical in everything the kernels read: identical fragments
   });
   std::vector<uint32_t> id(n);

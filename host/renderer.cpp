@@ -153,6 +153,10 @@ Frame Renderer::render(const RenderOptions& options) {
   if (options.read_nearest_keys && options.method != Method::opaque && options.method != Method::stipple)
     throw Error("read_nearest_keys: method '" + method + "' keeps no single nearest fragment");
   detail::check_environment_request(pipeline_->scene().environment, options.envmap, options.envmap_size);
+  if (options.memory_budget && pipeline_->device_scene().texture_bytes() > options.memory_budget)
+    throw Error("memory budget of " + std::to_string(options.memory_budget) + " bytes is below the scene's textures (" +
+                    std::to_string(pipeline_->device_scene().texture_bytes()) + " bytes with their mip levels)",
+                ErrorKind::OutOfResources);
   detail::Runtime& rt = pipeline_->runtime();
   const uint64_t builds_before = rt.program_builds(), uploads_before = rt.uploaded_bytes();
   bool environment_rendered = false;
@@ -204,6 +208,7 @@ Frame Renderer::render(const RenderOptions& options) {
   f.stats.triangles = p.scene().triangle_count();
   fill_geometry_stats(f.stats, g);
   f.stats.device_bytes = rt.peak_device_bytes() + ds.scene_bytes();
+  f.stats.texture_bytes = ds.texture_bytes();
   f.stats.program_builds = uint32_t(rt.program_builds() - builds_before);
   f.stats.scene_upload_bytes = pending_upload_bytes_ + (rt.uploaded_bytes() - uploads_before);
   pending_upload_bytes_ = 0;

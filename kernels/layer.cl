@@ -64,15 +64,30 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
     cnt[j] = (int16)0;
   }
   if (lp.peel != ST_PEEL_NONE) load_previous_layer(layer_z, layer_id, tx0, ty0, width, height, pz, pp);
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
-    float alpha = lp.stipple != ST_STIPPLE_NONE ? materials[tri_material[t->prim]].a : 1.0f;
+    StMaterial mt = materials[tri_material[t->prim]];
+    /* a textured material's alpha varies per pixel: the stipple threshold, or its alpha test
+     * (which decides whether the fragment exists at all: a cut-out texel never occludes) */
+    int tested = mt.alpha_cutoff >= 0.0f;
+    int per_pixel = mt.texture != ST_NONE && (tested || lp.stipple != ST_STIPPLE_NONE);
+    int cut = tested && !per_pixel && !(mt.a > 0.0f); /* untextured and cut everywhere */
+    float alpha = lp.stipple != ST_STIPPLE_NONE ? mt.a : 1.0f;
     uint key_id = key_id_of(t);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       cnt[j] -= m; /* mask lanes are −1 */
+      if (per_pixel) {
+        float16 a = base_points16(t, &mt, px, (float16)((float)(ty0 + j) + 0.5f), &in).a;
+        m &= lp.stipple != ST_STIPPLE_NONE ? isless(stipple_row(lp.stipple, tx0, ty0 + j, key_id), a)
+                                            : isgreater(a, 0.0f);
+      } else if (cut) {
+        m = (int16)0;
+      }
       float16 z = depth_row(t, bw.zcol, ty0 + j);
       if (lp.peel != ST_PEEL_NONE) {
         float16 prev_z = vload16(j, pz);
@@ -80,7 +95,8 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
         if (lp.peel == ST_PEEL_KEY) behind |= isequal(z, prev_z) & ((uint16)key_id > vload16(j, pp));
         m &= behind;
       }
-      if (lp.stipple != ST_STIPPLE_NONE) m &= isless(stipple_row(lp.stipple, tx0, ty0 + j, key_id), alpha);
+      if (lp.stipple != ST_STIPPLE_NONE && !per_pixel)
+        m &= isless(stipple_row(lp.stipple, tx0, ty0 + j, key_id), alpha);
       float16 zb = vload16(j, zbuf);
       /* strict less in arrival (key-id) order is the key order: a later triangle at equal depth
        * has the larger key id */
@@ -90,8 +106,6 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
     }
   }
   /* deferred shading, one row at a time */
-  ShadeInputs in = SHADE_INPUTS_INIT;
-  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   uint won = 0;
   float max_t = 0.0f;
   const Rgba16 bg = {(float16)lp.bg_r, (float16)lp.bg_g, (float16)lp.bg_b, (float16)lp.bg_a};

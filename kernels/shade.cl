@@ -9,6 +9,7 @@
 #define STRATA_SHADE_CL
 #include "common.cl"
 #include "envmap.cl"
+#include "texture.h"
 
 typedef struct {
   __global const float* positions;   /* 9 floats per source triangle */
@@ -20,6 +21,10 @@ typedef struct {
   __global const uint* tri_mirror;   /* per source triangle: its mirror, or ST_NONE (shared.h) */
   __global const float* mirror_weight;  /* per mirror: its reflection's weight in this view */
   __global const float4* mirror_images; /* per mirror: its reflection, premultiplied */
+  __global const float* uvs;         /* 6 floats per source triangle (s, t per vertex) */
+  __global const StTexture* textures;
+  __global const uint* texels;       /* every texture's levels (shared.h) */
+  __global const float* tex_decode;  /* ST_TEX_DECODE_ENTRIES floats (texture.h) */
   StShadeParams params;
 } ShadeInputs;
 

@@ -64,13 +64,61 @@ inline R_(Vec) R_(attribute)(__global const float* a, uint prim, RF u, RF v) {
 }
 
 /* Perspective-correct source barycentrics at the pixel centres (px[lane], py[lane])
- * (docs/rasterization.md §5). */
-inline void R_(source_uv)(__global const StSetupTri* t, RF px, RF py, RF* u, RF* v) {
+ * (docs/rasterization.md §5), and the 1/w they were divided by. */
+inline void R_(source_uvw)(__global const StSetupTri* t, RF px, RF py, RF* u, RF* v, RF* iw) {
   RF dx = px - t->ox;
   RF dy = py - t->oy;
-  RF iw = (t->w0 + t->wx * dx) + t->wy * dy;
-  *u = ((t->u0 + t->ux * dx) + t->uy * dy) / iw;
-  *v = ((t->v0 + t->vx * dx) + t->vy * dy) / iw;
+  *iw = (t->w0 + t->wx * dx) + t->wy * dy;
+  *u = ((t->u0 + t->ux * dx) + t->uy * dy) / *iw;
+  *v = ((t->v0 + t->vx * dx) + t->vy * dy) / *iw;
+}
+
+inline void R_(source_uv)(__global const StSetupTri* t, RF px, RF py, RF* u, RF* v) {
+  RF iw;
+  R_(source_uvw)(t, px, py, u, v, &iw);
+}
+
+/* Texture `texture`'s straight linear RGBA at the pixel centres (px[lane], py[lane]) of triangle
+ * t: its texture coordinates interpolated perspective-correct, their derivatives along x and y
+ * from the barycentric planes (u = U/W: du/dx = (U_x − u·W_x)/W), then texture.h's trilinear
+ * sample one lane at a time. */
+inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF px, RF py, const ShadeInputs* in) {
+  RF u, v, iw;
+  R_(source_uvw)(t, px, py, &u, &v, &iw);
+  RF dudx = (t->ux - u * t->wx) / iw, dudy = (t->uy - u * t->wy) / iw;
+  RF dvdx = (t->vx - v * t->wx) / iw, dvdy = (t->vy - v * t->wy) / iw;
+  __global const float* q = in->uvs + 6 * (size_t)t->prim;
+  float s1 = q[2] - q[0], s2 = q[4] - q[0], t1 = q[3] - q[1], t2 = q[5] - q[1];
+  RF s = (q[0] + u * s1) + v * s2, tt = (q[1] + u * t1) + v * t2;
+  RF dsdx = dudx * s1 + dvdx * s2, dtdx = dudx * t1 + dvdx * t2;
+  RF dsdy = dudy * s1 + dvdy * s2, dtdy = dudy * t1 + dvdy * t2;
+  __global const StTexture* tx = in->textures + texture;
+  R_(Rgba) out;
+  for (int i = 0; i < RW; ++i) {
+    float c[4];
+    st_texture_sample(tx, in->texels, in->tex_decode, ((float*)&s)[i], ((float*)&tt)[i], ((float*)&dsdx)[i],
+                      ((float*)&dtdx)[i], ((float*)&dsdy)[i], ((float*)&dtdy)[i], c);
+    ((float*)&out.r)[i] = c[0];
+    ((float*)&out.g)[i] = c[1];
+    ((float*)&out.b)[i] = c[2];
+    ((float*)&out.a)[i] = c[3];
+  }
+  return out;
+}
+
+/* A material's base colour and alpha at the lanes: its own times its texture's texel, then its
+ * alpha test (alpha 1 where alpha >= the cut-off, else 0). */
+inline R_(Rgba) R_(base_points)(__global const StSetupTri* t, const StMaterial* m, RF px, RF py, const ShadeInputs* in) {
+  R_(Rgba) b = {(RF)m->r, (RF)m->g, (RF)m->b, (RF)m->a};
+  if (m->texture != ST_NONE) {
+    R_(Rgba) x = R_(texel_points)(t, m->texture, px, py, in);
+    b.r *= x.r;
+    b.g *= x.g;
+    b.b *= x.b;
+    b.a *= x.a;
+  }
+  if (m->alpha_cutoff >= 0.0f) b.a = select((RF)0.0f, (RF)1.0f, isgreaterequal(b.a, m->alpha_cutoff));
+  return b;
 }
 
 /* The same along one row (py for every lane). */
@@ -145,14 +193,9 @@ inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Ve
  * callers select the covered ones. */
 inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, const ShadeInputs* in) {
   StMaterial m = in->materials[in->tri_material[t->prim]];
-  R_(Rgba) out;
-  out.a = (RF)m.a;
-  if (m.model != ST_MODEL_PHONG) {
-    out.r = (RF)m.r;
-    out.g = (RF)m.g;
-    out.b = (RF)m.b;
-    return out;
-  }
+  R_(Rgba) out = R_(base_points)(t, &m, px, py, in);
+  if (m.model != ST_MODEL_PHONG) return out;
+  const RF br = out.r, bg = out.g, bb = out.b;
   RF u, v;
   R_(source_uv)(t, px, py, &u, &v);
   R_(Vec) P = R_(attribute)(in->positions, t->prim, u, v);
@@ -164,7 +207,7 @@ inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, con
   }
   R_(Vec) toeye = {in->params.eye_x - P.x, in->params.eye_y - P.y, in->params.eye_z - P.z};
   R_(Vec) V = R_(normalize)(toeye);
-  RF cr = (RF)(m.ambient * m.r), cg = (RF)(m.ambient * m.g), cb = (RF)(m.ambient * m.b);
+  RF cr = m.ambient * br, cg = m.ambient * bg, cb = m.ambient * bb;
   for (uint i = 0; i < in->params.light_count; ++i) {
     StLight l = in->lights[i];
     R_(Vec) L;
@@ -190,9 +233,9 @@ inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, con
       spec = select((RF)0.0f, m.specular * R_(pow_unit)(fmin(select((RF)1.0f, rv, hit), 1.0f), m.shininess),
                     hit);
     }
-    cr += (diff * m.r + spec) * l.r;
-    cg += (diff * m.g + spec) * l.g;
-    cb += (diff * m.b + spec) * l.b;
+    cr += (diff * br + spec) * l.r;
+    cg += (diff * bg + spec) * l.g;
+    cb += (diff * bb + spec) * l.b;
   }
   if (m.reflectivity > 0.0f && in->params.env_kind != ST_ENV_NONE)
     R_(environment_row)(in, m.reflectivity, P, N, V, &cr, &cg, &cb);

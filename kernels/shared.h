@@ -96,8 +96,27 @@ typedef struct {
   float ambient, diffuse, specular, shininess;
   float reflectivity;
   st_u32 model;
-  st_u32 pad0, pad1;
+  st_u32 texture;     /* an index into the StTexture array, or ST_NONE */
+  float alpha_cutoff; /* < 0: blend; else alpha test (Material::alpha_cutoff) */
 } StMaterial;
+
+/* Textures (kernels/texture.h, docs/textures.md): every level of every texture is in one pool
+ * of 32-bit texels (bytes r, g, b, a from the lowest), row-major, row 0 the top row. Level l is
+ * max(width >> l, 1) × max(height >> l, 1) texels from offset[l]. */
+#define ST_MAX_TEXTURE_LEVELS 15 /* 16384 = 2^14: levels 0 .. 14 */
+#define ST_TEX_WRAP_REPEAT 0u
+#define ST_TEX_WRAP_CLAMP 1u
+#define ST_TEX_WRAP_MIRROR 2u
+#define ST_TEX_SRGB 16u /* flags: colour bytes are sRGB-encoded */
+typedef struct {
+  st_i32 width, height; /* level 0 */
+  st_u32 levels;        /* 1 .. ST_MAX_TEXTURE_LEVELS */
+  st_u32 flags;         /* wrap_s | wrap_t << 2 | ST_TEX_SRGB */
+  st_u32 offset[ST_MAX_TEXTURE_LEVELS];
+  st_u32 pad0;
+} StTexture;
+/* The decode table the sampler reads: 256 floats sRGB byte -> linear, then 256 byte / 255. */
+#define ST_TEX_DECODE_ENTRIES 512
 
 #define ST_LIGHT_DIRECTIONAL 0u
 #define ST_LIGHT_POINT 1u
@@ -144,7 +163,7 @@ typedef struct {
 #define ST_KBUFFER_MAX 8
 
 /* The arguments SHADE_INPUT_ARGS (tile.cl) stands for, after a per-tile kernel's first six. */
-#define ST_SHADE_ARG_COUNT 10
+#define ST_SHADE_ARG_COUNT 14
 
 /* Per-tile statistics written by the raster kernels (ST_TILE_STATS uints a tile). */
 #define ST_TS_FRAGMENTS 0  /* covered (pixel, triangle) pairs */

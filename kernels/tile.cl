@@ -97,9 +97,11 @@ inline void write_coverage_stats(const int16* cnt, __global uint* out) {
   __global const float *positions, __global const float *normals, __global const uint *tri_material, \
       __global const StMaterial *materials, __global const StLight *lights, __global const float *env_texels, \
       __global const uint *tri_mirror, __global const float *mirror_weight, __global const float4 *mirror_images, \
-      StShadeParams params
-#define SHADE_INPUTS_INIT \
-  {positions, normals, tri_material, materials, lights, env_texels, tri_mirror, mirror_weight, mirror_images, params}
+      __global const float *uvs, __global const StTexture *textures, __global const uint *texels,               \
+      __global const float *tex_decode, StShadeParams params
+#define SHADE_INPUTS_INIT                                                                                   \
+  {positions, normals,  tri_material, materials,     lights,   env_texels, tri_mirror, mirror_weight, mirror_images, \
+   uvs,       textures, texels,       tex_decode,    params}
 
 /* Shades one tile row whose lanes won triangles `ids` (setup indices; ST_NONE keeps `c`):
  * each distinct triangle of the row is shaded once for all 16 lanes. Straight RGBA; `key`
@@ -172,8 +174,8 @@ inline int next_covering(BinWalk* w) {
   return 0;
 }
 
-/* A triangle's colour where it is shaded alike at every pixel (an unlit material, and not a mirror
- * that reflects in this view): `flat` and the premultiplied colour (shade_row's values, times
+/* A triangle's colour where it is shaded alike at every pixel (an unlit, untextured material, and
+ * not a mirror that reflects in this view): `flat` and the premultiplied colour (shade_row's values, times
  * alpha). Looked up once per triangle and tile, not per row. */
 typedef struct {
   int flat;
@@ -186,7 +188,7 @@ inline FlatColour flat_colour(__global const StSetupTri* t, const ShadeInputs* i
   uint mirror = in->tri_mirror[t->prim];
   FlatColour f;
   f.reflects = mirror != ST_NONE && in->mirror_weight[mirror] > 0.0f;
-  f.flat = mt.model != ST_MODEL_PHONG && !f.reflects;
+  f.flat = mt.model != ST_MODEL_PHONG && mt.texture == ST_NONE && !f.reflects;
   f.c = (float4)(mt.r * mt.a, mt.g * mt.a, mt.b * mt.a, mt.a);
   return f;
 }

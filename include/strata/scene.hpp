@@ -174,8 +174,8 @@ struct Scene {
 // (depth bits << 32 | key id), which breaks ties between equal depths. It is the triangle's rank
 // in a canonical order of the scene's triangles by what the kernels read of them: its three
 // vertex positions (in the order listed), then its three normals, then its material's parameters
-// (colour, alpha, model, ambient, diffuse, specular, shininess, reflectivity; not its name or
-// index), each float compared as its unsigned 32-bit pattern, lexicographically. Triangles equal
+// (colour, alpha, model, ambient, diffuse, specular, shininess, reflectivity, texture index,
+// alpha cut-off; not its name or index), then its three texture coordinates, each float compared as its unsigned 32-bit pattern, lexicographically. Triangles equal
 // in all of that (whose fragments are identical) are ranked by index. So key_ids of a reordered
 // triangle list is the same ids reordered with it, except that such identical triangles may trade
 // ids; the key, and the exact methods' images, do not depend on the list's order (where identical

@@ -100,7 +100,9 @@ struct RenderOptions {
   // limit). Storage is the largest tile's fragments for each tile composited at once (up to 64);
   // a budget lowers that count. abuffer stores fragments only for tiles of more than 256
   // triangles (none otherwise); if one such tile alone exceeds the budget, abuffer peels until
-  // done (the same result, in O(pixels) memory). The painter's methods fail.
+  // done (the same result, in O(pixels) memory). The painter's methods fail. Every method: the
+  // scene's textures with their mip levels (FrameStats::texture_bytes) must fit in it too, or
+  // the frame is refused (OutOfResources) before any work.
   uint64_t memory_budget = 0;
   // The scene's planar mirrors, under every method: each mirror's reflection is rendered with
   // the frame's own method through the mirror's reflection matrix, over the tiles the mirror
@@ -180,6 +182,7 @@ struct FrameStats {
   std::vector<StageTiming> stages;
   double readback_ms = 0;     // copying the image (and keys) to the host, outside frame_ms
   uint64_t device_bytes = 0;  // peak device memory held by strata's buffers (scene included)
+  uint64_t texture_bytes = 0; // of which the scene's textures, every mip level (docs/textures.md)
   // One-time work this frame did (all zero/false at steady state): kernel program builds during
   // the call; scene data written to the device since this Renderer's previous frame (the first
   // frame counts the Renderer's initial upload, later ones what scene edits rewrote); the host

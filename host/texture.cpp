@@ -1,0 +1,153 @@
+// strata — texture mip chains, the decode table and the host's trilinear sample (texture.hpp).
+// Compiled with -ffp-contract=off: kernels/texture.h gives the kernels' bits only without fused
+// multiply-adds.
+#include "texture.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "strata/error.hpp"
+
+namespace strata::detail {
+
+// clang-format off
+#include "texture.h"
+// clang-format on
+
+namespace {
+
+double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+
+double linear_to_srgb(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
+
+uint8_t to_byte(double v) { return uint8_t(std::lround(std::clamp(v, 0.0, 1.0) * 255.0)); }
+
+int levels_of(int w, int h) {
+  int n = 1;
+  while ((w > 1 || h > 1) && n < ST_MAX_TEXTURE_LEVELS) {
+    w = std::max(w / 2, 1);
+    h = std::max(h / 2, 1);
+    ++n;
+  }
+  return n;
+}
+
+// The source texels (index, weight) a texel of the next level averages along one side of n
+// texels, m = max(n / 2, 1) of them: the box [x·n/m, (x + 1)·n/m), each texel weighted by its
+// overlap (two halves and a whole one where n is odd).
+using Footprint = std::vector<std::pair<int, double>>;
+std::vector<Footprint> footprints(int n, int m) {
+  std::vector<Footprint> f(static_cast<size_t>(m));
+  for (int x = 0; x < m; ++x) {
+    double a = double(x) * n / m, b = double(x + 1) * n / m;
+    for (int i = int(std::floor(a)); i < int(std::ceil(b)) && i < n; ++i) {
+      double o = std::min(b, i + 1.0) - std::max(a, double(i));
+      if (o > 0) f[size_t(x)].push_back({i, o * m / n});
+    }
+  }
+  return f;
+}
+
+uint32_t wrap_bits(TextureWrap w) {
+  switch (w) {
+    case TextureWrap::ClampToEdge: return ST_TEX_WRAP_CLAMP;
+    case TextureWrap::MirroredRepeat: return ST_TEX_WRAP_MIRROR;
+    default: return ST_TEX_WRAP_REPEAT;
+  }
+}
+
+}  // namespace
+
+const std::vector<float>& texture_decode_table() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(ST_TEX_DECODE_ENTRIES);
+    for (int i = 0; i < 256; ++i) {
+      t[size_t(i)] = float(srgb_to_linear(i / 255.0));
+      t[size_t(256 + i)] = float(i / 255.0);
+    }
+    return t;
+  }();
+  return table;
+}
+
+size_t texture_pool_bytes(const std::vector<Texture>& textures) {
+  size_t texels = 0;
+  for (const Texture& t : textures) {
+    int w = t.width, h = t.height;
+    for (int l = 0, n = levels_of(w, h); l < n; ++l, w = std::max(w / 2, 1), h = std::max(h / 2, 1))
+      texels += size_t(w) * size_t(h);
+  }
+  return textures.size() * sizeof(StTexture) + texels * sizeof(uint32_t);
+}
+
+TexturePool build_texture_pool(const std::vector<Texture>& textures) {
+  TexturePool pool;
+  pool.texels.reserve((texture_pool_bytes(textures) - textures.size() * sizeof(StTexture)) / sizeof(uint32_t));
+  for (const Texture& tex : textures) {
+    StTexture rec{};
+    rec.width = tex.width;
+    rec.height = tex.height;
+    rec.levels = uint32_t(levels_of(tex.width, tex.height));
+    rec.flags = wrap_bits(tex.wrap_s) | wrap_bits(tex.wrap_t) << 2 | (tex.srgb ? ST_TEX_SRGB : 0u);
+    // level 0 as given, and a linear, alpha-weighted working copy for the levels below it
+    int w = tex.width, h = tex.height;
+    std::vector<double> cur(tex.texel_count() * 4);
+    for (size_t i = 0; i < tex.texel_count(); ++i) {
+      double a = tex.rgba[4 * i + 3] / 255.0;
+      for (int c = 0; c < 3; ++c) {
+        double v = tex.rgba[4 * i + size_t(c)] / 255.0;
+        cur[4 * i + size_t(c)] = (tex.srgb ? srgb_to_linear(v) : v) * a;
+      }
+      cur[4 * i + 3] = a;
+    }
+    for (uint32_t l = 0; l < rec.levels; ++l) {
+      if (pool.texels.size() > UINT32_MAX - size_t(w) * size_t(h))
+        throw Error("textures: more than 2^32 texels with their mip levels", ErrorKind::BadInput);
+      rec.offset[l] = uint32_t(pool.texels.size());
+      if (l == 0) {
+        for (size_t i = 0; i < tex.texel_count(); ++i)
+          pool.texels.push_back(uint32_t(tex.rgba[4 * i]) | uint32_t(tex.rgba[4 * i + 1]) << 8 |
+                                uint32_t(tex.rgba[4 * i + 2]) << 16 | uint32_t(tex.rgba[4 * i + 3]) << 24);
+      } else {
+        for (size_t i = 0; i < size_t(w) * size_t(h); ++i) {
+          double a = cur[4 * i + 3];
+          uint32_t px = uint32_t(to_byte(a)) << 24;
+          for (int c = 0; c < 3; ++c) {
+            double v = a > 0 ? cur[4 * i + size_t(c)] / a : 0.0;
+            px |= uint32_t(to_byte(tex.srgb ? linear_to_srgb(std::min(v, 1.0)) : v)) << (8 * c);
+          }
+          pool.texels.push_back(px);
+        }
+      }
+      if (l + 1 == rec.levels) break;
+      int nw = std::max(w / 2, 1), nh = std::max(h / 2, 1);
+      std::vector<double> next(size_t(nw) * size_t(nh) * 4, 0.0);
+      const std::vector<Footprint> fx = footprints(w, nw), fy = footprints(h, nh);
+      for (int y = 0; y < nh; ++y)
+        for (int x = 0; x < nw; ++x) {
+          double* d = &next[(size_t(y) * size_t(nw) + size_t(x)) * 4];
+          for (const auto& [yy, wy] : fy[size_t(y)])
+            for (const auto& [xx, wx] : fx[size_t(x)]) {
+              const double* q = &cur[(size_t(yy) * size_t(w) + size_t(xx)) * 4];
+              for (int c = 0; c < 4; ++c) d[c] += wy * wx * q[c];
+            }
+        }
+      cur = std::move(next);
+      w = nw;
+      h = nh;
+    }
+    pool.textures.push_back(rec);
+  }
+  return pool;
+}
+
+glm::vec4 sample_texture(const TexturePool& pool, uint32_t index, float s, float t, float dsdx, float dtdx, float dsdy,
+                         float dtdy) {
+  float out[4];
+  st_texture_sample(&pool.textures.at(index), pool.texels.data(), texture_decode_table().data(), s, t, dsdx, dtdx, dsdy,
+                    dtdy, out);
+  return {out[0], out[1], out[2], out[3]};
+}
+
+}  // namespace strata::detail
