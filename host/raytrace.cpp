@@ -22,6 +22,7 @@
 #include "strata/error.hpp"
 #include "strata/scene.hpp"
 #include "shared.h"
+#include "texture.hpp"
 
 namespace strata::detail {
 
@@ -76,6 +77,7 @@ struct RayTracer::Impl {
   double build_ms = 0;
   std::vector<int32_t> tri_mirror;   // per triangle: the index of the mirror it belongs to, or −1
   std::vector<uint32_t> key_id;      // per triangle: its key id (the tie-break of equal depths)
+  TexturePool textures;              // the kernels' mip chains, sampled as they sample them
   std::vector<dvec3> mirror_normal;  // unit plane normals
   EnvironmentSampler env_sampler;
   bool env_box = false;  // misses see the environment box-projected
@@ -164,10 +166,59 @@ struct RayTracer::Impl {
     return hits;
   }
 
-  // kernels/shade.cl's model (straight RGB) at hit h of a ray from `origin` in direction `d`;
-  // also returns the shading normal (flipped towards the ray) and the geometric one (unit,
-  // towards the side the ray came from) and the hit point.
-  dvec3 shade(const Hit& h, const dvec3& origin, const dvec3& d, dvec3& P, dvec3& N, dvec3& G) const {
+  // A primary ray's neighbours ε pixels to either side along x and y (their
+  // directions), from which a textured hit takes its texture coordinates' derivatives.
+  struct Footprint {
+    dvec3 dx_minus, dx_plus, dy_minus, dy_plus;
+    double eps;  // the offset, in pixels
+  };
+
+  // The barycentrics (u, v) where the ray o + t·d meets the plane of triangle `prim`.
+  glm::dvec2 plane_barycentrics(unsigned prim, const dvec3& o, const dvec3& d) const {
+    size_t b = 3 * size_t(prim);
+    dvec3 p0 = d3(scene.positions[b]), e1 = d3(scene.positions[b + 1]) - p0, e2 = d3(scene.positions[b + 2]) - p0;
+    dvec3 pv = glm::cross(d, e2);
+    double det = glm::dot(e1, pv);
+    if (!(std::abs(det) > 0)) return {0, 0};
+    dvec3 tv = o - p0, qv = glm::cross(tv, e1);
+    return {glm::dot(tv, pv) / det, glm::dot(d, qv) / det};
+  }
+
+  // The material's base colour and alpha at hit h: its own times its texture's texel (sampled
+  // as the kernels sample it, the level from the footprint's derivatives; level 0 without a
+  // footprint), then its alpha test.
+  glm::dvec4 base_colour(const Hit& h, const Material& m, const dvec3& origin, const Footprint* fp) const {
+    glm::dvec4 b(d3(m.color), double(m.alpha));
+    if (m.texture >= 0) {
+      size_t k = 3 * size_t(h.prim);
+      auto st = [&](double u, double v) {
+        if (scene.uvs.empty()) return glm::dvec2(0.0);
+        glm::dvec2 q0(scene.uvs[k].x, scene.uvs[k].y), q1(scene.uvs[k + 1].x, scene.uvs[k + 1].y),
+            q2(scene.uvs[k + 2].x, scene.uvs[k + 2].y);
+        return (q0 + u * (q1 - q0)) + v * (q2 - q0);
+      };
+      glm::dvec2 c = st(h.u, h.v), ddx(0.0), ddy(0.0);
+      if (fp) {
+        auto at = [&](const dvec3& dir) {
+          glm::dvec2 bc = plane_barycentrics(h.prim, origin, dir);
+          return st(bc.x, bc.y);
+        };
+        ddx = (at(fp->dx_plus) - at(fp->dx_minus)) / (2.0 * fp->eps);
+        ddy = (at(fp->dy_plus) - at(fp->dy_minus)) / (2.0 * fp->eps);
+      }
+      glm::vec4 x = sample_texture(textures, uint32_t(m.texture), float(c.x), float(c.y), float(ddx.x), float(ddx.y),
+                                   float(ddy.x), float(ddy.y));
+      b *= glm::dvec4(x);
+    }
+    if (m.alpha_cutoff >= 0.0f) b.a = b.a >= double(m.alpha_cutoff) ? 1.0 : 0.0;
+    return b;
+  }
+
+  // kernels/shade.cl's model (straight RGB) at hit h of a ray from `origin` in direction `d`,
+  // and its alpha; also returns the shading normal (flipped towards the ray) and the geometric
+  // one (unit, towards the side the ray came from) and the hit point.
+  dvec3 shade(const Hit& h, const dvec3& origin, const dvec3& d, const Footprint* fp, dvec3& P, dvec3& N, dvec3& G,
+              double& alpha) const {
     const Scene& s = scene;
     size_t b = 3 * size_t(h.prim);
     auto attr = [&](const std::vector<Vec3>& a) {
@@ -187,7 +238,9 @@ struct RayTracer::Impl {
       G = -G;
     }
     const Material& m = s.materials[s.triangle_material[h.prim]];
-    dvec3 base = d3(m.color);
+    glm::dvec4 bc = base_colour(h, m, origin, fp);
+    alpha = bc.a;
+    dvec3 base(bc);
     if (m.model != ShadingModel::Phong) return base;
     dvec3 toeye = origin - P;
     double elen = glm::length(toeye);
@@ -231,14 +284,14 @@ struct RayTracer::Impl {
     std::vector<EnvTerm> env;
   };
   Traced trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth, bool primary,
-               const double bg[4], double weight, double tolerance) const {
+               const double bg[4], double weight, double tolerance, const Footprint* fp = nullptr) const {
     Traced out;
     double T = 1.0;
     for (const Hit& h : all_hits(o, d, tnear, tfar, skip)) {
       dvec3 P, N, G;
-      dvec3 c = shade(h, o, d, P, N, G);
+      double alpha = 1.0, k = 0;
+      dvec3 c = shade(h, o, d, fp, P, N, G, alpha);
       const Material& mat = scene.materials[scene.triangle_material[h.prim]];
-      double alpha = double(mat.alpha), k = 0;
       dvec3 n;
       int32_t mirror = tri_mirror[h.prim];
       if (mirror >= 0) {
@@ -284,6 +337,7 @@ RayTracer::RayTracer(const Scene& scene, EnvironmentSampler env_sampler) : impl_
     I.box = environment_box(s.environment, {}, s.source);
   }
   uint32_t n = s.triangle_count();
+  I.textures = build_texture_pool(s.textures);
   if (s.positions.size() != size_t(n) * 3 || s.normals.size() != size_t(n) * 3)
     throw Error(s.source + ": scene has " + std::to_string(n) + " triangles but " + std::to_string(s.positions.size()) +
                 " positions and " + std::to_string(s.normals.size()) + " normals (want 3 per triangle)");
@@ -372,15 +426,25 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   std::vector<std::vector<PixelTerm>> row_terms(static_cast<size_t>(height));
   auto render_row = [&](int y) {
     double ny = 1.0 - 2.0 * (double(y) + 0.5) / double(height);
+    // the direction of the eye ray through image point (px, py), in pixels
+    auto direction = [&](double px, double py) {
+      double nx = 2.0 * px / double(width) - 1.0, nyy = 1.0 - 2.0 * py / double(height);
+      glm::dvec4 pf = inv * glm::dvec4(nx, nyy, 1.0, 1.0);
+      return glm::normalize(dvec3(pf) / pf.w - eye);
+    };
     for (int x = 0; x < width; ++x) {
       double nx = 2.0 * (double(x) + 0.5) / double(width) - 1.0;
       glm::dvec4 pn = inv * glm::dvec4(nx, ny, -1.0, 1.0), pf = inv * glm::dvec4(nx, ny, 1.0, 1.0);
       dvec3 nearp = dvec3(pn) / pn.w, farp = dvec3(pf) / pf.w;
       dvec3 d = glm::normalize(farp - eye);
+      const double cx = double(x) + 0.5, cy = double(y) + 0.5, eps = 1.0 / 64;
+      const Impl::Footprint fp{direction(cx - eps, cy), direction(cx + eps, cy), direction(cx, cy - eps),
+                               direction(cx, cy + eps), eps};
       // between the near and the far plane, what the rasterizer's clipping keeps
       double tnear = std::max(0.0, glm::dot(nearp - eye, d)), tfar = glm::dot(farp - eye, d);
       size_t p = size_t(y) * size_t(width) + size_t(x);
-      Impl::Traced tr = I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, true, bg, 1.0, options.tolerance);
+      Impl::Traced tr =
+          I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, true, bg, 1.0, options.tolerance, &fp);
       float* px = &img.rgba[p * 4];
       for (int c = 0; c < 4; ++c) px[c] = float(tr.c[c]);
       for (const Impl::EnvTerm& e : tr.env) {

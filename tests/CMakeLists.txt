@@ -16,6 +16,7 @@ add_executable(strata_tests
   bsp_tree_test.cpp
   environment_map_test.cpp
   raytrace_test.cpp
+  texture_test.cpp
   hostile_input_test.cpp
   determinism_test.cpp
   api_test.cpp
