@@ -50,6 +50,7 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shade.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/shade_row.inc.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/texture.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/texture_sample.inc.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/tile.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/blend.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/layer.cl

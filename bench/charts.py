@@ -114,7 +114,7 @@ def scene_words(r, with_size=True, with_scale=True):
         words = "coplanar transparent quads (%s)" % (parts[1].replace("x", " stacks of ") if len(parts) > 1 else "")
     else:
         words = {"bunny": "Stanford bunny (transparent)", "suzanne": "Suzanne (transparent)",
-                 "cornell": "Cornell box (transparent)", "planar-mirror": "planar mirror example",
+                 "cornell": "Cornell box (transparent)", "foliage": "alpha-tested foliage and textured glass", "planar-mirror": "planar mirror example",
                  "cube-envmap": "cube environment-map example", "sphere-envmap": "sphere environment-map example",
                  "dynamic-envmap": "dynamic environment-map example",
                  "room-envmap": "box-projected room environment-map example"}.get(fam, fam)
@@ -617,6 +617,23 @@ def results_doc(path, meta, runs, rows):
             L.append("| %g | %s (%s–%s) | %s | %.2f%% |" % (r["x"], fmt(r["ms"]["median"]), fmt(r["ms"]["min"]),
                      fmt(r["ms"]["max"]), "%.2f×" % (r["ms"]["median"] / base) if base else "—",
                      100 * r["error"]["over_1_255"]))
+    tex = [r for r in runs if r["group"] == "texture-cost"]
+    if tex:
+        L += ["", "## Cost of textures", "",
+              "The same triangles and materials untextured and with every material textured (a 512×512 "
+              "sRGB pattern, trilinear, texture coordinates projected per triangle).", "",
+              "| scene | method | untextured ms median (min–max) | textured ms median (min–max) | ÷ untextured |",
+              "|---|---|---|---|---|"]
+        plain = {(r["scene_key"], r["label"]): r for r in tex if "-textured" not in r["scene_key"]}
+        for r in tex:
+            if "-textured" not in r["scene_key"]:
+                continue
+            p = plain.get((r["scene_key"].replace("-textured", ""), r["label"]))
+            if not p:
+                continue
+            L.append("| %s | %s | %s (%s–%s) | %s (%s–%s) | %.2f× |" % (
+                p["scene_key"], r["label"], fmt(p["ms"]["median"]), fmt(p["ms"]["min"]), fmt(p["ms"]["max"]),
+                fmt(r["ms"]["median"]), fmt(r["ms"]["min"]), fmt(r["ms"]["max"]), r["ms"]["median"] / p["ms"]["median"]))
     with open(path, "w") as f:
         f.write("\n".join(L) + "\n")
 

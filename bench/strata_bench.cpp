@@ -503,17 +503,32 @@ void run_charts(const std::string& dir, const std::string& script, const std::st
   if (st != 0) throw strata::Error("charts: '" + cmd + "' failed (status " + std::to_string(st) + ")");
 }
 
-int run_suite(const std::string& suite_name, const std::string& out, const std::string& shard_text, int repeats,
-              bool charts, const std::string& script, const std::string& examples, const std::string& results_doc) {
+// The shard's runs, of one group only when `group` is given (none of it: an error).
+std::vector<size_t> selected_runs(const std::vector<RunSpec>& all, const std::string& shard_text,
+                                  const std::string& group) {
+  auto [k, n] = parse_shard(shard_text);
+  std::vector<size_t> mine = strata::bench::shard_indices(all.size(), k, n);
+  if (group.empty()) return mine;
+  std::vector<size_t> kept;
+  for (size_t i : mine)
+    if (all[i].group == group) kept.push_back(i);
+  if (kept.empty()) throw strata::Error("--group '" + group + "': no run of the suite (of the shard) is in that group");
+  return kept;
+}
+
+int run_suite(const std::string& suite_name, const std::string& out, const std::string& shard_text,
+              const std::string& group, int repeats, bool charts, const std::string& script,
+              const std::string& examples, const std::string& results_doc) {
   auto [k, n] = parse_shard(shard_text);
   std::vector<RunSpec> all = strata::bench::suite(suite_name, repeats);
-  std::vector<size_t> mine = strata::bench::shard_indices(all.size(), k, n);
+  std::vector<size_t> mine = selected_runs(all, shard_text, group);
   auto started = std::time(nullptr);
   char when[64];
   std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%S%z", std::localtime(&started));
   auto t_start = Clock::now();
 
   json meta = {{"tool", "strata-bench"}, {"suite", suite_name}, {"shard", std::to_string(k) + "/" + std::to_string(n)},
+               {"group", group},
                {"runs_in_suite", all.size()}, {"started", when}, {"machine", machine_json()}, {"git", git_json()},
                {"load_average_start", load_average()}};
   // Cold and cached kernel builds in child processes, before this process builds its own.
@@ -633,13 +648,14 @@ int main(int argc, char** argv) {
   CLI::App app{"strata-bench: every method's speed against its accuracy, with baselines (docs/benchmark.md)"};
   app.require_subcommand(0, 1);
   app.option_defaults()->always_capture_default();  // every --help shows the defaults
-  std::string suite_name = "quick", out, shard, script = std::string(STRATA_BENCH_DIR) + "/charts.py",
+  std::string suite_name = "quick", out, shard, group, script = std::string(STRATA_BENCH_DIR) + "/charts.py",
               examples = std::string(STRATA_SOURCE_DIR) + "/scene/examples", results_doc;
   int repeats = 0;
   bool list = false, no_charts = false;
   app.add_option("--suite", suite_name, "smoke, quick or full")->check(CLI::IsMember(strata::bench::suite_names()));
   app.add_option("--out", out, "results folder, created (needed to run a suite)");
   app.add_option("--shard", shard, "run only part K of N of the suite, e.g. 2/4 (default: all of it)");
+  app.add_option("--group", group, "run only the suite's runs of this group, e.g. texture-cost (see --list)");
   app.add_option("--repeat", repeats, "timed repeats of every run (0: the suite's own)")->check(CLI::Range(0, 100000));
   app.add_flag("--list", list, "print the suite's runs (of the shard) and exit");
   CLI::Option* no_charts_flag = app.add_flag("--no-charts", no_charts, "skip charts.py (charts and index.html)");
@@ -706,14 +722,13 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (list) {
-      auto [k, n] = parse_shard(shard);
       std::vector<RunSpec> all = strata::bench::suite(suite_name, repeats);
-      for (size_t i : strata::bench::shard_indices(all.size(), k, n))
+      for (size_t i : selected_runs(all, shard, group))
         std::printf("%4zu  %-3d %s\n", i, all[i].repeats, all[i].id().c_str());
       return 0;
     }
     if (out.empty()) throw strata::Error("--out DIR is needed to run a suite (or --list)");
-    return run_suite(suite_name, out, shard, repeats, !no_charts, script, examples, results_doc);
+    return run_suite(suite_name, out, shard, group, repeats, !no_charts, script, examples, results_doc);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "strata-bench: %s\n", e.what());
     return 1;

@@ -26,7 +26,9 @@ bool SceneSpec::reflection() const {
          family == "glass-envmap";
 }
 
-bool SceneSpec::unlit() const { return !reflection() && family != "bunny"; }
+bool SceneSpec::unlit() const {
+  return !reflection() && family != "bunny" && family != "demo" && family != "foliage" && !textured;
+}
 
 std::string SceneSpec::key() const {
   std::string k = family;
@@ -35,6 +37,7 @@ std::string SceneSpec::key() const {
   if (family == "coplanar") k += "-" + std::to_string(quads) + "x" + std::to_string(small);
   if (views > 1) k += "-" + std::to_string(views) + "views";
   if (reflection_depth >= 0) k += "-depth" + std::to_string(reflection_depth);
+  if (textured) k += "-textured";
   if (object_scale != 1.0f) {
     char b[32];
     std::snprintf(b, sizeof b, "-scale%g", double(object_scale));
@@ -186,6 +189,18 @@ void reflections(Builder& b, int w, int h) {
   }
 }
 
+// What texturing costs: the demo and the bunny untextured and with every material textured
+// (the same triangles), and the alpha-tested foliage with its textured glass under every method.
+void textures(Builder& b, int w, int h) {
+  for (const char* family : {"demo", "bunny"})
+    for (bool textured : {false, true}) {
+      SceneSpec s = named(family, w, h);
+      s.textured = textured;
+      for (const char* m : {"abuffer", "wboit"}) b.add("texture-cost", s, m);
+    }
+  b.some_methods(named("foliage", w, h), false, false);
+}
+
 void envmap_resolution(Builder& b, int w, int h, const std::vector<int>& latlong, const std::vector<int>& cube,
                        const std::vector<int>& sphere) {
   auto sweep = [&](const char* kind, const std::vector<int>& sizes) {
@@ -248,6 +263,7 @@ std::vector<RunSpec> quick() {
   b.some_methods(named("suzanne", 800, 600), true);
   b.some_methods(named("cornell", 800, 600), true);
   reflections(b, 800, 600);
+  textures(b, 800, 600);
   for (int w : {256, 512, 1024, 2048}) {
     SceneSpec s = quads(64, 0, w, w * 3 / 4);
     for (auto [m, n] : {std::pair{"abuffer", 0}, std::pair{"peel", 8}, std::pair{"kbuffer", 4}, std::pair{"wboit", 0},
@@ -291,6 +307,7 @@ std::vector<RunSpec> full() {
   b.all_methods(named("suzanne", 1024, 768), true);
   b.all_methods(named("cornell", 1024, 768), true);
   reflections(b, 800, 600);
+  textures(b, 1024, 768);
   for (int w : {128, 256, 512, 1024, 2048, 4096}) {
     SceneSpec s = quads(64, 0, w, w * 3 / 4);
     for (auto [m, n] : {std::pair{"abuffer", 0}, std::pair{"peel", 0}, std::pair{"peel", 8}, std::pair{"kbuffer", 4},
@@ -371,8 +388,23 @@ std::vector<size_t> shard_indices(size_t runs, int k, int n) {
   return out;
 }
 
+Scene make_family(const SceneSpec& spec, const std::string& examples_dir, const std::string& scratch_dir);
+
 Scene make_scene(const SceneSpec& spec, const std::string& examples_dir, const std::string& scratch_dir) {
+  Scene s = make_family(spec, examples_dir, scratch_dir);
+  if (spec.textured) texture_everything(s);
+  return s;
+}
+
+Scene make_family(const SceneSpec& spec, const std::string& examples_dir, const std::string& scratch_dir) {
   const int w = spec.width, h = spec.height;
+  if (spec.family == "demo") {
+    Scene s = default_scene();
+    s.width = w;
+    s.height = h;
+    return s;
+  }
+  if (spec.family == "foliage") return foliage_scene(12, w, h);
   if (spec.family == "quads" || spec.family == "orbit") return quads_and_small(spec.quads, spec.small, w, h, false, true);
   if (spec.family == "interpenetrating") return interpenetrating_quads(spec.quads, w, h);
   if (spec.family == "coplanar") return coplanar_quads(spec.quads, spec.small, w, h);

@@ -20,7 +20,8 @@ namespace strata::bench {
 //   object-size        reflection error against the reflective object's size
 struct SceneSpec {
   // "quads" (quads + small triangles), "interpenetrating", "coplanar", "orbit" (quads seen along
-  // a camera path), "bunny", "suzanne", "cornell", or an example scene: "planar-mirror",
+  // a camera path), "bunny", "suzanne", "cornell", "demo" (strata::default_scene), "foliage"
+  // (alpha-tested cards and a textured glass, bench::foliage_scene), or an example scene: "planar-mirror",
   // "cube-envmap", "sphere-envmap", "dynamic-envmap", "glass-and-mirrors", "facing-mirrors",
   // "glass-envmap".
   std::string family;
@@ -31,6 +32,7 @@ struct SceneSpec {
   int views = 1;            // camera positions (orbit: frames along the path)
   float object_scale = 1;   // dynamic-envmap: the reflective ball's scale
   int reflection_depth = -1;  // scenes with mirrors: RenderOptions::reflection_depth (-1: its default)
+  bool textured = false;      // every material textured (bench::texture_everything), else as built
   // Reflection scenes with a static map: the map the raster samples, resampled on the device to
   // this parameterization and size ("" and 0: as loaded; the reference always traces the loaded map).
   std::string env_kind;

@@ -10,6 +10,60 @@
 #define R_AS_FLOAT R_CAT(as_float, RW)
 #define R_CONV_FLOAT R_CAT(convert_float, RW)
 #define R_CONV_INT R_CAT(convert_int, RW)
+#define RU R_CAT(uint, RW)
+/* the trilinear sample at this width (texture_sample.inc.cl). Its gathers load every lane: every
+ * index it computes is within the texture (the wraps see to that, whatever the coordinates), and
+ * a vector built from its lanes' loads avoids a store-forwarding stall per gather (lanes written
+ * one by one to memory, then read as one vector). */
+#if RW == 8
+#define R_GATHER(p, i) \
+  (p[(i).s0], p[(i).s1], p[(i).s2], p[(i).s3], p[(i).s4], p[(i).s5], p[(i).s6], p[(i).s7])
+#else
+#define R_GATHER(p, i)                                                                                     \
+  (p[(i).s0], p[(i).s1], p[(i).s2], p[(i).s3], p[(i).s4], p[(i).s5], p[(i).s6], p[(i).s7], p[(i).s8], \
+   p[(i).s9], p[(i).sa], p[(i).sb], p[(i).sc], p[(i).sd], p[(i).se], p[(i).sf])
+#endif
+inline RU R_(gather_u)(__global const uint* p, RU i) { return (RU)R_GATHER(p, i); }
+inline RF R_(gather_f)(__global const float* p, RU i) { return (RF)R_GATHER(p, i); }
+#undef R_GATHER
+#define T_(name) R_(name)
+#define T_F RF
+#define T_I RI
+#define T_U RU
+#define T_SEL(c, a, b) select((b), (a), (c))
+#define T_FLOOR(x) floor(x)
+#define T_FMIN(a, b) fmin(a, b)
+#define T_FMAX(a, b) fmax(a, b)
+#define T_TO_I(x) R_CONV_INT(x)
+#define T_TO_F(x) R_CONV_FLOAT(x)
+#define T_AS_U(x) R_CAT(as_uint, RW)(x)
+#define T_AS_I(x) R_AS_INT(x)
+#define T_AS_F(x) R_AS_FLOAT(x)
+#define T_GATHER_U(p, i, need) R_(gather_u)(p, i)
+#define T_GATHER_F(p, i, need) R_(gather_f)(p, i)
+#define T_ANY(c) any(c)
+#define T_SPLAT_F(x) ((RF)(x))
+#define T_SPLAT_I(x) ((RI)(x))
+#include "texture_sample.inc.cl"
+#undef T_
+#undef T_F
+#undef T_I
+#undef T_U
+#undef T_SEL
+#undef T_FLOOR
+#undef T_FMIN
+#undef T_FMAX
+#undef T_TO_I
+#undef T_TO_F
+#undef T_AS_U
+#undef T_AS_I
+#undef T_AS_F
+#undef T_GATHER_U
+#undef T_GATHER_F
+#undef T_ANY
+#undef T_SPLAT_F
+#undef T_SPLAT_I
+
 /* Straight linear RGBA of RW lanes. */
 typedef struct {
   RF r, g, b, a;
@@ -80,9 +134,11 @@ inline void R_(source_uv)(__global const StSetupTri* t, RF px, RF py, RF* u, RF*
 
 /* Texture `texture`'s straight linear RGBA at the pixel centres (px[lane], py[lane]) of triangle
  * t: its texture coordinates interpolated perspective-correct, their derivatives along x and y
- * from the barycentric planes (u = U/W: du/dx = (U_x − u·W_x)/W), then texture.h's trilinear
- * sample one lane at a time. */
-inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF px, RF py, const ShadeInputs* in) {
+ * from the barycentric planes (u = U/W: du/dx = (U_x − u·W_x)/W), then texture_sample.inc.cl's
+ * trilinear sample in vector lanes, loading texels for the lanes in `need` only (the others get
+ * 0: the loads are one per lane). */
+inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF px, RF py, RI need,
+                                 const ShadeInputs* in) {
   RF u, v, iw;
   R_(source_uvw)(t, px, py, &u, &v, &iw);
   RF dudx = (t->ux - u * t->wx) / iw, dudy = (t->uy - u * t->wy) / iw;
@@ -92,26 +148,19 @@ inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF 
   RF s = (q[0] + u * s1) + v * s2, tt = (q[1] + u * t1) + v * t2;
   RF dsdx = dudx * s1 + dvdx * s2, dtdx = dudx * t1 + dvdx * t2;
   RF dsdy = dudy * s1 + dvdy * s2, dtdy = dudy * t1 + dvdy * t2;
-  __global const StTexture* tx = in->textures + texture;
-  R_(Rgba) out;
-  for (int i = 0; i < RW; ++i) {
-    float c[4];
-    st_texture_sample(tx, in->texels, in->tex_decode, ((float*)&s)[i], ((float*)&tt)[i], ((float*)&dsdx)[i],
-                      ((float*)&dtdx)[i], ((float*)&dsdy)[i], ((float*)&dtdy)[i], c);
-    ((float*)&out.r)[i] = c[0];
-    ((float*)&out.g)[i] = c[1];
-    ((float*)&out.b)[i] = c[2];
-    ((float*)&out.a)[i] = c[3];
-  }
+  RF c[4];
+  R_(st_texture_sample)(in->textures + texture, in->texels, in->tex_decode, s, tt, dsdx, dtdx, dsdy, dtdy, need, c);
+  R_(Rgba) out = {c[0], c[1], c[2], c[3]};
   return out;
 }
 
-/* A material's base colour and alpha at the lanes: its own times its texture's texel, then its
- * alpha test (alpha 1 where alpha >= the cut-off, else 0). */
-inline R_(Rgba) R_(base_points)(__global const StSetupTri* t, const StMaterial* m, RF px, RF py, const ShadeInputs* in) {
+/* A material's base colour and alpha at the lanes: its own times its texture's texel (lanes in
+ * `need`), then its alpha test (alpha 1 where alpha >= the cut-off, else 0). */
+inline R_(Rgba) R_(base_points)(__global const StSetupTri* t, const StMaterial* m, RF px, RF py, RI need,
+                                const ShadeInputs* in) {
   R_(Rgba) b = {(RF)m->r, (RF)m->g, (RF)m->b, (RF)m->a};
   if (m->texture != ST_NONE) {
-    R_(Rgba) x = R_(texel_points)(t, m->texture, px, py, in);
+    R_(Rgba) x = R_(texel_points)(t, m->texture, px, py, need, in);
     b.r *= x.r;
     b.g *= x.g;
     b.b *= x.b;
@@ -189,11 +238,11 @@ inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Ve
 }
 
 /* Triangle t's own colour at the pixel centres (px[lane], py[lane]): shade_row without a mirror's
- * reflection. Lanes outside the triangle get values too (finite: the barycentrics extrapolate);
- * callers select the covered ones. */
-inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, const ShadeInputs* in) {
+ * reflection. Lanes outside the triangle get values too (finite: the barycentrics extrapolate;
+ * a texture's only in `need`); callers select the covered ones. */
+inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, RI need, const ShadeInputs* in) {
   StMaterial m = in->materials[in->tri_material[t->prim]];
-  R_(Rgba) out = R_(base_points)(t, &m, px, py, in);
+  R_(Rgba) out = R_(base_points)(t, &m, px, py, need, in);
   if (m.model != ST_MODEL_PHONG) return out;
   const RF br = out.r, bg = out.g, bb = out.b;
   RF u, v;
@@ -245,9 +294,10 @@ inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, con
   return out;
 }
 
-/* Shades triangle t at the pixel centres (px[lane], py), a mirror with its reflection. */
-inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, const ShadeInputs* in) {
-  return R_(mirror_row)(t, px, py, in, R_(shade_points)(t, px, (RF)py, in));
+/* Shades triangle t at the pixel centres (px[lane], py), a mirror with its reflection; textures
+ * are sampled in the lanes of `need` only (the lanes the caller keeps). */
+inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, RI need, const ShadeInputs* in) {
+  return R_(mirror_row)(t, px, py, in, R_(shade_points)(t, px, (RF)py, need, in));
 }
 
 #undef R_CAT_
@@ -259,3 +309,4 @@ inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, con
 #undef R_AS_FLOAT
 #undef R_CONV_FLOAT
 #undef R_CONV_INT
+#undef RU

@@ -25,4 +25,19 @@ Scene coplanar_quads(int groups, int per_group, int width, int height);
 // height, starting at `base.eye` and turning by `degrees` in total.
 Camera orbit_camera(const Camera& base, int frame, int frames, float degrees);
 
+// A procedural `size`×`size` sRGB texture (value noise in three octaves over a grid of darker
+// lines; opaque), the same for the same arguments.
+Texture pattern_texture(int size, uint32_t seed);
+
+// The scene with every material textured by pattern_texture(size) (replacing any texture), and
+// texture coordinates projected per triangle along its normal's dominant axis, `repeats` tiles
+// across the scene's bounds: the textured variant of an untextured benchmark scene, with the same
+// triangles and materials otherwise.
+void texture_everything(Scene& scene, int size = 512, float repeats = 4.0f);
+
+// Alpha-tested foliage and a textured glass: `cards` unlit cards with a leaf-and-lattice cut-out
+// texture (alpha test at 0.5) at several depths in front of a textured Phong floor and wall, and
+// a textured glass sphere (alpha 0.3) between them. Seen from (0, 1.2, 5).
+Scene foliage_scene(int cards, int width, int height);
+
 }  // namespace strata::bench

@@ -1,0 +1,121 @@
+/* strata — the trilinear texture sample (docs/textures.md), written once for any lane count: the
+ * kernels instantiate it at their row widths (8 and 16 lanes of OpenCL vectors, shade_row.inc.cl),
+ * the host at one lane (texture.h, for the ray tracer). Every lane takes the same operations at
+ * every width, so a lane's bits do not depend on the width or on the caller; contraction into
+ * fused multiply-adds is off (the kernels: the pragma; the host: -ffp-contract=off).
+ *
+ * The includer defines T_(name) (the name at this width), the types T_F, T_I, T_U (float, int,
+ * uint lanes), T_SEL(cond, if_true, if_false) for a comparison's result, T_FLOOR, T_FMIN, T_FMAX,
+ * T_TO_I (float -> int, truncating), T_TO_F (int -> float), T_AS_U, T_AS_I, T_AS_F (bit casts),
+ * T_GATHER_U(ptr, index lanes, need) and T_GATHER_F(…) (a load per lane of `need`, 0 in the
+ * others), T_ANY (whether any lane of a comparison holds), T_SPLAT_F/I (a scalar in every
+ * lane), ST_GLOBAL and ST_FP_CONTRACT_OFF. */
+
+/* One axis of a bilinear lookup on a level of n texels: the two texels (a, b) and the weight of
+ * b. The wrap is applied to the coordinate first (repeat: its fraction; mirrored repeat: folded
+ * into [0, 1] over a period of 2; clamp: into [-1, 2], beyond which only the edge texel counts),
+ * so that the texel indices need only comparisons: a neighbour past an edge is the texel across
+ * it (repeat) or the edge texel itself (clamp, mirror) — OpenGL's wrap of texel indices. */
+inline void T_(st_axis)(T_F c, T_I n, st_u32 mode, T_I* a, T_I* b, T_F* f) {
+  ST_FP_CONTRACT_OFF
+  c = T_FMIN(T_FMAX(c, T_SPLAT_F(-16777216.0f)), T_SPLAT_F(16777216.0f)); /* NaN becomes the lower bound */
+  if (mode == ST_TEX_WRAP_REPEAT) {
+    c = c - T_FLOOR(c);
+  } else if (mode == ST_TEX_WRAP_MIRROR) {
+    c = c - 2.0f * T_FLOOR(c * 0.5f); /* [0, 2) */
+    c = T_SEL(c > 1.0f, 2.0f - c, c);
+  } else {
+    c = T_FMIN(T_FMAX(c, T_SPLAT_F(-1.0f)), T_SPLAT_F(2.0f));
+  }
+  T_F x = c * T_TO_F(n) - 0.5f; /* texel space, centres at half-integers */
+  T_F x0 = T_FLOOR(x);
+  *f = x - x0;
+  T_I i = T_TO_I(x0), j = i + 1;
+  if (mode == ST_TEX_WRAP_REPEAT) { /* x0 in [-1, n - 1] */
+    i = T_SEL(i < 0, n - 1, i);
+    j = T_SEL(j >= n, T_SPLAT_I(0), j);
+  } else {
+    i = T_SEL(i < 0, T_SPLAT_I(0), T_SEL(i >= n, n - 1, i));
+    j = T_SEL(j < 0, T_SPLAT_I(0), T_SEL(j >= n, n - 1, j));
+  }
+  *a = i;
+  *b = j;
+}
+
+/* log2 x for finite x > 0 (the level of detail): the exponent, and ln of the mantissa folded into
+ * [√½, √2) as 2·atanh s, s = (m − 1)/(m + 1), to s^7 (|s| ≤ 0.172: error below 1e-6). */
+inline T_F T_(st_log2)(T_F x) {
+  ST_FP_CONTRACT_OFF
+  T_U bits = T_AS_U(x);
+  T_I e = T_AS_I((bits >> 23) & 0xFFu) - 127;
+  T_F m = T_AS_F((bits & 0x007FFFFFu) | 0x3F800000u);
+  T_I big = m > 1.41421356f;
+  m = T_SEL(big, m * 0.5f, m);
+  e = T_SEL(big, e + 1, e);
+  T_F s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
+  T_F ln_m = 2.0f * s * (1.0f + s2 * (1.0f / 3 + s2 * (1.0f / 5 + s2 * (1.0f / 7))));
+  return T_TO_F(e) + ln_m * 1.44269504f;
+}
+
+/* One level per lane (`level`, below tx->levels): the bilinear sample at (s, t), straight linear
+ * RGBA. */
+inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels,
+                            const ST_GLOBAL float* decode, T_I level, T_F s, T_F t, T_I need, T_F* out) {
+  ST_FP_CONTRACT_OFF
+  (void)need; /* read by the gathers (not on the host) */
+  T_I w = T_SPLAT_I(tx->width) >> level, h = T_SPLAT_I(tx->height) >> level;
+  w = T_SEL(w < 1, T_SPLAT_I(1), w);
+  h = T_SEL(h < 1, T_SPLAT_I(1), h);
+  T_I xa, xb, ya, yb;
+  T_F fx, fy;
+  T_(st_axis)(s, w, tx->flags & 3u, &xa, &xb, &fx);
+  T_(st_axis)(t, h, (tx->flags >> 2) & 3u, &ya, &yb, &fy);
+  T_U first = T_GATHER_U(tx->offset, T_AS_U(level), need);
+  T_U ra = first + T_AS_U(ya * w), rb = first + T_AS_U(yb * w);
+  T_U q[4];
+  q[0] = T_GATHER_U(texels, ra + T_AS_U(xa), need);
+  q[1] = T_GATHER_U(texels, ra + T_AS_U(xb), need);
+  q[2] = T_GATHER_U(texels, rb + T_AS_U(xa), need);
+  q[3] = T_GATHER_U(texels, rb + T_AS_U(xb), need);
+  const st_u32 colour = (tx->flags & ST_TEX_SRGB) ? 0u : 256u; /* the decode table's halves */
+  T_F wq[4];
+  wq[0] = (1.0f - fx) * (1.0f - fy);
+  wq[1] = fx * (1.0f - fy);
+  wq[2] = (1.0f - fx) * fy;
+  wq[3] = fx * fy;
+  for (int c = 0; c < 4; ++c) {
+    const st_u32 table = c < 3 ? colour : 256u;
+    T_F v = T_SPLAT_F(0.0f);
+    for (int k = 0; k < 4; ++k) v = v + wq[k] * T_GATHER_F(decode, ((q[k] >> (st_u32)(8 * c)) & 0xFFu) + table, need);
+    out[c] = v;
+  }
+}
+
+/* Trilinear sample of texture tx at (s, t) whose derivatives along the image's x and y are
+ * (dsdx, dtdx) and (dsdy, dtdy): the level of detail is λ = log2 ρ with ρ the longer of the two
+ * derivative vectors in level-0 texels (OpenGL's scale factor), clamped to [0, levels − 1];
+ * below 0 (magnified) level 0 alone. Straight linear RGBA into out, in the lanes of `need` (0 in
+ * the others); non-finite inputs give finite texel values. */
+inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels,
+                                  const ST_GLOBAL float* decode, T_F s, T_F t, T_F dsdx, T_F dtdx, T_F dsdy,
+                                  T_F dtdy, T_I need, T_F* out) {
+  ST_FP_CONTRACT_OFF
+  const float w = (float)tx->width, h = (float)tx->height;
+  T_F ax = dsdx * w, ay = dtdx * h, bx = dsdy * w, by = dtdy * h;
+  T_F r2 = T_FMAX(ax * ax + ay * ay, bx * bx + by * by);
+  const float top = (float)(tx->levels - 1);
+  /* magnified (or NaN): 0; beyond the float range: the top level */
+  T_F lambda = T_SEL(r2 > 1.0f, T_SEL(r2 <= 3.0e38f, 0.5f * T_(st_log2)(T_FMAX(r2, T_SPLAT_F(1.0f))), T_SPLAT_F(top)),
+                     T_SPLAT_F(0.0f));
+  lambda = T_FMIN(lambda, T_SPLAT_F(top));
+  T_I l0 = T_TO_I(lambda);
+  T_F f = lambda - T_TO_F(l0);
+  T_I l1 = T_SEL(f > 0.0f, l0 + 1, l0); /* within the chain: f > 0 only below the top */
+  T_(st_bilinear)(tx, texels, decode, l0, s, t, need, out);
+  T_I minified = f > 0.0f;
+  if (T_ANY(minified)) { /* a lane with f = 0 keeps its bits: out + 0·(o1 − out) = out */
+    T_F o1[4];
+    T_(st_bilinear)(tx, texels, decode, l1, s, t, need, o1);
+    for (int c = 0; c < 4; ++c) out[c] = out[c] + f * (o1[c] - out[c]);
+  }
+}
