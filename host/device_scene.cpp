@@ -83,7 +83,6 @@ void DeviceScene::upload_textures() {
   TexturePool pool = build_texture_pool(sc.textures);
   textures_ = upload_static(pool.textures, "textures");
   texels_ = upload_static(pool.texels, "texels");
-  tex_decode_ = upload_static(texture_decode_table(), "texture decode table");
   texture_bytes_ = scene_bytes_ - before;
 }
 

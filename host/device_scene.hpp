@@ -69,11 +69,10 @@ class DeviceScene {
   const cl::Buffer& lights() const { return lights_; }
   uint32_t light_count() const { return uint32_t(scene_.lights.size()); }
   // Texturing: 6 floats of texture coordinates per source triangle, the StTexture records, the
-  // texel pool with every mip level, the decode table (kernels/texture.h).
+  // texel pool with every mip level (kernels/texture_sample.inc.cl).
   const cl::Buffer& uvs() const { return uvs_; }
   const cl::Buffer& textures() const { return textures_; }
   const cl::Buffer& texels() const { return texels_; }
-  const cl::Buffer& texture_decode() const { return tex_decode_; }
   // The device memory they take (counted in scene_bytes too).
   size_t texture_bytes() const { return texture_bytes_; }
   // Per source triangle: the index of the mirror it belongs to, or ST_NONE.
@@ -104,7 +103,7 @@ class DeviceScene {
   Runtime& rt_;
   Scene scene_;  // owned: frames outlive the caller's scene
   cl::Buffer positions_, normals_, tri_material_, materials_, lights_;
-  cl::Buffer uvs_, textures_, texels_, tex_decode_;
+  cl::Buffer uvs_, textures_, texels_;
   size_t texture_bytes_ = 0;
   std::vector<uint32_t> key_ids_, primitive_of_key_;
   cl::Buffer key_ids_buf_, primitive_of_key_buf_;

@@ -1,4 +1,4 @@
-// strata — texture mip chains, the decode table and the host's trilinear sample (texture.hpp).
+// strata — texture mip chains and the host's trilinear sample (texture.hpp).
 // Compiled with -ffp-contract=off: kernels/texture.h gives the kernels' bits only without fused
 // multiply-adds.
 #include "texture.hpp"
@@ -19,9 +19,8 @@ namespace {
 
 double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
 
-double linear_to_srgb(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
 
-uint8_t to_byte(double v) { return uint8_t(std::lround(std::clamp(v, 0.0, 1.0) * 255.0)); }
+uint32_t to16(double v) { return uint32_t(std::lround(std::clamp(v, 0.0, 1.0) * 65535.0)); }
 
 int levels_of(int w, int h) {
   int n = 1;
@@ -59,16 +58,9 @@ uint32_t wrap_bits(TextureWrap w) {
 
 }  // namespace
 
-const std::vector<float>& texture_decode_table() {
-  static const std::vector<float> table = [] {
-    std::vector<float> t(ST_TEX_DECODE_ENTRIES);
-    for (int i = 0; i < 256; ++i) {
-      t[size_t(i)] = float(srgb_to_linear(i / 255.0));
-      t[size_t(256 + i)] = float(i / 255.0);
-    }
-    return t;
-  }();
-  return table;
+uint16_t linear16(uint8_t byte, bool srgb) {
+  double v = byte / 255.0;
+  return uint16_t(to16(srgb ? srgb_to_linear(v) : v));
 }
 
 size_t texture_pool_bytes(const std::vector<Texture>& textures) {
@@ -78,12 +70,16 @@ size_t texture_pool_bytes(const std::vector<Texture>& textures) {
     for (int l = 0, n = levels_of(w, h); l < n; ++l, w = std::max(w / 2, 1), h = std::max(h / 2, 1))
       texels += size_t(w) * size_t(h);
   }
-  return textures.size() * sizeof(StTexture) + texels * sizeof(uint32_t);
+  return textures.size() * sizeof(StTexture) + texels * 2 * sizeof(uint32_t);
 }
 
 TexturePool build_texture_pool(const std::vector<Texture>& textures) {
   TexturePool pool;
   pool.texels.reserve((texture_pool_bytes(textures) - textures.size() * sizeof(StTexture)) / sizeof(uint32_t));
+  auto push = [&](uint32_t r, uint32_t g, uint32_t b, uint32_t a) {
+    pool.texels.push_back(r | g << 16);
+    pool.texels.push_back(b | a << 16);
+  };
   for (const Texture& tex : textures) {
     StTexture rec{};
     rec.width = tex.width;
@@ -102,22 +98,20 @@ TexturePool build_texture_pool(const std::vector<Texture>& textures) {
       cur[4 * i + 3] = a;
     }
     for (uint32_t l = 0; l < rec.levels; ++l) {
-      if (pool.texels.size() > UINT32_MAX - size_t(w) * size_t(h))
-        throw Error("textures: more than 2^32 texels with their mip levels", ErrorKind::BadInput);
-      rec.offset[l] = uint32_t(pool.texels.size());
+      // texel indices (and their word indices, twice as large) stay below 2^31
+      if (pool.texels.size() / 2 > (size_t(1) << 31) - size_t(w) * size_t(h))
+        throw Error("textures: more than 2^31 texels with their mip levels", ErrorKind::BadInput);
+      rec.offset[l] = uint32_t(pool.texels.size() / 2);
       if (l == 0) {
-        for (size_t i = 0; i < tex.texel_count(); ++i)
-          pool.texels.push_back(uint32_t(tex.rgba[4 * i]) | uint32_t(tex.rgba[4 * i + 1]) << 8 |
-                                uint32_t(tex.rgba[4 * i + 2]) << 16 | uint32_t(tex.rgba[4 * i + 3]) << 24);
+        const uint8_t* p = tex.rgba.data();
+        for (size_t i = 0; i < tex.texel_count(); ++i, p += 4)
+          push(linear16(p[0], tex.srgb), linear16(p[1], tex.srgb), linear16(p[2], tex.srgb), linear16(p[3], false));
       } else {
         for (size_t i = 0; i < size_t(w) * size_t(h); ++i) {
-          double a = cur[4 * i + 3];
-          uint32_t px = uint32_t(to_byte(a)) << 24;
-          for (int c = 0; c < 3; ++c) {
-            double v = a > 0 ? cur[4 * i + size_t(c)] / a : 0.0;
-            px |= uint32_t(to_byte(tex.srgb ? linear_to_srgb(std::min(v, 1.0)) : v)) << (8 * c);
-          }
-          pool.texels.push_back(px);
+          const double* q = &cur[4 * i];
+          double a = q[3];
+          auto straight = [&](int c) { return a > 0 ? q[c] / a : 0.0; };
+          push(to16(straight(0)), to16(straight(1)), to16(straight(2)), to16(a));
         }
       }
       if (l + 1 == rec.levels) break;
@@ -145,8 +139,7 @@ TexturePool build_texture_pool(const std::vector<Texture>& textures) {
 glm::vec4 sample_texture(const TexturePool& pool, uint32_t index, float s, float t, float dsdx, float dtdx, float dsdy,
                          float dtdy) {
   float out[4];
-  st_texture_sample1(&pool.textures.at(index), pool.texels.data(), texture_decode_table().data(), s, t, dsdx, dtdx,
-                     dsdy, dtdy, 1, out);
+  st_texture_sample1(&pool.textures.at(index), pool.texels.data(), s, t, dsdx, dtdx, dsdy, dtdy, 1, out);
   return {out[0], out[1], out[2], out[3]};
 }
 

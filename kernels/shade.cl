@@ -24,7 +24,6 @@ typedef struct {
   __global const float* uvs;         /* 6 floats per source triangle (s, t per vertex) */
   __global const StTexture* textures;
   __global const uint* texels;       /* every texture's levels (shared.h) */
-  __global const float* tex_decode;  /* ST_TEX_DECODE_ENTRIES floats (texture.h) */
   StShadeParams params;
 } ShadeInputs;
 

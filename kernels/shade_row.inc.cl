@@ -149,7 +149,7 @@ inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF 
   RF dsdx = dudx * s1 + dvdx * s2, dtdx = dudx * t1 + dvdx * t2;
   RF dsdy = dudy * s1 + dvdy * s2, dtdy = dudy * t1 + dvdy * t2;
   RF c[4];
-  R_(st_texture_sample)(in->textures + texture, in->texels, in->tex_decode, s, tt, dsdx, dtdx, dsdy, dtdy, need, c);
+  R_(st_texture_sample)(in->textures + texture, in->texels, s, tt, dsdx, dtdx, dsdy, dtdy, need, c);
   R_(Rgba) out = {c[0], c[1], c[2], c[3]};
   return out;
 }

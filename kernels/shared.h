@@ -100,14 +100,15 @@ typedef struct {
   float alpha_cutoff; /* < 0: blend; else alpha test (Material::alpha_cutoff) */
 } StMaterial;
 
-/* Textures (kernels/texture.h, docs/textures.md): every level of every texture is in one pool
- * of 32-bit texels (bytes r, g, b, a from the lowest), row-major, row 0 the top row. Level l is
- * max(width >> l, 1) × max(height >> l, 1) texels from offset[l]. */
+/* Textures (kernels/texture_sample.inc.cl, docs/textures.md): every level of every texture is in
+ * one pool of texels in linear light, 16-bit unsigned normalized RGBA (two 32-bit words: r | g << 16,
+ * b | a << 16), row-major, row 0 the top row. Level l is max(width >> l, 1) × max(height >> l, 1)
+ * texels from texel offset[l]. */
 #define ST_MAX_TEXTURE_LEVELS 15 /* 16384 = 2^14: levels 0 .. 14 */
 #define ST_TEX_WRAP_REPEAT 0u
 #define ST_TEX_WRAP_CLAMP 1u
 #define ST_TEX_WRAP_MIRROR 2u
-#define ST_TEX_SRGB 16u /* flags: colour bytes are sRGB-encoded */
+#define ST_TEX_SRGB 16u /* flags: the image was sRGB-encoded (decoded on upload) */
 typedef struct {
   st_i32 width, height; /* level 0 */
   st_u32 levels;        /* 1 .. ST_MAX_TEXTURE_LEVELS */
@@ -115,8 +116,7 @@ typedef struct {
   st_u32 offset[ST_MAX_TEXTURE_LEVELS];
   st_u32 pad0;
 } StTexture;
-/* The decode table the sampler reads: 256 floats sRGB byte -> linear, then 256 byte / 255. */
-#define ST_TEX_DECODE_ENTRIES 512
+
 
 #define ST_LIGHT_DIRECTIONAL 0u
 #define ST_LIGHT_POINT 1u
@@ -163,7 +163,7 @@ typedef struct {
 #define ST_KBUFFER_MAX 8
 
 /* The arguments SHADE_INPUT_ARGS (tile.cl) stands for, after a per-tile kernel's first six. */
-#define ST_SHADE_ARG_COUNT 14
+#define ST_SHADE_ARG_COUNT 13
 
 /* Per-tile statistics written by the raster kernels (ST_TILE_STATS uints a tile). */
 #define ST_TS_FRAGMENTS 0  /* covered (pixel, triangle) pairs */

@@ -58,9 +58,10 @@ inline T_F T_(st_log2)(T_F x) {
 }
 
 /* One level per lane (`level`, below tx->levels): the bilinear sample at (s, t), straight linear
- * RGBA. */
-inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels,
-                            const ST_GLOBAL float* decode, T_I level, T_F s, T_F t, T_I need, T_F* out) {
+ * RGBA. Texels are linear 16-bit unsigned normalized RGBA (decoded from sRGB on upload), so a
+ * texel is two 32-bit loads and its channels four conversions: no decode table to gather from. */
+inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels, T_I level, T_F s, T_F t,
+                            T_I need, T_F* out) {
   ST_FP_CONTRACT_OFF
   (void)need; /* read by the gathers (not on the host) */
   T_I w = T_SPLAT_I(tx->width) >> level, h = T_SPLAT_I(tx->height) >> level;
@@ -72,22 +73,23 @@ inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u3
   T_(st_axis)(t, h, (tx->flags >> 2) & 3u, &ya, &yb, &fy);
   T_U first = T_GATHER_U(tx->offset, T_AS_U(level), need);
   T_U ra = first + T_AS_U(ya * w), rb = first + T_AS_U(yb * w);
-  T_U q[4];
-  q[0] = T_GATHER_U(texels, ra + T_AS_U(xa), need);
-  q[1] = T_GATHER_U(texels, ra + T_AS_U(xb), need);
-  q[2] = T_GATHER_U(texels, rb + T_AS_U(xa), need);
-  q[3] = T_GATHER_U(texels, rb + T_AS_U(xb), need);
-  const st_u32 colour = (tx->flags & ST_TEX_SRGB) ? 0u : 256u; /* the decode table's halves */
+  T_U idx[4];
+  idx[0] = ra + T_AS_U(xa);
+  idx[1] = ra + T_AS_U(xb);
+  idx[2] = rb + T_AS_U(xa);
+  idx[3] = rb + T_AS_U(xb);
   T_F wq[4];
   wq[0] = (1.0f - fx) * (1.0f - fy);
   wq[1] = fx * (1.0f - fy);
   wq[2] = (1.0f - fx) * fy;
   wq[3] = fx * fy;
-  for (int c = 0; c < 4; ++c) {
-    const st_u32 table = c < 3 ? colour : 256u;
-    T_F v = T_SPLAT_F(0.0f);
-    for (int k = 0; k < 4; ++k) v = v + wq[k] * T_GATHER_F(decode, ((q[k] >> (st_u32)(8 * c)) & 0xFFu) + table, need);
-    out[c] = v;
+  for (int c = 0; c < 4; ++c) out[c] = T_SPLAT_F(0.0f);
+  for (int k = 0; k < 4; ++k) { /* texel k: words r | g << 16 and b | a << 16 */
+    T_U lo = T_GATHER_U(texels, 2u * idx[k], need), hi = T_GATHER_U(texels, 2u * idx[k] + 1u, need);
+    out[0] = out[0] + wq[k] * (T_TO_F(T_AS_I(lo & 0xFFFFu)) * (1.0f / 65535));
+    out[1] = out[1] + wq[k] * (T_TO_F(T_AS_I(lo >> 16)) * (1.0f / 65535));
+    out[2] = out[2] + wq[k] * (T_TO_F(T_AS_I(hi & 0xFFFFu)) * (1.0f / 65535));
+    out[3] = out[3] + wq[k] * (T_TO_F(T_AS_I(hi >> 16)) * (1.0f / 65535));
   }
 }
 
@@ -96,9 +98,8 @@ inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u3
  * derivative vectors in level-0 texels (OpenGL's scale factor), clamped to [0, levels − 1];
  * below 0 (magnified) level 0 alone. Straight linear RGBA into out, in the lanes of `need` (0 in
  * the others); non-finite inputs give finite texel values. */
-inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels,
-                                  const ST_GLOBAL float* decode, T_F s, T_F t, T_F dsdx, T_F dtdx, T_F dsdy,
-                                  T_F dtdy, T_I need, T_F* out) {
+inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels, T_F s, T_F t,
+                                  T_F dsdx, T_F dtdx, T_F dsdy, T_F dtdy, T_I need, T_F* out) {
   ST_FP_CONTRACT_OFF
   const float w = (float)tx->width, h = (float)tx->height;
   T_F ax = dsdx * w, ay = dtdx * h, bx = dsdy * w, by = dtdy * h;
@@ -111,11 +112,11 @@ inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL
   T_I l0 = T_TO_I(lambda);
   T_F f = lambda - T_TO_F(l0);
   T_I l1 = T_SEL(f > 0.0f, l0 + 1, l0); /* within the chain: f > 0 only below the top */
-  T_(st_bilinear)(tx, texels, decode, l0, s, t, need, out);
+  T_(st_bilinear)(tx, texels, l0, s, t, need, out);
   T_I minified = f > 0.0f;
   if (T_ANY(minified)) { /* a lane with f = 0 keeps its bits: out + 0·(o1 − out) = out */
     T_F o1[4];
-    T_(st_bilinear)(tx, texels, decode, l1, s, t, need, o1);
+    T_(st_bilinear)(tx, texels, l1, s, t, need, o1);
     for (int c = 0; c < 4; ++c) out[c] = out[c] + f * (o1[c] - out[c]);
   }
 }

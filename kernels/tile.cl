@@ -97,11 +97,10 @@ inline void write_coverage_stats(const int16* cnt, __global uint* out) {
   __global const float *positions, __global const float *normals, __global const uint *tri_material, \
       __global const StMaterial *materials, __global const StLight *lights, __global const float *env_texels, \
       __global const uint *tri_mirror, __global const float *mirror_weight, __global const float4 *mirror_images, \
-      __global const float *uvs, __global const StTexture *textures, __global const uint *texels,               \
-      __global const float *tex_decode, StShadeParams params
+      __global const float *uvs, __global const StTexture *textures, __global const uint *texels, StShadeParams params
 #define SHADE_INPUTS_INIT                                                                                   \
   {positions, normals,  tri_material, materials,     lights,   env_texels, tri_mirror, mirror_weight, mirror_images, \
-   uvs,       textures, texels,       tex_decode,    params}
+   uvs,       textures, texels,       params}
 
 /* Shades one tile row whose lanes won triangles `ids` (setup indices; ST_NONE keeps `c`):
  * each distinct triangle of the row is shaded once for all 16 lanes. Straight RGBA; `key`

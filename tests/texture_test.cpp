@@ -35,12 +35,11 @@ Texture random_texture(int w, int h, bool srgb, uint32_t seed, bool opaque = tru
   return t;
 }
 
-// The same texels as floats in an OIIO image (linear: byte / 255 as the decode table has it).
+// The same texels as floats in an OIIO image (linear: the 16-bit values as the sampler reads them).
 OIIO::ImageBuf as_image_buf(const Texture& t) {
   OIIO::ImageBuf b(OIIO::ImageSpec(t.width, t.height, 4, OIIO::TypeDesc::FLOAT));
-  const std::vector<float>& table = detail::texture_decode_table();
   std::vector<float> px(t.rgba.size());
-  for (size_t i = 0; i < px.size(); ++i) px[i] = table[256 + t.rgba[i]];
+  for (size_t i = 0; i < px.size(); ++i) px[i] = float(detail::linear16(t.rgba[i], false)) * (1.0f / 65535);
   b.set_pixels(OIIO::ROI(0, t.width, 0, t.height, 0, 1, 0, 4), OIIO::TypeDesc::FLOAT, px.data());
   return b;
 }
@@ -70,7 +69,7 @@ TEST(Texture, BilinearSamplesMatchOpenImageIOForEveryWrapMode) {
   }
 }
 
-TEST(Texture, SrgbDecodingMatchesOpenImageIO) {
+TEST(Texture, SrgbDecodingOnUploadMatchesOpenImageIO) {
   OIIO::ImageBuf enc(OIIO::ImageSpec(256, 1, 3, OIIO::TypeDesc::FLOAT));
   for (int i = 0; i < 256; ++i) {
     float v[3] = {float(i / 255.0), float(i / 255.0), float(i / 255.0)};
@@ -78,12 +77,14 @@ TEST(Texture, SrgbDecodingMatchesOpenImageIO) {
   }
   OIIO::ImageBuf lin = OIIO::ImageBufAlgo::colorconvert(enc, "sRGB", "linear");
   ASSERT_FALSE(lin.has_error()) << lin.geterror();
-  const std::vector<float>& table = detail::texture_decode_table();
   double worst = 0;
-  for (int i = 0; i < 256; ++i) worst = std::max(worst, double(std::abs(table[size_t(i)] - lin.getchannel(i, 0, 0, 0))));
-  EXPECT_LT(worst, 1e-5);  // the same curve, OIIO evaluates it in float with its own pow (6e-6 measured)
-  EXPECT_EQ(table[0], 0.0f);
-  EXPECT_EQ(table[255], 1.0f);
+  for (int i = 0; i < 256; ++i)
+    worst = std::max(worst, std::abs(detail::linear16(uint8_t(i), true) / 65535.0 - lin.getchannel(i, 0, 0, 0)));
+  // the same curve: half a 16-bit step of rounding, and OIIO's float pow (6e-6 measured)
+  EXPECT_LT(worst, 0.5 / 65535 + 1e-5);
+  EXPECT_EQ(detail::linear16(0, true), 0);
+  EXPECT_EQ(detail::linear16(255, true), 65535);
+  EXPECT_EQ(detail::linear16(128, false), 128 * 257);
 }
 
 // The mean of level 0's texels over [x0, x1) × [y0, y1), in linear light (an opaque, linear texture).
@@ -103,7 +104,7 @@ TEST(Texture, TheLevelOfDetailFollowsTheDerivatives) {
   // derivatives of 4 texels a pixel: ρ = 4, λ = 2 (log2 exact to 1e-6: no other level mixed in)
   glm::vec4 l2 = sample_texture(pool, 0, s, u, 4.0f / 16, 0, 0, 4.0f / 16);
   for (int c = 0; c < 3; ++c)
-    EXPECT_NEAR(l2[c], double(std::lround(block_mean(t, 4, 8, 8, 12, c) * 255)) / 255.0, 1e-5) << c;
+    EXPECT_NEAR(l2[c], block_mean(t, 4, 8, 8, 12, c), 1e-5) << c;  // 16-bit rounding: 7.6e-6
   // anisotropic: ρ is the longer derivative
   glm::vec4 l2b = sample_texture(pool, 0, s, u, 1.0f / 16, 0, 0, 4.0f / 16);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(l2b[c], l2[c], 1e-5) << c;
@@ -116,10 +117,10 @@ TEST(Texture, TheLevelOfDetailFollowsTheDerivatives) {
   // a level-1 sample is itself a box mean: at level 1's texel centre (2, 5) it is block (4, 10)
   glm::vec4 c1 = sample_texture(pool, 0, 2.5f / 8, 5.5f / 8, 2.0f / 16, 0, 0, 0);
   for (int c = 0; c < 3; ++c)
-    EXPECT_NEAR(c1[c], double(std::lround(block_mean(t, 4, 10, 6, 12, c) * 255)) / 255.0, 1e-5) << c;
+    EXPECT_NEAR(c1[c], block_mean(t, 4, 10, 6, 12, c), 1e-5) << c;
   // beyond the chain: the 1×1 level, the mean of everything
   glm::vec4 top = sample_texture(pool, 0, 0.3f, 0.6f, 1000.0f, 0, 0, 0);
-  for (int c = 0; c < 3; ++c) EXPECT_NEAR(top[c], double(std::lround(block_mean(t, 0, 0, 16, 16, c) * 255)) / 255.0, 1e-5);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(top[c], block_mean(t, 0, 0, 16, 16, c), 1e-5);
   // non-finite inputs give finite texels
   glm::vec4 bad = sample_texture(pool, 0, NAN, INFINITY, NAN, INFINITY, -INFINITY, NAN);
   for (int c = 0; c < 4; ++c) EXPECT_TRUE(std::isfinite(bad[c])) << c;
@@ -131,7 +132,10 @@ TEST(Texture, OddSidedLevelsKeepTheMean) {
   const StTexture& r = pool.textures[0];
   ASSERT_EQ(r.levels, 3u);  // 5×3, 2×1, 1×1
   for (int c = 0; c < 3; ++c) {
-    auto byte = [&](uint32_t level, size_t i) { return double((pool.texels[r.offset[level] + i] >> (8 * c)) & 0xFF) / 255; };
+    auto value = [&](uint32_t level, size_t i) {
+      uint32_t word = pool.texels[2 * (r.offset[level] + i) + size_t(c / 2)];
+      return double((word >> (16 * (c % 2))) & 0xFFFF) / 65535;
+    };
     // each level-1 texel covers 2.5 × 3 texels: its mean, the middle column split between them
     double left = 0, right = 0;
     for (int y = 0; y < 3; ++y)
@@ -141,9 +145,9 @@ TEST(Texture, OddSidedLevelsKeepTheMean) {
         left += wl * v / 7.5;
         right += wr * v / 7.5;
       }
-    EXPECT_NEAR(byte(1, 0), left, 0.5 / 255 + 1e-9) << c;
-    EXPECT_NEAR(byte(1, 1), right, 0.5 / 255 + 1e-9) << c;
-    EXPECT_NEAR(byte(2, 0), block_mean(t, 0, 0, 5, 3, c), 0.5 / 255 + 1e-9) << c;
+    EXPECT_NEAR(value(1, 0), left, 0.5 / 65535 + 1e-9) << c;
+    EXPECT_NEAR(value(1, 1), right, 0.5 / 65535 + 1e-9) << c;
+    EXPECT_NEAR(value(2, 0), block_mean(t, 0, 0, 5, 3, c), 0.5 / 65535 + 1e-9) << c;
   }
 }
 
@@ -155,10 +159,10 @@ TEST(Texture, MipLevelsAverageColourByCoverage) {
   t.srgb = true;
   t.rgba = {255, 0, 0, 255, 0, 255, 0, 0};
   detail::TexturePool pool = build_texture_pool({t});
-  uint32_t v = pool.texels[pool.textures[0].offset[1]];
-  EXPECT_EQ(v & 0xFF, 255u);
-  EXPECT_EQ((v >> 8) & 0xFF, 0u);
-  EXPECT_EQ(v >> 24, 128u);  // 0.5 rounds to 128/255
+  size_t w = 2 * size_t(pool.textures[0].offset[1]);
+  EXPECT_EQ(pool.texels[w] & 0xFFFF, 65535u);   // red
+  EXPECT_EQ(pool.texels[w] >> 16, 0u);          // green
+  EXPECT_EQ(pool.texels[w + 1] >> 16, 32768u);  // alpha 0.5 rounds to 32768/65535
 }
 
 // A 4×4 floor in the XZ plane (y = 0) textured `repeat` times along each side, seen obliquely so
@@ -275,9 +279,9 @@ TEST(Texture, MemoryIsReportedAndBudgeted) {
   RenderOptions o;
   o.method = Method::abuffer;
   Frame f = r.render(o);
-  // 64×32 + 32×16 + 16×8 + 8×4 + 4×2 + 2×1 + 1×1 texels, 4 bytes each, and one 80-byte record
-  EXPECT_EQ(f.stats.texture_bytes, (2048u + 512 + 128 + 32 + 8 + 2 + 1) * 4 + 80 + 2048 /* decode table */ +
-                                       s.uvs.size() * 8);
+  // 64×32 + 32×16 + 16×8 + 8×4 + 4×2 + 2×1 + 1×1 texels, 8 bytes each, one 80-byte record, and
+  // the texture coordinates (8 bytes a vertex)
+  EXPECT_EQ(f.stats.texture_bytes, (2048u + 512 + 128 + 32 + 8 + 2 + 1) * 8 + 80 + s.uvs.size() * 8);
   o.memory_budget = 4096;
   EXPECT_THROW(r.render(o), Error);
 }
