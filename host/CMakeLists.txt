@@ -25,6 +25,9 @@ target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/environment_map.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/raytrace.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scene_edit.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/multisample.cpp
 )
 # The view-projection is part of the rasterization contract: no fused multiply-add.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/pipeline.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# So is each sample's offset view-projection.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/multisample.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -113,6 +113,8 @@ class Pipeline {
     return tile_stats_.ensure(rt_, size_t(g.tiles) * ST_TILE_STATS * sizeof(uint32_t));
   }
   cl::Buffer& nearest_keys(const Geometry& g) { return nearest_key_.ensure(rt_, g.pixels() * sizeof(uint64_t)); }
+  // Anti-aliasing: the sample images summed so far (multisample.cpp), one more image's memory.
+  cl::Buffer& sample_sum(const Geometry& g) { return sample_sum_.ensure(rt_, g.pixels() * sizeof(cl_float4)); }
   // The image (and keys) as the last frame left them.
   cl::Buffer& image() { return image_.get(rt_); }
   cl::Buffer& nearest_keys() { return nearest_key_.get(rt_); }
@@ -199,6 +201,7 @@ class Pipeline {
       tile_start_{"tile starts"}, bin_entries_{"bin entries"};
   // the frame's shared outputs
   DeviceBuffer image_{"image"}, tile_stats_{"tile statistics"}, nearest_key_{"nearest keys"}, unused_{"unused"};
+  DeviceBuffer sample_sum_{"sample sum"};
   std::unique_ptr<FragmentLists> fragments_;
   ReflectionBuffers reflection_;
 

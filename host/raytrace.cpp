@@ -371,9 +371,9 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   };
   std::vector<std::vector<PixelTerm>> row_terms(static_cast<size_t>(height));
   auto render_row = [&](int y) {
-    double ny = 1.0 - 2.0 * (double(y) + 0.5) / double(height);
+    double ny = 1.0 - 2.0 * (double(y) + 0.5 + options.sample_y) / double(height);
     for (int x = 0; x < width; ++x) {
-      double nx = 2.0 * (double(x) + 0.5) / double(width) - 1.0;
+      double nx = 2.0 * (double(x) + 0.5 + options.sample_x) / double(width) - 1.0;
       glm::dvec4 pn = inv * glm::dvec4(nx, ny, -1.0, 1.0), pf = inv * glm::dvec4(nx, ny, 1.0, 1.0);
       dvec3 nearp = dvec3(pn) / pn.w, farp = dvec3(pf) / pf.w;
       dvec3 d = glm::normalize(farp - eye);

@@ -44,6 +44,9 @@ struct RaytraceOptions {
   int max_depth = 4;  // reflections per path (0: local shading only)
   double tolerance = 0;  // a mirror whose path weight falls below this shows its own colour
   int threads = 0;    // render threads over rows; 0: std::thread::hardware_concurrency()
+  // where in the pixel the primary ray goes: the offset from its centre in pixels, x right, y
+  // down (an anti-aliasing sample position, RenderOptions::samples)
+  double sample_x = 0, sample_y = 0;
 };
 
 class RayTracer {
@@ -59,7 +62,7 @@ class RayTracer {
   RayTracer(const RayTracer&) = delete;
   RayTracer& operator=(const RayTracer&) = delete;
 
-  // One ray per pixel centre through `camera` for a width × height image (linear premultiplied
+  // One ray per pixel centre (offset by options.sample_x, sample_y) through `camera` for a width × height image (linear premultiplied
   // RGBA, row 0 at the top). The result does not depend on the thread count. Reflected rays that
   // miss see the scene's environment (through `env_sampler` if given, else the constructor's);
   // primary rays that miss see the background, as in the rasterized image.

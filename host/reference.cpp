@@ -2,6 +2,7 @@
 #include "strata/reference.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -10,14 +11,14 @@
 
 namespace strata {
 
-Image composite_exact(const Fragments& f, const Vec4& bg) {
-  Image out;
-  out.width = f.width;
-  out.height = f.height;
+namespace {
+
+// composite_exact in float64: `emit(channel index, value)` for every pixel's four channels.
+template <typename Emit>
+void composite_exact_into(const Fragments& f, const Vec4& bg, Emit emit) {
   size_t pixels = size_t(f.width) * size_t(f.height);
   if (f.count.size() != pixels || f.offset.size() != pixels || f.rgba.size() != f.key.size() * 4)
     throw Error("composite_exact: inconsistent fragment buffers");
-  out.rgba.resize(pixels * 4);
   std::vector<uint32_t> order;
   for (size_t p = 0; p < pixels; ++p) {
     order.resize(f.count[p]);
@@ -30,8 +31,47 @@ Image composite_exact(const Fragments& f, const Vec4& bg) {
       T *= 1.0 - double(s[3]);
     }
     const double b[4] = {double(bg.x) * bg.w, double(bg.y) * bg.w, double(bg.z) * bg.w, double(bg.w)};
-    for (int k = 0; k < 4; ++k) out.rgba[p * 4 + size_t(k)] = float(c[k] + T * b[k]);
+    for (int k = 0; k < 4; ++k) emit(p * 4 + size_t(k), c[k] + T * b[k]);
   }
+}
+
+}  // namespace
+
+Image composite_exact(const Fragments& f, const Vec4& bg) {
+  Image out;
+  out.width = f.width;
+  out.height = f.height;
+  out.rgba.resize(size_t(f.width) * size_t(f.height) * 4);
+  composite_exact_into(f, bg, [&](size_t i, double v) { out.rgba[i] = float(v); });
+  return out;
+}
+
+Image exact_reference(Renderer& renderer, const RenderOptions& options) {
+  const std::vector<SamplePosition>& positions = sample_positions(options.samples);
+  if (positions.size() == 1) return composite_exact(renderer.fragments(options), renderer.scene().background);
+  const Scene& scene = renderer.scene();
+  const int w = options.width > 0 ? options.width : scene.width, h = options.height > 0 ? options.height : scene.height;
+  std::array<float, 16> vp{};
+  if (options.use_view_projection)
+    std::copy(options.view_projection, options.view_projection + 16, vp.begin());
+  else
+    vp = view_projection(scene.camera, w, h);
+  std::vector<double> sum;
+  RenderOptions o = options;
+  o.samples = 1;
+  o.use_view_projection = true;
+  for (const SamplePosition& s : positions) {
+    std::array<float, 16> m = sample_view_projection(vp, w, h, s);
+    std::copy(m.begin(), m.end(), o.view_projection);
+    Fragments f = renderer.fragments(o);
+    sum.resize(size_t(f.width) * size_t(f.height) * 4, 0.0);
+    composite_exact_into(f, scene.background, [&](size_t i, double v) { sum[i] += v; });
+  }
+  Image out;
+  out.width = w;
+  out.height = h;
+  out.rgba.resize(sum.size());
+  for (size_t i = 0; i < sum.size(); ++i) out.rgba[i] = float(sum[i] / double(positions.size()));
   return out;
 }
 

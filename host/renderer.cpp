@@ -14,6 +14,7 @@
 #include "planar_reflection.hpp"
 #include "dynamic_cube_map.hpp"
 #include "environment_map.hpp"
+#include "multisample.hpp"
 #include "raytrace.hpp"
 #include "scene_edit.hpp"
 #include "validate.hpp"
@@ -61,10 +62,11 @@ void resolve_size(const Scene& scene, const RenderOptions& o, const DeviceInfo& 
     throw Error("image size " + std::to_string(w) + "x" + std::to_string(h) + " is outside 1.." +
                 std::to_string(ST_MAX_IMAGE_SIDE) + " per side");
   uint64_t pixels = uint64_t(w) * uint64_t(h);
+  const uint64_t pixel_bytes = kPixelBytesBound + (o.samples > 1 ? 16 : 0);  // anti-aliasing's sample sum
   auto mib = [](uint64_t b) { return std::to_string(b >> 20) + " MiB"; };
-  if (device.global_memory && pixels * kPixelBytesBound > device.global_memory)
+  if (device.global_memory && pixels * pixel_bytes > device.global_memory)
     throw Error("image size " + std::to_string(w) + "x" + std::to_string(h) + " needs up to " +
-                    mib(pixels * kPixelBytesBound) + " of per-pixel buffers; " + device.name + " has " +
+                    mib(pixels * pixel_bytes) + " of per-pixel buffers; " + device.name + " has " +
                     mib(device.global_memory),
                 ErrorKind::OutOfResources);
   if (device.max_allocation && pixels * 16 > device.max_allocation)
@@ -152,6 +154,10 @@ Frame Renderer::render(const RenderOptions& options) {
                 method + "' renders mirrors masked");
   if (options.read_nearest_keys && options.method != Method::opaque && options.method != Method::stipple)
     throw Error("read_nearest_keys: method '" + method + "' keeps no single nearest fragment");
+  detail::check_samples(options.samples, "RenderOptions::samples");
+  if (options.read_nearest_keys && options.samples > 1)
+    throw Error("read_nearest_keys: each of the " + std::to_string(options.samples) +
+                " samples has its own nearest keys; render with samples 1 to read them");
   detail::check_environment_request(pipeline_->scene().environment, options.envmap, options.envmap_size);
   detail::Runtime& rt = pipeline_->runtime();
   const uint64_t builds_before = rt.program_builds(), uploads_before = rt.uploaded_bytes();
@@ -182,19 +188,32 @@ Frame Renderer::render(const RenderOptions& options) {
 
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
-  glm::mat4 vp = clip_matrix(p.scene(), options, w, h);
+  const glm::mat4 vp = clip_matrix(p.scene(), options, w, h);
   bool mirrors = options.mirrors && !p.scene().mirrors.empty() && options.reflection_depth > 0;
   detail::Pipeline::Geometry g;
-  if (mirrors && !options.stencil) {  // the unmasked reflection (checked above: opaque)
-    RenderOptions run = options;
-    run.read_nearest_keys = true;  // the mirrors' visible pixels come from the nearest fragments
-    g = p.setup_and_bin(vp, w, h);
-    renderer.render(p, g, run, f.stats);
-    detail::unmasked_reflections(p, vp, w, h, f.stats);
-  } else {
-    RenderOptions run = options;
-    run.mirrors = mirrors;
-    detail::render_frame(p, vp, w, h, run, f.stats, renderer, g);
+  // Anti-aliasing: the whole frame (mirrors' views included) once per sample position, through
+  // the sample's offset view-projection, summed in sample order and averaged (multisample.cpp).
+  const std::vector<SamplePosition>& positions = sample_positions(options.samples);
+  const int samples = int(positions.size());
+  f.stats.samples = samples;
+  double covered = 0;
+  for (int k = 0; k < samples; ++k) {
+    const glm::mat4 svp = samples == 1 ? vp : detail::sample_view_projection(vp, w, h, positions[size_t(k)]);
+    FrameStats ss;
+    detail::Pipeline::Geometry sg;
+    if (mirrors && !options.stencil) {  // the unmasked reflection (checked above: opaque)
+      RenderOptions run = options;
+      run.read_nearest_keys = true;  // the mirrors' visible pixels come from the nearest fragments
+      sg = p.setup_and_bin(svp, w, h);
+      renderer.render(p, sg, run, ss);
+      detail::unmasked_reflections(p, svp, w, h, ss);
+    } else {
+      RenderOptions run = options;
+      run.mirrors = mirrors;
+      detail::render_frame(p, svp, w, h, run, ss, renderer, sg);
+    }
+    if (samples > 1) detail::accumulate_sample(p, sg, k, samples);
+    detail::merge_sample(f.stats, g, covered, ss, sg, k == 0);
   }
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -287,6 +306,7 @@ DeviceImage Renderer::device_image() const {
 }
 
 Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
+  detail::check_samples(options.samples, "RenderOptions::samples");
   if (options.use_view_projection)
     throw Error("reflections raytrace: renders the scene camera, not RenderOptions::view_projection");
   if (options.reflection_depth < 0 || options.reflection_depth > 64)
@@ -310,7 +330,24 @@ Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
   detail::RaytraceOptions ro;
   ro.max_depth = options.reflection_depth;
   ro.tolerance = options.tolerance;
-  f.image = tracer_->render(pipeline_->scene().camera, w, h, ro);
+  // anti-aliasing: one ray per sample position, averaged in sample order as the raster resolves
+  const std::vector<SamplePosition>& positions = sample_positions(options.samples);
+  std::vector<float> sum;
+  for (size_t k = 0; k < positions.size(); ++k) {
+    ro.sample_x = double(positions[k].x) / 16.0;
+    ro.sample_y = double(positions[k].y) / 16.0;
+    f.image = tracer_->render(pipeline_->scene().camera, w, h, ro);
+    if (positions.size() == 1) break;
+    if (k == 0) {
+      sum = f.image.rgba;
+    } else if (k + 1 < positions.size()) {
+      for (size_t i = 0; i < sum.size(); ++i) sum[i] += f.image.rgba[i];
+    } else {
+      const float scale = 1.0f / float(positions.size());
+      for (size_t i = 0; i < sum.size(); ++i) f.image.rgba[i] = (sum[i] + f.image.rgba[i]) * scale;
+    }
+  }
+  f.stats.samples = int(positions.size());
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   f.stats.method = "raytrace";
   f.stats.device = "host (Embree)";
@@ -322,6 +359,10 @@ Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
 }
 
 Fragments Renderer::fragments(const RenderOptions& options) {
+  detail::check_samples(options.samples, "RenderOptions::samples");
+  if (options.samples > 1)
+    throw Error("fragments: one sample position at a time (samples 1); give a sample's matrix "
+                "(sample_view_projection) as RenderOptions::view_projection");
   detail::Pipeline& p = *pipeline_;
   detail::Runtime& rt = p.runtime();
   int w = 0, h = 0;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "strata/error.hpp"
+#include "strata/renderer.hpp"
 #include "strata/scene.hpp"
 #include "strata/types.hpp"
 
@@ -14,6 +15,17 @@ namespace strata {
 // Front to back over the (straight) background: C = Σ T_i·c_i + T·bg, with T the product of
 // (1 − α) of the fragments in front. Returns premultiplied linear RGBA.
 Image composite_exact(const Fragments& fragments, const Vec4& background);
+
+// The exact reference of an anti-aliased frame (RenderOptions::samples): for each of
+// sample_positions(options.samples), in order, every fragment of the frame rendered through
+// sample_view_projection(options' clip matrix, position) (renderer.fragments), composited as
+// composite_exact does, in float64; the samples' images averaged (a box filter, summed in sample
+// order in float64, rounded to float once). The same positions and matrices as
+// Renderer::render, so an exact method matches it per sample. With samples 1 it is
+// composite_exact(renderer.fragments(options), background). The options' method is not used
+// (the fragments are every method's); throws BadInput for a sample count render refuses.
+// Measured against with 16 samples, it is the supersampled reference of anti-aliased renders.
+Image exact_reference(Renderer& renderer, const RenderOptions& options);
 
 struct ImageError {
   double rmse = 0;           // over all RGBA channels

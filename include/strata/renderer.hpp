@@ -93,6 +93,24 @@ TimeSummary summarize(std::vector<double> samples);
 // OpenGL conventions (clip z in [-w, w]), computed in double and rounded to float.
 std::array<float, 16> view_projection(const Camera& camera, int width, int height);
 
+// A sample position of RenderOptions::samples: the offset from the pixel centre in 1/16 pixel,
+// x to the right, y down (screen space, docs/rasterization.md §3), as Direct3D and Vulkan give
+// their standard multisample patterns.
+struct SamplePosition {
+  int x = 0, y = 0;
+};
+// The positions of `samples` (1, 2, 4, 8 or 16) in the order the samples are rendered and
+// averaged: 1 is the pixel centre, the others the standard patterns (docs/rasterization.md §8).
+// Throws BadInput for any other count.
+const std::vector<SamplePosition>& sample_positions(int samples);
+// `view_projection` (column-major, as RenderOptions::view_projection) offset so that the pixel
+// centres sample the image at `position`: a translation in NDC of (−2·x/16/width, 2·y/16/height)
+// applied after it (in double, rounded to float). What the renderer uses for each sample, and
+// mirrors' reflected views inherit; exact_reference (strata/reference.hpp) renders the same
+// matrices.
+std::array<float, 16> sample_view_projection(const std::array<float, 16>& view_projection, int width, int height,
+                                             SamplePosition position);
+
 // The methods `render` accepts, in the order of Method, with their names (to_string) and one
 // line each.
 const std::vector<MethodInfo>& methods();
@@ -164,7 +182,9 @@ class Renderer {
   // The scene as the frames see it (edits applied).
   const Scene& scene() const;
 
-  // The per-pixel fragment lists of one frame (count pass, scan, fill), read back.
+  // The per-pixel fragment lists of one frame (count pass, scan, fill), read back. One sample
+  // position: options.samples above 1 is refused (BadInput); give the sample's matrix
+  // (sample_view_projection) as options.view_projection instead, as exact_reference does.
   Fragments fragments(const RenderOptions& options);
 
   // The last frame's image in device memory (strata/opencl.hpp).

@@ -140,6 +140,13 @@ struct RenderOptions {
   // false leaves the image in device memory only (Frame::image gets its size and no texels;
   // Renderer::device_image() in strata/opencl.hpp hands it out as a cl_mem).
   bool read_back = true;
+  // Anti-aliasing: the frame is rendered once per sample position (sample_positions,
+  // strata/renderer.hpp: the standard Direct3D/Vulkan patterns) with the view-projection offset by
+  // that sub-pixel amount — mirrors' reflected views included — and the sample images'
+  // premultiplied RGBA averaged in sample order (a box filter). Every method, per sample: the
+  // exact methods stay exact per sample. 1, 2, 4, 8 or 16; anything else is refused (BadInput).
+  // With more than one sample, read_nearest_keys is refused (the keys are per sample).
+  int samples = 1;
 };
 
 struct StageTiming {
@@ -153,6 +160,12 @@ struct FrameStats {
   std::string device;
   int width = 0;
   int height = 0;
+  // RenderOptions::samples. With more than one, every count below is summed over the sample
+  // renders (setup_triangles, clipped, culled, degenerate, nan, bin_entries, fragments, passes,
+  // layers, reflection_passes: the work done), the maxima are over them (max_depth_complexity,
+  // reflection_levels, tile_slots, fragment_bytes), mean_depth_complexity is over every sample's
+  // covered pixels, and `triangles` is the scene's.
+  int samples = 1;
   uint32_t triangles = 0;        // source triangles
   uint32_t setup_triangles = 0;  // after clipping and rejection
   uint32_t clipped = 0;          // source triangles that needed clipping
