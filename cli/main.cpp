@@ -115,6 +115,7 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   j["driver"] = ctx.device().driver;
   j["width"] = s.width;
   j["height"] = s.height;
+  j["samples"] = s.samples;
   j["triangles"] = s.triangles;
   j["setup_triangles"] = s.setup_triangles;
   j["clipped"] = s.clipped;
@@ -215,6 +216,14 @@ int run_render(RenderArgs a) {
   if (!a.size.empty()) parse_size(a.size, opt.width, opt.height);
   if (!a.budget.empty()) opt.memory_budget = parse_bytes(a.budget);
   if (repeat < 1) throw strata::Error("--repeat must be at least 1");
+  {
+    const int n = opt.samples;
+    if (n != 1 && n != 2 && n != 4 && n != 8 && n != 16)
+      throw strata::Error("--samples " + std::to_string(n) + ": expected 1, 2, 4, 8 or 16");
+    if (n > 1 && (!a.deep.empty() || !a.layers_out.empty()))
+      throw strata::Error(std::string(a.deep.empty() ? "--layers-out" : "--deep") +
+                          " writes one sample position's fragments: use it with --samples 1");
+  }
   // fail before rendering if an output can't be written, without creating anything
   if (!out.empty()) {
     check_writable(out);
@@ -245,6 +254,8 @@ int run_render(RenderArgs a) {
   const auto& s = f.stats;
   say("strata render: %s, method %s, %dx%d on %s (%s)\n", scene.source.c_str(), s.method.c_str(), s.width,
               s.height, s.device.c_str(), ctx.device().driver.c_str());
+  if (s.samples > 1)
+    say("  %d samples per pixel (the counts below are summed over them)\n", s.samples);
   say("  triangles %u -> %u after setup (clipped %u, culled %u, degenerate %u, nan %u), %llu bin entries\n",
               s.triangles, s.setup_triangles, s.clipped, s.culled, s.degenerate, s.nan,
               static_cast<unsigned long long>(s.bin_entries));
@@ -264,7 +275,8 @@ int run_render(RenderArgs a) {
   strata::Fragments fragments;  // every fragment of the frame, when something below needs them
   bool reflecting = reflects(scene, opt);
   bool traced = opt.reflections == strata::ReflectionMode::raytrace;
-  bool need_fragments = (a.reference && !traced && !reflecting) || !a.deep.empty() || !a.layers_out.empty();
+  bool need_fragments = (a.reference && !traced && !reflecting && opt.samples == 1) || !a.deep.empty() ||
+                        !a.layers_out.empty();
   if (need_fragments) {
     progress.show("reading every fragment back");
     fragments = renderer.fragments(opt);
@@ -281,7 +293,11 @@ int run_render(RenderArgs a) {
       strata::RenderOptions ro = opt;
       ro.reflections = strata::ReflectionMode::raytrace;
       ref = renderer.render(ro).image;
-      what = "ray-traced reference (" + std::to_string(ro.reflection_depth) + " bounces)";
+      what = "ray-traced reference (" + std::to_string(ro.reflection_depth) + " bounces" +
+             (opt.samples > 1 ? ", " + std::to_string(opt.samples) + " samples)" : std::string(")"));
+    } else if (opt.samples > 1) {  // the same sample positions, each exact, averaged
+      ref = strata::exact_reference(renderer, opt);
+      what = "exact composite (float64, key order, " + std::to_string(opt.samples) + " samples)";
     } else {
       ref = strata::composite_exact(fragments, scene.background);
       what = "exact composite (float64, key order)";
@@ -387,6 +403,9 @@ int main(int argc, char** argv) {
                      "also write every fragment as an OpenEXR deep image, sorted by depth (default: none)");
   render->add_option("--layers-out", ra.layers_out,
                      "also write the depth layers, one EXR each: DIR/layer-001.exr, ... (default: none)");
+  render->add_option("--samples", ra.options.samples,
+                     "anti-aliasing: render every method once per sample position (the standard D3D/Vulkan "
+                     "patterns) and average: 1, 2, 4, 8 or 16 (default: 1)");
   render->add_option("--size", ra.size, "image size WxH, e.g. 1024x768 (default: the scene's image size)");
   render->add_option("-o,--output", ra.out,
                      "output image, format by extension, any OpenImageIO writes: " + formats +

@@ -262,6 +262,21 @@ TEST_F(Cli, RenderPngAndStats) {
   }
 }
 
+// --samples 4: the statistics say so, and the default (exact) method matches the exact reference
+// at the same four sample positions.
+TEST_F(Cli, SamplesFourIsMeasuredAgainstTheReferenceAtFourSamples) {
+  RunResult r = run_cli({"render", "--samples", "4", "-o", path("x.png"), "--stats", path("s.json"), "--size", "96x72"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("4 samples per pixel"), std::string::npos) << describe(r);
+  std::ifstream js(path("s.json"));
+  nlohmann::json j = nlohmann::json::parse(js, nullptr, false);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["samples"], 4);
+  ASSERT_TRUE(j.contains("error")) << j.dump(2);
+  EXPECT_NE(j["error"]["reference"].get<std::string>().find("4 samples"), std::string::npos) << j.dump(2);
+  EXPECT_EQ(j["error"]["fraction_over_1_255"], 0.0) << j.dump(2);
+}
+
 // EXR: float channels, linear values — the same frame as the PNG, without the sRGB encoding.
 TEST_F(Cli, RenderExrIsFloatLinear) {
   for (const char* name : {"f.exr", "f.png"}) {
@@ -341,6 +356,12 @@ TEST_F(Cli, UnknownMethod) {
 TEST_F(Cli, BadSizeZero) { expect_one_line_error({"render", "--size", "0x10", "-o", path("x.png")}, "0x10"); }
 TEST_F(Cli, BadSizeTooLarge) { expect_one_line_error({"render", "--size", "9000x10", "-o", path("x.png")}, "9000"); }
 TEST_F(Cli, BadSizeSyntax) { expect_one_line_error({"render", "--size", "abc", "-o", path("x.png")}, "abc"); }
+TEST_F(Cli, BadSamplesThree) {
+  expect_one_line_error({"render", "--samples", "3", "-o", path("x.png")}, "--samples 3: expected 1, 2, 4, 8 or 16");
+}
+TEST_F(Cli, BadSamplesWithDeep) {
+  expect_one_line_error({"render", "--samples", "4", "--deep", path("d.exr"), "-o", path("x.png")}, "--samples 1");
+}
 TEST_F(Cli, BadRepeatZero) { expect_one_line_error({"render", "--repeat", "0", "-o", path("x.png")}, "--repeat"); }
 
 // Errors found by the option parser itself obey the same one-line contract.

@@ -1,6 +1,6 @@
 // Determinism: the same scene and options give bit-identical output on every run, with any
 // number of PoCL threads and at either kernel row width (STRATA_VECTOR_WIDTH 8 or 16), for every
-// method.
+// method, anti-aliased (RenderOptions::samples) too.
 //
 // PoCL reads POCL_MAX_PTHREAD_COUNT once, when the platform starts, so each thread count needs its
 // own process. The parent test re-executes this test binary (/proc/self/exe) with the variable
@@ -119,6 +119,16 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   cases.push_back({"sphere-envmap/opaque-cube", &sphere_env, o});
   o = small;
   cases.push_back({"dynamic-envmap/opaque", &dynamic_env, o});
+  // anti-aliasing: the sample frames and their resolve (the sum in sample order)
+  for (const char* m : {"abuffer", "wboit", "opaque"}) {
+    o = small;
+    o.method = strata::parse_method(m);
+    o.samples = 4;
+    cases.push_back({std::string("glass-and-mirrors/") + m + "-4-samples", &glass_mirrors, o});
+  }
+  o = small;
+  o.samples = 2;
+  cases.push_back({"sphere-envmap/opaque-2-samples", &sphere_env, o});
 
   std::ofstream out(out_path, std::ios::binary);
   auto write = [&](const std::string& name, const std::vector<char>& b) {

@@ -1,0 +1,385 @@
+// Anti-aliasing (RenderOptions::samples): every method rendered once per sample position and
+// averaged. The patterns are the standard ones; an edge pixel takes the fraction of its samples
+// a triangle covers; the resolve is exactly the average of the per-sample frames, for every
+// method, with mirrors and environment maps; the exact methods match the exact reference at the
+// same samples; 4 samples against the 16× supersampled reference is within a stated bound.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "strata/error.hpp"
+#include "strata/reference.hpp"
+#include "test_support.hpp"
+
+namespace strata {
+namespace {
+
+// float32 front-to-back compositing against the float64 reference, as the single-sample
+// method-vs-reference tests (transparency_test.cpp kExactTolerance): each layer adds a rounding
+// of ~6e-8 relative; 2^-10 is the bound docs/methods.md gives. Averaging samples cannot raise it:
+// |mean(a_k) − mean(r_k)| ≤ max_k |a_k − r_k|.
+constexpr double kExactTolerance = 1.0 / 1024;
+// The averages themselves: the device sums 4 float images (values ≤ 1 here) in float, the
+// reference in double, so they differ by a few float ulps of 1 (6e-8 each) at most.
+constexpr double kAverageRounding = 1e-6;
+// The 4-sample error against the 16-sample reference on the demo scene at 256 × 192
+// (docs/rasterization.md §8): measured RMSE 0.0034 (0.0094 at 1 sample). The bound leaves the
+// demo scene room to change (the frame is deterministic, so no noise needs it); the test also
+// asserts 4 samples at most half the single-sample error.
+constexpr double kFourSampleRmseBound = 0.005;
+
+// The methods whose result is the exact composite on the random scene below (docs/methods.md);
+// kbuffer is exact only where no pixel has more than K fragments, so it is checked by depth.
+const std::set<std::string> kExact = {"abuffer", "peel", "dual-peel", "bsp"};
+
+// Random intersecting transparent triangles with exact coplanar duplicates (as
+// transparency_test.cpp's): alpha in [0.2, 0.8], the background opaque.
+Scene transparent_triangles(uint32_t seed, int count, int duplicates, int w, int h, float alpha_lo = 0.2f,
+                            float alpha_span = 0.6f) {
+  auto pos = test::random_triangles(seed, count);
+  std::mt19937 rng(seed * 7919u);
+  for (int d = 0; d < duplicates; ++d) {
+    size_t t = size_t(rng() % uint32_t(count));
+    for (int k = 0; k < 3; ++k) pos.push_back(pos[3 * t + size_t(k)]);
+  }
+  Scene s = test::triangle_scene(pos, w, h);
+  s.camera = test::camera_for_random();
+  s.background = {0.1f, 0.2f, 0.3f, 1.0f};
+  test::random_unlit_materials(s, rng, alpha_lo, alpha_span);
+  return s;
+}
+
+std::array<float, 16> clip_of(const Scene& s, const RenderOptions& o) {
+  if (o.use_view_projection) {
+    std::array<float, 16> m{};
+    std::copy(o.view_projection, o.view_projection + 16, m.begin());
+    return m;
+  }
+  return view_projection(s.camera, o.width > 0 ? o.width : s.width, o.height > 0 ? o.height : s.height);
+}
+
+// `o` at sample `k` of `samples` alone: one sample, its offset matrix.
+RenderOptions at_sample(const Scene& s, const RenderOptions& o, int samples, int k) {
+  RenderOptions one = o;
+  one.samples = 1;
+  one.use_view_projection = true;
+  std::array<float, 16> m = sample_view_projection(clip_of(s, o), o.width > 0 ? o.width : s.width,
+                                                   o.height > 0 ? o.height : s.height,
+                                                   sample_positions(samples)[size_t(k)]);
+  std::copy(m.begin(), m.end(), one.view_projection);
+  return one;
+}
+
+// The resolve's float operations on the host: the sum in sample order, the last one added, then
+// times 1/samples.
+Image average(const std::vector<Image>& images) {
+  Image out = images[0];
+  const float scale = 1.0f / float(images.size());
+  std::vector<float> sum = images[0].rgba;
+  for (size_t k = 1; k + 1 < images.size(); ++k)
+    for (size_t i = 0; i < sum.size(); ++i) sum[i] += images[k].rgba[i];
+  for (size_t i = 0; i < sum.size(); ++i) out.rgba[i] = (sum[i] + images.back().rgba[i]) * scale;
+  return out;
+}
+
+TEST(AntiAlias, SamplePositionsAreTheStandardPatterns) {
+  for (int n : {1, 2, 4, 8, 16}) {
+    const auto& p = sample_positions(n);
+    ASSERT_EQ(p.size(), size_t(n));
+    std::set<std::pair<int, int>> distinct;
+    for (const SamplePosition& s : p) {
+      EXPECT_GE(s.x, -8) << n;  // inside the pixel: [-8, 8) sixteenths of the centre
+      EXPECT_LT(s.x, 8) << n;
+      EXPECT_GE(s.y, -8) << n;
+      EXPECT_LT(s.y, 8) << n;
+      distinct.insert({s.x, s.y});
+    }
+    EXPECT_EQ(distinct.size(), size_t(n)) << n;
+  }
+  EXPECT_EQ(sample_positions(1)[0].x, 0);
+  // Vulkan's standard 4-sample locations from the pixel's corner: (0.375, 0.125), (0.875, 0.375),
+  // (0.125, 0.625), (0.625, 0.875)
+  const double vulkan4[4][2] = {{0.375, 0.125}, {0.875, 0.375}, {0.125, 0.625}, {0.625, 0.875}};
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(0.5 + sample_positions(4)[size_t(k)].x / 16.0, vulkan4[k][0]) << k;
+    EXPECT_EQ(0.5 + sample_positions(4)[size_t(k)].y / 16.0, vulkan4[k][1]) << k;
+  }
+  // the last of Vulkan's 16: (0.0625, 0.0)
+  EXPECT_EQ(sample_positions(16)[15].x, -7);
+  EXPECT_EQ(sample_positions(16)[15].y, -8);
+}
+
+TEST(AntiAlias, OtherSampleCountsAreRefused) {
+  for (int n : {0, 3, 5, 32, -4}) {
+    EXPECT_THROW(sample_positions(n), Error) << n;
+    Scene s = test::triangle_scene({{-1, -1, 0}, {1, -1, 0}, {0, 1, 0}}, 16, 16);
+    Renderer r(test::context(), s);
+    RenderOptions o;
+    o.samples = n;
+    std::string msg = test::error_message([&] { r.render(o); });
+    EXPECT_NE(msg.find("samples must be 1, 2, 4, 8 or 16, got " + std::to_string(n)), std::string::npos) << msg;
+    o.reflections = ReflectionMode::raytrace;
+    EXPECT_NE(test::error_message([&] { r.render(o); }).find("samples"), std::string::npos);
+  }
+  Scene s = test::triangle_scene({{-1, -1, 0}, {1, -1, 0}, {0, 1, 0}}, 16, 16);
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.samples = 4;
+  o.read_nearest_keys = true;
+  EXPECT_NE(test::error_message([&] { r.render(o); }).find("read_nearest_keys"), std::string::npos);
+  o.read_nearest_keys = false;
+  EXPECT_NE(test::error_message([&] { r.fragments(o); }).find("one sample position at a time"), std::string::npos);
+}
+
+// An opaque white rectangle over a black background, in a 16 × 16 image whose clip matrix is the
+// identity (x_px = (x + 1)·8, y_px = (1 − y)·8): from (−4, −4) to (8.5 + 4.5/16, 8.5 − 1.5/16)
+// pixels, edges that pass between sample positions (those are whole sixteenths), so a pixel's
+// value is the fraction of its samples inside, counted here from sample_positions.
+struct Rectangle {
+  static constexpr double right = 8.5 + 4.5 / 16, bottom = 8.5 - 1.5 / 16;
+  Scene scene;
+  Rectangle() {
+    auto ndc = [](double px, double py) { return Vec3{float(px / 8 - 1), float(1 - py / 8), 0.0f}; };
+    Vec3 a = ndc(-4, -4), b = ndc(right, -4), c = ndc(right, bottom), d = ndc(-4, bottom);
+    scene = test::triangle_scene({a, b, c, a, c, d}, 16, 16);
+    scene.background = {0, 0, 0, 1};
+  }
+  // the covered fraction of pixel (i, j)'s samples; `sx`, `sy` flip the pattern's axes
+  static double expected(int i, int j, int samples, int sx = 1, int sy = 1) {
+    int in = 0;
+    for (const SamplePosition& s : sample_positions(samples))
+      in += (i + 0.5 + sx * s.x / 16.0 < right) && (j + 0.5 + sy * s.y / 16.0 < bottom);
+    return double(in) / samples;
+  }
+};
+
+TEST(AntiAlias, EdgePixelsTakeTheFractionOfTheirSamplesCovered) {
+  Rectangle rect;
+  Renderer r(test::context(), rect.scene);
+  RenderOptions o = test::with_matrix(glm::mat4(1.0f));
+  o.method = Method::opaque;
+  for (int samples : {1, 4, 8}) {
+    o.samples = samples;
+    Frame f = r.render(o);
+    EXPECT_EQ(f.stats.samples, samples);
+    std::set<double> seen;
+    bool flipped_differs = false;
+    for (int j = 0; j < 16; ++j)
+      for (int i = 0; i < 16; ++i) {
+        const float* px = &f.image.rgba[(size_t(j) * 16 + size_t(i)) * 4];
+        const double want = Rectangle::expected(i, j, samples);
+        for (int c = 0; c < 3; ++c) ASSERT_EQ(double(px[c]), want) << samples << " samples, pixel " << i << "," << j;
+        EXPECT_EQ(px[3], 1.0f);
+        seen.insert(want);
+        flipped_differs |= Rectangle::expected(i, j, samples, -1, 1) != want ||
+                           Rectangle::expected(i, j, samples, 1, -1) != want;
+      }
+    if (samples == 1) {
+      EXPECT_EQ(seen, (std::set<double>{0.0, 1.0})) << "one sample: aliased, every pixel in or out";
+    } else {
+      // partially covered edge pixels, among them the corner pixel (8, 8)
+      EXPECT_GE(seen.size(), 4u) << samples << " samples";
+      EXPECT_GT(Rectangle::expected(8, 8, samples), 0.0);
+      EXPECT_LT(Rectangle::expected(8, 8, samples), 1.0);
+    }
+    // with 8 samples the pattern is not symmetric: a sample offset of the wrong sign on either
+    // axis would give another image, so the test pins the direction of the offsets
+    if (samples == 8) {
+      EXPECT_TRUE(flipped_differs);
+    }
+  }
+}
+
+TEST(AntiAlias, TheResolveIsTheAverageOfTheSampleFramesForEveryMethod) {
+  Scene s = transparent_triangles(5, 120, 20, 96, 72);
+  s.objects.clear();  // the painter's methods need objects: one per 10 triangles
+  for (uint32_t t = 0; t < s.triangle_count(); t += 10)
+    s.objects.push_back({"o" + std::to_string(t), t, std::min(10u, s.triangle_count() - t)});
+  Renderer r(test::context(), s);
+  for (const MethodInfo& m : methods()) {
+    RenderOptions o;
+    o.method = m.method;
+    o.samples = 4;
+    Frame f = r.render(o);
+    std::vector<Image> per_sample;
+    uint64_t fragments = 0;
+    uint32_t passes = 0;
+    for (int k = 0; k < 4; ++k) {
+      Frame one = r.render(at_sample(s, o, 4, k));
+      per_sample.push_back(one.image);
+      fragments += one.stats.fragments;
+      passes += one.stats.passes;
+    }
+    EXPECT_TRUE(test::same_bits(f.image, average(per_sample))) << m.name;
+    EXPECT_EQ(f.stats.samples, 4) << m.name;
+    EXPECT_EQ(f.stats.fragments, fragments) << m.name << ": the samples' fragments, summed";
+    EXPECT_EQ(f.stats.passes, passes) << m.name;
+    EXPECT_FALSE(test::same_bits(per_sample[0], per_sample[1])) << m.name << ": the samples see different positions";
+  }
+}
+
+TEST(AntiAlias, EveryMethodAtFourSamplesAgainstTheReferenceAtFourSamples) {
+  Scene s = transparent_triangles(3, 250, 40, 160, 120);
+  s.objects.clear();
+  for (uint32_t t = 0; t < s.triangle_count(); t += 10)
+    s.objects.push_back({"o" + std::to_string(t), t, std::min(10u, s.triangle_count() - t)});
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.samples = 4;
+  const Image reference = exact_reference(r, o);
+  std::vector<Image> sample_refs;
+  for (int k = 0; k < 4; ++k) sample_refs.push_back(composite_exact(r.fragments(at_sample(s, o, 4, k)), s.background));
+  for (const MethodInfo& m : methods()) {
+    RenderOptions mo = o;
+    mo.method = m.method;
+    if (m.name == "kbuffer") mo.layers = 8;
+    Frame f = r.render(mo);
+    const double err = image_error(f.image, reference).max_abs;
+    double worst_sample = 0;  // the method's own error, per sample
+    for (int k = 0; k < 4; ++k)
+      worst_sample =
+          std::max(worst_sample, image_error(r.render(at_sample(s, mo, 4, k)).image, sample_refs[size_t(k)]).max_abs);
+    RecordProperty(m.name + "_4_samples_max_abs", std::to_string(err));
+    std::printf("[ aa ] %-12s 4 samples vs the 4-sample reference: max abs %.3g (worst single sample %.3g)\n",
+                m.name.c_str(), err, worst_sample);
+    const bool exact = kExact.count(m.name) || (m.name == "kbuffer" && f.stats.max_depth_complexity <= 8);
+    if (exact) {
+      EXPECT_LE(err, kExactTolerance) << m.name;
+    }
+    // no method's error grows by averaging: at most its worst sample's
+    EXPECT_LE(err, worst_sample + kAverageRounding) << m.name;
+  }
+}
+
+// The opaque method and the painter's methods are exact where their scenes allow: all opaque
+// (the nearest fragment is the composite), separated objects (the painter's order is the key's).
+TEST(AntiAlias, OpaqueAndPainterMethodsMatchTheReferenceWhereTheyAreExact) {
+  Scene opaque_scene = transparent_triangles(4, 200, 0, 160, 120, 1.0f, 0.0f);
+  Renderer ro(test::context(), opaque_scene);
+  RenderOptions o;
+  o.samples = 4;
+  o.method = Method::opaque;
+  EXPECT_LE(image_error(ro.render(o).image, exact_reference(ro, o)).max_abs, kExactTolerance);
+
+  Scene sep = parse_scene(R"({"camera":{"eye":[0,0,5],"target":[0,0,0],"fov_y_deg":45,"near":0.5,"far":20},
+    "image":{"width":96,"height":72,"background":[0.2,0.2,0.2,1]}, "lights": [],
+    "objects":[
+      {"primitive":{"type":"quad","size":[2,2]},"transform":{"translate":[0.3,0,1],"rotate_deg":[0,0,17]},"material":{"model":"unlit","color":[1,0,0],"alpha":0.5}},
+      {"primitive":{"type":"quad","size":[2,2]},"transform":{"translate":[0,0.3,0],"rotate_deg":[0,0,-11]},"material":{"model":"unlit","color":[0,1,0],"alpha":0.6}},
+      {"primitive":{"type":"quad","size":[2,2]},"transform":{"translate":[-0.3,0,-1]},"material":{"model":"unlit","color":[0,0,1],"alpha":0.7}}]})",
+                          "separated", ".");
+  Renderer rs(test::context(), sep);
+  RenderOptions so;
+  so.samples = 4;
+  const Image ref = exact_reference(rs, so);
+  for (Method m : {Method::sorted, Method::convex, Method::abuffer}) {
+    so.method = m;
+    EXPECT_LE(image_error(rs.render(so).image, ref).max_abs, kExactTolerance) << to_string(m);
+  }
+}
+
+// The sample sum is one more image in device memory, counted where the frame reports it (a
+// Context of its own: device_bytes is the Context's peak).
+TEST(AntiAlias, TheSampleSumIsCountedInDeviceMemory) {
+  Context ctx;
+  Rectangle rect;
+  Renderer r(ctx, rect.scene);
+  RenderOptions o = test::with_matrix(glm::mat4(1.0f));
+  o.method = Method::abuffer;
+  const uint64_t one = r.render(o).stats.device_bytes;
+  o.samples = 4;
+  const uint64_t four = r.render(o).stats.device_bytes;
+  EXPECT_EQ(four - one, 16u * 16u * 16u) << "16 × 16 pixels of float4";
+}
+
+// Mirrors and environment maps go through the same path: each sample's frame, reflections
+// included, then the average; and inside a mirror the anti-aliased raster matches the ray tracer
+// at the same samples (the reflections line up per sample).
+TEST(AntiAlias, MirrorsAndEnvironmentMapsPerSample) {
+  const std::string ex = STRATA_SOURCE_DIR "/scene/examples/";
+  for (const std::string& file : {std::string("planar-mirror.json"), std::string("sphere-envmap.json"),
+                                  std::string("glass-and-mirrors.json")}) {
+    Scene s = load_scene(ex + file);
+    Renderer r(test::context(), s);
+    for (Method m : {Method::opaque, Method::abuffer, Method::wboit}) {
+      RenderOptions o;
+      o.method = m;
+      o.width = 160;
+      o.height = 120;
+      o.samples = 4;
+      Frame f = r.render(o);
+      std::vector<Image> per_sample;
+      for (int k = 0; k < 4; ++k) per_sample.push_back(r.render(at_sample(s, o, 4, k)).image);
+      EXPECT_TRUE(test::same_bits(f.image, average(per_sample))) << file << " " << to_string(m);
+      if (!s.mirrors.empty()) {
+        EXPECT_GT(f.stats.reflection_passes, 0u) << file;
+      }
+    }
+  }
+  // Inside the mirror (the pixels its reflection changes), pixels off the ray tracer's 4-sample
+  // image by more than 1/64: the aliased frame misses every partly covered pixel of the reflected
+  // edges; the anti-aliased one only where a sample falls within the 1/512 pixel by which
+  // snapping moves an edge (docs/rasterization.md §3), a few pixels.
+  Scene s = test::mirror_scene(160, 120);
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.method = Method::opaque;
+  o.samples = 4;
+  RenderOptions rt = o;
+  rt.reflections = ReflectionMode::raytrace;
+  RenderOptions plain = o;
+  plain.mirrors = false;
+  const Image traced = r.render(rt).image, smooth = r.render(o).image, unreflected = r.render(plain).image;
+  o.samples = 1;
+  const Image aliased = r.render(o).image;
+  auto diff = [](const Image& a, const Image& b, size_t p) {
+    double d = 0;
+    for (size_t c = 0; c < 4; ++c) d = std::max(d, double(std::abs(a.rgba[4 * p + c] - b.rgba[4 * p + c])));
+    return d;
+  };
+  size_t mirror = 0, over_aliased = 0, over_smooth = 0;
+  for (size_t p = 0; p < traced.rgba.size() / 4; ++p) {
+    if (!(diff(smooth, unreflected, p) > 0)) continue;
+    ++mirror;
+    over_aliased += diff(aliased, traced, p) > 1.0 / 64;
+    over_smooth += diff(smooth, traced, p) > 1.0 / 64;
+  }
+  std::printf("[ aa ] mirror scene, %zu mirror pixels off the 4-sample ray tracer by > 1/64: %zu at 1 sample, %zu at 4\n",
+              mirror, over_aliased, over_smooth);
+  RecordProperty("mirror_pixels_over_1_64_at_1", std::to_string(over_aliased));
+  RecordProperty("mirror_pixels_over_1_64_at_4", std::to_string(over_smooth));
+  EXPECT_GT(mirror, 1000u);
+  EXPECT_GT(over_aliased, 100u);
+  EXPECT_LE(over_smooth * 20, over_aliased);
+}
+
+// The demo scene at 4 samples against its 16-sample exact reference, and at 1 sample for
+// comparison. Bound: docs/rasterization.md §8.
+TEST(AntiAlias, FourSamplesAgainstTheSupersampledReference) {
+  Scene s = default_scene();
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.method = Method::abuffer;
+  o.mirrors = false;  // the fragments' reference composites no reflections
+  o.width = 256;
+  o.height = 192;
+  RenderOptions ss = o;
+  ss.samples = 16;
+  const Image reference = exact_reference(r, ss);
+  ImageError e1 = image_error(r.render(o).image, reference);
+  o.samples = 4;
+  ImageError e4 = image_error(r.render(o).image, reference);
+  std::printf("[ aa ] demo 256x192 abuffer vs the 16-sample reference: 1 sample RMSE %.5f max %.3f over-1/255 %.4f; "
+              "4 samples RMSE %.5f max %.3f over-1/255 %.4f\n",
+              e1.rmse, e1.max_abs, e1.over_1_255, e4.rmse, e4.max_abs, e4.over_1_255);
+  RecordProperty("rmse_1_sample", std::to_string(e1.rmse));
+  RecordProperty("rmse_4_samples", std::to_string(e4.rmse));
+  EXPECT_LE(e4.rmse, 0.5 * e1.rmse);
+  EXPECT_LE(e4.rmse, kFourSampleRmseBound);
+}
+
+}  // namespace
+}  // namespace strata
