@@ -39,7 +39,8 @@ execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse HEAD OUTPUT_VARIA
 if(NOT _strata_git_status EQUAL 0)
   set(STRATA_GIT_REVISION "")
 endif()
-add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp steady_state.cpp)
+add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp steady_state.cpp
+  samples_cost.cpp)
 target_compile_options(strata-bench PRIVATE ${STRATA_WARNING_FLAGS})
 target_include_directories(strata-bench PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
 target_compile_definitions(strata-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120

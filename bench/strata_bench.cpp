@@ -33,6 +33,7 @@
 #include "gl_baseline.hpp"
 #include "metrics.hpp"
 #include "results.hpp"
+#include "samples_cost.hpp"
 #include "steady_state.hpp"
 #include "streaming_bound.hpp"
 #include "strata/error.hpp"
@@ -679,6 +680,16 @@ int main(int argc, char** argv) {
   steady_cmd->add_option("--cli", steady.cli, "the strata CLI")->capture_default_str();
   steady_cmd->add_option("--json", steady.out, "also write the numbers to this JSON file");
 
+  CLI::App* samples_cmd =
+      app.add_subcommand("samples", "the demo scene's frame time against the anti-aliasing sample count, as ratios");
+  strata::bench::SamplesCostOptions samples;
+  samples_cmd->add_option("--methods", samples.methods, "the methods")->check(CLI::IsMember(method_names))->capture_default_str();
+  samples_cmd->add_option("--samples", samples.samples, "the sample counts, the first 1")->capture_default_str();
+  samples_cmd->add_option("--rounds", samples.rounds, "timed frames of each, interleaved")->check(CLI::Range(1, 100000))->capture_default_str();
+  samples_cmd->add_option("--width", samples.width, "image width (0: the scene's)")->check(CLI::Range(0, 8192))->capture_default_str();
+  samples_cmd->add_option("--height", samples.height, "image height (0: the scene's)")->check(CLI::Range(0, 8192))->capture_default_str();
+  samples_cmd->add_option("--json", samples.out, "also write the numbers to this JSON file");
+
   CLI::App* probe_cmd = app.add_subcommand("probe-build", "(internal) build the kernels and print the build time");
   probe_cmd->group("");
 
@@ -688,7 +699,7 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help
     // one line, exit 2, pointing at the help of the subcommand at fault
     std::string where = "strata-bench";
-    for (const CLI::App* sub : {merge_cmd, check_cmd, steady_cmd})
+    for (const CLI::App* sub : {merge_cmd, check_cmd, steady_cmd, samples_cmd})
       if (sub->parsed()) where += " " + sub->get_name();
     std::fprintf(stderr, "strata-bench: %s (see %s --help)\n", e.what(), where.c_str());
     return 2;
@@ -696,6 +707,7 @@ int main(int argc, char** argv) {
   try {
     if (*probe_cmd) return probe_build_main();
     if (*steady_cmd) return strata::bench::steady_state_main(steady);
+    if (*samples_cmd) return strata::bench::samples_cost_main(samples);
     if (*merge_cmd) return merge(merge_out, merge_in, !no_charts, script);
     if (*check_cmd) {
       auto problems = strata::bench::check_results(check_dir, same_runs, exact_max_abs);

@@ -1,0 +1,79 @@
+// strata-bench samples: the frame time of the demo scene against the anti-aliasing sample count,
+// per method, as ratios to one sample within one run.
+//
+// The machine is shared and its load moves, so the configurations are interleaved: each round
+// renders one frame of every (method, samples) in turn, after one untimed warm-up frame of each,
+// and a round's ratio N samples / 1 sample compares frames rendered moments apart. Reported: the
+// medians and min–max of the frame times over the rounds, and of the rounds' ratios.
+#include "samples_cost.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "strata/error.hpp"
+#include "strata/renderer.hpp"
+#include "strata/scene.hpp"
+
+namespace strata::bench {
+
+int samples_cost_main(const SamplesCostOptions& o) {
+  if (o.rounds < 1) throw Error("samples: --rounds must be at least 1");
+  if (o.samples.empty() || o.samples.front() != 1)
+    throw Error("samples: the sample counts must start with 1 (the ratios' base)");
+  for (int n : o.samples) (void)sample_positions(n);  // refuses counts the renderer refuses
+  Context ctx;
+  Scene scene = default_scene();
+  Renderer r(ctx, scene);
+  auto options = [&](const std::string& method, int n) {
+    RenderOptions opt;
+    opt.method = parse_method(method);
+    opt.width = o.width;
+    opt.height = o.height;
+    opt.samples = n;
+    opt.read_back = false;  // the frame in device memory: the frame time, no copy
+    return opt;
+  };
+  std::map<std::pair<std::string, int>, std::vector<double>> ms;
+  int width = 0, height = 0;
+  for (const std::string& m : o.methods)
+    for (int n : o.samples) {
+      FrameStats s = r.render(options(m, n)).stats;  // warm-up: the program build, buffers grown
+      width = s.width, height = s.height;
+    }
+  for (int round = 0; round < o.rounds; ++round)
+    for (const std::string& m : o.methods)
+      for (int n : o.samples) ms[{m, n}].push_back(r.render(options(m, n)).stats.frame_ms);
+
+  nlohmann::json runs = nlohmann::json::array();
+  std::printf("strata-bench samples: demo scene %dx%d on %s, %d rounds (medians, min-max)\n", width, height,
+              ctx.device().name.c_str(), o.rounds);
+  std::printf("  %-10s %7s %26s %24s\n", "method", "samples", "frame ms", "ratio to 1 sample");
+  for (const std::string& m : o.methods)
+    for (int n : o.samples) {
+      const std::vector<double>& t = ms[{m, n}];
+      const std::vector<double>& base = ms[{m, 1}];
+      std::vector<double> ratios;
+      for (size_t i = 0; i < t.size(); ++i) ratios.push_back(t[i] / base[i]);
+      TimeSummary ts = summarize(t), rs = summarize(ratios);
+      std::printf("  %-10s %7d %9.2f (%7.2f-%7.2f) %8.2fx (%5.2f-%5.2f)\n", m.c_str(), n, ts.median, ts.min, ts.max,
+                  rs.median, rs.min, rs.max);
+      runs.push_back({{"method", m},
+                      {"samples", n},
+                      {"ms", {{"median", ts.median}, {"min", ts.min}, {"max", ts.max}}},
+                      {"ms_all", t},
+                      {"ratio_to_1", {{"median", rs.median}, {"min", rs.min}, {"max", rs.max}}}});
+    }
+  if (!o.out.empty()) {
+    std::ofstream f(o.out);
+    nlohmann::json j = {{"scene", "demo"},      {"width", width},   {"height", height},
+                        {"device", ctx.device().name}, {"rounds", o.rounds}, {"runs", runs}};
+    f << j.dump(2) << "\n";
+    if (!f) throw Error(o.out + ": cannot write the file");
+  }
+  return 0;
+}
+
+}  // namespace strata::bench
