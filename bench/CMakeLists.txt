@@ -83,6 +83,10 @@ if(STRATA_BUILD_TESTS)
   add_test(NAME strata_bench_steady_state
     COMMAND strata-bench steady-state --frames 3 --width 160 --height 120)
   set_tests_properties(strata_bench_steady_state PROPERTIES TIMEOUT 120)
+  # The anti-aliasing cost series end to end, small (docs/benchmark.md, "Anti-aliasing cost").
+  add_test(NAME strata_bench_samples
+    COMMAND strata-bench samples --rounds 2 --width 160 --height 120 --samples 1 2 4)
+  set_tests_properties(strata_bench_samples PROPERTIES TIMEOUT 120)
   # The check must catch what it claims to: a results folder with a broken field fails it.
   add_test(NAME strata_bench_check_rejects_a_broken_file
     COMMAND ${CMAKE_COMMAND} -E env python3 -c

@@ -45,6 +45,11 @@ expect 2 "--repeat" "$bench" --repeat -3
 expect 2 "--suite" "$bench" --suite nope --list
 expect 2 "nope" "$bench" steady-state --method nope
 expect 2 "--frames" "$bench" steady-state --frames x
+expect 0 "--rounds" "$bench" samples --help
+expect 2 "nope" "$bench" samples --methods nope
+expect 2 "--rounds" "$bench" samples --rounds 0
+expect 1 "must be 1, 2, 4, 8 or 16, got 3" "$bench" samples --samples 1 3
+expect 1 "start with 1" "$bench" samples --samples 2 4
 expect 2 "--bogus" "$bench" --bogus
 expect 2 "--results-doc" "$bench" --suite smoke --out /nonexistent/x --results-doc /nonexistent/r.md --no-charts
 
