@@ -254,8 +254,9 @@ TEST(AntiAlias, EveryMethodAtFourSamplesAgainstTheReferenceAtFourSamples) {
   }
 }
 
-// The opaque method and the painter's methods are exact where their scenes allow: all opaque
-// (the nearest fragment is the composite), separated objects (the painter's order is the key's).
+// The opaque method, the painter's methods, kbuffer and peel-classic are exact where their
+// scenes allow: all opaque (the nearest fragment is the composite), separated objects (the
+// painter's order is the key's; at most K fragments a pixel; no coplanar fragments).
 TEST(AntiAlias, OpaqueAndPainterMethodsMatchTheReferenceWhereTheyAreExact) {
   Scene opaque_scene = transparent_triangles(4, 200, 0, 160, 120, 1.0f, 0.0f);
   Renderer ro(test::context(), opaque_scene);
@@ -275,7 +276,8 @@ TEST(AntiAlias, OpaqueAndPainterMethodsMatchTheReferenceWhereTheyAreExact) {
   RenderOptions so;
   so.samples = 4;
   const Image ref = exact_reference(rs, so);
-  for (Method m : {Method::sorted, Method::convex, Method::abuffer}) {
+  // and kbuffer (depth 3 ≤ K = 4) and peel-classic (no coplanar fragments) are exact there too
+  for (Method m : {Method::sorted, Method::convex, Method::abuffer, Method::kbuffer, Method::peel_classic}) {
     so.method = m;
     EXPECT_LE(image_error(rs.render(so).image, ref).max_abs, kExactTolerance) << to_string(m);
   }
@@ -318,6 +320,18 @@ TEST(AntiAlias, MirrorsAndEnvironmentMapsPerSample) {
         EXPECT_GT(f.stats.reflection_passes, 0u) << file;
       }
     }
+  }
+  {  // the unmasked reflection (stencil off, opaque) too: per sample, then averaged
+    Scene s = test::mirror_scene(160, 120);
+    Renderer r(test::context(), s);
+    RenderOptions o;
+    o.method = Method::opaque;
+    o.stencil = false;
+    o.samples = 4;
+    Frame f = r.render(o);
+    std::vector<Image> per_sample;
+    for (int k = 0; k < 4; ++k) per_sample.push_back(r.render(at_sample(s, o, 4, k)).image);
+    EXPECT_TRUE(test::same_bits(f.image, average(per_sample))) << "no stencil";
   }
   // Inside the mirror (the pixels its reflection changes), pixels off the ray tracer's 4-sample
   // image by more than 1/64: the aliased frame misses every partly covered pixel of the reflected
