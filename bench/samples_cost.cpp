@@ -1,5 +1,6 @@
 // strata-bench samples: the frame time of the demo scene against the anti-aliasing sample count,
-// per method, as ratios to one sample within one run.
+// per method, as ratios to one sample within one run, and each image's error against the
+// 16-sample exact reference (strata::exact_reference, computed after the timed rounds).
 //
 // The machine is shared and its load moves, so the configurations are interleaved: each round
 // renders one frame of every (method, samples) in turn, after one untimed warm-up frame of each,
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "strata/error.hpp"
+#include "strata/reference.hpp"
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
 
@@ -47,10 +49,22 @@ int samples_cost_main(const SamplesCostOptions& o) {
     for (const std::string& m : o.methods)
       for (int n : o.samples) ms[{m, n}].push_back(r.render(options(m, n)).stats.frame_ms);
 
+  // accuracy, outside the timing: each configuration's image against the 16-sample exact reference
+  RenderOptions ro = options(o.methods.front(), 16);
+  const Image reference = exact_reference(r, ro);
+  std::map<std::pair<std::string, int>, ImageError> error;
+  for (const std::string& m : o.methods)
+    for (int n : o.samples) {
+      RenderOptions opt = options(m, n);
+      opt.read_back = true;
+      error[{m, n}] = image_error(r.render(opt).image, reference);
+    }
+
   nlohmann::json runs = nlohmann::json::array();
   std::printf("strata-bench samples: demo scene %dx%d on %s, %d rounds (medians, min-max)\n", width, height,
               ctx.device().name.c_str(), o.rounds);
-  std::printf("  %-10s %7s %26s %24s\n", "method", "samples", "frame ms", "ratio to 1 sample");
+  std::printf("  %-10s %7s %26s %24s %12s\n", "method", "samples", "frame ms", "ratio to 1 sample",
+              "RMSE vs 16");
   for (const std::string& m : o.methods)
     for (int n : o.samples) {
       const std::vector<double>& t = ms[{m, n}];
@@ -58,13 +72,15 @@ int samples_cost_main(const SamplesCostOptions& o) {
       std::vector<double> ratios;
       for (size_t i = 0; i < t.size(); ++i) ratios.push_back(t[i] / base[i]);
       TimeSummary ts = summarize(t), rs = summarize(ratios);
-      std::printf("  %-10s %7d %9.2f (%7.2f-%7.2f) %8.2fx (%5.2f-%5.2f)\n", m.c_str(), n, ts.median, ts.min, ts.max,
-                  rs.median, rs.min, rs.max);
+      const ImageError& e = error[{m, n}];
+      std::printf("  %-10s %7d %9.2f (%7.2f-%7.2f) %8.2fx (%5.2f-%5.2f) %12.5f\n", m.c_str(), n, ts.median, ts.min,
+                  ts.max, rs.median, rs.min, rs.max, e.rmse);
       runs.push_back({{"method", m},
                       {"samples", n},
                       {"ms", {{"median", ts.median}, {"min", ts.min}, {"max", ts.max}}},
                       {"ms_all", t},
-                      {"ratio_to_1", {{"median", rs.median}, {"min", rs.min}, {"max", rs.max}}}});
+                      {"ratio_to_1", {{"median", rs.median}, {"min", rs.min}, {"max", rs.max}}},
+                      {"error_vs_16_samples", {{"rmse", e.rmse}, {"max_abs", e.max_abs}, {"over_1_255", e.over_1_255}}}});
     }
   if (!o.out.empty()) {
     std::ofstream f(o.out);

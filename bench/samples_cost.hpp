@@ -14,8 +14,9 @@ struct SamplesCostOptions {
   std::string out;            // JSON results ("" : none)
 };
 
-// Prints, per method and sample count, the frame time's median and min–max over the rounds and
-// the ratio to one sample (the median, min and max of the rounds' own ratios); writes `out`.
+// Prints, per method and sample count, the frame time's median and min–max over the rounds, the
+// ratio to one sample (the median, min and max of the rounds' own ratios) and the image's error
+// against the 16-sample exact reference (after the timing); writes `out`.
 // Returns 0. Throws strata::Error.
 int samples_cost_main(const SamplesCostOptions& options);
 
