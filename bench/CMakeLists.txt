@@ -39,7 +39,8 @@ execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse HEAD OUTPUT_VARIA
 if(NOT _strata_git_status EQUAL 0)
   set(STRATA_GIT_REVISION "")
 endif()
-add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp steady_state.cpp)
+add_executable(strata-bench strata_bench.cpp suite.cpp metrics.cpp results.cpp cpu_exact.cpp steady_state.cpp
+  samples_cost.cpp)
 target_compile_options(strata-bench PRIVATE ${STRATA_WARNING_FLAGS})
 target_include_directories(strata-bench PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
 target_compile_definitions(strata-bench PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
@@ -82,6 +83,10 @@ if(STRATA_BUILD_TESTS)
   add_test(NAME strata_bench_steady_state
     COMMAND strata-bench steady-state --frames 3 --width 160 --height 120)
   set_tests_properties(strata_bench_steady_state PROPERTIES TIMEOUT 120)
+  # The anti-aliasing cost series end to end, small (docs/benchmark.md, "Anti-aliasing cost").
+  add_test(NAME strata_bench_samples
+    COMMAND strata-bench samples --rounds 2 --width 160 --height 120 --samples 1 2 4)
+  set_tests_properties(strata_bench_samples PROPERTIES TIMEOUT 120)
   # The check must catch what it claims to: a results folder with a broken field fails it.
   add_test(NAME strata_bench_check_rejects_a_broken_file
     COMMAND ${CMAKE_COMMAND} -E env python3 -c

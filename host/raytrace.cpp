@@ -425,7 +425,7 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   };
   std::vector<std::vector<PixelTerm>> row_terms(static_cast<size_t>(height));
   auto render_row = [&](int y) {
-    double ny = 1.0 - 2.0 * (double(y) + 0.5) / double(height);
+    double ny = 1.0 - 2.0 * (double(y) + 0.5 + options.sample_y) / double(height);
     // the direction of the eye ray through image point (px, py), in pixels
     auto direction = [&](double px, double py) {
       double nx = 2.0 * px / double(width) - 1.0, nyy = 1.0 - 2.0 * py / double(height);
@@ -433,11 +433,11 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
       return glm::normalize(dvec3(pf) / pf.w - eye);
     };
     for (int x = 0; x < width; ++x) {
-      double nx = 2.0 * (double(x) + 0.5) / double(width) - 1.0;
+      double nx = 2.0 * (double(x) + 0.5 + options.sample_x) / double(width) - 1.0;
       glm::dvec4 pn = inv * glm::dvec4(nx, ny, -1.0, 1.0), pf = inv * glm::dvec4(nx, ny, 1.0, 1.0);
       dvec3 nearp = dvec3(pn) / pn.w, farp = dvec3(pf) / pf.w;
       dvec3 d = glm::normalize(farp - eye);
-      const double cx = double(x) + 0.5, cy = double(y) + 0.5, eps = 1.0 / 64;
+      const double cx = double(x) + 0.5 + options.sample_x, cy = double(y) + 0.5 + options.sample_y, eps = 1.0 / 64;
       const Impl::Footprint fp{direction(cx - eps, cy), direction(cx + eps, cy), direction(cx, cy - eps),
                                direction(cx, cy + eps), eps};
       // between the near and the far plane, what the rasterizer's clipping keeps
