@@ -154,6 +154,7 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
                                    {"environment_rendered", s.environment_rendered}};
   j["readback_ms"] = s.readback_ms;
   j["device_bytes"] = s.device_bytes;
+  j["texture_bytes"] = s.texture_bytes;
   return j;
 }
 
@@ -264,6 +265,9 @@ int run_render(RenderArgs a) {
               s.layers, double(s.device_bytes) / 1e6);
   say("  frame ms: median %.3f, min %.3f, max %.3f over %d repeats (%.1f M fragments/s)\n", ms.median, ms.min,
               ms.max, repeat, ms.median > 0 ? double(s.fragments) / (ms.median * 1e3) : 0.0);
+  if (s.texture_bytes > 0)
+    say("  textures %.1f MB with their mip levels and texture coordinates (in the device memory above)\n",
+        double(s.texture_bytes) / 1e6);
   if (s.method == "bsp")
     say("  bsp tree (built once, %.1f ms): %u nodes, %u splits, depth %u, %u pieces\n", s.bsp_build_ms,
                 s.bsp_nodes, s.bsp_splits, s.bsp_depth, s.bsp_pieces);

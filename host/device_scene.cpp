@@ -83,7 +83,7 @@ void DeviceScene::upload_textures() {
   TexturePool pool = build_texture_pool(sc.textures);
   textures_ = upload_static(pool.textures, "textures");
   texels_ = upload_static(pool.texels, "texels");
-  texture_bytes_ = scene_bytes_ - before;
+  texture_bytes_ = textured ? scene_bytes_ - before : 0;  // without textures: placeholders only
 }
 
 void DeviceScene::update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals) {
