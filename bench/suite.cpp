@@ -124,6 +124,7 @@ struct Builder {
     for (int n : {4, 8}) add("methods", s, "dual-peel", n);
     for (int k : {1, 2, 4, 8}) add("methods", s, "kbuffer", k);
     add("methods", s, "wboit");
+    add("methods", s, "wavg");
     for (const char* p : {"checker", "bayer4", "bayer8", "random"}) add("methods", s, "stipple", 0, p);
     add("methods", s, "sorted");
     add("methods", s, "convex");
@@ -140,6 +141,7 @@ struct Builder {
     add("methods", s, "dual-peel");
     add("methods", s, "kbuffer", 4);
     add("methods", s, "wboit");
+    add("methods", s, "wavg");
     add("methods", s, "stipple", 0, "bayer4");
     add("methods", s, "sorted");
     if (bsp) add("methods", s, "bsp");

@@ -153,13 +153,14 @@ TEST(Api, ErrorsCarryTheirKindAndLeaveTheRendererUsable) {
 // methods() lists the methods in the enum's order under those names.
 TEST(Api, OptionNamesRoundTrip) {
   const std::vector<MethodInfo>& all = methods();
-  ASSERT_EQ(all.size(), size_t(Method::bsp) + 1);
+  ASSERT_EQ(all.size(), size_t(Method::wavg) + 1);
   for (size_t i = 0; i < all.size(); ++i) {
     EXPECT_EQ(all[i].method, Method(i)) << all[i].name;
     EXPECT_EQ(to_string(all[i].method), all[i].name);
     EXPECT_EQ(parse_method(all[i].name), all[i].method);
   }
   EXPECT_EQ(parse_method("dual-peel"), Method::dual_peel);
+  EXPECT_EQ(parse_method("mlab"), Method::kbuffer);  // kbuffer is multi-layer alpha blending
   EXPECT_EQ(to_string(Method::peel_classic), "peel-classic");
   for (StipplePattern p : {StipplePattern::checker, StipplePattern::bayer4, StipplePattern::bayer8, StipplePattern::random})
     EXPECT_EQ(parse_stipple_pattern(to_string(p)), p);

@@ -255,6 +255,41 @@ TEST(Transparency, WeightedBlendedOitFailsAtHighAlpha) {
   EXPECT_GT(high, 0.3) << "high alpha: the front surface should win, the average does not let it";
 }
 
+TEST(Transparency, WeightedAverageIsBavoilAndMyersFormula) {
+  // two stacked full-screen quads, red (alpha a1) in front of green (a2), on black: the weighted
+  // average is (a1·red + a2·green)/(a1 + a2) times the coverage 1 − (1 − (a1 + a2)/2)², whatever
+  // the order, and its error against the exact blend is what wboit's depth weights reduce
+  auto scene = [](float a1, float a2) {
+    return parse_scene(R"({"camera":{"eye":[0,0,3],"target":[0,0,0],"fov_y_deg":40,"near":0.5,"far":10},
+      "image":{"width":32,"height":32,"background":[0,0,0,1]}, "lights": [],
+      "objects":[{"primitive":{"type":"quad","size":[4,4]},"transform":{"translate":[0,0,0.5]},"material":{"model":"unlit","color":[1,0,0],"alpha":)" +
+                           std::to_string(a1) + R"(}},
+                 {"primitive":{"type":"quad","size":[4,4]},"material":{"model":"unlit","color":[0,1,0],"alpha":)" +
+                           std::to_string(a2) + "}}]}",
+                       "wavg", ".");
+  };
+  double wavg_err = 0, wboit_err = 0;
+  for (auto [a1, a2] : {std::pair{0.3f, 0.6f}, std::pair{0.8f, 0.5f}, std::pair{0.95f, 0.95f}}) {
+    Scene s = scene(a1, a2);
+    Renderer r(test::context(), s);
+    Image w = render(r, "wavg");
+    expect_finite_in_range(w, "wavg");
+    const double mean = (double(a1) + a2) / 2, cover = 1 - (1 - mean) * (1 - mean);
+    const float* p = &w.rgba[(16 * 32 + 16) * 4];
+    // float accumulation and resolve against the formula in double
+    EXPECT_NEAR(p[0], a1 / (double(a1) + a2) * cover, 1e-6) << a1 << " " << a2;
+    EXPECT_NEAR(p[1], a2 / (double(a1) + a2) * cover, 1e-6) << a1 << " " << a2;
+    EXPECT_NEAR(p[2], 0.0, 1e-7);
+    EXPECT_NEAR(p[3], 1.0, 1e-6);  // over an opaque background
+    Image exact = render(r, "abuffer");
+    wavg_err = std::max(wavg_err, image_error(w, exact).max_abs);
+    wboit_err = std::max(wboit_err, image_error(render(r, "wboit"), exact).max_abs);
+  }
+  RecordProperty("wavg_two_quads_max_abs", std::to_string(wavg_err));
+  RecordProperty("wboit_two_quads_max_abs", std::to_string(wboit_err));
+  EXPECT_LT(wboit_err, wavg_err) << "the depth weights move the average towards the front surface";
+}
+
 // Order independence: reversing the triangle list changes no bit of the exact methods, on a
 // scene with intersecting triangles and exact coplanar duplicates of other colours. Equal depths
 // are ordered by the key id, a rank of the triangles by content (strata::key_ids), and setup

@@ -10,7 +10,7 @@ MethodEntry opaque_method();
 MethodEntry abuffer_method();
 MethodEntry peel_method(bool classic);
 MethodEntry dual_peel_method();
-MethodEntry wboit_method();
+MethodEntry wboit_method(bool average);
 MethodEntry kbuffer_method();
 MethodEntry stipple_method();
 MethodEntry sorted_method(bool convex);
@@ -19,8 +19,9 @@ MethodEntry bsp_method();
 const std::vector<MethodEntry>& method_registry() {
   static const std::vector<MethodEntry> m = {
       // in the order of Method
-      opaque_method(), abuffer_method(), peel_method(false),   peel_method(true),   dual_peel_method(), wboit_method(),
-      kbuffer_method(), stipple_method(), sorted_method(false), sorted_method(true), bsp_method(),
+      opaque_method(),   abuffer_method(), peel_method(false),   peel_method(true),  dual_peel_method(),
+      wboit_method(false), kbuffer_method(), stipple_method(),    sorted_method(false), sorted_method(true),
+      bsp_method(),      wboit_method(true),
   };
   return m;
 }

@@ -28,6 +28,7 @@ enum class Method {
   sorted,        // "sorted"
   convex,        // "convex"
   bsp,           // "bsp"
+  wavg,          // "wavg": weighted average (Bavoil & Myers 2008)
 };
 std::string to_string(Method method);
 Method parse_method(const std::string& name);

@@ -1,5 +1,7 @@
 /* strata — wboit, weighted blended OIT (McGuire & Bavoil 2013): one pass accumulating
- * Σ w·α·C, Σ w·α and Π (1 − α) per pixel in private memory, then the resolve. */
+ * Σ w·α·C, Σ w·α and Π (1 − α) per pixel in private memory, then the resolve. With `average`,
+ * its predecessor the weighted average (Bavoil & Myers 2008, wavg): w = 1, so the colour is
+ * Σ α·C / Σ α, and the coverage 1 − (1 − ᾱ)^n from the mean alpha ᾱ of the pixel's n fragments. */
 #include "tile.cl"
 
 /* View-space distance from window depth (OpenGL projection). */
@@ -10,7 +12,7 @@ inline float16 view_depth(float16 zwin, float near, float far) {
 
 __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                            uint tiles_x, int width, int height, SHADE_INPUT_ARGS, float4 background, float near,
-                           float far, __global float4* image, __global uint* tile_stats) {
+                           float far, uint average, __global float4* image, __global uint* tile_stats) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aw[ST_TILE], reveal[ST_TILE];
@@ -38,7 +40,7 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
       float16 d = view_depth(z, near, far);
       float16 d5 = d * (1.0f / 5.0f), d200 = d * (1.0f / 200.0f);
       float16 d200_3 = d200 * d200 * d200;
-      float16 w = c.a * clamp(10.0f / (1e-5f + d5 * d5 + d200_3 * d200_3), 1e-2f, 3e3f);
+      float16 w = average ? (float16)1.0f : c.a * clamp(10.0f / (1e-5f + d5 * d5 + d200_3 * d200_3), 1e-2f, 3e3f);
       w = select((float16)0.0f, w, m);
       ar[j] += w * c.r;
       ag[j] += w * c.g;
@@ -50,6 +52,14 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
     float16 inv = 1.0f / fmax(aw[j], 1e-5f);
     float16 cover = 1.0f - reveal[j];
+    if (average) /* 1 − (1 − ᾱ)^n, n the pixel's fragments (cnt[j]) */
+      for (int i = 0; i < ST_TILE; ++i) {
+        int n = ((int*)&cnt[j])[i];
+        float T = 1.0f, mean = n > 0 ? ((float*)&aw[j])[i] / (float)n : 0.0f;
+        for (int k = 0; k < n; ++k) T *= 1.0f - mean;
+        ((float*)&cover)[i] = 1.0f - T;
+        ((float*)&reveal[j])[i] = T;
+      }
     size_t row = (size_t)(ty0 + j) * width + tx0;
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
       float k = ((float*)&inv)[i] * ((float*)&cover)[i];
