@@ -60,6 +60,9 @@ FAMILY_STYLE = {
     "bsp": ("#393b79", "d"),
     "llvmpipe-peel": ("#000000", "s"),
     "cpu-exact": ("#555555", "D"),
+    "embree-allhits": ("#333333", "^"),
+    "llvmpipe-linked-list": ("#111111", "v"),
+    "llvmpipe-wboit": ("#777777", "P"),
 }
 FAMILY_WORDS = {
     "opaque": "opaque (front-most fragment)",
@@ -75,6 +78,9 @@ FAMILY_WORDS = {
     "bsp": "bsp (BSP tree)",
     "llvmpipe-peel": "baseline: Mesa llvmpipe peeling",
     "cpu-exact": "baseline: C++ exact, 1 thread",
+    "embree-allhits": "baseline: Embree 3 all-hits",
+    "llvmpipe-linked-list": "baseline: llvmpipe per-pixel linked list",
+    "llvmpipe-wboit": "baseline: llvmpipe WBOIT",
 }
 # Reflection charts' series by environment map parameterization.
 ENV_STYLE = {"latlong": ("#1f77b4", "o"), "cube": ("#ff7f0e", "s"), "sphere": ("#2ca02c", "^"), "": ("#7f7f7f", "v")}
@@ -85,8 +91,11 @@ def slug(s):
     return re.sub(r"[^A-Za-z0-9]", "-", s)
 
 
+BASELINES = ("llvmpipe-peel", "cpu-exact", "embree-allhits", "llvmpipe-linked-list", "llvmpipe-wboit")
+
+
 def is_baseline(r):
-    return r["method"] in ("llvmpipe-peel", "cpu-exact")
+    return r["method"] in BASELINES
 
 
 def style(method):
@@ -306,7 +315,7 @@ def make_pareto_figure(scene, runs):
     for m in families:
         colour, marker = style(m)
         handles.append(Line2D([], [], linestyle="none", marker=marker, color=colour, markersize=7,
-                              markeredgecolor="black" if m in ("llvmpipe-peel", "cpu-exact") else colour,
+                              markeredgecolor="black" if m in BASELINES else colour,
                               label=FAMILY_WORDS.get(m, m)))
     handles.append(Line2D([], [], color=FRONTIER_COLOUR, alpha=0.7, lw=1.4, marker="o", markerfacecolor="none",
                           markersize=11, label="Pareto frontier (strata methods)"))
@@ -617,6 +626,19 @@ def results_doc(path, meta, runs, rows):
             L.append("| %g | %s (%s–%s) | %s | %.2f%% |" % (r["x"], fmt(r["ms"]["median"]), fmt(r["ms"]["min"]),
                      fmt(r["ms"]["max"]), "%.2f×" % (r["ms"]["median"] / base) if base else "—",
                      100 * r["error"]["over_1_255"]))
+    mesh = [r for r in runs if r["group"] == "meshes"]
+    if mesh:
+        L += ["", "## Meshes against the strongest peers", "",
+              "The same triangles for every system (unlit, alpha 0.35, eight colours); error against strata's "
+              "exact method; the last column is the peer's time over strata `abuffer`'s.", "",
+              "| scene | triangles | system | ms median (min–max) | pixels > 1/255 | ÷ abuffer |", "|---|---|---|---|---|---|"]
+        base = {r["scene_key"]: r["ms"]["median"] for r in mesh if r["method"] == "abuffer"}
+        for r in mesh:
+            b = base.get(r["scene_key"])
+            L.append("| %s | %d | %s | %s (%s–%s) | %.2f%% | %s |" % (
+                r["scene_key"], r["triangles"], r["label"], fmt(r["ms"]["median"]), fmt(r["ms"]["min"]),
+                fmt(r["ms"]["max"]), 100 * r["error"]["over_1_255"],
+                "%.2f×" % (r["ms"]["median"] / b) if b else "—"))
     tex = [r for r in runs if r["group"] == "texture-cost"]
     if tex:
         L += ["", "## Cost of textures", "",

@@ -30,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cpu_exact.hpp"
+#include "embree_allhits.hpp"
 #include "gl_baseline.hpp"
 #include "metrics.hpp"
 #include "results.hpp"
@@ -228,6 +229,8 @@ class Bench {
     const Reference& ref = reference(s);
     if (spec.method == "llvmpipe-peel") measure_llvmpipe(spec, m, ref);
     else if (spec.method == "cpu-exact") measure_cpu(spec, m, ref);
+    else if (spec.method == "embree-allhits") measure_embree(spec, m, ref);
+    else if (spec.method == "llvmpipe-linked-list" || spec.method == "llvmpipe-wboit") measure_gl_oit(spec, m, ref);
     else measure_strata(spec, m);
 
     // Error against the reference, averaged over the views (max_abs: the largest).
@@ -444,6 +447,75 @@ class Bench {
     m.stage_launches["llvmpipe.depth_peel"] = int(m.passes);
   }
 
+  // The scene's triangles and their straight-alpha unlit colours, as the baselines draw them.
+  static void baseline_geometry(const strata::Scene& sc, std::vector<float>& pos, std::vector<float>& colors) {
+    for (const auto& v : sc.positions) pos.insert(pos.end(), {v.x, v.y, v.z});
+    for (uint32_t t = 0; t < sc.triangle_count(); ++t) {
+      const strata::Material& mat = sc.materials[sc.triangle_material[t]];
+      colors.insert(colors.end(), {mat.color.x, mat.color.y, mat.color.z, mat.alpha});
+    }
+  }
+
+  // Embree 3 all-hits (testsupport/embree_allhits.hpp): every core, 8-wide packets; the BVH is
+  // built once per view, outside the timed frames (its build is the warm-up).
+  void measure_embree(const RunSpec& spec, Measured& m, const Reference& ref) {
+    const SceneSpec& s = spec.scene;
+    baseline_counts(s, m, ref);
+    m.passes = m.layers = 1;
+    for (int v = 0; v < s.views; ++v) {
+      strata::Scene sc = scene(s);
+      sc.camera = strata::bench::view_camera(s, sc.camera, v);
+      auto t0 = Clock::now();
+      strata::bench::EmbreeAllHits eh(sc);
+      strata::bench::EmbreeAllHits::Frame first = eh.render(s.width, s.height);
+      if (v == 0) {
+        m.warmup_wall_ms = ms_since(t0);
+        m.warmup_frame_ms = eh.build_ms() + first.ms;
+      }
+      for (int rep = 0; rep < spec.repeats; ++rep) {
+        strata::bench::EmbreeAllHits::Frame f = eh.render(s.width, s.height);
+        m.frame_ms.push_back(f.ms);
+        if (f.rgba != first.rgba) m.identical = false;
+      }
+      m.images.push_back(strata::Image{s.width, s.height, std::move(first.rgba)});
+    }
+    m.stage_order = {"embree.allhits"};
+    m.stage_ms["embree.allhits"] = m.frame_ms;
+    m.stage_launches["embree.allhits"] = 1;
+  }
+
+  // llvmpipe's per-pixel linked lists and its WBOIT (testsupport/gl_baseline.hpp, GL 4.3).
+  void measure_gl_oit(const RunSpec& spec, Measured& m, const Reference& ref) {
+    if (!gl_ || !gl_->has_gl43()) throw strata::Error("the llvmpipe GL 4.3 baseline is unavailable");
+    const SceneSpec& s = spec.scene;
+    const strata::Scene& sc = scene(s);
+    std::vector<float> pos, colors;
+    baseline_geometry(sc, pos, colors);
+    baseline_counts(s, m, ref);
+    m.passes = 2;
+    m.layers = 1;
+    const strata::Vec4 bg = sc.background;
+    const float bgp[4] = {bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w};
+    const bool list = spec.method == "llvmpipe-linked-list";
+    for (int v = 0; v < s.views; ++v) {
+      strata::Camera cam = strata::bench::view_camera(s, sc.camera, v);
+      auto mvp = strata::view_projection(cam, s.width, s.height);
+      auto t0 = Clock::now();
+      strata::gl::OitResult r = list ? gl_->linked_list(pos, colors, mvp.data(), s.width, s.height, bgp, spec.repeats)
+                                     : gl_->wboit(pos, colors, mvp.data(), s.width, s.height, cam.near, cam.far, bgp,
+                                                  spec.repeats);
+      double wall = ms_since(t0), timed = 0;
+      for (double x : r.ms) timed += x;
+      if (v == 0) m.warmup_wall_ms = m.warmup_frame_ms = wall - timed;
+      m.frame_ms.insert(m.frame_ms.end(), r.ms.begin(), r.ms.end());
+      m.images.push_back(strata::Image{s.width, s.height, std::move(r.rgba)});
+    }
+    const char* stage = list ? "llvmpipe.linked_list" : "llvmpipe.wboit";
+    m.stage_order = {stage};
+    m.stage_ms[stage] = m.frame_ms;
+    m.stage_launches[stage] = 2;
+  }
+
   void measure_cpu(const RunSpec& spec, Measured& m, const Reference& ref) {
     const SceneSpec& s = spec.scene;
     const strata::Scene& sc = scene(s);
@@ -548,7 +620,10 @@ int run_suite(const std::string& suite_name, const std::string& out, const std::
   strata::Context ctx;
   std::string why;
   std::optional<strata::gl::Baseline> gl = strata::gl::Baseline::create(&why);
-  bool needs_gl = std::any_of(mine.begin(), mine.end(), [&](size_t i) { return all[i].method == "llvmpipe-peel"; });
+  bool needs_gl = std::any_of(mine.begin(), mine.end(), [&](size_t i) {
+    return all[i].method == "llvmpipe-peel" || all[i].method == "llvmpipe-linked-list" ||
+           all[i].method == "llvmpipe-wboit";
+  });
   if (needs_gl && !gl) throw strata::Error("the llvmpipe baseline is unavailable: " + why);
   {  // builds the program (this process's build time) before the bound is measured
     strata::Renderer r(ctx, strata::default_scene());

@@ -9,15 +9,15 @@
 #include <nlohmann/json.hpp>
 
 #include "generated_scenes.hpp"
+#include "mesh_scenes.hpp"
 #include "strata/environment.hpp"
 #include "strata/error.hpp"
 
 namespace strata::bench {
 namespace fs = std::filesystem;
 
-// The real meshes, as Debian installs them (docs/benchmark.md lists packages and licences).
-static const char* kBunnyObj = "/usr/share/glmark2/models/bunny.obj";
-static const char* kSuzanneObj = "/usr/share/kivy-examples/3Drendering/monkey.obj";
+// The real meshes, as Debian installs them (docs/benchmark.md lists packages and licences); the
+// bunny's and Suzanne's paths are mesh_scenes.hpp's.
 static const char* kCornellObj = "/usr/share/doc/python3-tinyobjloader/examples/cornell_box.obj";
 
 bool SceneSpec::reflection() const {
@@ -33,7 +33,7 @@ bool SceneSpec::unlit() const {
 std::string SceneSpec::key() const {
   std::string k = family;
   if (family == "quads" || family == "orbit") k += "-" + std::to_string(quads) + "-" + std::to_string(small);
-  if (family == "interpenetrating") k += "-" + std::to_string(quads);
+  if (family == "interpenetrating" || family == "bunny-grid") k += "-" + std::to_string(quads);
   if (family == "coplanar") k += "-" + std::to_string(quads) + "x" + std::to_string(small);
   if (views > 1) k += "-" + std::to_string(views) + "views";
   if (reflection_depth >= 0) k += "-depth" + std::to_string(reflection_depth);
@@ -191,6 +191,18 @@ void reflections(Builder& b, int w, int h) {
   }
 }
 
+// Real meshes against the strongest peers, the same triangles for all (unlit, alpha 0.35): the
+// bunny (70K triangles) and 16 bunnies (1.1M), strata's exact and one-pass methods against Embree
+// all-hits and llvmpipe's per-pixel linked list and WBOIT.
+void meshes(Builder& b, int w, int h) {
+  for (int copies : {1, 16}) {
+    SceneSpec s = named("bunny-grid", w, h);
+    s.quads = copies;
+    for (const char* m : {"abuffer", "wboit", "embree-allhits", "llvmpipe-linked-list", "llvmpipe-wboit"})
+      b.add("meshes", s, m);
+  }
+}
+
 // What texturing costs: the demo and the bunny untextured and with every material textured
 // (the same triangles), and the alpha-tested foliage with its textured glass under every method.
 void textures(Builder& b, int w, int h) {
@@ -266,6 +278,7 @@ std::vector<RunSpec> quick() {
   b.some_methods(named("cornell", 800, 600), true);
   reflections(b, 800, 600);
   textures(b, 800, 600);
+  meshes(b, 1024, 768);
   for (int w : {256, 512, 1024, 2048}) {
     SceneSpec s = quads(64, 0, w, w * 3 / 4);
     for (auto [m, n] : {std::pair{"abuffer", 0}, std::pair{"peel", 8}, std::pair{"kbuffer", 4}, std::pair{"wboit", 0},
@@ -310,6 +323,7 @@ std::vector<RunSpec> full() {
   b.all_methods(named("cornell", 1024, 768), true);
   reflections(b, 800, 600);
   textures(b, 1024, 768);
+  meshes(b, 1024, 768);
   for (int w : {128, 256, 512, 1024, 2048, 4096}) {
     SceneSpec s = quads(64, 0, w, w * 3 / 4);
     for (auto [m, n] : {std::pair{"abuffer", 0}, std::pair{"peel", 0}, std::pair{"peel", 8}, std::pair{"kbuffer", 4},
@@ -407,6 +421,7 @@ Scene make_family(const SceneSpec& spec, const std::string& examples_dir, const 
     return s;
   }
   if (spec.family == "foliage") return foliage_scene(12, w, h);
+  if (spec.family == "bunny-grid") return bunny_grid(spec.quads, w, h);
   if (spec.family == "quads" || spec.family == "orbit") return quads_and_small(spec.quads, spec.small, w, h, false, true);
   if (spec.family == "interpenetrating") return interpenetrating_quads(spec.quads, w, h);
   if (spec.family == "coplanar") return coplanar_quads(spec.quads, spec.small, w, h);

@@ -20,7 +20,9 @@ namespace strata::bench {
 //   object-size        reflection error against the reflective object's size
 struct SceneSpec {
   // "quads" (quads + small triangles), "interpenetrating", "coplanar", "orbit" (quads seen along
-  // a camera path), "bunny", "suzanne", "cornell", "demo" (strata::default_scene), "foliage"
+  // a camera path), "bunny", "suzanne", "cornell", "bunny-grid" (`quads` unlit bunnies in 8
+  // colours, bench::bunny_grid: 1 is the plain bunny, 16 is 1.1M triangles), "demo"
+  // (strata::default_scene), "foliage"
   // (alpha-tested cards and a textured glass, bench::foliage_scene), or an example scene: "planar-mirror",
   // "cube-envmap", "sphere-envmap", "dynamic-envmap", "glass-and-mirrors", "facing-mirrors",
   // "glass-envmap".
@@ -61,7 +63,10 @@ struct RunSpec {
   std::string envmap;        // reflection scenes: RenderOptions::envmap
   int repeats = 5;
 
-  bool baseline() const { return method == "llvmpipe-peel" || method == "cpu-exact"; }
+  bool baseline() const {
+    return method == "llvmpipe-peel" || method == "cpu-exact" || method == "embree-allhits" ||
+           method == "llvmpipe-linked-list" || method == "llvmpipe-wboit";
+  }
   std::string label() const;  // the method with its parameters, e.g. "peel 8", "stipple bayer4"
   std::string id() const;     // unique in a suite: "<group>/<scene key>/<label>"
   // The swept value of the run's group (pixels, triangles, quads, map size, object scale; the

@@ -16,11 +16,11 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aw[ST_TILE], reveal[ST_TILE];
-  int16 cnt[ST_TILE];
+  int16 cnt[ST_TILE], seen[ST_TILE]; /* fragments; wavg: those of alpha > 0 */
   for (int j = 0; j < ST_TILE; ++j) {
     ar[j] = ag[j] = ab[j] = aw[j] = (float16)0.0f;
     reveal[j] = (float16)1.0f;
-    cnt[j] = (int16)0;
+    cnt[j] = seen[j] = (int16)0;
   }
   ShadeInputs in = SHADE_INPUTS_INIT;
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
@@ -47,14 +47,17 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
       ab[j] += w * c.b;
       aw[j] += w * c.a;
       reveal[j] *= select((float16)1.0f, 1.0f - c.a, m);
+      seen[j] -= m & isgreater(c.a, 0.0f);
     }
   }
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
     float16 inv = 1.0f / fmax(aw[j], 1e-5f);
     float16 cover = 1.0f - reveal[j];
-    if (average) /* 1 − (1 − ᾱ)^n, n the pixel's fragments (cnt[j]) */
+    /* 1 − (1 − ᾱ)^n over the pixel's n fragments of alpha > 0: one of alpha 0 (invisible, or cut
+     * out by an alpha test) would lower the mean and raise the count, as if never drawn it must not */
+    if (average)
       for (int i = 0; i < ST_TILE; ++i) {
-        int n = ((int*)&cnt[j])[i];
+        int n = ((int*)&seen[j])[i];
         float T = 1.0f, mean = n > 0 ? ((float*)&aw[j])[i] / (float)n : 0.0f;
         for (int k = 0; k < n; ++k) T *= 1.0f - mean;
         ((float*)&cover)[i] = 1.0f - T;
