@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "generated_scenes.hpp"
 #include "strata/renderer.hpp"
 #include "strata/scene.hpp"
 #include "test_support.hpp"
@@ -89,12 +90,16 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   RenderOptions small;
   small.width = 160;  // 10 × 8 tiles: enough for two threads to interleave
   small.height = 120;
+  // textures: alpha-tested cards, textured Phong surfaces and a textured glass (the sampler's
+  // lanes at either row width)
+  const Scene foliage = bench::foliage_scene(12, 160, 120);
   std::vector<Case> cases;
   for (const MethodInfo& m : methods()) {
     RenderOptions o = small;
     o.method = strata::parse_method(m.name);
     o.mirrors = false;
     cases.push_back({"demo/" + m.name, &demo, o});
+    cases.push_back({"foliage/" + m.name, &foliage, o});
     o.mirrors = true;  // reflections and transparency in one frame, under every method
     cases.push_back({"glass-and-mirrors/" + m.name, &glass_mirrors, o});
   }
