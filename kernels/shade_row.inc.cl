@@ -45,24 +45,6 @@ inline RF R_(gather_f)(__global const float* p, RU i) { return (RF)R_GATHER(p, i
 #define T_SPLAT_F(x) ((RF)(x))
 #define T_SPLAT_I(x) ((RI)(x))
 #include "texture_sample.inc.cl"
-#undef T_
-#undef T_F
-#undef T_I
-#undef T_U
-#undef T_SEL
-#undef T_FLOOR
-#undef T_FMIN
-#undef T_FMAX
-#undef T_TO_I
-#undef T_TO_F
-#undef T_AS_U
-#undef T_AS_I
-#undef T_AS_F
-#undef T_GATHER_U
-#undef T_GATHER_F
-#undef T_ANY
-#undef T_SPLAT_F
-#undef T_SPLAT_I
 
 /* Straight linear RGBA of RW lanes. */
 typedef struct {

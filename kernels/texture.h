@@ -51,24 +51,6 @@ inline float st_as_f(st_u32 u) {
 #define T_SPLAT_F(x) static_cast<float>(x)
 #define T_SPLAT_I(x) static_cast<st_i32>(x)
 #include "texture_sample.inc.cl"
-#undef T_
-#undef T_F
-#undef T_I
-#undef T_U
-#undef T_SEL
-#undef T_FLOOR
-#undef T_FMIN
-#undef T_FMAX
-#undef T_TO_I
-#undef T_TO_F
-#undef T_AS_U
-#undef T_AS_I
-#undef T_AS_F
-#undef T_GATHER_U
-#undef T_GATHER_F
-#undef T_ANY
-#undef T_SPLAT_F
-#undef T_SPLAT_I
 #endif
 
 #endif

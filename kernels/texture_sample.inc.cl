@@ -9,7 +9,7 @@
  * T_TO_I (float -> int, truncating), T_TO_F (int -> float), T_AS_U, T_AS_I, T_AS_F (bit casts),
  * T_GATHER_U(ptr, index lanes, need) and T_GATHER_F(…) (a load per lane of `need`, 0 in the
  * others), T_ANY (whether any lane of a comparison holds), T_SPLAT_F/I (a scalar in every
- * lane), ST_GLOBAL and ST_FP_CONTRACT_OFF. */
+ * lane), ST_GLOBAL and ST_FP_CONTRACT_OFF; the T_ macros are undefined at the end. */
 
 /* One axis of a bilinear lookup on a level of n texels: the two texels (a, b) and the weight of
  * b. The wrap is applied to the coordinate first (repeat: its fraction; mirrored repeat: folded
@@ -120,3 +120,23 @@ inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL
     for (int c = 0; c < 4; ++c) out[c] = out[c] + f * (o1[c] - out[c]);
   }
 }
+
+/* the includer's parameters end here */
+#undef T_
+#undef T_F
+#undef T_I
+#undef T_U
+#undef T_SEL
+#undef T_FLOOR
+#undef T_FMIN
+#undef T_FMAX
+#undef T_TO_I
+#undef T_TO_F
+#undef T_AS_U
+#undef T_AS_I
+#undef T_AS_F
+#undef T_GATHER_U
+#undef T_GATHER_F
+#undef T_ANY
+#undef T_SPLAT_F
+#undef T_SPLAT_I

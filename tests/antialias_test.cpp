@@ -35,22 +35,6 @@ constexpr double kFourSampleRmseBound = 0.005;
 // kbuffer is exact only where no pixel has more than K fragments, so it is checked by depth.
 const std::set<std::string> kExact = {"abuffer", "peel", "dual-peel", "bsp"};
 
-// Random intersecting transparent triangles with exact coplanar duplicates (as
-// transparency_test.cpp's): alpha in [0.2, 0.8], the background opaque.
-Scene transparent_triangles(uint32_t seed, int count, int duplicates, int w, int h, float alpha_lo = 0.2f,
-                            float alpha_span = 0.6f) {
-  auto pos = test::random_triangles(seed, count);
-  std::mt19937 rng(seed * 7919u);
-  for (int d = 0; d < duplicates; ++d) {
-    size_t t = size_t(rng() % uint32_t(count));
-    for (int k = 0; k < 3; ++k) pos.push_back(pos[3 * t + size_t(k)]);
-  }
-  Scene s = test::triangle_scene(pos, w, h);
-  s.camera = test::camera_for_random();
-  s.background = {0.1f, 0.2f, 0.3f, 1.0f};
-  test::random_unlit_materials(s, rng, alpha_lo, alpha_span);
-  return s;
-}
 
 std::array<float, 16> clip_of(const Scene& s, const RenderOptions& o) {
   if (o.use_view_projection) {
@@ -194,7 +178,7 @@ TEST(AntiAlias, EdgePixelsTakeTheFractionOfTheirSamplesCovered) {
 }
 
 TEST(AntiAlias, TheResolveIsTheAverageOfTheSampleFramesForEveryMethod) {
-  Scene s = transparent_triangles(5, 120, 20, 96, 72);
+  Scene s = test::transparent_triangles(5, 120, 20, 96, 72);
   s.objects.clear();  // the painter's methods need objects: one per 10 triangles
   for (uint32_t t = 0; t < s.triangle_count(); t += 10)
     s.objects.push_back({"o" + std::to_string(t), t, std::min(10u, s.triangle_count() - t)});
@@ -222,7 +206,7 @@ TEST(AntiAlias, TheResolveIsTheAverageOfTheSampleFramesForEveryMethod) {
 }
 
 TEST(AntiAlias, EveryMethodAtFourSamplesAgainstTheReferenceAtFourSamples) {
-  Scene s = transparent_triangles(3, 250, 40, 160, 120);
+  Scene s = test::transparent_triangles(3, 250, 40, 160, 120);
   s.objects.clear();
   for (uint32_t t = 0; t < s.triangle_count(); t += 10)
     s.objects.push_back({"o" + std::to_string(t), t, std::min(10u, s.triangle_count() - t)});
@@ -258,7 +242,7 @@ TEST(AntiAlias, EveryMethodAtFourSamplesAgainstTheReferenceAtFourSamples) {
 // scenes allow: all opaque (the nearest fragment is the composite), separated objects (the
 // painter's order is the key's; at most K fragments a pixel; no coplanar fragments).
 TEST(AntiAlias, OpaqueAndPainterMethodsMatchTheReferenceWhereTheyAreExact) {
-  Scene opaque_scene = transparent_triangles(4, 200, 0, 160, 120, 1.0f, 0.0f);
+  Scene opaque_scene = test::transparent_triangles(4, 200, 0, 160, 120, 1.0f, 0.0f);
   Renderer ro(test::context(), opaque_scene);
   RenderOptions o;
   o.samples = 4;

@@ -158,4 +158,22 @@ inline EnvironmentMap smooth_latlong(int w = 256) {
   });
 }
 
+// Random intersecting triangles (random_triangles), each with its own unlit colour and alpha in
+// [alpha_lo, alpha_lo + alpha_span), and `duplicates` exact coplanar copies with other colours
+// (equal depths: the key's id decides); seen by camera_for_random() over an opaque background.
+inline Scene transparent_triangles(uint32_t seed, int count, int duplicates, int w = 160, int h = 120,
+                                   float alpha_lo = 0.2f, float alpha_span = 0.6f) {
+  auto pos = random_triangles(seed, count);
+  std::mt19937 rng(seed * 7919u);
+  for (int d = 0; d < duplicates; ++d) {
+    size_t t = size_t(rng() % uint32_t(count));
+    for (int k = 0; k < 3; ++k) pos.push_back(pos[3 * t + size_t(k)]);
+  }
+  Scene s = triangle_scene(pos, w, h);
+  s.camera = camera_for_random();
+  s.background = {0.1f, 0.2f, 0.3f, 1.0f};
+  random_unlit_materials(s, rng, alpha_lo, alpha_span);
+  return s;
+}
+
 }  // namespace strata::test

@@ -23,21 +23,6 @@ namespace {
 // of ~6e-8 relative; 2^-10 is the bound docs/methods.md gives and leaves room for hundreds of layers.
 constexpr double kExactTolerance = 1.0 / 1024;
 
-// Random intersecting triangles, each with its own colour and alpha in [0.2, 0.8], and
-// `duplicates` exact coplanar copies with other colours (equal depths: the key's id decides).
-Scene transparent_triangles(uint32_t seed, int count, int duplicates, int w = 160, int h = 120) {
-  auto pos = test::random_triangles(seed, count);
-  std::mt19937 rng(seed * 7919u);
-  for (int d = 0; d < duplicates; ++d) {
-    size_t t = size_t(rng() % uint32_t(count));
-    for (int k = 0; k < 3; ++k) pos.push_back(pos[3 * t + size_t(k)]);
-  }
-  Scene s = test::triangle_scene(pos, w, h);
-  s.camera = test::camera_for_random();
-  s.background = {0.1f, 0.2f, 0.3f, 1.0f};
-  test::random_unlit_materials(s, rng, 0.2f, 0.6f);
-  return s;
-}
 
 Image render(Renderer& r, const std::string& method, int layers = 0, float tolerance = 0.0f,
              FrameStats* stats = nullptr) {
@@ -63,7 +48,7 @@ void expect_finite_in_range(const Image& img, const std::string& what, float max
 
 TEST(Transparency, ExactMethodsAgreeWithEachOtherAndTheReference) {
   for (uint32_t seed : {1u, 2u, 3u}) {
-    Scene s = transparent_triangles(seed, 250, 40);
+    Scene s = test::transparent_triangles(seed, 250, 40);
     Renderer r(test::context(), s);
     FrameStats as, ps;
     Image a = render(r, "abuffer", 0, 0, &as), p = render(r, "peel", 0, 0, &ps);
@@ -78,7 +63,7 @@ TEST(Transparency, ExactMethodsAgreeWithEachOtherAndTheReference) {
 
 TEST(Transparency, DualPeelingIsExact) {
   for (uint32_t seed : {1u, 9u}) {
-    Scene s = transparent_triangles(seed, 250, 40);
+    Scene s = test::transparent_triangles(seed, 250, 40);
     Renderer r(test::context(), s);
     FrameStats as, ds;
     Image a = render(r, "abuffer", 0, 0, &as), d = render(r, "dual-peel", 0, 0, &ds);
@@ -154,7 +139,7 @@ void expect_bsp_matches_abuffer(const Scene& s, const std::string& what, uint32_
 // ranks them, and the image is the exact method's at every pixel.
 TEST(Transparency, BspMatchesTheExactMethod) {
   for (uint32_t seed : {1u, 2u, 3u, 4u, 5u, 6u})
-    expect_bsp_matches_abuffer(transparent_triangles(seed, 250, 40), "triangles, seed " + std::to_string(seed), 1000);
+    expect_bsp_matches_abuffer(test::transparent_triangles(seed, 250, 40), "triangles, seed " + std::to_string(seed), 1000);
   for (uint32_t seed : {1u, 2u, 3u, 4u})
     expect_bsp_matches_abuffer(transparent_quads(seed, 48), "quads, seed " + std::to_string(seed), 100);
 }
@@ -206,7 +191,7 @@ TEST(Transparency, BspMatchesTheExactMethodWhereTwoTrianglesCross) {
 }
 
 TEST(Transparency, KBufferIsExactUpToKAndDegradesGracefullyBelow) {
-  Scene s = transparent_triangles(10, 60, 6);
+  Scene s = test::transparent_triangles(10, 60, 6);
   Renderer r(test::context(), s);
   FrameStats as;
   Image exact = render(r, "abuffer", 0, 0, &as);
@@ -303,7 +288,7 @@ TEST(Transparency, WeightedAverageIsBavoilAndMyersFormula) {
 // dual-peel differed on 10727 of this scene's 19200 pixels, opaque on 578, kbuffer on 13317,
 // wboit on 14666, stipple on 417 (bayer4) and 11401 (random).
 TEST(Transparency, ReversedTriangleOrderChangesNoBit) {
-  Scene s = transparent_triangles(4, 300, 40);
+  Scene s = test::transparent_triangles(4, 300, 40);
   Scene rev = s;
   uint32_t n = s.triangle_count();
   for (uint32_t t = 0; t < n; ++t) {
@@ -363,7 +348,7 @@ TEST(Transparency, PeelClassicLosesCoplanarDuplicates) {
 }
 
 TEST(Transparency, PeelTruncationErrorFallsWithEveryLayer) {
-  Scene s = transparent_triangles(5, 250, 20);
+  Scene s = test::transparent_triangles(5, 250, 20);
   Renderer r(test::context(), s);
   FrameStats full;
   Image exact = render(r, "abuffer", 0, 0, &full);
@@ -382,7 +367,7 @@ TEST(Transparency, PeelTruncationErrorFallsWithEveryLayer) {
 }
 
 TEST(Transparency, PeelToleranceBoundsTheError) {
-  Scene s = transparent_triangles(6, 300, 0);
+  Scene s = test::transparent_triangles(6, 300, 0);
   Renderer r(test::context(), s);
   FrameStats full, cut;
   Image exact = render(r, "peel", 0, 0, &full);
@@ -545,7 +530,7 @@ Scene crowded_tile(int tiny, std::mt19937& rng, float at = -3.0f) {
 
 TEST(ABuffer, StoresNoFragmentsUnlessATileHoldsMoreThanItSorts) {
   // up to 256 triangles a tile: one pass, composited in registers, no fragment storage
-  Scene s = transparent_triangles(8, 300, 10, 200, 150);
+  Scene s = test::transparent_triangles(8, 300, 10, 200, 150);
   Renderer r(test::context(), s);
   Frame whole = r.render({.method = Method::abuffer});
   EXPECT_EQ(whole.stats.passes, 1u);
