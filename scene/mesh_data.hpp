@@ -9,19 +9,41 @@
 
 namespace strata {
 
+// A camera a mesh file defines, in the file's world space (node transforms applied).
+struct MeshCamera {
+  std::string name;   // its node's name
+  Camera camera;
+  float aspect = 0;   // width / height the file asks for, 0 when it gives none
+};
+
 struct MeshData {
   // Triangle t: vertices 3t..3t+2, counter-clockwise seen from the front; one normal per vertex.
   std::vector<Vec3> positions;
   std::vector<Vec3> normals;
   std::vector<uint32_t> triangle_material;  // into `materials`
   std::vector<Material> materials;
+  // Empty, or one texture coordinate per vertex (strata's convention: v downwards from the
+  // image's top row); Material::texture indexes `textures`.
+  std::vector<Vec2> uvs;
+  std::vector<Texture> textures;
+  // Per material, the reflectivity its metallic/roughness stands for when the scene has an
+  // environment (docs/scene-format.md), or -1 when the file gives none; empty for primitives.
+  std::vector<float> environment_reflectivity;
+  std::vector<MeshCamera> cameras;  // in file order
+  std::vector<Light> lights;        // in file order
 
   std::size_t triangle_count() const { return triangle_material.size(); }
 };
 
-// Imports an OBJ (+MTL), glTF 2.0 (.gltf/.glb) or other Assimp-readable mesh. Triangles keep the
-// file's face order (meshes concatenated in node-traversal order, node transforms applied).
-// Throws strata::Error naming the file.
+// Whether the file is glTF 2.0 by its content: the binary container's magic "glTF", or a JSON
+// object with an "asset" member. Never throws (an unreadable file is not glTF).
+bool is_gltf_file(const std::string& path);
+
+// Imports an OBJ (+MTL), glTF 2.0 (.gltf/.glb, or any file that is glTF by content) or other
+// Assimp-readable mesh. Triangles keep the file's face order (meshes concatenated in
+// node-traversal order, node transforms applied); textures are read with OpenImageIO. What the
+// file holds and strata does not import is one warning per kind on stderr. Throws strata::Error
+// naming the file (and the material, for its textures).
 MeshData import_mesh(const std::string& path);
 
 // Built-in primitives, centred on the origin, front faces outward, analytic normals, one default

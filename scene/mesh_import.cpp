@@ -1,3 +1,6 @@
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/GltfMaterial.h>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
@@ -14,11 +17,17 @@
 #include <filesystem>
 #include <fstream>
 #include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <utility>
 
 #include "mesh_data.hpp"
+#include "shared.h"
 #include "strata/error.hpp"
 
 namespace strata {
@@ -199,20 +208,345 @@ void check_obj(const std::string& path) {
 float clamp01(float v, float fallback) { return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : fallback; }
 float nonneg(float v, float fallback) { return std::isfinite(v) ? std::max(v, 0.0f) : fallback; }
 
-Material convert_material(const aiMaterial& am, bool gltf) {
+using json = nlohmann::json;
+
+// What the file holds and strata does not import: one warning per kind, naming the first
+// material (or node) it was met in and how many more there were, printed once the file is read.
+class Dropped {
+ public:
+  void add(const std::string& kind, const std::string& where) {
+    auto it = std::find_if(kinds_.begin(), kinds_.end(), [&](const auto& k) { return k.first == kind; });
+    if (it == kinds_.end()) kinds_.push_back({kind, {where}});
+    else if (std::find(it->second.begin(), it->second.end(), where) == it->second.end()) it->second.push_back(where);
+  }
+  void print(const std::string& path) const {
+    for (const auto& [kind, wheres] : kinds_) {
+      std::string line = path + ": warning: " + kind + " is not imported (" + wheres[0];
+      if (wheres.size() > 1) line += " and " + std::to_string(wheres.size() - 1) + " more";
+      line += ")\n";
+      std::fputs(line.c_str(), stderr);
+    }
+  }
+
+ private:
+  std::vector<std::pair<std::string, std::vector<std::string>>> kinds_;
+};
+
+std::string quoted_material(const std::string& name) { return "material '" + name + "'"; }
+
+// --- glTF by content ---------------------------------------------------------------------------
+
+// Stops at the first top-level key: whether it (or a later one) is "asset".
+struct AssetSax : json::json_sax_t {
+  int depth = 0;
+  bool found = false;
+  bool null() override { return true; }
+  bool boolean(bool) override { return true; }
+  bool number_integer(json::number_integer_t) override { return true; }
+  bool number_unsigned(json::number_unsigned_t) override { return true; }
+  bool number_float(json::number_float_t, const json::string_t&) override { return true; }
+  bool string(json::string_t&) override { return true; }
+  bool binary(json::binary_t&) override { return true; }
+  bool start_object(std::size_t) override { return ++depth, true; }
+  bool end_object() override { return --depth, true; }
+  bool start_array(std::size_t) override { return depth == 0 ? false : (++depth, true); }
+  bool end_array() override { return --depth, true; }
+  bool key(json::string_t& k) override {
+    if (depth == 1 && k == "asset") found = true;
+    return !found;
+  }
+  bool parse_error(std::size_t, const std::string&, const json::exception&) override { return false; }
+};
+
+bool has_glb_magic(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[4] = {};
+  return in.read(magic, 4) && std::memcmp(magic, "glTF", 4) == 0;
+}
+
+// The glTF JSON document of a .gltf text or a .glb container's first (JSON) chunk.
+json gltf_document(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    if (bytes.size() >= 20 && std::memcmp(bytes.data(), "glTF", 4) == 0) {
+      uint32_t length = 0, type = 0;
+      std::memcpy(&length, bytes.data() + 12, 4);
+      std::memcpy(&type, bytes.data() + 16, 4);
+      if (type != 0x4E4F534Au || length > bytes.size() - 20) throw Error(path + ": the glb container has no JSON chunk first");
+      return json::parse(bytes.begin() + 20, bytes.begin() + 20 + std::ptrdiff_t(length));
+    }
+    return json::parse(bytes);
+  } catch (const json::exception& e) {
+    throw Error(path + ": not a valid glTF file: " + one_line(e.what()));
+  }
+}
+
+// Lets Assimp read a file that is glTF by content under a name ending in .gltf/.glb, in the same
+// folder (so that its buffers and images resolve as they would), whatever the file is called.
+class AliasIOSystem : public Assimp::DefaultIOSystem {
+ public:
+  AliasIOSystem(std::string alias, std::string real) : alias_(std::move(alias)), real_(std::move(real)) {}
+  bool Exists(const char* file) const override {
+    return DefaultIOSystem::Exists(file == alias_ ? real_.c_str() : file);
+  }
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    return DefaultIOSystem::Open(file == alias_ ? real_.c_str() : file, mode);
+  }
+
+ private:
+  std::string alias_, real_;
+};
+
+// --- textures ----------------------------------------------------------------------------------
+
+uint8_t to_byte(float v) { return uint8_t(std::lround(std::clamp(std::isfinite(v) ? v : 0.0f, 0.0f, 1.0f) * 255.0f)); }
+float linear_to_srgb(float v) {
+  v = std::clamp(std::isfinite(v) ? v : 0.0f, 0.0f, 1.0f);
+  return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
+// An image file (or encoded bytes in memory, `mem`) as 8-bit RGBA, row 0 on top: 1 channel is
+// grey, 2 grey and alpha, 3 RGB, 4 and more RGBA (the rest dropped); 16-bit integer texels are
+// rounded to 8 bits; float and half texels are linear and, for colour (`srgb`), encoded to sRGB.
+Texture read_texture(const std::string& file, const std::string& name, const std::vector<uint8_t>* mem, bool srgb,
+                     const std::string& what) {
+  std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
+  if (mem) proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(mem->data(), mem->size());
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);  // alpha as stored: straight, not premultiplied
+  auto in = OIIO::ImageInput::create(file, /*do_open=*/true, &config, proxy.get());
+  if (!in) throw Error(what + ": cannot read image " + name + ": " + one_line(OIIO::geterror()));
+  const OIIO::ImageSpec spec = in->spec();
+  if (spec.width < 1 || spec.height < 1 || spec.width > ST_MAX_TEXTURE_SIDE || spec.height > ST_MAX_TEXTURE_SIDE)
+    throw Error(what + ": image " + name + " is " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                "; a texture's sides must be 1.." + std::to_string(ST_MAX_TEXTURE_SIDE));
+  const int ch = std::max(spec.nchannels, 1);
+  std::vector<float> px(std::size_t(spec.width) * std::size_t(spec.height) * std::size_t(ch));
+  if (!in->read_image(0, 0, 0, ch, OIIO::TypeDesc::FLOAT, px.data()))
+    throw Error(what + ": cannot read image " + name + ": " + one_line(in->geterror()));
+  const bool linear = spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF ||
+                      spec.format.basetype == OIIO::TypeDesc::DOUBLE;
+  Texture t;
+  t.name = name;
+  t.width = spec.width;
+  t.height = spec.height;
+  t.srgb = srgb;
+  t.rgba.resize(t.texel_count() * 4);
+  auto colour = [&](float v) { return to_byte(linear && srgb ? linear_to_srgb(v) : v); };
+  for (std::size_t i = 0; i < t.texel_count(); ++i) {
+    const float* p = &px[i * std::size_t(ch)];
+    const float r = p[0], g = ch >= 3 ? p[1] : p[0], b = ch >= 3 ? p[2] : p[0];
+    const float a = ch == 2 ? p[1] : ch >= 4 ? p[3] : 1.0f;
+    t.rgba[4 * i + 0] = colour(r);
+    t.rgba[4 * i + 1] = colour(g);
+    t.rgba[4 * i + 2] = colour(b);
+    t.rgba[4 * i + 3] = to_byte(a);
+  }
+  return t;
+}
+
+TextureWrap to_wrap(int mode) {
+  switch (mode) {
+    case aiTextureMapMode_Clamp: return TextureWrap::ClampToEdge;
+    case aiTextureMapMode_Mirror: return TextureWrap::MirroredRepeat;
+    default: return TextureWrap::Repeat;
+  }
+}
+
+struct TextureRef {
+  std::string file;  // as the material names it
+  int uv_channel = 0;
+  TextureWrap wrap_s = TextureWrap::Repeat, wrap_t = TextureWrap::Repeat;
+  bool transformed = false;  // KHR_texture_transform (Assimp's $tex.uvtrafo)
+};
+
+std::optional<TextureRef> texture_ref(const aiMaterial& am, aiTextureType type) {
+  if (am.GetTextureCount(type) == 0) return std::nullopt;
+  aiString file;
+  if (am.Get(AI_MATKEY_TEXTURE(type, 0), file) != AI_SUCCESS || file.length == 0) return std::nullopt;
+  TextureRef r;
+  r.file = file.C_Str();
+  int uv = 0, mu = aiTextureMapMode_Wrap, mv = aiTextureMapMode_Wrap;
+  if (am.Get(AI_MATKEY_UVWSRC(type, 0), uv) == AI_SUCCESS && uv >= 0 && uv < AI_MAX_NUMBER_OF_TEXTURECOORDS) r.uv_channel = uv;
+  am.Get(AI_MATKEY_MAPPINGMODE_U(type, 0), mu);
+  am.Get(AI_MATKEY_MAPPINGMODE_V(type, 0), mv);
+  r.wrap_s = to_wrap(mu);
+  r.wrap_t = to_wrap(mv);
+  aiUVTransform xf;
+  r.transformed = am.Get(AI_MATKEY_UVTRANSFORM(type, 0), xf) == AI_SUCCESS;
+  return r;
+}
+
+// Reads the images of one file's materials; identical references share one Texture.
+class TextureReader {
+ public:
+  TextureReader(const std::string& path, const aiScene& scene, std::vector<Texture>& out)
+      : path_(path), dir_(fs::path(path).parent_path()), scene_(scene), out_(out) {}
+
+  // The base colour (with `opacity`, an OBJ map_d, whose first channel becomes the alpha;
+  // `opaque` forces alpha 255: glTF OPAQUE ignores the texture's alpha). Returns its index.
+  int32_t get(const TextureRef& colour, const TextureRef* opacity, bool opaque, const std::string& material) {
+    const std::string key = colour.file + "\n" + (opacity ? opacity->file : "") + "\n" + std::to_string(int(colour.wrap_s)) +
+                            std::to_string(int(colour.wrap_t)) + (opaque ? "o" : "");
+    if (auto it = index_.find(key); it != index_.end()) return it->second;
+    Texture t = image(colour.file, true, material, "base colour texture");
+    if (opacity) {
+      const Texture a = image(opacity->file, false, material, "opacity texture (map_d)");
+      // map_d on another grid than map_Kd: its nearest texel at each colour texel's centre
+      for (int y = 0; y < t.height; ++y)
+        for (int x = 0; x < t.width; ++x) {
+          const int ax = int((int64_t(x) * a.width + a.width / 2) / t.width) % a.width;
+          const int ay = int((int64_t(y) * a.height + a.height / 2) / t.height) % a.height;
+          t.rgba[(std::size_t(y) * std::size_t(t.width) + std::size_t(x)) * 4 + 3] =
+              a.rgba[(std::size_t(ay) * std::size_t(a.width) + std::size_t(ax)) * 4];
+        }
+      t.name += " + " + a.name;
+    }
+    if (opaque)
+      for (std::size_t i = 0; i < t.texel_count(); ++i) t.rgba[4 * i + 3] = 255;
+    t.wrap_s = colour.wrap_s;
+    t.wrap_t = colour.wrap_t;
+    out_.push_back(std::move(t));
+    return index_[key] = int32_t(out_.size() - 1);
+  }
+
+  // A map_d alone: white, its first channel the alpha.
+  int32_t opacity_only(const TextureRef& opacity, const std::string& material) {
+    const std::string key = "\n" + opacity.file + "\n" + std::to_string(int(opacity.wrap_s)) + std::to_string(int(opacity.wrap_t));
+    if (auto it = index_.find(key); it != index_.end()) return it->second;
+    Texture t = image(opacity.file, false, material, "opacity texture (map_d)");
+    for (std::size_t i = 0; i < t.texel_count(); ++i) {
+      t.rgba[4 * i + 3] = t.rgba[4 * i];
+      t.rgba[4 * i] = t.rgba[4 * i + 1] = t.rgba[4 * i + 2] = 255;
+    }
+    t.srgb = true;
+    t.wrap_s = opacity.wrap_s;
+    t.wrap_t = opacity.wrap_t;
+    out_.push_back(std::move(t));
+    return index_[key] = int32_t(out_.size() - 1);
+  }
+
+ private:
+  Texture image(const std::string& file, bool srgb, const std::string& material, const std::string& kind) {
+    const std::string what = path_ + ": " + quoted_material(material);
+    if (const aiTexture* e = scene_.GetEmbeddedTexture(file.c_str())) {
+      const std::string name = path_ + " (embedded image " + file + ")";
+      if (e->mHeight == 0) {  // encoded bytes (PNG, JPEG, ...); the hint is the format's extension
+        std::vector<uint8_t> bytes(reinterpret_cast<const uint8_t*>(e->pcData),
+                                   reinterpret_cast<const uint8_t*>(e->pcData) + e->mWidth);
+        std::string hint = e->achFormatHint;
+        if (hint.empty() || hint == "jpeg") hint = hint.empty() ? "png" : "jpg";
+        return read_texture("embedded." + hint, name, &bytes, srgb, what + " " + kind);
+      }
+      if (e->mWidth > unsigned(ST_MAX_TEXTURE_SIDE) || e->mHeight > unsigned(ST_MAX_TEXTURE_SIDE))
+        throw Error(what + " " + kind + ": image " + name + " is too large");
+      Texture t;  // raw aiTexel (BGRA) rows, top row first
+      t.name = name;
+      t.width = int(e->mWidth);
+      t.height = int(e->mHeight);
+      t.srgb = srgb;
+      t.rgba.resize(t.texel_count() * 4);
+      for (std::size_t i = 0; i < t.texel_count(); ++i) {
+        const aiTexel& tx = e->pcData[i];
+        t.rgba[4 * i] = tx.r, t.rgba[4 * i + 1] = tx.g, t.rgba[4 * i + 2] = tx.b, t.rgba[4 * i + 3] = tx.a;
+      }
+      return t;
+    }
+    if (file.rfind("data:", 0) == 0) throw Error(what + ": " + kind + ": a data URI Assimp did not decode");
+    fs::path p = fs::path(file);
+    if (p.is_relative()) p = dir_ / p;
+    const std::string resolved = p.lexically_normal().string();
+    std::error_code ec;
+    if (!fs::is_regular_file(resolved, ec))
+      throw Error(what + ": " + kind + " '" + file + "' not found (" + resolved + ")");
+    return read_texture(resolved, resolved, nullptr, srgb, what + " " + kind);
+  }
+
+  const std::string& path_;
+  fs::path dir_;
+  const aiScene& scene_;
+  std::vector<Texture>& out_;
+  std::map<std::string, int32_t> index_;
+};
+
+// --- materials ---------------------------------------------------------------------------------
+
+// The mean Fresnel reflectance of a smooth dielectric of index `ior` over a hemisphere of
+// uniformly bright directions (unpolarised; 2 ∫ F(µ) µ dµ over µ = cos θ): what a fully
+// transmissive surface still returns, 0.092 for ior 1.5.
+float mean_fresnel(float ior) {
+  if (!(ior > 1.0f) || !std::isfinite(ior)) return 0.0f;
+  const double n = ior;
+  double sum = 0;
+  constexpr int kSteps = 512;
+  for (int i = 0; i < kSteps; ++i) {
+    const double mu = (i + 0.5) / kSteps;  // cos of the angle of incidence
+    const double st2 = (1 - mu * mu) / (n * n);
+    const double ct = std::sqrt(1 - st2);
+    const double rs = (mu - n * ct) / (mu + n * ct), rp = (n * mu - ct) / (n * mu + ct);
+    sum += 0.5 * (rs * rs + rp * rp) * mu;
+  }
+  return float(2 * sum / kSteps);
+}
+
+struct ConvertedMaterial {
   Material m;
+  float environment_reflectivity = -1;
+  std::optional<TextureRef> colour, opacity;  // the textures it samples
+  bool opaque = false;                        // glTF OPAQUE: the texture's alpha is ignored
+};
+
+ConvertedMaterial convert_material(const aiMaterial& am, bool gltf, Dropped& dropped) {
+  ConvertedMaterial out;
+  Material& m = out.m;
   aiString name;
   if (am.Get(AI_MATKEY_NAME, name) == AI_SUCCESS) m.name = name.C_Str();
+  const std::string who = quoted_material(m.name);
   aiColor4D c(m.color.x, m.color.y, m.color.z, 1);
   aiString mode;
   if (am.Get(AI_MATKEY_GLTF_ALPHAMODE, mode) == AI_SUCCESS) gltf = true;
   if (gltf) {
     if (am.Get(AI_MATKEY_BASE_COLOR, c) != AI_SUCCESS) am.Get(AI_MATKEY_COLOR_DIFFUSE, c);
-    std::string alpha_mode = mode.length ? mode.C_Str() : "OPAQUE";
+    const std::string alpha_mode = mode.length ? mode.C_Str() : "OPAQUE";
+    out.colour = texture_ref(am, aiTextureType_BASE_COLOR);
+    if (!out.colour) out.colour = texture_ref(am, aiTextureType_DIFFUSE);
     float cutoff = 0.5f;
     am.Get(AI_MATKEY_GLTF_ALPHACUTOFF, cutoff);
-    // MASK with a constant factor cuts all or nothing; the triangle stays (ids are stable).
-    m.alpha = alpha_mode == "BLEND" ? c.a : alpha_mode == "MASK" ? (c.a >= cutoff ? 1.0f : 0.0f) : 1.0f;
+    cutoff = clamp01(cutoff, 0.5f);
+    // KHR_materials_transmission (+ _volume, _ior): docs/scene-format.md, "Transmission"
+    float transmission = 0, thickness = 0, distance = INFINITY, ior = 1.5f;
+    aiColor3D attenuation(1, 1, 1);
+    am.Get(AI_MATKEY_TRANSMISSION_FACTOR, transmission);
+    am.Get(AI_MATKEY_VOLUME_THICKNESS_FACTOR, thickness);
+    am.Get(AI_MATKEY_VOLUME_ATTENUATION_DISTANCE, distance);
+    am.Get(AI_MATKEY_VOLUME_ATTENUATION_COLOR, attenuation);
+    am.Get(AI_MATKEY_REFRACTI, ior);
+    transmission = clamp01(transmission, 0);
+    if (transmission > 0 && thickness > 0 && distance > 0 && std::isfinite(distance)) {
+      const float k = thickness / distance;
+      transmission *= (std::pow(clamp01(attenuation.r, 1), k) + std::pow(clamp01(attenuation.g, 1), k) +
+                       std::pow(clamp01(attenuation.b, 1), k)) / 3;
+    }
+    const float opacity = transmission > 0 ? std::max(1 - transmission, mean_fresnel(ior)) : 1.0f;
+    if (alpha_mode == "BLEND") {
+      m.alpha = c.a * opacity;
+    } else if (alpha_mode == "MASK") {
+      // the cut-off tests the texel times the factor; without a texture it is all or nothing here
+      m.alpha_cutoff = cutoff;
+      m.alpha = out.colour ? c.a : (c.a >= cutoff ? 1.0f : 0.0f);
+      if (transmission > 0) dropped.add("transmission with alphaMode MASK", who);
+    } else {
+      m.alpha = opacity;
+      out.opaque = true;
+    }
+    float metallic = 1, roughness = 1;
+    am.Get(AI_MATKEY_METALLIC_FACTOR, metallic);
+    am.Get(AI_MATKEY_ROUGHNESS_FACTOR, roughness);
+    out.environment_reflectivity = clamp01(metallic, 0) * (1 - clamp01(roughness, 1));
+    aiColor3D emissive(0, 0, 0);
+    if (am.Get(AI_MATKEY_COLOR_EMISSIVE, emissive) == AI_SUCCESS && (emissive.r > 0 || emissive.g > 0 || emissive.b > 0))
+      dropped.add("emissive colour (emissiveFactor)", who);
   } else {
     aiColor3D kd(m.color.x, m.color.y, m.color.z), ks(0, 0, 0);
     am.Get(AI_MATKEY_COLOR_DIFFUSE, kd);
@@ -223,10 +557,38 @@ Material convert_material(const aiMaterial& am, bool gltf) {
     if (am.Get(AI_MATKEY_COLOR_SPECULAR, ks) == AI_SUCCESS) m.specular = nonneg((ks.r + ks.g + ks.b) / 3, 0);
     float ns = 0;
     if (am.Get(AI_MATKEY_SHININESS, ns) == AI_SUCCESS && std::isfinite(ns) && ns > 0) m.shininess = ns;
+    out.colour = texture_ref(am, aiTextureType_DIFFUSE);
+    out.opacity = texture_ref(am, aiTextureType_OPACITY);
   }
   m.color = {nonneg(c.r, 0.8f), nonneg(c.g, 0.8f), nonneg(c.b, 0.8f)};
   m.alpha = clamp01(m.alpha, 1);
-  return m;
+
+  // every other texture kind is dropped, one warning per kind
+  for (int type = aiTextureType_NONE + 1; type <= AI_TEXTURE_TYPE_MAX; ++type) {
+    const auto t = aiTextureType(type);
+    if (t == aiTextureType_DIFFUSE || t == aiTextureType_BASE_COLOR || (!gltf && t == aiTextureType_OPACITY)) continue;
+    if (am.GetTextureCount(t) == 0) continue;
+    static const std::map<int, std::string> kGltfNames = {
+        {aiTextureType_NORMALS, "normal texture (normalTexture)"},
+        {aiTextureType_LIGHTMAP, "occlusion texture (occlusionTexture)"},
+        {aiTextureType_EMISSIVE, "emissive texture (emissiveTexture)"},
+        {aiTextureType_METALNESS, "metallic-roughness texture (metallicRoughnessTexture)"},
+        {aiTextureType_DIFFUSE_ROUGHNESS, "metallic-roughness texture (metallicRoughnessTexture)"},
+        {aiTextureType_UNKNOWN, "metallic-roughness texture (metallicRoughnessTexture)"},
+        {aiTextureType_TRANSMISSION, "transmission or thickness texture"}};
+    static const std::map<int, std::string> kObjNames = {
+        {aiTextureType_NORMALS, "normal map (norm)"}, {aiTextureType_HEIGHT, "bump map (map_Bump, bump)"},
+        {aiTextureType_SPECULAR, "specular map (map_Ks)"}, {aiTextureType_AMBIENT, "ambient map (map_Ka)"},
+        {aiTextureType_EMISSIVE, "emissive map (map_Ke)"}, {aiTextureType_SHININESS, "shininess map (map_Ns)"},
+        {aiTextureType_DISPLACEMENT, "displacement map (disp)"}, {aiTextureType_REFLECTION, "reflection map (refl)"}};
+    const auto& names = gltf ? kGltfNames : kObjNames;
+    auto it = names.find(type);
+    dropped.add(it != names.end() ? it->second : std::string(aiTextureTypeToString(t)) + " texture", who);
+  }
+  if (out.colour && out.colour->transformed) dropped.add("KHR_texture_transform", who);
+  if (out.opacity && out.colour && out.opacity->uv_channel != out.colour->uv_channel)
+    dropped.add("an opacity map on another UV set than the colour map", who);
+  return out;
 }
 
 glm::mat4 to_glm(const aiMatrix4x4& a) {
@@ -241,30 +603,266 @@ glm::vec3 unit_or(glm::vec3 v, glm::vec3 fallback) {
   return std::isfinite(len) && len > 0 ? v / len : fallback;
 }
 
+Vec3 to_vec(glm::vec3 v) { return {v.x, v.y, v.z}; }
+
+// The world transform of the node named `name` (cameras and lights are attached by name).
+std::optional<glm::mat4> node_transform(const aiNode* root, const aiString& name) {
+  const aiNode* node = root->FindNode(name);
+  if (!node) return std::nullopt;
+  glm::mat4 m = to_glm(node->mTransformation);
+  for (const aiNode* p = node->mParent; p; p = p->mParent) m = to_glm(p->mTransformation) * m;
+  return m;
+}
+
+bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// --- cameras and lights ------------------------------------------------------------------------
+
+bool set_view(MeshCamera& mc, const glm::vec3& eye, glm::vec3 dir, const glm::vec3& up, const std::string& path) {
+  if (!finite(eye) || !finite(dir) || glm::length(dir) == 0.0f || !finite(up))
+    throw Error(path + ": camera '" + mc.name + "': its node transform is degenerate or not finite");
+  dir = glm::normalize(dir);
+  mc.camera.eye = to_vec(eye);
+  mc.camera.target = to_vec(eye + dir);
+  mc.camera.up = to_vec(unit_or(up, {0, 1, 0}));
+  return true;
+}
+
+double number_or(const json& j, const char* key, double fallback) {
+  auto it = j.find(key);
+  return it != j.end() && it->is_number() ? it->get<double>() : fallback;
+}
+
+// A glTF node's local matrix: `matrix` (column-major), else T · R · S.
+glm::mat4 gltf_local(const json& node) {
+  if (auto m = node.find("matrix"); m != node.end() && m->is_array() && m->size() == 16) {
+    glm::mat4 out;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) out[c][r] = float((*m)[std::size_t(c * 4 + r)].is_number() ? (*m)[std::size_t(c * 4 + r)].get<double>() : 0);
+    return out;
+  }
+  auto vec = [&](const char* key, std::size_t n, std::vector<double> v) {
+    if (auto it = node.find(key); it != node.end() && it->is_array() && it->size() == n)
+      for (std::size_t i = 0; i < n; ++i) v[i] = (*it)[i].is_number() ? (*it)[i].get<double>() : v[i];
+    return v;
+  };
+  const auto t = vec("translation", 3, {0, 0, 0}), q = vec("rotation", 4, {0, 0, 0, 1}), s = vec("scale", 3, {1, 1, 1});
+  const glm::mat4 r = glm::mat4_cast(glm::normalize(glm::quat(float(q[3]), float(q[0]), float(q[1]), float(q[2]))));
+  glm::mat4 m = glm::translate(glm::mat4(1), glm::vec3(float(t[0]), float(t[1]), float(t[2]))) * r;
+  return glm::scale(m, glm::vec3(float(s[0]), float(s[1]), float(s[2])));
+}
+
+// glTF cameras and KHR_lights_punctual lights, read from the document: every node of the default
+// scene that carries one, in node order (a camera or light several nodes instance is listed once
+// per node; Assimp 5.2 keeps one aiCamera per camera, moves it by the node's translation twice
+// and derives the horizontal field of view from the aspect ratio, so its cameras are not used).
+void gltf_cameras_and_lights(const json& doc, const std::string& path, MeshData& out, Dropped& dropped) {
+  const json empty = json::array();
+  auto array = [&](const json& j, const char* key) -> const json& {
+    auto it = j.find(key);
+    return it != j.end() && it->is_array() ? *it : empty;
+  };
+  const json& nodes = array(doc, "nodes");
+  const json& cameras = array(doc, "cameras");
+  const json* lights = &empty;
+  if (auto e = doc.find("extensions"); e != doc.end() && e->is_object())
+    if (auto k = e->find("KHR_lights_punctual"); k != e->end() && k->is_object()) lights = &array(*k, "lights");
+  // world matrices of the default scene's nodes, depth first from its roots
+  std::vector<std::optional<glm::mat4>> world(nodes.size());
+  std::vector<std::pair<std::size_t, glm::mat4>> stack;
+  const json& scenes = array(doc, "scenes");
+  const double scene_index = number_or(doc, "scene", 0);
+  const std::size_t scene = scene_index >= 0 && scene_index < 1e9 ? std::size_t(scene_index) : std::size_t(-1);
+  if (scene < scenes.size() && scenes[scene].is_object())
+    for (const json& r : array(scenes[scene], "nodes"))
+      if (r.is_number_unsigned() && r.get<std::size_t>() < nodes.size()) stack.push_back({r.get<std::size_t>(), glm::mat4(1)});
+  while (!stack.empty()) {
+    auto [i, parent] = stack.back();
+    stack.pop_back();
+    if (world[i] || !nodes[i].is_object()) continue;  // a node reached twice (not a tree) is placed once
+    world[i] = parent * gltf_local(nodes[i]);
+    for (const json& c : array(nodes[i], "children"))
+      if (c.is_number_unsigned() && c.get<std::size_t>() < nodes.size()) stack.push_back({c.get<std::size_t>(), *world[i]});
+  }
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    if (!world[i]) continue;
+    const json& node = nodes[i];
+    const glm::mat4& w = *world[i];
+    const std::string name = node.contains("name") && node["name"].is_string() ? node["name"].get<std::string>()
+                                                                                : "node " + std::to_string(i);
+    const glm::vec3 origin(w * glm::vec4(0, 0, 0, 1)), minus_z(w * glm::vec4(0, 0, -1, 0));
+    if (auto c = node.find("camera"); c != node.end() && c->is_number_unsigned() && c->get<std::size_t>() < cameras.size()) {
+      const json& jc = cameras[c->get<std::size_t>()];
+      auto p = jc.find("perspective");
+      if (!jc.is_object() || jc.value("type", std::string()) != "perspective" || p == jc.end() || !p->is_object()) {
+        dropped.add("orthographic camera", "node '" + name + "'");
+      } else {
+        MeshCamera mc;
+        mc.name = name;
+        const double yfov = number_or(*p, "yfov", 0.8);
+        if (!(yfov > 0 && yfov < M_PI)) throw Error(path + ": camera '" + name + "': yfov " + std::to_string(yfov) + " is not in (0, pi)");
+        mc.camera.fov_y_deg = float(yfov * 180.0 / M_PI);
+        mc.camera.near = float(number_or(*p, "znear", 0.1));
+        if (!(mc.camera.near > 0)) throw Error(path + ": camera '" + name + "': znear must be positive");
+        mc.camera.far = float(number_or(*p, "zfar", 0));  // 0: infinite, set from the bounds
+        mc.aspect = float(number_or(*p, "aspectRatio", 0));
+        set_view(mc, origin, minus_z, glm::vec3(w * glm::vec4(0, 1, 0, 0)), path);
+        out.cameras.push_back(mc);
+      }
+    }
+    auto ext = node.find("extensions");
+    if (ext == node.end() || !ext->is_object()) continue;
+    auto lp = ext->find("KHR_lights_punctual");
+    if (lp == ext->end() || !lp->is_object()) continue;
+    const double light_index = number_or(*lp, "light", -1);
+    if (!(light_index >= 0 && light_index < double(lights->size()))) continue;
+    const std::size_t li = std::size_t(light_index);
+    if (!(*lights)[li].is_object()) continue;
+    const json& jl = (*lights)[li];
+    const std::string type = jl.value("type", std::string());
+    std::vector<double> colour = {1, 1, 1};
+    if (auto cj = jl.find("color"); cj != jl.end() && cj->is_array() && cj->size() == 3)
+      for (std::size_t k = 0; k < 3; ++k) colour[k] = (*cj)[k].is_number() ? (*cj)[k].get<double>() : 1;
+    const double intensity = number_or(jl, "intensity", 1);
+    Light l;
+    l.color = {nonneg(float(colour[0] * intensity), 0), nonneg(float(colour[1] * intensity), 0),
+               nonneg(float(colour[2] * intensity), 0)};
+    if (type == "directional") {
+      if (!finite(minus_z) || glm::length(minus_z) == 0.0f) throw Error(path + ": light '" + name + "': its direction is degenerate");
+      l.type = LightType::Directional;
+      l.direction = to_vec(glm::normalize(minus_z));
+    } else if (type == "point" || type == "spot") {
+      if (type == "spot") dropped.add("spot light cone (imported as a point light)", "node '" + name + "'");
+      if (!finite(origin)) throw Error(path + ": light '" + name + "': its position is not finite");
+      l.type = LightType::Point;
+      l.position = to_vec(origin);
+    } else {
+      dropped.add("light of type '" + type + "'", "node '" + name + "'");
+      continue;
+    }
+    out.lights.push_back(l);
+  }
+}
+
+// Other formats: Assimp's cameras (in their node's frame) and lights.
+void assimp_cameras_and_lights(const aiScene& sc, const std::string& path, MeshData& out, Dropped& dropped) {
+  for (unsigned i = 0; i < sc.mNumCameras; ++i) {
+    const aiCamera& ac = *sc.mCameras[i];
+    const glm::mat4 w = node_transform(sc.mRootNode, ac.mName).value_or(glm::mat4(1));
+    MeshCamera mc;
+    mc.name = ac.mName.C_Str();
+    const float aspect = ac.mAspect > 0 ? ac.mAspect : 1.0f;
+    mc.camera.fov_y_deg = float(2 * std::atan(std::tan(ac.mHorizontalFOV / 2) / aspect) * 180.0 / M_PI);
+    if (!(mc.camera.fov_y_deg > 0 && mc.camera.fov_y_deg < 180)) mc.camera.fov_y_deg = 45;
+    mc.camera.near = ac.mClipPlaneNear > 0 ? ac.mClipPlaneNear : 0.1f;
+    mc.camera.far = ac.mClipPlaneFar > mc.camera.near ? ac.mClipPlaneFar : 0.0f;
+    mc.aspect = ac.mAspect;
+    set_view(mc, glm::vec3(w * glm::vec4(ac.mPosition.x, ac.mPosition.y, ac.mPosition.z, 1)),
+             glm::vec3(w * glm::vec4(ac.mLookAt.x, ac.mLookAt.y, ac.mLookAt.z, 0)),
+             glm::vec3(w * glm::vec4(ac.mUp.x, ac.mUp.y, ac.mUp.z, 0)), path);
+    out.cameras.push_back(mc);
+  }
+  for (unsigned i = 0; i < sc.mNumLights; ++i) {
+    const aiLight& al = *sc.mLights[i];
+    const std::string name = al.mName.C_Str();
+    const glm::mat4 w = node_transform(sc.mRootNode, al.mName).value_or(glm::mat4(1));
+    Light l;
+    l.color = {nonneg(al.mColorDiffuse.r, 0), nonneg(al.mColorDiffuse.g, 0), nonneg(al.mColorDiffuse.b, 0)};
+    if (al.mType == aiLightSource_DIRECTIONAL) {
+      const glm::vec3 d = glm::vec3(w * glm::vec4(al.mDirection.x, al.mDirection.y, al.mDirection.z, 0));
+      if (!finite(d) || glm::length(d) == 0.0f) throw Error(path + ": light '" + name + "': its direction is degenerate");
+      l.type = LightType::Directional;
+      l.direction = to_vec(glm::normalize(d));
+    } else if (al.mType == aiLightSource_POINT || al.mType == aiLightSource_SPOT) {
+      if (al.mType == aiLightSource_SPOT) dropped.add("spot light cone (imported as a point light)", "node '" + name + "'");
+      const glm::vec3 p = glm::vec3(w * glm::vec4(al.mPosition.x, al.mPosition.y, al.mPosition.z, 1));
+      if (!finite(p)) throw Error(path + ": light '" + name + "': its position is not finite");
+      l.type = LightType::Point;
+      l.position = to_vec(p);
+    } else {
+      dropped.add("light of a kind other than directional, point or spot", "node '" + name + "'");
+      continue;
+    }
+    out.lights.push_back(l);
+  }
+}
+
 }  // namespace
+
+bool is_gltf_file(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return false;
+  if (has_glb_magic(path)) return true;
+  std::ifstream in(path, std::ios::binary);
+  int c = in.peek();
+  if (c == 0xEF) in.ignore(3);  // a UTF-8 byte order mark
+  while (in && std::isspace(in.peek())) in.ignore();
+  if (in.peek() != '{') return false;
+  AssetSax sax;
+  json::sax_parse(in, &sax, json::input_format_t::json, false, /*ignore_comments=*/true);
+  return sax.found;
+}
 
 MeshData import_mesh(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error("mesh file '" + path + "' not found");
   if (!fs::is_regular_file(path, ec)) throw Error("mesh file '" + path + "' is not a regular file");
   const std::string ext = lower_ext(path);
-  if (ext == ".obj") check_obj(path);
+  const bool gltf = is_gltf_file(path);
+  if (ext == ".obj" && !gltf) check_obj(path);
 
   Assimp::Importer importer;
   importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 80.0f);  // keep hard edges hard
+  std::string read_as = path;
+  if (gltf && ext != ".gltf" && ext != ".glb") {
+    read_as = path + (has_glb_magic(path) ? ".strata-alias.glb" : ".strata-alias.gltf");
+    importer.SetIOHandler(new AliasIOSystem(read_as, path));  // the importer owns it
+  }
   // No step that reorders faces or meshes: the triangle order is the scene's list order (objects'
   // ranges, the painter's draw order), though depth ties go by key id, not by it.
   const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals | aiProcess_ValidateDataStructure;
-  const aiScene* sc = importer.ReadFile(path, flags);
+  const aiScene* sc = importer.ReadFile(read_as, flags);
   if (!sc || !sc->mRootNode || (sc->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
     throw Error("cannot load mesh '" + path + "': " + one_line(importer.GetErrorString()));
 
   MeshData out;
-  const bool gltf = ext == ".gltf" || ext == ".glb";
-  for (unsigned i = 0; i < sc->mNumMaterials; ++i) out.materials.push_back(convert_material(*sc->mMaterials[i], gltf));
-  if (out.materials.empty()) out.materials.push_back(Material{});
+  Dropped dropped;
+  const json doc = gltf ? gltf_document(path) : json();
+  if (gltf) {
+    // extensions strata reads (KHR_texture_transform is named per material when met)
+    static const std::set<std::string> kKnown = {"KHR_lights_punctual", "KHR_materials_transmission",
+                                                 "KHR_materials_volume", "KHR_materials_ior",
+                                                 "KHR_texture_transform"};
+    if (auto it = doc.find("extensionsUsed"); it != doc.end() && it->is_array())
+      for (const json& e : *it) {
+        if (!e.is_string() || kKnown.count(e.get<std::string>())) continue;
+        const std::string ext_name = e.get<std::string>();
+        std::string where = "declared in extensionsUsed";
+        if (auto ms = doc.find("materials"); ms != doc.end() && ms->is_array())
+          for (std::size_t i = 0; i < ms->size(); ++i) {
+            const std::string text = (*ms)[i].dump();
+            if (text.find("\"" + ext_name + "\"") != std::string::npos) {
+              where = quoted_material((*ms)[i].value("name", std::string())) + ", materials[" + std::to_string(i) + "]";
+              break;
+            }
+          }
+        dropped.add("extension " + ext_name, where);
+      }
+  }
+
+  std::vector<ConvertedMaterial> converted;
+  for (unsigned i = 0; i < sc->mNumMaterials; ++i) converted.push_back(convert_material(*sc->mMaterials[i], gltf, dropped));
+  if (converted.empty()) converted.push_back(ConvertedMaterial{});
+  TextureReader textures(path, *sc, out.textures);
+  for (ConvertedMaterial& cm : converted) {
+    if (cm.colour) cm.m.texture = textures.get(*cm.colour, cm.opacity ? &*cm.opacity : nullptr, cm.opaque, cm.m.name);
+    else if (cm.opacity) cm.m.texture = textures.opacity_only(*cm.opacity, cm.m.name);
+    out.materials.push_back(cm.m);
+    out.environment_reflectivity.push_back(cm.environment_reflectivity);
+  }
 
   // Depth-first, children in order; explicit stack so deep hierarchies cannot overflow.
+  bool any_uvs = false;
   std::vector<std::pair<const aiNode*, glm::mat4>> stack{{sc->mRootNode, to_glm(sc->mRootNode->mTransformation)}};
   while (!stack.empty()) {
     auto [node, xf] = stack.back();
@@ -276,16 +874,34 @@ MeshData import_mesh(const std::string& path) {
     for (unsigned k = 0; k < node->mNumMeshes; ++k) {
       const aiMesh& mesh = *sc->mMeshes[node->mMeshes[k]];
       const uint32_t mat = mesh.mMaterialIndex < out.materials.size() ? mesh.mMaterialIndex : 0;
+      const ConvertedMaterial& cm = converted[mat];
+      // the UV set the material's texture reads; Assimp's v runs up from the image's bottom row
+      // (it flips glTF's), strata's down from the top: v = 1 − v
+      const unsigned channel = cm.colour ? unsigned(cm.colour->uv_channel) : cm.opacity ? unsigned(cm.opacity->uv_channel) : 0;
+      const aiVector3D* uv = mesh.HasTextureCoords(channel) ? mesh.mTextureCoords[channel] : nullptr;
+      if (uv) any_uvs = true;
+      for (unsigned ch = 0; ch < AI_MAX_NUMBER_OF_TEXTURECOORDS; ++ch)
+        if (ch != channel && mesh.HasTextureCoords(ch))
+          dropped.add("a second set of texture coordinates (" + std::string(gltf ? "TEXCOORD_" : "UV set ") +
+                          std::to_string(ch) + ")",
+                      quoted_material(cm.m.name));
+      if ((cm.colour || cm.opacity) && !uv)
+        dropped.add("a texture on a mesh without texture coordinates", quoted_material(cm.m.name));
       for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
         const aiFace& face = mesh.mFaces[f];
         if (face.mNumIndices != 3) continue;  // points and lines do not rasterize
         glm::vec3 p[3], n[3];
+        Vec2 t[3];
         for (int v = 0; v < 3; ++v) {
           const aiVector3D& a = mesh.mVertices[face.mIndices[v]];
           p[v] = glm::vec3(xf * glm::vec4(a.x, a.y, a.z, 1));
-          if (!std::isfinite(p[v].x) || !std::isfinite(p[v].y) || !std::isfinite(p[v].z))
+          if (!finite(p[v]))
             throw Error("mesh '" + path + "': triangle " + std::to_string(out.triangle_material.size()) +
                         " has a vertex with a non-finite coordinate (after the file's node transforms)");
+          if (uv) {
+            const aiVector3D& w = uv[face.mIndices[v]];
+            t[v] = {std::isfinite(w.x) ? w.x : 0.0f, std::isfinite(w.y) ? 1.0f - w.y : 0.0f};
+          }
         }
         const glm::vec3 face_n = unit_or(glm::cross(p[1] - p[0], p[2] - p[0]) * (mirrored ? -1.0f : 1.0f), {0, 0, 1});
         for (int v = 0; v < 3; ++v) {
@@ -299,16 +915,31 @@ MeshData import_mesh(const std::string& path) {
         if (mirrored) {
           std::swap(p[1], p[2]);
           std::swap(n[1], n[2]);
+          std::swap(t[1], t[2]);
         }
         for (int v = 0; v < 3; ++v) {
           out.positions.push_back({p[v].x, p[v].y, p[v].z});
           out.normals.push_back({n[v].x, n[v].y, n[v].z});
+          out.uvs.push_back(t[v]);
         }
         out.triangle_material.push_back(mat);
       }
     }
   }
+  if (!any_uvs) out.uvs.clear();
   if (out.triangle_material.empty()) throw Error("mesh '" + path + "' has no triangles");
+
+  if (gltf) gltf_cameras_and_lights(doc, path, out, dropped);
+  else assimp_cameras_and_lights(*sc, path, out, dropped);
+  // an infinite far plane: past the farthest vertex from the eye
+  for (MeshCamera& mc : out.cameras)
+    if (mc.camera.far <= mc.camera.near) {
+      float far = 0;
+      const glm::vec3 eye(mc.camera.eye.x, mc.camera.eye.y, mc.camera.eye.z);
+      for (const Vec3& p : out.positions) far = std::max(far, glm::length(glm::vec3(p.x, p.y, p.z) - eye));
+      mc.camera.far = std::max(far * 1.01f, mc.camera.near * 2);
+    }
+  dropped.print(path);
   return out;
 }
 

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 #include <iomanip>
@@ -74,7 +75,13 @@ glm::vec3 to_glm(Vec3 v) { return {v.x, v.y, v.z}; }
 bool same(const Material& a, const Material& b) {
   return a.name == b.name && a.model == b.model && a.color.x == b.color.x && a.color.y == b.color.y &&
          a.color.z == b.color.z && a.alpha == b.alpha && a.ambient == b.ambient && a.diffuse == b.diffuse &&
-         a.specular == b.specular && a.shininess == b.shininess && a.reflectivity == b.reflectivity;
+         a.specular == b.specular && a.shininess == b.shininess && a.reflectivity == b.reflectivity &&
+         a.texture == b.texture && a.alpha_cutoff == b.alpha_cutoff;
+}
+
+bool same(const Texture& a, const Texture& b) {
+  return a.name == b.name && a.width == b.width && a.height == b.height && a.srgb == b.srgb && a.wrap_s == b.wrap_s &&
+         a.wrap_t == b.wrap_t && a.rgba == b.rgba;
 }
 
 // Only the keys an object's "material" names; applied over each face material of its mesh.
@@ -98,10 +105,180 @@ struct MaterialOverride {
   }
 };
 
+// A scene being put together from meshes: per scene material, the reflectivity it takes when
+// the scene has an environment (a glTF material's metallic/roughness), or -1.
+struct Assembly {
+  Scene& s;
+  std::vector<float> environment_reflectivity;
+
+  // Appends `mesh` as one object placed by `xf`, with `over` applied to its face materials;
+  // identical materials and textures are stored once. `out_of_range(t, k)` is called (and must
+  // throw) when `xf` takes vertex k of the mesh's triangle t beyond the float range.
+  void append(const MeshData& mesh, const glm::mat4& xf, const MaterialOverride& over, Object obj,
+              const std::function<void(std::size_t, int)>& out_of_range);
+};
+
+void Assembly::append(const MeshData& mesh, const glm::mat4& xf, const MaterialOverride& over, Object obj,
+                      const std::function<void(std::size_t, int)>& out_of_range) {
+  const glm::mat3 nxf = glm::transpose(glm::inverse(glm::mat3(xf)));
+  const bool mirrored = glm::determinant(glm::mat3(xf)) < 0;  // swap two vertices: front stays outside
+  std::vector<int64_t> remap(mesh.materials.size(), -1);
+  std::vector<int32_t> texture_remap(mesh.textures.size(), -1);
+  obj.first_triangle = s.triangle_count();
+  obj.triangle_count = static_cast<uint32_t>(mesh.triangle_count());
+  // texture coordinates: 3 per triangle once any mesh has them, (0, 0) for those that have none
+  const bool with_uvs = !mesh.uvs.empty() || !s.uvs.empty();
+  if (with_uvs) s.uvs.resize(s.positions.size());
+  s.positions.reserve(s.positions.size() + mesh.positions.size());
+  s.normals.reserve(s.normals.size() + mesh.normals.size());
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    const uint32_t src = mesh.triangle_material[t];
+    if (remap[src] < 0) {
+      Material m = mesh.materials[src];
+      if (m.name.empty()) m.name = obj.name;
+      m = over.apply(m);
+      if (m.texture >= 0) {
+        int32_t& to = texture_remap[std::size_t(m.texture)];
+        if (to < 0) {
+          const Texture& tex = mesh.textures[std::size_t(m.texture)];
+          auto found = std::find_if(s.textures.begin(), s.textures.end(), [&](const Texture& o) { return same(o, tex); });
+          to = int32_t(found - s.textures.begin());
+          if (found == s.textures.end()) s.textures.push_back(tex);
+        }
+        m.texture = to;
+      }
+      const float er = over.reflectivity || src >= mesh.environment_reflectivity.size() ? -1.0f : mesh.environment_reflectivity[src];
+      std::size_t i = 0;
+      while (i < s.materials.size() && !(same(s.materials[i], m) && environment_reflectivity[i] == er)) ++i;
+      remap[src] = int64_t(i);
+      if (i == s.materials.size()) {
+        s.materials.push_back(m);
+        environment_reflectivity.push_back(er);
+      }
+    }
+    s.triangle_material.push_back(static_cast<uint32_t>(remap[src]));
+    static constexpr int kOrder[2][3] = {{0, 1, 2}, {0, 2, 1}};
+    for (int k : kOrder[mirrored]) {
+      const std::size_t v = 3 * t + std::size_t(k);
+      const Vec3 p = mesh.positions[v], nn = mesh.normals[v];
+      const glm::vec3 world(xf * glm::vec4(p.x, p.y, p.z, 1));
+      if (!std::isfinite(world.x) || !std::isfinite(world.y) || !std::isfinite(world.z)) out_of_range(t, k);
+      s.positions.push_back(to_vec(world));
+      glm::vec3 tn = nxf * to_glm(nn);
+      float len = glm::length(tn);
+      s.normals.push_back(to_vec(len > 0 && std::isfinite(len) ? tn / len : to_glm(nn)));
+      if (with_uvs) s.uvs.push_back(mesh.uvs.empty() ? Vec2{} : mesh.uvs[v]);
+    }
+  }
+  s.objects.push_back(obj);
+}
+
+// The --camera choice among a file's cameras: an index or a node's name.
+std::size_t select_camera(const std::vector<MeshCamera>& cameras, const std::string& want, const std::string& file) {
+  std::string list;
+  for (std::size_t i = 0; i < cameras.size(); ++i)
+    list += (i ? ", " : "") + std::to_string(i) + " '" + cameras[i].name + "'";
+  for (std::size_t i = 0; i < cameras.size(); ++i)
+    if (cameras[i].name == want) return i;
+  if (!want.empty() && std::all_of(want.begin(), want.end(), [](unsigned char c) { return std::isdigit(c); }) &&
+      want.size() < 9 && std::stoul(want) < cameras.size())
+    return std::stoul(want);
+  throw Error(file + ": camera '" + want + "' not found; " +
+              (cameras.empty() ? std::string("the scene has no cameras from a glTF or mesh file")
+                               : "its cameras are " + list));
+}
+
+// A view of the whole scene when the file has no camera: from +Z (the front view of glTF, whose
+// +Y is up), looking at the centre of the bounding box, at the distance where the bounding
+// sphere just fits the narrower of the two fields of view (45° vertically).
+Camera framed_camera(const Scene& s) {
+  glm::vec3 lo(INFINITY), hi(-INFINITY);
+  for (const Vec3& p : s.positions) {
+    lo = glm::min(lo, to_glm(p));
+    hi = glm::max(hi, to_glm(p));
+  }
+  Camera c;
+  if (s.positions.empty()) return c;
+  const glm::vec3 centre = 0.5f * (lo + hi);
+  float r = 0.5f * glm::length(hi - lo);
+  if (!(r > 0) || !std::isfinite(r)) r = 1;
+  const float half_v = glm::radians(c.fov_y_deg) / 2;
+  const float half_h = std::atan(std::tan(half_v) * float(s.width) / float(s.height));
+  const float d = r / std::sin(std::min(half_v, half_h));
+  c.target = to_vec(centre);
+  c.eye = to_vec(centre + glm::vec3(0, 0, d));
+  c.up = {0, 1, 0};
+  c.near = std::max((d - r) * 0.5f, d * 1e-4f);
+  c.far = (d + r) * 1.5f;
+  return c;
+}
+
+// Whether any triangle can show: a non-zero area and a material that is not fully transparent
+// (nor cut away entirely by its alpha test).
+bool has_drawable_triangle(const Scene& s) {
+  for (uint32_t t = 0; t < s.triangle_count(); ++t) {
+    const Material& m = s.materials[s.triangle_material[t]];
+    if (!(m.alpha > 0) || (m.alpha_cutoff >= 0 && m.alpha < m.alpha_cutoff)) continue;
+    const glm::dvec3 a = glm::dvec3(to_glm(s.positions[3 * t])), b = glm::dvec3(to_glm(s.positions[3 * t + 1])),
+                     c = glm::dvec3(to_glm(s.positions[3 * t + 2]));
+    const double area = glm::length(glm::cross(b - a, c - a));
+    if (area > 0 && std::isfinite(area)) return true;
+  }
+  return false;
+}
+
+// An equirectangular map file as a scene's environment (the JSON "latlong" key, --environment).
+Environment latlong_environment(const std::string& file) {
+  Environment e;
+  e.source = file;
+  e.map = load_latlong_map(file);
+  e.present = true;
+  return e;
+}
+
+// What every load ends with: the option's environment, the reflectivity of metallic materials
+// under an environment, the empty-scene check.
+void finish(Assembly& a, const LoadOptions& options) {
+  Scene& s = a.s;
+  if (!options.environment.empty()) s.environment = latlong_environment(options.environment);
+  if (s.environment.present)
+    for (std::size_t i = 0; i < s.materials.size(); ++i)
+      if (a.environment_reflectivity[i] >= 0) s.materials[i].reflectivity = a.environment_reflectivity[i];
+  if (!options.allow_empty && !has_drawable_triangle(s))
+    throw Error(s.source + ": the scene has nothing to draw (" + std::to_string(s.triangle_count()) +
+                " triangles, none with a non-zero area and a visible material); allow an empty scene with "
+                "--allow-empty (LoadOptions::allow_empty)");
+}
+
+// The camera, lights and image size from a mesh file's cameras and lights, where the JSON scene
+// (when there is one) does not give its own.
+void view_from_file(Scene& s, const std::vector<MeshCamera>& cameras, const std::vector<Light>& lights,
+                    const std::string& file, const LoadOptions& options, bool json_camera, bool json_lights,
+                    bool json_image) {
+  const MeshCamera* chosen = nullptr;
+  if (!options.camera.empty()) chosen = &cameras[select_camera(cameras, options.camera, file)];
+  else if (!json_camera && !cameras.empty()) chosen = &cameras[0];
+  if (chosen) {
+    s.camera = chosen->camera;
+    if (!json_image && chosen->aspect > 0 && std::isfinite(chosen->aspect))
+      s.width = std::clamp(int(std::lround(double(s.height) * chosen->aspect)), 1, int(ST_MAX_IMAGE_SIDE));
+  } else if (!json_camera) {
+    s.camera = framed_camera(s);
+  }
+  if (!json_lights) {
+    s.lights = lights;
+    if (s.lights.empty()) {  // as a JSON scene without "lights": a headlight along the view
+      Light head;
+      head.direction = to_vec(glm::normalize(to_glm(s.camera.target) - to_glm(s.camera.eye)));
+      s.lights.push_back(head);
+    }
+  }
+}
+
 class Reader {
  public:
-  Reader(const std::string& origin, const std::string& base_dir, const JsonPositions& pos)
-      : origin_(origin), base_dir_(base_dir), pos_(pos) {}
+  Reader(const std::string& origin, const std::string& base_dir, const JsonPositions& pos, const LoadOptions& options)
+      : origin_(origin), base_dir_(base_dir), pos_(pos), options_(options) {}
 
   Scene scene(const json& root);
 
@@ -241,13 +418,15 @@ class Reader {
   glm::mat4 transform(const Node& n, const std::string& what) const;
   MaterialOverride material(const Node& n, const std::string& what) const;
   MeshData primitive(const Node& n, const std::string& what) const;
-  void add_object(const Node& n, std::size_t index, Scene& s);
+  void add_object(const Node& n, std::size_t index, Assembly& a);
+  const MeshData& mesh_file(const Node& n, const std::string& what);
   Mirror mirror(const Node& n, const std::string& what, const Scene& s) const;
   Environment environment(const Node& n) const;
 
   const std::string& origin_;
   const std::string& base_dir_;
   const JsonPositions& pos_;
+  const LoadOptions& options_;
   std::map<std::string, MeshData> meshes_;  // a file used by several objects is read once
   const std::vector<Object>* objects_ = nullptr;  // the scene's objects, for keys that name one
 };
@@ -419,7 +598,26 @@ MeshData Reader::primitive(const Node& n, const std::string& what) const {
   fail(type_node->ptr, what + " type must be plane, quad, box, sphere or torus, got \"" + type + "\"");
 }
 
-void Reader::add_object(const Node& n, std::size_t index, Scene& s) {
+// A mesh file named by `n` (relative to the scene file), read once however many keys name it.
+const MeshData& Reader::mesh_file(const Node& n, const std::string& what) {
+  const std::string file = string(n, what);
+  if (file.empty()) fail(n.ptr, what + " must not be empty");
+  fs::path p(file);
+  if (p.is_relative() && !base_dir_.empty()) p = fs::path(base_dir_) / p;
+  const std::string resolved = p.lexically_normal().string();
+  auto it = meshes_.find(resolved);
+  if (it == meshes_.end()) {
+    try {
+      it = meshes_.emplace(resolved, import_mesh(resolved)).first;
+    } catch (const Error& e) {
+      fail(n.ptr, e.what());
+    }
+  }
+  return it->second;
+}
+
+void Reader::add_object(const Node& n, std::size_t index, Assembly& a) {
+  Scene& s = a.s;
   const std::string what = "object " + std::to_string(index);
   object(n, what, {"name", "mesh", "primitive", "transform", "material"});
   auto mesh_node = member(n, "mesh"), prim_node = member(n, "primitive");
@@ -430,21 +628,13 @@ void Reader::add_object(const Node& n, std::size_t index, Scene& s) {
   const MeshData* mesh = nullptr;
   MeshData prim;
   if (mesh_node) {
-    const std::string file = string(*mesh_node, what + " mesh");
-    if (file.empty()) fail(mesh_node->ptr, what + " mesh must not be empty");
-    fs::path p(file);
-    if (p.is_relative() && !base_dir_.empty()) p = fs::path(base_dir_) / p;
-    const std::string resolved = p.lexically_normal().string();
-    auto it = meshes_.find(resolved);
-    if (it == meshes_.end()) {
-      try {
-        it = meshes_.emplace(resolved, import_mesh(resolved)).first;
-      } catch (const Error& e) {
-        fail(mesh_node->ptr, e.what());
-      }
-    }
-    mesh = &it->second;
-    obj.name = fs::path(file).filename().string();
+    mesh = &mesh_file(*mesh_node, what + " mesh");
+    obj.name = fs::path(mesh_node->j.get<std::string>()).filename().string();
+    if (!mesh->cameras.empty() || !mesh->lights.empty())
+      warn(mesh_node->ptr, what + " mesh: its file's " + std::to_string(mesh->cameras.size()) + " camera(s) and " +
+                               std::to_string(mesh->lights.size()) +
+                               " light(s) are not used (an object takes a file's geometry; the top-level 'scene' key "
+                               "also takes its cameras and lights)");
   } else {
     prim = primitive(*prim_node, what + " primitive");
     mesh = &prim;
@@ -457,50 +647,22 @@ void Reader::add_object(const Node& n, std::size_t index, Scene& s) {
   }();
   MaterialOverride over;
   if (auto m = member(n, "material")) over = material(*m, what + " material");
-
-  const glm::mat3 nxf = glm::transpose(glm::inverse(glm::mat3(xf)));
-  const bool mirrored = glm::determinant(glm::mat3(xf)) < 0;  // swap two vertices: front stays outside
-  std::vector<int64_t> remap(mesh->materials.size(), -1);
-  obj.first_triangle = s.triangle_count();
-  obj.triangle_count = static_cast<uint32_t>(mesh->triangle_count());
-  if (uint64_t(obj.first_triangle) + mesh->triangle_count() > kMaxSceneTriangles)
-    fail(n.ptr, what + " would bring the scene to " + std::to_string(uint64_t(obj.first_triangle) + mesh->triangle_count()) +
+  if (uint64_t(s.triangle_count()) + mesh->triangle_count() > kMaxSceneTriangles)
+    fail(n.ptr, what + " would bring the scene to " + std::to_string(uint64_t(s.triangle_count()) + mesh->triangle_count()) +
                     " triangles; the limit is " + std::to_string(kMaxSceneTriangles));
-  s.positions.reserve(s.positions.size() + mesh->positions.size());
-  s.normals.reserve(s.normals.size() + mesh->normals.size());
-  for (std::size_t t = 0; t < mesh->triangle_count(); ++t) {
-    const uint32_t src = mesh->triangle_material[t];
-    if (remap[src] < 0) {
-      Material m = mesh->materials[src];
-      if (m.name.empty()) m.name = obj.name;
-      m = over.apply(m);
-      auto found = std::find_if(s.materials.begin(), s.materials.end(), [&](const Material& o) { return same(o, m); });
-      remap[src] = found - s.materials.begin();
-      if (found == s.materials.end()) s.materials.push_back(m);
-    }
-    s.triangle_material.push_back(static_cast<uint32_t>(remap[src]));
-    static constexpr int kOrder[2][3] = {{0, 1, 2}, {0, 2, 1}};
-    for (int k : kOrder[mirrored]) {
-      const Vec3 p = mesh->positions[3 * t + std::size_t(k)], nn = mesh->normals[3 * t + std::size_t(k)];
-      const glm::vec3 world(xf * glm::vec4(p.x, p.y, p.z, 1));
-      if (!std::isfinite(world.x) || !std::isfinite(world.y) || !std::isfinite(world.z))
-        fail(member(n, "transform") ? member(n, "transform")->ptr : n.ptr,
-             what + ": the transform takes vertex " + std::to_string(k) + " of triangle " + std::to_string(t) +
-                 " beyond the float range");
-      s.positions.push_back(to_vec(world));
-      glm::vec3 tn = nxf * to_glm(nn);
-      float len = glm::length(tn);
-      s.normals.push_back(to_vec(len > 0 && std::isfinite(len) ? tn / len : to_glm(nn)));
-    }
-  }
-  s.objects.push_back(obj);
+  a.append(*mesh, xf, over, obj, [&](std::size_t t, int k) {
+    fail(member(n, "transform") ? member(n, "transform")->ptr : n.ptr,
+         what + ": the transform takes vertex " + std::to_string(k) + " of triangle " + std::to_string(t) +
+             " beyond the float range");
+  });
 }
 
 Scene Reader::scene(const json& root) {
   Scene s;
   s.source = origin_;
+  Assembly a{s, {}};
   const Node top{root, ""};
-  object(top, "the scene", {"camera", "image", "lights", "objects", "mirrors", "environment"});
+  object(top, "the scene", {"scene", "camera", "image", "lights", "objects", "mirrors", "environment"});
 
   if (auto m = member(top, "camera")) camera(*m, s.camera);
   if (auto m = member(top, "image")) image(*m, s);
@@ -508,14 +670,39 @@ Scene Reader::scene(const json& root) {
     if (!m->j.is_array()) fail(m->ptr, "lights must be an array, got " + describe(m->j));
     for (std::size_t i = 0; i < m->j.size(); ++i)
       s.lights.push_back(light(Node{m->j[i], json_pointer_child(m->ptr, i)}, "light " + std::to_string(i)));
-  } else {
-    Light head;  // no "lights" key: a white headlight along the view direction
-    head.direction = to_vec(glm::normalize(to_glm(s.camera.target) - to_glm(s.camera.eye)));
-    s.lights.push_back(head);
+  }
+  // "scene": a glTF (or other mesh) file whose objects come first, with its cameras and lights
+  const MeshData* file = nullptr;
+  std::string file_name;
+  if (auto m = member(top, "scene")) {
+    file = &mesh_file(*m, "scene");
+    file_name = m->j.get<std::string>();
+    if (uint64_t(file->triangle_count()) > kMaxSceneTriangles)
+      fail(m->ptr, "scene: the file has " + std::to_string(file->triangle_count()) + " triangles; the limit is " +
+                       std::to_string(kMaxSceneTriangles));
+    Object obj;
+    obj.name = fs::path(file_name).filename().string();
+    a.append(*file, glm::mat4(1), {}, obj, [&](std::size_t, int) {});
   }
   if (auto m = member(top, "objects")) {
     if (!m->j.is_array()) fail(m->ptr, "objects must be an array, got " + describe(m->j));
-    for (std::size_t i = 0; i < m->j.size(); ++i) add_object(Node{m->j[i], json_pointer_child(m->ptr, i)}, i, s);
+    for (std::size_t i = 0; i < m->j.size(); ++i) add_object(Node{m->j[i], json_pointer_child(m->ptr, i)}, i, a);
+  }
+  const bool json_camera = member(top, "camera").has_value(), json_lights = member(top, "lights").has_value();
+  if (file) {
+    try {
+      view_from_file(s, file->cameras, file->lights, file_name, options_, json_camera,
+                     json_lights, member(top, "image").has_value());
+    } catch (const Error& e) {
+      fail(member(top, "scene")->ptr, e.what());
+    }
+  } else {
+    if (!options_.camera.empty()) select_camera({}, options_.camera, origin_);  // throws: no file cameras
+    if (!json_lights) {  // no "lights" key: a white headlight along the view direction
+      Light head;
+      head.direction = to_vec(glm::normalize(to_glm(s.camera.target) - to_glm(s.camera.eye)));
+      s.lights.push_back(head);
+    }
   }
   if (auto m = member(top, "environment")) {
     objects_ = &s.objects;
@@ -526,6 +713,7 @@ Scene Reader::scene(const json& root) {
     for (std::size_t i = 0; i < m->j.size(); ++i)
       s.mirrors.push_back(mirror(Node{m->j[i], json_pointer_child(m->ptr, i)}, "mirror " + std::to_string(i), s));
   }
+  finish(a, options_);
   return s;
 }
 
@@ -557,8 +745,13 @@ Environment Reader::environment(const Node& n) const {
   };
   if (auto f = member(n, "latlong")) {
     ++kinds;
-    e.source = path_of(*f);
-    load(*f, [&] { return load_latlong_map(e.source); });
+    try {
+      Environment loaded = latlong_environment(path_of(*f));
+      e.source = loaded.source;
+      e.map = std::move(loaded.map);
+    } catch (const Error& err) {
+      fail(f->ptr, err.what());
+    }
   }
   if (auto f = member(n, "cross")) {
     ++kinds;
@@ -655,7 +848,8 @@ std::string position_prefix(const std::string& origin, std::size_t line, std::si
 
 }  // namespace
 
-Scene parse_scene(const std::string& json_text, const std::string& origin, const std::string& base_dir) {
+Scene parse_scene(const std::string& json_text, const std::string& origin, const std::string& base_dir,
+                  const LoadOptions& options) {
   if (json_text.size() > kMaxSceneBytes)
     throw Error(origin + ": the scene text has " + std::to_string(json_text.size()) + " bytes, more than the limit of " +
                 std::to_string(kMaxSceneBytes) + " (geometry belongs in mesh files)");
@@ -692,22 +886,60 @@ Scene parse_scene(const std::string& json_text, const std::string& origin, const
     throw Error(position_prefix(origin, std::size_t(p.line), std::size_t(p.column)) + "duplicate key '" +
                 d.substr(d.rfind('/') + 1) + "' (at " + d + ")");
   }
-  Scene s = Reader(origin, base_dir, pos).scene(root);
+  Scene s = Reader(origin, base_dir, pos, options).scene(root);
   validate(s);  // what a scene built in code must pass too (the Reader above gives file positions)
   return s;
 }
 
-Scene load_scene(const std::string& path) {
+namespace {
+
+// A mesh file as a whole scene: its geometry as one object, its cameras (or one framed on it),
+// its lights (or a headlight).
+Scene mesh_scene(const std::string& path, const LoadOptions& options) {
+  Scene s;
+  s.source = path;
+  Assembly a{s, {}};
+  const MeshData mesh = import_mesh(path);
+  if (uint64_t(mesh.triangle_count()) > kMaxSceneTriangles)
+    throw Error(path + ": the file has " + std::to_string(mesh.triangle_count()) + " triangles; the limit is " +
+                std::to_string(kMaxSceneTriangles));
+  Object obj;
+  obj.name = fs::path(path).filename().string();
+  a.append(mesh, glm::mat4(1), {}, obj, [](std::size_t, int) {});
+  view_from_file(s, mesh.cameras, mesh.lights, path, options, false, false, false);
+  finish(a, options);
+  validate(s);
+  return s;
+}
+
+// A JSON scene begins (after white space) with '{', or with a comment; or is named .json.
+bool looks_like_json(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[64] = {};
+  in.read(head, sizeof head);
+  const std::size_t n = std::size_t(in.gcount());
+  std::size_t i = n >= 3 && std::memcmp(head, "\xEF\xBB\xBF", 3) == 0 ? 3 : 0;
+  while (i < n && std::isspace(static_cast<unsigned char>(head[i]))) ++i;
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext == ".json" || n == 0 || (i < n && (head[i] == '{' || head[i] == '[' || head[i] == '/'));
+}
+
+}  // namespace
+
+Scene load_scene(const std::string& path, const LoadOptions& options) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw Error(path + ": cannot read scene file: it is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open scene file: " + std::strerror(errno));
+  // a glTF by content (whatever its name), or a mesh file that is not JSON: a scene by itself
+  if (is_gltf_file(path) || (fs::is_regular_file(path, ec) && !looks_like_json(path))) return mesh_scene(path, options);
   // Bounded read: one byte past the limit is enough to reject the file (which may be a pipe).
   std::string text;
   char chunk[65536];
   while (text.size() <= kMaxSceneBytes && in.read(chunk, sizeof chunk).gcount() > 0) text.append(chunk, std::size_t(in.gcount()));
   if (in.bad()) throw Error(path + ": cannot read scene file: " + std::strerror(errno));
-  return parse_scene(text, path, fs::path(path).parent_path().string());
+  return parse_scene(text, path, fs::path(path).parent_path().string(), options);
 }
 
 Scene default_scene() { return parse_scene(default_scene_json(), "<default scene>", ""); }

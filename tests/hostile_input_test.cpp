@@ -43,7 +43,12 @@ class Hostile : public ::testing::Test {
   void write(const std::string& name, const std::string& bytes) const {
     std::ofstream(path(name), std::ios::binary) << bytes;
   }
-  Scene parse(const std::string& text) const { return parse_scene(text, "test.json", dir_.string()); }
+  // empty scenes allowed: these tests probe one key at a time (import_test.cpp tests the default)
+  Scene parse(const std::string& text) const {
+    LoadOptions allow_empty;
+    allow_empty.allow_empty = true;
+    return parse_scene(text, "test.json", dir_.string(), allow_empty);
+  }
   std::string error_of(const std::string& text) const {
     try {
       parse(text);

@@ -16,7 +16,13 @@ namespace {
 
 const std::string kData = STRATA_TEST_DATA_DIR;
 
-Scene parse(const std::string& text) { return parse_scene(text, "test.json", kData); }
+// These tests look at one key at a time, most of them in scenes without objects: empty scenes
+// are allowed here (that they are an error by default is tested in import_test.cpp).
+Scene parse(const std::string& text) {
+  LoadOptions allow_empty;
+  allow_empty.allow_empty = true;
+  return parse_scene(text, "test.json", kData, allow_empty);
+}
 
 std::string error_of(const std::string& text) {
   try {

@@ -224,14 +224,34 @@ std::vector<uint32_t> key_ids(const Scene& scene);
 // lies in the mirror's plane (the loader does, for the scenes it reads).
 void validate(const Scene& scene);
 
-// Loads a JSON scene file (docs/scene-format.md). Meshes are resolved relative to the file.
-// Throws strata::Error naming the file and the place (line:column) of the problem; the scene it
-// returns has passed validate() (which names the field where the file gives no position).
-Scene load_scene(const std::string& path);
+// What a load may do besides reading the file (the command line's --camera, --environment and
+// --allow-empty).
+struct LoadOptions {
+  // A scene with no drawable triangle (none with a non-zero area and a material that can show)
+  // is an error unless this is set.
+  bool allow_empty = false;
+  // The camera of a glTF (or other mesh) file to view it from: its index in the file's camera
+  // list or its node's name; empty: the JSON scene's own camera if it gives one, else the file's
+  // first camera, else one framed on the scene's bounds. A camera the file does not have is an
+  // error listing the cameras it has.
+  std::string camera;
+  // An environment map file (an equirectangular .exr or .hdr, as the JSON environment key's
+  // "latlong") given to the scene, replacing the scene's own; empty: none.
+  std::string environment;
+};
+
+// Loads a scene file (docs/scene-format.md): a JSON scene, or a mesh file that is a scene by
+// itself: glTF 2.0 (.gltf, .glb, or any file that is glTF by its content), OBJ/MTL or another
+// format Assimp reads, with its cameras, lights, materials and textures. Meshes and images are
+// resolved relative to the file. Throws strata::Error naming the file and the place
+// (line:column) of the problem; the scene it returns has passed validate() (which names the
+// field where the file gives no position). Features a file holds that strata does not import
+// are one warning on stderr per kind.
+Scene load_scene(const std::string& path, const LoadOptions& options = {});
 
 // Parses a JSON scene from text; `origin` names it in messages and `base_dir` resolves meshes.
 Scene parse_scene(const std::string& json_text, const std::string& origin,
-                  const std::string& base_dir);
+                  const std::string& base_dir, const LoadOptions& options = {});
 
 // The built-in demo scene: overlapping and intersecting transparent objects on an opaque floor.
 // Needs no files.
