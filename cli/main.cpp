@@ -166,6 +166,7 @@ struct RenderArgs {
   std::string pattern = strata::to_string(strata::RenderOptions{}.pattern);
   std::string reflections = strata::to_string(strata::RenderOptions{}.reflections);
   std::string envmap;  // as loaded
+  strata::LoadOptions load;  // --camera, --environment, --allow-empty
   strata::RenderOptions options;
   int repeat = 1;
   bool reference = true;
@@ -206,7 +207,10 @@ int run_render(RenderArgs a) {
   const std::string& out = a.out;
   const std::string& stats_path = a.stats;
   const int repeat = a.repeat;
-  strata::Scene scene = a.scene.empty() ? strata::default_scene() : strata::load_scene(a.scene);
+  // the demo scene is default_scene(), loaded with the options (it takes --environment too)
+  strata::Scene scene = a.scene.empty()
+                            ? strata::parse_scene(strata::default_scene_json(), "<default scene>", "", a.load)
+                            : strata::load_scene(a.scene, a.load);
   strata::RenderOptions opt = a.options;
   opt.method = parse_flag("--method", a.method, strata::parse_method);
   opt.pattern = parse_flag("--pattern", a.pattern, strata::parse_stipple_pattern);
@@ -368,7 +372,18 @@ int main(int argc, char** argv) {
   auto* render = app.add_subcommand("render", "render a scene (the built-in demo scene when none is given)");
   RenderArgs ra;
   const std::string formats = writable_formats();
-  render->add_option("scene", ra.scene, "scene file (JSON, docs/scene-format.md) (default: the built-in demo scene)");
+  render->add_option("scene", ra.scene,
+                     "scene file: JSON (docs/scene-format.md), or a glTF (.gltf, .glb), OBJ or other mesh file "
+                     "rendered as a scene (default: the built-in demo scene)");
+  render->add_option("--camera", ra.load.camera,
+                     "glTF and mesh files (also a JSON scene's \"scene\" file): view from this camera, its index or "
+                     "node name (default: the JSON scene's camera, else the file's first, else one framed on the "
+                     "scene)");
+  render->add_option("--environment", ra.load.environment,
+                     "give the scene this environment map, an equirectangular .exr or .hdr (as the JSON key "
+                     "environment.latlong), replacing its own (default: the scene's)");
+  render->add_flag("--allow-empty", ra.load.allow_empty,
+                   "render a scene with nothing to draw instead of failing (default: off)");
   render->add_option("--device", device, "OpenCL device, as the global --device (default: as there)");
   render->add_option("--method", ra.method,
                      "method name, one of `strata methods` (default: abuffer, the exact composite)");

@@ -26,6 +26,7 @@
 #include <utility>
 #include <vector>
 
+#include "asset_writer.hpp"
 #include "strata/renderer.hpp"
 #include "strata/version.hpp"
 
@@ -332,6 +333,90 @@ TEST_F(Cli, SceneSyntaxErrorNamesFileLineColumn) {
   // the stray second comma is line 3, column 22 (1-based)
   std::string scene = write_file("broken.json", "{\n  \"camera\": {\n    \"eye\": [0, 0, 5],,\n  }\n}\n");
   expect_one_line_error({"render", scene, "-o", path("x.png")}, "broken.json:3:22");
+}
+
+// --- glTF and OBJ files as scenes ---------------------------------------------------------------------
+
+namespace {
+
+// A unit quad facing +Z at the origin, a sun, and two cameras at (0, 0, 3): "front" looking at
+// it (down −Z), "away" turned 180° about Y (looking along +Z, at nothing).
+void write_quad_gltf(const std::string& file) {
+  strata_test::Gltf g;
+  g.doc["extensionsUsed"] = {"KHR_lights_punctual"};
+  g.doc["materials"] = {{{"name", "red"}, {"pbrMetallicRoughness", {{"baseColorFactor", {1, 0, 0, 1}}}}}};
+  g.node({{"name", "quad"},
+          {"mesh", g.mesh({-0.5f, -0.5f, 0, 0.5f, -0.5f, 0, 0.5f, 0.5f, 0, -0.5f, 0.5f, 0}, {}, {0, 1, 2, 0, 2, 3}, 0)}});
+  g.doc["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 0.1}, {"zfar", 10}}}}};
+  g.node({{"name", "front"}, {"camera", 0}, {"translation", {0, 0, 3}}});
+  g.node({{"name", "away"}, {"camera", 0}, {"translation", {0, 0, 3}}, {"rotation", {0, 1, 0, 0}}});
+  g.doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "directional"}}};
+  g.node({{"name", "sun"}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  g.write_gltf(file, "quad.bin");
+}
+
+size_t covered_pixels(const std::string& png) {
+  strata::Image img = strata::read_image(png);
+  size_t covered = 0;
+  for (size_t i = 3; i < img.rgba.size(); i += 4) covered += img.rgba[i] > 0.0f;
+  return covered;
+}
+
+}  // namespace
+
+TEST_F(Cli, GltfRendersFromItsCamera) {
+  write_quad_gltf(path("quad.gltf"));
+  RunResult r = run_cli({"render", path("quad.gltf"), "--size", "64x48", "-o", path("front.png")});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_TRUE(r.err.empty()) << describe(r);  // no "unknown key" warnings: it is read as glTF
+  const size_t front = covered_pixels(path("front.png"));
+  // the quad (1 wide at distance 3, 0.8 rad vertically) covers about a third of the rows
+  EXPECT_GT(front, 64u * 48u / 20) << "the file's first camera looks at the quad";
+  EXPECT_LT(front, 64u * 48u / 2);
+  r = run_cli({"render", path("quad.gltf"), "--camera", "away", "--size", "64x48", "-o", path("away.png")});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(covered_pixels(path("away.png")), 0u) << "--camera away looks away from the quad";
+  r = run_cli({"render", path("quad.gltf"), "--camera", "0", "--size", "64x48", "-o", path("zero.png")});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(covered_pixels(path("zero.png")), front);
+}
+
+TEST_F(Cli, BadCameraListsTheFilesCameras) {
+  write_quad_gltf(path("quad.gltf"));
+  expect_one_line_error({"render", path("quad.gltf"), "--camera", "top", "-o", path("x.png")},
+                        "camera 'top' not found; its cameras are 0 'front', 1 'away'");
+  expect_one_line_error({"render", "--camera", "1", "-o", path("x.png")},
+                        "<default scene>: camera '1' not found; the scene has no cameras from a glTF or mesh file");
+}
+
+TEST_F(Cli, ObjIsASceneFramedOnItsBounds) {
+  std::string obj = write_file("tri.obj", "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n");
+  RunResult r = run_cli({"render", obj, "--size", "64x48", "-o", path("tri.png")});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_TRUE(r.err.empty()) << describe(r);
+  EXPECT_GT(covered_pixels(path("tri.png")), 64u * 48u / 10);
+}
+
+TEST_F(Cli, EmptySceneIsAnErrorUnlessAllowed) {
+  std::string scene = write_file("typo.json", R"({"objcts": []})");
+  RunResult r = run_cli({"render", scene, "-o", path("x.png")});
+  EXPECT_EQ(r.exit_code, 1) << describe(r);
+  // the warning about the key, then the one-line error
+  EXPECT_EQ(line_count(r.err), 2u) << describe(r);
+  EXPECT_NE(r.err.find("did you mean 'objects'?"), std::string::npos) << describe(r);
+  EXPECT_NE(r.err.find("strata: " + scene + ": the scene has nothing to draw"), std::string::npos) << describe(r);
+  EXPECT_FALSE(fs::exists(path("x.png")));
+  r = run_cli({"render", write_file("empty.json", "{}"), "--allow-empty", "--size", "16x16", "-o", path("y.png")});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(covered_pixels(path("y.png")), 0u);
+}
+
+TEST_F(Cli, EnvironmentOption) {
+  std::vector<float> sky(8 * 4 * 4, 0.25f);
+  strata_test::write_image_file(path("sky.exr"), 8, 4, 4, OIIO::TypeDesc::FLOAT, sky.data());
+  RunResult r = run_cli({"render", "--environment", path("sky.exr"), "--size", "32x24", "--no-reference", "-o", path("x.png")});
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  expect_one_line_error({"render", "--environment", path("nowhere.exr"), "-o", path("x.png")}, "nowhere.exr");
 }
 
 TEST_F(Cli, UnknownMethod) {
