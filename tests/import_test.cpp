@@ -396,6 +396,40 @@ TEST_F(Import, EveryDroppedFeatureIsOneWarningNamingTheMaterial) {
     EXPECT_EQ(err.compare(at, path("m.gltf").size() + 11, path("m.gltf") + ": warning: "), 0) << err.substr(at);
 }
 
+TEST_F(Import, DroppedCamerasLightsAndMaterialCombinations) {
+  write_png(path("tex.png"), 4, 2, 4, asymmetric_rgba());
+  Gltf g;
+  g.doc["extensionsUsed"] = {"KHR_lights_punctual", "KHR_materials_transmission"};
+  g.image("tex.png", "", false);
+  g.doc["textures"] = {{{"source", 0}}};
+  g.doc["materials"] = {
+      {{"name", "masked glass"}, {"alphaMode", "MASK"},
+       {"extensions", {{"KHR_materials_transmission", {{"transmissionFactor", 0.5}}}}}},
+      {{"name", "no coordinates"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+  g.node({{"mesh", g.mesh(kTri, {}, kTriIdx, 0)}});
+  g.node({{"mesh", g.mesh(kTri, {}, kTriIdx, 1)}});
+  g.doc["cameras"] = {{{"type", "orthographic"}, {"orthographic", {{"xmag", 1}, {"ymag", 1}, {"znear", 0.1}, {"zfar", 10}}}}};
+  g.node({{"name", "flat view"}, {"camera", 0}, {"translation", {0, 0, 4}}});
+  g.doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "spot"}, {"spot", json::object()}},
+                                                          {{"type", "spot"}, {"spot", {{"outerConeAngle", 0.3}}}}};
+  g.node({{"name", "lamp a"}, {"translation", {0, 3, 0}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  g.node({{"name", "lamp b"}, {"translation", {0, 4, 0}}, {"extensions", {{"KHR_lights_punctual", {{"light", 1}}}}}});
+  g.write_gltf(path("m.gltf"), "m.bin");
+  Scene s = load(path("m.gltf"));
+  EXPECT_EQ(material_named(s, "masked glass").alpha, 1.0f);  // the mask kept, the transmission dropped
+  EXPECT_EQ(material_named(s, "masked glass").alpha_cutoff, 0.5f);
+  EXPECT_NE(err.find("transmission with alphaMode MASK is not imported (material 'masked glass')"), std::string::npos) << err;
+  EXPECT_NE(err.find("a texture on a mesh without texture coordinates is not imported (material 'no coordinates')"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("orthographic camera is not imported (node 'flat view')"), std::string::npos) << err;
+  EXPECT_NE(err.find("spot light cone (imported as a point light) is not imported (node 'lamp a' and 1 more)"),
+            std::string::npos) << err;
+  EXPECT_EQ(lines(err), 4u) << err;
+  ASSERT_EQ(s.lights.size(), 2u);
+  EXPECT_VEC3(s.lights[1].position, 0, 4, 0, 0);
+  EXPECT_VEC3(s.camera.target, 0.5, 0.5, 0, 1e-6);  // no perspective camera: framed
+}
+
 TEST_F(Import, TextureOnASecondUvSetUsesThatSet) {
   write_png(path("tex.png"), 4, 2, 4, asymmetric_rgba());
   Gltf g;
