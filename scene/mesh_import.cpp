@@ -264,19 +264,26 @@ bool has_glb_magic(const std::string& path) {
   return in.read(magic, 4) && std::memcmp(magic, "glTF", 4) == 0;
 }
 
-// The glTF JSON document of a .gltf text or a .glb container's first (JSON) chunk.
+// The glTF JSON document of a .gltf text or a .glb container's first (JSON) chunk (only that
+// chunk is read: the binary one may be large).
 json gltf_document(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
-    if (bytes.size() >= 20 && std::memcmp(bytes.data(), "glTF", 4) == 0) {
+    if (has_glb_magic(path)) {
+      char header[20];
+      if (!in.read(header, sizeof header)) throw Error(path + ": the glb container is shorter than its header");
       uint32_t length = 0, type = 0;
-      std::memcpy(&length, bytes.data() + 12, 4);
-      std::memcpy(&type, bytes.data() + 16, 4);
-      if (type != 0x4E4F534Au || length > bytes.size() - 20) throw Error(path + ": the glb container has no JSON chunk first");
-      return json::parse(bytes.begin() + 20, bytes.begin() + 20 + std::ptrdiff_t(length));
+      std::memcpy(&length, header + 12, 4);
+      std::memcpy(&type, header + 16, 4);
+      std::error_code ec;
+      const auto size = fs::file_size(path, ec);
+      if (type != 0x4E4F534Au || ec || uint64_t(length) + 20 > uint64_t(size))
+        throw Error(path + ": the glb container does not begin with a whole JSON chunk");
+      std::string text(length, '\0');
+      in.read(text.data(), std::streamsize(length));
+      return json::parse(text);
     }
-    return json::parse(bytes);
+    return json::parse(in);
   } catch (const json::exception& e) {
     throw Error(path + ": not a valid glTF file: " + one_line(e.what()));
   }
@@ -321,10 +328,7 @@ Texture read_texture(const std::string& file, const std::string& name, const std
   if (spec.width < 1 || spec.height < 1 || spec.width > ST_MAX_TEXTURE_SIDE || spec.height > ST_MAX_TEXTURE_SIDE)
     throw Error(what + ": image " + name + " is " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
                 "; a texture's sides must be 1.." + std::to_string(ST_MAX_TEXTURE_SIDE));
-  const int ch = std::max(spec.nchannels, 1);
-  std::vector<float> px(std::size_t(spec.width) * std::size_t(spec.height) * std::size_t(ch));
-  if (!in->read_image(0, 0, 0, ch, OIIO::TypeDesc::FLOAT, px.data()))
-    throw Error(what + ": cannot read image " + name + ": " + one_line(in->geterror()));
+  const int ch = std::clamp(spec.nchannels, 1, 4);  // the first four channels
   const bool linear = spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF ||
                       spec.format.basetype == OIIO::TypeDesc::DOUBLE;
   Texture t;
@@ -334,14 +338,26 @@ Texture read_texture(const std::string& file, const std::string& name, const std
   t.srgb = srgb;
   t.rgba.resize(t.texel_count() * 4);
   auto colour = [&](float v) { return to_byte(linear && srgb ? linear_to_srgb(v) : v); };
-  for (std::size_t i = 0; i < t.texel_count(); ++i) {
-    const float* p = &px[i * std::size_t(ch)];
-    const float r = p[0], g = ch >= 3 ? p[1] : p[0], b = ch >= 3 ? p[2] : p[0];
-    const float a = ch == 2 ? p[1] : ch >= 4 ? p[3] : 1.0f;
-    t.rgba[4 * i + 0] = colour(r);
-    t.rgba[4 * i + 1] = colour(g);
-    t.rgba[4 * i + 2] = colour(b);
-    t.rgba[4 * i + 3] = to_byte(a);
+  auto convert = [&](const float* px, std::size_t first, std::size_t count) {
+    for (std::size_t i = 0; i < count; ++i) {
+      const float* p = &px[i * std::size_t(ch)];
+      const float r = p[0], g = ch >= 3 ? p[1] : p[0], b = ch >= 3 ? p[2] : p[0];
+      const float a = ch == 2 ? p[1] : ch >= 4 ? p[3] : 1.0f;
+      uint8_t* o = &t.rgba[4 * (first + i)];
+      o[0] = colour(r), o[1] = colour(g), o[2] = colour(b), o[3] = to_byte(a);
+    }
+  };
+  // float texels a block of rows at a time (a whole 16384² image as floats would take 4 GiB and
+  // more), or at once for a tiled file
+  const int rows = spec.tile_width > 0 ? spec.height : std::min(spec.height, 64);
+  std::vector<float> px(std::size_t(spec.width) * std::size_t(rows) * std::size_t(ch));
+  for (int y = 0; y < spec.height; y += rows) {
+    const int n = std::min(rows, spec.height - y);
+    const bool ok = spec.tile_width > 0
+                        ? in->read_image(0, 0, 0, ch, OIIO::TypeDesc::FLOAT, px.data())
+                        : in->read_scanlines(0, 0, spec.y + y, spec.y + y + n, 0, 0, ch, OIIO::TypeDesc::FLOAT, px.data());
+    if (!ok) throw Error(what + ": cannot read image " + name + ": " + one_line(in->geterror()));
+    convert(px.data(), std::size_t(y) * std::size_t(spec.width), std::size_t(n) * std::size_t(spec.width));
   }
   return t;
 }

@@ -472,6 +472,21 @@ TEST_F(Import, ImageFormatsBecome8BitRgba) {
   EXPECT_EQ(s.textures[2].rgba, (std::vector<uint8_t>{0, 255, 153, 255}));
 }
 
+TEST_F(Import, TallImagesAreReadWhole) {
+  // 3x150 RGB: read in blocks of rows; every texel (x, y) is (x, y, y / 2)
+  std::vector<uint8_t> px;
+  for (int y = 0; y < 150; ++y)
+    for (int x = 0; x < 3; ++x) px.insert(px.end(), {uint8_t(x), uint8_t(y), uint8_t(y / 2)});
+  write_png(path("tall.png"), 3, 150, 3, px);
+  write_text(path("m.mtl"), "newmtl tall\nmap_Kd tall.png\n");
+  write_text(path("m.obj"), "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl tall\nf 1/1 2/1 3/1\n");
+  Scene s = load(path("m.obj"));
+  ASSERT_EQ(s.textures.size(), 1u);
+  ASSERT_EQ(s.textures[0].height, 150);
+  for (std::size_t i = 0; i < 3 * 150; ++i)
+    for (std::size_t k = 0; k < 4; ++k) ASSERT_EQ(s.textures[0].rgba[4 * i + k], k == 3 ? 255 : px[3 * i + k]) << i;
+}
+
 // --- OBJ / MTL ----------------------------------------------------------------------------------------
 
 TEST_F(Import, ObjTexturesAlphaMapsAndUvOrientation) {
