@@ -7,6 +7,7 @@
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <array>
 #include <assimp/Importer.hpp>
 #include <cerrno>
 #include <cfloat>
@@ -375,6 +376,9 @@ struct TextureRef {
   int uv_channel = 0;
   TextureWrap wrap_s = TextureWrap::Repeat, wrap_t = TextureWrap::Repeat;
   bool transformed = false;  // KHR_texture_transform (Assimp's $tex.uvtrafo)
+  // glTF's KHR_texture_transform as read from the document: u' = m[0] u + m[1] v + m[2],
+  // v' = m[3] u + m[4] v + m[5], in glTF's (and strata's) texture coordinates
+  std::optional<std::array<float, 6>> uv_transform;
 };
 
 std::optional<TextureRef> texture_ref(const aiMaterial& am, aiTextureType type) {
@@ -506,6 +510,32 @@ float mean_fresnel(float ior) {
   return float(2 * sum / kSteps);
 }
 
+// A base colour texture's KHR_texture_transform (offset, rotation, scale; its texCoord replaces
+// the texture's): the matrix T(offset) · R(rotation) · S(scale) of the extension's definition.
+void gltf_texture_transform(const json& material, TextureRef& ref) {
+  const json* info = &material;
+  for (const char* key : {"pbrMetallicRoughness", "baseColorTexture", "extensions", "KHR_texture_transform"}) {
+    auto it = info->find(key);
+    if (it == info->end() || !it->is_object()) return;
+    info = &*it;
+  }
+  auto pair = [&](const char* key, float x, float y) {
+    auto it = info->find(key);
+    if (it != info->end() && it->is_array() && it->size() == 2 && (*it)[0].is_number() && (*it)[1].is_number())
+      return std::array<float, 2>{(*it)[0].get<float>(), (*it)[1].get<float>()};
+    return std::array<float, 2>{x, y};
+  };
+  const auto offset = pair("offset", 0, 0), scale = pair("scale", 1, 1);
+  const auto r = info->find("rotation");
+  const float rotation = r != info->end() && r->is_number() ? r->get<float>() : 0.0f;
+  const float c = std::cos(rotation), s = std::sin(rotation);
+  const std::array<float, 6> m = {c * scale[0], s * scale[1], offset[0], -s * scale[0], c * scale[1], offset[1]};
+  if (!std::all_of(m.begin(), m.end(), [](float v) { return std::isfinite(v); })) return;
+  ref.uv_transform = m;
+  if (auto tc = info->find("texCoord"); tc != info->end() && tc->is_number_unsigned() && tc->get<unsigned>() < AI_MAX_NUMBER_OF_TEXTURECOORDS)
+    ref.uv_channel = int(tc->get<unsigned>());
+}
+
 struct ConvertedMaterial {
   Material m;
   float environment_reflectivity = -1;
@@ -601,7 +631,8 @@ ConvertedMaterial convert_material(const aiMaterial& am, bool gltf, Dropped& dro
     auto it = names.find(type);
     dropped.add(it != names.end() ? it->second : std::string(aiTextureTypeToString(t)) + " texture", who);
   }
-  if (out.colour && out.colour->transformed) dropped.add("KHR_texture_transform", who);
+  // KHR_texture_transform is applied to the coordinates when read from a glTF document
+  if (out.colour && out.colour->transformed && !gltf) dropped.add("texture coordinate transform", who);
   if (out.opacity && out.colour && out.opacity->uv_channel != out.colour->uv_channel)
     dropped.add("an opacity map on another UV set than the colour map", who);
   return out;
@@ -868,6 +899,10 @@ MeshData import_mesh(const std::string& path) {
 
   std::vector<ConvertedMaterial> converted;
   for (unsigned i = 0; i < sc->mNumMaterials; ++i) converted.push_back(convert_material(*sc->mMaterials[i], gltf, dropped));
+  if (gltf)  // Assimp keeps glTF's materials in order (its default material comes last)
+    if (auto ms = doc.find("materials"); ms != doc.end() && ms->is_array())
+      for (std::size_t i = 0; i < ms->size() && i < converted.size(); ++i)
+        if (converted[i].colour) gltf_texture_transform((*ms)[i], *converted[i].colour);
   if (converted.empty()) converted.push_back(ConvertedMaterial{});
   TextureReader textures(path, *sc, out.textures);
   for (ConvertedMaterial& cm : converted) {
@@ -917,6 +952,10 @@ MeshData import_mesh(const std::string& path) {
           if (uv) {
             const aiVector3D& w = uv[face.mIndices[v]];
             t[v] = {std::isfinite(w.x) ? w.x : 0.0f, std::isfinite(w.y) ? 1.0f - w.y : 0.0f};
+            if (cm.colour && cm.colour->uv_transform) {
+              const auto& m = *cm.colour->uv_transform;
+              t[v] = {m[0] * t[v].x + m[1] * t[v].y + m[2], m[3] * t[v].x + m[4] * t[v].y + m[5]};
+            }
           }
         }
         const glm::vec3 face_n = unit_or(glm::cross(p[1] - p[0], p[2] - p[0]) * (mirrored ? -1.0f : 1.0f), {0, 0, 1});

@@ -382,7 +382,7 @@ TEST_F(Import, EveryDroppedFeatureIsOneWarningNamingTheMaterial) {
   EXPECT_EQ(s.textures.size(), 1u);  // both materials' one base colour texture
   for (const char* kind : {"normal texture (normalTexture)", "occlusion texture (occlusionTexture)",
                            "emissive texture (emissiveTexture)", "emissive colour (emissiveFactor)",
-                           "metallic-roughness texture (metallicRoughnessTexture)", "KHR_texture_transform",
+                           "metallic-roughness texture (metallicRoughnessTexture)",
                            "a second set of texture coordinates (TEXCOORD_1)"}) {
     EXPECT_EQ(count(err, kind), 1u) << kind << "\n" << err;
     EXPECT_NE(err.find(std::string(kind) + " is not imported (material 'first' and 1 more)"), std::string::npos)
@@ -390,8 +390,8 @@ TEST_F(Import, EveryDroppedFeatureIsOneWarningNamingTheMaterial) {
   }
   EXPECT_NE(err.find("extension EXT_made_up is not imported (material 'first', materials[0])"), std::string::npos) << err;
   EXPECT_NE(err.find("extension KHR_materials_sheen is not imported (material 'first', materials[0])"), std::string::npos) << err;
-  EXPECT_EQ(count(err, "KHR_texture_transform"), 1u) << err;  // not also as an unsupported extension
-  EXPECT_EQ(lines(err), 9u) << err;
+  EXPECT_EQ(count(err, "KHR_texture_transform"), 0u) << err;  // imported: applied to the coordinates
+  EXPECT_EQ(lines(err), 8u) << err;
   for (std::size_t at = 0; at < err.size(); at = err.find('\n', at) + 1)
     EXPECT_EQ(err.compare(at, path("m.gltf").size() + 11, path("m.gltf") + ": warning: "), 0) << err.substr(at);
 }
@@ -428,6 +428,36 @@ TEST_F(Import, DroppedCamerasLightsAndMaterialCombinations) {
   ASSERT_EQ(s.lights.size(), 2u);
   EXPECT_VEC3(s.lights[1].position, 0, 4, 0, 0);
   EXPECT_VEC3(s.camera.target, 0.5, 0.5, 0, 1e-6);  // no perspective camera: framed
+}
+
+TEST_F(Import, TextureTransformIsAppliedToTheCoordinates) {
+  write_png(path("tex.png"), 4, 2, 4, asymmetric_rgba());
+  Gltf g;
+  g.doc["extensionsUsed"] = {"KHR_texture_transform"};
+  g.image("tex.png", "", false);
+  g.doc["textures"] = {{{"source", 0}}};
+  auto transformed = [](const std::string& name, json xf) {
+    return json{{"name", name},
+                {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}, {"extensions", {{"KHR_texture_transform", xf}}}}}}}};
+  };
+  g.doc["materials"] = {transformed("shifted", {{"offset", {0.5, 0.25}}, {"scale", {2, 4}}}),
+                        transformed("turned", {{"rotation", kPi / 2}})};
+  g.node({{"mesh", g.mesh(kTri, kTriUv, kTriIdx, 0)}});
+  g.node({{"mesh", g.mesh(kTri, kTriUv, kTriIdx, 1)}});
+  g.write_gltf(path("m.gltf"), "m.bin");
+  Scene s = load(path("m.gltf"));
+  EXPECT_TRUE(err.empty()) << err;
+  ASSERT_EQ(s.uvs.size(), 6u);
+  // (u, v) → (2u + 0.5, 4v + 0.25): vertex 1's (0.75, 0.5) becomes (2, 2.25)
+  EXPECT_EQ(s.uvs[0].x, 0.5f);
+  EXPECT_EQ(s.uvs[0].y, 1.25f);
+  EXPECT_EQ(s.uvs[1].x, 2.0f);
+  EXPECT_EQ(s.uvs[1].y, 2.25f);
+  // rotation r: (u, v) → (cos r · u + sin r · v, −sin r · u + cos r · v); a quarter turn takes
+  // (0.75, 0.5) to (0.5, −0.75)
+  EXPECT_NEAR(s.uvs[4].x, 0.5f, 1e-6);
+  EXPECT_NEAR(s.uvs[4].y, -0.75f, 1e-6);
+  EXPECT_EQ(s.textures.size(), 1u);  // one image, shared
 }
 
 TEST_F(Import, TextureOnASecondUvSetUsesThatSet) {
