@@ -897,8 +897,17 @@ MeshData import_mesh(const std::string& path) {
       }
   }
 
+  // only the materials some mesh uses have their textures read and their dropped features named
+  // (an MTL library may define many more)
+  std::vector<bool> used(sc->mNumMaterials, false);
+  for (unsigned i = 0; i < sc->mNumMeshes; ++i)
+    if (sc->mMeshes[i]->mMaterialIndex < sc->mNumMaterials) used[sc->mMeshes[i]->mMaterialIndex] = true;
   std::vector<ConvertedMaterial> converted;
-  for (unsigned i = 0; i < sc->mNumMaterials; ++i) converted.push_back(convert_material(*sc->mMaterials[i], gltf, dropped));
+  Dropped unused;
+  for (unsigned i = 0; i < sc->mNumMaterials; ++i) {
+    converted.push_back(convert_material(*sc->mMaterials[i], gltf, used[i] ? dropped : unused));
+    if (!used[i]) converted.back().colour.reset(), converted.back().opacity.reset();
+  }
   if (gltf)  // Assimp keeps glTF's materials in order (its default material comes last)
     if (auto ms = doc.find("materials"); ms != doc.end() && ms->is_array())
       for (std::size_t i = 0; i < ms->size() && i < converted.size(); ++i)

@@ -357,6 +357,19 @@ TEST_F(Import, MissingTextureNamesTheFileAndTheMaterial) {
   EXPECT_EQ(e, path("m.gltf") + ": material 'painted': base colour texture 'missing.png' not found (" + path("missing.png") + ")");
 }
 
+TEST_F(Import, BrokenAndOversizedImagesNameTheFileAndTheMaterial) {
+  write_png(path("wide.png"), 16385, 1, 1, std::vector<uint8_t>(16385, 7));
+  write_text(path("noise.png"), "not a PNG at all");
+  write_text(path("m.mtl"), "newmtl wide\nmap_Kd wide.png\nnewmtl noisy\nmap_Kd noise.png\n");
+  write_text(path("m.obj"), "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl wide\nf 1/1 2/1 3/1\n");
+  EXPECT_EQ(error_of(path("m.obj")), path("m.obj") + ": material 'wide' base colour texture: image " + path("wide.png") +
+                                         " is 16385x1; a texture's sides must be 1..16384");
+  write_text(path("m.obj"), "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl noisy\nf 1/1 2/1 3/1\n");
+  const std::string e = error_of(path("m.obj"));
+  EXPECT_EQ(e.rfind(path("m.obj") + ": material 'noisy' base colour texture: cannot read image " + path("noise.png") + ": ", 0), 0u) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+}
+
 TEST_F(Import, EveryDroppedFeatureIsOneWarningNamingTheMaterial) {
   write_png(path("tex.png"), 4, 2, 4, asymmetric_rgba());
   Gltf g;
