@@ -372,6 +372,8 @@ double stipple_coverage(Renderer& r, Scene& s, const std::string& pattern) {
 }
 
 TEST(Stipple, TransparencyLevelsAreThePatternSize) {
+  LoadOptions allow_empty;
+  allow_empty.allow_empty = true;
   for (auto [pattern, levels] : {std::pair{"checker", 3u}, std::pair{"bayer4", 17u}, std::pair{"bayer8", 65u}}) {
     std::set<double> seen;
     for (int i = 0; i <= 256; ++i) {
@@ -380,7 +382,7 @@ TEST(Stipple, TransparencyLevelsAreThePatternSize) {
         "image":{"width":16,"height":16,"background":[0,0,0,1]}, "lights": [],
         "objects":[{"primitive":{"type":"quad","size":[8,8]},"material":{"model":"unlit","color":[1,1,1],"alpha":)" +
                                 std::to_string(alpha) + "}}]}",
-                            "stipple", ".");
+                            "stipple", ".", allow_empty);  // alpha 0 included: a quad nothing draws
       Renderer r(test::context(), s);
       double c = stipple_coverage(r, s, pattern);
       seen.insert(c);
