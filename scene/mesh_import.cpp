@@ -192,11 +192,22 @@ void check_obj(const std::string& path) {
     if (!mtl || fs::is_directory(p, ec))
       throw Error(path + ":" + std::to_string(lno) + ": material library '" + lib + "' not found (" + p.string() + ")");
     check_text_file(p, "material library");
-    while (std::getline(mtl, line)) {
+    // A texture statement before the first newmtl belongs to no material, and Assimp 5.2's MTL
+    // parser writes it through a null material pointer (found by the scene-loader fuzzer).
+    bool in_material = false;
+    for (int mno = 1; std::getline(mtl, line); ++mno) {
       std::istringstream ls(line);
       std::string word, rest;
       ls >> word;
       std::getline(ls, rest);
+      if (word == "newmtl") in_material = true;
+      std::string lower = word;
+      std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+      const bool texture = lower.rfind("map_", 0) == 0 || lower == "bump" || lower == "disp" || lower == "decal" ||
+                           lower == "refl" || lower == "norm";
+      if (texture && !in_material)
+        throw Error(p.string() + ":" + std::to_string(mno) + ": texture statement '" + word.substr(0, 32) +
+                    "' before the first newmtl (it belongs to no material)");
       if (word == "newmtl") defined.insert(trim(rest));
     }
   }

@@ -445,6 +445,23 @@ TEST_F(Hostile, ControlCharactersInObjAndMtlFilesAreRefusedWithTheirLine) {
   EXPECT_EQ(parse(R"({"objects": [{"mesh": "tabs.obj"}]})").triangle_count(), 1u);
 }
 
+// Assimp 5.2's MTL parser writes a texture statement that comes before any newmtl through a null
+// material (a crash the scene-loader fuzzer found: fuzz/corpus/regression-mtl-map-before-newmtl.json).
+TEST_F(Hostile, MtlTextureBeforeAnyMaterialIsRefusedWithItsLine) {
+  write("m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n");
+  for (const char* statement : {"map_d t.ppm", "map_Kd t.ppm", "bump t.ppm", "MAP_KA t.ppm"}) {
+    write("m.mtl", std::string("# a library\n") + statement + "\nnewmtl a\nKd 1 0 0\n");
+    const std::string msg = mesh_error("m.obj");
+    EXPECT_NE(msg.find(path("m.mtl") + ":2: texture statement '" + std::string(statement).substr(0, std::string(statement).find(' ')) +
+                       "' before the first newmtl (it belongs to no material)"),
+              std::string::npos)
+        << msg;
+    EXPECT_TRUE(one_line(msg)) << msg;
+  }
+  write("m.mtl", "Kd 1 1 1\nnewmtl a\nKd 1 0 0\n");  // a colour there is harmless and ignored
+  EXPECT_EQ(parse(R"({"objects": [{"mesh": "m.obj"}]})").triangle_count(), 1u);
+}
+
 TEST_F(Hostile, NonFiniteAndHugeVerticesAreRejectedWithTheirLine) {
   const std::pair<std::string, const char*> cases[] = {
       {"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", "bad.obj:2: vertex coordinate nan is not finite"},
