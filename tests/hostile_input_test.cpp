@@ -43,7 +43,12 @@ class Hostile : public ::testing::Test {
   void write(const std::string& name, const std::string& bytes) const {
     std::ofstream(path(name), std::ios::binary) << bytes;
   }
-  Scene parse(const std::string& text) const { return parse_scene(text, "test.json", dir_.string()); }
+  // empty scenes allowed: these tests probe one key at a time (import_test.cpp tests the default)
+  Scene parse(const std::string& text) const {
+    LoadOptions allow_empty;
+    allow_empty.allow_empty = true;
+    return parse_scene(text, "test.json", dir_.string(), allow_empty);
+  }
   std::string error_of(const std::string& text) const {
     try {
       parse(text);
@@ -438,6 +443,23 @@ TEST_F(Hostile, ControlCharactersInObjAndMtlFilesAreRefusedWithTheirLine) {
   // tabs and CRLF line ends are text
   write("tabs.obj", "mtllib ctl.mtl\r\nv\t0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nusemtl m\r\nf 1 2 3\r\n");
   EXPECT_EQ(parse(R"({"objects": [{"mesh": "tabs.obj"}]})").triangle_count(), 1u);
+}
+
+// Assimp 5.2's MTL parser writes a texture statement that comes before any newmtl through a null
+// material (a crash the scene-loader fuzzer found: fuzz/corpus/regression-mtl-map-before-newmtl.json).
+TEST_F(Hostile, MtlTextureBeforeAnyMaterialIsRefusedWithItsLine) {
+  write("m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n");
+  for (const char* statement : {"map_d t.ppm", "map_Kd t.ppm", "bump t.ppm", "MAP_KA t.ppm"}) {
+    write("m.mtl", std::string("# a library\n") + statement + "\nnewmtl a\nKd 1 0 0\n");
+    const std::string msg = mesh_error("m.obj");
+    EXPECT_NE(msg.find(path("m.mtl") + ":2: texture statement '" + std::string(statement).substr(0, std::string(statement).find(' ')) +
+                       "' before the first newmtl (it belongs to no material)"),
+              std::string::npos)
+        << msg;
+    EXPECT_TRUE(one_line(msg)) << msg;
+  }
+  write("m.mtl", "Kd 1 1 1\nnewmtl a\nKd 1 0 0\n");  // a colour there is harmless and ignored
+  EXPECT_EQ(parse(R"({"objects": [{"mesh": "m.obj"}]})").triangle_count(), 1u);
 }
 
 TEST_F(Hostile, NonFiniteAndHugeVerticesAreRejectedWithTheirLine) {
