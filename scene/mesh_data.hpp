@@ -46,8 +46,14 @@ bool is_gltf_file(const std::string& path);
 // naming the file (and the material, for its textures).
 MeshData import_mesh(const std::string& path);
 
-// Built-in primitives, centred on the origin, front faces outward, analytic normals, one default
-// material. Sizes must be positive and finite; segment counts as documented in scene-format.md.
+// An image file as a texture: 8-bit RGBA, row 0 on top (1 channel is grey, 2 grey and alpha, 3
+// RGB, 4 and more RGBA; 16-bit rounded; float and half linear, encoded to sRGB for colour,
+// `srgb`). `mem`: the file's bytes, already in memory. Throws strata::Error starting with `what`.
+Texture read_texture(const std::string& file, const std::string& name, const std::vector<uint8_t>* mem, bool srgb,
+                     const std::string& what);
+
+// Built-in primitives, centred on the origin, front faces outward, analytic normals, texture
+// coordinates over each surface (docs/scene-format.md), one default material. Sizes must be positive and finite; segment counts as documented in scene-format.md.
 MeshData make_plane(float width, float depth, int segments_x, int segments_z);  // XZ, faces +Y
 MeshData make_quad(float width, float height, int segments_x, int segments_y);  // XY, faces +Z
 MeshData make_box(Vec3 size);

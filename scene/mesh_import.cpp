@@ -328,7 +328,7 @@ float linear_to_srgb(float v) {
 // An image file (or encoded bytes in memory, `mem`) as 8-bit RGBA, row 0 on top: 1 channel is
 // grey, 2 grey and alpha, 3 RGB, 4 and more RGBA (the rest dropped); 16-bit integer texels are
 // rounded to 8 bits; float and half texels are linear and, for colour (`srgb`), encoded to sRGB.
-Texture read_texture(const std::string& file, const std::string& name, const std::vector<uint8_t>* mem, bool srgb,
+Texture image_texture(const std::string& file, const std::string& name, const std::vector<uint8_t>* mem, bool srgb,
                      const std::string& what) {
   std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
   if (mem) proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(mem->data(), mem->size());
@@ -468,7 +468,7 @@ class TextureReader {
                                    reinterpret_cast<const uint8_t*>(e->pcData) + e->mWidth);
         std::string hint = e->achFormatHint;
         if (hint.empty() || hint == "jpeg") hint = hint.empty() ? "png" : "jpg";
-        return read_texture("embedded." + hint, name, &bytes, srgb, what + " " + kind);
+        return image_texture("embedded." + hint, name, &bytes, srgb, what + " " + kind);
       }
       if (e->mWidth > unsigned(ST_MAX_TEXTURE_SIDE) || e->mHeight > unsigned(ST_MAX_TEXTURE_SIDE))
         throw Error(what + " " + kind + ": image " + name + " is too large");
@@ -491,7 +491,7 @@ class TextureReader {
     std::error_code ec;
     if (!fs::is_regular_file(resolved, ec))
       throw Error(what + ": " + kind + " '" + file + "' not found (" + resolved + ")");
-    return read_texture(resolved, resolved, nullptr, srgb, what + " " + kind);
+    return image_texture(resolved, resolved, nullptr, srgb, what + " " + kind);
   }
 
   const std::string& path_;
@@ -1016,6 +1016,11 @@ MeshData import_mesh(const std::string& path) {
     }
   dropped.print(path);
   return out;
+}
+
+Texture read_texture(const std::string& file, const std::string& name, const std::vector<uint8_t>* mem, bool srgb,
+                     const std::string& what) {
+  return image_texture(file, name, mem, srgb, what);
 }
 
 }  // namespace strata

@@ -89,7 +89,8 @@ struct MaterialOverride {
   std::optional<std::string> name;
   std::optional<ShadingModel> model;
   std::optional<Vec3> color;
-  std::optional<float> alpha, ambient, diffuse, specular, shininess, reflectivity;
+  std::optional<float> alpha, ambient, diffuse, specular, shininess, reflectivity, alpha_cutoff;
+  std::optional<Texture> texture;  // replaces the face materials' texture (Assembly::append)
 
   Material apply(Material m) const {
     if (name) m.name = *name;
@@ -101,6 +102,7 @@ struct MaterialOverride {
     if (specular) m.specular = *specular;
     if (shininess) m.shininess = *shininess;
     if (reflectivity) m.reflectivity = *reflectivity;
+    if (alpha_cutoff) m.alpha_cutoff = *alpha_cutoff;
     return m;
   }
 };
@@ -137,7 +139,12 @@ void Assembly::append(const MeshData& mesh, const glm::mat4& xf, const MaterialO
       Material m = mesh.materials[src];
       if (m.name.empty()) m.name = obj.name;
       m = over.apply(m);
-      if (m.texture >= 0) {
+      if (over.texture) {  // the object's own texture, stored once
+        auto found = std::find_if(s.textures.begin(), s.textures.end(),
+                                  [&](const Texture& o) { return same(o, *over.texture); });
+        m.texture = int32_t(found - s.textures.begin());
+        if (found == s.textures.end()) s.textures.push_back(*over.texture);
+      } else if (m.texture >= 0) {
         int32_t& to = texture_remap[std::size_t(m.texture)];
         if (to < 0) {
           const Texture& tex = mesh.textures[std::size_t(m.texture)];
@@ -417,6 +424,7 @@ class Reader {
   Light light(const Node& n, const std::string& what) const;
   glm::mat4 transform(const Node& n, const std::string& what) const;
   MaterialOverride material(const Node& n, const std::string& what) const;
+  Texture texture(const Node& n, const std::string& what) const;
   MeshData primitive(const Node& n, const std::string& what) const;
   void add_object(const Node& n, std::size_t index, Assembly& a);
   const MeshData& mesh_file(const Node& n, const std::string& what);
@@ -517,7 +525,8 @@ glm::mat4 Reader::transform(const Node& n, const std::string& what) const {
 }
 
 MaterialOverride Reader::material(const Node& n, const std::string& what) const {
-  object(n, what, {"name", "model", "color", "alpha", "ambient", "diffuse", "specular", "shininess", "reflectivity"});
+  object(n, what, {"name", "model", "color", "alpha", "ambient", "diffuse", "specular", "shininess", "reflectivity",
+                   "texture", "alpha_cutoff"});
   MaterialOverride o;
   if (auto m = member(n, "name")) o.name = string(*m, what + " name");
   if (auto m = member(n, "model")) {
@@ -533,7 +542,60 @@ MaterialOverride Reader::material(const Node& n, const std::string& what) const 
   if (auto m = member(n, "specular")) o.specular = number_in(*m, "specular", 0, INFINITY);
   if (auto m = member(n, "shininess")) o.shininess = number_in(*m, "shininess", 0, INFINITY);
   if (auto m = member(n, "reflectivity")) o.reflectivity = number_in(*m, "reflectivity", 0, 1);
+  if (auto m = member(n, "alpha_cutoff")) o.alpha_cutoff = number_in(*m, "alpha_cutoff", 0, 1);
+  if (auto m = member(n, "texture")) o.texture = texture(*m, what + " texture");
   return o;
+}
+
+// "texture": "file.png", or {"file": "file.png", "wrap": "repeat"|"clamp"|"mirror" or [s, t],
+// "srgb": true}: an image relative to the scene file, read as 8-bit RGBA.
+Texture Reader::texture(const Node& n, const std::string& what) const {
+  TextureWrap ws = TextureWrap::Repeat, wt = TextureWrap::Repeat;
+  bool srgb = true;
+  if (n.j.is_object()) object(n, what, {"file", "wrap", "srgb"});
+  const Node file = [&]() -> Node {
+    if (!n.j.is_object()) return n;
+    auto f = member(n, "file");
+    if (!f) fail(n.ptr, what + " needs a 'file'");
+    return *f;
+  }();
+  if (n.j.is_object()) {
+    auto wrap = [&](const Node& w) {
+      std::string v = string(w, what + " wrap");
+      if (v == "repeat") return TextureWrap::Repeat;
+      if (v == "clamp") return TextureWrap::ClampToEdge;
+      if (v == "mirror") return TextureWrap::MirroredRepeat;
+      fail(w.ptr, what + " wrap must be \"repeat\", \"clamp\" or \"mirror\", got \"" + v + "\"");
+    };
+    if (auto w = member(n, "wrap")) {
+      if (w->j.is_array()) {
+        if (w->j.size() != 2) fail(w->ptr, what + " wrap must be one mode or [s, t], got " + describe(w->j));
+        ws = wrap(Node{w->j[0], json_pointer_child(w->ptr, 0)});
+        wt = wrap(Node{w->j[1], json_pointer_child(w->ptr, 1)});
+      } else {
+        ws = wt = wrap(*w);
+      }
+    }
+    if (auto b = member(n, "srgb")) {
+      if (!b->j.is_boolean()) fail(b->ptr, what + " srgb must be true or false, got " + describe(b->j));
+      srgb = b->j.get<bool>();
+    }
+  }
+  const std::string name = string(file, what + " file");
+  if (name.empty()) fail(file.ptr, what + " file must not be empty");
+  fs::path p(name);
+  if (p.is_relative() && !base_dir_.empty()) p = fs::path(base_dir_) / p;
+  const std::string resolved = p.lexically_normal().string();
+  if (!fs::exists(resolved)) fail(file.ptr, what + " file '" + resolved + "' not found");
+  Texture t;
+  try {
+    t = read_texture(resolved, resolved, nullptr, srgb, what);
+  } catch (const Error& e) {
+    fail(file.ptr, e.what());
+  }
+  t.wrap_s = ws;
+  t.wrap_t = wt;
+  return t;
 }
 
 MeshData Reader::primitive(const Node& n, const std::string& what) const {
