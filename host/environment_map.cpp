@@ -74,6 +74,58 @@ EnvironmentMap map_from_image(EnvironmentMap::Kind kind, Image image, const std:
   return m;
 }
 
+// The sphere map's bilinear sample at (u, v), in double (env_sphere_bilinear).
+std::array<double, 4> sphere_bilinear(const EnvironmentMap& m, double u, double v) {
+  double x = u * m.width - 0.5, y = (1.0 - v) * m.height - 0.5;
+  double fx = std::floor(x), fy = std::floor(y), ax = x - fx, ay = y - fy;
+  int x0 = int(fx), y0 = int(fy);
+  int x1 = std::clamp(x0 + 1, 0, m.width - 1), y1 = std::clamp(y0 + 1, 0, m.height - 1);
+  x0 = std::clamp(x0, 0, m.width - 1);
+  y0 = std::clamp(y0, 0, m.height - 1);
+  auto at = [&](int i, int j, int c) { return double(m.rgba[(size_t(j) * size_t(m.width) + size_t(i)) * 4 + size_t(c)]); };
+  std::array<double, 4> out{};
+  for (int c = 0; c < 4; ++c)
+    out[size_t(c)] = (at(x0, y0, c) * (1 - ax) + at(x1, y0, c) * ax) * (1 - ay) +
+                     (at(x0, y1, c) * (1 - ax) + at(x1, y1, c) * ax) * ay;
+  return out;
+}
+
+// A sphere map's texels outside the unit disc hold its rim colour, the value at −z, which
+// kernels/envmap.cl reads from texel (0, 0). An image does not carry it (a photographed ball shows
+// the backdrop there), so it is estimated from the texels inside: the means m1, m2 of 4·N bilinear
+// samples on the circles 1.5 and 3 texels inside the rim (the circles env_sample_sphere
+// interpolates from, every tap inside the disc), at angles t1, t2 from −z. Around −z the mean over
+// a circle is even in the angle, m(t) = f0 + c·t² + O(t⁴), so f0 = (m1·t2² − m2·t1²)/(t2² − t1²)
+// (Richardson's extrapolation; the plain mean m1 would keep the curvature term c·t1²). Channels
+// are kept ≥ 0 (an extrapolation from a backdrop-tinged rim could go below). Maps under 8 texels,
+// which the lookups sample bilinearly up to the rim, keep their texels.
+void fill_outside_disc(EnvironmentMap& m) {
+  int n = std::min(m.width, m.height);
+  if (n < 8) return;
+  const double kPi = 3.14159265358979323846;
+  auto circle_mean = [&](double rho) {
+    std::array<double, 4> mean{};
+    const int samples = 4 * n;
+    for (int k = 0; k < samples; ++k) {
+      double phi = k * (2 * kPi / samples);
+      std::array<double, 4> s = sphere_bilinear(m, 0.5 + rho * std::cos(phi), 0.5 + rho * std::sin(phi));
+      for (int c = 0; c < 4; ++c) mean[size_t(c)] += s[size_t(c)] / samples;
+    }
+    return mean;
+  };
+  double rho1 = 0.5 - 1.5 / n, rho2 = 0.5 - 3.0 / n;
+  double t1 = 2 * std::acos(2 * rho1), t2 = 2 * std::acos(2 * rho2);
+  std::array<double, 4> m1 = circle_mean(rho1), m2 = circle_mean(rho2), rim{};
+  for (int c = 0; c < 4; ++c)
+    rim[size_t(c)] = std::max(0.0, (m1[size_t(c)] * t2 * t2 - m2[size_t(c)] * t1 * t1) / (t2 * t2 - t1 * t1));
+  for (int j = 0; j < m.height; ++j)
+    for (int i = 0; i < m.width; ++i) {
+      double a = 2 * (i + 0.5) / m.width - 1, b = 1 - 2 * (j + 0.5) / m.height;
+      if (a * a + b * b <= 1) continue;
+      for (int c = 0; c < 4; ++c) m.rgba[(size_t(j) * size_t(m.width) + size_t(i)) * 4 + size_t(c)] = float(rim[size_t(c)]);
+    }
+}
+
 }  // namespace
 
 EnvironmentMap latlong_from_image(Image image, const std::string& what) {
@@ -84,7 +136,9 @@ EnvironmentMap latlong_from_image(Image image, const std::string& what) {
 EnvironmentMap sphere_from_image(Image image, const std::string& what) {
   if (image.width <= 0 || image.width != image.height)
     throw Error(what + ": a sphere map must be a square image, not " + size_text(image));
-  return map_from_image(EnvironmentMap::Sphere, std::move(image), what);
+  EnvironmentMap m = map_from_image(EnvironmentMap::Sphere, std::move(image), what);
+  fill_outside_disc(m);
+  return m;
 }
 
 EnvironmentMap cube_from_faces(const std::array<Image, 6>& faces, const std::array<std::string, 6>& what) {

@@ -22,6 +22,7 @@ inline constexpr int kMaxEnvironmentSide = 16384;
 // Assembly from decoded images (premultiplied linear RGBA, row 0 on top); `what` (normally the
 // file name) starts every error message.
 EnvironmentMap latlong_from_image(Image image, const std::string& what);
+// The texels outside a sphere map's unit disc become its rim colour (environment_map.cpp).
 EnvironmentMap sphere_from_image(Image image, const std::string& what);
 EnvironmentMap cube_from_faces(const std::array<Image, 6>& faces, const std::array<std::string, 6>& what);
 EnvironmentMap cube_from_cross(const Image& cross, const std::string& what);

@@ -15,10 +15,11 @@
  *     Bilinear taps that fall off a face are fetched from the adjacent face; a tap off a corner
  *     is the average of the three texels that meet there.
  *   - sphere (ST_ENV_SPHERE): the classic u = r_x / m + 1/2, v = r_y / m + 1/2 with
- *     m = 2 sqrt(r_x^2 + r_y^2 + (r_z + 1)^2), r normalized, in the map's frame (viewer on +z);
- *     v = 1 is the top row. At the singular direction r = (0, 0, -1) the result is the rim
- *     average: the mean of ST_ENV_RIM_SAMPLES bilinear samples on the circle 1.5 texels inside
- *     the disc's rim.
+ *     m = 2 sqrt(r_x^2 + r_y^2 + (r_z + 1)^2), r the normalized world-space direction (the map's
+ *     frame is the world's: its centre looks along +z, +y up); v = 1 is the top row. The texels
+ *     outside the unit disc hold the rim colour, the value at -z (converters and the loader fill
+ *     them so); within 1.5 texels of the rim the lookup interpolates in the angle from -z
+ *     towards it (env_sample_sphere), and the singular direction r = (0, 0, -1) returns it.
  *
  * The inline functions take the map as `__global const float*` plus its dimensions so that any
  * kernel can sample an environment map. */
@@ -240,10 +241,35 @@ inline float4 env_sphere_rim_average(__global const float* data, int w, int h) {
   return sum / (float)ST_ENV_RIM_SAMPLES;
 }
 
+/* Near the rim every texel spans a wide cone of directions (the last texel ring of an N-texel map
+ * covers about 4/sqrt(N) rad around -z) and a bilinear lookup there would also read texels
+ * outside the disc, so the lookup is not bilinear beyond the circle rho_1 = 1/2 - 1.5/N (in uv
+ * units; the circle the rim average uses, where no tap is outside the disc). There, with theta the
+ * angle between r and -z, the result is the quadratic in theta through the map's rim colour at
+ * theta = 0 (texel (0, 0): a texel outside the disc, which holds the colour at -z, see
+ * docs/environment-maps.md) and the bilinear samples on the circles rho_1 and rho_2 =
+ * 1/2 - 3/N along r's radius, at their angles theta_1 and theta_2. It meets the bilinear lookup
+ * at rho_1 and the rim colour at -z, and interpolates along the great circle through -z, where the
+ * environment is smooth, instead of in uv, where it has a square-root singularity at the rim.
+ * Maps under 8 texels (too small for the circle rho_2; under 4 their corner texel is inside the
+ * disc) keep the bilinear lookup and the rim average. */
 inline float4 env_sample_sphere(__global const float* data, int w, int h, float3 r) {
   float2 uv;
-  if (!env_sphere_uv(r, &uv)) return env_sphere_rim_average(data, w, h);
-  return env_sphere_bilinear(data, w, h, uv);
+  int regular = env_sphere_uv(r, &uv);
+  int n = min(w, h);
+  if (n < 8) return regular ? env_sphere_bilinear(data, w, h, uv) : env_sphere_rim_average(data, w, h);
+  float4 rim = env_texel(data, w, 0, 0);
+  if (!regular) return rim;
+  float rho_1 = 0.5f - 1.5f / (float)n, rho_2 = 0.5f - 3.0f / (float)n;
+  float2 c = uv - (float2)(0.5f, 0.5f);
+  float rho = length(c);
+  if (!(rho > rho_1)) return env_sphere_bilinear(data, w, h, uv);
+  float theta = atan2(hypot(r.x, r.y), -r.z); /* r's angle from -z, well conditioned near it */
+  float t1 = 2.0f * acos(2.0f * rho_1), t2 = 2.0f * acos(2.0f * rho_2);
+  float4 s1 = env_sphere_bilinear(data, w, h, (float2)(0.5f, 0.5f) + c * (rho_1 / rho));
+  float4 s2 = env_sphere_bilinear(data, w, h, (float2)(0.5f, 0.5f) + c * (rho_2 / rho));
+  float l1 = theta * (theta - t2) / (t1 * (t1 - t2)), l2 = theta * (theta - t1) / (t2 * (t2 - t1));
+  return rim * (1.0f - l1 - l2) + s1 * l1 + s2 * l2;
 }
 
 /* ---- any kind --------------------------------------------------------------------------------- */
@@ -318,8 +344,8 @@ inline void env_box_record(__global const float* data, int kind, int w, int h, f
 
 /* Resampling: every texel of the destination takes the bilinear source sample in its texel
  * centre's direction. A sphere map's texels outside the unit disc take the source's value in the
- * rim's direction (−z, where every direction near the rim tends): the bilinear lookups near the
- * rim read them, and they then blend in the limit of the values inside instead of black. */
+ * rim's direction (−z, where every direction near the rim tends): the rim colour that
+ * env_sample_sphere reads from texel (0, 0). */
 __kernel void envmap_resample(int src_kind, __global const float* src, int src_w, int src_h, int dst_kind,
                               int dst_w, int dst_h, int dst_texels, __global float* dst) {
   int gid = (int)get_global_id(0);

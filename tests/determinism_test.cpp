@@ -117,6 +117,8 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   o = small;
   o.envmap = strata::EnvmapKind::cube;
   cases.push_back({"sphere-envmap/opaque-cube", &sphere_env, o});
+  o.envmap = strata::EnvmapKind::sphere;  // the silhouette reflects directions near −z: the rim lookup
+  cases.push_back({"sphere-envmap/opaque-sphere", &sphere_env, o});
   o = small;
   cases.push_back({"dynamic-envmap/opaque", &dynamic_env, o});
   // anti-aliasing: the sample frames and their resolve (the sum in sample order)

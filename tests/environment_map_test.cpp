@@ -366,27 +366,29 @@ TEST(EnvSphere, FormulaMatchesTheSeedAndRoundTrips) {
   EXPECT_EQ(outside[0].w, 0.0f);
 }
 
-TEST(EnvSphere, SingularDirectionIsFiniteRimAverage) {
+// The singular direction r = (0, 0, −1) returns the rim colour, which texels outside the disc
+// hold: for a converted map the source's value at −z, approached continuously from every side.
+TEST(EnvSphere, SingularDirectionIsTheRimColour) {
   const int S = 64;
-  // a map that depends on r_z only: the rim circle is (nearly) constant, so its average is the
-  // sample at any one point of that circle
-  std::vector<Vec4> probe_uv{{0.5f + (0.5f - 1.5f / S), 0.5f, 0, 0}};
-  EnvironmentMap ball = latlong_to_sphere(test::context(),
-                                          make_latlong(128, 64, [](D3 d, int, int) {
-                                            return std::array<float, 4>{float(0.5 + 0.5 * d.z),
-                                                                        float(0.25 + 0.25 * d.z * d.z), 0.3f, 1.0f};
-                                          }),
-                                          S);
-  std::vector<Vec4> rim_dir = detail::environment_direction(rt(), EnvironmentMap::Sphere, probe_uv);
-  std::vector<Vec4> got = sample_environment(test::context(), ball,
-                                             {{0, 0, -1}, {0, 0, -7}, {0, 0, 0}, {rim_dir[0].x, rim_dir[0].y, rim_dir[0].z}});
+  EnvironmentMap pano = make_latlong(128, 64, [](D3 d, int, int) { return smooth(d); });
+  EnvironmentMap ball = latlong_to_sphere(test::context(), pano, S);
+  Vec4 want = sample_environment(test::context(), pano, {{0, 0, -1}})[0];
+  std::vector<Vec3> dirs{{0, 0, -1}, {0, 0, -7}, {0, 0, 0}};
+  for (int k = 0; k < 16; ++k) {  // 1e-3 rad from −z, all around
+    double phi = k * 2 * kPi / 16;
+    dirs.push_back({float(1e-3 * std::cos(phi)), float(1e-3 * std::sin(phi)), -1.0f});
+  }
+  std::vector<Vec4> got = sample_environment(test::context(), ball, dirs);
   for (const Vec4& c : got) {
     EXPECT_TRUE(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z) && std::isfinite(c.w));
   }
+  EXPECT_LT(max_channel_diff(got[0], want), 1e-6f) << "the source's value at -z";
   EXPECT_LT(max_channel_diff(got[0], got[1]), 1e-7f);
-  std::printf("  sphere singular direction: (%.4f %.4f %.4f %.4f), rim probe (%.4f %.4f %.4f %.4f)\n", got[0].x,
-              got[0].y, got[0].z, got[0].w, got[3].x, got[3].y, got[3].z, got[3].w);
-  EXPECT_LT(max_channel_diff(got[0], got[3]), 5e-3f);
+  // 1e-3 rad away the quadratic in the angle has moved by ~1e-3 of its span to the 1.5-texel
+  // circle (≈ 0.6 rad at 64 texels), across which this map changes by < 0.3: < 1e-3
+  double worst = 0;
+  for (size_t k = 3; k < got.size(); ++k) worst = std::max(worst, double(max_channel_diff(got[k], got[0])));
+  EXPECT_LT(worst, 1e-3);
   // a map with a constant rim ring gives exactly that constant
   EnvironmentMap flat;
   flat.kind = EnvironmentMap::Sphere;
@@ -394,6 +396,14 @@ TEST(EnvSphere, SingularDirectionIsFiniteRimAverage) {
   flat.rgba.assign(16 * 16 * 4, 0.625f);
   EXPECT_LT(max_channel_diff(sample_environment(test::context(), flat, {{0, 0, -1}})[0], {0.625f, 0.625f, 0.625f, 0.625f}),
             1e-6f);
+  // maps under 8 texels keep the rim average (under 4, the corner texels are inside the disc)
+  for (int side : {3, 7}) {
+    flat.width = flat.height = side;
+    flat.rgba.assign(size_t(side * side * 4), 0.25f);
+    EXPECT_LT(max_channel_diff(sample_environment(test::context(), flat, {{0, 0, -1}})[0], {0.25f, 0.25f, 0.25f, 0.25f}),
+              1e-6f)
+        << side;
+  }
 }
 
 // ---- seamless cube filtering ----------------------------------------------------------------
@@ -518,45 +528,119 @@ TEST(EnvConvert, CubeToSphereSamplesLikeTheCubeAwayFromTheRim) {
   EXPECT_LT(max2, 3e-3);
 }
 
-// Near the singular direction −z every texel of a sphere map is near the rim, and a bilinear
-// lookup there also reads texels whose centres lie outside the disc. Those texels carry the
-// source's value in the rim's direction (−z), the limit of the values inside, so the lookups
-// stay close to the source there too. Measured per cone around −z: the share of directions off
-// by more than 1/255 against the cube it was converted from, and the largest difference.
-TEST(EnvConvert, SphereMapsStayCloseNearTheSingularDirection) {
+// ---- sphere maps near the singular direction −z ---------------------------------------------
+//
+// Near −z every direction is near a sphere map's rim: the last texel ring of an N-texel map spans
+// about 4/sqrt(N) rad around −z (20° at 128 texels), and a bilinear lookup there also reads texels
+// whose centres lie outside the disc. Measured per band of the angle from −z: the share of
+// directions off by more than 1/255 (any colour channel or alpha) against the map converted from,
+// the mean signed difference (sphere − source, over RGB) and the largest difference.
+
+struct BandError {
+  double share_off = 0, mean = 0, max = 0;
+};
+
+// `count` directions uniform over the solid angle between a0 and a1 rad from −z.
+std::vector<Vec3> directions_from_minus_z(uint32_t seed, double a0, double a1, int count) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Vec3> out;
+  for (int k = 0; k < count; ++k) {
+    double c = std::cos(a0) + (std::cos(a1) - std::cos(a0)) * u(rng), sn = std::sqrt(std::max(0.0, 1 - c * c));
+    double phi = 2 * kPi * u(rng);
+    out.push_back({float(sn * std::cos(phi)), float(sn * std::sin(phi)), float(-c)});
+  }
+  return out;
+}
+
+BandError band_error(const EnvironmentMap& source, const EnvironmentMap& ball, const std::vector<Vec3>& dirs) {
+  std::vector<Vec4> a = sample_environment(test::context(), source, dirs);
+  std::vector<Vec4> b = sample_environment(test::context(), ball, dirs);
+  BandError e;
+  for (size_t k = 0; k < dirs.size(); ++k) {
+    double d = max_channel_diff(a[k], b[k]);
+    e.share_off += d > 1.0 / 255.0 ? 1.0 : 0.0;
+    e.max = std::max(e.max, d);
+    e.mean += (double(b[k].x - a[k].x) + double(b[k].y - a[k].y) + double(b[k].z - a[k].z)) / 3;
+  }
+  e.share_off /= double(dirs.size());
+  e.mean /= double(dirs.size());
+  return e;
+}
+
+// The map with (0, 0, 0, 0) in every texel outside the disc: what the converters wrote once.
+EnvironmentMap black_outside_the_disc(EnvironmentMap m) {
+  for (int j = 0; j < m.height; ++j)
+    for (int i = 0; i < m.width; ++i) {
+      double a = 2 * (i + 0.5) / m.width - 1, b = 1 - 2 * (j + 0.5) / m.height;
+      if (a * a + b * b > 1) std::fill_n(m.rgba.begin() + long((size_t(j) * m.width + i) * 4), 4, 0.0f);
+    }
+  return m;
+}
+
+// The renderer's default conversion of a 256×128 lat-long (a sphere map as tall as it, 128) of
+// the smooth map the shading tests use, against that lat-long, in 5° bands from −z; and, for
+// scale, a band far from the rim (60–65°). Lookups beyond 1.5 texels inside the rim interpolate in
+// the angle from −z towards the rim colour (kernels/envmap.cl env_sample_sphere); with the
+// converters' old black outside the disc, the same measurement shows the defect.
+TEST(EnvConvert, SphereMapsMatchTheirLatLongSourceNearTheSingularDirection) {
+  EnvironmentMap pano = test::smooth_latlong(256);
+  EnvironmentMap ball = latlong_to_sphere(test::context(), pano, 128);
+  EnvironmentMap black = black_outside_the_disc(ball);
+  // outside the disc: the lat-long's value at −z
+  Vec4 rim = sample_environment(test::context(), pano, {{0, 0, -1}})[0];
+  EXPECT_LT(max_channel_diff(texel(ball, 0, 0, 0), rim), 1e-6f);
+  EXPECT_LT(max_channel_diff(texel(ball, 0, 127, 127), rim), 1e-6f);
+  const double kDeg = kPi / 180;
+  const int bands[5][2] = {{0, 5}, {5, 10}, {10, 15}, {15, 20}, {60, 65}};
+  double far_max = 0;
+  for (int k = 0; k < 5; ++k) {
+    std::vector<Vec3> dirs = directions_from_minus_z(uint32_t(100 + k), bands[k][0] * kDeg, bands[k][1] * kDeg, 20000);
+    BandError e = band_error(pano, ball, dirs), old = band_error(pano, black, dirs);
+    std::string band = std::to_string(bands[k][0]) + "-" + std::to_string(bands[k][1]);
+    std::printf("  sphere 128 from lat-long 256x128, %5s deg from -z: %5.1f%% off by > 1/255, mean %+.5f, max %.4f"
+                "   (black outside the disc instead: %5.1f%%, mean %+.4f, max %.3f)\n",
+                band.c_str(), 100 * e.share_off, e.mean, e.max, 100 * old.share_off, old.mean, old.max);
+    RecordProperty("share_off_" + band, std::to_string(e.share_off));
+    RecordProperty("max_" + band, std::to_string(e.max));
+    RecordProperty("black_share_off_" + band, std::to_string(old.share_off));
+    if (k == 4) {
+      far_max = e.max;
+      continue;
+    }
+    // Two bilinear reconstructions of this smooth map (the lat-long's and the sphere map's) and,
+    // within 1.5 texels of the rim, the quadratic in the angle: measured max 0.0013, 0.0016,
+    // 0.0023, 0.0028, no direction off by 1/255; 60–65° from −z, 0.0003. The factor of 4–9 is
+    // the sphere map's coarse sampling near −z (its outer texel rings are 20°, 8.4°, 6.5° wide,
+    // the 1.5-texel circle is 24.9° from −z; 60° from −z a texel spans 3.6°). Bound: 1/255, the
+    // issue's criterion. Before (black outside, bilinear up to the rim): 99.8%, 98.0%, 87.7%,
+    // 70.9% off, mean −0.146, −0.111, −0.052, −0.009, max 0.93 (alpha); with −z outside but
+    // bilinear up to the rim: 90.2%, 62.6%, 65.6%, 60.5% off, max 0.097, 0.063, 0.029, 0.020.
+    EXPECT_EQ(e.share_off, 0.0) << band << " deg";
+    EXPECT_LT(e.max, 1.0 / 255.0) << band << " deg";
+    EXPECT_LT(std::abs(e.mean), 2e-4) << band << " deg";
+    if (k == 0) {
+      EXPECT_GT(old.share_off, 0.9) << "the measurement sees black outside the disc";
+    }
+  }
+  EXPECT_LT(far_max, 1.0 / 255.0);
+}
+
+// The same near −z for a cube source (cube 64 -> sphere 256).
+TEST(EnvConvert, SphereMapsFromACubeStayCloseNearTheSingularDirection) {
   EnvironmentMap cube = make_cube(64, [](D3 d, int, int, int) { return smooth(d); });
   EnvironmentMap ball = cube_to_sphere(test::context(), cube, 256);
-  // outside the disc: the cube's value at −z
   std::vector<Vec4> rim = sample_environment(test::context(), cube, {{0, 0, -1}});
   EXPECT_LT(max_channel_diff(texel(ball, 0, 0, 0), rim[0]), 1e-6f);
   EXPECT_LT(max_channel_diff(texel(ball, 0, 255, 255), rim[0]), 1e-6f);
-  std::vector<Vec3> all = random_directions(43, 400000);
-  const double kDeg = 3.14159265358979323846 / 180.0;
-  for (int cone = 0; cone < 3; ++cone) {
-    std::vector<Vec3> dirs;
-    for (Vec3 d : all) {
-      double len = std::sqrt(double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z);
-      double angle = std::acos(std::clamp(-double(d.z) / len, -1.0, 1.0));
-      if (angle >= cone * 5 * kDeg && angle < (cone + 1) * 5 * kDeg) dirs.push_back(d);
-    }
-    ASSERT_GT(dirs.size(), 100u);
-    std::vector<Vec4> a = sample_environment(test::context(), cube, dirs);
-    std::vector<Vec4> b = sample_environment(test::context(), ball, dirs);
-    size_t off = 0;
-    double worst = 0;
-    for (size_t k = 0; k < dirs.size(); ++k) {
-      double d = max_channel_diff(a[k], b[k]);
-      off += d > 1.0 / 255.0;
-      worst = std::max(worst, d);
-    }
-    const double share = double(off) / double(dirs.size());
-    std::printf("  sphere 256 from cube 64, %d-%d deg from -z: %.1f%% of %zu directions off by > 1/255, max %.4f\n",
-                cone * 5, cone * 5 + 5, 100.0 * share, dirs.size(), worst);
-    // What remains is the map's resolution there: the last 1.5 texels of a 256-texel sphere map
-    // span the 17.6° around −z, across which this environment changes by up to ~0.1. Measured:
-    // 0.063, 0.033, 0.017 (with black outside the disc, as before: 0.97, 0.83, 0.47).
-    const double bound[3] = {0.08, 0.045, 0.025};
-    EXPECT_LT(worst, bound[cone]) << cone * 5 << "-" << cone * 5 + 5 << " deg";
+  const double kDeg = kPi / 180;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<Vec3> dirs = directions_from_minus_z(uint32_t(200 + k), 5 * k * kDeg, 5 * (k + 1) * kDeg, 20000);
+    BandError e = band_error(cube, ball, dirs);
+    std::printf("  sphere 256 from cube 64, %2d-%2d deg from -z: %.1f%% off by > 1/255, max %.4f\n", 5 * k,
+                5 * k + 5, 100 * e.share_off, e.max);
+    // measured: see the comment of the lat-long test; bound 1/255 for the same reason
+    EXPECT_LT(e.max, 1.0 / 255.0) << 5 * k << "-" << 5 * k + 5 << " deg";
   }
 }
 
@@ -658,6 +742,51 @@ TEST(EnvLoad, LatLongAndSphereFiles) {
   EXPECT_NE(msg.find(missing), std::string::npos) << msg;
   std::remove(path.c_str());
   std::remove(ball.c_str());
+}
+
+// A photographed ball shows the backdrop outside the disc; the loader replaces those texels by
+// the rim colour, extrapolated to −z from the means over the circles 1.5 and 3 texels inside the
+// rim, so that lookups near −z do not blend the backdrop in.
+TEST(EnvLoad, SphereFileTakesTheRimColourOutsideTheDisc) {
+  EnvironmentMap pano = test::smooth_latlong(256);
+  EnvironmentMap ball = latlong_to_sphere(test::context(), pano, 128);
+  EnvironmentMap photo = black_outside_the_disc(ball);
+  const std::string path = temp_path("photo_ball.exr");
+  write_float_image(path, 128, 128, photo.rgba);
+  EnvironmentMap got = load_sphere_map(path);
+  std::remove(path.c_str());
+  ASSERT_EQ(got.rgba.size(), photo.rgba.size());
+  Vec4 fill = texel(got, 0, 0, 0), exact = texel(ball, 0, 0, 0);  // exact: the lat-long at −z
+  size_t inside_changed = 0, outside_not_fill = 0;
+  for (int j = 0; j < 128; ++j)
+    for (int i = 0; i < 128; ++i) {
+      double a = 2 * (i + 0.5) / 128 - 1, b = 1 - 2 * (j + 0.5) / 128;
+      if (a * a + b * b <= 1) inside_changed += max_channel_diff(texel(got, 0, i, j), texel(photo, 0, i, j)) != 0.0f;
+      else outside_not_fill += max_channel_diff(texel(got, 0, i, j), fill) != 0.0f;
+    }
+  EXPECT_EQ(inside_changed, 0u);
+  EXPECT_EQ(outside_not_fill, 0u);
+  double bias = max_channel_diff(fill, exact);
+  std::printf("  loaded sphere 128: rim colour (extrapolated) - value at -z = %.4f\n", bias);
+  RecordProperty("rim_colour_error", std::to_string(bias));
+  // The circle means are even in the angle t from −z; the extrapolation removes their t² term and
+  // keeps the t⁴ one: for this map's green, 0.5 + 0.3·z = 0.5 − 0.3·cos t, that is
+  // 0.3/24·t1²·t2² = 9e-4 (t1 = 24.9°, t2 = 35.2°); measured 8e-4 (the plain mean over the first
+  // circle: 0.028). Bound 2e-3.
+  EXPECT_LT(bias, 2e-3);
+  const double kDeg = kPi / 180;
+  for (int k = 0; k < 4; ++k) {
+    std::vector<Vec3> dirs = directions_from_minus_z(uint32_t(300 + k), 5 * k * kDeg, 5 * (k + 1) * kDeg, 20000);
+    BandError e = band_error(pano, got, dirs), black = band_error(pano, photo, dirs);
+    std::printf("  loaded sphere 128, %2d-%2d deg from -z: %.1f%% off by > 1/255, max %.4f (backdrop kept: %.1f%%, "
+                "max %.3f)\n",
+                5 * k, 5 * k + 5, 100 * e.share_off, e.max, 100 * black.share_off, black.max);
+    // measured max 0.0013, 0.0016, 0.0023, 0.0028, as for the converted map; bound 1/255 as there
+    EXPECT_LT(e.max, 1.0 / 255.0) << 5 * k << "-" << 5 * k + 5 << " deg";
+    if (k == 0) {
+      EXPECT_GT(black.share_off, 0.9) << "the backdrop would show";
+    }
+  }
 }
 
 TEST(EnvLoad, CubeFromSixFacesAndFromCrosses) {

@@ -36,13 +36,14 @@ EnvironmentMap load_cube_map(const std::array<std::string, 6>& face_paths);
 // One cross image: 4:3 is the horizontal cross, 3:4 the vertical one (its −z face is stored
 // rotated by 180°); see docs/environment-maps.md for the layouts.
 EnvironmentMap load_cube_map(const std::string& cross_path);
-// A mirrored-ball image (square).
+// A mirrored-ball image (square). Its texels outside the unit disc are replaced by the rim
+// colour, the value at −z extrapolated from the texels near the rim, which lookups near −z read.
 EnvironmentMap load_sphere_map(const std::string& path);
 
 // --- converting on the device -------------------------------------------------------------------
 // Every texel of the result takes the bilinear (for cubes: seamless) sample of `source` in the
 // direction of the texel's centre; sphere-map texels outside the unit disc take the source's value at
-// −z (the rim's direction), which bilinear lookups near the rim blend in.
+// −z (the rim's direction), the rim colour that lookups near −z read.
 
 EnvironmentMap convert_environment(Context& ctx, const EnvironmentMap& source, EnvironmentMap::Kind kind,
                                    int width, int height);
