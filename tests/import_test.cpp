@@ -15,6 +15,7 @@
 #include "asset_writer.hpp"
 #include "strata/error.hpp"
 #include "strata/scene.hpp"
+#include "test_support.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -719,4 +720,60 @@ TEST_F(Import, DebianAssimpTestModelsCameras) {
   LoadOptions o;
   o.camera = "1";
   EXPECT_NE(error_of(file, o).find("camera '1' not found; its cameras are 0 '"), std::string::npos);
+}
+
+// A JSON scene's material "texture": the image relative to the scene file, its wrap modes, the
+// primitive's texture coordinates (the image upright on a quad seen from the front), and the
+// cut-off; rendered, the quad shows the image's corners where they belong.
+TEST_F(Import, JsonMaterialTextureOnAPrimitive) {
+  // 2×2: top-left red, top-right green, bottom-left blue, bottom-right white
+  write_png(path("t.png"), 2, 2, 4, {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255});
+  write_text(path("s.json"), R"({"camera":{"eye":[0,0,2],"target":[0,0,0],"fov_y_deg":60},
+    "image":{"width":64,"height":64,"background":[0,0,0,1]},
+    "objects":[{"primitive":{"type":"quad","size":2},
+      "material":{"model":"unlit","color":[1,1,1],"texture":{"file":"t.png","wrap":["clamp","mirror"]},"alpha_cutoff":0.5}}]})");
+  Scene s = load(path("s.json"));
+  ASSERT_EQ(s.textures.size(), 1u);
+  EXPECT_EQ(s.textures[0].width, 2);
+  EXPECT_EQ(s.textures[0].rgba[4], 0);  // the top-right texel is green
+  EXPECT_EQ(s.textures[0].rgba[5], 255);
+  EXPECT_EQ(s.textures[0].wrap_s, TextureWrap::ClampToEdge);
+  EXPECT_EQ(s.textures[0].wrap_t, TextureWrap::MirroredRepeat);
+  EXPECT_TRUE(s.textures[0].srgb);
+  ASSERT_EQ(s.materials.size(), 1u);
+  EXPECT_EQ(s.materials[0].texture, 0);
+  EXPECT_EQ(s.materials[0].alpha_cutoff, 0.5f);
+  ASSERT_EQ(s.uvs.size(), s.positions.size());
+  for (size_t v = 0; v < s.positions.size(); ++v) {  // x -1..1 -> s 0..1; y 1..-1 -> t 0..1
+    EXPECT_FLOAT_EQ(s.uvs[v].x, (s.positions[v].x + 1) / 2) << v;
+    EXPECT_FLOAT_EQ(s.uvs[v].y, (1 - s.positions[v].y) / 2) << v;
+  }
+  strata::Renderer r(strata::test::context(), s);
+  strata::RenderOptions o;
+  o.method = strata::Method::opaque;
+  strata::Image im = r.render(o).image;
+  auto px = [&](int x, int y) { return &im.rgba[(size_t(y) * 64 + size_t(x)) * 4]; };
+  // the quad spans x, y in [-1, 1] over 27.7 pixels a unit about the centre: the texel centres
+  // (s, t = 1/4, 3/4) are at pixels 18.1 and 45.9 (bilinear between only 2×2 texels elsewhere)
+  EXPECT_GT(px(18, 18)[0], 0.95f) << "top-left red";
+  EXPECT_GT(px(45, 18)[1], 0.95f) << "top-right green";
+  EXPECT_GT(px(18, 45)[2], 0.95f) << "bottom-left blue";
+  EXPECT_GT(px(45, 45)[0] + px(45, 45)[1] + px(45, 45)[2], 2.9f) << "bottom-right white";
+  EXPECT_LT(px(18, 18)[1], 0.05f);
+}
+
+TEST_F(Import, JsonMaterialTextureErrorsNameTheirPlace) {
+  auto scene = [&](const std::string& material) {
+    write_text(path("s.json"), R"({"objects":[{"primitive":{"type":"quad"},"material":)" + material + "}]}");
+    return error_of(path("s.json"));
+  };
+  EXPECT_NE(scene(R"({"texture":"nope.png"})").find("texture file '" + path("nope.png") + "' not found (at /objects/0/material/texture)"),
+            std::string::npos);
+  write_png(path("t.png"), 1, 1, 3, {10, 20, 30});
+  EXPECT_NE(scene(R"({"texture":{"file":"t.png","wrap":"tile"}})").find("wrap must be \"repeat\", \"clamp\" or \"mirror\""),
+            std::string::npos);
+  EXPECT_NE(scene(R"({"texture":{"wrap":"clamp"}})").find("needs a 'file'"), std::string::npos);
+  EXPECT_NE(scene(R"({"alpha_cutoff":2})").find("alpha_cutoff"), std::string::npos);
+  write_text(path("bad.png"), "not an image");
+  EXPECT_NE(scene(R"({"texture":"bad.png"})").find("bad.png"), std::string::npos);
 }
