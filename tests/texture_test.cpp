@@ -177,6 +177,7 @@ Scene textured_floor(Texture tex, int repeat, float alpha = 1.0f, float cutoff =
   s.materials[0].texture = 0;
   s.materials[0].alpha = alpha;
   s.materials[0].alpha_cutoff = cutoff;
+  s.uvs.clear();  // the plane's own coordinates, `repeat` times over
   for (const Vec3& p : s.positions) s.uvs.push_back({(p.x + 2) / 4 * float(repeat), (p.z + 2) / 4 * float(repeat)});
   return s;
 }
