@@ -36,9 +36,10 @@ find_package(OpenCLHeadersCpp REQUIRED)
 # the maps' device conversion, which brings host/runtime.cpp and the embedded kernels into the
 # link; the fuzzers never call OpenCL. For scene_api_fuzz, the Renderer's host-side work: the key
 # ids (host/key_ids.cpp, which takes the kernels' material layout from host/pipeline.cpp) and
-# set_object_transform's host half (host/scene_edit.cpp).
+# set_object_transform's host half (host/scene_edit.cpp), and the scene's texture pool
+# (host/texture.cpp) that the device scene builds on upload.
 file(GLOB STRATA_KERNEL_FILES ${STRATA_ROOT}/kernels/*.cl)
-list(PREPEND STRATA_KERNEL_FILES ${STRATA_ROOT}/kernels/shared.h)
+list(PREPEND STRATA_KERNEL_FILES ${STRATA_ROOT}/kernels/shared.h ${STRATA_ROOT}/kernels/texture.h)
 set(STRATA_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
 add_custom_command(
   OUTPUT ${STRATA_EMBEDDED}
@@ -57,6 +58,7 @@ add_library(strata_scene_fuzzable STATIC
   ${STRATA_ROOT}/scene/validate.cpp
   ${STRATA_ROOT}/host/key_ids.cpp
   ${STRATA_ROOT}/host/device_scene.cpp
+  ${STRATA_ROOT}/host/texture.cpp
   ${STRATA_ROOT}/host/pipeline.cpp
   ${STRATA_ROOT}/host/options.cpp
   ${STRATA_ROOT}/host/scene_edit.cpp
