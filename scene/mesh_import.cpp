@@ -192,8 +192,9 @@ void check_obj(const std::string& path) {
     if (!mtl || fs::is_directory(p, ec))
       throw Error(path + ":" + std::to_string(lno) + ": material library '" + lib + "' not found (" + p.string() + ")");
     check_text_file(p, "material library");
-    // A texture statement before the first newmtl belongs to no material, and Assimp 5.2's MTL
-    // parser writes it through a null material pointer (found by the scene-loader fuzzer).
+    // A statement before the first newmtl belongs to no material, and Assimp 5.2's MTL parser
+    // writes texture and colour statements there through a null material pointer (both found by
+    // the scene-loader fuzzer): only comments and blank lines may come first.
     bool in_material = false;
     for (int mno = 1; std::getline(mtl, line); ++mno) {
       std::istringstream ls(line);
@@ -207,6 +208,9 @@ void check_obj(const std::string& path) {
                            lower == "refl" || lower == "norm";
       if (texture && !in_material)
         throw Error(p.string() + ":" + std::to_string(mno) + ": texture statement '" + word.substr(0, 32) +
+                    "' before the first newmtl (it belongs to no material)");
+      if (!in_material && !word.empty() && word[0] != '#')
+        throw Error(p.string() + ":" + std::to_string(mno) + ": statement '" + word.substr(0, 32) +
                     "' before the first newmtl (it belongs to no material)");
       if (word == "newmtl") defined.insert(trim(rest));
     }

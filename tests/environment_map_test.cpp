@@ -747,7 +747,7 @@ TEST(EnvLoad, LatLongAndSphereFiles) {
 // A photographed ball shows the backdrop outside the disc; the loader replaces those texels by
 // the rim colour, extrapolated to −z from the means over the circles 1.5 and 3 texels inside the
 // rim, so that lookups near −z do not blend the backdrop in.
-TEST(EnvLoad, SphereFileTakesTheRimColourOutsideTheDisc) {
+TEST(EnvConvert, LoadedSphereFileTakesTheRimColourOutsideTheDisc) {  // converts on the device
   EnvironmentMap pano = test::smooth_latlong(256);
   EnvironmentMap ball = latlong_to_sphere(test::context(), pano, 128);
   EnvironmentMap photo = black_outside_the_disc(ball);

@@ -458,7 +458,19 @@ TEST_F(Hostile, MtlTextureBeforeAnyMaterialIsRefusedWithItsLine) {
         << msg;
     EXPECT_TRUE(one_line(msg)) << msg;
   }
-  write("m.mtl", "Kd 1 1 1\nnewmtl a\nKd 1 0 0\n");  // a colour there is harmless and ignored
+  // any other statement there too: a specular colour crashed it as well (the fuzzer again,
+  // fuzz/corpus/regression-mtl-ks-before-newmtl.json)
+  for (const char* statement : {"Kd 1 1 1", "Ks 0.5", "a 2 5 6 3"}) {
+    write("m.mtl", std::string(statement) + "\nnewmtl a\nKd 1 0 0\n");
+    const std::string msg = mesh_error("m.obj");
+    EXPECT_NE(msg.find(path("m.mtl") + ":1: statement '" + std::string(statement).substr(0, std::string(statement).find(' ')) +
+                       "' before the first newmtl (it belongs to no material)"),
+              std::string::npos)
+        << msg;
+  }
+  write("m.mtl", "# comments and\n\n   \nblank lines first\nnewmtl a\nKd 1 0 0\n");
+  EXPECT_NE(mesh_error("m.obj").find("statement 'blank'"), std::string::npos);
+  write("m.mtl", "# comments and\n\n   \nnewmtl a\nKd 1 0 0\n");
   EXPECT_EQ(parse(R"({"objects": [{"mesh": "m.obj"}]})").triangle_count(), 1u);
 }
 

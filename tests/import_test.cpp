@@ -725,7 +725,10 @@ TEST_F(Import, DebianAssimpTestModelsCameras) {
 // A JSON scene's material "texture": the image relative to the scene file, its wrap modes, the
 // primitive's texture coordinates (the image upright on a quad seen from the front), and the
 // cut-off; rendered, the quad shows the image's corners where they belong.
-TEST_F(Import, JsonMaterialTextureOnAPrimitive) {
+// Renders, so not among the host-side suites scripts/sanitize runs without a device.
+class ImportRender : public Import {};
+
+TEST_F(ImportRender, JsonMaterialTextureOnAPrimitive) {
   // 2×2: top-left red, top-right green, bottom-left blue, bottom-right white
   write_png(path("t.png"), 2, 2, 4, {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255});
   write_text(path("s.json"), R"({"camera":{"eye":[0,0,2],"target":[0,0,0],"fov_y_deg":60},
