@@ -409,11 +409,7 @@ class Bench {
     const SceneSpec& s = spec.scene;
     const strata::Scene& sc = scene(s);
     std::vector<float> pos, colors;
-    for (const auto& v : sc.positions) pos.insert(pos.end(), {v.x, v.y, v.z});
-    for (uint32_t t = 0; t < sc.triangle_count(); ++t) {
-      const strata::Material& mat = sc.materials[sc.triangle_material[t]];
-      colors.insert(colors.end(), {mat.color.x, mat.color.y, mat.color.z, mat.alpha});
-    }
+    baseline_geometry(sc, pos, colors);
     baseline_counts(s, m, ref);
     const strata::Vec4 bg = sc.background;
     for (int v = 0; v < s.views; ++v) {
