@@ -139,7 +139,7 @@ TexturePool build_texture_pool(const std::vector<Texture>& textures) {
 glm::vec4 sample_texture(const TexturePool& pool, uint32_t index, float s, float t, float dsdx, float dtdx, float dsdy,
                          float dtdy) {
   float out[4];
-  st_texture_sample1(&pool.textures.at(index), pool.texels.data(), s, t, dsdx, dtdx, dsdy, dtdy, 1, out);
+  st_texture_sample1(&pool.textures.at(index), pool.texels.data(), s, t, dsdx, dtdx, dsdy, dtdy, out);
   return {out[0], out[1], out[2], out[3]};
 }
 

@@ -82,7 +82,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       if (!any_lane(m)) continue;
       cnt[j] -= m; /* mask lanes are −1 */
       if (per_pixel) {
-        float16 a = base_points16(t, &mt, px, (float16)((float)(ty0 + j) + 0.5f), m, &in).a;
+        float16 a = base_points16(t, &mt, px, (float16)((float)(ty0 + j) + 0.5f), &in).a;
         m &= lp.stipple != ST_STIPPLE_NONE ? isless(stipple_row(lp.stipple, tx0, ty0 + j, key_id), a)
                                             : isgreater(a, 0.0f);
       } else if (cut) {

@@ -39,8 +39,8 @@ inline RF R_(gather_f)(__global const float* p, RU i) { return (RF)R_GATHER(p, i
 #define T_AS_U(x) R_CAT(as_uint, RW)(x)
 #define T_AS_I(x) R_AS_INT(x)
 #define T_AS_F(x) R_AS_FLOAT(x)
-#define T_GATHER_U(p, i, need) R_(gather_u)(p, i)
-#define T_GATHER_F(p, i, need) R_(gather_f)(p, i)
+#define T_GATHER_U(p, i) R_(gather_u)(p, i)
+#define T_GATHER_F(p, i) R_(gather_f)(p, i)
 #define T_ANY(c) any(c)
 #define T_SPLAT_F(x) ((RF)(x))
 #define T_SPLAT_I(x) ((RI)(x))
@@ -117,10 +117,8 @@ inline void R_(source_uv)(__global const StSetupTri* t, RF px, RF py, RF* u, RF*
 /* Texture `texture`'s straight linear RGBA at the pixel centres (px[lane], py[lane]) of triangle
  * t: its texture coordinates interpolated perspective-correct, their derivatives along x and y
  * from the barycentric planes (u = U/W: du/dx = (U_x − u·W_x)/W), then texture_sample.inc.cl's
- * trilinear sample in vector lanes, loading texels for the lanes in `need` only (the others get
- * 0: the loads are one per lane). */
-inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF px, RF py, RI need,
-                                 const ShadeInputs* in) {
+ * trilinear sample in vector lanes (its texel loads are one per lane). */
+inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF px, RF py, const ShadeInputs* in) {
   RF u, v, iw;
   R_(source_uvw)(t, px, py, &u, &v, &iw);
   RF dudx = (t->ux - u * t->wx) / iw, dudy = (t->uy - u * t->wy) / iw;
@@ -131,18 +129,18 @@ inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF 
   RF dsdx = dudx * s1 + dvdx * s2, dtdx = dudx * t1 + dvdx * t2;
   RF dsdy = dudy * s1 + dvdy * s2, dtdy = dudy * t1 + dvdy * t2;
   RF c[4];
-  R_(st_texture_sample)(in->textures + texture, in->texels, s, tt, dsdx, dtdx, dsdy, dtdy, need, c);
+  R_(st_texture_sample)(in->textures + texture, in->texels, s, tt, dsdx, dtdx, dsdy, dtdy, c);
   R_(Rgba) out = {c[0], c[1], c[2], c[3]};
   return out;
 }
 
-/* A material's base colour and alpha at the lanes: its own times its texture's texel (lanes in
- * `need`), then its alpha test (alpha 1 where alpha >= the cut-off, else 0). */
-inline R_(Rgba) R_(base_points)(__global const StSetupTri* t, const StMaterial* m, RF px, RF py, RI need,
+/* A material's base colour and alpha at the lanes: its own times its texture's texel, then its
+ * alpha test (alpha 1 where alpha >= the cut-off, else 0). */
+inline R_(Rgba) R_(base_points)(__global const StSetupTri* t, const StMaterial* m, RF px, RF py,
                                 const ShadeInputs* in) {
   R_(Rgba) b = {(RF)m->r, (RF)m->g, (RF)m->b, (RF)m->a};
   if (m->texture != ST_NONE) {
-    R_(Rgba) x = R_(texel_points)(t, m->texture, px, py, need, in);
+    R_(Rgba) x = R_(texel_points)(t, m->texture, px, py, in);
     b.r *= x.r;
     b.g *= x.g;
     b.b *= x.b;
@@ -220,11 +218,11 @@ inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Ve
 }
 
 /* Triangle t's own colour at the pixel centres (px[lane], py[lane]): shade_row without a mirror's
- * reflection. Lanes outside the triangle get values too (finite: the barycentrics extrapolate;
- * a texture's only in `need`); callers select the covered ones. */
-inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, RI need, const ShadeInputs* in) {
+ * reflection. Lanes outside the triangle get values too (finite: the barycentrics extrapolate,
+ * and a texture's wraps keep every texel index inside it); callers select the covered ones. */
+inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, const ShadeInputs* in) {
   StMaterial m = in->materials[in->tri_material[t->prim]];
-  R_(Rgba) out = R_(base_points)(t, &m, px, py, need, in);
+  R_(Rgba) out = R_(base_points)(t, &m, px, py, in);
   if (m.model != ST_MODEL_PHONG) return out;
   const RF br = out.r, bg = out.g, bb = out.b;
   RF u, v;
@@ -276,10 +274,9 @@ inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, RI 
   return out;
 }
 
-/* Shades triangle t at the pixel centres (px[lane], py), a mirror with its reflection; textures
- * are sampled in the lanes of `need` only (the lanes the caller keeps). */
-inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, RI need, const ShadeInputs* in) {
-  return R_(mirror_row)(t, px, py, in, R_(shade_points)(t, px, (RF)py, need, in));
+/* Shades triangle t at the pixel centres (px[lane], py), a mirror with its reflection. */
+inline R_(Rgba) R_(shade_row)(__global const StSetupTri* t, RF px, float py, const ShadeInputs* in) {
+  return R_(mirror_row)(t, px, py, in, R_(shade_points)(t, px, (RF)py, in));
 }
 
 #undef R_CAT_

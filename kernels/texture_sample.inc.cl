@@ -7,8 +7,7 @@
  * The includer defines T_(name) (the name at this width), the types T_F, T_I, T_U (float, int,
  * uint lanes), T_SEL(cond, if_true, if_false) for a comparison's result, T_FLOOR, T_FMIN, T_FMAX,
  * T_TO_I (float -> int, truncating), T_TO_F (int -> float), T_AS_U, T_AS_I, T_AS_F (bit casts),
- * T_GATHER_U(ptr, index lanes, need) and T_GATHER_F(…) (a load per lane of `need`, 0 in the
- * others), T_ANY (whether any lane of a comparison holds), T_SPLAT_F/I (a scalar in every
+ * T_GATHER_U(ptr, index lanes) and T_GATHER_F(…) (a load per lane), T_ANY (whether any lane of a comparison holds), T_SPLAT_F/I (a scalar in every
  * lane), ST_GLOBAL and ST_FP_CONTRACT_OFF; the T_ macros are undefined at the end. */
 
 /* One axis of a bilinear lookup on a level of n texels: the two texels (a, b) and the weight of
@@ -61,9 +60,8 @@ inline T_F T_(st_log2)(T_F x) {
  * RGBA. Texels are linear 16-bit unsigned normalized RGBA (decoded from sRGB on upload), so a
  * texel is two 32-bit loads and its channels four conversions: no decode table to gather from. */
 inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels, T_I level, T_F s, T_F t,
-                            T_I need, T_F* out) {
+                            T_F* out) {
   ST_FP_CONTRACT_OFF
-  (void)need; /* read by the gathers (not on the host) */
   T_I w = T_SPLAT_I(tx->width) >> level, h = T_SPLAT_I(tx->height) >> level;
   w = T_SEL(w < 1, T_SPLAT_I(1), w);
   h = T_SEL(h < 1, T_SPLAT_I(1), h);
@@ -71,7 +69,7 @@ inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u3
   T_F fx, fy;
   T_(st_axis)(s, w, tx->flags & 3u, &xa, &xb, &fx);
   T_(st_axis)(t, h, (tx->flags >> 2) & 3u, &ya, &yb, &fy);
-  T_U first = T_GATHER_U(tx->offset, T_AS_U(level), need);
+  T_U first = T_GATHER_U(tx->offset, T_AS_U(level));
   T_U ra = first + T_AS_U(ya * w), rb = first + T_AS_U(yb * w);
   T_U idx[4];
   idx[0] = ra + T_AS_U(xa);
@@ -85,7 +83,7 @@ inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u3
   wq[3] = fx * fy;
   for (int c = 0; c < 4; ++c) out[c] = T_SPLAT_F(0.0f);
   for (int k = 0; k < 4; ++k) { /* texel k: words r | g << 16 and b | a << 16 */
-    T_U lo = T_GATHER_U(texels, 2u * idx[k], need), hi = T_GATHER_U(texels, 2u * idx[k] + 1u, need);
+    T_U lo = T_GATHER_U(texels, 2u * idx[k]), hi = T_GATHER_U(texels, 2u * idx[k] + 1u);
     out[0] = out[0] + wq[k] * (T_TO_F(T_AS_I(lo & 0xFFFFu)) * (1.0f / 65535));
     out[1] = out[1] + wq[k] * (T_TO_F(T_AS_I(lo >> 16)) * (1.0f / 65535));
     out[2] = out[2] + wq[k] * (T_TO_F(T_AS_I(hi & 0xFFFFu)) * (1.0f / 65535));
@@ -96,10 +94,10 @@ inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u3
 /* Trilinear sample of texture tx at (s, t) whose derivatives along the image's x and y are
  * (dsdx, dtdx) and (dsdy, dtdy): the level of detail is λ = log2 ρ with ρ the longer of the two
  * derivative vectors in level-0 texels (OpenGL's scale factor), clamped to [0, levels − 1];
- * below 0 (magnified) level 0 alone. Straight linear RGBA into out, in the lanes of `need` (0 in
- * the others); non-finite inputs give finite texel values. */
+ * below 0 (magnified) level 0 alone. Straight linear RGBA into out; non-finite inputs give
+ * finite texel values. */
 inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels, T_F s, T_F t,
-                                  T_F dsdx, T_F dtdx, T_F dsdy, T_F dtdy, T_I need, T_F* out) {
+                                  T_F dsdx, T_F dtdx, T_F dsdy, T_F dtdy, T_F* out) {
   ST_FP_CONTRACT_OFF
   const float w = (float)tx->width, h = (float)tx->height;
   T_F ax = dsdx * w, ay = dtdx * h, bx = dsdy * w, by = dtdy * h;
@@ -112,11 +110,11 @@ inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL
   T_I l0 = T_TO_I(lambda);
   T_F f = lambda - T_TO_F(l0);
   T_I l1 = T_SEL(f > 0.0f, l0 + 1, l0); /* within the chain: f > 0 only below the top */
-  T_(st_bilinear)(tx, texels, l0, s, t, need, out);
+  T_(st_bilinear)(tx, texels, l0, s, t, out);
   T_I minified = f > 0.0f;
   if (T_ANY(minified)) { /* a lane with f = 0 keeps its bits: out + 0·(o1 − out) = out */
     T_F o1[4];
-    T_(st_bilinear)(tx, texels, l1, s, t, need, o1);
+    T_(st_bilinear)(tx, texels, l1, s, t, o1);
     for (int c = 0; c < 4; ++c) out[c] = out[c] + f * (o1[c] - out[c]);
   }
 }

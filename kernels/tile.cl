@@ -115,7 +115,7 @@ inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16
       if (((int*)&remaining)[i]) id = ((uint*)&ids)[i];
     int16 lanes = remaining & (ids == (uint16)id);
     __global const StSetupTri* t = tris + id;
-    Rgba16 s = shade_row16(t, px, py, lanes, in);
+    Rgba16 s = shade_row16(t, px, py, in);
     c.r = select(c.r, s.r, lanes);
     c.g = select(c.g, s.g, lanes);
     c.b = select(c.b, s.b, lanes);
@@ -227,13 +227,13 @@ __attribute__((noinline)) int pack_and_shade(__global const StSetupTri* t, const
   }
   Rgba16 s;
   if (k <= 8) {
-    Rgba8 h = shade_points8(t, vload8(0, x), vload8(0, y), LANES8 < k, in);
+    Rgba8 h = shade_points8(t, vload8(0, x), vload8(0, y), in);
     s.r = (float16)(h.r, h.r);
     s.g = (float16)(h.g, h.g);
     s.b = (float16)(h.b, h.b);
     s.a = (float16)(h.a, h.a);
   } else {
-    s = shade_points16(t, vload16(0, x), vload16(0, y), LANES16 < k, in);
+    s = shade_points16(t, vload16(0, x), vload16(0, y), in);
   }
   ps->c.r = s.r * s.a;
   ps->c.g = s.g * s.a;
@@ -268,14 +268,14 @@ inline Rgba16 shaded_row(__global const StSetupTri* t, int16 m, float16 px, floa
   Rgba16 c;
   int lo = any_lane8(m.lo), hi = any_lane8(m.hi);
   if (lo != hi) { /* the covered lanes are in one half: shade it at 8 lanes, copy it to the other */
-    Rgba8 h = shade_row8(t, lo ? px.lo : px.hi, py, lo ? m.lo : m.hi, in);
+    Rgba8 h = shade_row8(t, lo ? px.lo : px.hi, py, in);
     c.r = (float16)(h.r * h.a, h.r * h.a);
     c.g = (float16)(h.g * h.a, h.g * h.a);
     c.b = (float16)(h.b * h.a, h.b * h.a);
     c.a = (float16)(h.a, h.a);
     return c;
   }
-  c = shade_row16(t, px, py, m, in);
+  c = shade_row16(t, px, py, in);
   c.r *= c.a;
   c.g *= c.a;
   c.b *= c.a;

@@ -162,10 +162,9 @@ typedef struct {
 } SegmentFragment;
 
 /* Entry a's fragments on the segment at pixel centres (px, py): depth_row's and depth_columns'
- * operations for these lanes, and shade_row's colour (or the flat one; textures sampled in the
- * covered lanes m only). */
+ * operations for these lanes, and shade_row's colour (or the flat one). */
 inline SegmentFragment segment_fragment(const SortedTile* st, uint a, __global const StSetupTri* tris, XF px, float py,
-                                        XI m, const ShadeInputs* in) {
+                                        const ShadeInputs* in) {
   __global const StSetupTri* t = tris + st->tri[a];
   SegmentFragment f;
   XF z = (t->z0 + t->zx * (px - t->ox)) + t->zy * (py - t->oy);
@@ -177,7 +176,7 @@ inline SegmentFragment segment_fragment(const SortedTile* st, uint a, __global c
     f.b = (XF)st->fb[a];
     f.a = (XF)st->fa[a];
   } else {
-    X_(Rgba) s = X_(shade_row)(t, px, py, m, in);
+    X_(Rgba) s = X_(shade_row)(t, px, py, in);
     f.r = s.r * s.a;
     f.g = s.g * s.a;
     f.b = s.b * s.a;
@@ -292,7 +291,7 @@ __attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __gl
     uint a = st->row[j][q];
     XI m = segment_mask(st, a, j, xo, lanes);
     if (((int*)&m)[i] == 0) continue;
-    SegmentFragment f = segment_fragment(st, a, tris, px, py, m & (lanes == (XI)(xo + i)), in);
+    SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
     float zi = ((float*)&f.z)[i];
     uint pi = ((uint*)&f.id)[i];
     uint k = np++;
@@ -370,7 +369,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
       XI m = segment_mask(&st, a, j, xo, lanes);
       if (!X_(any_lane)(m)) continue;
       s.count -= m; /* mask lanes are −1 */
-      SegmentFragment f = segment_fragment(&st, a, tris, px, py, m, in);
+      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in);
       segment_add(&s, &f, m);
     }
     segment_finish(&s);
