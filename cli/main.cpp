@@ -209,6 +209,8 @@ int run_render(RenderArgs a) {
   const std::string& out = a.out;
   const std::string& stats_path = a.stats;
   const int repeat = a.repeat;
+  // --size before loading: a camera framed on a mesh file fits the image it is rendered to
+  if (!a.size.empty()) parse_size(a.size, a.load.width, a.load.height);
   // the demo scene is default_scene(), loaded with the options (it takes --environment too)
   strata::Scene scene = a.scene.empty()
                             ? strata::parse_scene(strata::default_scene_json(), "<default scene>", "", a.load)

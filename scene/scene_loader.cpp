@@ -257,6 +257,14 @@ void finish(Assembly& a, const LoadOptions& options) {
                 "--allow-empty (LoadOptions::allow_empty)");
 }
 
+// Whether the options give the image size (LoadOptions::width, height), and that size applied.
+bool sized(const LoadOptions& o) { return o.width > 0 && o.height > 0; }
+void apply_size(Scene& s, const LoadOptions& o) {
+  if (!sized(o)) return;
+  s.width = std::clamp(o.width, 1, int(ST_MAX_IMAGE_SIDE));
+  s.height = std::clamp(o.height, 1, int(ST_MAX_IMAGE_SIDE));
+}
+
 // The camera, lights and image size from a mesh file's cameras and lights, where the JSON scene
 // (when there is one) does not give its own.
 void view_from_file(Scene& s, const std::vector<MeshCamera>& cameras, const std::vector<Light>& lights,
@@ -267,7 +275,7 @@ void view_from_file(Scene& s, const std::vector<MeshCamera>& cameras, const std:
   else if (!json_camera && !cameras.empty()) chosen = &cameras[0];
   if (chosen) {
     s.camera = chosen->camera;
-    if (!json_image && chosen->aspect > 0 && std::isfinite(chosen->aspect))
+    if (!json_image && !sized(options) && chosen->aspect > 0 && std::isfinite(chosen->aspect))
       s.width = std::clamp(int(std::lround(double(s.height) * chosen->aspect)), 1, int(ST_MAX_IMAGE_SIDE));
   } else if (!json_camera) {
     s.camera = framed_camera(s);
@@ -728,6 +736,7 @@ Scene Reader::scene(const json& root) {
 
   if (auto m = member(top, "camera")) camera(*m, s.camera);
   if (auto m = member(top, "image")) image(*m, s);
+  apply_size(s, options_);
   if (auto m = member(top, "lights")) {
     if (!m->j.is_array()) fail(m->ptr, "lights must be an array, got " + describe(m->j));
     for (std::size_t i = 0; i < m->j.size(); ++i)
@@ -968,6 +977,7 @@ Scene mesh_scene(const std::string& path, const LoadOptions& options) {
   Object obj;
   obj.name = fs::path(path).filename().string();
   a.append(mesh, glm::mat4(1), {}, obj, [](std::size_t, int) {});
+  apply_size(s, options);
   view_from_file(s, mesh.cameras, mesh.lights, path, options, false, false, false);
   finish(a, options);
   validate(s);

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -14,6 +15,7 @@
 
 #include "asset_writer.hpp"
 #include "strata/error.hpp"
+#include "strata/renderer.hpp"
 #include "strata/scene.hpp"
 #include "test_support.hpp"
 
@@ -442,6 +444,31 @@ TEST_F(Import, DroppedCamerasLightsAndMaterialCombinations) {
   ASSERT_EQ(s.lights.size(), 2u);
   EXPECT_VEC3(s.lights[1].position, 0, 4, 0, 0);
   EXPECT_VEC3(s.camera.target, 0.5, 0.5, 0, 1e-6);  // no perspective camera: framed
+}
+
+// A mesh file without a camera is framed for the image it is rendered to (LoadOptions::width,
+// height; the CLI's --size): a wide quad in a tall image stays inside it. Framed for the default
+// image (the file's, 1024x768) and drawn at 200x800 its corners would fall outside the sides.
+TEST_F(Import, FramedCameraFitsTheRequestedImageSize) {
+  write_text(path("wide.obj"), "v -2 -0.5 0\nv 2 -0.5 0\nv 2 0.5 0\nv -2 0.5 0\nf 1 2 3\nf 1 3 4\n");
+  auto widest = [](const Scene& s, int w, int h) {  // the largest |NDC x|, |NDC y| of the corners
+    const std::array<float, 16> m = strata::view_projection(s.camera, w, h);
+    float most = 0;
+    for (const strata::Vec3& p : s.positions) {
+      const float x = m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12], y = m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13];
+      const float cw = m[3] * p.x + m[7] * p.y + m[11] * p.z + m[15];
+      most = std::fmax(most, std::fmax(std::fabs(x / cw), std::fabs(y / cw)));
+    }
+    return most;
+  };
+  LoadOptions tall;
+  tall.width = 200;
+  tall.height = 800;
+  const Scene s = load(path("wide.obj"), tall);
+  EXPECT_EQ(s.width, 200);
+  EXPECT_EQ(s.height, 800);
+  EXPECT_LE(widest(s, 200, 800), 1.0f);
+  EXPECT_GT(widest(load(path("wide.obj")), 200, 800), 1.0f);  // the file's own aspect would crop it
 }
 
 TEST_F(Import, TextureTransformIsAppliedToTheCoordinates) {

@@ -238,6 +238,10 @@ struct LoadOptions {
   // An environment map file (an equirectangular .exr or .hdr, as the JSON environment key's
   // "latlong") given to the scene, replacing the scene's own; empty: none.
   std::string environment;
+  // The image size the scene will be rendered at, when it is not the file's own (both > 0; 0: the
+  // file's): it becomes the scene's image size, so that a camera framed on the scene (a mesh file
+  // without one) fits this aspect rather than the file's. The CLI's --size sets it.
+  int width = 0, height = 0;
 };
 
 // Loads a scene file (docs/scene-format.md): a JSON scene, or a mesh file that is a scene by
