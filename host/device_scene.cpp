@@ -10,7 +10,7 @@
 
 namespace strata::detail {
 
-static_assert(sizeof(StMaterial) == 48, "StMaterial must match its OpenCL C layout");
+static_assert(sizeof(StMaterial) == 64, "StMaterial must match its OpenCL C layout");
 static_assert(sizeof(StLight) == 32, "StLight must match its OpenCL C layout");
 static_assert(sizeof(StTexture) == 80, "StTexture must match its OpenCL C layout");
 
@@ -35,7 +35,8 @@ StMaterial device_material(const Material& m) {
   float alpha = tested && m.texture < 0 ? (m.alpha >= m.alpha_cutoff ? 1.0f : 0.0f) : m.alpha;
   return {m.color.x, m.color.y, m.color.z, alpha, m.ambient, m.diffuse, m.specular, m.shininess,
           m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT,
-          m.texture < 0 ? ST_NONE : uint32_t(m.texture), tested ? m.alpha_cutoff : -1.0f};
+          m.texture < 0 ? ST_NONE : uint32_t(m.texture), tested ? m.alpha_cutoff : -1.0f,
+          m.transmittance.x, m.transmittance.y, m.transmittance.z, 0u};
 }
 
 DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene)) {

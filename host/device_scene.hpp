@@ -66,6 +66,13 @@ class DeviceScene {
   const cl::Buffer& normals() const { return normals_; }
   const cl::Buffer& triangle_materials() const { return tri_material_; }
   const cl::Buffer& materials() const { return materials_; }
+  // Whether a material has a coloured (non-white) transmittance: the frame then runs the tint
+  // variant of the kernels (Runtime::use_tint), which composites per channel.
+  bool tinted() const {
+    for (const Material& m : scene_.materials)
+      if (m.tinted()) return true;
+    return false;
+  }
   const cl::Buffer& lights() const { return lights_; }
   uint32_t light_count() const { return uint32_t(scene_.lights.size()); }
   // Texturing: 6 floats of texture coordinates per source triangle, the StTexture records, the

@@ -6,7 +6,8 @@
 namespace strata::detail {
 
 namespace {
-constexpr uint64_t kFragmentBytes = sizeof(uint64_t) + 4 * sizeof(float);  // key + premultiplied RGBA
+// key + premultiplied RGBA, and in the tint variant its transmittance (kernels/common.cl)
+uint64_t fragment_bytes(const Runtime& rt) { return sizeof(uint64_t) + (rt.tint() ? 8 : 4) * sizeof(float); }
 constexpr uint32_t kMaxSlots = 64;  // enough to balance the threads; more only costs memory
 }  // namespace
 
@@ -52,7 +53,7 @@ void FragmentLists::fill(const Pipeline::Geometry& g, uint32_t fragments) {
   cl_uint i = p_.set_tile_args(k, g);
   set_args_from(k, i, pixel_count_.get(rt), tile_start_.get(rt), pixel_offset_.ensure(rt, g.pixels() * sizeof(uint32_t)),
                 key_.ensure(rt, size_t(fragments) * sizeof(uint64_t)),
-                color_.ensure(rt, size_t(fragments) * sizeof(cl_float4)));
+                color_.ensure(rt, size_t(fragments) * sizeof(cl_float4) * (rt.tint() ? 2 : 1)));
   rt.launch("raster.fill", k, g.tiles, kLocalTile);
 }
 
@@ -66,11 +67,12 @@ bool FragmentLists::composite(const Pipeline::Geometry& g, const Order& order, u
   for (uint32_t t = 0; t < g.tiles; ++t) capacity = std::max<uint64_t>(capacity, start[t + 1] - start[t]);
   capacity = std::max<uint64_t>(capacity, 1);
   uint64_t slots = std::min<uint64_t>(kMaxSlots, g.tiles);
-  if (memory_budget) slots = std::min<uint64_t>(slots, memory_budget / (capacity * kFragmentBytes));
+  const uint64_t frag_bytes = fragment_bytes(p_.runtime());
+  if (memory_budget) slots = std::min<uint64_t>(slots, memory_budget / (capacity * frag_bytes));
   if (slots == 0) return false;
   run_composite(g, uint32_t(slots), uint32_t(capacity), order, only_flagged);
   s.tile_slots = uint32_t(slots);
-  s.fragment_bytes = slots * capacity * kFragmentBytes;
+  s.fragment_bytes = slots * capacity * frag_bytes;
   return true;
 }
 
@@ -93,7 +95,7 @@ void FragmentLists::run_composite(const Pipeline::Geometry& g, uint32_t slots, u
   cl::Kernel k = rt.kernel("raster_composite");
   cl_uint i = p_.set_tile_args(k, g);
   set_args_from(k, i, pixel_count_.get(rt), g.tiles, slots, capacity, key_.ensure(rt, scratch * sizeof(uint64_t)),
-                color_.ensure(rt, scratch * sizeof(cl_float4)),
+                color_.ensure(rt, scratch * sizeof(cl_float4) * (rt.tint() ? 2 : 1)),
                 pieces ? piece_.ensure(rt, scratch * sizeof(uint32_t)) : p_.unused(), mode, order_buf,
                 p_.key_flags(), pieces ? *pieces->root : p_.unused(), pieces ? *pieces->decisions : p_.unused(),
                 pieces ? *pieces->candidates : p_.unused(), eye_front, p_.device_scene().key_ids_buffer(),

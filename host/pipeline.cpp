@@ -79,6 +79,7 @@ uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl
 }
 
 Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int height, const StSetupParams& sp) {
+  rt_.use_tint(device_scene().tinted());  // every view's kernels come from one program
   Geometry g;
   g.width = width;
   g.height = height;

@@ -269,14 +269,15 @@ struct RayTracer::Impl {
   }
 
   // What a ray o + t·d (t in (tnear, tfar)) sees, with `depth` reflections left: its every hit
-  // composited front to back in the key's order (acc += T·(α·c, α), T ·= 1 − α), each hit's
+  // composited front to back in the key's order (acc += T·(α·c, α), T ·= 1 − α; per colour
+  // channel T ·= (1 − α)·Material::transmittance, the coloured transmission), each hit's
   // straight colour c its local shading or, on a mirror's front and on a reflective material,
   // k·R + (1 − k)·local for the reflected ray's premultiplied R; what is left (T) sees the
   // background — or, for a reflected ray in a scene with a (static) environment, the
   // environment, kept as a term `env` of weight T to be sampled on the device afterwards (its
   // colour only counts: R's alpha is not used).
   struct EnvTerm {
-    double w;
+    dvec3 w;  // per colour channel
     dvec3 org, dir;
   };
   struct Traced {
@@ -286,7 +287,8 @@ struct RayTracer::Impl {
   Traced trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth, bool primary,
                const double bg[4], double weight, double tolerance, const Footprint* fp = nullptr) const {
     Traced out;
-    double T = 1.0;
+    double T = 1.0;  // the alpha channel's
+    dvec3 Tc(1.0);   // the colour channels'
     for (const Hit& h : all_hits(o, d, tnear, tfar, skip)) {
       dvec3 P, N, G;
       double alpha = 1.0, k = 0;
@@ -312,16 +314,18 @@ struct RayTracer::Impl {
         Traced refl = trace(q, r, 0.0, std::numeric_limits<double>::infinity(), h.prim, depth - 1, false, bg,
                             mirror >= 0 ? weight * k : weight, tolerance);
         c = k * dvec3(refl.c) + (1.0 - k) * c;
-        for (const EnvTerm& e : refl.env) out.env.push_back({T * alpha * k * e.w, e.org, e.dir});
+        for (const EnvTerm& e : refl.env) out.env.push_back({Tc * alpha * k * e.w, e.org, e.dir});
       }
-      out.c += T * alpha * glm::dvec4(c, 1.0);
+      out.c += glm::dvec4(Tc * alpha * c, T * alpha);
       T *= 1.0 - alpha;
+      Tc *= (1.0 - alpha) * dvec3(double(mat.transmittance.x), double(mat.transmittance.y),
+                                  double(mat.transmittance.z));
       if (!(T > 0)) return out;
     }
     if (!primary && scene.environment.present)
-      out.env.push_back({T * double(scene.environment.intensity), o, d});
+      out.env.push_back({Tc * double(scene.environment.intensity), o, d});
     else
-      out.c += T * glm::dvec4(bg[0], bg[1], bg[2], bg[3]);
+      out.c += glm::dvec4(Tc.x * bg[0], Tc.y * bg[1], Tc.z * bg[2], T * bg[3]);
     return out;
   }
 };
@@ -420,7 +424,7 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   // the environment terms of every pixel, per row (rows are traced by several threads)
   struct PixelTerm {
     size_t pixel;
-    float w;
+    Vec3 w;  // per colour channel
     Vec3 dir;
   };
   std::vector<std::vector<PixelTerm>> row_terms(static_cast<size_t>(height));
@@ -449,7 +453,8 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
       for (int c = 0; c < 4; ++c) px[c] = float(tr.c[c]);
       for (const Impl::EnvTerm& e : tr.env) {
         dvec3 look = I.env_box ? box_direction(I.box, e.org, e.dir) : e.dir;
-        row_terms[size_t(y)].push_back({p, float(e.w), {float(look.x), float(look.y), float(look.z)}});
+        row_terms[size_t(y)].push_back(
+            {p, {float(e.w.x), float(e.w.y), float(e.w.z)}, {float(look.x), float(look.y), float(look.z)}});
       }
     }
   };
@@ -476,9 +481,9 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
     for (const auto& row : row_terms)  // in pixel order: the sums do not depend on the threads
       for (const PixelTerm& t : row) {
         float* px = &img.rgba[t.pixel * 4];
-        px[0] += t.w * e[i].x;
-        px[1] += t.w * e[i].y;
-        px[2] += t.w * e[i].z;
+        px[0] += t.w.x * e[i].x;
+        px[1] += t.w.y * e[i].y;
+        px[2] += t.w.z * e[i].z;
         ++i;
       }
   }

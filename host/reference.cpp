@@ -17,21 +17,25 @@ namespace {
 template <typename Emit>
 void composite_exact_into(const Fragments& f, const Vec4& bg, Emit emit) {
   size_t pixels = size_t(f.width) * size_t(f.height);
-  if (f.count.size() != pixels || f.offset.size() != pixels || f.rgba.size() != f.key.size() * 4)
+  if (f.count.size() != pixels || f.offset.size() != pixels || f.rgba.size() != f.key.size() * 4 ||
+      (!f.transmittance.empty() && f.transmittance.size() != f.key.size() * 3))
     throw Error("composite_exact: inconsistent fragment buffers");
+  const bool tint = !f.transmittance.empty();
   std::vector<uint32_t> order;
   for (size_t p = 0; p < pixels; ++p) {
     order.resize(f.count[p]);
     std::iota(order.begin(), order.end(), f.offset[p]);
     std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return f.key[a] < f.key[b]; });
-    double c[4] = {0, 0, 0, 0}, T = 1.0;
+    // per channel: T ·= the fragment's transmittance (1 − α, or its tinted one in r, g, b)
+    double c[4] = {0, 0, 0, 0}, T[4] = {1, 1, 1, 1};
     for (uint32_t i : order) {
       const float* s = &f.rgba[size_t(i) * 4];
-      for (int k = 0; k < 4; ++k) c[k] += T * double(s[k]);
-      T *= 1.0 - double(s[3]);
+      for (int k = 0; k < 4; ++k) c[k] += T[k] * double(s[k]);
+      for (int k = 0; k < 4; ++k)
+        T[k] *= tint && k < 3 ? double(f.transmittance[size_t(i) * 3 + size_t(k)]) : 1.0 - double(s[3]);
     }
     const double b[4] = {double(bg.x) * bg.w, double(bg.y) * bg.w, double(bg.z) * bg.w, double(bg.w)};
-    for (int k = 0; k < 4; ++k) emit(p * 4 + size_t(k), c[k] + T * b[k]);
+    for (int k = 0; k < 4; ++k) emit(p * 4 + size_t(k), c[k] + T[k] * b[k]);
   }
 }
 

@@ -170,6 +170,7 @@ Frame Renderer::render(const RenderOptions& options) {
   detail::DeviceScene& ds = p.device_scene();
   detail::RenderingMethod& renderer = methods_->get(options.method);
   const bool bsp_built = renderer.prepare(p);  // one-time work (the BSP tree) outside the frame time
+  rt.use_tint(ds.tinted());   // the tint variant only for a scene that has a tinted material
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
   const Environment& env = p.scene().environment;
   // one-time per method: the scene is static, and the map is rendered with the frame's method
@@ -393,7 +394,17 @@ Fragments Renderer::fragments(const RenderOptions& options) {
   out.count = read_buffer<uint32_t>(rt, lists.pixel_counts(), pixels, "fragments per pixel");
   out.offset = read_buffer<uint32_t>(rt, lists.pixel_offsets(), pixels, "fragment offsets");
   out.key = read_buffer<uint64_t>(rt, lists.keys(), cov.fragments, "fragment keys");
-  out.rgba = read_buffer<float>(rt, lists.colors(), cov.fragments * 4, "fragment colours");
+  if (rt.tint()) {  // colour, then transmittance (kernels/common.cl)
+    std::vector<float> both = read_buffer<float>(rt, lists.colors(), cov.fragments * 8, "fragment colours");
+    out.rgba.resize(cov.fragments * 4);
+    out.transmittance.resize(cov.fragments * 3);
+    for (size_t i = 0; i < cov.fragments; ++i) {
+      std::copy_n(&both[8 * i], 4, &out.rgba[4 * i]);
+      std::copy_n(&both[8 * i + 4], 3, &out.transmittance[3 * i]);
+    }
+  } else {
+    out.rgba = read_buffer<float>(rt, lists.colors(), cov.fragments * 4, "fragment colours");
+  }
   out.primitive_of_key = p.device_scene().primitive_of_key();
   return out;
 }

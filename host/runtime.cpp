@@ -345,15 +345,16 @@ void Runtime::build_program() {
   const bool show_log = show && *show && std::string(show) != "0";
   const std::string options =
       std::string(kBuildOptions) + " -DST_ROW_W=" + std::to_string(info_.row_width) +
-                              " -DST_HOLD=" + std::to_string(info_.held_back) + (show_log ? "" : " -w");
-  program_ = detail::build_program(context_, device_, kernel_source(), options, info_.name);
+                              " -DST_HOLD=" + std::to_string(info_.held_back) + (tint_ ? " -DST_TINT=1" : "") +
+                              (show_log ? "" : " -w");
+  program_[tint_] = detail::build_program(context_, device_, kernel_source(), options, info_.name);
   if (show_log) {
-    const std::string log = build_log(program_, device_);
+    const std::string log = build_log(program_[tint_], device_);
     std::fprintf(stderr, "strata: kernel program build log on %s (options '%s'):\n%s\n", info_.name.c_str(),
                  options.c_str(), log.empty() ? "(empty)" : log.c_str());
   }
   build_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  built_ = true;
+  built_[tint_] = true;
   ++program_builds_;
 }
 
@@ -365,13 +366,13 @@ void Runtime::write(cl::Buffer& buffer, size_t offset, size_t bytes, const void*
 }
 
 cl::Kernel Runtime::kernel(const std::string& name) {
-  if (!built_) build_program();
-  auto it = kernels_.find(name);
-  if (it != kernels_.end()) return it->second;
+  if (!built_[tint_]) build_program();
+  auto it = kernels_[tint_].find(name);
+  if (it != kernels_[tint_].end()) return it->second;
   cl_int err = CL_SUCCESS;
-  cl::Kernel k(program_, name.c_str(), &err);
+  cl::Kernel k(program_[tint_], name.c_str(), &err);
   cl_check(err, ("clCreateKernel(" + name + ")").c_str());
-  kernels_.emplace(name, k);
+  kernels_[tint_].emplace(name, k);
   return k;
 }
 

@@ -64,6 +64,12 @@ class Runtime {
   // compile per device in a process); PoCL's kernel cache (POCL_CACHE_DIR, default
   // ~/.cache/pocl) makes later processes fast too.
   cl::Kernel kernel(const std::string& name);
+  // Which of the two programs kernel() takes its kernels from: the plain one, or the tint
+  // variant built with -DST_TINT=1 (coloured transmission: compositing per channel, fragments
+  // that carry their transmittance). Each is built on its first use; a scene without a tinted
+  // material never builds the variant.
+  void use_tint(bool tint) { tint_ = tint; }
+  bool tint() const { return tint_; }
   double build_ms() const { return build_ms_; }
   // Program builds (from source or binary) and host-to-device bytes written through write()
   // since the Runtime was made: frames report their differences.
@@ -94,13 +100,14 @@ class Runtime {
   cl::Device device_;
   cl::Context context_;
   cl::CommandQueue queue_;
-  cl::Program program_;
-  bool built_ = false;
+  cl::Program program_[2];  // plain, tint variant
+  bool built_[2] = {false, false};
+  bool tint_ = false;
   bool profiling_ = true;
   double build_ms_ = 0;
   uint64_t program_builds_ = 0;
   uint64_t uploaded_bytes_ = 0;
-  std::map<std::string, cl::Kernel> kernels_;
+  std::map<std::string, cl::Kernel> kernels_[2];
   std::vector<StageClock> stages_;
   size_t device_bytes_ = 0;
   size_t peak_device_bytes_ = 0;

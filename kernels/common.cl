@@ -26,4 +26,29 @@ inline float clamp_depth(float z) { return z > 0.0f ? fmin(z, 1.0f) : 0.0f; }
 
 #define LANES16 ((int16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 
+/* Coloured transmission (docs/methods.md, "Coloured transmission"): the tint variant of the
+ * program (-DST_TINT=1, built only for a scene with a tinted material) composites per channel.
+ * A fragment of premultiplied colour c and alpha α lets through its transmittance
+ * t = ((1 − α)·filter, 1 − α) — the filter Material::transmittance, the alpha channel's 1 − α as
+ * without tint — and compositing is acc += T·c, T ·= t with T one float4 (T.w the alpha
+ * channel's). With filter (1, 1, 1), (1 − α)·1 is 1 − α: the same bits as the plain program.
+ * Transmit is the transmittance's type: one float, or float4 in the tint variant; fragment
+ * lists keep ST_FRAG_VECS float4 a fragment (its colour, then in the tint variant t). */
+#ifndef ST_TINT
+#define ST_TINT 0
+#endif
+#if ST_TINT
+typedef float4 Transmit;
+#define ST_FRAG_VECS 2
+#else
+typedef float Transmit;
+#define ST_FRAG_VECS 1
+#endif
+
+/* A fragment's transmittance t from its alpha and its material's filter. */
+inline float4 tint_transmittance(float a, float3 filter) {
+  float o = 1.0f - a;
+  return (float4)(o * filter.x, o * filter.y, o * filter.z, o);
+}
+
 #endif

@@ -39,7 +39,7 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
 }
 
 /* Writes the tile's fragments: each pixel's from cursor[pixel] on, in key-id order — key,
- * premultiplied colour and, with a BSP tree (bsp not 0), the piece that holds it. */
+ * premultiplied colour (in the tint variant followed by its transmittance) and, with a BSP tree (bsp not 0), the piece that holds it. */
 inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                       uint tile, int tx0, int ty0, const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
                       __global float4* frag_color, const BspTree* bsp, __global uint* frag_piece) {
@@ -50,6 +50,9 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
     FlatColour fc = flat_colour(t, in);
     PackedShade ps;
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, in, &ps);
+#if ST_TINT
+    float3 filter = material_filter(t, in);
+#endif
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
@@ -64,7 +67,13 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
         if (((int*)&m)[i] == 0) continue;
         uint slot = cursor[j * ST_TILE + i]++;
         frag_key[slot] = depth_key(((float*)&z)[i], key_id_of(t));
-        frag_color[slot] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+        float4 col = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+#if ST_TINT
+        frag_color[2 * (size_t)slot] = col;
+        frag_color[2 * (size_t)slot + 1] = tint_transmittance(col.w, filter);
+#else
+        frag_color[slot] = col;
+#endif
         if (bsp) frag_piece[slot] = ((uint*)&piece)[i];
       }
     }
@@ -120,7 +129,7 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
   uint slot = get_global_id(0);
   size_t base = (size_t)slot * capacity;
   __global ulong* k = frag_key + base;
-  __global float4* c = frag_color + base;
+  __global float4* c = frag_color + ST_FRAG_VECS * base;
   __global uint* pc = frag_piece + (mode == ST_ORDER_PIECE ? base : 0);
   ShadeInputs in = SHADE_INPUTS_INIT;
   const BspTree tree = {bsp_root, bsp_decisions, bsp_candidates, bsp_eye_front, key_ids, setup_offsets};
@@ -136,7 +145,7 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
         size_t p = (size_t)(ty0 + j) * width + tx0 + i;
         uint n = pixel_count[p];
-        image[p] = composite_pixel(k + start, c + start, pc + (mode == ST_ORDER_PIECE ? start : 0), n, mode, table,
+        image[p] = composite_pixel(k + start, c + ST_FRAG_VECS * start, pc + (mode == ST_ORDER_PIECE ? start : 0), n, mode, table,
                                    key_flags, background);
         start += n;
       }

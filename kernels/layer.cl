@@ -24,21 +24,31 @@ inline void load_previous_layer(__global const float* layer_z, __global const ui
  * bit-identical — and records the layer. Returns the pixels that took a fragment; raises *max_t
  * to the transmittance left at them. */
 inline uint under_row(Rgba16 c, uint16 key, float16 z, size_t row, int lanes, __global float4* acc,
-                      __global float* transmittance, __global float* layer_z, __global uint* layer_id, float* max_t) {
+                      __global Transmit* transmittance, __global float* layer_z, __global uint* layer_id, float* max_t
+#if ST_TINT
+                      , Rgba16 filter
+#endif
+) {
   uint won = 0;
   for (int i = 0; i < ST_TILE && i < lanes; ++i) {
     uint kid = ((uint*)&key)[i];
     if (kid == ST_NONE) continue;
     float a = ((float*)&c.a)[i];
     float4 col = (float4)(((float*)&c.r)[i] * a, ((float*)&c.g)[i] * a, ((float*)&c.b)[i] * a, a);
-    float T = transmittance[row + i];
+    Transmit T = transmittance[row + i];
     acc[row + i] += T * col;
+#if ST_TINT
+    T *= tint_transmittance(a, (float3)(((float*)&filter.r)[i], ((float*)&filter.g)[i], ((float*)&filter.b)[i]));
+    transmittance[row + i] = T;
+    *max_t = fmax(*max_t, fmax(fmax(T.x, T.y), fmax(T.z, T.w)));
+#else
     T *= 1.0f - a;
     transmittance[row + i] = T;
+    *max_t = fmax(*max_t, T);
+#endif
     layer_z[row + i] = ((float*)&z)[i];
     layer_id[row + i] = kid;
     ++won;
-    *max_t = fmax(*max_t, T);
   }
   return won;
 }
@@ -49,7 +59,7 @@ inline uint under_row(Rgba16 c, uint16 key, float16 z, size_t row, int lanes, __
 __kernel void raster_layer(__global const StSetupTri* tris, __global const uint* bins,
                            __global const uint* tile_start, uint tiles_x, int width, int height,
                            SHADE_INPUT_ARGS, StLayerParams lp, __global float4* image,
-                           __global float* transmittance, __global float* layer_z, __global uint* layer_id,
+                           __global Transmit* transmittance, __global float* layer_z, __global uint* layer_id,
                            __global ulong* nearest_key, __global uint* tile_stats) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
@@ -76,6 +86,14 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
     int per_pixel = mt.texture != ST_NONE && (tested || lp.stipple != ST_STIPPLE_NONE);
     int cut = tested && !per_pixel && !(mt.a > 0.0f); /* untextured and cut everywhere */
     float alpha = lp.stipple != ST_STIPPLE_NONE ? mt.a : 1.0f;
+#if ST_TINT
+    /* stipple passes no colour: a tinted material lets through the pixels of its mean
+     * transmittance, so its threshold is the opacity 1 − (1 − α)·mean(filter) (α itself for a
+     * white filter: α + (1 − α)·0) */
+    float3 filter = (float3)(mt.tr, mt.tg, mt.tb);
+    float unfiltered = 1.0f - (filter.x + filter.y + filter.z) / 3.0f;
+    alpha = lp.stipple != ST_STIPPLE_NONE ? alpha + (1.0f - alpha) * unfiltered : alpha;
+#endif
     uint key_id = key_id_of(t);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
@@ -83,6 +101,9 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       cnt[j] -= m; /* mask lanes are −1 */
       if (per_pixel) {
         float16 a = base_points16(t, &mt, px, (float16)((float)(ty0 + j) + 0.5f), &in).a;
+#if ST_TINT
+        if (lp.stipple != ST_STIPPLE_NONE) a = a + (1.0f - a) * unfiltered;
+#endif
         m &= lp.stipple != ST_STIPPLE_NONE ? isless(stipple_row(lp.stipple, tx0, ty0 + j, key_id), a)
                                             : isgreater(a, 0.0f);
       } else if (cut) {
@@ -120,7 +141,12 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       for (int i = 0; i < ST_TILE && i < lanes; ++i)
         image[row + i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
     } else {
+#if ST_TINT
+      won += under_row(c, key, z, row, lanes, image, transmittance, layer_z, layer_id, &max_t,
+                       filter_winners(tris, ids, &in));
+#else
       won += under_row(c, key, z, row, lanes, image, transmittance, layer_z, layer_id, &max_t);
+#endif
     }
     if (lp.write_keys)
       for (int i = 0; i < ST_TILE && i < lanes; ++i) {

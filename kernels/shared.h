@@ -98,6 +98,9 @@ typedef struct {
   st_u32 model;
   st_u32 texture;     /* an index into the StTexture array, or ST_NONE */
   float alpha_cutoff; /* < 0: blend; else alpha test (Material::alpha_cutoff) */
+  float tr, tg, tb;   /* Material::transmittance: a fragment passes (1 − α)·(tr, tg, tb) of what is
+                         behind it, per channel; read only by the tint variant (ST_TINT) */
+  st_u32 pad0;
 } StMaterial;
 
 /* Textures (kernels/texture_sample.inc.cl, docs/textures.md): every level of every texture is in

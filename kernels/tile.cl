@@ -126,6 +126,26 @@ inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16
   return c;
 }
 
+/* Triangle t's material's transmittance filter (Material::transmittance; common.cl). */
+inline float3 material_filter(__global const StSetupTri* t, const ShadeInputs* in) {
+  __global const StMaterial* m = in->materials + in->tri_material[t->prim];
+  return (float3)(m->tr, m->tg, m->tb);
+}
+
+/* The material filters (Material::transmittance) of a row's winners `ids` (ST_NONE: white). */
+inline Rgba16 filter_winners(__global const StSetupTri* tris, uint16 ids, const ShadeInputs* in) {
+  Rgba16 f = {(float16)1.0f, (float16)1.0f, (float16)1.0f, (float16)1.0f};
+  for (int i = 0; i < ST_TILE; ++i) {
+    uint id = ((uint*)&ids)[i];
+    if (id == ST_NONE) continue;
+    float3 x = material_filter(tris + id, in);
+    ((float*)&f.r)[i] = x.x;
+    ((float*)&f.g)[i] = x.y;
+    ((float*)&f.b)[i] = x.z;
+  }
+  return f;
+}
+
 /* The walk every per-tile kernel makes: the tile's bin in key-id order, stopping at each
  * triangle that covers the tile, then its rows:
  *

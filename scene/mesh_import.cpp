@@ -586,8 +586,15 @@ ConvertedMaterial convert_material(const aiMaterial& am, bool gltf, Dropped& dro
     transmission = clamp01(transmission, 0);
     if (transmission > 0 && thickness > 0 && distance > 0 && std::isfinite(distance)) {
       const float k = thickness / distance;
-      transmission *= (std::pow(clamp01(attenuation.r, 1), k) + std::pow(clamp01(attenuation.g, 1), k) +
-                       std::pow(clamp01(attenuation.b, 1), k)) / 3;
+      const float kr = std::pow(clamp01(attenuation.r, 1), k), kg = std::pow(clamp01(attenuation.g, 1), k),
+                  kb = std::pow(clamp01(attenuation.b, 1), k);
+      if (kr == kg && kg == kb) {  // grey: the alpha alone carries it
+        transmission *= (kr + kg + kb) / 3;
+      } else {  // coloured: the brightest channel's share in the alpha, the colour in the filter
+        const float top = std::max({kr, kg, kb});
+        transmission *= top;
+        if (top > 0) m.transmittance = {kr / top, kg / top, kb / top};
+      }
     }
     const float opacity = transmission > 0 ? std::max(1 - transmission, mean_fresnel(ior)) : 1.0f;
     if (alpha_mode == "BLEND") {
@@ -597,6 +604,7 @@ ConvertedMaterial convert_material(const aiMaterial& am, bool gltf, Dropped& dro
       m.alpha_cutoff = cutoff;
       m.alpha = out.colour ? c.a : (c.a >= cutoff ? 1.0f : 0.0f);
       if (transmission > 0) dropped.add("transmission with alphaMode MASK", who);
+      m.transmittance = {1, 1, 1};
     } else {
       m.alpha = opacity;
       out.opaque = true;

@@ -76,7 +76,8 @@ bool same(const Material& a, const Material& b) {
   return a.name == b.name && a.model == b.model && a.color.x == b.color.x && a.color.y == b.color.y &&
          a.color.z == b.color.z && a.alpha == b.alpha && a.ambient == b.ambient && a.diffuse == b.diffuse &&
          a.specular == b.specular && a.shininess == b.shininess && a.reflectivity == b.reflectivity &&
-         a.texture == b.texture && a.alpha_cutoff == b.alpha_cutoff;
+         a.texture == b.texture && a.alpha_cutoff == b.alpha_cutoff && a.transmittance.x == b.transmittance.x &&
+         a.transmittance.y == b.transmittance.y && a.transmittance.z == b.transmittance.z;
 }
 
 bool same(const Texture& a, const Texture& b) {
@@ -88,7 +89,7 @@ bool same(const Texture& a, const Texture& b) {
 struct MaterialOverride {
   std::optional<std::string> name;
   std::optional<ShadingModel> model;
-  std::optional<Vec3> color;
+  std::optional<Vec3> color, transmittance;
   std::optional<float> alpha, ambient, diffuse, specular, shininess, reflectivity, alpha_cutoff;
   std::optional<Texture> texture;  // replaces the face materials' texture (Assembly::append)
 
@@ -103,6 +104,7 @@ struct MaterialOverride {
     if (shininess) m.shininess = *shininess;
     if (reflectivity) m.reflectivity = *reflectivity;
     if (alpha_cutoff) m.alpha_cutoff = *alpha_cutoff;
+    if (transmittance) m.transmittance = *transmittance;
     return m;
   }
 };
@@ -221,11 +223,12 @@ Camera framed_camera(const Scene& s) {
 }
 
 // Whether any triangle can show: a non-zero area and a material that is not fully transparent
-// (nor cut away entirely by its alpha test).
+// (a clear tinted glass of alpha 0 still filters what is behind it) nor cut away entirely by
+// its alpha test.
 bool has_drawable_triangle(const Scene& s) {
   for (uint32_t t = 0; t < s.triangle_count(); ++t) {
     const Material& m = s.materials[s.triangle_material[t]];
-    if (!(m.alpha > 0) || (m.alpha_cutoff >= 0 && m.alpha < m.alpha_cutoff)) continue;
+    if (!(m.alpha > 0 || m.tinted()) || (m.alpha_cutoff >= 0 && m.alpha < m.alpha_cutoff)) continue;
     const glm::dvec3 a = glm::dvec3(to_glm(s.positions[3 * t])), b = glm::dvec3(to_glm(s.positions[3 * t + 1])),
                      c = glm::dvec3(to_glm(s.positions[3 * t + 2]));
     const double area = glm::length(glm::cross(b - a, c - a));
@@ -526,7 +529,7 @@ glm::mat4 Reader::transform(const Node& n, const std::string& what) const {
 
 MaterialOverride Reader::material(const Node& n, const std::string& what) const {
   object(n, what, {"name", "model", "color", "alpha", "ambient", "diffuse", "specular", "shininess", "reflectivity",
-                   "texture", "alpha_cutoff"});
+                   "texture", "alpha_cutoff", "transmittance"});
   MaterialOverride o;
   if (auto m = member(n, "name")) o.name = string(*m, what + " name");
   if (auto m = member(n, "model")) {
@@ -543,6 +546,7 @@ MaterialOverride Reader::material(const Node& n, const std::string& what) const 
   if (auto m = member(n, "shininess")) o.shininess = number_in(*m, "shininess", 0, INFINITY);
   if (auto m = member(n, "reflectivity")) o.reflectivity = number_in(*m, "reflectivity", 0, 1);
   if (auto m = member(n, "alpha_cutoff")) o.alpha_cutoff = number_in(*m, "alpha_cutoff", 0, 1);
+  if (auto m = member(n, "transmittance")) o.transmittance = vec3(*m, what + " transmittance", 0, 1);
   if (auto m = member(n, "texture")) o.texture = texture(*m, what + " texture");
   return o;
 }

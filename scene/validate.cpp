@@ -95,6 +95,9 @@ void check_material(const Material& m, const std::string& where) {
   colour(m.color, where, "color");
   in_unit(m.alpha, where, "alpha");
   in_unit(m.reflectivity, where, "reflectivity");
+  in_unit(m.transmittance.x, where, "transmittance.r");
+  in_unit(m.transmittance.y, where, "transmittance.g");
+  in_unit(m.transmittance.z, where, "transmittance.b");
   non_negative(m.ambient, where, "ambient");
   non_negative(m.diffuse, where, "diffuse");
   non_negative(m.specular, where, "specular");

@@ -14,8 +14,9 @@ class DualPeel final : public RenderingMethod {
     const cl_uint pixels = cl_uint(g.pixels());
     const size_t n = g.pixels();
     cl::Buffer* state[7] = {&front_z_.ensure(rt, n * 4), &front_id_.ensure(rt, n * 4), &back_z_.ensure(rt, n * 4),
-                            &back_id_.ensure(rt, n * 4), &p.image(g),                  &front_t_.ensure(rt, n * 4),
-                            &back_acc_.ensure(rt, n * sizeof(cl_float4))};
+                            &back_id_.ensure(rt, n * 4), &p.image(g),
+                            &front_t_.ensure(rt, n * (rt.tint() ? sizeof(cl_float4) : 4)),  // per channel with tint
+                            &back_acc_.ensure(rt, n * (rt.tint() ? sizeof(cl_float8) : sizeof(cl_float4)))};
     cl::Kernel init = rt.kernel("dual_init");
     cl_check(init.setArg(0, pixels), "clSetKernelArg(dual_init)");
     for (cl_uint b = 0; b < 7; ++b) cl_check(init.setArg(b + 1, *state[b]), "clSetKernelArg(dual_init)");

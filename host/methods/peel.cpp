@@ -18,7 +18,8 @@ class Peel final : public RenderingMethod {
     const cl_uint pixels = cl_uint(g.pixels());
     Pipeline::LayerTargets to;
     to.image = &p.image(g);
-    to.transmittance = &transmittance_.ensure(rt, g.pixels() * sizeof(float));
+    // one float a pixel, four (per channel) in the tint variant (kernels/common.cl)
+    to.transmittance = &transmittance_.ensure(rt, g.pixels() * (rt.tint() ? sizeof(cl_float4) : sizeof(float)));
     to.layer_z = &layer_z_.ensure(rt, g.pixels() * sizeof(float));
     to.layer_id = &layer_id_.ensure(rt, g.pixels() * sizeof(uint32_t));
     cl::Kernel init = rt.kernel("peel_init");  // accumulator 0, transmittance 1, no previous layer

@@ -76,6 +76,12 @@ struct Material {
   // the texel's) becomes 1 where it is >= alpha_cutoff and 0 elsewhere, so the material is
   // either opaque or absent at each pixel; < 0 (the default) blends with the alpha as it is.
   float alpha_cutoff = -1.0f;
+  // Coloured transmission (tinted glass): the filter colour of what passes. A fragment lets
+  // (1 − alpha)·transmittance of what is behind it through, per channel, while alpha still
+  // scales its own colour; (1, 1, 1), the default, is plain alpha blending. Each in [0, 1].
+  Vec3 transmittance{1.0f, 1.0f, 1.0f};
+  // Whether the transmittance is not white: only then do the kernels model colour per channel.
+  bool tinted() const { return transmittance.x != 1.0f || transmittance.y != 1.0f || transmittance.z != 1.0f; }
 };
 
 enum class LightType : uint32_t { Directional = 0, Point = 1 };

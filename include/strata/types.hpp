@@ -240,6 +240,9 @@ struct Fragments {
   std::vector<uint32_t> offset;
   std::vector<uint64_t> key;
   std::vector<float> rgba;  // 4 per fragment
+  // Per fragment its transmittance per channel (r, g, b): (1 − α)·Material::transmittance. Empty
+  // for a scene without a tinted material (and from read_deep_exr): then 1 − α in every channel.
+  std::vector<float> transmittance;
   std::vector<uint32_t> primitive_of_key;  // key id → triangle index (empty from read_deep_exr)
   FrameStats stats;         // setup counters and coverage of this frame
 };

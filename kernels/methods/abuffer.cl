@@ -44,6 +44,9 @@ typedef struct {
   float fr[ST_TILE_SORT_MAX], fg[ST_TILE_SORT_MAX], fb[ST_TILE_SORT_MAX], fa[ST_TILE_SORT_MAX];
   int flat[ST_TILE_SORT_MAX];
   int inside[ST_TILE_SORT_MAX]; /* every edge contains the tile's rows j0 … j1: columns decide */
+#if ST_TINT
+  float tr[ST_TILE_SORT_MAX], tg[ST_TILE_SORT_MAX], tb[ST_TILE_SORT_MAX]; /* the material's filter */
+#endif
   uint order[ST_TILE_SORT_MAX];
   uint n;
   uchar row[ST_TILE][ST_TILE_SORT_MAX]; /* per row, the entries that span it, in `order` */
@@ -73,6 +76,12 @@ inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t, 
   st->fg[a] = fc.c.y;
   st->fb[a] = fc.c.z;
   st->fa[a] = fc.c.w;
+#if ST_TINT
+  float3 filter = material_filter(t, in);
+  st->tr[a] = filter.x;
+  st->tg[a] = filter.y;
+  st->tb[a] = filter.z;
+#endif
 }
 
 /* keys[0 … n) in ascending order, by bottom-up merging through tmp (both ST_TILE_SORT_MAX long);
@@ -154,11 +163,15 @@ inline XI segment_mask(const SortedTile* st, uint a, int j, int xo, XI lanes) {
          ((XI)(st->ke[2][a] + st->kb[2][a] * d + st->ka[2][a] * xo) + st->ka[2][a] * XLANES >= 0);
 }
 
-/* One triangle's fragments on a segment: depth, key id, premultiplied colour (r·α, g·α, b·α, α). */
+/* One triangle's fragments on a segment: depth, key id, premultiplied colour (r·α, g·α, b·α, α)
+ * and, in the tint variant, its transmittance in r, g, b (common.cl; the alpha channel's is 1 − α). */
 typedef struct {
   XF z;
   XU id;
   XF r, g, b, a;
+#if ST_TINT
+  XF pr, pg, pb;
+#endif
 } SegmentFragment;
 
 /* Entry a's fragments on the segment at pixel centres (px, py): depth_row's and depth_columns'
@@ -182,6 +195,12 @@ inline SegmentFragment segment_fragment(const SortedTile* st, uint a, __global c
     f.b = s.b * s.a;
     f.a = s.a;
   }
+#if ST_TINT
+  XF o = 1.0f - f.a;
+  f.pr = o * st->tr[a];
+  f.pg = o * st->tg[a];
+  f.pb = o * st->tb[a];
+#endif
   return f;
 }
 
@@ -190,6 +209,9 @@ inline SegmentFragment segment_fragment(const SortedTile* st, uint a, __global c
  * still goes in front of them, the lanes that saw a fragment out of order, and the count. */
 typedef struct {
   XF ar, ag, ab, aa, tr;
+#if ST_TINT
+  XF sr, sg, sb; /* the transmittance per colour channel; tr is the alpha channel's */
+#endif
   XF last_z;
   XU last_id;
   SegmentFragment h1, h2;
@@ -203,7 +225,12 @@ inline Segment segment_start(void) {
   s.last_z = (XF)-3.0f; /* in front of the placeholders */
   s.last_id = (XU)0;
   /* the held-back placeholders: in front of every clamped depth, and transparent (α = 0) */
+#if ST_TINT
+  s.sr = s.sg = s.sb = (XF)1.0f;
+  SegmentFragment none = {(XF)-2.0f, (XU)0, (XF)0.0f, (XF)0.0f, (XF)0.0f, (XF)0.0f, (XF)1.0f, (XF)1.0f, (XF)1.0f};
+#else
   SegmentFragment none = {(XF)-2.0f, (XU)0, (XF)0.0f, (XF)0.0f, (XF)0.0f, (XF)0.0f};
+#endif
   s.h1 = none;
   s.h2 = none;
   s.h2.z = (XF)-1.0f;
@@ -230,6 +257,17 @@ inline void segment_add(Segment* s, const SegmentFragment* f, XI m) {
                         pick3(s->h1.b, f1, f->b, f2, s->h2.b),  pick3(s->h1.a, f1, f->a, f2, s->h2.a)};
   SegmentFragment h2 = {select(f->z, s->h2.z, f2), select(f->id, s->h2.id, f2), select(f->r, s->h2.r, f2),
                         select(f->g, s->h2.g, f2), select(f->b, s->h2.b, f2), select(f->a, s->h2.a, f2)};
+#if ST_TINT
+  e.pr = select(s->h1.pr, f->pr, f1);
+  e.pg = select(s->h1.pg, f->pg, f1);
+  e.pb = select(s->h1.pb, f->pb, f1);
+  h1.pr = pick3(s->h1.pr, f1, f->pr, f2, s->h2.pr);
+  h1.pg = pick3(s->h1.pg, f1, f->pg, f2, s->h2.pg);
+  h1.pb = pick3(s->h1.pb, f1, f->pb, f2, s->h2.pb);
+  h2.pr = select(f->pr, s->h2.pr, f2);
+  h2.pg = select(f->pg, s->h2.pg, f2);
+  h2.pb = select(f->pb, s->h2.pb, f2);
+#endif
   s->h1 = h1;
   s->h2 = h2;
 #elif ST_HOLD == 1
@@ -239,15 +277,32 @@ inline void segment_add(Segment* s, const SegmentFragment* f, XI m) {
                        select(s->h1.g, f->g, f1), select(s->h1.b, f->b, f1), select(s->h1.a, f->a, f1)};
   SegmentFragment h1 = {select(f->z, s->h1.z, f1), select(f->id, s->h1.id, f1), select(f->r, s->h1.r, f1),
                         select(f->g, s->h1.g, f1), select(f->b, s->h1.b, f1), select(f->a, s->h1.a, f1)};
+#if ST_TINT
+  e.pr = select(s->h1.pr, f->pr, f1);
+  e.pg = select(s->h1.pg, f->pg, f1);
+  e.pb = select(s->h1.pb, f->pb, f1);
+  h1.pr = select(f->pr, s->h1.pr, f1);
+  h1.pg = select(f->pg, s->h1.pg, f1);
+  h1.pb = select(f->pb, s->h1.pb, f1);
+#endif
   s->h1 = h1;
 #else
   SegmentFragment e = *f;
 #endif
   XF T = s->tr;
   s->bad |= m & ~key_before(s->last_z, s->last_id, e.z, e.id);
+#if ST_TINT
+  s->ar = select(s->ar, s->ar + s->sr * e.r, m);
+  s->ag = select(s->ag, s->ag + s->sg * e.g, m);
+  s->ab = select(s->ab, s->ab + s->sb * e.b, m);
+  s->sr = select(s->sr, s->sr * e.pr, m);
+  s->sg = select(s->sg, s->sg * e.pg, m);
+  s->sb = select(s->sb, s->sb * e.pb, m);
+#else
   s->ar = select(s->ar, s->ar + T * e.r, m);
   s->ag = select(s->ag, s->ag + T * e.g, m);
   s->ab = select(s->ab, s->ab + T * e.b, m);
+#endif
   s->aa = select(s->aa, s->aa + T * e.a, m);
   s->tr = select(T, T * (1.0f - e.a), m);
   s->last_z = select(s->last_z, e.z, m);
@@ -257,9 +312,18 @@ inline void segment_add(Segment* s, const SegmentFragment* f, XI m) {
 /* acc += T·h; T ·= 1 − α on every lane (a placeholder adds T·0 and multiplies by 1 − 0: every
  * bit stays as it is). */
 inline void segment_flush(Segment* s, const SegmentFragment* h) {
+#if ST_TINT
+  s->ar = s->ar + s->sr * h->r;
+  s->ag = s->ag + s->sg * h->g;
+  s->ab = s->ab + s->sb * h->b;
+  s->sr = s->sr * h->pr;
+  s->sg = s->sg * h->pg;
+  s->sb = s->sb * h->pb;
+#else
   s->ar = s->ar + s->tr * h->r;
   s->ag = s->ag + s->tr * h->g;
   s->ab = s->ab + s->tr * h->b;
+#endif
   s->aa = s->aa + s->tr * h->a;
   s->tr = s->tr * (1.0f - h->a);
 }
@@ -281,11 +345,14 @@ inline void segment_finish(Segment* s) {
  * composite_pixel's operations; returns the accumulator and sets *T. Out of line: the rare path
  * keeps its arrays off the hot loop's frame, and the segment's state never leaves registers. */
 __attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __global const StSetupTri* tris, int j,
-                                               int xo, XF px, float py, const ShadeInputs* in, float* T_out) {
+                                               int xo, XF px, float py, const ShadeInputs* in, Transmit* T_out) {
   const XI lanes = XLANES + xo;
   float pz[ST_TILE_SORT_MAX];
   uint pp[ST_TILE_SORT_MAX];
   float4 pc[ST_TILE_SORT_MAX];
+#if ST_TINT
+  float4 pt[ST_TILE_SORT_MAX];
+#endif
   uint np = 0;
   for (uint q = 0; q < st->row_n[j]; ++q) {
     uint a = st->row[j][q];
@@ -299,16 +366,26 @@ __attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __gl
       pz[k] = pz[k - 1];
       pp[k] = pp[k - 1];
       pc[k] = pc[k - 1];
+#if ST_TINT
+      pt[k] = pt[k - 1];
+#endif
     }
     pz[k] = zi;
     pp[k] = pi;
     pc[k] = (float4)(((float*)&f.r)[i], ((float*)&f.g)[i], ((float*)&f.b)[i], ((float*)&f.a)[i]);
+#if ST_TINT
+    pt[k] = (float4)(((float*)&f.pr)[i], ((float*)&f.pg)[i], ((float*)&f.pb)[i], 1.0f - ((float*)&f.a)[i]);
+#endif
   }
   float4 acc = (float4)(0.0f);
-  float T = 1.0f;
+  Transmit T = (Transmit)(1.0f);
   for (uint k = 0; k < np; ++k) {
     acc += T * pc[k];
+#if ST_TINT
+    T *= pt[k];
+#else
     T *= 1.0f - pc[k].w;
+#endif
   }
   *T_out = T;
   return acc;
@@ -321,22 +398,34 @@ inline void segment_resort(Segment* s, const SortedTile* st, __global const StSe
   XI bad = s->bad;
   for (int i = 0; i < ST_ROW_W; ++i) {
     if (((int*)&bad)[i] == 0) continue;
-    float T;
+    Transmit T;
     float4 acc = lane_resorted(i, st, tris, j, xo, px, py, in, &T);
     XI at = XLANES == (XI)i;
     s->ar = select(s->ar, (XF)acc.x, at);
     s->ag = select(s->ag, (XF)acc.y, at);
     s->ab = select(s->ab, (XF)acc.z, at);
     s->aa = select(s->aa, (XF)acc.w, at);
+#if ST_TINT
+    s->sr = select(s->sr, (XF)T.x, at);
+    s->sg = select(s->sg, (XF)T.y, at);
+    s->sb = select(s->sb, (XF)T.z, at);
+    s->tr = select(s->tr, (XF)T.w, at);
+#else
     s->tr = select(s->tr, (XF)T, at);
+#endif
   }
 }
 
 /* The segment over the background, into the image (pixels p … within the image's width). */
 inline void segment_write(const Segment* s, float4 background, __global float4* image, size_t p, int lanes_in_image) {
   XF T = s->tr;
+#if ST_TINT
+  XF r = s->ar + s->sr * background.x, g = s->ag + s->sg * background.y, b = s->ab + s->sb * background.z,
+     a = s->aa + T * background.w;
+#else
   XF r = s->ar + T * background.x, g = s->ag + T * background.y, b = s->ab + T * background.z,
      a = s->aa + T * background.w;
+#endif
   for (int i = 0; i < ST_ROW_W && i < lanes_in_image; ++i)
     image[p + i] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&b)[i], ((float*)&a)[i]);
 }

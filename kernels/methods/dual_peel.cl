@@ -3,13 +3,26 @@
  * under-composited at the front and over-composited at the back; then the two are blended. */
 #include "tile.cl"
 
+/* The back accumulator: premultiplied colour composited over; in the tint variant followed by
+ * the transmittance of the back layers per colour channel (s4, s5, s6; the alpha channel's is
+ * 1 − .w as without tint). */
+#if ST_TINT
+typedef float8 BackAcc;
+#else
+typedef float4 BackAcc;
+#endif
+
 /* One row's pass: the front winners (colours cn, key ids near_key) under-composited and the
  * back ones (cx, far_key) over-composited at `row`, the layers recorded (nz, xz from tile row
  * offset j0). Returns the pixels that took a front fragment. */
 inline uint dual_row(Rgba16 cn, uint16 near_key, Rgba16 cx, uint16 far_key, const float* nz, const float* xz, int j0,
                      size_t row, int lanes, __global float* front_z, __global uint* front_id, __global float* back_z,
-                     __global uint* back_id, __global float4* front_acc, __global float* front_t,
-                     __global float4* back_acc) {
+                     __global uint* back_id, __global float4* front_acc, __global Transmit* front_t,
+                     __global BackAcc* back_acc
+#if ST_TINT
+                     , Rgba16 fn, Rgba16 fx /* the front and back winners' filters */
+#endif
+) {
   uint won = 0;
   for (int i = 0; i < ST_TILE && i < lanes; ++i) {
     int p = j0 + i;
@@ -18,15 +31,26 @@ inline uint dual_row(Rgba16 cn, uint16 near_key, Rgba16 cx, uint16 far_key, cons
     ++won;
     float an = ((float*)&cn.a)[i];
     float4 vn = (float4)(((float*)&cn.r)[i] * an, ((float*)&cn.g)[i] * an, ((float*)&cn.b)[i] * an, an);
-    float T = front_t[row + i];
+    Transmit T = front_t[row + i];
     front_acc[row + i] += T * vn;
+#if ST_TINT
+    front_t[row + i] = T * tint_transmittance(an, (float3)(((float*)&fn.r)[i], ((float*)&fn.g)[i], ((float*)&fn.b)[i]));
+#else
     front_t[row + i] = T * (1.0f - an);
+#endif
     front_z[row + i] = nz[p];
     front_id[row + i] = np;
     if (xp != ST_NONE) {
       float ax = ((float*)&cx.a)[i];
       float4 vx = (float4)(((float*)&cx.r)[i] * ax, ((float*)&cx.g)[i] * ax, ((float*)&cx.b)[i] * ax, ax);
+#if ST_TINT
+      float8 b = back_acc[row + i];
+      float4 tx = tint_transmittance(ax, (float3)(((float*)&fx.r)[i], ((float*)&fx.g)[i], ((float*)&fx.b)[i]));
+      float4 bc = vx + (float4)(tx.x, tx.y, tx.z, 1.0f - ax) * b.lo;
+      back_acc[row + i] = (float8)(bc, tx * b.hi);
+#else
       back_acc[row + i] = vx + (1.0f - ax) * back_acc[row + i];
+#endif
       back_z[row + i] = xz[p];
       back_id[row + i] = xp;
     } else { /* the layers meet */
@@ -44,7 +68,7 @@ __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const u
                                __global const uint* tile_start, uint tiles_x, int width, int height,
                                SHADE_INPUT_ARGS, __global float* front_z, __global uint* front_id,
                                __global float* back_z, __global uint* back_id, __global float4* front_acc,
-                               __global float* front_t, __global float4* back_acc, __global uint* tile_stats) {
+                               __global Transmit* front_t, __global BackAcc* back_acc, __global uint* tile_stats) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   float fz[ST_TILE * ST_TILE], bz[ST_TILE * ST_TILE]; /* previous layers */
@@ -108,7 +132,11 @@ __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const u
     uint16 back_ids = select(far_ids, (uint16)ST_NONE, far_ids == near_ids);
     Rgba16 cx = shade_winners(tris, back_ids, px, (float)y + 0.5f, &in, none, &far_key);
     won += dual_row(cn, near_key, cx, far_key, nz, xz, j * ST_TILE, row, width - tx0, front_z, front_id, back_z,
-                    back_id, front_acc, front_t, back_acc);
+                    back_id, front_acc, front_t, back_acc
+#if ST_TINT
+                    , filter_winners(tris, near_ids, &in), filter_winners(tris, back_ids, &in)
+#endif
+    );
   }
   __global uint* ts = tile_stats + ST_TILE_STATS * tile;
   write_coverage_stats(cnt, ts);
@@ -117,17 +145,23 @@ __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const u
 }
 
 /* front + T_front · (back + T_back · background), with T_back = 1 − back.α */
-__kernel void finish_dual(uint pixels, __global float4* front_acc, __global const float* front_t,
-                          __global const float4* back_acc, float4 background) {
+__kernel void finish_dual(uint pixels, __global float4* front_acc, __global const Transmit* front_t,
+                          __global const BackAcc* back_acc, float4 background) {
   uint p = get_global_id(0);
   if (p >= pixels) return;
+#if ST_TINT
+  float8 bb = back_acc[p];
+  float4 b = bb.lo;
+  front_acc[p] += front_t[p] * (b + (float4)(bb.s4, bb.s5, bb.s6, 1.0f - b.w) * background);
+#else
   float4 b = back_acc[p];
   front_acc[p] += front_t[p] * (b + (1.0f - b.w) * background);
+#endif
 }
 
 __kernel void dual_init(uint pixels, __global float* front_z, __global uint* front_id, __global float* back_z,
-                        __global uint* back_id, __global float4* front_acc, __global float* front_t,
-                        __global float4* back_acc) {
+                        __global uint* back_id, __global float4* front_acc, __global Transmit* front_t,
+                        __global BackAcc* back_acc) {
   uint p = get_global_id(0);
   if (p >= pixels) return;
   front_z[p] = -1.0f;
@@ -135,6 +169,10 @@ __kernel void dual_init(uint pixels, __global float* front_z, __global uint* fro
   back_z[p] = 2.0f;
   back_id[p] = ST_NONE;
   front_acc[p] = (float4)(0.0f);
-  front_t[p] = 1.0f;
+  front_t[p] = (Transmit)(1.0f);
+#if ST_TINT
+  back_acc[p] = (float8)(0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f, 1.0f);
+#else
   back_acc[p] = (float4)(0.0f);
+#endif
 }

@@ -12,6 +12,11 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
   /* slot s of pixel p at [s * 256 + p]: depth key and premultiplied colour, nearest first */
   ulong key[ST_KBUFFER_MAX * ST_TILE * ST_TILE];
   float4 col[ST_KBUFFER_MAX * ST_TILE * ST_TILE];
+#if ST_TINT
+  /* and the slot's transmittance per colour channel (a merged slot's, the product of its
+   * fragments'); the alpha channel's stays 1 − col.w as without tint */
+  float4 tc[ST_KBUFFER_MAX * ST_TILE * ST_TILE];
+#endif
   uchar used[ST_TILE * ST_TILE];
   int16 cnt[ST_TILE];
   for (int p = 0; p < ST_TILE * ST_TILE; ++p) used[p] = 0;
@@ -24,6 +29,9 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
     FlatColour fc = flat_colour(t, &in);
     PackedShade ps;
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
+#if ST_TINT
+    float3 filter = material_filter(t, &in);
+#endif
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
@@ -36,19 +44,46 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
         ulong k = depth_key(((float*)&z)[i], key_id_of(t));
         float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
         uint n = used[p];
+#if ST_TINT
+        float4 vt = tint_transmittance(v.w, filter);
+        /* the alpha channel merges as without tint; the colour channels through tc */
+#define KB_MERGE(front, front_t, back, back_t)                                          \
+  do {                                                                                  \
+    float4 f_ = (front), ft_ = (front_t);                                               \
+    float4 m_ = f_ + (float4)(ft_.x, ft_.y, ft_.z, 1.0f - f_.w) * (back);               \
+    float4 mt_ = ft_ * (back_t);                                                        \
+    (front) = m_;                                                                       \
+    (front_t) = mt_;                                                                    \
+  } while (0)
+#endif
         /* insert in key order; a full buffer first makes room by merging its two farthest */
         if (n == K) {
           uint s = K - 1;
           if (k > key[s * 256 + p]) { /* the newcomer is the farthest: merge it behind slot K−1 */
+#if ST_TINT
+            KB_MERGE(col[s * 256 + p], tc[s * 256 + p], v, vt);
+#else
             col[s * 256 + p] += (1.0f - col[s * 256 + p].w) * v;
+#endif
             continue;
           }
           if (K >= 2) {
+#if ST_TINT
+            KB_MERGE(col[(s - 1) * 256 + p], tc[(s - 1) * 256 + p], col[s * 256 + p], tc[s * 256 + p]);
+#else
             float4 near_c = col[(s - 1) * 256 + p];
             col[(s - 1) * 256 + p] = near_c + (1.0f - near_c.w) * col[s * 256 + p];
+#endif
             n = K - 1;
           } else { /* K == 1: the newcomer is nearer; the old one goes behind it */
+#if ST_TINT
+            float4 old_c = col[p], old_t = tc[p];
+            col[p] = v;
+            tc[p] = vt;
+            KB_MERGE(col[p], tc[p], old_c, old_t);
+#else
             col[p] = v + (1.0f - v.w) * col[p];
+#endif
             key[p] = k;
             continue;
           }
@@ -57,10 +92,16 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
         while (s > 0 && key[(s - 1) * 256 + p] > k) {
           key[s * 256 + p] = key[(s - 1) * 256 + p];
           col[s * 256 + p] = col[(s - 1) * 256 + p];
+#if ST_TINT
+          tc[s * 256 + p] = tc[(s - 1) * 256 + p];
+#endif
           --s;
         }
         key[s * 256 + p] = k;
         col[s * 256 + p] = v;
+#if ST_TINT
+        tc[s * 256 + p] = vt;
+#endif
         used[p] = (uchar)(n + 1);
       }
     }
@@ -70,11 +111,16 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
       int p = j * ST_TILE + i;
       float4 acc = (float4)(0.0f);
-      float T = 1.0f;
+      Transmit T = (Transmit)(1.0f);
       for (uint s = 0; s < used[p]; ++s) {
         float4 v = col[s * 256 + p];
         acc += T * v;
+#if ST_TINT
+        float4 vt = tc[s * 256 + p];
+        T *= (float4)(vt.x, vt.y, vt.z, 1.0f - v.w);
+#else
         T *= 1.0f - v.w;
+#endif
       }
       image[row + i] = acc + T * background;
     }
