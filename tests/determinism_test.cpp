@@ -38,7 +38,8 @@ struct Case {
   bool fragments = false;  // the per-pixel fragment lists instead of the image
 };
 
-// One frame's bits: the image's floats (or the fragment lists' counts, keys and colours).
+// One frame's bits: the image's floats (or the fragment lists' counts, keys, colours and
+// transmittances).
 std::vector<char> bits(Renderer& r, const Case& c) {
   std::vector<char> out;
   auto put = [&](const void* p, std::size_t n) {
@@ -49,6 +50,7 @@ std::vector<char> bits(Renderer& r, const Case& c) {
     put(f.count.data(), f.count.size() * sizeof(uint32_t));
     put(f.key.data(), f.key.size() * sizeof(uint64_t));
     put(f.rgba.data(), f.rgba.size() * sizeof(float));
+    put(f.transmittance.data(), f.transmittance.size() * sizeof(float));
   } else {
     Frame f = r.render(c.options);
     put(f.image.rgba.data(), f.image.rgba.size() * sizeof(float));
@@ -86,7 +88,7 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   const std::string ex = STRATA_SOURCE_DIR "/scene/examples/";
   const Scene demo = default_scene(), mirror = load_scene(ex + "planar-mirror.json"),
               sphere_env = load_scene(ex + "sphere-envmap.json"), dynamic_env = load_scene(ex + "dynamic-envmap.json"),
-              glass_mirrors = load_scene(ex + "glass-and-mirrors.json");
+              glass_mirrors = load_scene(ex + "glass-and-mirrors.json"), tinted = load_scene(ex + "tinted-glass.json");
   RenderOptions small;
   small.width = 160;  // 10 × 8 tiles: enough for two threads to interleave
   small.height = 120;
@@ -102,6 +104,7 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
     cases.push_back({"foliage/" + m.name, &foliage, o});
     o.mirrors = true;  // reflections and transparency in one frame, under every method
     cases.push_back({"glass-and-mirrors/" + m.name, &glass_mirrors, o});
+    cases.push_back({"tinted-glass/" + m.name, &tinted, o});  // coloured transmission: the tint variant
   }
   RenderOptions o = small;
   o.method = strata::Method::stipple;
@@ -112,6 +115,7 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   o.layers = 3;
   cases.push_back({"demo/peel-3-layers", &demo, o});
   cases.push_back({"demo/fragments", &demo, small, true});
+  cases.push_back({"tinted-glass/fragments", &tinted, small, true});
   o = small;
   cases.push_back({"mirror/opaque-stencil", &mirror, o});
   o.stencil = false;

@@ -347,6 +347,33 @@ TEST_F(Import, EnvironmentGivesMetallicMaterialsTheirReflectivity) {
   EXPECT_NE(error_of(path("scene.gltf"), o).find("nowhere.exr"), std::string::npos);
 }
 
+// KHR_materials_volume's coloured attenuation becomes coloured transmission: the brightest
+// channel's share in the alpha, the colour in Material::transmittance, so (1 − alpha)·transmittance
+// is transmission · attenuationColor^(thickness / distance) per channel; a grey one stays alpha.
+TEST_F(Import, ColouredVolumeAttenuationBecomesTheTransmittance) {
+  Gltf g;
+  g.doc["extensionsUsed"] = {"KHR_materials_transmission", "KHR_materials_volume"};
+  auto glass = [](const std::string& name, json colour) {
+    return json{{"name", name},
+                {"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1}}}},
+                {"extensions", {{"KHR_materials_transmission", {{"transmissionFactor", 0.8}}},
+                                {"KHR_materials_volume", {{"thicknessFactor", 1.0}, {"attenuationDistance", 1.0},
+                                                          {"attenuationColor", colour}}}}}};
+  };
+  g.doc["materials"] = {glass("ruby", {1.0, 0.25, 0.5}), glass("smoke", {0.5, 0.5, 0.5})};
+  for (int m = 0; m < 2; ++m)
+    g.node({{"name", "tri" + std::to_string(m)}, {"translation", {0, 0, -float(m)}}, {"mesh", g.mesh(kTri, kTriUv, kTriIdx, m)}});
+  g.write_gltf(path("glass.gltf"), "glass.bin");
+  Scene s = load(path("glass.gltf"));
+  const auto& ruby = material_named(s, "ruby");
+  EXPECT_NEAR(ruby.alpha, 0.2f, 1e-6f);  // 1 − 0.8 · max(1, 0.25, 0.5)
+  EXPECT_VEC3(ruby.transmittance, 1.0, 0.25, 0.5, 1e-6);
+  EXPECT_TRUE(ruby.tinted());
+  const auto& smoke = material_named(s, "smoke");
+  EXPECT_NEAR(smoke.alpha, 0.6f, 1e-6f);  // 1 − 0.8 · 0.5: as before coloured transmission
+  EXPECT_FALSE(smoke.tinted());
+}
+
 TEST_F(Import, MissingTextureNamesTheFileAndTheMaterial) {
   Gltf g;
   g.image("missing.png", "", false);
