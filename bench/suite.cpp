@@ -23,7 +23,7 @@ static const char* kCornellObj = "/usr/share/doc/python3-tinyobjloader/examples/
 bool SceneSpec::reflection() const {
   return family == "planar-mirror" || family == "cube-envmap" || family == "sphere-envmap" ||
          family == "dynamic-envmap" || family == "glass-and-mirrors" || family == "facing-mirrors" ||
-         family == "glass-envmap";
+         family == "glass-envmap" || family == "tinted-glass";  // example scenes the ray tracer measures
 }
 
 bool SceneSpec::unlit() const {
@@ -181,7 +181,8 @@ void reflections(Builder& b, int w, int h) {
     for (const char* e : {"latlong", "cube", "sphere"}) b.add("methods", named(family, w, h), "opaque", 0, "", 0, true, e);
   b.add("methods", named("dynamic-envmap", w, h), "opaque");
   // reflections and transparency in one frame, every method against the ray tracer
-  for (const char* family : {"glass-and-mirrors", "facing-mirrors", "glass-envmap"})
+  // and coloured transmission (tinted glass: the kernels' tint variant), every method against it
+  for (const char* family : {"glass-and-mirrors", "facing-mirrors", "glass-envmap", "tinted-glass"})
     b.some_methods(named(family, w, h), false);
   // what mirrors cost: the same frame with mirrors off (depth 0), one level, and the default
   for (int depth : {0, 1, 4}) {
