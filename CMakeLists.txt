@@ -59,6 +59,7 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/bsp.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/dual_peel.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/kbuffer.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/mboit.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/peel.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/stipple.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/wboit.cl

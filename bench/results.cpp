@@ -25,6 +25,7 @@ const std::vector<Column>& columns() {
       {"x", "/x", false},
       {"layers_param", "/params/layers", false},
       {"pattern", "/params/pattern", false},
+      {"moments", "/params/moments", false},
       {"tolerance", "/params/tolerance", false},
       {"stencil", "/params/stencil", false},
       {"envmap", "/params/envmap", false},

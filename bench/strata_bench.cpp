@@ -268,7 +268,7 @@ class Bench {
         {"method", spec.method},
         {"label", spec.label()},
         {"x", spec.x()},
-        {"params", {{"layers", spec.layers}, {"pattern", spec.pattern}, {"tolerance", spec.tolerance}, {"stencil", spec.stencil},
+        {"params", {{"layers", spec.layers}, {"pattern", spec.pattern}, {"moments", spec.moments}, {"tolerance", spec.tolerance}, {"stencil", spec.stencil},
                     {"envmap", spec.envmap}, {"env_kind", s.env_kind}, {"env_size", s.env_size}, {"object_scale", s.object_scale}}},
         {"reference", s.reflection() ? "raytrace" : "abuffer"},
         {"reference_image", ref.image},

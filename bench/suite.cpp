@@ -54,6 +54,7 @@ std::string RunSpec::label() const {
   std::string l = method;
   if (layers > 0) l += " " + std::to_string(layers);
   if (!pattern.empty()) l += " " + pattern;
+  if (!moments.empty()) l += " " + moments;
   if (tolerance > 0) {
     char b[32];
     std::snprintf(b, sizeof b, " tol %g", double(tolerance));
@@ -85,6 +86,7 @@ RenderOptions RunSpec::options() const {
   o.layers = layers;
   o.tolerance = tolerance;
   if (!pattern.empty()) o.pattern = parse_stipple_pattern(pattern);
+  if (!moments.empty()) o.moments = parse_moment_set(moments);
   o.stencil = stencil;
   o.envmap = parse_envmap_kind(envmap);
   if (scene.reflection_depth >= 0) o.reflection_depth = scene.reflection_depth;
@@ -113,6 +115,14 @@ struct Builder {
     runs.push_back(r);
   }
 
+  // mboit with each moment set: beside wboit, wavg and kbuffer on every transparency chart.
+  void mboit(const std::string& group, const SceneSpec& s, const std::vector<const char*>& sets) {
+    for (const char* m : sets) {
+      add(group, s, "mboit");
+      runs.back().moments = m;
+    }
+  }
+
   // Every transparency method with the parameters that trace its error curve.
   void all_methods(const SceneSpec& s, bool baselines) {
     add("methods", s, "abuffer");
@@ -125,6 +135,7 @@ struct Builder {
     for (int k : {1, 2, 4, 8}) add("methods", s, "kbuffer", k);
     add("methods", s, "wboit");
     add("methods", s, "wavg");
+    mboit("methods", s, {"4", "8", "trig3"});
     for (const char* p : {"checker", "bayer4", "bayer8", "random"}) add("methods", s, "stipple", 0, p);
     add("methods", s, "sorted");
     add("methods", s, "convex");
@@ -142,6 +153,7 @@ struct Builder {
     add("methods", s, "kbuffer", 4);
     add("methods", s, "wboit");
     add("methods", s, "wavg");
+    mboit("methods", s, {"4", "8"});
     add("methods", s, "stipple", 0, "bayer4");
     add("methods", s, "sorted");
     if (bsp) add("methods", s, "bsp");

@@ -58,6 +58,7 @@ struct RunSpec {
   std::string method;
   int layers = 0;            // peel, peel-classic, dual-peel, llvmpipe-peel: passes; kbuffer: K
   std::string pattern;       // stipple
+  std::string moments;       // mboit: "4", "8" or "trig3" (RenderOptions::moments; "": its default)
   float tolerance = 0;       // peel
   bool stencil = true;       // planar mirrors
   std::string envmap;        // reflection scenes: RenderOptions::envmap

@@ -166,6 +166,7 @@ struct RenderArgs {
   // the library's names (strata/types.hpp), parsed by run_render
   std::string method = "abuffer";  // a transparency compositor's default: its exact method
   std::string pattern = strata::to_string(strata::RenderOptions{}.pattern);
+  std::string moments = strata::to_string(strata::RenderOptions{}.moments);
   std::string reflections = strata::to_string(strata::RenderOptions{}.reflections);
   std::string envmap;  // as loaded
   strata::LoadOptions load;  // --camera, --environment, --allow-empty
@@ -216,6 +217,7 @@ int run_render(RenderArgs a) {
   strata::RenderOptions opt = a.options;
   opt.method = parse_flag("--method", a.method, strata::parse_method);
   opt.pattern = parse_flag("--pattern", a.pattern, strata::parse_stipple_pattern);
+  opt.moments = parse_flag("--moments", a.moments, strata::parse_moment_set);
   opt.reflections = parse_flag("--reflections", a.reflections, strata::parse_reflection_mode);
   opt.envmap = parse_flag("--envmap", a.envmap, strata::parse_envmap_kind);
   if (!a.size.empty()) parse_size(a.size, opt.width, opt.height);
@@ -415,6 +417,14 @@ int main(int argc, char** argv) {
                      "scenes with mirrors: render no reflection whose weight is below T (default: 0 = off)");
   render->add_option("--pattern", ra.pattern,
                      "stipple: checker, bayer4, bayer8 or random (default: bayer4)");
+  render->add_option("--moments", ra.moments,
+                     "mboit: 4 or 8 power moments of depth, or trig3, 3 trigonometric moments (default: 4)");
+  render->add_option("--mboit-bias", ra.options.mboit_bias,
+                     "mboit: the moment bias, in [0, 1] (default: 0 = the moment set's: 5e-7 for 4, 1e-6 for 8 "
+                     "and trig3)");
+  render->add_option("--mboit-overestimation", ra.options.mboit_overestimation,
+                     "mboit: the share of a fragment's own absorbance counted in front of it, in [0, 1] "
+                     "(default: 0.25)");
   render->add_option("--memory-budget", ra.budget,
                      "abuffer, sorted, convex, bsp: most bytes of fragment storage, e.g. 256M or 2G (default: no "
                      "limit)");

@@ -11,6 +11,7 @@ target_sources(strata PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/peel.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/dual_peel.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/wboit.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/methods/mboit.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/kbuffer.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/stipple.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/methods/sorted.cpp

@@ -27,10 +27,12 @@ struct Names {
   }
 };
 
-constexpr Names<Method, 12> kMethods{"method",
+constexpr Names<Method, 13> kMethods{"method",
                                      {"opaque", "abuffer", "peel", "peel-classic", "dual-peel", "wboit", "kbuffer",
-                                      "stipple", "sorted", "convex", "bsp", "wavg"}};
-static_assert(size_t(Method::wavg) + 1 == 12);
+                                      "stipple", "sorted", "convex", "bsp", "wavg", "mboit"}};
+static_assert(size_t(Method::mboit) + 1 == 13);
+constexpr Names<MomentSet, 3> kMomentSets{"moment set", {"4", "8", "trig3"}};
+static_assert(size_t(MomentSet::trig3) + 1 == 3);
 constexpr Names<StipplePattern, 4> kPatterns{"stipple pattern", {"checker", "bayer4", "bayer8", "random"}};
 static_assert(size_t(StipplePattern::random) + 1 == 4);
 constexpr Names<ReflectionMode, 2> kReflections{"reflection mode", {"raster", "raytrace"}};
@@ -43,6 +45,8 @@ static_assert(size_t(EnvmapKind::sphere) + 1 == 4);
 std::string to_string(Method method) { return kMethods.name(method); }
 // "mlab" names kbuffer's algorithm (multi-layer alpha blending, Salvi & Vaidyanathan 2014).
 Method parse_method(const std::string& name) { return name == "mlab" ? Method::kbuffer : kMethods.parse(name); }
+std::string to_string(MomentSet moments) { return kMomentSets.name(moments); }
+MomentSet parse_moment_set(const std::string& name) { return kMomentSets.parse(name); }
 std::string to_string(StipplePattern pattern) { return kPatterns.name(pattern); }
 StipplePattern parse_stipple_pattern(const std::string& name) { return kPatterns.parse(name); }
 std::string to_string(ReflectionMode mode) { return kReflections.name(mode); }

@@ -169,7 +169,7 @@ void expand(std::string_view name, std::set<std::string>& seen, std::string& out
 // The program's files; each includes what it needs (once). Methods' kernels are in methods/.
 const char* kKernelFiles[] = {"scan.cl",          "setup.cl",           "binning.cl",      "layer.cl",
                               "fragments.cl",     "methods/abuffer.cl", "methods/peel.cl", "methods/dual_peel.cl",
-                              "methods/wboit.cl", "methods/kbuffer.cl", "planar_reflection.cl", "envmap.cl",
+                              "methods/wboit.cl", "methods/kbuffer.cl", "methods/mboit.cl", "planar_reflection.cl", "envmap.cl",
                               "resolve.cl"};
 const char* kBuildOptions = "-cl-std=CL1.2";
 

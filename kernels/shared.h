@@ -138,6 +138,11 @@ typedef struct {
 #define ST_STIPPLE_BAYER8 3u   /* 65 levels */
 #define ST_STIPPLE_RANDOM 4u   /* a hash of (pixel, primitive): no shared pattern */
 
+/* mboit's moments (raster_mboit's `set`) */
+#define ST_MBOIT_POWER4 0u /* b0 and 4 power moments of the warped depth */
+#define ST_MBOIT_POWER8 1u /* b0 and 8 power moments */
+#define ST_MBOIT_TRIG3 2u  /* b0 and 3 trigonometric (complex) moments */
+
 #define ST_RESOLVE_OPAQUE 0u  /* the winner's colour with alpha 1, background elsewhere */
 #define ST_RESOLVE_UNDER 1u   /* the winner under-composited into (accumulator, transmittance) */
 

@@ -7,6 +7,7 @@ add_executable(strata_tests
   runtime_test.cpp
   reference_test.cpp
   transparency_test.cpp
+  mboit_test.cpp
   planar_reflection_test.cpp
   composition_test.cpp
   envmap_shading_test.cpp

@@ -153,7 +153,7 @@ TEST(Api, ErrorsCarryTheirKindAndLeaveTheRendererUsable) {
 // methods() lists the methods in the enum's order under those names.
 TEST(Api, OptionNamesRoundTrip) {
   const std::vector<MethodInfo>& all = methods();
-  ASSERT_EQ(all.size(), size_t(Method::wavg) + 1);
+  ASSERT_EQ(all.size(), size_t(Method::mboit) + 1);
   for (size_t i = 0; i < all.size(); ++i) {
     EXPECT_EQ(all[i].method, Method(i)) << all[i].name;
     EXPECT_EQ(to_string(all[i].method), all[i].name);

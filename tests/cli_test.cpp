@@ -661,4 +661,25 @@ TEST(CliNoPlatform, SaysWhichPackageToInstall) {
   }
 }
 
+// mboit's moment sets and options from the command line; a set it does not have is one line.
+TEST_F(Cli, RenderMboitMomentSets) {
+  for (const char* m : {"4", "8", "trig3"}) {
+    RunResult r = run_cli({"render", "-q", "--method", "mboit", "--moments", m, "--mboit-overestimation", "0.5",
+                           "--size", "64x48", "-o", path(std::string("m") + m + ".exr"), "--stats", path("m.json")});
+    ASSERT_EQ(r.exit_code, 0) << m << "\n" << describe(r);
+    std::ifstream js(path("m.json"));
+    nlohmann::json j = nlohmann::json::parse(js, nullptr, false);
+    EXPECT_EQ(j["method"], "mboit") << m;
+    EXPECT_EQ(j["passes"], 2) << m;
+  }
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"--moments", "6"}, {"--mboit-overestimation", "2"}, {"--mboit-bias", "-1"}}) {
+    std::vector<std::string> a = {"render", "--method", "mboit", "--size", "32x24", "-o", path("bad.png")};
+    a.insert(a.end(), args.begin(), args.end());
+    RunResult r = run_cli(a);
+    EXPECT_NE(r.exit_code, 0) << args[0] << "\n" << describe(r);
+    EXPECT_EQ(line_count(r.err), 1u) << describe(r);
+  }
+}
+
 }  // namespace

@@ -16,7 +16,7 @@ namespace strata {
 namespace {
 
 const std::vector<std::string> kExact = {"abuffer", "peel", "dual-peel", "bsp"};
-const std::vector<std::string> kApproximate = {"opaque", "peel-classic", "kbuffer", "wboit", "stipple", "sorted",
+const std::vector<std::string> kApproximate = {"opaque", "peel-classic", "kbuffer", "wboit", "mboit", "stipple", "sorted",
                                                "convex"};
 
 Scene example(const std::string& name, int w, int h) {

@@ -111,6 +111,14 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   o.method = strata::Method::peel;
   o.layers = 3;
   cases.push_back({"demo/peel-3-layers", &demo, o});
+  for (MomentSet m : {MomentSet::power8, MomentSet::trig3}) {  // mboit's other moment sets (4 is above)
+    o = small;
+    o.method = strata::Method::mboit;
+    o.moments = m;
+    o.mirrors = false;
+    cases.push_back({"demo/mboit-" + to_string(m), &demo, o});
+    cases.push_back({"foliage/mboit-" + to_string(m), &foliage, o});
+  }
   cases.push_back({"demo/fragments", &demo, small, true});
   o = small;
   cases.push_back({"mirror/opaque-stencil", &mirror, o});

@@ -72,7 +72,7 @@ TEST(Runtime, KernelFilesBuildOnTheirOwn) {
   detail::Runtime& rt = detail::runtime_of(test::context());
   const std::string opts = "-cl-std=CL1.2 -I " STRATA_SOURCE_DIR "/include -I " STRATA_SOURCE_DIR "/kernels";
   for (const char* f : {"scan.cl", "setup.cl", "binning.cl", "tile.cl", "blend.cl", "layer.cl", "fragments.cl",
-                        "abuffer.cl", "bsp.cl", "dual_peel.cl", "kbuffer.cl", "peel.cl", "stipple.cl", "wboit.cl",
+                        "abuffer.cl", "bsp.cl", "dual_peel.cl", "kbuffer.cl", "mboit.cl", "peel.cl", "stipple.cl", "wboit.cl",
                         "planar_reflection.cl", "envmap.cl"}) {
     std::string src(detail::embedded_kernel(f));
     ASSERT_FALSE(src.empty()) << f;

@@ -15,13 +15,14 @@ MethodEntry kbuffer_method();
 MethodEntry stipple_method();
 MethodEntry sorted_method(bool convex);
 MethodEntry bsp_method();
+MethodEntry mboit_method();
 
 const std::vector<MethodEntry>& method_registry() {
   static const std::vector<MethodEntry> m = {
       // in the order of Method
       opaque_method(),   abuffer_method(), peel_method(false),   peel_method(true),  dual_peel_method(),
       wboit_method(false), kbuffer_method(), stipple_method(),    sorted_method(false), sorted_method(true),
-      bsp_method(),      wboit_method(true),
+      bsp_method(),      wboit_method(true), mboit_method(),
   };
   return m;
 }

@@ -29,6 +29,7 @@ enum class Method {
   convex,        // "convex"
   bsp,           // "bsp"
   wavg,          // "wavg": weighted average (Bavoil & Myers 2008)
+  mboit,         // "mboit": moment-based OIT (Münstermann, Krumpen, Klein & Peters 2018)
 };
 std::string to_string(Method method);
 Method parse_method(const std::string& name);
@@ -38,6 +39,12 @@ Method parse_method(const std::string& name);
 enum class StipplePattern { checker, bayer4, bayer8, random };
 std::string to_string(StipplePattern pattern);
 StipplePattern parse_stipple_pattern(const std::string& name);
+
+// The moments mboit keeps per pixel besides the zeroth (the total absorbance): "4" and "8"
+// power moments of the warped depth, "trig3" three trigonometric (complex) moments.
+enum class MomentSet { power4, power8, trig3 };
+std::string to_string(MomentSet moments);
+MomentSet parse_moment_set(const std::string& name);
 
 // How a frame is made: "raster", by the chosen method; "raytrace", the ray-traced reference.
 enum class ReflectionMode { raster, raytrace };
@@ -97,6 +104,13 @@ struct RenderOptions {
   float tolerance = 0.0f;
   // stipple: the threshold pattern (StipplePattern).
   StipplePattern pattern = StipplePattern::bayer4;
+  // mboit: the moments kept per pixel (MomentSet); the moment bias β that keeps their matrix
+  // positive definite in float32 (0: the set's default, 5e-7 for 4 power moments, 1e-6 for 8
+  // and for trig3; at most 1); the overestimation η in [0, 1], the share of a fragment's own
+  // absorbance taken to lie in front of it (the paper's 0.25).
+  MomentSet moments = MomentSet::power4;
+  float mboit_bias = 0.0f;
+  float mboit_overestimation = 0.25f;
   // abuffer, sorted, convex, bsp: the most device memory the fragment storage may take (0: no
   // limit). Storage is the largest tile's fragments for each tile composited at once (up to 64);
   // a budget lowers that count. abuffer stores fragments only for tiles of more than 256

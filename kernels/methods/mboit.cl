@@ -1,0 +1,364 @@
+/* strata — mboit, moment-based order-independent transparency (Münstermann, Krumpen, Klein &
+ * Peters 2018), in one kernel of two walks over each tile's bin, float32 throughout:
+ *
+ *   1. per pixel, the zeroth moment b0 = Σ a (the total absorbance, −ln of the transmittance
+ *      behind everything) and the absorbance-weighted moments of the warped depth: power moments
+ *      b_k = Σ a·z^k (k = 1..4 or 1..8), or trigonometric ones b_k = Σ a·e^{ikφ} (k = 1..3);
+ *   2. per fragment, the transmittance in front of it, T = exp(−b0·F(z)), where F(z) is the share
+ *      of the absorbance in front of z that the moments bound (below); Σ T·C and Σ T·α accumulate;
+ *   3. the resolve: colour = (1 − e^{−b0})·Σ T·C / Σ T·α, over the background times e^{−b0}.
+ *
+ * F(z): the moments are normalized (b_k / b0), biased towards those of a fixed distribution
+ * ((1 − β)·b + β·b*, which keeps their Hankel or Toeplitz matrix B positive definite in float32),
+ * and given the one distribution of n + 1 points that has them and a point at z (the canonical
+ * representation: z and the roots of the kernel polynomial K(z, x) = v(x)ᴴ B⁻¹ v(z), each point
+ * x_i weighing 1 / K(x_i, x_i)). Then F = η·w_z + Σ w_i over the points in front of z: between the
+ * lower bound (η = 0) and the upper (η = 1) on the absorbance in front, η the overestimation.
+ *
+ * Both walks shade through the one path every method does; the moments are private to the tile's
+ * work-item (9 floats a pixel at most), so nothing but the image is stored on the device. */
+#include "tile.cl"
+
+#define MB_MAX 9              /* b0 and up to 8 more moments */
+#define MB_ROOT_BOUND 4.0f    /* a root beyond ±4 is put there: its weight is ~0, its side is kept */
+#define MB_D_MIN 1e-9f        /* the smallest pivot of the factorization: no division by 0 */
+#define MB_WRAP 0.314159265f  /* trig3: the wrapping zone (π/10) left empty between far and near */
+
+/* A fragment's absorbance −ln(1 − α). Every moment and the resolve's e^{−b0} come from this one
+ * value; α is held below 1 so that an opaque fragment's absorbance stays finite (≈ 13.9: what it
+ * lets through, 1e-6, is below any 8-bit or half-float output's step). */
+inline float16 mboit_absorbance(float16 alpha) { return -log(1.0f - fmin(fmax(alpha, 0.0f), 1.0f - 1e-6f)); }
+
+/* View-space distance from window depth (OpenGL projection), as wboit.cl computes it. */
+inline float16 mb_view_depth(float16 zwin, float near, float far) {
+  float16 zndc = 2.0f * zwin - 1.0f;
+  return (2.0f * near * far) / ((far + near) - zndc * (far - near));
+}
+
+/* The paper's depth warp: log view depth, mapped from [near, far] to [−1, 1]. */
+inline float16 mb_warp(float16 zwin, float near, float far) {
+  float16 d = clamp(mb_view_depth(zwin, near, far), near, far);
+  return clamp(2.0f * (log(d) - log(near)) / (log(far) - log(near)) - 1.0f, -1.0f, 1.0f);
+}
+
+/* ---- power moments: B[i][j] = m[i + j] (m[0] = 1), n = 2 or 4 (4 or 8 moments) ---- */
+
+/* LDLᵀ of the (n+1)×(n+1) Hankel matrix; L strictly lower, unit diagonal. */
+inline void mb_hankel_ldl(const float16* m, int n, float16 L[5][5], float16* D) {
+  for (int i = 0; i <= n; ++i) {
+    for (int j = 0; j < i; ++j) {
+      float16 s = m[i + j];
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k] * D[k];
+      L[i][j] = s / D[j];
+    }
+    float16 s = m[2 * i];
+    for (int k = 0; k < i; ++k) s -= L[i][k] * L[i][k] * D[k];
+    D[i] = fmax(s, MB_D_MIN);
+  }
+}
+
+/* y = L⁻¹ v(x) for v(x) = (1, x, .., x^n), and returns K(x, x) = Σ y_k² / D_k (≥ 1: y_0 = 1 = D_0). */
+inline float16 mb_power_kernel(float16 L[5][5], const float16* D, int n, float16 x, float16* y) {
+  float16 p = (float16)1.0f, K = (float16)0.0f;
+  for (int i = 0; i <= n; ++i) {
+    float16 s = p;
+    for (int k = 0; k < i; ++k) s -= L[i][k] * y[k];
+    y[i] = s;
+    K += s * s / D[i];
+    p *= x;
+  }
+  return K;
+}
+
+/* The roots of q2·x² + q1·x + q0 (real when B is positive definite), by the stable formula. */
+inline void mb_quadratic_roots(float16 q0, float16 q1, float16 q2, float16* r) {
+  float16 s = sqrt(fmax(q1 * q1 - 4.0f * q2 * q0, 0.0f));
+  float16 t = -0.5f * (q1 + copysign(s, q1));
+  r[0] = t / q2;
+  r[1] = q0 / t;
+}
+
+/* The largest root of the real-rooted monic cubic m³ + a·m² + b·m + c (Viète's trigonometric form). */
+inline float16 mb_cubic_largest(float16 a, float16 b, float16 c) {
+  float16 P = fmin(b - a * a * (1.0f / 3), -1e-12f);
+  float16 Q = a * (2.0f / 27) * a * a - a * b * (1.0f / 3) + c;
+  float16 k = sqrt(-P * (1.0f / 3));
+  float16 arg = clamp(-Q / (2.0f * k * k * k), -1.0f, 1.0f);
+  return 2.0f * k * cos(acos(arg) * (1.0f / 3)) - a * (1.0f / 3);
+}
+
+/* The roots of the real-rooted quartic Σ q_k x^k (Ferrari: the depressed quartic split into two
+ * quadratics by the resolvent cubic's largest root). */
+inline void mb_quartic_roots(const float16* q, float16* r) {
+  float16 big = fmax(fmax(fabs(q[0]), fabs(q[1])), fmax(fmax(fabs(q[2]), fabs(q[3])), fabs(q[4])));
+  /* a vanishing leading coefficient is a root near infinity: put it far away, finitely */
+  float16 q4 = copysign(fmax(fabs(q[4]), 1e-6f * big + 1e-30f), q[4]);
+  float16 a = q[3] / q4, b = q[2] / q4, c = q[1] / q4, d = q[0] / q4;
+  float16 a2 = a * a;
+  float16 p = b - 0.375f * a2;
+  float16 qq = c - 0.5f * a * b + 0.125f * a2 * a;
+  float16 rr = d - 0.25f * a * c + 0.0625f * a2 * b - (3.0f / 256) * a2 * a2;
+  float16 m = fmax(mb_cubic_largest(p, 0.25f * p * p - rr, -0.125f * qq * qq), 1e-12f);
+  float16 s = sqrt(2.0f * m);
+  float16 h = 0.5f * p + m, g = qq / (2.0f * s);
+  float16 e1 = sqrt(fmax(s * s - 4.0f * (h + g), 0.0f)); /* y² − s·y + (h + g) */
+  float16 e2 = sqrt(fmax(s * s - 4.0f * (h - g), 0.0f)); /* y² + s·y + (h − g) */
+  float16 shift = -0.25f * a;
+  r[0] = 0.5f * (s + e1) + shift;
+  r[1] = 0.5f * (s - e1) + shift;
+  r[2] = 0.5f * (-s + e2) + shift;
+  r[3] = 0.5f * (-s - e2) + shift;
+}
+
+/* F(z) from 2n normalized, biased power moments m[1..2n] (m[0] = 1). */
+inline float16 mb_power_front(const float16* m, int n, float16 z, float eta) {
+  float16 L[5][5], D[5], y[5], q[5], r[4];
+  mb_hankel_ldl(m, n, L, D);
+  float16 Kz = mb_power_kernel(L, D, n, z, y);
+  /* q = B⁻¹ v(z): the kernel polynomial's coefficients */
+  for (int i = n; i >= 0; --i) {
+    float16 s = y[i] / D[i];
+    for (int k = i + 1; k <= n; ++k) s -= L[k][i] * q[k];
+    q[i] = s;
+  }
+  if (n == 2) mb_quadratic_roots(q[0], q[1], q[2], r);
+  else mb_quartic_roots(q, r);
+  float16 F = eta / Kz;
+  for (int i = 0; i < n; ++i) {
+    float16 x = clamp(r[i], -MB_ROOT_BOUND, MB_ROOT_BOUND); /* NaN, ±inf: to a bound */
+    float16 w = 1.0f / mb_power_kernel(L, D, n, x, y);
+    F += select((float16)0.0f, w, isless(x, z));
+  }
+  return F;
+}
+
+/* ---- trigonometric moments: B[j][k] = m_{k−j} (m_0 = 1, m_{−k} = conj m_k), 3 of them ---- */
+
+typedef struct {
+  float16 re, im;
+} Cx16;
+
+inline Cx16 cmplx(float16 re, float16 im) {
+  Cx16 c = {re, im};
+  return c;
+}
+inline Cx16 cmplx_add(Cx16 a, Cx16 b) { return cmplx(a.re + b.re, a.im + b.im); }
+inline Cx16 cmplx_sub(Cx16 a, Cx16 b) { return cmplx(a.re - b.re, a.im - b.im); }
+inline Cx16 cmplx_mul(Cx16 a, Cx16 b) { return cmplx(a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re); }
+inline Cx16 cmplx_conj(Cx16 a) { return cmplx(a.re, -a.im); }
+inline Cx16 cmplx_scale(Cx16 a, float16 s) { return cmplx(a.re * s, a.im * s); }
+inline float16 cmplx_norm2(Cx16 a) { return a.re * a.re + a.im * a.im; }
+inline Cx16 cmplx_div(Cx16 a, Cx16 b) {
+  float16 n = fmax(cmplx_norm2(b), 1e-30f);
+  return cmplx_scale(cmplx_mul(a, cmplx_conj(b)), 1.0f / n);
+}
+/* The principal square root and a cube root, in polar form. */
+inline Cx16 cmplx_sqrt(Cx16 a) {
+  float16 r = sqrt(sqrt(cmplx_norm2(a))), t = 0.5f * atan2(a.im, a.re);
+  return cmplx(r * cos(t), r * sin(t));
+}
+inline Cx16 cmplx_cbrt(Cx16 a) {
+  float16 r = cbrt(sqrt(cmplx_norm2(a))), t = atan2(a.im, a.re) * (1.0f / 3);
+  return cmplx(r * cos(t), r * sin(t));
+}
+
+/* The Toeplitz matrix's entry (i, j) = m_{i−j} from m[1..3] (B = Σ a·v vᴴ, v_k = e^{ikφ}; m0 = 1). */
+inline Cx16 mb_toeplitz(const Cx16* m, int i, int j) {
+  if (i == j) return cmplx((float16)1.0f, (float16)0.0f);
+  return i > j ? m[i - j - 1] : cmplx_conj(m[j - i - 1]);
+}
+
+/* LDLᴴ of the 4×4 Hermitian Toeplitz matrix. */
+inline void mb_toeplitz_ldl(const Cx16* m, Cx16 L[4][4], float16* D) {
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < i; ++j) {
+      Cx16 s = mb_toeplitz(m, i, j);
+      for (int k = 0; k < j; ++k) s = cmplx_sub(s, cmplx_scale(cmplx_mul(L[i][k], cmplx_conj(L[j][k])), D[k]));
+      L[i][j] = cmplx_scale(s, 1.0f / D[j]);
+    }
+    float16 s = (float16)1.0f;
+    for (int k = 0; k < i; ++k) s -= cmplx_norm2(L[i][k]) * D[k];
+    D[i] = fmax(s, MB_D_MIN);
+  }
+}
+
+/* y = L⁻¹ v(θ), v_k = e^{ikθ}; returns K(θ, θ) = Σ |y_k|² / D_k (≥ 1). */
+inline float16 mb_trig_kernel(Cx16 L[4][4], const float16* D, float16 theta, Cx16* y) {
+  Cx16 e = cmplx(cos(theta), sin(theta)), p = cmplx((float16)1.0f, (float16)0.0f);
+  float16 K = (float16)0.0f;
+  for (int i = 0; i < 4; ++i) {
+    Cx16 s = p;
+    for (int k = 0; k < i; ++k) s = cmplx_sub(s, cmplx_mul(L[i][k], y[k]));
+    y[i] = s;
+    K += cmplx_norm2(s) / D[i];
+    p = cmplx_mul(p, e);
+  }
+  return K;
+}
+
+/* The roots of the cubic Σ q_k w^k (complex coefficients; Cardano, on the branch of the larger
+ * cube so that no difference cancels). */
+inline void mb_cubic_roots_cx(const Cx16* q, Cx16* w) {
+  float16 big = fmax(fmax(cmplx_norm2(q[0]), cmplx_norm2(q[1])), fmax(cmplx_norm2(q[2]), cmplx_norm2(q[3])));
+  /* a vanishing leading coefficient is a root near infinity: keep it finite */
+  int16 small = isless(cmplx_norm2(q[3]), 1e-12f * big + 1e-30f);
+  Cx16 q3 = cmplx(select(q[3].re, sqrt(1e-12f * big + 1e-30f), small), select(q[3].im, (float16)0.0f, small));
+  Cx16 A = cmplx_div(q[2], q3), B = cmplx_div(q[1], q3), C = cmplx_div(q[0], q3);
+  Cx16 A2 = cmplx_mul(A, A);
+  Cx16 P = cmplx_sub(B, cmplx_scale(A2, (float16)(1.0f / 3)));
+  Cx16 Q = cmplx_add(cmplx_sub(cmplx_scale(cmplx_mul(A2, A), (float16)(2.0f / 27)), cmplx_scale(cmplx_mul(A, B), (float16)(1.0f / 3))), C);
+  Cx16 halfQ = cmplx_scale(Q, (float16)-0.5f);
+  Cx16 s = cmplx_sqrt(cmplx_add(cmplx_mul(halfQ, halfQ), cmplx_scale(cmplx_mul(cmplx_mul(P, P), P), (float16)(1.0f / 27))));
+  Cx16 ua = cmplx_add(halfQ, s), ub = cmplx_sub(halfQ, s);
+  int16 pick_a = isgreaterequal(cmplx_norm2(ua), cmplx_norm2(ub));
+  Cx16 u = cmplx_cbrt(cmplx(select(ub.re, ua.re, pick_a), select(ub.im, ua.im, pick_a)));
+  int16 none = isless(cmplx_norm2(u), (float16)1e-30f); /* a triple root: P = Q = 0 */
+  Cx16 shift = cmplx_scale(A, (float16)(-1.0f / 3));
+  Cx16 omega = cmplx((float16)-0.5f, (float16)0.866025404f);
+  for (int k = 0; k < 3; ++k) {
+    Cx16 t = cmplx_sub(u, cmplx_div(cmplx_scale(P, (float16)(1.0f / 3)), u));
+    w[k] = cmplx_add(cmplx(select(t.re, (float16)0.0f, none), select(t.im, (float16)0.0f, none)), shift);
+    u = cmplx_mul(u, omega);
+  }
+}
+
+/* F(φ) from 3 normalized, biased trigonometric moments m[0..2] (m_1..m_3; m_0 = 1). */
+inline float16 mb_trig_front(const Cx16* m, float16 phi, float eta) {
+  Cx16 L[4][4], y[4], q[4], w[3];
+  float16 D[4];
+  mb_toeplitz_ldl(m, L, D);
+  float16 Kz = mb_trig_kernel(L, D, phi, y);
+  for (int i = 3; i >= 0; --i) { /* q = B⁻¹ v(φ) */
+    Cx16 s = cmplx_scale(y[i], 1.0f / D[i]);
+    for (int k = i + 1; k < 4; ++k) s = cmplx_sub(s, cmplx_mul(cmplx_conj(L[k][i]), q[k]));
+    q[i] = s;
+  }
+  /* the other points θ: K(θ, φ) = Σ q_k e^{−ikθ} = 0, roots in w = e^{−iθ} */
+  mb_cubic_roots_cx(q, w);
+  float16 F = eta / Kz;
+  for (int i = 0; i < 3; ++i) {
+    float16 t = -atan2(w[i].im, w[i].re);
+    t = select(t, t + 6.28318531f, isless(t, (float16)0.0f));
+    float16 wt = 1.0f / mb_trig_kernel(L, D, t, y);
+    F += select((float16)0.0f, wt, isless(t, phi));
+  }
+  return F;
+}
+
+/* The warped depth's angle: [−1, 1] to [0, 2π − wrap]. */
+inline float16 mb_phase(float16 zw) { return (zw + 1.0f) * (3.14159265f - 0.5f * MB_WRAP); }
+
+/* The share F of the absorbance in front of warped depth zw, in [0, 1] (never NaN: fmax and fmin
+ * return the number of a NaN and a number). */
+inline float16 mb_front(const float16* mom, uint set, float16 zw, float eta) {
+  float16 F;
+  if (set == ST_MBOIT_TRIG3) {
+    Cx16 m[3] = {cmplx(mom[1], mom[2]), cmplx(mom[3], mom[4]), cmplx(mom[5], mom[6])};
+    F = mb_trig_front(m, mb_phase(zw), eta);
+  } else {
+    float16 m[MB_MAX];
+    m[0] = (float16)1.0f;
+    for (int k = 1; k < MB_MAX; ++k) m[k] = mom[k];
+    F = set == ST_MBOIT_POWER8 ? mb_power_front(m, 4, zw, eta) : mb_power_front(m, 2, zw, eta);
+  }
+  return fmin(fmax(F, 0.0f), 1.0f);
+}
+
+__kernel void raster_mboit(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
+                           uint tiles_x, int width, int height, SHADE_INPUT_ARGS, float4 background, float near,
+                           float far, uint set, float bias, float eta, __global float4* image,
+                           __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  const int moments = set == ST_MBOIT_POWER8 ? 9 : set == ST_MBOIT_TRIG3 ? 7 : 5; /* with b0 */
+  float16 mom[ST_TILE][MB_MAX];
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) {
+    for (int k = 0; k < MB_MAX; ++k) mom[j][k] = (float16)0.0f;
+    cnt[j] = (int16)0;
+  }
+  ShadeInputs in = SHADE_INPUTS_INIT;
+  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+
+  /* pass 1: the moments */
+  BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  while (next_covering(&bw)) {
+    __global const StSetupTri* t = bw.t;
+    FlatColour fc = flat_colour(t, &in);
+    PackedShade ps;
+    int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
+    for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
+      int16 m = cover_row(&bw.c);
+      if (!any_lane(m)) continue;
+      cnt[j] -= m;
+      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
+      float16 a = select((float16)0.0f, mboit_absorbance(c.a), m);
+      float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far);
+      mom[j][0] += a;
+      if (set == ST_MBOIT_TRIG3) {
+        float16 phi = mb_phase(zw);
+        Cx16 e = cmplx(cos(phi), sin(phi)), p = e;
+        for (int k = 0; k < 3; ++k) {
+          mom[j][1 + 2 * k] += a * p.re;
+          mom[j][2 + 2 * k] += a * p.im;
+          p = cmplx_mul(p, e);
+        }
+      } else {
+        float16 p = a;
+        for (int k = 1; k < moments; ++k) {
+          p *= zw;
+          mom[j][k] += p;
+        }
+      }
+    }
+  }
+
+  /* normalized and biased: (1 − β)·b / b0 + β·b* (b*: 4 power moments the paper's (0, 0.375, 0,
+   * 0.375); 8 the uniform distribution's on [−1, 1]; trigonometric the uniform one's on the
+   * circle, 0) */
+  const float b4[4] = {0.0f, 0.375f, 0.0f, 0.375f};
+  const float b8[8] = {0.0f, 1.0f / 3, 0.0f, 1.0f / 5, 0.0f, 1.0f / 7, 0.0f, 1.0f / 9};
+  for (int j = 0; j < ST_TILE; ++j) {
+    float16 inv = (1.0f - bias) / fmax(mom[j][0], 1e-30f);
+    for (int k = 1; k < moments; ++k) {
+      float target = set == ST_MBOIT_POWER8 ? b8[k - 1] : set == ST_MBOIT_POWER4 ? b4[k - 1] : 0.0f;
+      mom[j][k] = mom[j][k] * inv + bias * target;
+    }
+  }
+
+  /* pass 2: each fragment weighted by the transmittance the moments give in front of it */
+  float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aa[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) ar[j] = ag[j] = ab[j] = aa[j] = (float16)0.0f;
+  bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  while (next_covering(&bw)) {
+    __global const StSetupTri* t = bw.t;
+    FlatColour fc = flat_colour(t, &in);
+    PackedShade ps;
+    int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
+    for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
+      int16 m = cover_row(&bw.c);
+      if (!any_lane(m)) continue;
+      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
+      float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far);
+      float16 T = exp(-mom[j][0] * mb_front(mom[j], set, zw, eta));
+      T = select((float16)0.0f, T, m);
+      ar[j] += T * c.r;
+      ag[j] += T * c.g;
+      ab[j] += T * c.b;
+      aa[j] += T * c.a;
+    }
+  }
+
+  /* the resolve: the colours' transmittance-weighted mean, with the coverage 1 − e^{−b0} */
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+    float16 reveal = exp(-mom[j][0]);
+    float16 k = (1.0f - reveal) / fmax(aa[j], 1e-30f);
+    size_t row = (size_t)(ty0 + j) * width + tx0;
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      float ki = ((float*)&k)[i], ri = ((float*)&reveal)[i];
+      float4 c = (float4)(((float*)&ar[j])[i] * ki, ((float*)&ag[j])[i] * ki, ((float*)&ab[j])[i] * ki, 1.0f - ri);
+      image[row + i] = c + ri * background;
+    }
+  }
+  write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
+}
