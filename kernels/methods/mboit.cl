@@ -24,10 +24,34 @@
 #define MB_D_MIN 1e-9f        /* the smallest pivot of the factorization: no division by 0 */
 #define MB_WRAP 0.314159265f  /* trig3: the wrapping zone (π/10) left empty between far and near */
 
+/* ln x for 16 lanes of normal positive x, and e^x for x ≤ 0, in vector arithmetic: PoCL evaluates
+ * log and exp of a vector one lane at a time, and a fragment needs three of them (as
+ * shade_row.inc.cl's pow_unit: the exponent bits and an atanh series on the mantissa folded into
+ * [√½, √2), error ~4e-9; 2^t from rint and a degree-7 Taylor polynomial, ~1.4e-8 relative; below
+ * 2^-126 the exponential is held at 2^-126). */
+inline float16 mb_log(float16 x) {
+  int16 bits = as_int16(x);
+  int16 e = ((bits >> 23) & 0xFF) - 127;
+  float16 m = as_float16((bits & 0x007FFFFF) | 0x3F800000); /* [1, 2) */
+  int16 big = isgreater(m, (float16)1.41421356f);
+  m = select(m, m * 0.5f, big);
+  e -= big; /* true: -1 */
+  float16 s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
+  float16 ln_m = 2.0f * s * (1.0f + s2 * (1.0f / 3 + s2 * (1.0f / 5 + s2 * (1.0f / 7 + s2 * (1.0f / 9)))));
+  return convert_float16(e) * 0.693147181f + ln_m;
+}
+inline float16 mb_exp(float16 x) {
+  float16 t = fmax(x * 1.44269504f, -126.0f); /* ≤ 0 */
+  float16 k = rint(t), f = (t - k) * 0.693147181f;
+  float16 p = 1.0f + f * (1.0f + f * (1.0f / 2 + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
+              f * (1.0f / 720 + f * (1.0f / 5040)))))));
+  return p * as_float16((convert_int16(k) + 127) << 23);
+}
+
 /* A fragment's absorbance −ln(1 − α). Every moment and the resolve's e^{−b0} come from this one
- * value; α is held below 1 so that an opaque fragment's absorbance stays finite (≈ 13.9: what it
+ * value; α is held below 1 so that an opaque fragment's absorbance stays finite (≈ 13.8: what it
  * lets through, 1e-6, is below any 8-bit or half-float output's step). */
-inline float16 mboit_absorbance(float16 alpha) { return -log(1.0f - fmin(fmax(alpha, 0.0f), 1.0f - 1e-6f)); }
+inline float16 mboit_absorbance(float16 alpha) { return -mb_log(1.0f - fmin(fmax(alpha, 0.0f), 1.0f - 1e-6f)); }
 
 /* View-space distance from window depth (OpenGL projection), as wboit.cl computes it. */
 inline float16 mb_view_depth(float16 zwin, float near, float far) {
@@ -35,10 +59,11 @@ inline float16 mb_view_depth(float16 zwin, float near, float far) {
   return (2.0f * near * far) / ((far + near) - zndc * (far - near));
 }
 
-/* The paper's depth warp: log view depth, mapped from [near, far] to [−1, 1]. */
-inline float16 mb_warp(float16 zwin, float near, float far) {
+/* The paper's depth warp: log view depth, mapped from [near, far] to [−1, 1]; `w` is
+ * (ln near, 2 / (ln far − ln near)), computed once a tile. */
+inline float16 mb_warp(float16 zwin, float near, float far, float2 w) {
   float16 d = clamp(mb_view_depth(zwin, near, far), near, far);
-  return clamp(2.0f * (log(d) - log(near)) / (log(far) - log(near)) - 1.0f, -1.0f, 1.0f);
+  return clamp((mb_log(d) - w.x) * w.y - 1.0f, -1.0f, 1.0f);
 }
 
 /* ---- power moments: B[i][j] = m[i + j] (m[0] = 1), n = 2 or 4 (4 or 8 moments) ---- */
@@ -279,6 +304,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
   }
   ShadeInputs in = SHADE_INPUTS_INIT;
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  const float2 warp = (float2)(log(near), 2.0f / (log(far) - log(near)));
 
   /* pass 1: the moments */
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
@@ -293,7 +319,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
       cnt[j] -= m;
       Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
       float16 a = select((float16)0.0f, mboit_absorbance(c.a), m);
-      float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far);
+      float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far, warp);
       mom[j][0] += a;
       if (set == ST_MBOIT_TRIG3) {
         float16 phi = mb_phase(zw);
@@ -339,8 +365,8 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
-      float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far);
-      float16 T = exp(-mom[j][0] * mb_front(mom[j], set, zw, eta));
+      float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far, warp);
+      float16 T = mb_exp(-mom[j][0] * mb_front(mom[j], set, zw, eta));
       T = select((float16)0.0f, T, m);
       ar[j] += T * c.r;
       ag[j] += T * c.g;
@@ -351,7 +377,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
 
   /* the resolve: the colours' transmittance-weighted mean, with the coverage 1 − e^{−b0} */
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
-    float16 reveal = exp(-mom[j][0]);
+    float16 reveal = mb_exp(-mom[j][0]);
     float16 k = (1.0f - reveal) / fmax(aa[j], 1e-30f);
     size_t row = (size_t)(ty0 + j) * width + tx0;
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
@@ -362,3 +388,4 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
   }
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
 }
+
