@@ -64,6 +64,7 @@ set(STRATA_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/methods/wboit.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/planar_reflection.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/envmap.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/glossy.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/resolve.cl
 )
 set(STRATA_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)

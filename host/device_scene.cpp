@@ -10,7 +10,7 @@
 
 namespace strata::detail {
 
-static_assert(sizeof(StMaterial) == 48, "StMaterial must match its OpenCL C layout");
+static_assert(sizeof(StMaterial) == 64, "StMaterial must match its OpenCL C layout");
 static_assert(sizeof(StLight) == 32, "StLight must match its OpenCL C layout");
 static_assert(sizeof(StTexture) == 80, "StTexture must match its OpenCL C layout");
 
@@ -35,7 +35,8 @@ StMaterial device_material(const Material& m) {
   float alpha = tested && m.texture < 0 ? (m.alpha >= m.alpha_cutoff ? 1.0f : 0.0f) : m.alpha;
   return {m.color.x, m.color.y, m.color.z, alpha, m.ambient, m.diffuse, m.specular, m.shininess,
           m.reflectivity, m.model == ShadingModel::Phong ? ST_MODEL_PHONG : ST_MODEL_UNLIT,
-          m.texture < 0 ? ST_NONE : uint32_t(m.texture), tested ? m.alpha_cutoff : -1.0f};
+          m.texture < 0 ? ST_NONE : uint32_t(m.texture), tested ? m.alpha_cutoff : -1.0f,
+          m.roughness, m.has_f0() ? m.f0.x : -1.0f, m.has_f0() ? m.f0.y : -1.0f, m.has_f0() ? m.f0.z : -1.0f};
 }
 
 DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(scene)) {
@@ -154,7 +155,11 @@ void DeviceScene::use_environment(EnvmapKind kind, int size, bool box) {
   else if (kind == EnvmapKind::cube) want = EnvironmentMap::Cube;
   else if (kind == EnvmapKind::sphere) want = EnvironmentMap::Sphere;
   bool boxed = box && env.box;
-  std::string request = std::to_string(int(want)) + "/" + std::to_string(size) + "/" + (boxed ? "box" : "distant");
+  // the glossy chain only when a material reflects with roughness (nothing more than needed)
+  const bool glossy = std::any_of(scene_.materials.begin(), scene_.materials.end(),
+                                  [](const Material& mt) { return mt.reflectivity > 0 && mt.roughness > 0; });
+  std::string request = std::to_string(int(want)) + "/" + std::to_string(size) + "/" + (boxed ? "box" : "distant") +
+                        (glossy ? "/glossy" : "");
   if (env_uploaded_ && env_request_ == request) return;
   const EnvironmentMap& src = env.map;
   int w = src.width, h = src.height;
@@ -177,8 +182,12 @@ void DeviceScene::use_environment(EnvmapKind kind, int size, bool box) {
     std::vector<float> rec = box_record(environment_box(env, {c.x, c.y, c.z}, scene_.source));
     texels.insert(texels.end(), rec.begin(), rec.end());
   }
+  if (glossy) {  // the prefiltered levels and the split-sum table (kernels/glossy.cl)
+    std::vector<float> block = glossy_block(rt_, m);
+    texels.insert(texels.end(), block.begin(), block.end());
+  }
   env_ = upload_static(texels, "environment map");
-  env_kind_ = uint32_t(m.kind) | (boxed ? ST_ENV_BOX : 0u);
+  env_kind_ = uint32_t(m.kind) | (boxed ? ST_ENV_BOX : 0u) | (glossy ? ST_ENV_GLOSSY : 0u);
   env_width_ = m.width;
   env_height_ = m.height;
   env_request_ = request;

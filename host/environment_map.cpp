@@ -11,6 +11,7 @@
 #include "context_access.hpp"
 #include "runtime.hpp"
 #include "strata/error.hpp"
+#include "shared.h"
 
 namespace strata {
 
@@ -409,6 +410,223 @@ std::vector<Vec4> environment_direction(Runtime& rt, EnvironmentMap::Kind kind, 
   set_args(k, cl_int(kind), cl_int(count), in, res);
   rt.launch("envmap.direction", k, size_t(count), 64);
   download(rt, res, out.data(), out.size() * sizeof(Vec4));
+  return out;
+}
+
+
+// --- glossy reflection ---------------------------------------------------------------------------
+
+namespace {
+
+double radical_inverse(uint32_t i) {
+  uint32_t b = i;
+  b = (b << 16) | (b >> 16);
+  b = ((b & 0x55555555u) << 1) | ((b & 0xAAAAAAAAu) >> 1);
+  b = ((b & 0x33333333u) << 2) | ((b & 0xCCCCCCCCu) >> 2);
+  b = ((b & 0x0F0F0F0Fu) << 4) | ((b & 0xF0F0F0F0u) >> 4);
+  b = ((b & 0x00FF00FFu) << 8) | ((b & 0xFF00FF00u) >> 8);
+  return double(b) * 2.3283064365386963e-10;
+}
+
+// Texel count of a map's level 0, for the solid angle a texel spans (a sphere map's disc only).
+int solid_angle_texels(const EnvironmentMap& m) {
+  if (m.kind == EnvironmentMap::Cube) return 6 * m.width * m.width;
+  if (m.kind == EnvironmentMap::Sphere) return std::max(1, int(double(m.width) * m.height * 0.785398163));
+  return m.width * m.height;
+}
+
+// The source's box-filtered mip chain, as envmap_prefilter reads it: every level's device
+// texels in one buffer and (offset, width, height) per level. Each level halves the last
+// (bilinear samples at the halved map's texel centres are the 2 × 2 box average).
+struct MipChain {
+  cl::Buffer texels, table;
+  int count = 0;
+};
+
+MipChain mip_chain(Runtime& rt, const EnvironmentMap& map) {
+  std::vector<float> all;
+  std::vector<int32_t> table;
+  EnvironmentMap level = map;
+  for (;;) {
+    std::vector<float> t = device_texels(level);
+    table.insert(table.end(), {int32_t(all.size()), level.width, level.height});
+    all.insert(all.end(), t.begin(), t.end());
+    int w = level.width / 2, h = level.kind == EnvironmentMap::Cube ? w : level.height / 2;
+    if (w < 2 || h < 2) break;
+    level = convert_environment(rt, level, level.kind, w, h);
+  }
+  MipChain c;
+  c.texels = upload(rt, "environment mip chain", all.data(), all.size() * sizeof(float));
+  c.table = upload(rt, "environment mip table", table.data(), table.size() * sizeof(int32_t));
+  c.count = int(table.size() / 3);
+  return c;
+}
+
+EnvironmentMap prefilter_with(Runtime& rt, const EnvironmentMap& map, const MipChain& mips, float roughness, int width,
+                              int height, int samples) {
+  EnvironmentMap out;
+  out.kind = map.kind;
+  out.width = width;
+  out.height = map.kind == EnvironmentMap::Cube ? width : height;
+  size_t texels = out.texel_count();
+  out.rgba.resize(texels * 4);
+  cl::Buffer dst = scratch(rt, out.rgba.size() * sizeof(float), "prefiltered environment");
+  cl::Kernel k = rt.kernel("envmap_prefilter");
+  set_args(k, cl_int(map.kind), mips.texels, mips.table, cl_int(mips.count), cl_int(solid_angle_texels(map)),
+           cl_int(out.width), cl_int(out.height), cl_int(texels), roughness, cl_int(samples), dst);
+  rt.launch("envmap.prefilter", k, texels, 64);
+  download(rt, dst, out.rgba.data(), out.rgba.size() * sizeof(float));
+  return out;
+}
+
+}  // namespace
+
+double ggx_smith_g2(double nv, double nl, double alpha) {
+  auto lambda = [&](double x) {
+    x = std::max(x, 1e-12);
+    return 0.5 * (-1.0 + std::sqrt(1.0 + alpha * alpha * (1.0 - x * x) / (x * x)));
+  };
+  return 1.0 / (1.0 + lambda(nv) + lambda(nl));
+}
+
+glm::dvec2 split_sum(double nv, double roughness, int samples) {
+  nv = std::clamp(nv, 1e-6, 1.0);
+  const double alpha = roughness * roughness, a2 = std::max(alpha * alpha, 1e-16);
+  const glm::dvec3 v(std::sqrt(1.0 - nv * nv), 0.0, nv);
+  double a = 0, b = 0;
+  for (int i = 0; i < samples; ++i) {
+    double x1 = double(i) / samples, x2 = radical_inverse(uint32_t(i));
+    double ct = std::sqrt((1.0 - x1) / (1.0 + (a2 - 1.0) * x1)), st = std::sqrt(std::max(0.0, 1.0 - ct * ct));
+    double phi = 2.0 * 3.14159265358979323846 * x2;
+    glm::dvec3 h(st * std::cos(phi), st * std::sin(phi), ct);
+    double vh = glm::dot(v, h);
+    glm::dvec3 l = 2.0 * vh * h - v;
+    if (!(l.z > 0) || !(vh > 0)) continue;
+    double gvis = ggx_smith_g2(nv, l.z, alpha) * vh / (ct * nv);
+    double fc = std::pow(1.0 - vh, 5.0);
+    a += (1.0 - fc) * gvis;
+    b += fc * gvis;
+  }
+  return {a / samples, b / samples};
+}
+
+const std::vector<float>& split_sum_table() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t;
+    t.reserve(size_t(kSplitSumSide) * kSplitSumSide * 2);
+    const double last = kSplitSumSide - 1;
+    for (int j = 0; j < kSplitSumSide; ++j)
+      for (int i = 0; i < kSplitSumSide; ++i) {
+        // roughness 0 is Schlick's F with G = 1 exactly; n·v = 0 the limit from 1e-4
+        const double nv = std::max(i / last, 1e-4), fc = std::pow(1.0 - nv, 5.0);
+        glm::dvec2 ab = j == 0 ? glm::dvec2(1.0 - fc, fc) : split_sum(nv, j / last);
+        t.push_back(float(ab.x));
+        t.push_back(float(ab.y));
+      }
+    return t;
+  }();
+  return table;
+}
+
+void glossy_level_size(const EnvironmentMap& map, int level, int& width, int& height) {
+  const int face = std::max(128 >> std::min(level, 30), 8);
+  if (map.kind == EnvironmentMap::Cube) {
+    width = height = std::min(map.width, face);
+  } else if (map.kind == EnvironmentMap::Sphere) {
+    width = height = std::min(map.width, 2 * face);
+  } else {
+    width = std::min(map.width, 4 * face);
+    height = std::max(width / 2, 1);
+  }
+}
+
+EnvironmentMap prefilter_environment(Runtime& rt, const EnvironmentMap& map, float roughness, int width, int height,
+                                     int samples) {
+  validate(map, "environment map prefiltering source");
+  if (!(roughness >= 0 && roughness <= 1)) throw Error("prefilter_environment: roughness must be in [0, 1]");
+  if (samples < 1 || samples > 65536) throw Error("prefilter_environment: samples must be in 1..65536");
+  if (width < 1 || height < 1 || width > kMaxEnvironmentSide || height > kMaxEnvironmentSide)
+    throw Error("prefilter_environment: size " + std::to_string(width) + "x" + std::to_string(height) +
+                " is outside 1.." + std::to_string(kMaxEnvironmentSide));
+  MipChain mips = mip_chain(rt, map);
+  return prefilter_with(rt, map, mips, roughness, width, height, samples);
+}
+
+std::vector<EnvironmentMap> prefiltered_levels(Runtime& rt, const EnvironmentMap& map) {
+  validate(map, "environment map prefiltering source");
+  MipChain mips = mip_chain(rt, map);
+  std::vector<EnvironmentMap> levels;
+  for (int j = 1; j < kGlossyLevels; ++j) {
+    int w = 0, h = 0;
+    glossy_level_size(map, j, w, h);
+    levels.push_back(prefilter_with(rt, map, mips, float(j) / float(kGlossyLevels - 1), w, h, kPrefilterSamples));
+  }
+  return levels;
+}
+
+std::vector<float> glossy_block(Runtime& rt, const EnvironmentMap& map) {
+  std::vector<EnvironmentMap> levels = prefiltered_levels(rt, map);
+  std::vector<uint32_t> header;
+  header.push_back(uint32_t(kGlossyLevels));
+  header.push_back(uint32_t(kSplitSumSide));
+  header.push_back(0);  // the table's offset, below
+  const uint32_t header_floats = ST_GLOSSY_HEADER(uint32_t(kGlossyLevels));
+  std::vector<float> body;
+  for (const EnvironmentMap& l : levels) {
+    header.insert(header.end(), {uint32_t(header_floats + body.size()), uint32_t(l.width), uint32_t(l.height)});
+    std::vector<float> t = device_texels(l);
+    body.insert(body.end(), t.begin(), t.end());
+  }
+  header[2] = uint32_t(header_floats + body.size());
+  const std::vector<float>& table = split_sum_table();
+  body.insert(body.end(), table.begin(), table.end());
+  std::vector<float> out(header.size());
+  for (size_t i = 0; i < header.size(); ++i) {
+    uint32_t bits = header[i];
+    std::memcpy(&out[i], &bits, sizeof bits);
+  }
+  out.insert(out.end(), body.begin(), body.end());
+  return out;
+}
+
+std::vector<Vec4> sample_glossy(Runtime& rt, const EnvironmentMap& map, float roughness,
+                                const std::vector<Vec3>& directions) {
+  validate(map);
+  int count = checked_count(directions.size(), "sample_glossy");
+  std::vector<Vec4> out(directions.size());
+  if (count == 0) return out;
+  std::vector<float> texels = device_texels(map);
+  std::vector<float> block = glossy_block(rt, map);
+  texels.insert(texels.end(), block.begin(), block.end());
+  cl::Buffer data = upload(rt, "environment texels", texels.data(), texels.size() * sizeof(float));
+  std::vector<float> d = pack_directions(directions);
+  cl::Buffer dirs = upload(rt, "environment queries", d.data(), d.size() * sizeof(float));
+  cl::Buffer res = scratch(rt, out.size() * sizeof(Vec4), "environment lookups");
+  cl::Kernel k = rt.kernel("envmap_glossy_sample");
+  set_args(k, cl_uint(uint32_t(map.kind) | ST_ENV_GLOSSY), data, cl_int(map.width), cl_int(map.height), roughness,
+           cl_int(count), dirs, res);
+  rt.launch("envmap.glossy_sample", k, size_t(count), 64);
+  download(rt, res, out.data(), out.size() * sizeof(Vec4));
+  return out;
+}
+
+std::vector<Vec2> lookup_split_sum(Runtime& rt, const std::vector<Vec2>& nv_roughness) {
+  int count = checked_count(nv_roughness.size(), "lookup_split_sum");
+  std::vector<Vec2> out(nv_roughness.size());
+  if (count == 0) return out;
+  // a block with no levels but the first's header slots: only the table is read
+  std::vector<uint32_t> header = {uint32_t(kGlossyLevels), uint32_t(kSplitSumSide), 3u};
+  std::vector<float> block(3);
+  std::memcpy(block.data(), header.data(), 3 * sizeof(float));
+  const std::vector<float>& table = split_sum_table();
+  block.insert(block.end(), table.begin(), table.end());
+  cl::Buffer b = upload(rt, "split-sum table", block.data(), block.size() * sizeof(float));
+  cl::Buffer q = upload(rt, "split-sum queries", nv_roughness.data(), nv_roughness.size() * sizeof(Vec2));
+  cl::Buffer res = scratch(rt, out.size() * sizeof(Vec2), "split-sum lookups");
+  cl::Kernel k = rt.kernel("envmap_split_sum");
+  set_args(k, b, cl_int(count), q, res);
+  rt.launch("envmap.split_sum", k, size_t(count), 64);
+  download(rt, res, out.data(), out.size() * sizeof(Vec2));
   return out;
 }
 

@@ -38,6 +38,46 @@ EnvironmentMap convert_environment(Runtime& rt, const EnvironmentMap& source, En
 // envmap_sample: the bilinear samples of `map` in `directions`.
 std::vector<Vec4> sample_environment(Runtime& rt, const EnvironmentMap& map, const std::vector<Vec3>& directions);
 
+// --- glossy reflection (kernels/glossy.cl, docs/environment-maps.md "Glossy prefiltering") -------
+
+// The chain: the map itself (roughness 0) and kGlossyLevels − 1 GGX-prefiltered levels, level j
+// at roughness j/(kGlossyLevels − 1), each from kPrefilterSamples importance-sampled half vectors
+// reading the source's box-filtered mip chain (no fireflies).
+inline constexpr int kGlossyLevels = 9;
+inline constexpr int kPrefilterSamples = 128;
+// The split-sum table: kSplitSumSide² nodes over (n·v, roughness) at (i/(n − 1), j/(n − 1)),
+// each the Hammersley estimate of (A, B) from kSplitSumSamples half vectors, in double (row 0,
+// roughness 0, Schlick's exact (1 − (1 − n·v)⁵, (1 − n·v)⁵)).
+inline constexpr int kSplitSumSide = 32;
+inline constexpr int kSplitSumSamples = 4096;
+
+// The GGX terms strata uses (α = roughness²): the height-correlated Smith masking-shadowing
+// G2 = 1/(1 + Λ(n·v) + Λ(n·l)) and Schlick's Fresnel. Shared by the table and the ray tracer.
+double ggx_smith_g2(double nv, double nl, double alpha);
+// (A, B) of the split sum at (n·v, roughness): ∫ F·D·G/(4 (n·v)(n·l)) (n·l) dl = F0·A + B, as
+// the Hammersley estimate over `samples` GGX half vectors.
+glm::dvec2 split_sum(double nv, double roughness, int samples = kSplitSumSamples);
+// The table the shading reads: kSplitSumSide² (A, B) pairs, row j (roughness j/(n − 1)) after
+// row j − 1, column i at n·v = i/(n − 1). Computed once.
+const std::vector<float>& split_sum_table();
+
+// The size of level `level` (≥ 1) of `map`'s chain: a cube face of min(side, max(128 >> level, 8))
+// texels, a lat-long (sphere) map as wide as 4 (2) of those faces.
+void glossy_level_size(const EnvironmentMap& map, int level, int& width, int& height);
+// GGX prefiltering of `map` at `roughness` into a map of its kind of width × height (cube:
+// face width), on the device (envmap_prefilter).
+EnvironmentMap prefilter_environment(Runtime& rt, const EnvironmentMap& map, float roughness, int width, int height,
+                                     int samples = kPrefilterSamples);
+// The chain's levels 1 .. kGlossyLevels − 1 at their sizes (glossy_level_size).
+std::vector<EnvironmentMap> prefiltered_levels(Runtime& rt, const EnvironmentMap& map);
+// The glossy block the shading reads after the texels (and box record) with ST_ENV_GLOSSY.
+std::vector<float> glossy_block(Runtime& rt, const EnvironmentMap& map);
+// Test entry points: glossy samples at `roughness` (envmap_glossy_sample over the map with its
+// block) and the device's split-sum lookups at (n·v, roughness) pairs.
+std::vector<Vec4> sample_glossy(Runtime& rt, const EnvironmentMap& map, float roughness,
+                                const std::vector<Vec3>& directions);
+std::vector<Vec2> lookup_split_sum(Runtime& rt, const std::vector<Vec2>& nv_roughness);
+
 // --- parallax correction (box projection, kernels/envmap.cl env_box_direction) -------------------
 
 struct EnvironmentBox {

@@ -68,6 +68,28 @@ struct Hit {
   double t = 0, u = 0, v = 0;
 };
 
+// The per-pixel random numbers of glossy sampling (splitmix64): deterministic per pixel.
+struct Rng {
+  uint64_t s;
+  uint64_t next() {
+    uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
+};
+
+double radical_inverse(uint32_t i) {
+  uint32_t b = i;
+  b = (b << 16) | (b >> 16);
+  b = ((b & 0x55555555u) << 1) | ((b & 0xAAAAAAAAu) >> 1);
+  b = ((b & 0x33333333u) << 2) | ((b & 0xCCCCCCCCu) >> 2);
+  b = ((b & 0x0F0F0F0Fu) << 4) | ((b & 0xF0F0F0F0u) >> 4);
+  b = ((b & 0x00FF00FFu) << 8) | ((b & 0xFF00FF00u) >> 8);
+  return double(b) * 2.3283064365386963e-10;
+}
+
 }  // namespace
 
 struct RayTracer::Impl {
@@ -276,15 +298,90 @@ struct RayTracer::Impl {
   // environment, kept as a term `env` of weight T to be sampled on the device afterwards (its
   // colour only counts: R's alpha is not used).
   struct EnvTerm {
-    double w;
+    dvec3 w;  // per channel: a Fresnel term colours it
     dvec3 org, dir;
   };
   struct Traced {
     glm::dvec4 c{0.0};  // premultiplied, without the environment terms
     std::vector<EnvTerm> env;
   };
+  // Glossy reflection at hit P (shading normal N, geometric G) of a ray along d, for a material of
+  // reflectivity k: the reflected colour Σ wᵢ·Rᵢ and its weight K per channel (the colour is then
+  // Σ wᵢ·Rᵢ + (1 − K)·local), the reflected rays' environment terms added to `env` with weight
+  // `scale`·wᵢ. GGX half vectors h around N (α = roughness²), l = 2(v·h)h − v, and per sample
+  // gᵢ = G2(n·v, n·l)·(v·h)/((n·h)(n·v)) (the BRDF·cos over the pdf, without F): with F0,
+  // wᵢ = k·F(v·h)·gᵢ/S and K = Σ wᵢ (the split sum's F0·A + B, estimated); without, the lobe's
+  // average wᵢ = k·gᵢ/Σg and K = k. Roughness 0 is the mirror ray, F Schlick's at n·v.
+  dvec3 glossy(const Material& mat, double k, const dvec3& P, const dvec3& N, const dvec3& G, const dvec3& d,
+               unsigned prim, int depth, const double bg[4], double weight, double tolerance, int samples, Rng& rng,
+               double scale, std::vector<EnvTerm>& env, dvec3& K) const {
+    const dvec3 V = -d;
+    const double nv = glm::dot(N, V), nvc = std::clamp(nv, 1e-6, 1.0);
+    const bool with_f0 = mat.has_f0();
+    const dvec3 f0 = d3(mat.f0);
+    const double ps = std::max({1.0, std::abs(P.x), std::abs(P.y), std::abs(P.z)});
+    const dvec3 q = P + (1e-6 * ps) * G;  // off the surface, on the side the ray came from
+    const double inf = std::numeric_limits<double>::infinity();
+    struct Sample {
+      dvec3 w;
+      Traced r;
+    };
+    std::vector<Sample> taken;
+    double gsum = 0;
+    if (mat.roughness > 0) {
+      const double alpha = double(mat.roughness) * double(mat.roughness), a2 = alpha * alpha;
+      const dvec3 up = std::abs(N.z) < 0.999 ? dvec3(0, 0, 1) : dvec3(1, 0, 0);
+      const dvec3 tx = glm::normalize(glm::cross(up, N)), ty = glm::cross(N, tx);
+      const int S = std::max(samples, 1);
+      const double u1 = rng.uniform(), u2 = rng.uniform();  // the pixel's rotation of the points
+      for (int i = 0; i < S; ++i) {
+        double x1 = double(i) / S + u1, x2 = radical_inverse(uint32_t(i)) + u2;
+        x1 -= std::floor(x1);
+        x2 -= std::floor(x2);
+        double ct = std::sqrt((1.0 - x1) / (1.0 + (a2 - 1.0) * x1)), st = std::sqrt(std::max(0.0, 1.0 - ct * ct));
+        double phi = 2.0 * 3.14159265358979323846 * x2;
+        dvec3 h = glm::normalize(tx * (st * std::cos(phi)) + ty * (st * std::sin(phi)) + N * ct);
+        double vh = glm::dot(V, h);
+        dvec3 l = 2.0 * vh * h - V;
+        double nl = glm::dot(N, l);
+        if (!(nl > 0) || !(vh > 0) || !(glm::dot(l, G) > 0)) continue;
+        double g = ggx_smith_g2(nvc, nl, alpha) * vh / (ct * nvc);
+        if (!(g > 0) || !std::isfinite(g)) continue;
+        dvec3 w = with_f0 ? k * (f0 + (1.0 - f0) * std::pow(1.0 - vh, 5.0)) * (g / S) : dvec3(g);
+        gsum += g;
+        taken.push_back({w, trace(q, glm::normalize(l), 0.0, inf, prim, depth - 1, false, bg, weight, tolerance,
+                                  nullptr, 1, &rng)});
+      }
+    }
+    if (taken.empty() || !(gsum > 0)) {  // roughness 0, or no sample above the surface: the mirror ray
+      taken.clear();
+      dvec3 r = d - 2.0 * glm::dot(d, N) * N;
+      double rlen = glm::length(r);
+      if (!(rlen > 0)) {
+        K = dvec3(0);
+        return dvec3(0);
+      }
+      dvec3 w(k);
+      if (with_f0) w = k * (f0 + (1.0 - f0) * std::pow(1.0 - std::clamp(nv, 0.0, 1.0), 5.0));
+      taken.push_back({w, trace(q, r / rlen, 0.0, inf, prim, depth - 1, false, bg, weight, tolerance, nullptr,
+                                samples, &rng)});
+      gsum = 0;
+    } else if (!with_f0) {
+      for (Sample& t : taken) t.w = k * t.w / gsum;
+    }
+    dvec3 c(0);
+    K = with_f0 ? dvec3(0) : dvec3(k);
+    for (const Sample& t : taken) {
+      c += t.w * dvec3(t.r.c);
+      if (with_f0) K += t.w;
+      for (const EnvTerm& e : t.r.env) env.push_back({scale * t.w * e.w, e.org, e.dir});
+    }
+    return c;
+  }
+
   Traced trace(const dvec3& o, const dvec3& d, double tnear, double tfar, unsigned skip, int depth, bool primary,
-               const double bg[4], double weight, double tolerance, const Footprint* fp = nullptr) const {
+               const double bg[4], double weight, double tolerance, const Footprint* fp = nullptr,
+               int samples = 1, Rng* rng = nullptr) const {
     Traced out;
     double T = 1.0;
     for (const Hit& h : all_hits(o, d, tnear, tfar, skip)) {
@@ -305,12 +402,16 @@ struct RayTracer::Impl {
       }
       dvec3 r = d - 2.0 * glm::dot(d, n) * n;
       double rlen = glm::length(r);
-      if (depth > 0 && k > 0 && rlen > 0) {
+      if (mirror < 0 && depth > 0 && k > 0 && rng && (mat.roughness > 0 || mat.has_f0())) {
+        dvec3 K(0);
+        dvec3 refl = glossy(mat, k, P, N, G, d, h.prim, depth, bg, weight, tolerance, samples, *rng, T * alpha, out.env, K);
+        c = refl + (1.0 - K) * c;
+      } else if (depth > 0 && k > 0 && rlen > 0) {
         r /= rlen;
         double scale = std::max({1.0, std::abs(P.x), std::abs(P.y), std::abs(P.z)});
         dvec3 q = P + (1e-6 * scale) * G;  // off the surface, on the side the ray came from
         Traced refl = trace(q, r, 0.0, std::numeric_limits<double>::infinity(), h.prim, depth - 1, false, bg,
-                            mirror >= 0 ? weight * k : weight, tolerance);
+                            mirror >= 0 ? weight * k : weight, tolerance, nullptr, samples, rng);
         c = k * dvec3(refl.c) + (1.0 - k) * c;
         for (const EnvTerm& e : refl.env) out.env.push_back({T * alpha * k * e.w, e.org, e.dir});
       }
@@ -319,7 +420,7 @@ struct RayTracer::Impl {
       if (!(T > 0)) return out;
     }
     if (!primary && scene.environment.present)
-      out.env.push_back({T * double(scene.environment.intensity), o, d});
+      out.env.push_back({dvec3(T * double(scene.environment.intensity)), o, d});
     else
       out.c += T * glm::dvec4(bg[0], bg[1], bg[2], bg[3]);
     return out;
@@ -420,10 +521,14 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
   // the environment terms of every pixel, per row (rows are traced by several threads)
   struct PixelTerm {
     size_t pixel;
-    float w;
+    Vec3 w;
     Vec3 dir;
   };
-  std::vector<std::vector<PixelTerm>> row_terms(static_cast<size_t>(height));
+  // rows are traced in bands, each band's environment terms sampled before the next (glossy
+  // reflection makes hundreds of terms a pixel)
+  const int band = 16;
+  int band_y0 = 0;
+  std::vector<std::vector<PixelTerm>> row_terms(static_cast<size_t>(band));
   auto render_row = [&](int y) {
     double ny = 1.0 - 2.0 * (double(y) + 0.5 + options.sample_y) / double(height);
     // the direction of the eye ray through image point (px, py), in pixels
@@ -443,44 +548,51 @@ Image RayTracer::render(const Camera& camera, int width, int height, const Raytr
       // between the near and the far plane, what the rasterizer's clipping keeps
       double tnear = std::max(0.0, glm::dot(nearp - eye, d)), tfar = glm::dot(farp - eye, d);
       size_t p = size_t(y) * size_t(width) + size_t(x);
-      Impl::Traced tr =
-          I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, true, bg, 1.0, options.tolerance, &fp);
+      Rng rng{options.seed * 0xD1B54A32D192ED03ull + uint64_t(p) + 1};
+      Impl::Traced tr = I.trace(eye, d, tnear, tfar, ~0u, options.max_depth, true, bg, 1.0, options.tolerance, &fp,
+                                options.glossy_samples, &rng);
       float* px = &img.rgba[p * 4];
       for (int c = 0; c < 4; ++c) px[c] = float(tr.c[c]);
       for (const Impl::EnvTerm& e : tr.env) {
         dvec3 look = I.env_box ? box_direction(I.box, e.org, e.dir) : e.dir;
-        row_terms[size_t(y)].push_back({p, float(e.w), {float(look.x), float(look.y), float(look.z)}});
+        row_terms[size_t(y - band_y0)].push_back(
+            {p, {float(e.w.x), float(e.w.y), float(e.w.z)}, {float(look.x), float(look.y), float(look.z)}});
       }
     }
   };
 
   int threads = options.threads > 0 ? options.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::min(threads, height);
-  std::atomic<int> next{0};
-  auto worker = [&] {
-    for (int y = next.fetch_add(1); y < height; y = next.fetch_add(1)) render_row(y);
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  I.check("render");
-  if (I.scene.environment.present) {
-    const EnvironmentSampler& sampler = env_sampler ? env_sampler : I.env_sampler;
-    if (!sampler) throw Error("ray tracer: the scene has an environment but no sampler was given");
-    std::vector<Vec3> dirs;
-    for (const auto& row : row_terms)
-      for (const PixelTerm& t : row) dirs.push_back(t.dir);
-    std::vector<Vec4> e = dirs.empty() ? std::vector<Vec4>{} : sampler(dirs);
-    size_t i = 0;
-    for (const auto& row : row_terms)  // in pixel order: the sums do not depend on the threads
-      for (const PixelTerm& t : row) {
-        float* px = &img.rgba[t.pixel * 4];
-        px[0] += t.w * e[i].x;
-        px[1] += t.w * e[i].y;
-        px[2] += t.w * e[i].z;
-        ++i;
-      }
+  const EnvironmentSampler& sampler = env_sampler ? env_sampler : I.env_sampler;
+  if (I.scene.environment.present && !sampler)
+    throw Error("ray tracer: the scene has an environment but no sampler was given");
+  for (band_y0 = 0; band_y0 < height; band_y0 += band) {
+    const int band_y1 = std::min(height, band_y0 + band);
+    std::atomic<int> next{band_y0};
+    auto worker = [&] {
+      for (int y = next.fetch_add(1); y < band_y1; y = next.fetch_add(1)) render_row(y);
+    };
+    std::vector<std::thread> pool;
+    for (int i = 1; i < std::min(threads, band_y1 - band_y0); ++i) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+    I.check("render");
+    if (I.scene.environment.present) {
+      std::vector<Vec3> dirs;
+      for (const auto& row : row_terms)
+        for (const PixelTerm& t : row) dirs.push_back(t.dir);
+      std::vector<Vec4> e = dirs.empty() ? std::vector<Vec4>{} : sampler(dirs);
+      size_t i = 0;
+      for (const auto& row : row_terms)  // in pixel order: the sums do not depend on the threads
+        for (const PixelTerm& t : row) {
+          float* px = &img.rgba[t.pixel * 4];
+          px[0] += t.w.x * e[i].x;
+          px[1] += t.w.y * e[i].y;
+          px[2] += t.w.z * e[i].z;
+          ++i;
+        }
+    }
+    for (auto& row : row_terms) row.clear();
   }
   return img;
 }

@@ -47,6 +47,12 @@ struct RaytraceOptions {
   // where in the pixel the primary ray goes: the offset from its centre in pixels, x right, y
   // down (an anti-aliasing sample position, RenderOptions::samples)
   double sample_x = 0, sample_y = 0;
+  // Glossy reflection (a reflective material with roughness > 0): the first rough hit of a
+  // primary ray reflects `glossy_samples` importance-sampled GGX directions (Hammersley points,
+  // rotated per pixel), every later rough hit along those paths one. `seed` picks the rotations:
+  // a fixed seed gives the same image on every run and with any thread count.
+  int glossy_samples = 256;
+  uint64_t seed = 0;
 };
 
 class RayTracer {

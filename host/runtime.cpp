@@ -170,7 +170,7 @@ void expand(std::string_view name, std::set<std::string>& seen, std::string& out
 const char* kKernelFiles[] = {"scan.cl",          "setup.cl",           "binning.cl",      "layer.cl",
                               "fragments.cl",     "methods/abuffer.cl", "methods/peel.cl", "methods/dual_peel.cl",
                               "methods/wboit.cl", "methods/kbuffer.cl", "planar_reflection.cl", "envmap.cl",
-                              "resolve.cl"};
+                              "glossy.cl",        "resolve.cl"};
 const char* kBuildOptions = "-cl-std=CL1.2";
 
 // The kernels' row width (kernels/methods/abuffer.cl ST_ROW_W): `requested` if not 0, else the

@@ -9,6 +9,7 @@
 #define STRATA_SHADE_CL
 #include "common.cl"
 #include "envmap.cl"
+#include "glossy.cl"
 #include "texture.h"
 
 typedef struct {

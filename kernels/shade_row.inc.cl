@@ -181,15 +181,10 @@ inline R_(Rgba) R_(mirror_row)(__global const StSetupTri* t, RF px, float py, co
   return own;
 }
 
-/* Environment mapping of a lit colour (cr, cg, cb) at points P with unit normals N and unit
- * directions V towards the eye: (1 − k)·colour + k·intensity·env(r). */
-inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Vec) N, R_(Vec) V, RF* cr, RF* cg,
-                                RF* cb) {
-  /* environment mapping: the reflection vector r = 2 (N·V) N − V indexes the map; with a box
-   * (parallax correction) the map is indexed from its capture point towards where the
-   * reflected ray from P leaves the box (envmap.cl env_box_direction) */
-  RF ndv = R_(dot)(N, V);
-  RF rx = 2.0f * ndv * N.x - V.x, ry = 2.0f * ndv * N.y - V.y, rz = 2.0f * ndv * N.z - V.z;
+/* Box projection (parallax correction) of lookup directions r from points P: the direction from
+ * the map's capture point towards where the reflected ray from P leaves the box (envmap.cl
+ * env_box_direction); without a box r stays. */
+inline void R_(environment_box_directions)(const ShadeInputs* in, R_(Vec) P, RF* rx, RF* ry, RF* rz) {
   int kind = (int)(in->params.env_kind & ST_ENV_KIND_MASK);
   int w = in->params.env_width, h = in->params.env_height;
   bool box = (in->params.env_kind & ST_ENV_BOX) != 0;
@@ -198,12 +193,24 @@ inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Ve
   if (box) { /* the lookup directions, box-projected from each lane's point */
     for (int i = 0; i < RW; ++i) {
       float3 d = env_box_direction((float3)(((float*)&P.x)[i], ((float*)&P.y)[i], ((float*)&P.z)[i]),
-                                   (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]), bmin, bmax, capture);
-      ((float*)&rx)[i] = d.x;
-      ((float*)&ry)[i] = d.y;
-      ((float*)&rz)[i] = d.z;
+                                   (float3)(((float*)rx)[i], ((float*)ry)[i], ((float*)rz)[i]), bmin, bmax, capture);
+      ((float*)rx)[i] = d.x;
+      ((float*)ry)[i] = d.y;
+      ((float*)rz)[i] = d.z;
     }
   }
+}
+
+/* Environment mapping of a lit colour (cr, cg, cb) at points P with unit normals N and unit
+ * directions V towards the eye: (1 − k)·colour + k·intensity·env(r). */
+inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Vec) N, R_(Vec) V, RF* cr, RF* cg,
+                                RF* cb) {
+  /* environment mapping: the reflection vector r = 2 (N·V) N − V indexes the map */
+  RF ndv = R_(dot)(N, V);
+  RF rx = 2.0f * ndv * N.x - V.x, ry = 2.0f * ndv * N.y - V.y, rz = 2.0f * ndv * N.z - V.z;
+  R_(environment_box_directions)(in, P, &rx, &ry, &rz);
+  int kind = (int)(in->params.env_kind & ST_ENV_KIND_MASK);
+  int w = in->params.env_width, h = in->params.env_height;
   RF er, eg, eb;
   for (int i = 0; i < RW; ++i) {
     float4 e = env_sample(kind, in->env, w, h, (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]));
@@ -215,6 +222,76 @@ inline void R_(environment_row)(const ShadeInputs* in, float k, R_(Vec) P, R_(Ve
   *cr = (1.0f - k) * *cr + ke * er;
   *cg = (1.0f - k) * *cg + ke * eg;
   *cb = (1.0f - k) * *cb + ke * eb;
+}
+
+/* Glossy environment mapping (a material with roughness > 0 or an F0; docs/reflections.md,
+ * "Glossy reflections"): the GGX-prefiltered map at the material's roughness, linear between the
+ * two nearest roughness levels of the chain (glossy.cl), and the reflected weight K per channel:
+ * k, or with an F0 k·(F0·A + B), (A, B) the split-sum table's at (n·v, roughness) — Schlick's
+ * A = 1 − (1 − n·v)⁵, B = (1 − n·v)⁵ at roughness 0. The colour becomes (1 − K)·colour +
+ * K·intensity·env. Without the chain (no material of the scene had roughness > 0 when the map
+ * was uploaded) the map itself is read. A rough material looks up the lobe's dominant direction,
+ * not r. */
+inline void R_(glossy_environment_row)(const ShadeInputs* in, const StMaterial* m, R_(Vec) P, R_(Vec) N, R_(Vec) V,
+                                       RF* cr, RF* cg, RF* cb) {
+  /* the lobe's dominant direction: r = 2 (N·V) N − V drawn towards N as the lobe widens (the
+   * split sum's n = v = r lobe is centred on r; GGX's real lobe leans to the normal), s =
+   * (1 − α)(√(1 − α) + α) (Lagarde and de Rousiers 2014) */
+  RF ndv = R_(dot)(N, V);
+  R_(Vec) r = {2.0f * ndv * N.x - V.x, 2.0f * ndv * N.y - V.y, 2.0f * ndv * N.z - V.z};
+  if (m->roughness > 0.0f) {
+    float a = m->roughness * m->roughness, sd = (1.0f - a) * (sqrt(1.0f - a) + a);
+    R_(Vec) d = {N.x + sd * (r.x - N.x), N.y + sd * (r.y - N.y), N.z + sd * (r.z - N.z)};
+    r = R_(normalize)(d);
+  }
+  RF rx = r.x, ry = r.y, rz = r.z;
+  R_(environment_box_directions)(in, P, &rx, &ry, &rz);
+  uint ek = in->params.env_kind;
+  int kind = (int)(ek & ST_ENV_KIND_MASK);
+  int w = in->params.env_width, h = in->params.env_height;
+  __global const float* block = env_glossy_block(in->env, ek, w, h);
+  bool chain = (ek & ST_ENV_GLOSSY) != 0 && m->roughness > 0.0f;
+  int level = 0;
+  float t = 0.0f;
+  if (chain) {
+    int levels = (int)env_glossy_levels(block);
+    float x = fmin(m->roughness, 1.0f) * (float)(levels - 1);
+    level = min((int)x, levels - 1);
+    t = level + 1 < levels ? x - (float)level : 0.0f;
+  }
+  RF er, eg, eb;
+  for (int i = 0; i < RW; ++i) {
+    float3 d = (float3)(((float*)&rx)[i], ((float*)&ry)[i], ((float*)&rz)[i]);
+    float4 e = env_glossy_sample(kind, in->env, block, w, h, level, d);
+    if (t > 0.0f) e = mix(e, env_glossy_sample(kind, in->env, block, w, h, level + 1, d), t);
+    ((float*)&er)[i] = e.x;
+    ((float*)&eg)[i] = e.y;
+    ((float*)&eb)[i] = e.z;
+  }
+  float k = m->reflectivity;
+  RF kr = (RF)k, kg = (RF)k, kb = (RF)k;
+  if (m->f0_r >= 0.0f) {
+    RF nv = clamp(R_(dot)(N, V), 0.0f, 1.0f);
+    RF a, b;
+    if (chain) {
+      for (int i = 0; i < RW; ++i) {
+        float2 ab = env_split_sum(block, ((float*)&nv)[i], m->roughness);
+        ((float*)&a)[i] = ab.x;
+        ((float*)&b)[i] = ab.y;
+      }
+    } else {
+      RF c = 1.0f - nv, c2 = c * c;
+      b = c2 * c2 * c;
+      a = 1.0f - b;
+    }
+    kr = k * (m->f0_r * a + b);
+    kg = k * (m->f0_g * a + b);
+    kb = k * (m->f0_b * a + b);
+  }
+  float in_e = in->params.env_intensity;
+  *cr = (1.0f - kr) * *cr + (kr * in_e) * er;
+  *cg = (1.0f - kg) * *cg + (kg * in_e) * eg;
+  *cb = (1.0f - kb) * *cb + (kb * in_e) * eb;
 }
 
 /* Triangle t's own colour at the pixel centres (px[lane], py[lane]): shade_row without a mirror's
@@ -266,8 +343,10 @@ inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, con
     cg += (diff * bg + spec) * l.g;
     cb += (diff * bb + spec) * l.b;
   }
-  if (m.reflectivity > 0.0f && in->params.env_kind != ST_ENV_NONE)
-    R_(environment_row)(in, m.reflectivity, P, N, V, &cr, &cg, &cb);
+  if (m.reflectivity > 0.0f && in->params.env_kind != ST_ENV_NONE) {
+    if (m.roughness > 0.0f || m.f0_r >= 0.0f) R_(glossy_environment_row)(in, &m, P, N, V, &cr, &cg, &cb);
+    else R_(environment_row)(in, m.reflectivity, P, N, V, &cr, &cg, &cb);
+  }
   out.r = cr;
   out.g = cg;
   out.b = cb;

@@ -98,6 +98,8 @@ typedef struct {
   st_u32 model;
   st_u32 texture;     /* an index into the StTexture array, or ST_NONE */
   float alpha_cutoff; /* < 0: blend; else alpha test (Material::alpha_cutoff) */
+  float roughness;    /* glossy reflection: 0 a mirror (Material::roughness) */
+  float f0_r, f0_g, f0_b; /* Schlick F0; f0_r < 0: none, the reflected weight is reflectivity */
 } StMaterial;
 
 /* Textures (kernels/texture_sample.inc.cl, docs/textures.md): every level of every texture is in
@@ -180,6 +182,14 @@ typedef struct {
  * record min, max, capture point as three float4 (w unused). */
 #define ST_ENV_KIND_MASK 0xFFu
 #define ST_ENV_BOX 0x100u
+/* With ST_ENV_GLOSSY the buffer also holds, after the texels and any box record, the glossy
+ * block (host/environment_map.hpp prefilter_block): a header of uint words — the level count L
+ * (the map itself is level 0, roughness 0), the split-sum table's side n (n × n float2 over n·v
+ * and roughness, nodes at i/(n − 1)), the table's offset, then per level 1 .. L − 1 its offset, width
+ * and height — then the GGX-prefiltered levels (level j: roughness j/(L − 1), env_sample's layout)
+ * and the table. Offsets count floats from the block's start. */
+#define ST_ENV_GLOSSY 0x200u
+#define ST_GLOSSY_HEADER(levels) (3u + 3u * ((levels) - 1u))
 typedef struct {
   float eye_x, eye_y, eye_z;
   st_u32 light_count;

@@ -29,6 +29,10 @@ struct MeshData {
   // Per material, the reflectivity its metallic/roughness stands for when the scene has an
   // environment (docs/scene-format.md), or -1 when the file gives none; empty for primitives.
   std::vector<float> environment_reflectivity;
+  // Per material, the roughness and Schlick F0 a glTF metallic/roughness material takes under an
+  // environment (docs/scene-format.md), or -1 (and f0.x −1) when the file gives none.
+  std::vector<float> environment_roughness;
+  std::vector<Vec3> environment_f0;
   std::vector<MeshCamera> cameras;  // in file order
   std::vector<Light> lights;        // in file order
 

@@ -554,6 +554,8 @@ void gltf_texture_transform(const json& material, TextureRef& ref) {
 struct ConvertedMaterial {
   Material m;
   float environment_reflectivity = -1;
+  float environment_roughness = -1;
+  Vec3 environment_f0{-1, -1, -1};
   std::optional<TextureRef> colour, opacity;  // the textures it samples
   bool opaque = false;                        // glTF OPAQUE: the texture's alpha is ignored
 };
@@ -604,7 +606,13 @@ ConvertedMaterial convert_material(const aiMaterial& am, bool gltf, Dropped& dro
     float metallic = 1, roughness = 1;
     am.Get(AI_MATKEY_METALLIC_FACTOR, metallic);
     am.Get(AI_MATKEY_ROUGHNESS_FACTOR, roughness);
-    out.environment_reflectivity = clamp01(metallic, 0) * (1 - clamp01(roughness, 1));
+    // the metallic/roughness model under an environment: the reflection weighted by Schlick's
+    // Fresnel with F0 = mix(0.04, baseColorFactor, metallic), glossy at the file's roughness
+    const float metal = clamp01(metallic, 0);
+    out.environment_reflectivity = 1.0f;
+    out.environment_roughness = clamp01(roughness, 1);
+    auto f0 = [&](float base) { return 0.04f + metal * (clamp01(base, 1) - 0.04f); };
+    out.environment_f0 = {f0(c.r), f0(c.g), f0(c.b)};
     aiColor3D emissive(0, 0, 0);
     if (am.Get(AI_MATKEY_COLOR_EMISSIVE, emissive) == AI_SUCCESS && (emissive.r > 0 || emissive.g > 0 || emissive.b > 0))
       dropped.add("emissive colour (emissiveFactor)", who);
@@ -934,6 +942,8 @@ MeshData import_mesh(const std::string& path) {
     else if (cm.opacity) cm.m.texture = textures.opacity_only(*cm.opacity, cm.m.name);
     out.materials.push_back(cm.m);
     out.environment_reflectivity.push_back(cm.environment_reflectivity);
+    out.environment_roughness.push_back(cm.environment_roughness);
+    out.environment_f0.push_back(cm.environment_f0);
   }
 
   // Depth-first, children in order; explicit stack so deep hierarchies cannot overflow.

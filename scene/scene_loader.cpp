@@ -76,7 +76,8 @@ bool same(const Material& a, const Material& b) {
   return a.name == b.name && a.model == b.model && a.color.x == b.color.x && a.color.y == b.color.y &&
          a.color.z == b.color.z && a.alpha == b.alpha && a.ambient == b.ambient && a.diffuse == b.diffuse &&
          a.specular == b.specular && a.shininess == b.shininess && a.reflectivity == b.reflectivity &&
-         a.texture == b.texture && a.alpha_cutoff == b.alpha_cutoff;
+         a.texture == b.texture && a.alpha_cutoff == b.alpha_cutoff && a.roughness == b.roughness &&
+         a.f0.x == b.f0.x && a.f0.y == b.f0.y && a.f0.z == b.f0.z;
 }
 
 bool same(const Texture& a, const Texture& b) {
@@ -91,6 +92,8 @@ struct MaterialOverride {
   std::optional<Vec3> color;
   std::optional<float> alpha, ambient, diffuse, specular, shininess, reflectivity, alpha_cutoff;
   std::optional<Texture> texture;  // replaces the face materials' texture (Assembly::append)
+  std::optional<float> roughness;
+  std::optional<Vec3> f0;
 
   Material apply(Material m) const {
     if (name) m.name = *name;
@@ -103,6 +106,8 @@ struct MaterialOverride {
     if (shininess) m.shininess = *shininess;
     if (reflectivity) m.reflectivity = *reflectivity;
     if (alpha_cutoff) m.alpha_cutoff = *alpha_cutoff;
+    if (roughness) m.roughness = *roughness;
+    if (f0) m.f0 = *f0;
     return m;
   }
 };
@@ -112,6 +117,8 @@ struct MaterialOverride {
 struct Assembly {
   Scene& s;
   std::vector<float> environment_reflectivity;
+  std::vector<float> environment_roughness;  // -1: none
+  std::vector<Vec3> environment_f0;          // x −1: none
 
   // Appends `mesh` as one object placed by `xf`, with `over` applied to its face materials;
   // identical materials and textures are stored once. `out_of_range(t, k)` is called (and must
@@ -155,12 +162,19 @@ void Assembly::append(const MeshData& mesh, const glm::mat4& xf, const MaterialO
         m.texture = to;
       }
       const float er = over.reflectivity || src >= mesh.environment_reflectivity.size() ? -1.0f : mesh.environment_reflectivity[src];
+      const float eg = over.roughness || src >= mesh.environment_roughness.size() ? -1.0f : mesh.environment_roughness[src];
+      const Vec3 ef = over.f0 || src >= mesh.environment_f0.size() ? Vec3{-1, -1, -1} : mesh.environment_f0[src];
+      auto same_f0 = [&](const Vec3& a) { return a.x == ef.x && a.y == ef.y && a.z == ef.z; };
       std::size_t i = 0;
-      while (i < s.materials.size() && !(same(s.materials[i], m) && environment_reflectivity[i] == er)) ++i;
+      while (i < s.materials.size() && !(same(s.materials[i], m) && environment_reflectivity[i] == er &&
+                                         environment_roughness[i] == eg && same_f0(environment_f0[i])))
+        ++i;
       remap[src] = int64_t(i);
       if (i == s.materials.size()) {
         s.materials.push_back(m);
         environment_reflectivity.push_back(er);
+        environment_roughness.push_back(eg);
+        environment_f0.push_back(ef);
       }
     }
     s.triangle_material.push_back(static_cast<uint32_t>(remap[src]));
@@ -243,14 +257,17 @@ Environment latlong_environment(const std::string& file) {
   return e;
 }
 
-// What every load ends with: the option's environment, the reflectivity of metallic materials
-// under an environment, the empty-scene check.
+// What every load ends with: the option's environment, the reflection of metallic/roughness
+// materials under an environment, the empty-scene check.
 void finish(Assembly& a, const LoadOptions& options) {
   Scene& s = a.s;
   if (!options.environment.empty()) s.environment = latlong_environment(options.environment);
   if (s.environment.present)
-    for (std::size_t i = 0; i < s.materials.size(); ++i)
+    for (std::size_t i = 0; i < s.materials.size(); ++i) {
       if (a.environment_reflectivity[i] >= 0) s.materials[i].reflectivity = a.environment_reflectivity[i];
+      if (a.environment_roughness[i] >= 0) s.materials[i].roughness = a.environment_roughness[i];
+      if (a.environment_f0[i].x >= 0) s.materials[i].f0 = a.environment_f0[i];
+    }
   if (!options.allow_empty && !has_drawable_triangle(s))
     throw Error(s.source + ": the scene has nothing to draw (" + std::to_string(s.triangle_count()) +
                 " triangles, none with a non-zero area and a visible material); allow an empty scene with "
@@ -526,7 +543,7 @@ glm::mat4 Reader::transform(const Node& n, const std::string& what) const {
 
 MaterialOverride Reader::material(const Node& n, const std::string& what) const {
   object(n, what, {"name", "model", "color", "alpha", "ambient", "diffuse", "specular", "shininess", "reflectivity",
-                   "texture", "alpha_cutoff"});
+                   "texture", "alpha_cutoff", "roughness", "f0"});
   MaterialOverride o;
   if (auto m = member(n, "name")) o.name = string(*m, what + " name");
   if (auto m = member(n, "model")) {
@@ -544,6 +561,15 @@ MaterialOverride Reader::material(const Node& n, const std::string& what) const 
   if (auto m = member(n, "reflectivity")) o.reflectivity = number_in(*m, "reflectivity", 0, 1);
   if (auto m = member(n, "alpha_cutoff")) o.alpha_cutoff = number_in(*m, "alpha_cutoff", 0, 1);
   if (auto m = member(n, "texture")) o.texture = texture(*m, what + " texture");
+  if (auto m = member(n, "roughness")) o.roughness = number_in(*m, "roughness", 0, 1);
+  if (auto m = member(n, "f0")) {  // Schlick's F0: one number for every channel, or [r, g, b]
+    if (m->j.is_number()) {
+      float v = number_in(*m, "f0", 0, 1);
+      o.f0 = Vec3{v, v, v};
+    } else {
+      o.f0 = vec3(*m, what + " f0", 0, 1);
+    }
+  }
   return o;
 }
 
@@ -722,7 +748,7 @@ void Reader::add_object(const Node& n, std::size_t index, Assembly& a) {
 Scene Reader::scene(const json& root) {
   Scene s;
   s.source = origin_;
-  Assembly a{s, {}};
+  Assembly a{s, {}, {}, {}};
   const Node top{root, ""};
   object(top, "the scene", {"scene", "camera", "image", "lights", "objects", "mirrors", "environment"});
 
@@ -960,7 +986,7 @@ namespace {
 Scene mesh_scene(const std::string& path, const LoadOptions& options) {
   Scene s;
   s.source = path;
-  Assembly a{s, {}};
+  Assembly a{s, {}, {}, {}};
   const MeshData mesh = import_mesh(path);
   if (uint64_t(mesh.triangle_count()) > kMaxSceneTriangles)
     throw Error(path + ": the file has " + std::to_string(mesh.triangle_count()) + " triangles; the limit is " +

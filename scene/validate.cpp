@@ -102,6 +102,10 @@ void check_material(const Material& m, const std::string& where) {
   if (!(std::isfinite(m.alpha_cutoff) && m.alpha_cutoff <= 1))
     fail(where, "alpha_cutoff", "must be finite and <= 1 (< 0: no alpha test), got " + fmt(m.alpha_cutoff));
   if (m.texture < -1) fail(where, "texture", "must be -1 (none) or a texture index, got " + std::to_string(m.texture));
+  in_unit(m.roughness, where, "roughness");
+  if (!(std::isfinite(m.f0.x) && std::isfinite(m.f0.y) && std::isfinite(m.f0.z)) ||
+      (m.has_f0() && !(m.f0.x <= 1 && m.f0.y >= 0 && m.f0.y <= 1 && m.f0.z >= 0 && m.f0.z <= 1)))
+    fail(where, "f0", "must be in [0, 1] per channel (or negative in f0.x: none), got " + fmt(m.f0));
 }
 
 void check_material_texture(const Material& m, const Scene& s, const std::string& where) {

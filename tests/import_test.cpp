@@ -341,8 +341,15 @@ TEST_F(Import, EnvironmentGivesMetallicMaterialsTheirReflectivity) {
   ASSERT_TRUE(s.environment.present);
   EXPECT_EQ(s.environment.source, path("sky.exr"));
   EXPECT_EQ(s.environment.map.width, 8);
-  EXPECT_FLOAT_EQ(material_named(s, "metal").reflectivity, 0.75f);  // metallic 1 · (1 − roughness 0.25)
-  EXPECT_EQ(material_named(s, "glass").reflectivity, 0.0f);          // metallic 0 (glTF's default is 1, roughness 1)
+  // metallic/roughness: the reflection weighted by Schlick's F0 = mix(0.04, baseColor, metallic),
+  // glossy at the file's roughness
+  const strata::Material& metal = material_named(s, "metal");
+  EXPECT_EQ(metal.reflectivity, 1.0f);
+  EXPECT_FLOAT_EQ(metal.roughness, 0.25f);
+  EXPECT_FLOAT_EQ(metal.f0.x, 1.0f);  // metallic 1, base colour white
+  const strata::Material& glass = material_named(s, "glass");
+  EXPECT_EQ(glass.reflectivity, 1.0f);
+  EXPECT_FLOAT_EQ(glass.f0.y, 0.04f);  // metallic 0: a dielectric's 4%
   o.environment = path("nowhere.exr");
   EXPECT_NE(error_of(path("scene.gltf"), o).find("nowhere.exr"), std::string::npos);
 }

@@ -76,6 +76,15 @@ struct Material {
   // the texel's) becomes 1 where it is >= alpha_cutoff and 0 elsewhere, so the material is
   // either opaque or absent at each pixel; < 0 (the default) blends with the alpha as it is.
   float alpha_cutoff = -1.0f;
+  // Glossy reflection (docs/reflections.md, "Glossy reflections"), for reflectivity > 0:
+  // `roughness` in [0, 1] is the GGX lobe's perceptual roughness (α = roughness²) of what the
+  // material reflects; 0 is a perfect mirror. `f0` is the Schlick Fresnel reflectance at normal
+  // incidence per channel, in [0, 1]; negative (the default) means none given: the reflected
+  // weight is `reflectivity` at every angle. With f0 given it is reflectivity · F, F the
+  // split-sum Fresnel term f0·A + B (Schlick's f0 + (1 − f0)(1 − n·v)⁵ at roughness 0).
+  float roughness = 0.0f;
+  Vec3 f0{-1.0f, -1.0f, -1.0f};
+  bool has_f0() const { return f0.x >= 0.0f; }
 };
 
 enum class LightType : uint32_t { Directional = 0, Point = 1 };
@@ -201,7 +210,8 @@ std::vector<uint32_t> key_ids(const Scene& scene);
 //                       triangles; every triangle_material[t] < materials.size(); normals finite
 //   materials[i]        model Unlit or Phong; color finite, >= 0; alpha, reflectivity in [0, 1];
 //                       ambient, diffuse, specular, shininess finite, >= 0; alpha_cutoff
-//                       finite, <= 1; texture -1 or < textures.size()
+//                       finite, <= 1; texture -1 or < textures.size(); roughness in [0, 1];
+//                       f0 finite, either none (f0.x < 0) or in [0, 1] per channel
 //   uvs                 empty or 3 per triangle, finite
 //   textures[i]         sides in [1, 16384] (ST_MAX_TEXTURE_SIDE), 4 bytes per texel, known wraps
 //   lights[i]           type Directional or Point; color finite, >= 0; a directional light's
