@@ -86,7 +86,7 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   const std::string ex = STRATA_SOURCE_DIR "/scene/examples/";
   const Scene demo = default_scene(), mirror = load_scene(ex + "planar-mirror.json"),
               sphere_env = load_scene(ex + "sphere-envmap.json"), dynamic_env = load_scene(ex + "dynamic-envmap.json"),
-              glass_mirrors = load_scene(ex + "glass-and-mirrors.json");
+              glass_mirrors = load_scene(ex + "glass-and-mirrors.json"), glossy = load_scene(ex + "glossy.json");
   RenderOptions small;
   small.width = 160;  // 10 × 8 tiles: enough for two threads to interleave
   small.height = 120;
@@ -126,6 +126,14 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   cases.push_back({"sphere-envmap/opaque-sphere", &sphere_env, o});
   o = small;
   cases.push_back({"dynamic-envmap/opaque", &dynamic_env, o});
+  // glossy reflection: the prefiltered chain and the split-sum table (lat-long and cube), and the
+  // ray tracer's importance-sampled GGX
+  cases.push_back({"glossy/opaque", &glossy, o});
+  o.envmap = strata::EnvmapKind::cube;
+  cases.push_back({"glossy/opaque-cube", &glossy, o});
+  o = small;
+  o.reflections = strata::ReflectionMode::raytrace;
+  cases.push_back({"glossy/raytrace", &glossy, o});
   // anti-aliasing: the sample frames and their resolve (the sum in sample order)
   for (const char* m : {"abuffer", "wboit", "opaque"}) {
     o = small;
