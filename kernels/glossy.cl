@@ -8,13 +8,19 @@
  *   cos θh = sqrt((1 − ξ₁) / (1 + (α² − 1) ξ₁)), φ = 2π ξ₂ (Hammersley points ξ).
  * The prefiltered level is Σ L(l)(n·l) / Σ (n·l) over the sampled l = 2(v·h)h − v with v = n;
  * each sample reads the source's box-filtered mip chain at the level whose texel's solid angle
- * matches the sample's, lod = ½ log2(Ωs/Ωp) + 1 with Ωs = 1/(N·pdf(l)), pdf(l) = D/4 at v = n
+ * matches the sample's, lod = ½ log2(Ωs/Ωp) with Ωs = 1/(N·pdf(l)), pdf(l) = D/4 at v = n
  * (filtered importance sampling, Colbert & Křivánek 2007; Karis 2013): no fireflies from a few
- * samples hitting a small bright texel. */
+ * samples hitting a small bright texel. Karis's and cmgen's bias of one level coarser (K = 4)
+ * widens the lobe by the mip box: 0.597 for 0.667 in a linear map's scale at roughness 1. */
 #ifndef STRATA_GLOSSY_CL
 #define STRATA_GLOSSY_CL
 
 #include "envmap.cl"
+
+/* The mip level a sample reads: its footprint against a texel, plus this bias (in levels). */
+#ifndef ST_GLOSSY_LOD_BIAS
+#define ST_GLOSSY_LOD_BIAS 0.0f
+#endif
 
 /* Hammersley point i of n: (i/n, the radical inverse of i in base 2). */
 inline float2 glossy_hammersley(uint i, uint n) {
@@ -73,7 +79,7 @@ __kernel void envmap_prefilter(int kind, __global const float* src, __global con
     float q = nh * nh * (a2 - 1.0f) + 1.0f;
     float pdf = a2 / (ST_ENV_PI * q * q) * 0.25f;
     float omega_s = 1.0f / ((float)samples * pdf);
-    float lod = 0.5f * log2(omega_s / omega_p) + 1.0f;
+    float lod = 0.5f * log2(omega_s / omega_p) + ST_GLOSSY_LOD_BIAS;
     acc += glossy_sample_mips(kind, src, mips, mip_count, lod, normalize(l)) * nl;
     wsum += nl;
   }

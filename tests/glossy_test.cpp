@@ -163,6 +163,55 @@ TEST(GlossyPrefilter, RoughLevelsStayWithinTheMapsRange) {
   }
 }
 
+
+// test::smooth_latlong is linear in the direction d: (0.5 + 0.4 d.y, 0.5 + 0.3 d.z, 0.5 − 0.3 d.x).
+// The n = v = r prefilter of a linear map is then the map at n with its linear part scaled by the
+// lobe's mean cosine c(ρ) = Σ(n·l)² / Σ(n·l) over GGX half vectors (2/3 at ρ = 1, analytically):
+// an absolute check of the chain, independent of any other prefilter.
+TEST(GlossyPrefilter, ALinearEnvironmentBlursByTheLobesMeanCosine) {
+  auto mean_cosine = [](double rough) {
+    const double a = rough * rough, a2 = a * a;
+    double num = 0, den = 0;
+    const int n = 1 << 16;
+    for (int i = 0; i < n; ++i) {
+      double x1 = (i + 0.5) / n, ct = std::sqrt((1 - x1) / (1 + (a2 - 1) * x1)), nl = 2 * ct * ct - 1;
+      if (nl > 0) num += nl * nl, den += nl;
+    }
+    return num / den;
+  };
+  EXPECT_NEAR(mean_cosine(1.0), 2.0 / 3.0, 1e-4);
+  EnvironmentMap cube = latlong_to_cube(test::context(), test::smooth_latlong(256), 64);
+  for (float rough : {0.25f, 0.5f, 0.75f, 1.0f}) {
+    EnvironmentMap m = detail::prefilter_environment(runtime(), cube, rough, 32, 32);
+    const double c = mean_cosine(rough);
+    std::vector<Vec4> coords;
+    for (int f = 0; f < 6; ++f)
+      for (int j = 0; j < 32; ++j)
+        for (int i = 0; i < 32; ++i) coords.push_back({float(f), (i + 0.5f) / 32, (j + 0.5f) / 32, 0});
+    std::vector<Vec4> dirs = detail::environment_direction(runtime(), EnvironmentMap::Cube, coords);
+    double worst = 0, fit_num = 0, fit_den = 0;
+    for (size_t k = 0; k < dirs.size(); ++k) {
+      const Vec4& d = dirs[k];
+      double want[3] = {0.5 + c * 0.4 * d.y, 0.5 + c * 0.3 * d.z, 0.5 - c * 0.3 * d.x};
+      double lin[3] = {0.4 * d.y, 0.3 * d.z, -0.3 * d.x};
+      for (int ch = 0; ch < 3; ++ch) {
+        double got = m.rgba[4 * k + size_t(ch)];
+        worst = std::max(worst, std::abs(got - want[ch]));
+        fit_num += (got - 0.5) * lin[ch];
+        fit_den += lin[ch] * lin[ch];
+      }
+    }
+    std::printf("roughness %.2f: mean cosine %.4f, strata's chain %.4f (least squares), max error %.4f\n", rough, c,
+                fit_num / fit_den, worst);
+    RecordProperty("linear_max_error_r" + std::to_string(int(rough * 100)), std::to_string(worst));
+    // measured 0.0020, 0.0026, 0.0040, 0.0071 (c 0.972, 0.861, 0.736, 0.651): what the mip filter
+    // adds to the lobe (each sample reads a box of its own footprint), shrinking with the sample
+    // count (512: ≤ 0.0017); with the footprint biased one level coarser (Karis's and cmgen's
+    // K = 4) it was 0.0047 … 0.029
+    EXPECT_LE(worst, 0.01) << rough;
+  }
+}
+
 // A camera before two spheres in the smooth synthetic environment: `a` in view, `b` out of
 // view (behind the camera).
 Scene two_spheres(float rough_a, Vec3 f0_a, float rough_b) {
@@ -271,6 +320,27 @@ TEST(GlossyRaytrace, TwoSeedsAgreeToTheirNoise) {
   EXPECT_LE(e.rmse, 4e-3);
 }
 
+// scene/examples/glossy.json (four spheres of rising roughness in Blender's courtyard, whose sun
+// is ~55 in a 1024 × 512 map) against the ray tracer at 256 samples.
+TEST(GlossyScene, ExampleAgainstTheRayTracer) {
+  Scene s = load_scene(STRATA_SOURCE_DIR "/scene/examples/glossy.json");
+  RenderOptions o;
+  o.width = 200;
+  o.height = 100;
+  Renderer r(test::context(), s);
+  Image raster = r.render(o).image;
+  o.reflections = ReflectionMode::raytrace;
+  Image traced = r.render(o).image;
+  ImageError e = image_error(raster, traced);
+  std::printf("glossy.json 200x100: RMSE %.4f, max %.3f, %.2f%% off by > 1/255\n", e.rmse, e.max_abs,
+              100 * e.over_1_255);
+  RecordProperty("rmse", std::to_string(e.rmse));
+  for (float v : raster.rgba) ASSERT_TRUE(std::isfinite(v));
+  // the sun: its few texels dominate the RMSE (max ≈ 11 at silhouettes and in the rough
+  // reflections, where 256 samples still see it as noise); measured 0.057 (0.066 at 400 × 200)
+  EXPECT_LE(e.rmse, 0.08);
+}
+
 TEST(GlossyScene, KeysAreChecked) {
   auto load = [](const std::string& material) {
     return parse_scene(R"({"objects":[{"primitive":{"type":"quad"},"material":)" + material + "}]}", "g.json", ".");
@@ -293,10 +363,10 @@ TEST(GlossyScene, KeysAreChecked) {
   EXPECT_NE(test::error_message([&] { validate(s); }).find("f0"), std::string::npos);
 }
 
-
 // Filament's cmgen (Debian's libfilament-tools 1.9.25) prefilters the same environment: its
 // roughness blur (--extract-blur, GGX with α = roughness², 1024 samples, its own mip-filtered
-// importance sampling) of a 64² cube against strata's envmap_prefilter of the same 64² cube.
+// importance sampling, one level coarser than the samples' footprint) of a 64² cube against
+// strata's envmap_prefilter of the same 64² cube.
 // cmgen's faces are matched to strata's at roughness 0 (each of its faces to the strata face and
 // orientation that fits it best: its lat-long reading and face layout are its own), then that
 // match is used at every roughness.
@@ -354,11 +424,11 @@ TEST(GlossyCmgen, PrefilteredLevelsMatchFilament) {
   // two lat-long → cube conversions (cmgen's filter and strata's bilinear texel-centre sample):
   // measured 0.0075
   EXPECT_LE(worst0, 0.01) << "the faces were matched";
-  // measured 0.0031, 0.0033, 0.0084, 0.0136, 0.0206 (0.5% … 3.3% of the mean): the difference grows
-  // with roughness and its cause is not established (docs/environment-maps.md); the bounds hold
-  // these numbers (×1.3) so that a change shows
-  const std::pair<float, double> levels[] = {{0.125f, 0.0045}, {0.25f, 0.0045}, {0.5f, 0.011}, {0.75f, 0.018},
-                                             {1.0f, 0.027}};
+  // measured 0.0031, 0.0031, 0.0076, 0.0122, 0.0182 (0.5% … 2.9% of the mean): the difference
+  // grows with roughness, cmgen's lod bias (K = 4) widening its lobe (docs/environment-maps.md);
+  // the bounds hold these numbers (×1.3) so that a change shows
+  const std::pair<float, double> levels[] = {{0.125f, 0.0045}, {0.25f, 0.0045}, {0.5f, 0.010}, {0.75f, 0.016},
+                                             {1.0f, 0.024}};
   for (auto [rough, bound] : levels) {
     std::vector<Image> theirs = faces_of(rough);
     EnvironmentMap ours = detail::prefilter_environment(runtime(), cube, rough, n, n);
