@@ -187,7 +187,7 @@ TEST(GlossyPrefilter, ALinearEnvironmentBlursByTheLobesMeanCosine) {
     std::vector<Vec4> coords;
     for (int f = 0; f < 6; ++f)
       for (int j = 0; j < 32; ++j)
-        for (int i = 0; i < 32; ++i) coords.push_back({float(f), (i + 0.5f) / 32, (j + 0.5f) / 32, 0});
+        for (int i = 0; i < 32; ++i) coords.push_back({float(f), (float(i) + 0.5f) / 32, (float(j) + 0.5f) / 32, 0});
     std::vector<Vec4> dirs = detail::environment_direction(runtime(), EnvironmentMap::Cube, coords);
     double worst = 0, fit_num = 0, fit_den = 0;
     for (size_t k = 0; k < dirs.size(); ++k) {
