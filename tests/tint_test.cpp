@@ -100,6 +100,12 @@ TEST(Tint, RedGlassPassesRed) {
       Image im = render(r, m);
       EXPECT_LE(max_diff(im, want), 1e-6) << m << " alpha " << ps->front().alpha;
     }
+    // mboit: one fragment's moments give it no transmittance in front after the resolve's
+    // normalization, but it holds a filter's 0 at 1e-6 (as an alpha's 1 at 1 − 1e-6): 1e-6 more
+    {
+      Image im = render(r, "mboit");
+      EXPECT_LE(max_diff(im, want), 2e-6) << "mboit alpha " << ps->front().alpha;
+    }
     EXPECT_LE(max_diff(composite_exact(r.fragments({}), s.background), want), 1e-6) << "the reference";
     RenderOptions rt;
     rt.reflections = ReflectionMode::raytrace;
@@ -179,12 +185,12 @@ TEST(Tint, ApproximateMethodsErrorIsMeasuredAndFinite) {
   };
   // measured (rmse): kbuffer 2: 0.048, 0.039; kbuffer 4: 0 (depth ≤ 4), 0.002; wboit 0.245, 0.142;
   // wavg 0.186, 0.168; stipple 0.187, 0.217; sorted 0.065, 0.193; convex 0.063, 0.221;
-  // peel-classic 0, 0.010; opaque 0.136, 0.190
+  // peel-classic 0, 0.010; opaque 0.136, 0.190; mboit (4 moments) 0.121, 0.062
   const std::vector<Case> cases = {{"kbuffer", 2, {0.08, 0.06}},   {"kbuffer", 4, {1e-6, 0.004}},
                                    {"wboit", 0, {0.35, 0.21}},     {"wavg", 0, {0.28, 0.25}},
                                    {"stipple", 0, {0.28, 0.33}},   {"sorted", 0, {0.1, 0.29}},
                                    {"convex", 0, {0.1, 0.33}},     {"peel-classic", 0, {1e-6, 0.016}},
-                                   {"opaque", 0, {0.2, 0.29}}};
+                                   {"opaque", 0, {0.2, 0.29}},     {"mboit", 0, {0.17, 0.09}}};
   for (const Scene* s : {&ex, &rnd}) {
     Renderer r(test::context(), *s);
     Image exact = composite_exact(r.fragments({}), s->background);
@@ -244,6 +250,7 @@ TEST(Tint, AlphaMaterialsKeepTheirBitsInTheTintVariant) {
   std::vector<std::string> methods = kEveryBlending;
   methods.push_back("stipple");
   methods.push_back("opaque");
+  methods.push_back("mboit");
   for (const std::string& m : methods) {
     for (int layers : {0, 8}) {
       if (layers && m != "kbuffer") continue;

@@ -53,6 +53,12 @@ inline float16 mb_exp(float16 x) {
  * lets through, 1e-6, is below any 8-bit or half-float output's step). */
 inline float16 mboit_absorbance(float16 alpha) { return -mb_log(1.0f - fmin(fmax(alpha, 0.0f), 1.0f - 1e-6f)); }
 
+#if ST_TINT
+/* A material's filter as absorbance per channel, −ln filter, the filter held at 1e-6 and above as
+ * α is held below 1 (a black filter's channel passes 1e-6: below any output's step). */
+inline float3 mboit_filter_absorbance(float3 filter) { return -log(fmax(filter, (float3)(1e-6f))); }
+#endif
+
 /* View-space distance from window depth (OpenGL projection), as wboit.cl computes it. */
 inline float16 mb_view_depth(float16 zwin, float near, float far) {
   float16 zndc = 2.0f * zwin - 1.0f;
@@ -298,9 +304,17 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
   const int moments = set == ST_MBOIT_POWER8 ? 9 : set == ST_MBOIT_TRIG3 ? 7 : 5; /* with b0 */
   float16 mom[ST_TILE][MB_MAX];
   int16 cnt[ST_TILE];
+#if ST_TINT
+  /* coloured transmission: each channel's total absorbance −ln Π (1 − α)·filter (b0 above then
+   * sums their mean, which weighs the depth moments), and the alphas' alone (the coverage) */
+  float16 b0c[ST_TILE][4];
+#endif
   for (int j = 0; j < ST_TILE; ++j) {
     for (int k = 0; k < MB_MAX; ++k) mom[j][k] = (float16)0.0f;
     cnt[j] = (int16)0;
+#if ST_TINT
+    for (int q = 0; q < 4; ++q) b0c[j][q] = (float16)0.0f;
+#endif
   }
   ShadeInputs in = SHADE_INPUTS_INIT;
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
@@ -313,12 +327,23 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
     FlatColour fc = flat_colour(t, &in);
     PackedShade ps;
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
+#if ST_TINT
+    const float3 lf = mboit_filter_absorbance(material_filter(t, &in));
+    const float lf_mean = (lf.x + lf.y + lf.z) / 3.0f;
+#endif
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       cnt[j] -= m;
       Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
       float16 a = select((float16)0.0f, mboit_absorbance(c.a), m);
+#if ST_TINT
+      b0c[j][0] += select((float16)0.0f, a + lf.x, m);
+      b0c[j][1] += select((float16)0.0f, a + lf.y, m);
+      b0c[j][2] += select((float16)0.0f, a + lf.z, m);
+      b0c[j][3] += a;
+      a = select((float16)0.0f, a + lf_mean, m);
+#endif
       float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far, warp);
       mom[j][0] += a;
       if (set == ST_MBOIT_TRIG3) {
@@ -355,28 +380,64 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
   /* pass 2: each fragment weighted by the transmittance the moments give in front of it */
   float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aa[ST_TILE];
   for (int j = 0; j < ST_TILE; ++j) ar[j] = ag[j] = ab[j] = aa[j] = (float16)0.0f;
+#if ST_TINT
+  float16 og[ST_TILE], ob[ST_TILE]; /* Σ T·opacity of the green and blue channels (aa: red's) */
+  for (int j = 0; j < ST_TILE; ++j) og[j] = ob[j] = (float16)0.0f;
+#endif
   bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, &in);
     PackedShade ps;
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
+#if ST_TINT
+    const float3 filter = material_filter(t, &in);
+#endif
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
       float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far, warp);
+#if ST_TINT
+      /* per channel: T_c = e^{−b0_c·F}, with the one F of the mean absorbance's moments; the
+       * weights are the channel's opacity α + (1 − α)(1 − filter) (α itself for a white filter) */
+      float16 F = mb_front(mom[j], set, zw, eta), o = 1.0f - c.a;
+      float16 Tr = select((float16)0.0f, mb_exp(-b0c[j][0] * F), m);
+      float16 Tg = select((float16)0.0f, mb_exp(-b0c[j][1] * F), m);
+      float16 Tb = select((float16)0.0f, mb_exp(-b0c[j][2] * F), m);
+      ar[j] += Tr * c.r;
+      ag[j] += Tg * c.g;
+      ab[j] += Tb * c.b;
+      aa[j] += Tr * (c.a + o * (1.0f - filter.x));
+      og[j] += Tg * (c.a + o * (1.0f - filter.y));
+      ob[j] += Tb * (c.a + o * (1.0f - filter.z));
+#else
       float16 T = mb_exp(-mom[j][0] * mb_front(mom[j], set, zw, eta));
       T = select((float16)0.0f, T, m);
       ar[j] += T * c.r;
       ag[j] += T * c.g;
       ab[j] += T * c.b;
       aa[j] += T * c.a;
+#endif
     }
   }
 
   /* the resolve: the colours' transmittance-weighted mean, with the coverage 1 − e^{−b0} */
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
+#if ST_TINT
+    /* each channel: its weighted mean colour times its own coverage 1 − e^{−b0_c}, over the
+     * background through e^{−b0_c}; alpha is the alphas' coverage */
+    float16 rr = mb_exp(-b0c[j][0]), rg = mb_exp(-b0c[j][1]), rb = mb_exp(-b0c[j][2]), ra = mb_exp(-b0c[j][3]);
+    float16 kr = (1.0f - rr) / fmax(aa[j], 1e-30f), kg = (1.0f - rg) / fmax(og[j], 1e-30f),
+            kb = (1.0f - rb) / fmax(ob[j], 1e-30f);
+    size_t trow = (size_t)(ty0 + j) * width + tx0;
+    for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
+      float4 reveal4 = (float4)(((float*)&rr)[i], ((float*)&rg)[i], ((float*)&rb)[i], ((float*)&ra)[i]);
+      float4 c = (float4)(((float*)&ar[j])[i] * ((float*)&kr)[i], ((float*)&ag[j])[i] * ((float*)&kg)[i],
+                          ((float*)&ab[j])[i] * ((float*)&kb)[i], 1.0f - reveal4.w);
+      image[trow + i] = c + reveal4 * background;
+    }
+#else
     float16 reveal = mb_exp(-mom[j][0]);
     float16 k = (1.0f - reveal) / fmax(aa[j], 1e-30f);
     size_t row = (size_t)(ty0 + j) * width + tx0;
@@ -385,6 +446,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
       float4 c = (float4)(((float*)&ar[j])[i] * ki, ((float*)&ag[j])[i] * ki, ((float*)&ab[j])[i] * ki, 1.0f - ri);
       image[row + i] = c + ri * background;
     }
+#endif
   }
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
 }
