@@ -416,8 +416,6 @@ std::vector<Vec4> environment_direction(Runtime& rt, EnvironmentMap::Kind kind, 
 
 // --- glossy reflection ---------------------------------------------------------------------------
 
-namespace {
-
 double radical_inverse(uint32_t i) {
   uint32_t b = i;
   b = (b << 16) | (b >> 16);
@@ -427,6 +425,8 @@ double radical_inverse(uint32_t i) {
   b = ((b & 0x00FF00FFu) << 8) | ((b & 0xFF00FF00u) >> 8);
   return double(b) * 2.3283064365386963e-10;
 }
+
+namespace {
 
 // Texel count of a map's level 0, for the solid angle a texel spans (a sphere map's disc only).
 int solid_angle_texels(const EnvironmentMap& m) {

@@ -54,6 +54,9 @@ inline constexpr int kSplitSumSamples = 4096;
 // The GGX terms strata uses (α = roughness²): the height-correlated Smith masking-shadowing
 // G2 = 1/(1 + Λ(n·v) + Λ(n·l)) and Schlick's Fresnel. Shared by the table and the ray tracer.
 double ggx_smith_g2(double nv, double nl, double alpha);
+// The base-2 radical inverse of i (van der Corput) in [0, 1): the Hammersley points' second
+// coordinate, for the prefiltering and the ray tracer's GGX samples alike.
+double radical_inverse(uint32_t i);
 // (A, B) of the split sum at (n·v, roughness): ∫ F·D·G/(4 (n·v)(n·l)) (n·l) dl = F0·A + B, as
 // the Hammersley estimate over `samples` GGX half vectors.
 glm::dvec2 split_sum(double nv, double roughness, int samples = kSplitSumSamples);

@@ -80,16 +80,6 @@ struct Rng {
   double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
 };
 
-double radical_inverse(uint32_t i) {
-  uint32_t b = i;
-  b = (b << 16) | (b >> 16);
-  b = ((b & 0x55555555u) << 1) | ((b & 0xAAAAAAAAu) >> 1);
-  b = ((b & 0x33333333u) << 2) | ((b & 0xCCCCCCCCu) >> 2);
-  b = ((b & 0x0F0F0F0Fu) << 4) | ((b & 0xF0F0F0F0u) >> 4);
-  b = ((b & 0x00FF00FFu) << 8) | ((b & 0xFF00FF00u) >> 8);
-  return double(b) * 2.3283064365386963e-10;
-}
-
 }  // namespace
 
 struct RayTracer::Impl {
