@@ -888,6 +888,11 @@ MeshData import_mesh(const std::string& path) {
   const std::string ext = lower_ext(path);
   const bool gltf = is_gltf_file(path);
   if (ext == ".obj" && !gltf) check_obj(path);
+  // A file named glTF that is not one is refused here rather than handed to Assimp, which would
+  // try its other importers on it by content (one of Assimp 5.2's asks for hundreds of GB on such
+  // bytes: fuzz/corpus/regression-gltf-name-other-content.json).
+  if ((ext == ".gltf" || ext == ".glb") && !gltf)
+    throw Error(path + ": not a glTF file: neither glTF JSON (an object with an \"asset\") nor GLB (the 'glTF' magic)");
 
   Assimp::Importer importer;
   importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 80.0f);  // keep hard edges hard

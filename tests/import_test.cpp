@@ -506,6 +506,16 @@ TEST_F(Import, FramedCameraFitsTheRequestedImageSize) {
   EXPECT_GT(widest(load(path("wide.obj")), 200, 800), 1.0f);  // the file's own aspect would crop it
 }
 
+// A file named .gltf or .glb whose content is neither is refused with its name, not handed to
+// Assimp's other importers (which guess by content).
+TEST_F(Import, GltfNameWithOtherContentIsRefused) {
+  write_text(path("m.gltf"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  EXPECT_EQ(error_of(path("m.gltf")), path("m.gltf") + ": not a glTF file: neither glTF JSON (an object with an \"asset\") "
+                                                       "nor GLB (the 'glTF' magic)");
+  write_text(path("m.glb"), "quick3Ds{ \"asset\": 1");
+  EXPECT_NE(error_of(path("m.glb")).find("not a glTF file"), std::string::npos);
+}
+
 TEST_F(Import, TextureTransformIsAppliedToTheCoordinates) {
   write_png(path("tex.png"), 4, 2, 4, asymmetric_rgba());
   Gltf g;
