@@ -86,8 +86,10 @@ TEST(Runtime, KernelFilesBuildOnTheirOwn) {
 // Any other warning is a defect in the kernels.
 TEST(Runtime, KernelBuildWarnsOfNothingElse) {
   detail::Runtime& rt = detail::runtime_of(test::context());
-  for (int width : {8, 16}) {
-    const std::string opts = "-cl-std=CL1.2 -DST_ROW_W=" + std::to_string(width);
+  for (int variant = 0; variant < 4; ++variant) {  // both widths, plain and the tint variant (ST_TINT)
+    const int width = variant % 2 ? 16 : 8;
+    const std::string opts =
+        "-cl-std=CL1.2 -DST_ROW_W=" + std::to_string(width) + (variant >= 2 ? " -DST_TINT=1" : "");
     cl::Program p = detail::build_program(rt.context(), rt.device(), detail::kernel_source(), opts, rt.info().name);
     std::istringstream log(detail::build_log(p, rt.device()));
     int abi_notes = 0;
@@ -97,9 +99,9 @@ TEST(Runtime, KernelBuildWarnsOfNothingElse) {
         ++abi_notes;
         continue;
       }
-      ADD_FAILURE() << "row width " << width << ": " << line;
+      ADD_FAILURE() << "row width " << width << (variant >= 2 ? " (tint)" : "") << ": " << line;
     }
-    RecordProperty("abi_notes_w" + std::to_string(width), abi_notes);
+    RecordProperty("abi_notes_w" + std::to_string(width) + (variant >= 2 ? "_tint" : ""), abi_notes);
   }
 }
 

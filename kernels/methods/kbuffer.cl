@@ -3,6 +3,20 @@
  * while a pixel has at most K fragments. Each tile keeps its pixels' slots in private memory. */
 #include "tile.cl"
 
+#if ST_TINT
+/* The tint variant's merge of a slot (front, its transmittance front_t) over what is behind it
+ * (back, back_t): the alpha channel as without tint, acc += (1 − α)·back; the colour channels
+ * through the front's transmittance, and the transmittances multiplied. */
+#define KB_MERGE(front, front_t, back, back_t)                            \
+  do {                                                                    \
+    float4 f_ = (front), ft_ = (front_t);                                 \
+    float4 m_ = f_ + (float4)(ft_.x, ft_.y, ft_.z, 1.0f - f_.w) * (back); \
+    float4 mt_ = ft_ * (back_t);                                          \
+    (front) = m_;                                                         \
+    (front_t) = mt_;                                                      \
+  } while (0)
+#endif
+
 __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uint* bins,
                              __global const uint* tile_start, uint tiles_x, int width, int height,
                              SHADE_INPUT_ARGS, float4 background, uint K, __global float4* image,
@@ -46,15 +60,6 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
         uint n = used[p];
 #if ST_TINT
         float4 vt = tint_transmittance(v.w, filter);
-        /* the alpha channel merges as without tint; the colour channels through tc */
-#define KB_MERGE(front, front_t, back, back_t)                                          \
-  do {                                                                                  \
-    float4 f_ = (front), ft_ = (front_t);                                               \
-    float4 m_ = f_ + (float4)(ft_.x, ft_.y, ft_.z, 1.0f - f_.w) * (back);               \
-    float4 mt_ = ft_ * (back_t);                                                        \
-    (front) = m_;                                                                       \
-    (front_t) = mt_;                                                                    \
-  } while (0)
 #endif
         /* insert in key order; a full buffer first makes room by merging its two farthest */
         if (n == K) {
