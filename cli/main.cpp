@@ -450,6 +450,11 @@ int main(int argc, char** argv) {
                      "(default: raster)");
   render->add_option("--reflection-depth", ra.options.reflection_depth,
                      "mirror levels in the raster, reflection bounces in the ray tracer (default: 4)");
+  render->add_option("--raytrace-samples", ra.options.raytrace_samples,
+                     "the ray tracer's GGX rays at a primary ray's first rough hit (default: 256)")
+      ->check(CLI::Range(1, 1 << 20));
+  render->add_option("--raytrace-seed", ra.options.raytrace_seed,
+                     "the seed of the ray tracer's per-pixel sample rotations (default: 0)");
   render->add_option("--envmap", ra.envmap,
                      "scenes with an environment: the map's parameterization for sampling: latlong, cube or sphere "
                      "(default: as loaded)");

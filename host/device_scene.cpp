@@ -156,9 +156,11 @@ void DeviceScene::use_environment(EnvmapKind kind, int size, bool box) {
   else if (kind == EnvmapKind::cube) want = EnvironmentMap::Cube;
   else if (kind == EnvmapKind::sphere) want = EnvironmentMap::Sphere;
   bool boxed = box && env.box;
-  // the glossy chain only when a material reflects with roughness (nothing more than needed)
+  // the glossy chain only when a material or a mirror reflects with roughness (nothing more than needed)
   const bool glossy = std::any_of(scene_.materials.begin(), scene_.materials.end(),
-                                  [](const Material& mt) { return mt.reflectivity > 0 && mt.roughness > 0; });
+                                  [](const Material& mt) { return mt.reflectivity > 0 && mt.roughness > 0; }) ||
+                      std::any_of(scene_.mirrors.begin(), scene_.mirrors.end(),
+                                  [](const Mirror& mr) { return mr.reflectivity > 0 && mr.roughness > 0; });
   std::string request = std::to_string(int(want)) + "/" + std::to_string(size) + "/" + (boxed ? "box" : "distant") +
                         (glossy ? "/glossy" : "");
   if (env_uploaded_ && env_request_ == request) return;

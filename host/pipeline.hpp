@@ -171,7 +171,7 @@ class Pipeline {
   // mirror covers and the mirrors' reflection images; the unmasked path's stencil, image and keys.
   struct ReflectionBuffers {
     std::deque<DeviceBuffer> tile_masks, images;  // by level; deque: references stay valid
-    DeviceBuffer stencil{"mirror stencil"}, image{"mirror image"}, keys{"mirror keys"};
+    DeviceBuffer stencil{"mirror stencil"}, image{"mirror image"}, keys{"mirror keys"}, mips{"mirror mips"};
     DeviceBuffer& tile_mask(size_t level) { return at(tile_masks, level, "mirror tile mask"); }
     DeviceBuffer& level_images(size_t level) { return at(images, level, "mirror images"); }
 

@@ -1,11 +1,13 @@
 #include "planar_reflection.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <deque>
 #include <string>
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "environment_map.hpp"
 #include "strata/reflection.hpp"
 
 namespace strata {
@@ -38,7 +40,8 @@ struct View {
   int reflector = -1;         // the mirror this view is reflected in
   glm::dvec4 plane{0.0};      // its plane (unit n, −n·p): what is kept, and where misses start
   bool flip = false;          // an odd number of reflections
-  const cl::Buffer* tile_mask = nullptr;
+  float roughness = 0;        // its mirror's: a rough mirror's view covers the whole image
+  const cl::Buffer* tile_mask = nullptr;  // the mirror's own tiles, where its reflection is read
 };
 
 // A frame's reflection work; the per-view mirror weights' device copies are kept until the frame
@@ -49,10 +52,16 @@ struct Frame {
   RenderingMethod& method;
   int width, height;
   size_t pixels;
-  std::deque<cl::Buffer> weight_buffers;
+  std::deque<cl::Buffer> weight_buffers;  // and rough mirrors' lobes
   FrameStats& stats;
   uint32_t reflected_passes = 0;
 };
+
+cl_float16 float16_of(const glm::dmat4& m) {
+  cl_float16 out;
+  for (int i = 0; i < 16; ++i) out.s[i] = float(m[i / 4][i % 4]);  // column-major: [c·4 + r]
+  return out;
+}
 
 // What kernels/planar_reflection.cl view_miss needs to see what reflected view `c` misses: the
 // environment (none for a dynamic one: the scene itself, which the view has drawn), the view's
@@ -66,8 +75,7 @@ struct ViewMiss {
 ViewMiss view_miss(const Pipeline& p, const View& c) {
   ViewMiss m{p.device_scene().environment_view(), {}, {}, {}};
   if (p.scene().environment.dynamic) m.env.kind = ST_ENV_NONE;
-  glm::mat4 inv = glm::mat4(glm::inverse(c.vp));  // its rays are the reflected ones
-  for (int i = 0; i < 16; ++i) m.inv_vp.s[i] = inv[i / 4][i % 4];
+  m.inv_vp = float16_of(glm::inverse(c.vp));  // its rays are the reflected ones
   m.eye = {{float(c.eye.x), float(c.eye.y), float(c.eye.z), 1.0f}};
   m.plane = {{float(c.plane.x), float(c.plane.y), float(c.plane.z), float(c.plane.w)}};
   return m;
@@ -102,20 +110,84 @@ View reflected(const Scene& sc, const View& v, uint32_t m) {
   c.reflector = int(m);
   c.plane = glm::dvec4(n, -glm::dot(n, d3(mr.point)));
   c.flip = !v.flip;
+  c.roughness = mr.roughness;
   return c;
 }
 
+// The samples of a rough mirror's lobe per pixel (kernels/planar_reflection.cl reflection_glossy):
+// the filtered view's error against the ray tracer is flat from 16 to 128 (docs/reflections.md).
+constexpr int kRoughMirrorSamples = 32;
+
+// The lobe's half vectors around unit normal n: Hammersley points (i/N, radical inverse of i) of
+// GGX(α = roughness²), each with D(h)(n·h), the pdf of h.
+std::vector<cl_float4> ggx_half_vectors(const glm::dvec3& n, double roughness, int count) {
+  const double alpha = roughness * roughness, a2 = std::max(alpha * alpha, 1e-16), pi = 3.14159265358979323846;
+  const glm::dvec3 up = std::abs(n.z) < 0.999 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+  const glm::dvec3 tx = glm::normalize(glm::cross(up, n)), ty = glm::cross(n, tx);
+  std::vector<cl_float4> out;
+  for (int i = 0; i < count; ++i) {
+    double x1 = double(i) / count, x2 = radical_inverse(uint32_t(i));
+    double ct = std::sqrt((1.0 - x1) / (1.0 + (a2 - 1.0) * x1)), st = std::sqrt(std::max(0.0, 1.0 - ct * ct));
+    double phi = 2.0 * pi * x2;
+    glm::dvec3 h = glm::normalize(tx * (st * std::cos(phi)) + ty * (st * std::sin(phi)) + n * ct);
+    double q = ct * ct * (a2 - 1.0) + 1.0, dh = a2 / (pi * q * q);
+    out.push_back({{float(h.x), float(h.y), float(h.z), float(dh * ct)}});
+  }
+  return out;
+}
+
+// A rough mirror's reflection (kernels/planar_reflection.cl reflection_glossy): the mip pyramid
+// of the reflected view's image, then the lobe filter over it and the nearest keys that
+// render_view left in the reflection buffers' keys.
+void resolve_rough_reflection(Frame& f, const View& c, uint32_t m, cl::Buffer& out, const ViewMiss& miss,
+                              const cl_float4& background, cl_uint tiles, cl_uint tiles_x) {
+  Pipeline& p = f.p;
+  Runtime& rt = p.runtime();
+  Pipeline::ReflectionBuffers& rb = p.reflection_buffers();
+  std::vector<std::array<int, 3>> levels;  // texel offset in the pyramid, width, height (level ≥ 1)
+  size_t texels = 0;
+  for (int w = f.width, h = f.height; w > 1 || h > 1;) {
+    w = (w + 1) / 2;
+    h = (h + 1) / 2;
+    levels.push_back({int(texels), w, h});
+    texels += size_t(w) * size_t(h);
+  }
+  cl::Buffer& mips = rb.mips.ensure(rt, std::max<size_t>(texels, 1) * sizeof(cl_float4));
+  cl::Kernel kd = rt.kernel("reflection_downsample");
+  for (size_t l = 0; l < levels.size(); ++l) {
+    const bool first = l == 0;
+    const int sw = first ? f.width : levels[l - 1][1], sh = first ? f.height : levels[l - 1][2];
+    set_args(kd, first ? p.image() : mips, cl_uint(first ? 0 : levels[l - 1][0]), cl_int(sw), cl_int(sh), mips,
+             cl_uint(levels[l][0]), cl_int(levels[l][1]), cl_int(levels[l][2]));
+    rt.launch("mirror.mips", kd, size_t(levels[l][1]) * size_t(levels[l][2]), kLocal1D);
+  }
+  std::vector<cl_float4> halves = ggx_half_vectors(glm::dvec3(c.plane), double(c.roughness), kRoughMirrorSamples);
+  cl_int err = CL_SUCCESS;
+  f.weight_buffers.emplace_back(rt.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                halves.size() * sizeof(cl_float4), halves.data(), &err);
+  cl_check(err, "clCreateBuffer(mirror lobe)");
+  cl::Kernel k = rt.kernel("reflection_glossy");
+  set_args(k, tiles, tiles_x, cl_int(f.width), cl_int(f.height), *c.tile_mask, p.image(), mips,
+           cl_int(levels.size() + 1), rb.keys.get(rt), out, cl_ulong(size_t(m) * f.pixels), background,
+           *miss.env.buffer, cl_uint(miss.env.kind), cl_int(miss.env.width), cl_int(miss.env.height),
+           miss.env.intensity, float16_of(c.vp), miss.inv_vp, miss.eye, miss.plane, c.roughness,
+           f.weight_buffers.back(), cl_uint(kRoughMirrorSamples));
+  rt.launch("mirror.glossy", k, size_t(tiles) * ST_TILE * ST_TILE, kLocal1D);
+}
+
 // The reflection image of view `c`'s mirror: what "image" holds after its pass, over what it
-// misses (kernels/planar_reflection.cl reflection_resolve), into `out` at mirror `m`'s place.
+// misses (kernels/planar_reflection.cl reflection_resolve; a rough mirror's filtered by its lobe
+// first), into `out` at mirror `m`'s place.
 void resolve_reflection(Frame& f, const View& c, uint32_t m, cl::Buffer& out) {
   Pipeline& p = f.p;
   Runtime& rt = p.runtime();
   const ViewMiss miss = view_miss(p, c);
   const Vec4& bg = p.scene().background;
   cl_float4 background{{bg.x * bg.w, bg.y * bg.w, bg.z * bg.w, bg.w}};
-  cl::Kernel k = rt.kernel("reflection_resolve");
   const cl_uint tiles_x = cl_uint(f.width + ST_TILE - 1) / ST_TILE, tiles_y = cl_uint(f.height + ST_TILE - 1) / ST_TILE;
   const cl_uint tiles = tiles_x * tiles_y;
+  if (c.roughness > 0) return resolve_rough_reflection(f, c, m, out, miss, background, tiles, tiles_x);
+  cl::Kernel k = rt.kernel("reflection_resolve");
   set_args(k, tiles, tiles_x, cl_int(f.width), cl_int(f.height), *c.tile_mask, p.image(), out,
            cl_ulong(size_t(m) * f.pixels), background, *miss.env.buffer, cl_uint(miss.env.kind),
            cl_int(miss.env.width), cl_int(miss.env.height), miss.env.intensity, miss.inv_vp, miss.eye, miss.plane);
@@ -133,7 +205,8 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
   state.has_eye = v.level > 0;
   state.eye = glm::vec3(v.eye);
   state.transparent_background = v.level > 0;
-  state.tile_mask = v.tile_mask;
+  // a rough mirror's lobe reaches past the mirror's edges: its view is rendered everywhere
+  state.tile_mask = v.roughness > 0 ? nullptr : v.tile_mask;
   std::vector<float> weight(std::max<size_t>(mirrors, 1), 0.0f);
   cl::Buffer* images = nullptr;
   if (v.level < f.o.reflection_depth) {
@@ -183,6 +256,14 @@ void render_view(Frame& f, const View& v, FrameStats& s, Pipeline::Geometry* geo
   uint32_t before = s.passes;
   s.passes = 0;
   f.method.render(p, g, f.o, s);
+  if (v.roughness > 0) {  // the nearest reflected surface's distance per pixel, for the lobe's footprint
+    Pipeline::ReflectionBuffers& rb = p.reflection_buffers();
+    Pipeline::LayerTargets to;
+    to.image = &rb.image.ensure(rt, g.pixels() * sizeof(cl_float4));
+    to.keys = &rb.keys.ensure(rt, g.pixels() * sizeof(uint64_t));
+    p.raster_layer(g, layer_params(ST_PEEL_NONE, ST_STIPPLE_NONE, ST_RESOLVE_OPAQUE, true), "mirror.depth", to);
+    s.passes += 1;
+  }
   s.passes += before;
   if (geometry) *geometry = g;
 }

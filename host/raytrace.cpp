@@ -303,13 +303,15 @@ struct RayTracer::Impl {
   // gᵢ = G2(n·v, n·l)·(v·h)/((n·h)(n·v)) (the BRDF·cos over the pdf, without F): with F0,
   // wᵢ = k·F(v·h)·gᵢ/S and K = Σ wᵢ (the split sum's F0·A + B, estimated); without, the lobe's
   // average wᵢ = k·gᵢ/Σg and K = k. Roughness 0 is the mirror ray, F Schlick's at n·v.
-  dvec3 glossy(const Material& mat, double k, const dvec3& P, const dvec3& N, const dvec3& G, const dvec3& d,
-               unsigned prim, int depth, const double bg[4], double weight, double tolerance, int samples, Rng& rng,
-               const dvec3& scale, std::vector<EnvTerm>& env, dvec3& K) const {
+  // `f0` null: no Fresnel (a planar mirror's). The reflected rays carry path weight `ray_weight`.
+  dvec3 glossy(double roughness, const dvec3* f0p, double k, const dvec3& P, const dvec3& N, const dvec3& G,
+               const dvec3& d, unsigned prim, int depth, const double bg[4], double ray_weight, double tolerance,
+               int samples, Rng& rng, const dvec3& scale, std::vector<EnvTerm>& env, dvec3& K) const {
     const dvec3 V = -d;
     const double nv = glm::dot(N, V), nvc = std::clamp(nv, 1e-6, 1.0);
-    const bool with_f0 = mat.has_f0();
-    const dvec3 f0 = d3(mat.f0);
+    const bool with_f0 = f0p != nullptr;
+    const dvec3 f0 = with_f0 ? *f0p : dvec3(0);
+    const double weight = ray_weight;
     const double ps = std::max({1.0, std::abs(P.x), std::abs(P.y), std::abs(P.z)});
     const dvec3 q = P + (1e-6 * ps) * G;  // off the surface, on the side the ray came from
     const double inf = std::numeric_limits<double>::infinity();
@@ -319,8 +321,8 @@ struct RayTracer::Impl {
     };
     std::vector<Sample> taken;
     double gsum = 0;
-    if (mat.roughness > 0) {
-      const double alpha = double(mat.roughness) * double(mat.roughness), a2 = alpha * alpha;
+    if (roughness > 0) {
+      const double alpha = roughness * roughness, a2 = alpha * alpha;
       const dvec3 up = std::abs(N.z) < 0.999 ? dvec3(0, 0, 1) : dvec3(1, 0, 0);
       const dvec3 tx = glm::normalize(glm::cross(up, N)), ty = glm::cross(N, tx);
       const int S = std::max(samples, 1);
@@ -394,9 +396,14 @@ struct RayTracer::Impl {
       }
       dvec3 r = d - 2.0 * glm::dot(d, n) * n;
       double rlen = glm::length(r);
-      if (mirror < 0 && depth > 0 && k > 0 && rng && (mat.roughness > 0 || mat.has_f0())) {
-        dvec3 K(0);
-        dvec3 refl = glossy(mat, k, P, N, G, d, h.prim, depth, bg, weight, tolerance, samples, *rng, Tc * alpha, out.env, K);
+      const double rough = mirror >= 0 ? double(scene.mirrors[size_t(mirror)].roughness) : double(mat.roughness);
+      if (depth > 0 && k > 0 && rng && (rough > 0 || (mirror < 0 && mat.has_f0()))) {
+        // a rough mirror: the GGX lobe around its plane's normal, without Fresnel, weight k
+        dvec3 K(0), f0 = d3(mat.f0);
+        dvec3 refl = mirror >= 0 ? glossy(rough, nullptr, k, P, n, G, d, h.prim, depth, bg, weight * k, tolerance,
+                                          samples, *rng, Tc * alpha, out.env, K)
+                                 : glossy(rough, mat.has_f0() ? &f0 : nullptr, k, P, N, G, d, h.prim, depth, bg,
+                                          weight, tolerance, samples, *rng, Tc * alpha, out.env, K);
         c = refl + (1.0 - K) * c;
       } else if (depth > 0 && k > 0 && rlen > 0) {
         r /= rlen;

@@ -336,6 +336,11 @@ Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
   detail::RaytraceOptions ro;
   ro.max_depth = options.reflection_depth;
   ro.tolerance = options.tolerance;
+  if (options.raytrace_samples < 1 || options.raytrace_samples > 1 << 20)
+    throw Error("RenderOptions::raytrace_samples must be in [1, 1048576], got " +
+                std::to_string(options.raytrace_samples));
+  ro.glossy_samples = options.raytrace_samples;
+  ro.seed = options.raytrace_seed;
   // anti-aliasing: one ray per sample position, averaged in sample order as the raster resolves
   const std::vector<SamplePosition>& positions = sample_positions(options.samples);
   std::vector<float> sum;

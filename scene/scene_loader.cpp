@@ -900,7 +900,7 @@ Environment Reader::environment(const Node& n) const {
 // {"object": name or index, "reflectivity": k, "point": [..], "normal": [..]}: the plane defaults
 // to the object's own (its first triangle's plane; every vertex must lie on it).
 Mirror Reader::mirror(const Node& n, const std::string& what, const Scene& s) const {
-  object(n, what, {"object", "reflectivity", "point", "normal"});
+  object(n, what, {"object", "reflectivity", "roughness", "point", "normal"});
   Mirror mr;
   auto on = member(n, "object");
   if (!on) fail(n.ptr, what + " needs \"object\": the reflector's name or index");
@@ -915,6 +915,7 @@ Mirror Reader::mirror(const Node& n, const std::string& what, const Scene& s) co
   const Object& obj = s.objects[mr.object];
   if (obj.triangle_count == 0) fail(on->ptr, what + ": the object has no triangles");
   if (auto r = member(n, "reflectivity")) mr.reflectivity = number_in(*r, what + " reflectivity", 0, 1);
+  if (auto r = member(n, "roughness")) mr.roughness = number_in(*r, what + " roughness", 0, 1);
   // the object's own plane: its first triangle's, checked against every vertex
   glm::dvec3 a = to_glm(s.positions[3 * size_t(obj.first_triangle)]), b = to_glm(s.positions[3 * size_t(obj.first_triangle) + 1]),
              c = to_glm(s.positions[3 * size_t(obj.first_triangle) + 2]);

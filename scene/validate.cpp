@@ -153,6 +153,7 @@ void check_mirror(const Mirror& mr, const Scene& s, const std::string& where) {
   if (!finite(mr.normal) || !(std::abs(len - 1.0) <= 1e-3))
     fail(where, "normal", "must be a finite unit vector, got " + fmt(mr.normal));
   in_unit(mr.reflectivity, where, "reflectivity");
+  in_unit(mr.roughness, where, "roughness");
 }
 
 Vec3 mean_of(const Vec3* v, size_t count) {

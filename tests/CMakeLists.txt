@@ -29,6 +29,7 @@ add_executable(strata_tests
   gltf_scene_test.cpp
   tint_test.cpp
   glossy_test.cpp
+  rough_mirror_test.cpp
 )
 target_compile_options(strata_tests PRIVATE ${STRATA_WARNING_FLAGS})
 target_compile_definitions(strata_tests PRIVATE STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -116,6 +116,9 @@ struct Mirror {
   Vec3 point{0, 0, 0};        // a point of the plane
   Vec3 normal{0, 1, 0};       // unit normal, pointing to the side the reflection is seen from
   float reflectivity = 0.8f;  // the reflection's weight over the reflector's own colour
+  // The GGX lobe's perceptual roughness (α = roughness²) the reflection is filtered by; 0 is a
+  // perfect mirror. docs/reflections.md, "Rough mirrors".
+  float roughness = 0.0f;
 };
 
 // Linear, premultiplied RGBA float texels; row 0 of every image is its top row.

@@ -149,6 +149,11 @@ struct RenderOptions {
   // the ray tracer alike; 0 renders mirrors as plain surfaces. At most 16 in the raster, 64 in
   // the ray tracer.
   int reflection_depth = 4;
+  // The ray tracer's importance-sampled GGX rays at the first rough hit of each primary ray (a
+  // rough material or a rough mirror; every later rough hit along those paths takes one), and the
+  // seed of their per-pixel rotations: the reference's noise falls as 1/sqrt(samples).
+  int raytrace_samples = 256;
+  uint64_t raytrace_seed = 0;
   bool read_nearest_keys = false;  // opaque: also return each pixel's nearest key
   // When set, this column-major OpenGL clip matrix (clip z in [-w, w]) replaces the scene
   // camera's view-projection; shading still uses the camera's eye.
