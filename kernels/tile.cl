@@ -264,6 +264,16 @@ __attribute__((noinline)) int pack_and_shade(__global const StSetupTri* t, const
   return 1;
 }
 
+/* The alpha that shading gives a row's lanes (its material's, times its texture's texel, after its
+ * alpha test; base_points): what a pass that needs no colour reads, without shading. Untextured,
+ * the same value for every lane. */
+inline float16 alpha_row(__global const StSetupTri* t, const StMaterial* mt, float16 px, float py,
+                         const ShadeInputs* in) {
+  if (mt->texture == ST_NONE)
+    return (float16)(mt->alpha_cutoff >= 0.0f ? (mt->a >= mt->alpha_cutoff ? 1.0f : 0.0f) : mt->a);
+  return base_points16(t, mt, px, (float16)py, in).a;
+}
+
 /* Whether pack_and_shade may take the triangle. */
 inline int packable(const FlatColour* fc) { return !fc->flat && !fc->reflects; }
 

@@ -48,6 +48,72 @@ inline float16 mb_exp(float16 x) {
   return p * as_float16((convert_int16(k) + 127) << 23);
 }
 
+/* e^x for |x| ≤ 87 (the same polynomial, both signs): cube roots below. */
+inline float16 mb_exp_signed(float16 x) {
+  float16 t = clamp(x * 1.44269504f, -126.0f, 126.0f);
+  float16 k = rint(t), f = (t - k) * 0.693147181f;
+  float16 p = 1.0f + f * (1.0f + f * (1.0f / 2 + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
+              f * (1.0f / 720 + f * (1.0f / 5040)))))));
+  return p * as_float16((convert_int16(k) + 127) << 23);
+}
+
+/* The trigonometry of the moments' solve in vector arithmetic as well (PoCL evaluates acos, cos,
+ * sin, atan2 and cbrt of a vector one lane at a time: they were 40% of trig3's frame):
+ * - acos on [−1, 1]: Abramowitz & Stegun 4.4.46, √(1 − |x|)·P₇(|x|) (error ≤ 2.2e-8), mirrored
+ *   below 0;
+ * - cos θ on [0, π/3] (the cubic's third of an acos): Taylor to θ¹⁰, error ≤ 3.6e-9;
+ * - sin and cos of |x| ≤ 64: the nearest multiple k of π/2 taken off in two parts (Cody & Waite),
+ *   Taylor to r⁹ and r¹⁰ on |r| ≤ π/4 (error ≤ 2e-9), the quadrant from k;
+ * - atan2: atan of min/max on [0, 1], reduced past tan(π/8) by atan a = π/4 + atan((a − 1)/(a + 1)),
+ *   its series to z¹⁵ (error ≤ 1e-8), then the octant; atan2(0, 0) = 0;
+ * - the cube root of x ≥ 0: e^{ln x / 3} (0 below 1e-30). */
+inline float16 mb_acos(float16 x) {
+  float16 ax = fmin(fabs(x), 1.0f);
+  float16 p = -0.0012624911f;
+  p = p * ax + 0.0066700901f;
+  p = p * ax - 0.0170881256f;
+  p = p * ax + 0.0308918810f;
+  p = p * ax - 0.0501743046f;
+  p = p * ax + 0.0889789874f;
+  p = p * ax - 0.2145988016f;
+  p = p * ax + 1.5707963050f;
+  float16 r = sqrt(1.0f - ax) * p;
+  return select(r, 3.14159265f - r, isless(x, 0.0f));
+}
+inline float16 mb_cos_small(float16 t) {
+  float16 t2 = t * t;
+  return 1.0f - t2 * 0.5f * (1.0f - t2 * (1.0f / 12) * (1.0f - t2 * (1.0f / 30) * (1.0f - t2 * (1.0f / 56) *
+         (1.0f - t2 * (1.0f / 90)))));
+}
+inline void mb_sincos(float16 x, float16* s, float16* c) {
+  float16 k = rint(x * 0.636619772f);
+  float16 r = (x - k * 1.57079637f) + k * 4.37113883e-8f;
+  float16 r2 = r * r;
+  float16 sr = r * (1.0f - r2 * (1.0f / 6) * (1.0f - r2 * (1.0f / 20) * (1.0f - r2 * (1.0f / 42) * (1.0f - r2 * (1.0f / 72)))));
+  float16 cr = mb_cos_small(r);
+  int16 q = convert_int16(k) & 3;
+  int16 swap = (q & 1) != 0;
+  float16 ss = select(sr, cr, swap), cc = select(cr, sr, swap);
+  *s = select(ss, -ss, q >= 2);
+  *c = select(cc, -cc, (q == 1) | (q == 2));
+}
+inline float16 mb_atan2(float16 y, float16 x) {
+  float16 ax = fabs(x), ay = fabs(y);
+  float16 hi = fmax(ax, ay), lo = fmin(ax, ay);
+  float16 a = select(lo / hi, (float16)0.0f, isequal(hi, 0.0f));
+  int16 far = isgreater(a, 0.414213562f);
+  float16 z = select(a, (a - 1.0f) / (a + 1.0f), far), z2 = z * z;
+  float16 r = z * (1.0f - z2 * (1.0f / 3 - z2 * (1.0f / 5 - z2 * (1.0f / 7 - z2 * (1.0f / 9 - z2 * (1.0f / 11 -
+              z2 * (1.0f / 13 - z2 * (1.0f / 15))))))));
+  r = select(r, r + 0.785398163f, far);
+  r = select(r, 1.57079633f - r, isgreater(ay, ax));
+  r = select(r, 3.14159265f - r, isless(x, 0.0f));
+  return select(r, -r, isless(y, 0.0f));
+}
+inline float16 mb_cbrt(float16 x) {
+  return select(mb_exp_signed(mb_log(fmax(x, 1e-30f)) * (1.0f / 3)), (float16)0.0f, isless(x, 1e-30f));
+}
+
 /* A fragment's absorbance −ln(1 − α). Every moment and the resolve's e^{−b0} come from this one
  * value; α is held below 1 so that an opaque fragment's absorbance stays finite (≈ 13.8: what it
  * lets through, 1e-6, is below any 8-bit or half-float output's step). */
@@ -115,7 +181,7 @@ inline float16 mb_cubic_largest(float16 a, float16 b, float16 c) {
   float16 Q = a * (2.0f / 27) * a * a - a * b * (1.0f / 3) + c;
   float16 k = sqrt(-P * (1.0f / 3));
   float16 arg = clamp(-Q / (2.0f * k * k * k), -1.0f, 1.0f);
-  return 2.0f * k * cos(acos(arg) * (1.0f / 3)) - a * (1.0f / 3);
+  return 2.0f * k * mb_cos_small(mb_acos(arg) * (1.0f / 3)) - a * (1.0f / 3);
 }
 
 /* The roots of the real-rooted quartic Σ q_k x^k (Ferrari: the depressed quartic split into two
@@ -185,12 +251,14 @@ inline Cx16 cmplx_div(Cx16 a, Cx16 b) {
 }
 /* The principal square root and a cube root, in polar form. */
 inline Cx16 cmplx_sqrt(Cx16 a) {
-  float16 r = sqrt(sqrt(cmplx_norm2(a))), t = 0.5f * atan2(a.im, a.re);
-  return cmplx(r * cos(t), r * sin(t));
+  float16 r = sqrt(sqrt(cmplx_norm2(a))), t = 0.5f * mb_atan2(a.im, a.re), s, c;
+  mb_sincos(t, &s, &c);
+  return cmplx(r * c, r * s);
 }
 inline Cx16 cmplx_cbrt(Cx16 a) {
-  float16 r = cbrt(sqrt(cmplx_norm2(a))), t = atan2(a.im, a.re) * (1.0f / 3);
-  return cmplx(r * cos(t), r * sin(t));
+  float16 r = mb_cbrt(sqrt(cmplx_norm2(a))), t = mb_atan2(a.im, a.re) * (1.0f / 3), s, c;
+  mb_sincos(t, &s, &c);
+  return cmplx(r * c, r * s);
 }
 
 /* The Toeplitz matrix's entry (i, j) = m_{i−j} from m[1..3] (B = Σ a·v vᴴ, v_k = e^{ikφ}; m0 = 1). */
@@ -215,7 +283,9 @@ inline void mb_toeplitz_ldl(const Cx16* m, Cx16 L[4][4], float16* D) {
 
 /* y = L⁻¹ v(θ), v_k = e^{ikθ}; returns K(θ, θ) = Σ |y_k|² / D_k (≥ 1). */
 inline float16 mb_trig_kernel(Cx16 L[4][4], const float16* D, float16 theta, Cx16* y) {
-  Cx16 e = cmplx(cos(theta), sin(theta)), p = cmplx((float16)1.0f, (float16)0.0f);
+  float16 st, ct;
+  mb_sincos(theta, &st, &ct);
+  Cx16 e = cmplx(ct, st), p = cmplx((float16)1.0f, (float16)0.0f);
   float16 K = (float16)0.0f;
   for (int i = 0; i < 4; ++i) {
     Cx16 s = p;
@@ -268,7 +338,7 @@ inline float16 mb_trig_front(const Cx16* m, float16 phi, float eta) {
   mb_cubic_roots_cx(q, w);
   float16 F = eta / Kz;
   for (int i = 0; i < 3; ++i) {
-    float16 t = -atan2(w[i].im, w[i].re);
+    float16 t = -mb_atan2(w[i].im, w[i].re);
     t = select(t, t + 6.28318531f, isless(t, (float16)0.0f));
     float16 wt = 1.0f / mb_trig_kernel(L, D, t, y);
     F += select((float16)0.0f, wt, isless(t, phi));
@@ -320,13 +390,11 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   const float2 warp = (float2)(log(near), 2.0f / (log(far) - log(near)));
 
-  /* pass 1: the moments */
+  /* pass 1: the moments, from the fragments' alphas alone (no colour is shaded) */
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
-    FlatColour fc = flat_colour(t, &in);
-    PackedShade ps;
-    int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
+    const StMaterial mt = in.materials[in.tri_material[t->prim]];
 #if ST_TINT
     const float3 lf = mboit_filter_absorbance(material_filter(t, &in));
     const float lf_mean = (lf.x + lf.y + lf.z) / 3.0f;
@@ -335,8 +403,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       cnt[j] -= m;
-      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
-      float16 a = select((float16)0.0f, mboit_absorbance(c.a), m);
+      float16 a = select((float16)0.0f, mboit_absorbance(alpha_row(t, &mt, px, (float)(ty0 + j) + 0.5f, &in)), m);
 #if ST_TINT
       b0c[j][0] += select((float16)0.0f, a + lf.x, m);
       b0c[j][1] += select((float16)0.0f, a + lf.y, m);
@@ -347,8 +414,9 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
       float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far, warp);
       mom[j][0] += a;
       if (set == ST_MBOIT_TRIG3) {
-        float16 phi = mb_phase(zw);
-        Cx16 e = cmplx(cos(phi), sin(phi)), p = e;
+        float16 phi = mb_phase(zw), sp, cp;
+        mb_sincos(phi, &sp, &cp);
+        Cx16 e = cmplx(cp, sp), p = e;
         for (int k = 0; k < 3; ++k) {
           mom[j][1 + 2 * k] += a * p.re;
           mom[j][2 + 2 * k] += a * p.im;
