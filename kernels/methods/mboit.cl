@@ -15,8 +15,10 @@
  * x_i weighing 1 / K(x_i, x_i)). Then F = η·w_z + Σ w_i over the points in front of z: between the
  * lower bound (η = 0) and the upper (η = 1) on the absorbance in front, η the overestimation.
  *
- * Both walks shade through the one path every method does; the moments are private to the tile's
- * work-item (9 floats a pixel at most), so nothing but the image is stored on the device. */
+ * The first walk reads only alphas, the second shades through the one path every method does;
+ * the moments and, after the first walk, their matrix's factors (mb_factor, once per pixel, not
+ * per fragment) are private to the tile's work-item (9 + 16 floats a pixel at most), so nothing
+ * but the image is stored on the device. */
 #include "tile.cl"
 
 #define MB_MAX 9              /* b0 and up to 8 more moments */
@@ -207,10 +209,9 @@ inline void mb_quartic_roots(const float16* q, float16* r) {
   r[3] = 0.5f * (-s - e2) + shift;
 }
 
-/* F(z) from 2n normalized, biased power moments m[1..2n] (m[0] = 1). */
-inline float16 mb_power_front(const float16* m, int n, float16 z, float eta) {
-  float16 L[5][5], D[5], y[5], q[5], r[4];
-  mb_hankel_ldl(m, n, L, D);
+/* F(z) from the LDLᵀ factors of the 2n normalized, biased power moments' Hankel matrix. */
+inline float16 mb_power_front(float16 L[5][5], const float16* D, int n, float16 z, float eta) {
+  float16 y[5], q[5], r[4];
   float16 Kz = mb_power_kernel(L, D, n, z, y);
   /* q = B⁻¹ v(z): the kernel polynomial's coefficients */
   for (int i = n; i >= 0; --i) {
@@ -323,11 +324,9 @@ inline void mb_cubic_roots_cx(const Cx16* q, Cx16* w) {
   }
 }
 
-/* F(φ) from 3 normalized, biased trigonometric moments m[0..2] (m_1..m_3; m_0 = 1). */
-inline float16 mb_trig_front(const Cx16* m, float16 phi, float eta) {
-  Cx16 L[4][4], y[4], q[4], w[3];
-  float16 D[4];
-  mb_toeplitz_ldl(m, L, D);
+/* F(φ) from the LDLᴴ factors of the 3 normalized, biased trigonometric moments' Toeplitz matrix. */
+inline float16 mb_trig_front(Cx16 L[4][4], const float16* D, float16 phi, float eta) {
+  Cx16 y[4], q[4], w[3];
   float16 Kz = mb_trig_kernel(L, D, phi, y);
   for (int i = 3; i >= 0; --i) { /* q = B⁻¹ v(φ) */
     Cx16 s = cmplx_scale(y[i], 1.0f / D[i]);
@@ -349,18 +348,58 @@ inline float16 mb_trig_front(const Cx16* m, float16 phi, float eta) {
 /* The warped depth's angle: [−1, 1] to [0, 2π − wrap]. */
 inline float16 mb_phase(float16 zw) { return (zw + 1.0f) * (3.14159265f - 0.5f * MB_WRAP); }
 
-/* The share F of the absorbance in front of warped depth zw, in [0, 1] (never NaN: fmax and fmin
- * return the number of a NaN and a number). */
-inline float16 mb_front(const float16* mom, uint set, float16 zw, float eta) {
-  float16 F;
+/* A pixel row's factored moments, computed once after the first walk (not per fragment): the
+ * factorization's strictly lower entries L[i][j] (i > j, row by row; complex ones as re, im) and
+ * then its pivots D — power moments 3 + 3 (4 moments) or 10 + 5 (8), trigonometric 12 + 4. */
+#define MB_FAC 16
+inline void mb_factor(const float16* mom, uint set, float16* fac) {
   if (set == ST_MBOIT_TRIG3) {
     Cx16 m[3] = {cmplx(mom[1], mom[2]), cmplx(mom[3], mom[4]), cmplx(mom[5], mom[6])};
-    F = mb_trig_front(m, mb_phase(zw), eta);
+    Cx16 L[4][4];
+    float16 D[4];
+    mb_toeplitz_ldl(m, L, D);
+    int at = 0;
+    for (int i = 1; i < 4; ++i)
+      for (int j = 0; j < i; ++j) {
+        fac[at++] = L[i][j].re;
+        fac[at++] = L[i][j].im;
+      }
+    for (int i = 0; i < 4; ++i) fac[at++] = D[i];
   } else {
-    float16 m[MB_MAX];
+    const int n = set == ST_MBOIT_POWER8 ? 4 : 2;
+    float16 m[MB_MAX], L[5][5], D[5];
     m[0] = (float16)1.0f;
     for (int k = 1; k < MB_MAX; ++k) m[k] = mom[k];
-    F = set == ST_MBOIT_POWER8 ? mb_power_front(m, 4, zw, eta) : mb_power_front(m, 2, zw, eta);
+    mb_hankel_ldl(m, n, L, D);
+    int at = 0;
+    for (int i = 1; i <= n; ++i)
+      for (int j = 0; j < i; ++j) fac[at++] = L[i][j];
+    for (int i = 0; i <= n; ++i) fac[at++] = D[i];
+  }
+}
+
+/* The share F of the absorbance in front of warped depth zw, in [0, 1], from the row's factors
+ * (never NaN: fmax and fmin return the number of a NaN and a number). */
+inline float16 mb_front(const float16* fac, uint set, float16 zw, float eta) {
+  float16 F;
+  int at = 0;
+  if (set == ST_MBOIT_TRIG3) {
+    Cx16 L[4][4];
+    float16 D[4];
+    for (int i = 1; i < 4; ++i)
+      for (int j = 0; j < i; ++j) {
+        L[i][j] = cmplx(fac[at], fac[at + 1]);
+        at += 2;
+      }
+    for (int i = 0; i < 4; ++i) D[i] = fac[at++];
+    F = mb_trig_front(L, D, mb_phase(zw), eta);
+  } else {
+    const int n = set == ST_MBOIT_POWER8 ? 4 : 2;
+    float16 L[5][5], D[5];
+    for (int i = 1; i <= n; ++i)
+      for (int j = 0; j < i; ++j) L[i][j] = fac[at++];
+    for (int i = 0; i <= n; ++i) D[i] = fac[at++];
+    F = mb_power_front(L, D, n, zw, eta);
   }
   return fmin(fmax(F, 0.0f), 1.0f);
 }
@@ -444,6 +483,9 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
       mom[j][k] = mom[j][k] * inv + bias * target;
     }
   }
+  /* factored once per row: the second walk's fragments share them */
+  float16 fac[ST_TILE][MB_FAC];
+  for (int j = 0; j < ST_TILE; ++j) mb_factor(mom[j], set, fac[j]);
 
   /* pass 2: each fragment weighted by the transmittance the moments give in front of it */
   float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aa[ST_TILE];
@@ -469,7 +511,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
 #if ST_TINT
       /* per channel: T_c = e^{−b0_c·F}, with the one F of the mean absorbance's moments; the
        * weights are the channel's opacity α + (1 − α)(1 − filter) (α itself for a white filter) */
-      float16 F = mb_front(mom[j], set, zw, eta), o = 1.0f - c.a;
+      float16 F = mb_front(fac[j], set, zw, eta), o = 1.0f - c.a;
       float16 Tr = select((float16)0.0f, mb_exp(-b0c[j][0] * F), m);
       float16 Tg = select((float16)0.0f, mb_exp(-b0c[j][1] * F), m);
       float16 Tb = select((float16)0.0f, mb_exp(-b0c[j][2] * F), m);
@@ -480,7 +522,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
       og[j] += Tg * (c.a + o * (1.0f - filter.y));
       ob[j] += Tb * (c.a + o * (1.0f - filter.z));
 #else
-      float16 T = mb_exp(-mom[j][0] * mb_front(mom[j], set, zw, eta));
+      float16 T = mb_exp(-mom[j][0] * mb_front(fac[j], set, zw, eta));
       T = select((float16)0.0f, T, m);
       ar[j] += T * c.r;
       ag[j] += T * c.g;
