@@ -96,6 +96,8 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   // textures: alpha-tested cards, textured Phong surfaces and a textured glass (the sampler's
   // lanes at either row width)
   const Scene foliage = bench::foliage_scene(12, 160, 120);
+  Scene rough_mirror = mirror;
+  rough_mirror.mirrors[0].roughness = 0.4f;
   std::vector<Case> cases;
   for (const MethodInfo& m : methods()) {
     RenderOptions o = small;
@@ -147,6 +149,13 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   o = small;
   o.reflections = strata::ReflectionMode::raytrace;
   cases.push_back({"glossy/raytrace", &glossy, o});
+  // a rough mirror: the reflected view everywhere, its nearest depths, the mip pyramid and the
+  // lobe filter; and the ray tracer's lobe samples at the mirror
+  o = small;
+  o.method = Method::abuffer;
+  cases.push_back({"rough-mirror/abuffer", &rough_mirror, o});
+  o.reflections = strata::ReflectionMode::raytrace;
+  cases.push_back({"rough-mirror/raytrace", &rough_mirror, o});
   // anti-aliasing: the sample frames and their resolve (the sum in sample order)
   for (const char* m : {"abuffer", "wboit", "opaque"}) {
     o = small;
