@@ -116,6 +116,8 @@ nlohmann::json stats_json(const strata::FrameStats& s, const std::vector<double>
   j["width"] = s.width;
   j["height"] = s.height;
   j["samples"] = s.samples;
+  j["multisample_pass"] = s.multisample_pass;
+  j["multisample_fallback"] = s.multisample_fallback;
   j["triangles"] = s.triangles;
   j["setup_triangles"] = s.setup_triangles;
   j["clipped"] = s.clipped;
@@ -263,8 +265,12 @@ int run_render(RenderArgs a) {
   const auto& s = f.stats;
   say("strata render: %s, method %s, %dx%d on %s (%s)\n", scene.source.c_str(), s.method.c_str(), s.width,
               s.height, s.device.c_str(), ctx.device().driver.c_str());
-  if (s.samples > 1)
-    say("  %d samples per pixel (the counts below are summed over them)\n", s.samples);
+  if (s.samples > 1 && s.multisample_pass)
+    say("  %d samples per pixel, multisample: one pass, shaded once per pixel (a fragment is a triangle's pixel)\n",
+        s.samples);
+  else if (s.samples > 1)
+    say("  %d samples per pixel, one render each%s (the counts below are summed over them)\n", s.samples,
+        s.multisample_fallback ? " (a crowded tile exceeded the memory budget: the one-pass multisample raster gave up)" : "");
   say("  triangles %u -> %u after setup (clipped %u, culled %u, degenerate %u, nan %u), %llu bin entries\n",
               s.triangles, s.setup_triangles, s.clipped, s.culled, s.degenerate, s.nan,
               static_cast<unsigned long long>(s.bin_entries));
@@ -435,8 +441,11 @@ int main(int argc, char** argv) {
   render->add_option("--layers-out", ra.layers_out,
                      "also write the depth layers, one EXR each: DIR/layer-001.exr, ... (default: none)");
   render->add_option("--samples", ra.options.samples,
-                     "anti-aliasing: render every method once per sample position (the standard D3D/Vulkan "
-                     "patterns) and average: 1, 2, 4, 8 or 16 (default: 1)");
+                     "anti-aliasing: sample positions a pixel (the standard D3D/Vulkan patterns), coverage and "
+                     "compositing per sample, averaged: 1, 2, 4, 8 or 16 (default: 1)");
+  render->add_flag("--sample-shading", ra.options.sample_shading,
+                   "with --samples: shade every sample at its own position (the frame rendered once per sample) "
+                   "instead of once per pixel at its centre (default: off, multisample)");
   render->add_option("--size", ra.size, "image size WxH, e.g. 1024x768 (default: the scene's image size)");
   render->add_option("-o,--output", ra.out,
                      "output image, format by extension, any OpenImageIO writes: " + formats +

@@ -30,7 +30,8 @@ Pipeline::Coverage FragmentLists::count(const Pipeline::Geometry& g, std::vector
   cl::Buffer& start = tile_start_.ensure(rt, (size_t(g.tiles) + 1) * sizeof(uint32_t));
   cl::Kernel k = rt.kernel("raster_count");
   set_args(k, p_.setup_records(), p_.bins(), p_.tile_start(), g.tiles_x, g.width, g.height,
-           pixel_count, tile_count, p_.tile_stats(g), cl_uint(only_flagged));
+           pixel_count, tile_count, p_.tile_stats(g), cl_uint(only_flagged), cl_int(p_.sampling().sample_x),
+           cl_int(p_.sampling().sample_y));
   rt.launch("raster.count", k, g.tiles, kLocalTile);
   uint64_t fragments = p_.scan("frag.scan", tile_count, g.tiles, start);
   tile_frag_start.resize(size_t(g.tiles) + 1);
@@ -53,7 +54,8 @@ void FragmentLists::fill(const Pipeline::Geometry& g, uint32_t fragments) {
   cl_uint i = p_.set_tile_args(k, g);
   set_args_from(k, i, pixel_count_.get(rt), tile_start_.get(rt), pixel_offset_.ensure(rt, g.pixels() * sizeof(uint32_t)),
                 key_.ensure(rt, size_t(fragments) * sizeof(uint64_t)),
-                color_.ensure(rt, size_t(fragments) * sizeof(cl_float4) * (rt.tint() ? 2 : 1)));
+                color_.ensure(rt, size_t(fragments) * sizeof(cl_float4) * (rt.tint() ? 2 : 1)),
+                cl_int(p_.sampling().sample_x), cl_int(p_.sampling().sample_y));
   rt.launch("raster.fill", k, g.tiles, kLocalTile);
 }
 
@@ -99,7 +101,9 @@ void FragmentLists::run_composite(const Pipeline::Geometry& g, uint32_t slots, u
                 pieces ? piece_.ensure(rt, scratch * sizeof(uint32_t)) : p_.unused(), mode, order_buf,
                 p_.key_flags(), pieces ? *pieces->root : p_.unused(), pieces ? *pieces->decisions : p_.unused(),
                 pieces ? *pieces->candidates : p_.unused(), eye_front, p_.device_scene().key_ids_buffer(),
-                p_.setup_offsets(), p_.background(), p_.image(g), cl_uint(only_flagged), p_.tile_stats(g));
+                p_.setup_offsets(), p_.background(), p_.image(g), cl_uint(only_flagged), cl_int(p_.sampling().sample_x),
+                cl_int(p_.sampling().sample_y), cl_uint(p_.sampling().sample_index), cl_uint(p_.sampling().sample_count),
+                p_.tile_stats(g));
   rt.launch("raster.composite", k, slots, kLocalTile);
 }
 

@@ -78,8 +78,11 @@ uint64_t Pipeline::scan(const std::string& stage, cl::Buffer& in, uint32_t n, cl
   return read_total ? read_one<uint32_t>(rt_, out, n) : 0;
 }
 
-Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int height, const StSetupParams& sp) {
+Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int height, const StSetupParams& view_sp) {
   rt_.use_tint(device_scene().tinted());  // every view's kernels come from one program
+  StSetupParams sp = view_sp;
+  const cl_uint multisample = sampling_.widened() ? 1u : 0u;
+  sp.sample_margin = multisample ? 128 : 0;  // samples up to 8/16 pixel off the centre
   Geometry g;
   g.width = width;
   g.height = height;
@@ -141,7 +144,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   const cl::Buffer& tile_mask = view_.tile_mask ? *view_.tile_mask : no_mirror_images_;
   const cl_uint use_mask = view_.tile_mask ? 1 : 0;
   k = rt_.kernel("bin_count");
-  set_args(k, tris, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, bin_counts);
+  set_args(k, tris, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts);
   rt_.launch("bin.count", k, chunks, kLocalTile);  // also zeroes each chunk's counters
   k = rt_.kernel("bin_offsets");
   set_args(k, bin_counts, chunks, g.tiles, totals);
@@ -149,7 +152,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   g.bin_entries = scan("bin.scan", totals, g.tiles, tile_start);
   cl::Buffer& bins = bin_entries_.ensure(rt_, size_t(g.bin_entries) * sizeof(uint32_t));
   k = rt_.kernel("bin_fill");
-  set_args(k, tris, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, bin_counts, tile_start, bins);
+  set_args(k, tris, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts, tile_start, bins);
   rt_.launch("bin.fill", k, g.setup_triangles ? chunks : 0, kLocalTile);
   std::memcpy(g.counters, frame_counters_, sizeof g.counters);  // complete: the bin scan's read waited
   return g;
@@ -207,8 +210,8 @@ glm::vec3 Pipeline::view_eye() const {
 void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first, const Geometry& g) {
   glm::vec3 e = view_eye();
   const DeviceScene::EnvironmentView env = scene_.environment_view();
-  StShadeParams params{e.x, e.y, e.z, scene_.light_count(), env.kind, env.width, env.height, env.intensity,
-                       g.width, g.height};
+  StShadeParams params{e.x,       e.y,      e.z, scene_.light_count(), env.kind, env.width, env.height, env.intensity,
+                       g.width,   g.height, sampling_.shade_dx, sampling_.shade_dy};
   cl_uint i = first;
   const cl::Buffer* weight = view_.mirror_weight ? view_.mirror_weight : &no_mirror_weight_;
   const cl::Buffer* images = view_.mirror_images ? view_.mirror_images : &no_mirror_images_;

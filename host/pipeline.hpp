@@ -13,6 +13,7 @@
 #include <glm/glm.hpp>
 
 #include "device_scene.hpp"
+#include "strata/renderer.hpp"
 #include "runtime.hpp"
 #include "shared.h"
 
@@ -183,6 +184,27 @@ class Pipeline {
   };
   ReflectionBuffers& reflection_buffers() { return reflection_; }
 
+  // Anti-aliasing for every view of the frame being rendered (renderer.cpp, multisample.cpp):
+  // `multisample` holds the sample positions of a one-pass multisample frame (abuffer's
+  // raster_exact_ms; the setup's boxes then reach half a pixel past the centres), empty for one
+  // sample per pass; shade_dx, shade_dy (pixels) move shading off the rasterized point (a
+  // per-sample pass under multisample shading: to the pixel's centre). A method that cannot take
+  // a multisample view sets `fallback`, and the renderer renders the frame per sample instead.
+  // `fragment_sample`: the fragment lists count and fill the coverage and depth of the sample
+  // (sample_x, sample_y)/16 pixel off the centres (Renderer::fragments of a multisample frame;
+  // abuffer's crowded tiles, whose composite then adds sample sample_index of sample_count into
+  // the image, resolving at the last).
+  struct Sampling {
+    std::vector<SamplePosition> multisample;
+    float shade_dx = 0, shade_dy = 0;
+    bool fallback = false;
+    bool fragment_sample = false;
+    int sample_x = 0, sample_y = 0;
+    uint32_t sample_index = 0, sample_count = 0;
+    bool widened() const { return multisample.size() > 1 || fragment_sample; }  // the setup's margin
+  };
+  Sampling& sampling() { return sampling_; }
+
  private:
   void set_shade_args(cl::Kernel& k, cl_uint first, const Geometry& g);
 
@@ -204,6 +226,7 @@ class Pipeline {
   DeviceBuffer sample_sum_{"sample sum"};
   std::unique_ptr<FragmentLists> fragments_;
   ReflectionBuffers reflection_;
+  Sampling sampling_;
 
 };
 

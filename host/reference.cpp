@@ -62,11 +62,17 @@ Image exact_reference(Renderer& renderer, const RenderOptions& options) {
     vp = view_projection(scene.camera, w, h);
   std::vector<double> sum;
   RenderOptions o = options;
-  o.samples = 1;
-  o.use_view_projection = true;
-  for (const SamplePosition& s : positions) {
-    std::array<float, 16> m = sample_view_projection(vp, w, h, s);
-    std::copy(m.begin(), m.end(), o.view_projection);
+  if (options.sample_shading) {  // each sample's own frame: the geometry moved by the sample's offset
+    o.samples = 1;
+    o.use_view_projection = true;
+  }
+  for (size_t k = 0; k < positions.size(); ++k) {
+    if (options.sample_shading) {
+      std::array<float, 16> m = sample_view_projection(vp, w, h, positions[k]);
+      std::copy(m.begin(), m.end(), o.view_projection);
+    } else {  // multisample: coverage and depth at the sample, shaded at the pixel's centre
+      o.sample = int(k);
+    }
     Fragments f = renderer.fragments(o);
     sum.resize(size_t(f.width) * size_t(f.height) * 4, 0.0);
     composite_exact_into(f, scene.background, [&](size_t i, double v) { sum[i] += v; });

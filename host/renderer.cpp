@@ -196,29 +196,64 @@ Frame Renderer::render(const RenderOptions& options) {
   const glm::mat4 vp = clip_matrix(p.scene(), options, w, h);
   bool mirrors = options.mirrors && !p.scene().mirrors.empty() && options.reflection_depth > 0;
   detail::Pipeline::Geometry g;
-  // Anti-aliasing: the whole frame (mirrors' views included) once per sample position, through
-  // the sample's offset view-projection, summed in sample order and averaged (multisample.cpp).
   const std::vector<SamplePosition>& positions = sample_positions(options.samples);
   const int samples = int(positions.size());
   f.stats.samples = samples;
-  double covered = 0;
-  for (int k = 0; k < samples; ++k) {
-    const glm::mat4 svp = samples == 1 ? vp : detail::sample_view_projection(vp, w, h, positions[size_t(k)]);
-    FrameStats ss;
-    detail::Pipeline::Geometry sg;
-    if (mirrors && !options.stencil) {  // the unmasked reflection (checked above: opaque)
-      RenderOptions run = options;
+  const bool unmasked = mirrors && !options.stencil;  // the unmasked reflection (checked above: opaque)
+  auto run_view = [&](const glm::mat4& svp, FrameStats& ss, detail::Pipeline::Geometry& sg) {
+    RenderOptions run = options;
+    if (unmasked) {
       run.read_nearest_keys = true;  // the mirrors' visible pixels come from the nearest fragments
       sg = p.setup_and_bin(svp, w, h);
       renderer.render(p, sg, run, ss);
       detail::unmasked_reflections(p, svp, w, h, ss);
     } else {
-      RenderOptions run = options;
       run.mirrors = mirrors;
       detail::render_frame(p, svp, w, h, run, ss, renderer, sg);
     }
+  };
+  // Anti-aliasing (multisample.cpp). Multisample shading with a method that takes it (abuffer)
+  // and no mirror reflection: one pass, coverage per sample, shaded once per pixel. A mirror's
+  // reflection is read per sample (a pixel's covered samples see its reflection there, not the
+  // pixel's average), so a frame that renders reflections takes the per-sample path.
+  detail::Pipeline::Sampling& sampling = p.sampling();
+  struct SamplingReset {
+    detail::Pipeline::Sampling& s;
+    ~SamplingReset() { s = detail::Pipeline::Sampling{}; }
+  } sampling_reset{sampling};
+  bool done = false;
+  if (samples > 1 && !options.sample_shading && renderer.multisample() && !mirrors) {
+    sampling.multisample = positions;
+    FrameStats ss;
+    detail::Pipeline::Geometry sg;
+    run_view(vp, ss, sg);
+    done = !sampling.fallback;
+    sampling = detail::Pipeline::Sampling{};
+    if (done) {
+      f.stats = ss;
+      f.stats.samples = samples;
+      f.stats.multisample_pass = true;
+      g = sg;
+    } else {
+      f.stats.multisample_fallback = true;
+    }
+  }
+  // Otherwise the whole frame (mirrors' views included) once per sample position, through the
+  // sample's offset view-projection, shaded there (sample shading) or at the pixel's centre,
+  // summed in sample order and averaged.
+  double covered = 0;
+  for (int k = 0; !done && k < samples; ++k) {
+    const glm::mat4 svp = samples == 1 ? vp : detail::sample_view_projection(vp, w, h, positions[size_t(k)]);
+    const bool at_centre = samples > 1 && !options.sample_shading;
+    sampling.shade_dx = at_centre ? -float(positions[size_t(k)].x) / 16.0f : 0.0f;
+    sampling.shade_dy = at_centre ? -float(positions[size_t(k)].y) / 16.0f : 0.0f;
+    FrameStats ss;
+    detail::Pipeline::Geometry sg;
+    run_view(svp, ss, sg);
     if (samples > 1) detail::accumulate_sample(p, sg, k, samples);
+    const bool fell_back = f.stats.multisample_fallback;
     detail::merge_sample(f.stats, g, covered, ss, sg, k == 0);
+    f.stats.multisample_fallback = fell_back;
   }
   f.stats.stages = rt.take_stage_times();  // waits: the image is finished in device memory
   f.stats.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -371,11 +406,27 @@ Frame Renderer::raytrace(const RenderOptions& options, int w, int h) {
 
 Fragments Renderer::fragments(const RenderOptions& options) {
   detail::check_samples(options.samples, "RenderOptions::samples");
-  if (options.samples > 1)
-    throw Error("fragments: one sample position at a time (samples 1); give a sample's matrix "
-                "(sample_view_projection) as RenderOptions::view_projection");
+  const bool one_sample = options.samples > 1 && !options.sample_shading;
+  if (options.samples > 1 && options.sample_shading)
+    throw Error("fragments: one sample position at a time under sample shading; give a sample's matrix "
+                "(sample_view_projection) as RenderOptions::view_projection with samples 1");
+  if (one_sample && (options.sample < 0 || options.sample >= options.samples))
+    throw Error("fragments: a multisample frame's fragments are listed one sample at a time: "
+                "RenderOptions::sample must be in 0.." + std::to_string(options.samples - 1) + ", got " +
+                std::to_string(options.sample));
   detail::Pipeline& p = *pipeline_;
   detail::Runtime& rt = p.runtime();
+  detail::Pipeline::Sampling& sampling = p.sampling();
+  struct SamplingReset {
+    detail::Pipeline::Sampling& s;
+    ~SamplingReset() { s = detail::Pipeline::Sampling{}; }
+  } sampling_reset{sampling};
+  if (one_sample) {  // unshifted geometry, the sample's coverage and depth, shaded at the centre
+    const SamplePosition& sp = sample_positions(options.samples)[size_t(options.sample)];
+    sampling.fragment_sample = true;
+    sampling.sample_x = sp.x;
+    sampling.sample_y = sp.y;
+  }
   int w = 0, h = 0;
   resolve_size(p.scene(), options, rt.info(), w, h);
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);

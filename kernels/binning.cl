@@ -15,11 +15,14 @@
 #include "common.cl"
 
 /* Is any pixel centre of the tile's part of the bounding box inside all three edges?
- * (Exact 64-bit test at the box corners that maximise each edge function.) */
-__attribute__((always_inline)) inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, int y1) {
+ * (Exact 64-bit test at the box corners that maximise each edge function.) With `samples` (a
+ * multisample view), any sample position up to 8/16 pixel off a centre: tile_cover_at's slack. */
+__attribute__((always_inline)) inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, int y1,
+                                                       uint samples) {
   for (int e = 0; e < 3; ++e) {
     long A = t->A[e], B = t->B[e];
     long best = t->K[e] + A * (A > 0 ? x1 : x0) + B * (B > 0 ? y1 : y0);
+    if (samples) best += ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1;
     if (best < 0) return 0;
   }
   return 1;
@@ -43,15 +46,15 @@ inline TileSpan tile_span(__global const StSetupTri* t) {
  *   TileSpan s = tile_span(t);
  *   for (int ty = s.ty0; ty <= s.ty1; ++ty)
  *     for (int tx = s.tx0; tx <= s.tx1; ++tx)
- *       if (touches_tile(t, &s, tx, ty, tiles_x, mask)) ...
+ *       if (touches_tile(t, &s, tx, ty, tiles_x, mask, samples)) ...
  */
-__attribute__((always_inline)) inline int touches_tile(__global const StSetupTri* t, const TileSpan* s, int tx, int ty, uint tiles_x,
-                        __global const uchar* mask) {
+__attribute__((always_inline)) inline int touches_tile(__global const StSetupTri* t, const TileSpan* s, int tx, int ty,
+                                                       uint tiles_x, __global const uchar* mask, uint samples) {
   if (mask && !mask[ty * (int)tiles_x + tx]) return 0;
   if (s->tx0 == s->tx1 && s->ty0 == s->ty1) return 1;
   int px0 = max(t->bbox[0], tx * ST_TILE), py0 = max(t->bbox[1], ty * ST_TILE);
   int px1 = min(t->bbox[2], tx * ST_TILE + ST_TILE - 1), py1 = min(t->bbox[3], ty * ST_TILE + ST_TILE - 1);
-  return tile_touched(t, px0, py0, px1, py1);
+  return tile_touched(t, px0, py0, px1, py1, samples);
 }
 
 /* bounds[c] for c = 0..chunks: the first triangle of chunk c (bounds[chunks] = count), from the
@@ -72,7 +75,8 @@ __kernel void bin_bounds(__global const uint* work_start, uint count, uint chunk
 }
 
 __kernel void bin_count(__global const StSetupTri* tris, __global const uint* bounds, uint tiles_x,
-                        uint tiles, __global const uchar* tile_mask_buf, uint use_mask, __global uint* counts) {
+                        uint tiles, __global const uchar* tile_mask_buf, uint use_mask, uint samples,
+                        __global uint* counts) {
   __global const uchar* tile_mask = use_mask ? tile_mask_buf : 0;
   /* launched with exactly `chunks` work-items (even when there are no triangles: the zeroing
    * matters) */
@@ -85,7 +89,7 @@ __kernel void bin_count(__global const StSetupTri* tris, __global const uint* bo
     TileSpan sp = tile_span(t);
     for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
       for (int tx = sp.tx0; tx <= sp.tx1; ++tx)
-        if (touches_tile(t, &sp, tx, ty, tiles_x, tile_mask)) row[ty * (int)tiles_x + tx] += 1;
+        if (touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) row[ty * (int)tiles_x + tx] += 1;
   }
 }
 
@@ -103,8 +107,8 @@ __kernel void bin_offsets(__global uint* counts, uint chunks, uint tiles, __glob
 }
 
 __kernel void bin_fill(__global const StSetupTri* tris, __global const uint* bounds, uint tiles_x,
-                       uint tiles, __global const uchar* tile_mask_buf, uint use_mask, __global uint* prefix,
-                       __global const uint* tile_start, __global uint* bins) {
+                       uint tiles, __global const uchar* tile_mask_buf, uint use_mask, uint samples,
+                       __global uint* prefix, __global const uint* tile_start, __global uint* bins) {
   __global const uchar* tile_mask = use_mask ? tile_mask_buf : 0;
   uint c = get_global_id(0);
   uint begin = bounds[c], end = bounds[c + 1];
@@ -114,7 +118,7 @@ __kernel void bin_fill(__global const StSetupTri* tris, __global const uint* bou
     TileSpan sp = tile_span(t);
     for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
       for (int tx = sp.tx0; tx <= sp.tx1; ++tx) {
-        if (!touches_tile(t, &sp, tx, ty, tiles_x, tile_mask)) continue;
+        if (!touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) continue;
         uint k = (uint)(ty * (int)tiles_x + tx);
         bins[tile_start[k] + cursor[k]++] = i;
       }

@@ -12,11 +12,13 @@
 #include "tile.cl"
 
 /* With `only_flagged`, only the tiles raster_exact left to the fragment lists (ST_TS_WON = 1)
- * are counted; the others get a tile count of 0 and keep their statistics. */
+ * are counted; the others get a tile count of 0 and keep their statistics. (sample_x, sample_y):
+ * the coverage of the sample that far off the centres, in sixteenths of a pixel (one sample of a
+ * multisample frame, Renderer::fragments), else 0, 0. */
 __kernel void raster_count(__global const StSetupTri* tris, __global const uint* bins,
                            __global const uint* tile_start, uint tiles_x, int width, int height,
                            __global uint* pixel_count, __global uint* tile_count,
-                           __global uint* tile_stats, uint only_flagged) {
+                           __global uint* tile_stats, uint only_flagged, int sample_x, int sample_y) {
   uint tile = get_global_id(0);
   if (only_flagged && tile_stats[ST_TILE_STATS * tile + ST_TS_WON] == 0) {
     tile_count[tile] = 0;
@@ -28,7 +30,7 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
   for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
     __global const StSetupTri* t = tris + bins[b];
     TileCover c;
-    if (!tile_cover(t, tx0, ty0, &c)) continue;
+    if (!tile_cover_at(t, tx0, ty0, &c, 0, sample_x, sample_y)) continue;
     for (int j = c.j0; j <= c.j1; ++j) cnt[j] -= cover_row(&c); /* mask lanes are −1 */
   }
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
@@ -39,12 +41,15 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
 }
 
 /* Writes the tile's fragments: each pixel's from cursor[pixel] on, in key-id order — key,
- * premultiplied colour (in the tint variant followed by its transmittance) and, with a BSP tree (bsp not 0), the piece that holds it. */
+ * premultiplied colour (in the tint variant followed by its transmittance) and, with a BSP tree
+ * (bsp not 0), the piece that holds it. (sx, sy): a sample's coverage and depth (raster_count's),
+ * the colour shaded at the centre. */
 inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                       uint tile, int tx0, int ty0, const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
-                      __global float4* frag_color, const BspTree* bsp, __global uint* frag_piece) {
+                      __global float4* frag_color, const BspTree* bsp, __global uint* frag_piece, int sx, int sy) {
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
-  BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  BinWalk bw = bin_walk_sample(tris, bins, tile_start, tile, tx0, ty0, sx, sy);
+  const float dy = (float)sy / 16.0f;
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, in);
@@ -56,7 +61,7 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
-      float16 z = depth_row(t, bw.zcol, ty0 + j);
+      float16 z = depth_row_at(t, bw.zcol, ty0 + j, dy);
       Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, in);
       uint16 piece = (uint16)0;
       if (bsp) {
@@ -96,7 +101,7 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
                           __global const uint* tile_start, uint tiles_x, int width, int height,
                           SHADE_INPUT_ARGS, __global const uint* pixel_count,
                           __global const uint* tile_frag_start, __global uint* pixel_offset,
-                          __global ulong* frag_key, __global float4* frag_color) {
+                          __global ulong* frag_key, __global float4* frag_color, int sample_x, int sample_y) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   uint cursor[ST_TILE * ST_TILE];
@@ -105,7 +110,7 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i)
       pixel_offset[(size_t)(ty0 + j) * width + tx0 + i] = cursor[j * ST_TILE + i];
   ShadeInputs in = SHADE_INPUTS_INIT;
-  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0);
+  fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, frag_key, frag_color, 0, 0, sample_x, sample_y);
 }
 
 /* The fragment-buffer methods (abuffer, sorted, convex, bsp) in one pass over the tiles: each of
@@ -114,7 +119,10 @@ __kernel void raster_fill(__global const StSetupTri* tris, __global const uint* 
  * fragments: the largest tile's) and each pixel sorted (by the key, a draw order or the BSP
  * pieces' order) and composited.
  * Device memory is slots × capacity fragments, not the frame's. With `only_flagged`, only the
- * tiles raster_exact left to the lists (tile_stats: ST_TS_WON = 1). */
+ * tiles raster_exact left to the lists (tile_stats: ST_TS_WON = 1). With sample_count > 1 (the
+ * crowded tiles of raster_exact_ms), the fragments are sample sample_index's (sample_x, sample_y:
+ * raster_count's) and the image sums the samples in order, the last one added and times
+ * 1 / sample_count: raster_exact_ms's operations. */
 __kernel void raster_composite(__global const StSetupTri* tris, __global const uint* bins,
                                __global const uint* tile_start, uint tiles_x, int width, int height,
                                SHADE_INPUT_ARGS, __global const uint* pixel_count, uint tiles, uint slots,
@@ -124,7 +132,7 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
                                __global const StBspDecision* bsp_decisions, __global const uint* bsp_candidates,
                                __global const uchar* bsp_eye_front, __global const uint* key_ids,
                                __global const uint* setup_offsets, float4 background, __global float4* image,
-                               uint only_flagged,
+                               uint only_flagged, int sample_x, int sample_y, uint sample_index, uint sample_count,
                                __global const uint* tile_stats) {
   uint slot = get_global_id(0);
   size_t base = (size_t)slot * capacity;
@@ -139,14 +147,17 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
     int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
     uint cursor[ST_TILE * ST_TILE];
     tile_cursors(pixel_count, tx0, ty0, width, height, 0, cursor);
-    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, bsp, pc);
+    fill_tile(tris, bins, tile_start, tile, tx0, ty0, &in, cursor, k, c, bsp, pc, sample_x, sample_y);
     uint start = 0;
     for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
       for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
         size_t p = (size_t)(ty0 + j) * width + tx0 + i;
         uint n = pixel_count[p];
-        image[p] = composite_pixel(k + start, c + ST_FRAG_VECS * start, pc + (mode == ST_ORDER_PIECE ? start : 0), n, mode, table,
-                                   key_flags, background);
+        float4 px = composite_pixel(k + start, c + ST_FRAG_VECS * start, pc + (mode == ST_ORDER_PIECE ? start : 0), n,
+                                    mode, table, key_flags, background);
+        if (sample_count > 1 && sample_index > 0) px = image[p] + px;
+        if (sample_count > 1 && sample_index + 1 == sample_count) px = px * (1.0f / (float)sample_count);
+        image[p] = px;
         start += n;
       }
   }

@@ -100,7 +100,8 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
       if (!any_lane(m)) continue;
       cnt[j] -= m; /* mask lanes are −1 */
       if (per_pixel) {
-        float16 a = base_points16(t, &mt, px, (float16)((float)(ty0 + j) + 0.5f), &in).a;
+        float16 a = base_points16(t, &mt, px + in.params.shade_dx,
+                                  (float16)(((float)(ty0 + j) + 0.5f) + in.params.shade_dy), &in).a; /* as shade_points */
 #if ST_TINT
         if (lp.stipple != ST_STIPPLE_NONE) a = a + (1.0f - a) * unfiltered;
 #endif

@@ -109,7 +109,8 @@ inline float3 plane_of(float f0, float f1, float f2, float x10, float y10, float
  * pixel centre in its bounding box (bbox: x0, y0, x1, y1). Back-facing triangles (area2 > 0)
  * get vertices 1 and 2 swapped so every triangle has area2 < 0; *flags says so. */
 inline int triangle_accepted(ScreenVert* v0, ScreenVert* v1, ScreenVert* v2, int width, int height,
-                             uint flip_winding, long* area2_out, int* bbox, uint* flags, int* degenerate) {
+                             uint flip_winding, int margin, long* area2_out, int* bbox, uint* flags,
+                             int* degenerate) {
   *degenerate = 0;
   long area2 = (long)(v1->X - v0->X) * (long)(v2->Y - v0->Y) - (long)(v2->X - v0->X) * (long)(v1->Y - v0->Y);
   if (area2 == 0) {
@@ -127,11 +128,12 @@ inline int triangle_accepted(ScreenVert* v0, ScreenVert* v1, ScreenVert* v2, int
   if (flip_winding) *flags ^= ST_FLAG_BACK_FACING; /* a mirrored view sees the other side */
   int minX = min(v0->X, min(v1->X, v2->X)), maxX = max(v0->X, max(v1->X, v2->X));
   int minY = min(v0->Y, min(v1->Y, v2->Y)), maxY = max(v0->Y, max(v1->Y, v2->Y));
-  /* pixel i is a candidate iff its centre 256 i + 128 lies in [minX, maxX] */
-  bbox[0] = max((int)floor_div_l((long)minX - 128 + 255, 256), 0);
-  bbox[2] = min((int)floor_div_l((long)maxX - 128, 256), width - 1);
-  bbox[1] = max((int)floor_div_l((long)minY - 128 + 255, 256), 0);
-  bbox[3] = min((int)floor_div_l((long)maxY - 128, 256), height - 1);
+  /* pixel i is a candidate iff its centre 256 i + 128 lies in [minX − margin, maxX + margin]
+   * (StSetupParams::sample_margin) */
+  bbox[0] = max((int)floor_div_l((long)minX - 128 - margin + 255, 256), 0);
+  bbox[2] = min((int)floor_div_l((long)maxX - 128 + margin, 256), width - 1);
+  bbox[1] = max((int)floor_div_l((long)minY - 128 - margin + 255, 256), 0);
+  bbox[3] = min((int)floor_div_l((long)maxY - 128 + margin, 256), height - 1);
   *area2_out = area2;
   return bbox[0] <= bbox[2] && bbox[1] <= bbox[3];
 }
@@ -139,11 +141,12 @@ inline int triangle_accepted(ScreenVert* v0, ScreenVert* v1, ScreenVert* v2, int
 /* Builds the setup record of one snapped triangle; returns 0 (degenerate or no pixel centre),
  * 1 (accepted). */
 inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim, uint key_id, int width,
-                          int height, uint flip_winding, StSetupTri* t, int* degenerate) {
+                          int height, uint flip_winding, int margin, StSetupTri* t, int* degenerate) {
   long area2;
   int bbox[4];
   uint flags;
-  if (!triangle_accepted(&v0, &v1, &v2, width, height, flip_winding, &area2, bbox, &flags, degenerate)) return 0;
+  if (!triangle_accepted(&v0, &v1, &v2, width, height, flip_winding, margin, &area2, bbox, &flags, degenerate))
+    return 0;
   int bx0 = bbox[0], by0 = bbox[1], bx1 = bbox[2], by1 = bbox[3];
 
   int X[3] = {v0.X, v1.X, v2.X};
@@ -218,7 +221,7 @@ __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint pri
       long area2;
       int bbox[4];
       uint f;
-      if (triangle_accepted(&a, &b, &c, width, height, sp.flip_winding, &area2, bbox, &f, &degenerate)) {
+      if (triangle_accepted(&a, &b, &c, width, height, sp.flip_winding, sp.sample_margin, &area2, bbox, &f, &degenerate)) {
         if (accepted == 0) *flags = f;
         ++accepted;
       } else if (degenerate && stats) {
@@ -227,7 +230,7 @@ __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint pri
       continue;
     }
     StSetupTri t;
-    if (setup_triangle(s[0], s[k], s[k + 1], prim, key_id, width, height, sp.flip_winding, &t, &degenerate)) {
+    if (setup_triangle(s[0], s[k], s[k + 1], prim, key_id, width, height, sp.flip_winding, sp.sample_margin, &t, &degenerate)) {
       out[accepted] = t;
       work[accepted] = (uint)(((t.bbox[2] >> ST_TILE_SHIFT) - (t.bbox[0] >> ST_TILE_SHIFT) + 1) *
                               ((t.bbox[3] >> ST_TILE_SHIFT) - (t.bbox[1] >> ST_TILE_SHIFT) + 1));
@@ -375,12 +378,15 @@ __attribute__((always_inline)) inline void setup_block(__global const float* pos
   b->flags = (back & (XI)ST_FLAG_BACK_FACING) ^ (XI)(sp.flip_winding ? ST_FLAG_BACK_FACING : 0u);
   XI minX = min(b->X[0], min(b->X[1], b->X[2])), maxX = max(b->X[0], max(b->X[1], b->X[2]));
   XI minY = min(b->Y[0], min(b->Y[1], b->Y[2])), maxY = max(b->Y[0], max(b->Y[1], b->Y[2]));
-  /* pixel i is a candidate iff its centre 256 i + 128 lies in [minX, maxX]; >> 8 floors */
-  b->bx0 = max((minX - 128 + 255) >> 8, 0);
-  b->bx1 = min((maxX - 128) >> 8, width - 1);
-  b->by0 = max((minY - 128 + 255) >> 8, 0);
-  b->by1 = min((maxY - 128) >> 8, height - 1);
-  b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1) & covers_a_centre(b);
+  /* pixel i is a candidate iff its centre 256 i + 128 lies in [minX − m, maxX + m], m the
+   * multisample margin; >> 8 floors */
+  const int m = sp.sample_margin;
+  b->bx0 = max((minX - 128 - m + 255) >> 8, 0);
+  b->bx1 = min((maxX - 128 + m) >> 8, width - 1);
+  b->by0 = max((minY - 128 - m + 255) >> 8, 0);
+  b->by1 = min((maxY - 128 + m) >> 8, height - 1);
+  /* with a margin the samples, not the centres, decide: the raster tests them */
+  b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1) & (m > 0 ? (XI)-1 : covers_a_centre(b));
 }
 
 /* Lane i of a block through the clipper (setup_source_triangle). */

@@ -298,6 +298,8 @@ inline void R_(glossy_environment_row)(const ShadeInputs* in, const StMaterial* 
  * reflection. Lanes outside the triangle get values too (finite: the barycentrics extrapolate,
  * and a texture's wraps keep every texel index inside it); callers select the covered ones. */
 inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, const ShadeInputs* in) {
+  px = px + in->params.shade_dx; /* multisample shading: the pixel's centre (+0: the same bits) */
+  py = py + in->params.shade_dy;
   StMaterial m = in->materials[in->tri_material[t->prim]];
   R_(Rgba) out = R_(base_points)(t, &m, px, py, in);
   if (m.model != ST_MODEL_PHONG) return out;

@@ -86,6 +86,9 @@ typedef struct {
   st_u32 skip_first, skip_count; /* source triangles left out of the pass */
   st_u32 keep_first, keep_count; /* with keep_count > 0, only these source triangles (a mirror's
                                     coverage pass) */
+  st_i32 sample_margin;          /* sub-pixels the bounding boxes reach past the pixel centres:
+                                    128 (half a pixel) for the multisample raster, which tests
+                                    sample positions up to 8/16 pixel off the centre; else 0 */
 } StSetupParams;
 
 /* Material as the kernels see it: straight linear colour. */
@@ -205,6 +208,9 @@ typedef struct {
   st_i32 env_width, env_height;
   float env_intensity;
   st_i32 image_width, image_height; /* the view's image: where mirror reflections are read */
+  float shade_dx, shade_dy;         /* shading happens this far (pixels) from the point rasterized:
+                                       a sample's frame under multisample shading shades at the
+                                       pixel's centre (−s/16 of sample s), else 0 */
 } StShadeParams;
 
 /* Planar mirrors in a view's shading: per source triangle its mirror's index (ST_NONE for none);

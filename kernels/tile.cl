@@ -25,18 +25,48 @@ typedef struct {
   int j0, j1;
 } TileCover;
 
-inline int tile_cover(__global const StSetupTri* t, int tx0, int ty0, TileCover* c) {
+/* Per edge: (F − bias) − 256·K, the remainder of the edge's value at pixel (0, 0) in sub-pixels
+ * that K's floor dropped (setup.cl), in [0, 256). The vertices come back from the record: vertex 0
+ * is (ox, oy)·256, exact in float, and edge e goes from vertex e by (dx, dy) = (−B, A). */
+inline void edge_remainders(__global const StSetupTri* t, int* rem) {
+  long X = (long)(t->ox * 256.0f), Y = (long)(t->oy * 256.0f);
+  for (int e = 0; e < 3; ++e) {
+    long dy = t->A[e], dx = -(long)t->B[e];
+    long bias = (dy > 0 || (dy == 0 && dx < 0)) ? 0 : 1;
+    rem[e] = (int)((dy * (128 - X) - dx * (128 - Y) - bias) - 256 * t->K[e]);
+    X += dx;
+    Y += dy;
+  }
+}
+
+/* What an edge's per-pixel value K + A·i + B·j gains at the sample (sx, sy) sixteenths of a pixel
+ * off the centres: ⌊(rem + 16·(A·sx + B·sy)) / 256⌋, exact (the sample lies on the 1/256 grid).
+ * 0 when A = B = 0 (an edge tile_cover dropped as containing the tile). */
+inline int edge_sample_step(long A, long B, int rem, int sx, int sy) {
+  return (int)(((long)rem + 16 * (A * sx + B * sy)) >> 8);
+}
+
+/* tile_cover, for the multisample raster and its reference. With `all_samples` (raster_exact_ms),
+ * an edge is kept or dropped against every sample position around the centres: up to 8/16 pixel
+ * off, so its value there is within (|A| + |B|)/2 + 1 of the centre's. With a sample (sx, sy)
+ * sixteenths of a pixel off instead (the fragment lists of one sample, Renderer::fragments), the
+ * cover is that sample's, exactly. tile_cover is (0, 0, 0). */
+inline int tile_cover_at(__global const StSetupTri* t, int tx0, int ty0, TileCover* c, int all_samples, int sx,
+                         int sy) {
   int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
   c->j0 = max(t->bbox[1] - ty0, 0);
   c->j1 = min(t->bbox[3] - ty0, ST_TILE - 1);
   if (x0 > x1 || c->j0 > c->j1) return 0;
   c->colmask = (LANES16 >= x0) & (LANES16 <= x1);
   long rows = c->j1 - c->j0;
+  int rem[3] = {0, 0, 0};
+  if (sx | sy) edge_remainders(t, rem);
   for (int e = 0; e < 3; ++e) {
     long A = t->A[e], B = t->B[e];
-    long k = t->K[e] + A * tx0 + B * (ty0 + c->j0);
-    long kmin = k + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows;
-    long kmax = k + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows;
+    long k = t->K[e] + A * tx0 + B * (ty0 + c->j0) + ((sx | sy) ? edge_sample_step(A, B, rem[e], sx, sy) : 0);
+    long slack = all_samples ? ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1 : 0;
+    long kmin = k + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows - slack;
+    long kmax = k + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows + slack;
     if (kmax < 0) return 0;
     if (kmin >= 0) {
       c->ea[e] = (int16)0;
@@ -51,6 +81,10 @@ inline int tile_cover(__global const StSetupTri* t, int tx0, int ty0, TileCover*
   return 1;
 }
 
+inline int tile_cover(__global const StSetupTri* t, int tx0, int ty0, TileCover* c) {
+  return tile_cover_at(t, tx0, ty0, c, 0, 0, 0);
+}
+
 /* Coverage mask of the next row (all ones where covered); advances to the row below. */
 inline int16 cover_row(TileCover* c) {
   int16 m = c->colmask & ((int16)c->erow[0] + c->ea[0] >= 0) & ((int16)c->erow[1] + c->ea[1] >= 0) &
@@ -61,17 +95,20 @@ inline int16 cover_row(TileCover* c) {
   return m;
 }
 
-/* Window depth of one tile row for the lanes' pixel centres. */
-inline float16 depth_row(__global const StSetupTri* t, float16 zcol, int py) {
-  float16 z = zcol + t->zy * (((float)py + 0.5f) - t->oy);
+/* Window depth of one tile row for the lanes' pixel centres, moved down by dy pixels (a sample's;
+ * + 0 keeps the centre's bits). */
+inline float16 depth_row_at(__global const StSetupTri* t, float16 zcol, int py, float dy) {
+  float16 z = zcol + t->zy * ((((float)py + 0.5f) + dy) - t->oy);
   return select((float16)0.0f, fmin(z, 1.0f), isgreater(z, 0.0f));
 }
+inline float16 depth_row(__global const StSetupTri* t, float16 zcol, int py) { return depth_row_at(t, zcol, py, 0.0f); }
 
-/* z0 + zx·(x − ox) for the tile's 16 pixel-centre columns. */
-inline float16 depth_columns(__global const StSetupTri* t, int tx0) {
-  float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+/* z0 + zx·(x − ox) for the tile's 16 pixel-centre columns, moved right by dx pixels. */
+inline float16 depth_columns_at(__global const StSetupTri* t, int tx0, float dx) {
+  float16 px = (convert_float16((int16)tx0 + LANES16) + 0.5f) + dx;
   return t->z0 + t->zx * (px - t->ox);
 }
+inline float16 depth_columns(__global const StSetupTri* t, int tx0) { return depth_columns_at(t, tx0, 0.0f); }
 
 /* Per tile: fragments, the largest per-pixel count, pixels with a fragment (ST_TS_*). Lanes
  * outside the image never count (the bounding boxes are clamped to it). */
@@ -167,6 +204,7 @@ typedef struct {
   __global const uint* bins;
   uint b, end; /* the next bin entry, the tile's last */
   int tx0, ty0;
+  int sx, sy; /* a sample's offset in sixteenths of a pixel (bin_walk_sample), else 0 */
 } BinWalk;
 
 inline BinWalk bin_walk(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
@@ -178,6 +216,18 @@ inline BinWalk bin_walk(__global const StSetupTri* tris, __global const uint* bi
   w.end = tile_start[tile + 1];
   w.tx0 = tx0;
   w.ty0 = ty0;
+  w.sx = w.sy = 0;
+  return w;
+}
+
+/* The walk of one sample's coverage and depth (sx, sy sixteenths of a pixel off the centres; the
+ * colour stays the centre's): the fragment lists of a multisample frame's reference. Its rows'
+ * depths are depth_row_at(t, w.zcol, y, w.sy / 16). */
+inline BinWalk bin_walk_sample(__global const StSetupTri* tris, __global const uint* bins,
+                               __global const uint* tile_start, uint tile, int tx0, int ty0, int sx, int sy) {
+  BinWalk w = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  w.sx = sx;
+  w.sy = sy;
   return w;
 }
 
@@ -185,8 +235,8 @@ inline int next_covering(BinWalk* w) {
   while (w->b < w->end) {
     w->ti = w->bins[w->b++];
     w->t = w->tris + w->ti;
-    if (tile_cover(w->t, w->tx0, w->ty0, &w->c)) {
-      w->zcol = depth_columns(w->t, w->tx0);
+    if (tile_cover_at(w->t, w->tx0, w->ty0, &w->c, 0, w->sx, w->sy)) {
+      w->zcol = depth_columns_at(w->t, w->tx0, (float)w->sx / 16.0f);
       return 1;
     }
   }
@@ -271,7 +321,7 @@ inline float16 alpha_row(__global const StSetupTri* t, const StMaterial* mt, flo
                          const ShadeInputs* in) {
   if (mt->texture == ST_NONE)
     return (float16)(mt->alpha_cutoff >= 0.0f ? (mt->a >= mt->alpha_cutoff ? 1.0f : 0.0f) : mt->a);
-  return base_points16(t, mt, px, (float16)py, in).a;
+  return base_points16(t, mt, px + in->params.shade_dx, (float16)(py + in->params.shade_dy), in).a; /* as shade_points */
 }
 
 /* Whether pack_and_shade may take the triangle. */

@@ -1,8 +1,10 @@
-// Anti-aliasing (RenderOptions::samples): every method rendered once per sample position and
-// averaged. The patterns are the standard ones; an edge pixel takes the fraction of its samples
-// a triangle covers; the resolve is exactly the average of the per-sample frames, for every
-// method, with mirrors and environment maps; the exact methods match the exact reference at the
-// same samples; 4 samples against the 16× supersampled reference is within a stated bound.
+// Anti-aliasing (RenderOptions::samples). The patterns are the standard ones; an edge pixel takes
+// the fraction of its samples a triangle covers. Sample shading: the resolve is exactly the
+// average of the per-sample frames, for every method, with mirrors and environment maps.
+// Multisample (the default): abuffer's one pass shades once per pixel and matches the multisample
+// reference, the per-sample methods shade at the centre too; the exact methods match the exact
+// reference at the same samples; 4 samples against the 16× supersampled reference is within a
+// stated bound.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,6 +12,7 @@
 #include <random>
 #include <set>
 
+#include "generated_scenes.hpp"
 #include "strata/error.hpp"
 #include "strata/reference.hpp"
 #include "test_support.hpp"
@@ -115,6 +118,11 @@ TEST(AntiAlias, OtherSampleCountsAreRefused) {
   o.read_nearest_keys = true;
   EXPECT_NE(test::error_message([&] { r.render(o); }).find("read_nearest_keys"), std::string::npos);
   o.read_nearest_keys = false;
+  EXPECT_NE(test::error_message([&] { r.fragments(o); }).find("one sample at a time"), std::string::npos);
+  o.sample = 4;
+  EXPECT_NE(test::error_message([&] { r.fragments(o); }).find("RenderOptions::sample must be in 0..3, got 4"),
+            std::string::npos);
+  o.sample_shading = true;
   EXPECT_NE(test::error_message([&] { r.fragments(o); }).find("one sample position at a time"), std::string::npos);
 }
 
@@ -187,7 +195,9 @@ TEST(AntiAlias, TheResolveIsTheAverageOfTheSampleFramesForEveryMethod) {
     RenderOptions o;
     o.method = m.method;
     o.samples = 4;
+    o.sample_shading = true;
     Frame f = r.render(o);
+    EXPECT_FALSE(f.stats.multisample_pass) << m.name;
     std::vector<Image> per_sample;
     uint64_t fragments = 0;
     uint32_t passes = 0;
@@ -277,8 +287,19 @@ TEST(AntiAlias, TheSampleSumIsCountedInDeviceMemory) {
   o.method = Method::abuffer;
   const uint64_t one = r.render(o).stats.device_bytes;
   o.samples = 4;
+  o.sample_shading = true;
   const uint64_t four = r.render(o).stats.device_bytes;
   EXPECT_EQ(four - one, 16u * 16u * 16u) << "16 × 16 pixels of float4";
+  // abuffer's one multisample pass resolves in the kernel: no sum, and no other buffer
+  Context ctx2;
+  Renderer r2(ctx2, rect.scene);
+  o.samples = 1;
+  o.sample_shading = false;
+  const uint64_t one2 = r2.render(o).stats.device_bytes;
+  o.samples = 4;
+  Frame f = r2.render(o);
+  EXPECT_TRUE(f.stats.multisample_pass);
+  EXPECT_EQ(f.stats.device_bytes, one2);
 }
 
 // Mirrors and environment maps go through the same path: each sample's frame, reflections
@@ -296,6 +317,7 @@ TEST(AntiAlias, MirrorsAndEnvironmentMapsPerSample) {
       o.width = 160;
       o.height = 120;
       o.samples = 4;
+      o.sample_shading = true;
       Frame f = r.render(o);
       std::vector<Image> per_sample;
       for (int k = 0; k < 4; ++k) per_sample.push_back(r.render(at_sample(s, o, 4, k)).image);
@@ -312,6 +334,7 @@ TEST(AntiAlias, MirrorsAndEnvironmentMapsPerSample) {
     o.method = Method::opaque;
     o.stencil = false;
     o.samples = 4;
+    o.sample_shading = true;
     Frame f = r.render(o);
     std::vector<Image> per_sample;
     for (int k = 0; k < 4; ++k) per_sample.push_back(r.render(at_sample(s, o, 4, k)).image);
@@ -354,8 +377,9 @@ TEST(AntiAlias, MirrorsAndEnvironmentMapsPerSample) {
   EXPECT_LE(over_smooth * 20, over_aliased);
 }
 
-// The demo scene at 4 samples against its 16-sample exact reference, and at 1 sample for
-// comparison. Bound: docs/rasterization.md §8.
+// The demo scene against its 16× supersampled reference (every sample shaded at its own
+// position: the image's ground truth), at 1 sample, 4 samples multisample (the default: shaded
+// once per pixel) and 4 samples with sample shading. Bound: docs/rasterization.md §8.
 TEST(AntiAlias, FourSamplesAgainstTheSupersampledReference) {
   Scene s = default_scene();
   Renderer r(test::context(), s);
@@ -366,17 +390,148 @@ TEST(AntiAlias, FourSamplesAgainstTheSupersampledReference) {
   o.height = 192;
   RenderOptions ss = o;
   ss.samples = 16;
+  ss.sample_shading = true;
   const Image reference = exact_reference(r, ss);
   ImageError e1 = image_error(r.render(o).image, reference);
   o.samples = 4;
-  ImageError e4 = image_error(r.render(o).image, reference);
-  std::printf("[ aa ] demo 256x192 abuffer vs the 16-sample reference: 1 sample RMSE %.5f max %.3f over-1/255 %.4f; "
-              "4 samples RMSE %.5f max %.3f over-1/255 %.4f\n",
-              e1.rmse, e1.max_abs, e1.over_1_255, e4.rmse, e4.max_abs, e4.over_1_255);
+  Frame ms = r.render(o);
+  EXPECT_TRUE(ms.stats.multisample_pass);
+  ImageError e4 = image_error(ms.image, reference);
+  o.sample_shading = true;
+  ImageError e4s = image_error(r.render(o).image, reference);
+  std::printf("[ aa ] demo 256x192 abuffer vs the 16× supersampled reference: 1 sample RMSE %.5f max %.3f "
+              "over-1/255 %.4f; 4 samples multisample RMSE %.5f max %.3f over-1/255 %.4f; 4 samples sample "
+              "shading RMSE %.5f max %.3f over-1/255 %.4f\n",
+              e1.rmse, e1.max_abs, e1.over_1_255, e4.rmse, e4.max_abs, e4.over_1_255, e4s.rmse, e4s.max_abs,
+              e4s.over_1_255);
   RecordProperty("rmse_1_sample", std::to_string(e1.rmse));
   RecordProperty("rmse_4_samples", std::to_string(e4.rmse));
+  RecordProperty("rmse_4_samples_sample_shading", std::to_string(e4s.rmse));
   EXPECT_LE(e4.rmse, 0.5 * e1.rmse);
   EXPECT_LE(e4.rmse, kFourSampleRmseBound);
+  EXPECT_LE(e4s.rmse, kFourSampleRmseBound);
+}
+
+// abuffer's one multisample pass (kernels/methods/abuffer.cl raster_exact_ms): one pass, each
+// fragment (a triangle's pixel with a covered sample) shaded once, each sample composited
+// exactly — the multisample reference's image (the fragments of each sample at its position,
+// coloured at the centre: composite_exact per sample, averaged) at 2, 4, 8 and 16 samples, in the
+// plain and the tint program; and, for unlit materials (the colour is the same at any point),
+// the sample-shading frame's too.
+TEST(AntiAlias, MultisampleIsOnePassShadedOncePerPixelAndExactPerSample) {
+  Scene s = test::transparent_triangles(11, 220, 30, 160, 120);
+  Renderer r(test::context(), s);
+  RenderOptions one;
+  one.method = Method::abuffer;
+  const Frame single = r.render(one);
+  for (int n : {2, 4, 8, 16}) {
+    RenderOptions o = one;
+    o.samples = n;
+    Frame f = r.render(o);
+    EXPECT_TRUE(f.stats.multisample_pass) << n;
+    EXPECT_FALSE(f.stats.multisample_fallback) << n;
+    EXPECT_EQ(f.stats.passes, 1u) << n;
+    EXPECT_EQ(f.stats.samples, n);
+    // shaded once: at least the centres' fragments, far fewer than a render per sample
+    EXPECT_GE(f.stats.fragments, single.stats.fragments) << n;
+    EXPECT_LT(f.stats.fragments, single.stats.fragments * 3 / 2) << n;
+    const ImageError e = image_error(f.image, exact_reference(r, o));
+    EXPECT_LE(e.max_abs, kExactTolerance) << n << " samples";
+    RenderOptions ps = o;
+    ps.sample_shading = true;
+    Frame per = r.render(ps);
+    EXPECT_FALSE(per.stats.multisample_pass);
+    // unlit, so the same image, but for samples within 1/512 pixel of an edge: sample shading moves
+    // the geometry by the sample's offset before snapping it (docs/rasterization.md §3), so such a
+    // sample may fall on the other side — a pixel changes by at most that sample's share, 1/n
+    const ImageError ep = image_error(f.image, per.image);
+    EXPECT_LE(ep.over_1_255, 0.002) << n;
+    EXPECT_LE(ep.max_abs, 1.0 / n + 1e-6) << n;
+    if (n == 4) {  // the same frame twice: the same bits
+      EXPECT_TRUE(test::same_bits(f.image, r.render(o).image));
+    }
+  }
+  Scene tinted = s;
+  for (size_t m = 0; m < tinted.materials.size(); m += 2) tinted.materials[m].transmittance = {1.0f, 0.4f, 0.2f};
+  Renderer rt(test::context(), tinted);
+  RenderOptions o = one;
+  o.samples = 4;
+  Frame f = rt.render(o);
+  EXPECT_TRUE(f.stats.multisample_pass);
+  EXPECT_LE(image_error(f.image, exact_reference(rt, o)).max_abs, kExactTolerance) << "tinted";
+}
+
+// Shading once per pixel: a shaded (Phong, textured) scene's multisample frame is the multisample
+// reference's, and differs from sample shading only by where it shades; the per-sample methods
+// (peel: a frame per sample position, shaded at the pixel's centre) give the same image.
+TEST(AntiAlias, MultisampleShadesAtThePixelCentreInEveryMethod) {
+  Scene s = bench::foliage_scene(24, 160, 120);
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.method = Method::abuffer;
+  o.samples = 4;
+  Frame f = r.render(o);
+  ASSERT_TRUE(f.stats.multisample_pass);
+  const Image reference = exact_reference(r, o);
+  const ImageError e = image_error(f.image, reference);
+  EXPECT_LE(e.max_abs, kExactTolerance);
+  RenderOptions peel = o;
+  peel.method = Method::peel;
+  Frame fp = r.render(peel);
+  EXPECT_FALSE(fp.stats.multisample_pass);
+  // peel's frames move the geometry by each sample's offset before snapping it to 1/256 pixel, so
+  // a sample within 1/512 pixel of an edge may fall on the other side (docs/rasterization.md §3):
+  // a few pixels, each by at most one sample's share; elsewhere only float rounding
+  const ImageError ep = image_error(fp.image, reference);
+  std::printf("[ aa ] foliage 160x120, 4 samples: abuffer multisample vs its reference max abs %.3g; peel (a frame "
+              "per sample, shaded at the centre) RMSE %.2g, %.4f%% of pixels over 1/255\n",
+              e.max_abs, ep.rmse, 100 * ep.over_1_255);
+  EXPECT_LE(ep.over_1_255, 0.002);
+  EXPECT_LE(ep.rmse, 0.002);
+  RenderOptions ps = o;
+  ps.sample_shading = true;
+  const ImageError es = image_error(r.render(ps).image, f.image);
+  EXPECT_GT(es.max_abs, 0.0) << "shading at the samples' own positions moves the textures and highlights";
+}
+
+// A tile of more than 256 triangles: raster_exact_ms leaves it to the fragment lists, composited
+// one sample at a time into the image; with a budget below one such tile, the frame is rendered
+// once per sample instead. Both give the multisample reference's image.
+TEST(AntiAlias, MultisampleCrowdedTilesFromFragmentListsPerSample) {
+  std::mt19937 rng(29);
+  Scene s = test::crowded_tile(300, rng);
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.method = Method::abuffer;
+  o.samples = 4;
+  Frame f = r.render(o);
+  EXPECT_TRUE(f.stats.multisample_pass);
+  EXPECT_FALSE(f.stats.multisample_fallback);
+  EXPECT_EQ(f.stats.passes, 1u + 2u * 4u) << "the one pass, then count and composite per sample";
+  EXPECT_GT(f.stats.fragment_bytes, 0u);
+  const Image reference = exact_reference(r, o);
+  EXPECT_LE(image_error(f.image, reference).max_abs, kExactTolerance);
+  o.memory_budget = 24;  // one fragment: below the crowded tile's
+  Frame g = r.render(o);
+  EXPECT_FALSE(g.stats.multisample_pass);
+  EXPECT_TRUE(g.stats.multisample_fallback);
+  EXPECT_LE(image_error(g.image, reference).max_abs, kExactTolerance);
+}
+
+// A frame that renders mirror reflections reads them per sample: abuffer takes the per-sample
+// path there (a pass per sample position, shaded at the centre), and with mirrors off, the one
+// pass again.
+TEST(AntiAlias, MirrorsTakeThePerSamplePath) {
+  Scene s = test::mirror_scene(160, 120);
+  Renderer r(test::context(), s);
+  RenderOptions o;
+  o.method = Method::abuffer;
+  o.samples = 4;
+  Frame f = r.render(o);
+  EXPECT_FALSE(f.stats.multisample_pass);
+  EXPECT_GT(f.stats.reflection_passes, 0u);
+  o.mirrors = false;
+  EXPECT_TRUE(r.render(o).stats.multisample_pass);
 }
 
 }  // namespace

@@ -176,4 +176,23 @@ inline Scene transparent_triangles(uint32_t seed, int count, int duplicates, int
   return s;
 }
 
+// A 64×32 scene with `tiny` small transparent triangles (a few pixels each) crowded into one
+// tile: from x = -3 (the first tile: columns ~5–13, rows ~3–9) or x = `at`, 7.7 pixels a unit
+// to the right.
+inline Scene crowded_tile(int tiny, std::mt19937& rng, float at = -3.0f) {
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<Vec3> pos;
+  for (int t = 0; t < tiny; ++t) {
+    Vec3 o{at + 0.4f * u(rng), 1.0f + 0.4f * u(rng), -0.3f + 0.6f * u(rng)};
+    pos.insert(pos.end(), {o, {o.x + 0.3f, o.y, o.z + 0.05f}, {o.x, o.y + 0.3f, o.z - 0.05f}});
+  }
+  Scene s = triangle_scene(pos, 64, 32);
+  s.camera.eye = {0, 0, 5};
+  s.camera.near = 0.5f;
+  s.camera.far = 20;
+  s.background = {0.2f, 0.3f, 0.4f, 1};
+  random_unlit_materials(s, rng, 0.02f, 0.06f);
+  return s;
+}
+
 }  // namespace strata::test

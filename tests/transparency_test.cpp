@@ -511,25 +511,6 @@ TEST(Painter, ConvexTwoPassIsExactForConvexObjects) {
   EXPECT_GT(e.max_abs, 0.02);
 }
 
-// A 64×32 scene with `tiny` small transparent triangles (a few pixels each) crowded into one
-// tile: from x = -3 (the first tile: columns ~5–13, rows ~3–9) or x = `at`, 7.7 pixels a unit
-// to the right.
-Scene crowded_tile(int tiny, std::mt19937& rng, float at = -3.0f) {
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  std::vector<Vec3> pos;
-  for (int t = 0; t < tiny; ++t) {
-    Vec3 o{at + 0.4f * u(rng), 1.0f + 0.4f * u(rng), -0.3f + 0.6f * u(rng)};
-    pos.insert(pos.end(), {o, {o.x + 0.3f, o.y, o.z + 0.05f}, {o.x, o.y + 0.3f, o.z - 0.05f}});
-  }
-  Scene s = test::triangle_scene(pos, 64, 32);
-  s.camera.eye = {0, 0, 5};
-  s.camera.near = 0.5f;
-  s.camera.far = 20;
-  s.background = {0.2f, 0.3f, 0.4f, 1};
-  test::random_unlit_materials(s, rng, 0.02f, 0.06f);
-  return s;
-}
-
 TEST(ABuffer, StoresNoFragmentsUnlessATileHoldsMoreThanItSorts) {
   // up to 256 triangles a tile: one pass, composited in registers, no fragment storage
   Scene s = test::transparent_triangles(8, 300, 10, 200, 150);
@@ -549,7 +530,7 @@ TEST(ABuffer, StoresNoFragmentsUnlessATileHoldsMoreThanItSorts) {
 
 TEST(ABuffer, ACrowdedTileGoesToFragmentListsSizedByTheLargestTileAndTheBudget) {
   std::mt19937 rng(23);
-  Scene s = crowded_tile(300, rng);
+  Scene s = test::crowded_tile(300, rng);
   Renderer r(test::context(), s);
   Frame lists = r.render({.method = Method::abuffer});
   EXPECT_EQ(lists.stats.passes, 3u) << "the register pass finds the crowded tile; count, fill";
@@ -592,7 +573,7 @@ TEST(ABuffer, TileOrderFallbacksAreExact) {
   const int planes = 100, w = 64, h = 32;  // 4 × 2 tiles
   for (int tiny : {0, 300}) {
     std::mt19937 rng(17);
-    Scene s = crowded_tile(tiny, rng, 0.1f);  // x 0.1–0.8: columns ~33–38, the fan's tile
+    Scene s = test::crowded_tile(tiny, rng, 0.1f);  // x 0.1–0.8: columns ~33–38, the fan's tile
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     std::vector<int> order(planes);
     for (int i = 0; i < planes; ++i) order[size_t(i)] = i;

@@ -25,6 +25,9 @@ class RenderingMethod {
   virtual void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) = 0;
   // The scene's geometry changed: drop what prepare() built from it.
   virtual void geometry_changed() {}
+  // Whether render() takes a multisample view (Pipeline::Sampling::multisample) in one pass;
+  // the others are run once per sample position.
+  virtual bool multisample() const { return false; }
 };
 
 // What the registry knows of a method before making one.

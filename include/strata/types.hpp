@@ -162,13 +162,25 @@ struct RenderOptions {
   // false leaves the image in device memory only (Frame::image gets its size and no texels;
   // Renderer::device_image() in strata/opencl.hpp hands it out as a cl_mem).
   bool read_back = true;
-  // Anti-aliasing: the frame is rendered once per sample position (sample_positions,
-  // strata/renderer.hpp: the standard Direct3D/Vulkan patterns) with the view-projection offset by
-  // that sub-pixel amount — mirrors' reflected views included — and the sample images'
-  // premultiplied RGBA averaged in sample order (a box filter). Every method, per sample: the
-  // exact methods stay exact per sample. 1, 2, 4, 8 or 16; anything else is refused (BadInput).
-  // With more than one sample, read_nearest_keys is refused (the keys are per sample).
+  // Anti-aliasing: 1, 2, 4, 8 or 16 sample positions a pixel (sample_positions,
+  // strata/renderer.hpp: the standard Direct3D/Vulkan patterns), anything else refused (BadInput).
+  // Coverage and depth are per sample and each sample is composited on its own (the exact methods
+  // stay exact per sample); the samples' premultiplied RGBA is averaged in sample order (a box
+  // filter). With more than one sample, read_nearest_keys is refused (the keys are per sample).
+  //  - multisample (sample_shading false, the default): each fragment is shaded once, at its
+  //    pixel's centre. abuffer does it in one pass (kernels/methods/abuffer.cl raster_exact_ms);
+  //    the other methods, and an abuffer frame that renders mirror reflections (read per sample)
+  //    or whose crowded tiles exceed memory_budget, render the frame once per sample position,
+  //    shading at the centre.
+  //  - sample_shading true: every sample is shaded at its own position, the frame rendered once
+  //    per sample position with the view-projection offset by that sub-pixel amount (mirrors'
+  //    reflected views included).
   int samples = 1;
+  bool sample_shading = false;
+  // Renderer::fragments of a multisample frame (samples > 1, sample_shading false): the sample
+  // (0 … samples − 1) whose fragments are listed — coverage and depth at that sample position,
+  // the colour shaded at the pixel's centre, as abuffer composites it. Ignored by render().
+  int sample = -1;
 };
 
 struct StageTiming {
@@ -182,12 +194,19 @@ struct FrameStats {
   std::string device;
   int width = 0;
   int height = 0;
-  // RenderOptions::samples. With more than one, every count below is summed over the sample
-  // renders (setup_triangles, clipped, culled, degenerate, nan, bin_entries, fragments, passes,
-  // layers, reflection_passes: the work done), the maxima are over them (max_depth_complexity,
-  // reflection_levels, tile_slots, fragment_bytes), mean_depth_complexity is over every sample's
-  // covered pixels, and `triangles` is the scene's.
+  // RenderOptions::samples. With more than one rendered once per sample position, every count
+  // below is summed over the sample renders (setup_triangles, clipped, culled, degenerate, nan,
+  // bin_entries, fragments, passes, layers, reflection_passes: the work done), the maxima are over
+  // them (max_depth_complexity, reflection_levels, tile_slots, fragment_bytes),
+  // mean_depth_complexity is over every sample's covered pixels, and `triangles` is the scene's.
+  // A one-pass multisample frame (multisample_pass) counts as one render: a fragment is a
+  // triangle's pixel with a covered sample, shaded once (a tile of more than 256 triangles,
+  // composited from fragment lists per sample: its fragments at the last sample).
+  // multisample_fallback: one such tile exceeded memory_budget, and the frame was rendered once
+  // per sample (its time includes the pass given up).
   int samples = 1;
+  bool multisample_pass = false;
+  bool multisample_fallback = false;
   uint32_t triangles = 0;        // source triangles
   uint32_t setup_triangles = 0;  // after clipping and rejection
   uint32_t clipped = 0;          // source triangles that needed clipping

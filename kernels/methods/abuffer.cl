@@ -117,14 +117,15 @@ inline uint ordered_bits(float f) {
  * order. Returns 0 when there are more than ST_TILE_SORT_MAX. The order only decides which lanes
  * composite in the fast path: every order gives the same bits. */
 inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global const uint* bins,
-                     __global const uint* tile_start, uint tile, int tx0, int ty0, const ShadeInputs* in) {
+                     __global const uint* tile_start, uint tile, int tx0, int ty0, const ShadeInputs* in,
+                     int samples) {
   ulong keys[ST_TILE_SORT_MAX], tmp[ST_TILE_SORT_MAX]; /* ordered depth << 32 | entry */
   uint n = 0;
   for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
     uint ti = bins[b];
     __global const StSetupTri* t = tris + ti;
     TileCover cv;
-    if (!tile_cover(t, tx0, ty0, &cv)) continue;
+    if (!tile_cover_at(t, tx0, ty0, &cv, samples, 0, 0)) continue;
     if (n == ST_TILE_SORT_MAX) return 0;
     uint a = n++;
     keep_triangle(st, a, t, ti, &cv, tx0, in);
@@ -391,8 +392,25 @@ __attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __gl
   return acc;
 }
 
-/* The lanes of the segment that saw a fragment out of order, each composited again on its own
- * (set by select, not through a pointer: the state stays in registers). */
+/* Lane i of the segment's state set to a lane composited on its own (by select, not through a
+ * pointer: the state stays in registers). */
+inline void segment_set_lane(Segment* s, int i, float4 acc, Transmit T) {
+  XI at = XLANES == (XI)i;
+  s->ar = select(s->ar, (XF)acc.x, at);
+  s->ag = select(s->ag, (XF)acc.y, at);
+  s->ab = select(s->ab, (XF)acc.z, at);
+  s->aa = select(s->aa, (XF)acc.w, at);
+#if ST_TINT
+  s->sr = select(s->sr, (XF)T.x, at);
+  s->sg = select(s->sg, (XF)T.y, at);
+  s->sb = select(s->sb, (XF)T.z, at);
+  s->tr = select(s->tr, (XF)T.w, at);
+#else
+  s->tr = select(s->tr, (XF)T, at);
+#endif
+}
+
+/* The lanes of the segment that saw a fragment out of order, each composited again on its own. */
 inline void segment_resort(Segment* s, const SortedTile* st, __global const StSetupTri* tris, int j, int xo, XF px,
                            float py, const ShadeInputs* in) {
   XI bad = s->bad;
@@ -400,34 +418,35 @@ inline void segment_resort(Segment* s, const SortedTile* st, __global const StSe
     if (((int*)&bad)[i] == 0) continue;
     Transmit T;
     float4 acc = lane_resorted(i, st, tris, j, xo, px, py, in, &T);
-    XI at = XLANES == (XI)i;
-    s->ar = select(s->ar, (XF)acc.x, at);
-    s->ag = select(s->ag, (XF)acc.y, at);
-    s->ab = select(s->ab, (XF)acc.z, at);
-    s->aa = select(s->aa, (XF)acc.w, at);
-#if ST_TINT
-    s->sr = select(s->sr, (XF)T.x, at);
-    s->sg = select(s->sg, (XF)T.y, at);
-    s->sb = select(s->sb, (XF)T.z, at);
-    s->tr = select(s->tr, (XF)T.w, at);
-#else
-    s->tr = select(s->tr, (XF)T, at);
-#endif
+    segment_set_lane(s, i, acc, T);
   }
 }
 
-/* The segment over the background, into the image (pixels p … within the image's width). */
-inline void segment_write(const Segment* s, float4 background, __global float4* image, size_t p, int lanes_in_image) {
+/* The segment over the background: its premultiplied colour. */
+typedef struct {
+  XF r, g, b, a;
+} SegmentColour;
+
+inline SegmentColour segment_over(const Segment* s, float4 background) {
   XF T = s->tr;
+  SegmentColour c;
 #if ST_TINT
-  XF r = s->ar + s->sr * background.x, g = s->ag + s->sg * background.y, b = s->ab + s->sb * background.z,
-     a = s->aa + T * background.w;
+  c.r = s->ar + s->sr * background.x;
+  c.g = s->ag + s->sg * background.y;
+  c.b = s->ab + s->sb * background.z;
 #else
-  XF r = s->ar + T * background.x, g = s->ag + T * background.y, b = s->ab + T * background.z,
-     a = s->aa + T * background.w;
+  c.r = s->ar + T * background.x;
+  c.g = s->ag + T * background.y;
+  c.b = s->ab + T * background.z;
 #endif
+  c.a = s->aa + T * background.w;
+  return c;
+}
+
+/* A segment's colour into the image (pixels p … within the image's width). */
+inline void colour_write(SegmentColour c, __global float4* image, size_t p, int lanes_in_image) {
   for (int i = 0; i < ST_ROW_W && i < lanes_in_image; ++i)
-    image[p + i] = (float4)(((float*)&r)[i], ((float*)&g)[i], ((float*)&b)[i], ((float*)&a)[i]);
+    image[p + i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
 }
 
 __kernel void raster_exact(__global const StSetupTri* tris, __global const uint* bins,
@@ -440,7 +459,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
   ShadeInputs sin_ = SHADE_INPUTS_INIT;
   const ShadeInputs* in = &sin_;
   SortedTile st;
-  if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in)) {
+  if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in, 0)) {
     ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = ts[ST_TS_MAX_T] = 0; /* the count pass's */
     ts[ST_TS_WON] = 1;
     return;
@@ -464,7 +483,227 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     segment_finish(&s);
     ((XI*)&cnt[j])[seg % X_SEGMENTS] = s.count;
     if (X_(any_lane)(s.bad)) segment_resort(&s, &st, tris, j, xo, px, py, in);
-    if (ty0 + j < height) segment_write(&s, background, image, (size_t)(ty0 + j) * width + tx0 + xo, width - tx0 - xo);
+    if (ty0 + j < height)
+      colour_write(segment_over(&s, background), image, (size_t)(ty0 + j) * width + tx0 + xo, width - tx0 - xo);
+  }
+  write_coverage_stats(cnt, ts);
+  ts[ST_TS_WON] = 0;
+  ts[ST_TS_MAX_T] = 0;
+}
+
+/* ---- Multisample: coverage per sample, shading once per pixel (RenderOptions::samples without
+ * sample_shading; docs/rasterization.md §8). ----
+ *
+ * raster_exact's walk over each row segment, in two steps. First every entry of the row that
+ * covers any of a lane's samples is shaded once, at the pixel centres (the colour is cached in
+ * private memory, in the row's order); then, for each sample position in turn, the cached
+ * fragments are composited with raster_exact's operations (held back, order-checked, a lane seen
+ * out of order composited again on its own), each with its coverage at that sample and its depth
+ * there, over the background; the samples' colours are summed in sample order and times
+ * 1/samples, the resolve's operations (resolve.cl). So each sample is the exact composite of the
+ * fragments that cover it, in its own key order (Carpenter's A-buffer with the depth per sample),
+ * and each pixel is their box-filtered average. The setup records' boxes reach half a pixel past
+ * the centres (StSetupParams::sample_margin), and tile_cover_at keeps an edge against them. */
+
+/* Entry a's coverage of the segment at sample (sx, sy) sixteenths of a pixel off the centres:
+ * segment_mask's values with each edge's step to the sample (rem: tile.cl edge_remainders; an
+ * edge kept as containing the tile has zero steps, and so a zero step). */
+inline XI sample_mask(const SortedTile* st, uint a, const int* rem, int j, int xo, XI lanes, int sx, int sy) {
+  uint sp = st->span[a];
+  XI cols = (lanes >= (int)((sp >> 16) & 0xFF)) & (lanes <= (int)(sp >> 24));
+  if (st->inside[a]) return cols;
+  int d = j - (int)(sp & 0xFF);
+  XI m = cols;
+  for (int e = 0; e < 3; ++e) {
+    int step = edge_sample_step(st->ka[e][a], st->kb[e][a], rem[e], sx, sy);
+    m &= (XI)(st->ke[e][a] + st->kb[e][a] * d + st->ka[e][a] * xo + step) + st->ka[e][a] * XLANES >= 0;
+  }
+  return m;
+}
+
+/* Entry a's clamped depth at the lanes' sample points (px, py): segment_fragment's. */
+inline XF sample_depth(__global const StSetupTri* t, XF px, float py) {
+  XF z = (t->z0 + t->zx * (px - t->ox)) + t->zy * (py - t->oy);
+  return select((XF)0.0f, fmin(z, 1.0f), isgreater(z, 0.0f));
+}
+
+/* The colours shaded once for a segment: per cached fragment its entry and premultiplied colour
+ * (and, tinted, transmittance), in the row's order. */
+typedef struct {
+  uchar entry[ST_TILE_SORT_MAX];
+  XF r[ST_TILE_SORT_MAX], g[ST_TILE_SORT_MAX], b[ST_TILE_SORT_MAX], a[ST_TILE_SORT_MAX];
+#if ST_TINT
+  XF pr[ST_TILE_SORT_MAX], pg[ST_TILE_SORT_MAX], pb[ST_TILE_SORT_MAX];
+#endif
+  uint n;
+} ShadedSegment;
+
+inline SegmentFragment cached_fragment(const ShadedSegment* c, uint k, XF z, uint id) {
+  SegmentFragment f;
+  f.z = z;
+  f.id = (XU)id;
+  f.r = c->r[k];
+  f.g = c->g[k];
+  f.b = c->b[k];
+  f.a = c->a[k];
+#if ST_TINT
+  f.pr = c->pr[k];
+  f.pg = c->pg[k];
+  f.pb = c->pb[k];
+#endif
+  return f;
+}
+
+/* lane_resorted at one sample: lane i's cached fragments that cover the sample, sorted by the
+ * key there by insertion, composited with composite_pixel's operations. */
+__attribute__((noinline)) float4 lane_resorted_sample(int i, const SortedTile* st, const int (*rem)[3],
+                                                      const ShadedSegment* c, __global const StSetupTri* tris, int j,
+                                                      int xo, XF px, float py, int sx, int sy, Transmit* T_out) {
+  const XI lanes = XLANES + xo;
+  float pz[ST_TILE_SORT_MAX];
+  uint pp[ST_TILE_SORT_MAX];
+  float4 pc[ST_TILE_SORT_MAX];
+#if ST_TINT
+  float4 pt[ST_TILE_SORT_MAX];
+#endif
+  const XF spx = px + (float)sx / 16.0f;
+  const float spy = py + (float)sy / 16.0f;
+  uint np = 0;
+  for (uint k = 0; k < c->n; ++k) {
+    uint a = c->entry[k];
+    XI m = sample_mask(st, a, rem[a], j, xo, lanes, sx, sy);
+    if (((int*)&m)[i] == 0) continue;
+    __global const StSetupTri* t = tris + st->tri[a];
+    XF zs = sample_depth(t, spx, spy);
+    float zi = ((float*)&zs)[i];
+    uint pi = key_id_of(t);
+    uint q = np++;
+    for (; q > 0 && (pz[q - 1] > zi || (pz[q - 1] == zi && pp[q - 1] > pi)); --q) {
+      pz[q] = pz[q - 1];
+      pp[q] = pp[q - 1];
+      pc[q] = pc[q - 1];
+#if ST_TINT
+      pt[q] = pt[q - 1];
+#endif
+    }
+    pz[q] = zi;
+    pp[q] = pi;
+    pc[q] = (float4)(((const float*)&c->r[k])[i], ((const float*)&c->g[k])[i], ((const float*)&c->b[k])[i],
+                     ((const float*)&c->a[k])[i]);
+#if ST_TINT
+    pt[q] = (float4)(((const float*)&c->pr[k])[i], ((const float*)&c->pg[k])[i], ((const float*)&c->pb[k])[i],
+                     1.0f - ((const float*)&c->a[k])[i]);
+#endif
+  }
+  float4 acc = (float4)(0.0f);
+  Transmit T = (Transmit)(1.0f);
+  for (uint q = 0; q < np; ++q) {
+    acc += T * pc[q];
+#if ST_TINT
+    T *= pt[q];
+#else
+    T *= 1.0f - pc[q].w;
+#endif
+  }
+  *T_out = T;
+  return acc;
+}
+
+/* raster_exact with `samples` (2 … 16) sample positions, (sample_x[k], sample_y[k]) sixteenths of
+ * a pixel off the centre. Tiles of more than ST_TILE_SORT_MAX triangles write ST_TS_WON = 1 and
+ * nothing else, as in raster_exact: the host renders such a frame once per sample instead. */
+__kernel void raster_exact_ms(__global const StSetupTri* tris, __global const uint* bins,
+                              __global const uint* tile_start, uint tiles_x, int width, int height,
+                              SHADE_INPUT_ARGS, float4 background, __global float4* image, uint samples,
+                              int16 sample_x, int16 sample_y, __global uint* tile_stats) {
+  uint tile = get_global_id(0);
+  int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
+  __global uint* ts = tile_stats + ST_TILE_STATS * tile;
+  ShadeInputs sin_ = SHADE_INPUTS_INIT;
+  const ShadeInputs* in = &sin_;
+  SortedTile st;
+  if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in, 1)) {
+    ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = ts[ST_TS_MAX_T] = 0;
+    ts[ST_TS_WON] = 1;
+    return;
+  }
+  int rem[ST_TILE_SORT_MAX][3];
+  for (uint a = 0; a < st.n; ++a) edge_remainders(tris + st.tri[a], rem[a]);
+  const float scale = 1.0f / (float)samples; /* exact: a power of two */
+  ShadedSegment c;
+  int16 cnt[ST_TILE];
+  for (int seg = 0; seg < ST_TILE * X_SEGMENTS; ++seg) {
+    const int j = seg / X_SEGMENTS, xo = (seg % X_SEGMENTS) * ST_ROW_W; /* row, first lane */
+    const XI lanes = XLANES + xo;
+    const XF px = X_CONV_FLOAT((XI)tx0 + lanes) + 0.5f;
+    const float py = (float)(ty0 + j) + 0.5f;
+    /* each entry that covers a sample of a lane, shaded once at the centres */
+    XI count = (XI)0;
+    c.n = 0;
+    for (uint q = 0; q < st.row_n[j]; ++q) {
+      uint a = st.row[j][q];
+      if (!reaches_segment(&st, a, xo)) continue;
+      XI any = (XI)0;
+      for (uint k = 0; k < samples; ++k)
+        any |= sample_mask(&st, a, rem[a], j, xo, lanes, ((const int*)&sample_x)[k], ((const int*)&sample_y)[k]);
+      if (!X_(any_lane)(any)) continue;
+      count -= any; /* a fragment is a triangle's covered pixel, shaded once */
+      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in);
+      uint k = c.n++;
+      c.entry[k] = (uchar)a;
+      c.r[k] = f.r;
+      c.g[k] = f.g;
+      c.b[k] = f.b;
+      c.a[k] = f.a;
+#if ST_TINT
+      c.pr[k] = f.pr;
+      c.pg[k] = f.pg;
+      c.pb[k] = f.pb;
+#endif
+    }
+    ((XI*)&cnt[j])[seg % X_SEGMENTS] = count;
+    /* each sample: its fragments composited in its key order, summed in sample order */
+    SegmentColour sum;
+    for (uint k = 0; k < samples; ++k) {
+      const int sx = ((const int*)&sample_x)[k], sy = ((const int*)&sample_y)[k];
+      const XF spx = px + (float)sx / 16.0f;
+      const float spy = py + (float)sy / 16.0f;
+      Segment s = segment_start();
+      for (uint q = 0; q < c.n; ++q) {
+        uint a = c.entry[q];
+        XI m = sample_mask(&st, a, rem[a], j, xo, lanes, sx, sy);
+        if (!X_(any_lane)(m)) continue;
+        __global const StSetupTri* t = tris + st.tri[a];
+        SegmentFragment f = cached_fragment(&c, q, sample_depth(t, spx, spy), key_id_of(t));
+        segment_add(&s, &f, m);
+      }
+      segment_finish(&s);
+      if (X_(any_lane)(s.bad)) {
+        XI bad = s.bad;
+        for (int i = 0; i < ST_ROW_W; ++i) {
+          if (((int*)&bad)[i] == 0) continue;
+          Transmit T;
+          float4 acc = lane_resorted_sample(i, &st, rem, &c, tris, j, xo, px, py, sx, sy, &T);
+          segment_set_lane(&s, i, acc, T);
+        }
+      }
+      SegmentColour o = segment_over(&s, background);
+      if (k == 0) {
+        sum = o;
+      } else {
+        sum.r = sum.r + o.r;
+        sum.g = sum.g + o.g;
+        sum.b = sum.b + o.b;
+        sum.a = sum.a + o.a;
+      }
+    }
+    if (ty0 + j < height) {
+      sum.r = sum.r * scale;
+      sum.g = sum.g * scale;
+      sum.b = sum.b * scale;
+      sum.a = sum.a * scale;
+      colour_write(sum, image, (size_t)(ty0 + j) * width + tx0 + xo, width - tx0 - xo);
+    }
   }
   write_coverage_stats(cnt, ts);
   ts[ST_TS_WON] = 0;
