@@ -166,6 +166,31 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   o = small;
   o.samples = 2;
   cases.push_back({"sphere-envmap/opaque-2-samples", &sphere_env, o});
+  // abuffer's one multisample pass (textures, Phong, the tint variant; tinted-glass's spheres
+  // crowd tiles past 256 triangles: their fragment lists per sample), and sample shading
+  for (const Scene* sc : {&foliage, &tinted}) {
+    o = small;
+    o.method = Method::abuffer;
+    o.samples = 4;
+    cases.push_back({std::string(sc == &foliage ? "foliage" : "tinted-glass") + "/abuffer-4-multisample", sc, o});
+  }
+  o = small;
+  o.method = Method::abuffer;
+  o.mirrors = false;
+  o.samples = 8;
+  cases.push_back({"demo/abuffer-8-multisample", &demo, o});
+  o.sample_shading = true;
+  o.samples = 2;
+  cases.push_back({"demo/abuffer-2-sample-shading", &demo, o});
+  o = small;
+  o.method = Method::wboit;
+  o.mirrors = false;
+  o.samples = 4;
+  cases.push_back({"foliage/wboit-4-samples-at-the-centre", &foliage, o});
+  o = small;
+  o.samples = 4;
+  o.sample = 2;  // a multisample frame's fragments at one sample
+  cases.push_back({"foliage/fragments-sample-2-of-4", &foliage, o, true});
 
   std::ofstream out(out_path, std::ios::binary);
   auto write = [&](const std::string& name, const std::vector<char>& b) {
