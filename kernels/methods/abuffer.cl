@@ -32,6 +32,13 @@ inline XI key_before(XF z, XU id, XF lz, XU lid) {
   return isless(z, lz) | (isequal(z, lz) & (id < lid));
 }
 
+/* An entry of a tile's sorted triangles, as the per-row lists hold it. */
+#if ST_TILE_SORT_MAX > 256
+typedef ushort TileEntry;
+#else
+typedef uchar TileEntry;
+#endif
+
 /* A tile's covering triangles as the exact pass keeps them (one work-item's private memory), in
  * bin (key-id) order a = 0 … n − 1: per edge the value at the first covered row's lane 0 and the
  * steps (0, 0, 0 for an edge containing the tile), the rows and columns, and for a material shaded
@@ -49,12 +56,10 @@ typedef struct {
 #endif
   uint order[ST_TILE_SORT_MAX];
   uint n;
-  uchar row[ST_TILE][ST_TILE_SORT_MAX]; /* per row, the entries that span it, in `order` */
+  TileEntry row[ST_TILE][ST_TILE_SORT_MAX]; /* per row, the entries that span it, in `order` */
   uint row_n[ST_TILE];
 } SortedTile;
-#if ST_TILE_SORT_MAX > 256
-#error "SortedTile::row holds entries as uchar"
-#endif
+
 
 /* Keeps triangle t (setup index ti, covering the tile as cv) as entry a of the tile. */
 inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t, uint ti, const TileCover* cv, int tx0,
@@ -140,7 +145,7 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
   for (uint q = 0; q < n; ++q) {
     uint a = (uint)sorted[q], sp = st->span[a];
     st->order[q] = a;
-    for (uint j = sp & 0xFF; j <= ((sp >> 8) & 0xFF); ++j) st->row[j][st->row_n[j]++] = (uchar)a;
+    for (uint j = sp & 0xFF; j <= ((sp >> 8) & 0xFF); ++j) st->row[j][st->row_n[j]++] = (TileEntry)a;
   }
   return 1;
 }
@@ -530,7 +535,7 @@ inline XF sample_depth(__global const StSetupTri* t, XF px, float py) {
 /* The colours shaded once for a segment: per cached fragment its entry and premultiplied colour
  * (and, tinted, transmittance), in the row's order. */
 typedef struct {
-  uchar entry[ST_TILE_SORT_MAX];
+  TileEntry entry[ST_TILE_SORT_MAX];
   XF r[ST_TILE_SORT_MAX], g[ST_TILE_SORT_MAX], b[ST_TILE_SORT_MAX], a[ST_TILE_SORT_MAX];
 #if ST_TINT
   XF pr[ST_TILE_SORT_MAX], pg[ST_TILE_SORT_MAX], pb[ST_TILE_SORT_MAX];
@@ -650,7 +655,7 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
       count -= any; /* a fragment is a triangle's covered pixel, shaded once */
       SegmentFragment f = segment_fragment(&st, a, tris, px, py, in);
       uint k = c.n++;
-      c.entry[k] = (uchar)a;
+      c.entry[k] = (TileEntry)a;
       c.r[k] = f.r;
       c.g[k] = f.g;
       c.b[k] = f.b;
