@@ -85,6 +85,19 @@ inline int tile_cover(__global const StSetupTri* t, int tx0, int ty0, TileCover*
   return tile_cover_at(t, tx0, ty0, c, 0, 0, 0);
 }
 
+/* The next row's coverage mask at a sample, each edge moved by its step there (edge_sample_step
+ * of the cover's stored steps: 0 for an edge kept as containing the tile); does not advance. */
+inline int16 cover_row_at(const TileCover* c, const int* step) {
+  return c->colmask & ((int16)(c->erow[0] + step[0]) + c->ea[0] >= 0) &
+         ((int16)(c->erow[1] + step[1]) + c->ea[1] >= 0) & ((int16)(c->erow[2] + step[2]) + c->ea[2] >= 0);
+}
+
+/* The steps of a cover's edges to the sample (sx, sy) sixteenths of a pixel off the centres
+ * (rem: edge_remainders of its triangle). */
+inline void cover_sample_steps(const TileCover* c, const int* rem, int sx, int sy, int* step) {
+  for (int e = 0; e < 3; ++e) step[e] = edge_sample_step(c->ea[e].s1, c->eb[e], rem[e], sx, sy);
+}
+
 /* Coverage mask of the next row (all ones where covered); advances to the row below. */
 inline int16 cover_row(TileCover* c) {
   int16 m = c->colmask & ((int16)c->erow[0] + c->ea[0] >= 0) & ((int16)c->erow[1] + c->ea[1] >= 0) &
@@ -205,6 +218,7 @@ typedef struct {
   uint b, end; /* the next bin entry, the tile's last */
   int tx0, ty0;
   int sx, sy; /* a sample's offset in sixteenths of a pixel (bin_walk_sample), else 0 */
+  int all_samples; /* covers kept against every sample position (bin_walk_multisample) */
 } BinWalk;
 
 inline BinWalk bin_walk(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
@@ -217,6 +231,16 @@ inline BinWalk bin_walk(__global const StSetupTri* tris, __global const uint* bi
   w.tx0 = tx0;
   w.ty0 = ty0;
   w.sx = w.sy = 0;
+  w.all_samples = 0;
+  return w;
+}
+
+/* The walk of a multisample pass: every triangle whose edges reach a sample position of the
+ * tile (tile_cover_at's slack); the covers are the centres', each sample's mask cover_row_at. */
+inline BinWalk bin_walk_multisample(__global const StSetupTri* tris, __global const uint* bins,
+                                    __global const uint* tile_start, uint tile, int tx0, int ty0) {
+  BinWalk w = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
+  w.all_samples = 1;
   return w;
 }
 
@@ -235,7 +259,7 @@ inline int next_covering(BinWalk* w) {
   while (w->b < w->end) {
     w->ti = w->bins[w->b++];
     w->t = w->tris + w->ti;
-    if (tile_cover_at(w->t, w->tx0, w->ty0, &w->c, 0, w->sx, w->sy)) {
+    if (tile_cover_at(w->t, w->tx0, w->ty0, &w->c, w->all_samples, w->sx, w->sy)) {
       w->zcol = depth_columns_at(w->t, w->tx0, (float)w->sx / 16.0f);
       return 1;
     }

@@ -494,6 +494,38 @@ TEST(AntiAlias, MultisampleShadesAtThePixelCentreInEveryMethod) {
   EXPECT_GT(es.max_abs, 0.0) << "shading at the samples' own positions moves the textures and highlights";
 }
 
+// wboit's and wavg's one multisample pass (kernels/methods/wboit.cl raster_wboit_ms): one pass,
+// each fragment shaded once and accumulated into the samples it covers with its depth there, each
+// sample resolved on its own. On unlit materials (the colour is the same at any point) it is the
+// sample-shading frame's image (a frame per sample position), but for the samples within 1/512
+// pixel of an edge, which snapping after the offset may move across it (a pixel then changes by at
+// most that sample's share, 1/n); in the plain and the tint program.
+TEST(AntiAlias, WboitAndWavgMultisampleInOnePass) {
+  Scene s = test::transparent_triangles(13, 200, 20, 160, 120);
+  Scene tinted = s;
+  for (size_t m = 0; m < tinted.materials.size(); m += 3) tinted.materials[m].transmittance = {0.3f, 1.0f, 0.5f};
+  for (const Scene* sc : {&s, &tinted}) {
+    Renderer r(test::context(), *sc);
+    for (Method m : {Method::wboit, Method::wavg})
+      for (int n : {2, 4, 16}) {
+        RenderOptions o;
+        o.method = m;
+        o.samples = n;
+        Frame f = r.render(o);
+        EXPECT_TRUE(f.stats.multisample_pass) << to_string(m) << " " << n;
+        EXPECT_EQ(f.stats.passes, 1u);
+        RenderOptions ps = o;
+        ps.sample_shading = true;
+        Frame per = r.render(ps);
+        EXPECT_FALSE(per.stats.multisample_pass);
+        const ImageError e = image_error(f.image, per.image);
+        EXPECT_LE(e.over_1_255, 0.002) << to_string(m) << " " << n << (sc == &tinted ? " tinted" : "");
+        EXPECT_LE(e.max_abs, 1.0 / n + 1e-5) << to_string(m) << " " << n << (sc == &tinted ? " tinted" : "");
+        EXPECT_LE(e.rmse, 2e-3) << to_string(m) << " " << n;
+      }
+  }
+}
+
 // A tile of more than 256 triangles: raster_exact_ms leaves it to the fragment lists, composited
 // one sample at a time into the image; with a budget below one such tile, the frame is rendered
 // once per sample instead. Both give the multisample reference's image.

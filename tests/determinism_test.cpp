@@ -186,7 +186,9 @@ TEST(DeterminismChild, DISABLED_RenderEveryCase) {
   o.method = Method::wboit;
   o.mirrors = false;
   o.samples = 4;
-  cases.push_back({"foliage/wboit-4-samples-at-the-centre", &foliage, o});
+  cases.push_back({"foliage/wboit-4-multisample", &foliage, o});
+  o.method = Method::wavg;
+  cases.push_back({"tinted-glass/wavg-4-multisample", &tinted, o});
   o = small;
   o.samples = 4;
   o.sample = 2;  // a multisample frame's fragments at one sample

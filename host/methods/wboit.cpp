@@ -11,8 +11,25 @@ namespace {
 class Wboit final : public RenderingMethod {
  public:
   explicit Wboit(bool average) : average_(average) {}
+  bool multisample() const override { return true; }
+
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions&, FrameStats& s) override {
     const Camera& cam = p.scene().camera;
+    const std::vector<SamplePosition>& ms = p.sampling().multisample;
+    if (ms.size() > 1) {  // coverage per sample, each fragment shaded once per pixel
+      cl_int16 sx{}, sy{};
+      for (size_t k = 0; k < ms.size(); ++k) {
+        sx.s[k] = ms[k].x;
+        sy.s[k] = ms[k].y;
+      }
+      record_coverage(s, p.tile_pass("raster_wboit_ms", average_ ? "raster.wavg_ms" : "raster.wboit_ms", g,
+                                     p.background(), cam.near, cam.far, cl_uint(average_ ? 1 : 0), p.image(g),
+                                     cl_uint(ms.size()), sx, sy)
+                             .coverage);
+      s.passes = 1;
+      s.layers = 1;
+      return;
+    }
     record_coverage(s, p.tile_pass("raster_wboit", average_ ? "raster.wavg" : "raster.wboit", g, p.background(),
                                    cam.near, cam.far, cl_uint(average_ ? 1 : 0), p.image(g))
                            .coverage);

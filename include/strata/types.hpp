@@ -168,10 +168,10 @@ struct RenderOptions {
   // stay exact per sample); the samples' premultiplied RGBA is averaged in sample order (a box
   // filter). With more than one sample, read_nearest_keys is refused (the keys are per sample).
   //  - multisample (sample_shading false, the default): each fragment is shaded once, at its
-  //    pixel's centre. abuffer does it in one pass (kernels/methods/abuffer.cl raster_exact_ms);
-  //    the other methods, and an abuffer frame that renders mirror reflections (read per sample)
-  //    or whose crowded tiles exceed memory_budget, render the frame once per sample position,
-  //    shading at the centre.
+  //    pixel's centre. abuffer, wboit and wavg do it in one pass (kernels/methods/abuffer.cl
+  //    raster_exact_ms, wboit.cl raster_wboit_ms); the other methods, a frame that renders mirror
+  //    reflections (read per sample), and an abuffer frame whose crowded tiles exceed
+  //    memory_budget, render the frame once per sample position, shading at the centre.
   //  - sample_shading true: every sample is shaded at its own position, the frame rendered once
   //    per sample position with the view-projection offset by that sub-pixel amount (mirrors'
   //    reflected views included).
