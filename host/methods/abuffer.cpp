@@ -26,11 +26,7 @@ class ABuffer final : public RenderingMethod {
       }
       auto r = p.tile_pass("raster_exact_ms", "raster.exact_ms", g, p.background(), p.image(g),
                            cl_uint(ms.multisample.size()), sx, sy);
-      record_coverage(s, r.coverage);
-      s.passes = 1;
-      s.layers = s.max_depth_complexity;
-      s.tile_slots = 0;
-      s.fragment_bytes = 0;
+      one_pass(s, r);
       if (r.won == 0) return;
       const uint32_t n = uint32_t(ms.multisample.size());
       FrameStats lists;
@@ -57,11 +53,7 @@ class ABuffer final : public RenderingMethod {
     }
     // won: the tiles of more than ST_TILE_SORT_MAX triangles
     auto r = p.tile_pass("raster_exact", "raster.exact", g, p.background(), p.image(g));
-    record_coverage(s, r.coverage);
-    s.passes = 1;
-    s.layers = s.max_depth_complexity;
-    s.tile_slots = 0;
-    s.fragment_bytes = 0;
+    one_pass(s, r);
     if (r.won == 0) return;
     // the count pass's coverage is the whole frame's: the flagged tiles' statistics are its
     if (p.fragment_lists().composite(g, FragmentLists::Order{}, o.memory_budget, s, true)) {
@@ -79,6 +71,15 @@ class ABuffer final : public RenderingMethod {
   }
 
  private:
+  // The register pass's statistics: one pass, no fragment storage.
+  static void one_pass(FrameStats& s, const Pipeline::TileResults& r) {
+    record_coverage(s, r.coverage);
+    s.passes = 1;
+    s.layers = s.max_depth_complexity;
+    s.tile_slots = 0;
+    s.fragment_bytes = 0;
+  }
+
   std::unique_ptr<RenderingMethod> peel_;
 };
 

@@ -346,6 +346,58 @@ inline void segment_finish(Segment* s) {
 #endif
 }
 
+/* One lane's fragments, kept sorted by the key (depth, id) as they are inserted: the rare path's
+ * per-pixel lists (lane_resorted, lane_resorted_sample). */
+typedef struct {
+  float z[ST_TILE_SORT_MAX];
+  uint id[ST_TILE_SORT_MAX];
+  float4 c[ST_TILE_SORT_MAX]; /* premultiplied colour */
+#if ST_TINT
+  float4 t[ST_TILE_SORT_MAX]; /* transmittance: r, g, b filtered, 1 − α */
+#endif
+  uint n;
+} LaneFragments;
+
+/* Lane i of fragment f into the list, by insertion. */
+inline void lane_insert(LaneFragments* L, const SegmentFragment* f, int i) {
+  float zi = ((const float*)&f->z)[i];
+  uint pi = ((const uint*)&f->id)[i];
+  uint k = L->n++;
+  for (; k > 0 && (L->z[k - 1] > zi || (L->z[k - 1] == zi && L->id[k - 1] > pi)); --k) {
+    L->z[k] = L->z[k - 1];
+    L->id[k] = L->id[k - 1];
+    L->c[k] = L->c[k - 1];
+#if ST_TINT
+    L->t[k] = L->t[k - 1];
+#endif
+  }
+  L->z[k] = zi;
+  L->id[k] = pi;
+  L->c[k] = (float4)(((const float*)&f->r)[i], ((const float*)&f->g)[i], ((const float*)&f->b)[i],
+                     ((const float*)&f->a)[i]);
+#if ST_TINT
+  L->t[k] = (float4)(((const float*)&f->pr)[i], ((const float*)&f->pg)[i], ((const float*)&f->pb)[i],
+                     1.0f - ((const float*)&f->a)[i]);
+#endif
+}
+
+/* The list composited front to back with composite_pixel's operations; returns the accumulator
+ * and sets *T_out. */
+inline float4 lane_composite(const LaneFragments* L, Transmit* T_out) {
+  float4 acc = (float4)(0.0f);
+  Transmit T = (Transmit)(1.0f);
+  for (uint k = 0; k < L->n; ++k) {
+    acc += T * L->c[k];
+#if ST_TINT
+    T *= L->t[k];
+#else
+    T *= 1.0f - L->c[k].w;
+#endif
+  }
+  *T_out = T;
+  return acc;
+}
+
 /* Lane i of a segment composited on its own: its fragments gathered in the sorted triangles'
  * order (so nearly in key order), sorted by the key by insertion and composited with
  * composite_pixel's operations; returns the accumulator and sets *T. Out of line: the rare path
@@ -353,48 +405,16 @@ inline void segment_finish(Segment* s) {
 __attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __global const StSetupTri* tris, int j,
                                                int xo, XF px, float py, const ShadeInputs* in, Transmit* T_out) {
   const XI lanes = XLANES + xo;
-  float pz[ST_TILE_SORT_MAX];
-  uint pp[ST_TILE_SORT_MAX];
-  float4 pc[ST_TILE_SORT_MAX];
-#if ST_TINT
-  float4 pt[ST_TILE_SORT_MAX];
-#endif
-  uint np = 0;
+  LaneFragments L;
+  L.n = 0;
   for (uint q = 0; q < st->row_n[j]; ++q) {
     uint a = st->row[j][q];
     XI m = segment_mask(st, a, j, xo, lanes);
     if (((int*)&m)[i] == 0) continue;
     SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
-    float zi = ((float*)&f.z)[i];
-    uint pi = ((uint*)&f.id)[i];
-    uint k = np++;
-    for (; k > 0 && (pz[k - 1] > zi || (pz[k - 1] == zi && pp[k - 1] > pi)); --k) {
-      pz[k] = pz[k - 1];
-      pp[k] = pp[k - 1];
-      pc[k] = pc[k - 1];
-#if ST_TINT
-      pt[k] = pt[k - 1];
-#endif
-    }
-    pz[k] = zi;
-    pp[k] = pi;
-    pc[k] = (float4)(((float*)&f.r)[i], ((float*)&f.g)[i], ((float*)&f.b)[i], ((float*)&f.a)[i]);
-#if ST_TINT
-    pt[k] = (float4)(((float*)&f.pr)[i], ((float*)&f.pg)[i], ((float*)&f.pb)[i], 1.0f - ((float*)&f.a)[i]);
-#endif
+    lane_insert(&L, &f, i);
   }
-  float4 acc = (float4)(0.0f);
-  Transmit T = (Transmit)(1.0f);
-  for (uint k = 0; k < np; ++k) {
-    acc += T * pc[k];
-#if ST_TINT
-    T *= pt[k];
-#else
-    T *= 1.0f - pc[k].w;
-#endif
-  }
-  *T_out = T;
-  return acc;
+  return lane_composite(&L, T_out);
 }
 
 /* Lane i of the segment's state set to a lane composited on its own (by select, not through a
@@ -565,53 +585,19 @@ __attribute__((noinline)) float4 lane_resorted_sample(int i, const SortedTile* s
                                                       const ShadedSegment* c, __global const StSetupTri* tris, int j,
                                                       int xo, XF px, float py, int sx, int sy, Transmit* T_out) {
   const XI lanes = XLANES + xo;
-  float pz[ST_TILE_SORT_MAX];
-  uint pp[ST_TILE_SORT_MAX];
-  float4 pc[ST_TILE_SORT_MAX];
-#if ST_TINT
-  float4 pt[ST_TILE_SORT_MAX];
-#endif
   const XF spx = px + (float)sx / 16.0f;
   const float spy = py + (float)sy / 16.0f;
-  uint np = 0;
+  LaneFragments L;
+  L.n = 0;
   for (uint k = 0; k < c->n; ++k) {
     uint a = c->entry[k];
     XI m = sample_mask(st, a, rem[a], j, xo, lanes, sx, sy);
     if (((int*)&m)[i] == 0) continue;
     __global const StSetupTri* t = tris + st->tri[a];
-    XF zs = sample_depth(t, spx, spy);
-    float zi = ((float*)&zs)[i];
-    uint pi = key_id_of(t);
-    uint q = np++;
-    for (; q > 0 && (pz[q - 1] > zi || (pz[q - 1] == zi && pp[q - 1] > pi)); --q) {
-      pz[q] = pz[q - 1];
-      pp[q] = pp[q - 1];
-      pc[q] = pc[q - 1];
-#if ST_TINT
-      pt[q] = pt[q - 1];
-#endif
-    }
-    pz[q] = zi;
-    pp[q] = pi;
-    pc[q] = (float4)(((const float*)&c->r[k])[i], ((const float*)&c->g[k])[i], ((const float*)&c->b[k])[i],
-                     ((const float*)&c->a[k])[i]);
-#if ST_TINT
-    pt[q] = (float4)(((const float*)&c->pr[k])[i], ((const float*)&c->pg[k])[i], ((const float*)&c->pb[k])[i],
-                     1.0f - ((const float*)&c->a[k])[i]);
-#endif
+    SegmentFragment f = cached_fragment(c, k, sample_depth(t, spx, spy), key_id_of(t));
+    lane_insert(&L, &f, i);
   }
-  float4 acc = (float4)(0.0f);
-  Transmit T = (Transmit)(1.0f);
-  for (uint q = 0; q < np; ++q) {
-    acc += T * pc[q];
-#if ST_TINT
-    T *= pt[q];
-#else
-    T *= 1.0f - pc[q].w;
-#endif
-  }
-  *T_out = T;
-  return acc;
+  return lane_composite(&L, T_out);
 }
 
 /* raster_exact with `samples` (2 … 16) sample positions, (sample_x[k], sample_y[k]) sixteenths of

@@ -10,52 +10,103 @@ inline float16 view_depth(float16 zwin, float near, float far) {
   return (2.0f * near * far) / ((far + near) - zndc * (far - near));
 }
 
+/* One tile row's accumulators (16 lanes): Σ w·α·C, Σ w·α, Π (1 − α), the fragments of alpha > 0
+ * (wavg's count) and, coloured, the per-channel revealage (wboit) or opacity sums (wavg). */
+typedef struct {
+  float16 r, g, b, w, reveal;
+  int16 seen;
+#if ST_TINT
+  /* coloured transmission, per colour channel: wboit's revealage Π t (the paper's coloured
+   * variant: the colour covers what the alphas cover, the background is filtered per channel),
+   * wavg's sum of the opacities α + (1 − α)·(1 − filter) (α itself for a white filter) */
+  float16 rr, rg, rb;
+#endif
+} WbRow;
+
+inline void wb_start(WbRow* a, uint average) {
+  a->r = a->g = a->b = a->w = (float16)0.0f;
+  a->reveal = (float16)1.0f;
+#if ST_TINT
+  a->rr = a->rg = a->rb = average ? (float16)0.0f : (float16)1.0f;
+#endif
+  a->seen = (int16)0;
+}
+
+/* A row of fragments (premultiplied c at window depth z where m covers) into the accumulators. */
+inline void wb_add(WbRow* a, Rgba16 c, float16 z, int16 m, float near, float far, uint average, float3 filter) {
+  /* equation (7) of the paper: the weight falls with view distance */
+  float16 d = view_depth(z, near, far);
+  float16 d5 = d * (1.0f / 5.0f), d200 = d * (1.0f / 200.0f);
+  float16 d200_3 = d200 * d200 * d200;
+  float16 w = average ? (float16)1.0f : c.a * clamp(10.0f / (1e-5f + d5 * d5 + d200_3 * d200_3), 1e-2f, 3e3f);
+  w = select((float16)0.0f, w, m);
+  a->r += w * c.r;
+  a->g += w * c.g;
+  a->b += w * c.b;
+  a->w += w * c.a;
+  a->reveal *= select((float16)1.0f, 1.0f - c.a, m);
+#if ST_TINT
+  if (average) {
+    /* counted where any channel's opacity is above 0: a clear but tinted glass counts */
+    float16 o = 1.0f - c.a;
+    float16 orr = c.a + o * (1.0f - filter.x), org = c.a + o * (1.0f - filter.y), orb = c.a + o * (1.0f - filter.z);
+    int16 counted = m & (isgreater(c.a, 0.0f) | isgreater(orr, 0.0f) | isgreater(org, 0.0f) | isgreater(orb, 0.0f));
+    a->seen -= counted;
+    a->rr += select((float16)0.0f, orr, counted);
+    a->rg += select((float16)0.0f, org, counted);
+    a->rb += select((float16)0.0f, orb, counted);
+  } else {
+    a->seen -= m & isgreater(c.a, 0.0f);
+    float16 o = 1.0f - c.a;
+    a->rr *= select((float16)1.0f, o * filter.x, m);
+    a->rg *= select((float16)1.0f, o * filter.y, m);
+    a->rb *= select((float16)1.0f, o * filter.z, m);
+  }
+#else
+  a->seen -= m & isgreater(c.a, 0.0f);
+#endif
+}
+
 /* A row's resolve: the accumulators of its 16 lanes to their premultiplied colours over the
  * background (wavg: the coverage from the count of fragments of alpha > 0). */
-#if ST_TINT
-inline Rgba16 wboit_resolve(float16 ar, float16 ag, float16 ab, float16 aw, float16 reveal, int16 seen, float16 rr,
-                            float16 rg, float16 rb, uint average, float4 background) {
-#else
-inline Rgba16 wboit_resolve(float16 ar, float16 ag, float16 ab, float16 aw, float16 reveal, int16 seen, uint average,
-                            float4 background) {
-#endif
-  float16 inv = 1.0f / fmax(aw, 1e-5f);
-  float16 cover = 1.0f - reveal;
+inline Rgba16 wb_resolve(WbRow a, uint average, float4 background) {
+  float16 inv = 1.0f / fmax(a.w, 1e-5f);
+  float16 cover = 1.0f - a.reveal;
   /* 1 − (1 − ᾱ)^n over the pixel's n fragments of alpha > 0: one of alpha 0 (invisible, or cut
    * out by an alpha test) would lower the mean and raise the count, as if never drawn it must not */
   if (average)
     for (int i = 0; i < ST_TILE; ++i) {
-      int n = ((int*)&seen)[i];
-      float T = 1.0f, mean = n > 0 ? ((float*)&aw)[i] / (float)n : 0.0f;
+      int n = ((int*)&a.seen)[i];
+      float T = 1.0f, mean = n > 0 ? ((float*)&a.w)[i] / (float)n : 0.0f;
       for (int k = 0; k < n; ++k) T *= 1.0f - mean;
       ((float*)&cover)[i] = 1.0f - T;
-      ((float*)&reveal)[i] = T;
+      ((float*)&a.reveal)[i] = T;
 #if ST_TINT
-      float o[3] = {((float*)&rr)[i], ((float*)&rg)[i], ((float*)&rb)[i]}, Tc[3] = {1.0f, 1.0f, 1.0f};
+      float o[3] = {((float*)&a.rr)[i], ((float*)&a.rg)[i], ((float*)&a.rb)[i]}, Tc[3] = {1.0f, 1.0f, 1.0f};
       for (int q = 0; q < 3; ++q) {
         float mq = n > 0 ? o[q] / (float)n : 0.0f;
         for (int k = 0; k < n; ++k) Tc[q] *= 1.0f - mq;
       }
-      ((float*)&rr)[i] = Tc[0];
-      ((float*)&rg)[i] = Tc[1];
-      ((float*)&rb)[i] = Tc[2];
+      ((float*)&a.rr)[i] = Tc[0];
+      ((float*)&a.rg)[i] = Tc[1];
+      ((float*)&a.rb)[i] = Tc[2];
 #endif
     }
   float16 k = inv * cover;
-  float16 r = ar * k, g = ag * k, b = ab * k;
+  float16 r = a.r * k, g = a.g * k, b = a.b * k;
   Rgba16 c;
 #if ST_TINT
   /* the average colour covers what the alphas cover; the background shows through the revealage
    * of each channel */
-  c.r = r + rr * background.x;
-  c.g = g + rg * background.y;
-  c.b = b + rb * background.z;
+  c.r = r + a.rr * background.x;
+  c.g = g + a.rg * background.y;
+  c.b = b + a.rb * background.z;
 #else
-  c.r = r + reveal * background.x;
-  c.g = g + reveal * background.y;
-  c.b = b + reveal * background.z;
+  c.r = r + a.reveal * background.x;
+  c.g = g + a.reveal * background.y;
+  c.b = b + a.reveal * background.z;
 #endif
-  c.a = cover + reveal * background.w;
+  c.a = cover + a.reveal * background.w;
   return c;
 }
 
@@ -65,26 +116,25 @@ inline void write_row(Rgba16 c, __global float4* row, int lanes_in_image) {
     row[i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
 }
 
+/* The material filter of a triangle (white without the tint variant: unused there). */
+inline float3 wb_filter(__global const StSetupTri* t, const ShadeInputs* in) {
+#if ST_TINT
+  return material_filter(t, in);
+#else
+  return (float3)(1.0f);
+#endif
+}
+
 __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                            uint tiles_x, int width, int height, SHADE_INPUT_ARGS, float4 background, float near,
                            float far, uint average, __global float4* image, __global uint* tile_stats) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
-  float16 ar[ST_TILE], ag[ST_TILE], ab[ST_TILE], aw[ST_TILE], reveal[ST_TILE];
-  int16 cnt[ST_TILE], seen[ST_TILE]; /* fragments; wavg: those of alpha > 0 */
-#if ST_TINT
-  /* coloured transmission, per colour channel: wboit's revealage Π t (the paper's coloured
-   * variant: the colour covers what the alphas cover, the background is filtered per channel),
-   * wavg's sum of the opacities α + (1 − α)·(1 − filter) (α itself for a white filter) */
-  float16 rr[ST_TILE], rg[ST_TILE], rb[ST_TILE];
-#endif
+  WbRow acc[ST_TILE];
+  int16 cnt[ST_TILE];
   for (int j = 0; j < ST_TILE; ++j) {
-    ar[j] = ag[j] = ab[j] = aw[j] = (float16)0.0f;
-    reveal[j] = (float16)1.0f;
-#if ST_TINT
-    rr[j] = rg[j] = rb[j] = average ? (float16)0.0f : (float16)1.0f;
-#endif
-    cnt[j] = seen[j] = (int16)0;
+    wb_start(&acc[j], average);
+    cnt[j] = (int16)0;
   }
   ShadeInputs in = SHADE_INPUTS_INIT;
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
@@ -94,56 +144,18 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
     FlatColour fc = flat_colour(t, &in);
     PackedShade ps;
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
-#if ST_TINT
-    float3 filter = material_filter(t, &in);
-#endif
+    float3 filter = wb_filter(t, &in);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       float16 z = depth_row(t, bw.zcol, ty0 + j);
       cnt[j] -= m;
       Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
-      /* equation (7) of the paper: the weight falls with view distance */
-      float16 d = view_depth(z, near, far);
-      float16 d5 = d * (1.0f / 5.0f), d200 = d * (1.0f / 200.0f);
-      float16 d200_3 = d200 * d200 * d200;
-      float16 w = average ? (float16)1.0f : c.a * clamp(10.0f / (1e-5f + d5 * d5 + d200_3 * d200_3), 1e-2f, 3e3f);
-      w = select((float16)0.0f, w, m);
-      ar[j] += w * c.r;
-      ag[j] += w * c.g;
-      ab[j] += w * c.b;
-      aw[j] += w * c.a;
-      reveal[j] *= select((float16)1.0f, 1.0f - c.a, m);
-#if ST_TINT
-      if (average) {
-        /* counted where any channel's opacity is above 0: a clear but tinted glass counts */
-        float16 o = 1.0f - c.a;
-        float16 orr = c.a + o * (1.0f - filter.x), org = c.a + o * (1.0f - filter.y), orb = c.a + o * (1.0f - filter.z);
-        int16 counted = m & (isgreater(c.a, 0.0f) | isgreater(orr, 0.0f) | isgreater(org, 0.0f) | isgreater(orb, 0.0f));
-        seen[j] -= counted;
-        rr[j] += select((float16)0.0f, orr, counted);
-        rg[j] += select((float16)0.0f, org, counted);
-        rb[j] += select((float16)0.0f, orb, counted);
-      } else {
-        seen[j] -= m & isgreater(c.a, 0.0f);
-        float16 o = 1.0f - c.a;
-        rr[j] *= select((float16)1.0f, o * filter.x, m);
-        rg[j] *= select((float16)1.0f, o * filter.y, m);
-        rb[j] *= select((float16)1.0f, o * filter.z, m);
-      }
-#else
-      seen[j] -= m & isgreater(c.a, 0.0f);
-#endif
+      wb_add(&acc[j], c, z, m, near, far, average, filter);
     }
   }
-  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
-#if ST_TINT
-    Rgba16 c = wboit_resolve(ar[j], ag[j], ab[j], aw[j], reveal[j], seen[j], rr[j], rg[j], rb[j], average, background);
-#else
-    Rgba16 c = wboit_resolve(ar[j], ag[j], ab[j], aw[j], reveal[j], seen[j], average, background);
-#endif
-    write_row(c, image + (size_t)(ty0 + j) * width + tx0, width - tx0);
-  }
+  for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
+    write_row(wb_resolve(acc[j], average, background), image + (size_t)(ty0 + j) * width + tx0, width - tx0);
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
 }
 
@@ -160,98 +172,49 @@ __kernel void raster_wboit_ms(__global const StSetupTri* tris, __global const ui
                               uint samples, int16 sample_x, int16 sample_y, __global uint* tile_stats) {
   uint tile = get_global_id(0);
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
-  float16 ar[WB_MAX_SAMPLES][ST_TILE], ag[WB_MAX_SAMPLES][ST_TILE], ab[WB_MAX_SAMPLES][ST_TILE],
-      aw[WB_MAX_SAMPLES][ST_TILE], reveal[WB_MAX_SAMPLES][ST_TILE];
-  int16 seen[WB_MAX_SAMPLES][ST_TILE], cnt[ST_TILE];
-#if ST_TINT
-  float16 rr[WB_MAX_SAMPLES][ST_TILE], rg[WB_MAX_SAMPLES][ST_TILE], rb[WB_MAX_SAMPLES][ST_TILE];
-#endif
-  for (uint s = 0; s < samples; ++s)
-    for (int j = 0; j < ST_TILE; ++j) {
-      ar[s][j] = ag[s][j] = ab[s][j] = aw[s][j] = (float16)0.0f;
-      reveal[s][j] = (float16)1.0f;
-#if ST_TINT
-      rr[s][j] = rg[s][j] = rb[s][j] = average ? (float16)0.0f : (float16)1.0f;
-#endif
-      seen[s][j] = (int16)0;
-    }
-  for (int j = 0; j < ST_TILE; ++j) cnt[j] = (int16)0;
+  WbRow acc[WB_MAX_SAMPLES][ST_TILE];
+  int16 cnt[ST_TILE];
+  for (int j = 0; j < ST_TILE; ++j) {
+    for (uint s = 0; s < samples; ++s) wb_start(&acc[s][j], average);
+    cnt[j] = (int16)0;
+  }
   ShadeInputs in = SHADE_INPUTS_INIT;
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   BinWalk bw = bin_walk_multisample(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, &in);
-#if ST_TINT
-    float3 filter = material_filter(t, &in);
-#endif
+    float3 filter = wb_filter(t, &in);
     int rem[3], step[WB_MAX_SAMPLES][3];
     edge_remainders(t, rem);
     for (uint s = 0; s < samples; ++s)
       cover_sample_steps(&bw.c, rem, ((const int*)&sample_x)[s], ((const int*)&sample_y)[s], step[s]);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
+      TileCover at = bw.c; /* the row's values (cover_row advances bw.c to the next) */
       int16 any = (int16)0;
-      for (uint s = 0; s < samples; ++s) any |= cover_row_at(&bw.c, step[s]);
-      (void)cover_row(&bw.c); /* to the next row */
+      for (uint s = 0; s < samples; ++s) any |= cover_row_at(&at, step[s]);
+      (void)cover_row(&bw.c);
       if (!any_lane(any)) continue;
       cnt[j] -= any; /* a fragment: a triangle's pixel with a covered sample, shaded once */
       Rgba16 c = premultiplied_row(t, &fc, any, px, (float)(ty0 + j) + 0.5f, &in);
       for (uint s = 0; s < samples; ++s) {
-        const int sx = ((const int*)&sample_x)[s], sy = ((const int*)&sample_y)[s];
-        TileCover at = bw.c; /* the row's values: cover_row advanced bw.c past it */
-        for (int e = 0; e < 3; ++e) at.erow[e] -= at.eb[e];
         int16 m = cover_row_at(&at, step[s]);
         if (!any_lane(m)) continue;
+        const int sx = ((const int*)&sample_x)[s], sy = ((const int*)&sample_y)[s];
         float16 z = depth_row_at(t, depth_columns_at(t, tx0, (float)sx / 16.0f), ty0 + j, (float)sy / 16.0f);
-        float16 d = view_depth(z, near, far);
-        float16 d5 = d * (1.0f / 5.0f), d200 = d * (1.0f / 200.0f);
-        float16 d200_3 = d200 * d200 * d200;
-        float16 w = average ? (float16)1.0f : c.a * clamp(10.0f / (1e-5f + d5 * d5 + d200_3 * d200_3), 1e-2f, 3e3f);
-        w = select((float16)0.0f, w, m);
-        ar[s][j] += w * c.r;
-        ag[s][j] += w * c.g;
-        ab[s][j] += w * c.b;
-        aw[s][j] += w * c.a;
-        reveal[s][j] *= select((float16)1.0f, 1.0f - c.a, m);
-#if ST_TINT
-        float16 o = 1.0f - c.a;
-        if (average) {
-          float16 orr = c.a + o * (1.0f - filter.x), org = c.a + o * (1.0f - filter.y), orb = c.a + o * (1.0f - filter.z);
-          int16 counted = m & (isgreater(c.a, 0.0f) | isgreater(orr, 0.0f) | isgreater(org, 0.0f) | isgreater(orb, 0.0f));
-          seen[s][j] -= counted;
-          rr[s][j] += select((float16)0.0f, orr, counted);
-          rg[s][j] += select((float16)0.0f, org, counted);
-          rb[s][j] += select((float16)0.0f, orb, counted);
-        } else {
-          seen[s][j] -= m & isgreater(c.a, 0.0f);
-          rr[s][j] *= select((float16)1.0f, o * filter.x, m);
-          rg[s][j] *= select((float16)1.0f, o * filter.y, m);
-          rb[s][j] *= select((float16)1.0f, o * filter.z, m);
-        }
-#else
-        seen[s][j] -= m & isgreater(c.a, 0.0f);
-#endif
+        wb_add(&acc[s][j], c, z, m, near, far, average, filter);
       }
     }
   }
   const float scale = 1.0f / (float)samples; /* exact: a power of two */
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {
-    Rgba16 sum;
-    for (uint s = 0; s < samples; ++s) {
-#if ST_TINT
-      Rgba16 c = wboit_resolve(ar[s][j], ag[s][j], ab[s][j], aw[s][j], reveal[s][j], seen[s][j], rr[s][j], rg[s][j],
-                               rb[s][j], average, background);
-#else
-      Rgba16 c = wboit_resolve(ar[s][j], ag[s][j], ab[s][j], aw[s][j], reveal[s][j], seen[s][j], average, background);
-#endif
-      if (s == 0) {
-        sum = c;
-      } else {
-        sum.r = sum.r + c.r;
-        sum.g = sum.g + c.g;
-        sum.b = sum.b + c.b;
-        sum.a = sum.a + c.a;
-      }
+    Rgba16 sum = wb_resolve(acc[0][j], average, background);
+    for (uint s = 1; s < samples; ++s) {
+      Rgba16 c = wb_resolve(acc[s][j], average, background);
+      sum.r = sum.r + c.r;
+      sum.g = sum.g + c.g;
+      sum.b = sum.b + c.b;
+      sum.a = sum.a + c.a;
     }
     sum.r = sum.r * scale;
     sum.g = sum.g * scale;
