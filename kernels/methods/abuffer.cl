@@ -602,7 +602,8 @@ __attribute__((noinline)) float4 lane_resorted_sample(int i, const SortedTile* s
 
 /* raster_exact with `samples` (2 … 16) sample positions, (sample_x[k], sample_y[k]) sixteenths of
  * a pixel off the centre. Tiles of more than ST_TILE_SORT_MAX triangles write ST_TS_WON = 1 and
- * nothing else, as in raster_exact: the host renders such a frame once per sample instead. */
+ * nothing else, as in raster_exact: the host composites those from fragment lists, one sample at
+ * a time (raster_count, raster_composite at the sample). */
 __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const uint* bins,
                               __global const uint* tile_start, uint tiles_x, int width, int height,
                               SHADE_INPUT_ARGS, float4 background, __global float4* image, uint samples,
