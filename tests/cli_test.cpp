@@ -276,6 +276,18 @@ TEST_F(Cli, SamplesFourIsMeasuredAgainstTheReferenceAtFourSamples) {
   ASSERT_TRUE(j.contains("error")) << j.dump(2);
   EXPECT_NE(j["error"]["reference"].get<std::string>().find("4 samples"), std::string::npos) << j.dump(2);
   EXPECT_EQ(j["error"]["fraction_over_1_255"], 0.0) << j.dump(2);
+  EXPECT_EQ(j["multisample_pass"], true) << "abuffer's one multisample pass";
+  EXPECT_NE(r.out.find("multisample: one pass"), std::string::npos) << describe(r);
+  // --sample-shading: a frame per sample position, each sample shaded at its own position
+  r = run_cli({"render", "--samples", "4", "--sample-shading", "-o", path("y.png"), "--stats", path("t.json"),
+               "--size", "96x72"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("one render each"), std::string::npos) << describe(r);
+  std::ifstream jt(path("t.json"));
+  nlohmann::json t = nlohmann::json::parse(jt, nullptr, false);
+  ASSERT_FALSE(t.is_discarded());
+  EXPECT_EQ(t["multisample_pass"], false);
+  EXPECT_EQ(t["error"]["fraction_over_1_255"], 0.0) << t.dump(2);
 }
 
 // EXR: float channels, linear values — the same frame as the PNG, without the sRGB encoding.
