@@ -266,8 +266,8 @@ int run_render(RenderArgs a) {
   say("strata render: %s, method %s, %dx%d on %s (%s)\n", scene.source.c_str(), s.method.c_str(), s.width,
               s.height, s.device.c_str(), ctx.device().driver.c_str());
   if (s.samples > 1 && s.multisample_pass)
-    say("  %d samples per pixel, multisample: one pass, shaded once per pixel (a fragment is a triangle's pixel)\n",
-        s.samples);
+    say("  %d samples per pixel, multisample: one pass, shaded once per pixel (a fragment is a triangle's pixel%s)\n",
+        s.samples, s.fragment_bytes > 0 ? "; tiles of more than 256 triangles count their last sample's" : "");
   else if (s.samples > 1)
     say("  %d samples per pixel, one render each%s (the counts below are summed over them)\n", s.samples,
         s.multisample_fallback ? " (a crowded tile exceeded the memory budget: the one-pass multisample raster gave up)" : "");

@@ -547,7 +547,12 @@ TEST(AntiAlias, MultisampleCrowdedTilesFromFragmentListsPerSample) {
   Frame g = r.render(o);
   EXPECT_FALSE(g.stats.multisample_pass);
   EXPECT_TRUE(g.stats.multisample_fallback);
-  EXPECT_LE(image_error(g.image, reference).max_abs, kExactTolerance);
+  // a frame per sample position moves the geometry before snapping it: a sample within 1/512
+  // pixel of an edge may fall on the other side (a pixel then moves by at most 1/4)
+  const ImageError eg = image_error(g.image, reference);
+  EXPECT_LE(eg.over_1_255, 0.002);
+  EXPECT_LE(eg.max_abs, 0.25 + 1e-6);
+  EXPECT_LE(eg.rmse, 2e-3);
 }
 
 // A frame that renders mirror reflections reads them per sample: abuffer takes the per-sample
