@@ -474,6 +474,20 @@ inline void colour_write(SegmentColour c, __global float4* image, size_t p, int 
     image[p + i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
 }
 
+/* A tile the register pass leaves to the fragment lists: zero statistics (the count pass's) and
+ * ST_TS_WON = 1. */
+inline void flag_crowded_tile(__global uint* ts) {
+  ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = ts[ST_TS_MAX_T] = 0;
+  ts[ST_TS_WON] = 1;
+}
+
+/* A tile the register pass composited: its coverage statistics and ST_TS_WON = 0. */
+inline void composited_tile_stats(const int16* cnt, __global uint* ts) {
+  write_coverage_stats(cnt, ts);
+  ts[ST_TS_WON] = 0;
+  ts[ST_TS_MAX_T] = 0;
+}
+
 __kernel void raster_exact(__global const StSetupTri* tris, __global const uint* bins,
                            __global const uint* tile_start, uint tiles_x, int width, int height,
                            SHADE_INPUT_ARGS, float4 background, __global float4* image,
@@ -485,8 +499,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
   const ShadeInputs* in = &sin_;
   SortedTile st;
   if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in, 0)) {
-    ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = ts[ST_TS_MAX_T] = 0; /* the count pass's */
-    ts[ST_TS_WON] = 1;
+    flag_crowded_tile(ts);
     return;
   }
   int16 cnt[ST_TILE];
@@ -511,9 +524,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     if (ty0 + j < height)
       colour_write(segment_over(&s, background), image, (size_t)(ty0 + j) * width + tx0 + xo, width - tx0 - xo);
   }
-  write_coverage_stats(cnt, ts);
-  ts[ST_TS_WON] = 0;
-  ts[ST_TS_MAX_T] = 0;
+  composited_tile_stats(cnt, ts);
 }
 
 /* ---- Multisample: coverage per sample, shading once per pixel (RenderOptions::samples without
@@ -615,8 +626,7 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
   const ShadeInputs* in = &sin_;
   SortedTile st;
   if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in, 1)) {
-    ts[ST_TS_FRAGMENTS] = ts[ST_TS_MAX_COUNT] = ts[ST_TS_COVERED] = ts[ST_TS_MAX_T] = 0;
-    ts[ST_TS_WON] = 1;
+    flag_crowded_tile(ts);
     return;
   }
   int rem[ST_TILE_SORT_MAX][3];
@@ -697,7 +707,5 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
       colour_write(sum, image, (size_t)(ty0 + j) * width + tx0 + xo, width - tx0 - xo);
     }
   }
-  write_coverage_stats(cnt, ts);
-  ts[ST_TS_WON] = 0;
-  ts[ST_TS_MAX_T] = 0;
+  composited_tile_stats(cnt, ts);
 }

@@ -186,9 +186,13 @@ __kernel void raster_wboit_ms(__global const StSetupTri* tris, __global const ui
     FlatColour fc = flat_colour(t, &in);
     float3 filter = wb_filter(t, &in);
     int rem[3], step[WB_MAX_SAMPLES][3];
+    float16 zcol[WB_MAX_SAMPLES]; /* depth_columns at each sample: once per triangle, not per row */
     edge_remainders(t, rem);
-    for (uint s = 0; s < samples; ++s)
-      cover_sample_steps(&bw.c, rem, ((const int*)&sample_x)[s], ((const int*)&sample_y)[s], step[s]);
+    for (uint s = 0; s < samples; ++s) {
+      const int sx = ((const int*)&sample_x)[s], sy = ((const int*)&sample_y)[s];
+      cover_sample_steps(&bw.c, rem, sx, sy, step[s]);
+      zcol[s] = depth_columns_at(t, tx0, (float)sx / 16.0f);
+    }
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       TileCover at = bw.c; /* the row's values (cover_row advances bw.c to the next) */
       int16 any = (int16)0;
@@ -200,8 +204,7 @@ __kernel void raster_wboit_ms(__global const StSetupTri* tris, __global const ui
       for (uint s = 0; s < samples; ++s) {
         int16 m = cover_row_at(&at, step[s]);
         if (!any_lane(m)) continue;
-        const int sx = ((const int*)&sample_x)[s], sy = ((const int*)&sample_y)[s];
-        float16 z = depth_row_at(t, depth_columns_at(t, tx0, (float)sx / 16.0f), ty0 + j, (float)sy / 16.0f);
+        float16 z = depth_row_at(t, zcol[s], ty0 + j, (float)((const int*)&sample_y)[s] / 16.0f);
         wb_add(&acc[s][j], c, z, m, near, far, average, filter);
       }
     }
