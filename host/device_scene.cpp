@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 
 #include "environment_map.hpp"
 #include "texture.hpp"
@@ -55,6 +56,7 @@ DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(s
   for (const Light& l : sc.lights) lights.push_back(device_light(l));
   lights_ = upload_static(lights, "lights");
   upload_textures();
+  index_vertices();
   rank_triangles();
   use_environment(EnvmapKind::as_loaded);
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
@@ -98,6 +100,7 @@ void DeviceScene::update_object(uint32_t object, const std::vector<Vec3>& positi
   rt_.write(positions_, first * sizeof(Vec3), n * sizeof(Vec3), positions.data(), "positions");
   rt_.write(normals_, first * sizeof(Vec3), n * sizeof(Vec3), normals.data(), "normals");
   object_centres_[object] = centre_of(scene_, o);
+  index_vertices();
   rank_triangles();  // the key ids follow the positions and normals
 }
 
@@ -114,9 +117,13 @@ void DeviceScene::rank_triangles() {
   std::vector<uint32_t> prims(ids.size());
   for (uint32_t t = 0; t < ids.size(); ++t) prims[ids[t]] = t;
   pending_rank_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  if (!key_ids_buf_()) {  // the first upload
-    key_ids_buf_ = upload_static(ids, "key ids");
-    primitive_of_key_buf_ = upload_static(prims, "primitives by key id");
+  const bool first_upload = !key_ids_buf_();
+  key_ids_.swap(ids);  // the previous ones in ids, for the edit's rewrite
+  primitive_of_key_.swap(prims);
+  const size_t triangles = key_ids_.size();
+  corner_stride_ = uint32_t(std::max<size_t>((triangles + 15) / 16 * 16, 16));
+  if (first_upload) {
+    key_ids_buf_ = upload_static(key_ids_, "key ids");
   } else {
     // an edit: rewrite only the span of ids that changed (none when the order stayed)
     auto rewrite = [&](cl::Buffer& b, const std::vector<uint32_t>& old, const std::vector<uint32_t>& now,
@@ -127,11 +134,82 @@ void DeviceScene::rank_triangles() {
       size_t i = size_t(first - old.begin()), count = size_t(last - first);
       rt_.write(b, i * sizeof(uint32_t), count * sizeof(uint32_t), now.data() + i, what);
     };
-    rewrite(key_ids_buf_, key_ids_, ids, "key ids");
-    rewrite(primitive_of_key_buf_, primitive_of_key_, prims, "primitives by key id");
+    rewrite(key_ids_buf_, ids, key_ids_, "key ids");
   }
-  key_ids_ = std::move(ids);
-  primitive_of_key_ = std::move(prims);
+  replace_static(primitive_of_key_buf_, primitive_of_key_bytes_, primitive_of_key_.data(),
+                 primitive_of_key_.size() * sizeof(uint32_t), "primitives by key id");
+  upload_corners();
+}
+
+VertexTable index_vertices(const std::vector<Vec3>& corners) {
+  VertexTable t;
+  t.corner.resize(corners.size());
+  // open addressing over a power-of-two table at most half full; slots hold vertex index + 1
+  size_t slots = 16;
+  while (slots < 2 * corners.size()) slots *= 2;
+  std::vector<uint32_t> table(slots, 0u);
+  auto bits = [](const Vec3& v, uint32_t out[3]) { std::memcpy(out, &v, sizeof(uint32_t) * 3); };
+  for (size_t c = 0; c < corners.size(); ++c) {
+    uint32_t b[3];
+    bits(corners[c], b);
+    uint64_t h = (uint64_t(b[0]) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(b[1]) * 0xC2B2AE3D27D4EB4Full) ^
+                 (uint64_t(b[2]) * 0x165667B19E3779F9ull);
+    size_t i = size_t(h ^ (h >> 29)) & (slots - 1);
+    for (;; i = (i + 1) & (slots - 1)) {
+      if (table[i] == 0) {
+        t.vertices.push_back(corners[c]);
+        table[i] = uint32_t(t.vertices.size());
+        break;
+      }
+      uint32_t o[3];
+      bits(t.vertices[table[i] - 1], o);
+      if (o[0] == b[0] && o[1] == b[1] && o[2] == b[2]) break;
+    }
+    t.corner[c] = table[i] - 1;
+  }
+  return t;
+}
+
+void DeviceScene::index_vertices() {
+  auto t0 = std::chrono::steady_clock::now();
+  VertexTable t = detail::index_vertices(scene_.positions);
+  pending_rank_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  vertex_count_ = uint32_t(t.vertices.size());
+  vertex_stride_ = uint32_t(std::max<size_t>((t.vertices.size() + 15) / 16 * 16, 16));
+  std::vector<float> soa(3 * size_t(vertex_stride_), 0.0f);
+  for (size_t v = 0; v < t.vertices.size(); ++v) {
+    soa[v] = t.vertices[v].x;
+    soa[vertex_stride_ + v] = t.vertices[v].y;
+    soa[2 * size_t(vertex_stride_) + v] = t.vertices[v].z;
+  }
+  replace_static(vertices_, vertices_bytes_, soa.data(), soa.size() * sizeof(float), "vertex table");
+  corner_vertex_ = std::move(t.corner);
+}
+
+void DeviceScene::upload_corners() {
+  std::vector<uint32_t> c(4 * size_t(corner_stride_), 0u);
+  for (size_t key = 0; key < primitive_of_key_.size(); ++key) {
+    const uint32_t prim = primitive_of_key_[key];
+    for (size_t k = 0; k < 3; ++k) c[4 * key + k] = corner_vertex_[3 * size_t(prim) + k];
+    c[4 * key + 3] = prim;
+  }
+  replace_static(corners_, corners_bytes_, c.data(), c.size() * sizeof(uint32_t), "corners by key id");
+}
+
+void DeviceScene::replace_static(cl::Buffer& b, size_t& bytes, const void* data, size_t size, const char* what) {
+  if (b() && bytes == size) {
+    rt_.write(b, 0, size, data, what);
+    return;
+  }
+  const bool had = b() != nullptr;
+  cl_int err = CL_SUCCESS;
+  size_t alloc = std::max<size_t>(size, 16);
+  b = cl::Buffer(rt_.context(), CL_MEM_READ_ONLY, alloc, nullptr, &err);
+  cl_check(err, (std::string("clCreateBuffer(") + what + ")").c_str());
+  rt_.write(b, 0, size, data, what);
+  if (had) scene_bytes_ -= std::max<size_t>(bytes, 16);
+  scene_bytes_ += alloc;
+  bytes = size;
 }
 
 void DeviceScene::update_light(uint32_t index, const Light& l) {

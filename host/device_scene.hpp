@@ -19,6 +19,14 @@ namespace strata::detail {
 StMaterial device_material(const Material& m);
 StLight device_light(const Light& l);
 
+// Each distinct position of `corners` once (by its bits, so that equal positions transform to
+// equal bits), in order of first use, and each corner's index into them.
+struct VertexTable {
+  std::vector<Vec3> vertices;
+  std::vector<uint32_t> corner;
+};
+VertexTable index_vertices(const std::vector<Vec3>& corners);
+
 // Throws BadInput, before any device work, for an environment request (RenderOptions::envmap,
 // envmap_size) that use_environment would refuse.
 void check_environment_request(const Environment& env, EnvmapKind kind, int size);
@@ -91,6 +99,16 @@ class DeviceScene {
   const std::vector<uint32_t>& primitive_of_key() const { return primitive_of_key_; }
   const cl::Buffer& key_ids_buffer() const { return key_ids_buf_; }
   const cl::Buffer& primitive_of_key_buffer() const { return primitive_of_key_buf_; }
+
+  // The vertex table setup transforms (kernels/setup.cl setup_vertices): each distinct vertex
+  // position once (equal bits), x, y and z in three blocks of vertex_stride() floats; and the
+  // corners: per key id, 4 words (its three vertex indices, its primitive), corner_stride()
+  // records. Both strides are multiples of 16 (whole vector blocks at either row width), padded
+  // with zeros. A mesh's vertex is a corner of about six triangles: setup transforms it once.
+  const cl::Buffer& vertices() const { return vertices_; }
+  uint32_t vertex_count() const { return vertex_count_; }
+  uint32_t vertex_stride() const { return vertex_stride_; }
+  const cl::Buffer& corners() const { return corners_; }
   // The host time of every ranking since the last call (the first upload's, then edits').
   double take_rank_ms() { return std::exchange(pending_rank_ms_, 0.0); }
 
@@ -106,6 +124,10 @@ class DeviceScene {
  private:
   void upload_textures();
   void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
+  void index_vertices();  // the vertex table of the positions as they are now (corner_vertex_)
+  void upload_corners();  // the corners in key-id order, after both
+  // A static buffer replaced: written in place when its size is unchanged
+  void replace_static(cl::Buffer& b, size_t& bytes, const void* data, size_t size, const char* what);
 
   Runtime& rt_;
   Scene scene_;  // owned: frames outlive the caller's scene
@@ -114,6 +136,10 @@ class DeviceScene {
   size_t texture_bytes_ = 0;
   std::vector<uint32_t> key_ids_, primitive_of_key_;
   cl::Buffer key_ids_buf_, primitive_of_key_buf_;
+  std::vector<uint32_t> corner_vertex_;  // 3 per source triangle: its vertices' table indices
+  cl::Buffer vertices_, corners_;
+  size_t primitive_of_key_bytes_ = 0, vertices_bytes_ = 0, corners_bytes_ = 0;
+  uint32_t vertex_count_ = 0, vertex_stride_ = 16, corner_stride_ = 16;
   double pending_rank_ms_ = 0;
   double upload_ms_ = 0;
   size_t scene_bytes_ = 0;

@@ -98,16 +98,22 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   static const uint32_t zeros[ST_STAT_COUNT] = {};
   cl_check(rt_.queue().enqueueWriteBuffer(stats, CL_FALSE, 0, sizeof zeros, zeros), "clEnqueueWriteBuffer(stats)");
 
-  // Setup: count, scan, emit — the output is exactly the accepted triangles, in key-id order
-  // (counts and offsets are indexed by key id), so every tile's bin is in key-id order.
+  // Setup: the vertex table through the view, then count, scan, emit — the output is exactly the
+  // accepted triangles, in key-id order (counts and offsets are indexed by key id), so every
+  // tile's bin is in key-id order.
   const uint32_t triangles = scene().triangle_count();
+  const size_t row_width = rt_.info().row_width;
+  const cl_uint vstride = scene_.vertex_stride();
+  cl::Buffer& verts = setup_vertices_.ensure(rt_, size_t(vstride) * sizeof(cl_float4));
+  cl::Kernel k = rt_.kernel("setup_vertices");
+  set_args(k, scene_.vertices(), vstride, mvp, width, height, sp, verts);
+  rt_.launch("setup.vertices", k, vstride / row_width, kLocalSetup);  // setup.cl: blocks of row width
   cl::Buffer& counts = setup_counts_.ensure(rt_, size_t(triangles) * sizeof(uint32_t));
   cl::Buffer& offsets = setup_offsets_.ensure(rt_, (size_t(triangles) + 1) * sizeof(uint32_t));
-  cl::Kernel k = rt_.kernel("setup_count");
-  set_args(k, scene_.positions(), triangles, mvp, width, height, sp, scene_.key_ids_buffer(), counts, stats,
+  k = rt_.kernel("setup_count");
+  set_args(k, verts, scene_.corners(), scene_.positions(), triangles, mvp, width, height, sp, counts, stats,
            key_flags_.ensure(rt_, size_t(triangles) * sizeof(uint32_t)));
-  const size_t blocks = (size_t(triangles) + rt_.info().row_width - 1) / rt_.info().row_width;  // setup.cl
-  rt_.launch("setup.count", k, blocks, kLocalSetup);
+  rt_.launch("setup.count", k, (size_t(triangles) + row_width - 1) / row_width, kLocalSetup);
   uint64_t total = scan("setup.scan", counts, triangles, offsets);
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = triangles_.ensure(rt_, size_t(total) * sizeof(StSetupTri));
@@ -118,10 +124,9 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   rt_.launch("setup.keys", k, triangles, kLocal1D);
   k = rt_.kernel("setup_emit");
   const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
-  set_args(k, scene_.positions(), g.setup_triangles, mvp, width, height, sp, record_key,
-           scene_.primitive_of_key_buffer(), offsets, tris, work, work_cap);
-  const size_t record_blocks = (size_t(total) + rt_.info().row_width - 1) / rt_.info().row_width;
-  rt_.launch("setup.emit", k, record_blocks, kLocalSetup);
+  set_args(k, verts, scene_.corners(), scene_.positions(), g.setup_triangles, mvp, width, height, sp, record_key,
+           offsets, tris, work, work_cap);
+  rt_.launch("setup.emit", k, (size_t(total) + row_width - 1) / row_width, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
 

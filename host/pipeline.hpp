@@ -28,7 +28,10 @@ glm::mat4 view_projection(const Camera& camera, int width, int height);
 // work-item a group.
 constexpr size_t kLocal1D = 64;
 constexpr size_t kLocalTile = 1;
-constexpr size_t kLocalSetup = 8;  // blocks of row-width triangles (setup.cl) per work-group
+// Blocks of row-width triangles or vertices (setup.cl) per work-group: 64 (512 triangles) make
+// work-groups long enough that PoCL's per-group cost does not show (bunny x16 setup 48 → 35 ms
+// against 8, docs/benchmark.md).
+constexpr size_t kLocalSetup = 64;
 
 // The parameters of one raster_layer pass: which fragments compete for a pixel (all, those
 // behind the previous layer, those a stipple pattern lets through) and what happens to the
@@ -215,7 +218,7 @@ class Pipeline {
   uint32_t frame_counters_[ST_STAT_COUNT] = {};
   cl::Buffer no_mirror_weight_, no_mirror_images_;
   // setup and binning
-  DeviceBuffer mvp_{"view-projection"}, setup_stats_{"setup counters"}, setup_counts_{"setup counts"},
+  DeviceBuffer mvp_{"view-projection"}, setup_vertices_{"setup vertices"}, setup_stats_{"setup counters"}, setup_counts_{"setup counts"},
       setup_offsets_{"setup offsets"}, key_flags_{"setup key flags"}, setup_record_key_{"setup record keys"},
       triangles_{"setup records"},
       scan_sums_{"scan block sums"}, bin_work_{"binning work"}, bin_work_start_{"binning work starts"},

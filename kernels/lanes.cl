@@ -18,6 +18,13 @@ inline int any_lane8(int8 m) {
 }
 inline int any_lane(int16 m) { return any_lane8(m.lo | m.hi); }
 #define any_lane16 any_lane
+/* Whether every lane of a mask is set. */
+inline int all_lanes8(int8 m) {
+  int4 b = m.lo & m.hi;
+  int2 c = b.lo & b.hi;
+  return (c.x & c.y) < 0;
+}
+inline int all_lanes16(int16 m) { return all_lanes8(m.lo & m.hi); }
 
 #ifndef ST_ROW_W
 #define ST_ROW_W 16
@@ -33,15 +40,18 @@ inline int any_lane(int16 m) { return any_lane8(m.lo | m.hi); }
 #define X_CONV_INT convert_int8
 #define X_CONV_DOUBLE convert_double8
 #define X_AS_UINT as_uint8
-/* base[9·prim[i]] in lane i (one coordinate of each lane's triangle, 9 floats a triangle; the
- * offset in size_t: 9·prim passes 2^32 from 477M triangles on): loads inserted into a vector (a
- * vector load of values just stored one by one would stall on store forwarding) */
-#define X_AT(i) base[9 * (size_t)prim[i]]
-inline float8 x_gather(__global const float* base, const uint* prim) {
+#define X_AS_INT as_int8
+#define X_AS_FLOAT as_float8
+/* base[at[i]] in lane i: loads inserted into a vector (a vector load of values just stored one by
+ * one would stall on store forwarding) */
+#define X_AT(i) base[at[i]]
+inline float8 x_gather(__global const float* base, const uint* at) {
   return (float8)(X_AT(0), X_AT(1), X_AT(2), X_AT(3), X_AT(4), X_AT(5), X_AT(6), X_AT(7));
 }
 #define X_VLOAD vload8
 #define X_VSTORE vstore8
+/* Lanes 8h … 8h + 7 of a vector (h = 0 at this width). */
+#define X_HALF8(v, h) (v)
 #elif ST_ROW_W == 16
 #define XF float16
 #define XI int16
@@ -53,17 +63,44 @@ inline float8 x_gather(__global const float* base, const uint* prim) {
 #define X_CONV_INT convert_int16
 #define X_CONV_DOUBLE convert_double16
 #define X_AS_UINT as_uint16
-#define X_AT(i) base[9 * (size_t)prim[i]]
-inline float16 x_gather(__global const float* base, const uint* prim) {
+#define X_AS_INT as_int16
+#define X_AS_FLOAT as_float16
+#define X_AT(i) base[at[i]]
+inline float16 x_gather(__global const float* base, const uint* at) {
   return (float16)(X_AT(0), X_AT(1), X_AT(2), X_AT(3), X_AT(4), X_AT(5), X_AT(6), X_AT(7), X_AT(8), X_AT(9),
                    X_AT(10), X_AT(11), X_AT(12), X_AT(13), X_AT(14), X_AT(15));
 }
 #define X_VLOAD vload16
 #define X_VSTORE vstore16
+#define X_HALF8(v, h) ((h) ? (v).hi : (v).lo)
 #else
 #error "ST_ROW_W must be 8 or 16"
 #endif
 #undef X_AT
+
+/* The records base[at[i]] of four floats, transposed: component c of lane i's record in lane i of
+ * the c-th vector (16-byte loads and shuffles, not four loads a lane). */
+inline void x_gather4_8(__global const float4* base, const uint* at, float8* x, float8* y, float8* z, float8* w) {
+  float4 q0 = base[at[0]], q1 = base[at[1]], q2 = base[at[2]], q3 = base[at[3]];
+  float4 q4 = base[at[4]], q5 = base[at[5]], q6 = base[at[6]], q7 = base[at[7]];
+  *x = (float8)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x);
+  *y = (float8)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y);
+  *z = (float8)(q0.z, q1.z, q2.z, q3.z, q4.z, q5.z, q6.z, q7.z);
+  *w = (float8)(q0.w, q1.w, q2.w, q3.w, q4.w, q5.w, q6.w, q7.w);
+}
+#if ST_ROW_W == 8
+#define x_gather4 x_gather4_8
+#else
+inline void x_gather4(__global const float4* base, const uint* at, float16* x, float16* y, float16* z, float16* w) {
+  float8 x0, y0, z0, w0, x1, y1, z1, w1;
+  x_gather4_8(base, at, &x0, &y0, &z0, &w0);
+  x_gather4_8(base, at + 8, &x1, &y1, &z1, &w1);
+  *x = (float16)(x0, x1);
+  *y = (float16)(y0, y1);
+  *z = (float16)(z0, z1);
+  *w = (float16)(w0, w1);
+}
+#endif
 
 /* Lane i of a vector (in private memory). */
 #define X_LANE_F(v, i) (((const float*)&(v))[i])

@@ -1,21 +1,24 @@
 /* strata — vertex transform and triangle setup (docs/rasterization.md §1–§5).
  *
- * setup_count: per source triangle, how many setup triangles it yields (0..7) and the counters,
- *              stored at the triangle's key id (its canonical rank).
- * setup_emit:  the same work again, writing the triangles at the offsets scanned in key-id
- *              order, so the output is in key-id order and sized exactly (no per-triangle
- *              worst-case slots). Binning keeps that order, so every tile sees its triangles in
- *              key-id order: a strict depth comparison in arrival order is the key's order, and
- *              no per-tile loop depends on where a triangle sits in the scene's list. It also
- *              writes each one's binning work: the tiles its bounding box spans.
+ * setup_vertices: each distinct vertex of the scene (DeviceScene's vertex table) through the
+ *              view once: transform, clip test, projection, snapping. A mesh's vertex is a corner
+ *              of about six triangles, and the two passes below read the results.
+ * setup_count: per key id (the triangle's canonical rank), how many setup triangles it yields
+ *              (0..7) and the counters.
+ * setup_emit:  the same triangle work again for the accepted ones, writing the triangles at the
+ *              offsets scanned in key-id order, so the output is in key-id order and sized
+ *              exactly (no per-triangle worst-case slots). Binning keeps that order, so every
+ *              tile sees its triangles in key-id order: a strict depth comparison in arrival
+ *              order is the key's order, and no per-tile loop depends on where a triangle sits in
+ *              the scene's list. It also writes each one's binning work: the tiles its bounding
+ *              box spans.
  *
- * Both work on blocks of ST_ROW_W key ids, one triangle per vector lane (lanes.cl): transform,
- * the clip test, snapping, orientation, the bounding box and the record are vector arithmetic.
- * A triangle that crosses a clip plane (or has a vertex at w = 0) leaves its lane for the scalar
- * clipper below, out of line: few triangles need it, and its arrays stay off the block's frame.
- * The two paths do the same float operations, so a triangle's record has the same bits on
- * either. Recomputing the transform in setup_emit costs less than storing and reloading the
- * snapped vertices would (they are 48 bytes a triangle; the positions are 36). */
+ * All three work on blocks of ST_ROW_W vertices or triangles, one per vector lane (lanes.cl):
+ * the orientation, the bounding box and the record are vector arithmetic. A triangle with a
+ * vertex outside a clip plane (or at w = 0) leaves its lane for the scalar clipper below, out of
+ * line: few triangles need it, and its arrays stay off the block's frame. The clipper transforms
+ * the triangle's positions with the same float operations as setup_vertices, so a triangle's
+ * record has the same bits on either path. */
 #include "lanes.cl"
 
 typedef struct {
@@ -185,7 +188,7 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
 }
 
 /* Clips and sets up source triangle `prim` (key id `key_id`) from its vertices' clip-space
- * positions (setup_block's); writes up to 7 records to out (when out != 0) and returns how many
+ * positions (prim_clipped's); writes up to 7 records to out (when out != 0) and returns how many
  * were accepted. Counters go to stats (when stats != 0). The scalar path: the blocks below send
  * it only the triangles that need clipping. */
 __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint prim, uint key_id, int width, int height,
@@ -254,7 +257,6 @@ typedef struct {
   XI accepted;            /* one setup triangle from the vector path */
   XI slow;                /* the lane needs the clipper: setup_source_triangle */
   XI nan, degenerate;     /* for the counters */
-  XF cx[3], cy[3], cz[3], cw[3]; /* clip-space positions, for the clipper */
 } SetupBlock;
 
 /* Clip-space position of one vertex of each lane. */
@@ -283,6 +285,38 @@ inline XI x_outside(XClip c, float gx, float gy, float4 user, uint user_clip) {
 
 inline XI x_finite(XClip c) { return isfinite(c.x) & isfinite(c.y) & isfinite(c.z) & isfinite(c.w); }
 
+/* The scene's vertices (each distinct position once: DeviceScene's vertex table, x, y and z in
+ * blocks of `stride` floats, stride a multiple of 16) through the view, ST_ROW_W vertices a
+ * work-item, with vector loads: the transform, the clip test, the projection and the snapping
+ * happen once per vertex, not once per triangle corner (a mesh's vertex is a corner of about six
+ * triangles), and setup_count and setup_emit read the results, out[v] = (X, Y, z, iw):
+ * - X, Y: the snapped position (ints, 8 sub-pixel bits);
+ * - z: z/w mapped to [0, 1];
+ * - iw: 1/w, which is > 0 (or +inf) for a vertex setup takes as it is, and carries the clip
+ *   test otherwise: NaN for a vertex with a non-finite clip coordinate, −1 for one outside a clip
+ *   plane or at w <= 0 (its triangles go to the clipper, which starts from the positions). */
+__kernel void setup_vertices(__global const float* vertices, uint stride, __constant const float* mvp, int width,
+                             int height, StSetupParams sp, __global float4* out) {
+  uint v0 = get_global_id(0) * ST_ROW_W;
+  if (v0 >= stride) return;
+  const float gx = 2.0f * ST_GUARD_BAND_PX / (float)width, gy = 2.0f * ST_GUARD_BAND_PX / (float)height;
+  const float4 user = (float4)(sp.clip_x, sp.clip_y, sp.clip_z, sp.clip_w);
+  const float half_w = 0.5f * (float)width, half_h = 0.5f * (float)height;
+  XClip c = x_transform(mvp, X_VLOAD(0, vertices + v0), X_VLOAD(0, vertices + stride + v0),
+                        X_VLOAD(0, vertices + 2 * stride + v0));
+  /* clamped to ±2^20 pixels, NaN to a bound, so that no lane converts a value beyond int (the
+   * vertices inside the guard band are within ±24576 and keep their bits; triangles with one
+   * outside go to the clipper) */
+  XF x_px = clamp((c.x / c.w + 1.0f) * half_w, -1048576.0f, 1048576.0f);
+  XF y_px = clamp((1.0f - c.y / c.w) * half_h, -1048576.0f, 1048576.0f);
+  XF X = X_AS_FLOAT(X_CONV_INT(rint(x_px * 256.0f))), Y = X_AS_FLOAT(X_CONV_INT(rint(y_px * 256.0f)));
+  XF z = (c.z / c.w) * 0.5f + 0.5f;
+  XF iw = select(1.0f / c.w, (XF)-1.0f, x_outside(c, gx, gy, user, sp.user_clip));
+  iw = select(iw, (XF)NAN, ~x_finite(c));
+  for (int i = 0; i < ST_ROW_W; ++i)
+    out[v0 + i] = (float4)(X_LANE_F(X, i), X_LANE_F(Y, i), X_LANE_F(z, i), X_LANE_F(iw, i));
+}
+
 /* Swaps vertices 1 and 2 where m is set. */
 inline void swap12_i(XI* v, XI m) {
   XI t = v[1];
@@ -303,59 +337,44 @@ inline void swap12_f(XF* v, XI m) {
  * box). The edge function at pixel (i, j) in sub-pixel units,
  * F = dy·(256 i + 128 − Xa) − dx·(256 j + 128 − Ya), covers iff F − bias ≥ 0 (the raster's test:
  * setup_triangle's K is ⌊(F(0, 0) − bias) / 256⌋); for a small triangle every factor is below
- * 2^10, so F is exact in 32 bits (other lanes are zeroed first and ignored). */
+ * 2^10, so F is exact in 32 bits (other lanes are zeroed first and ignored). F is evaluated at
+ * the box's first corner and stepped to the others (by 256·dy across, −256·dx down): the same
+ * integers. */
 inline XI covers_a_centre(const SetupBlock* b) {
   XI span_x = max(b->X[0], max(b->X[1], b->X[2])) - min(b->X[0], min(b->X[1], b->X[2]));
   XI span_y = max(b->Y[0], max(b->Y[1], b->Y[2])) - min(b->Y[0], min(b->Y[1], b->Y[2]));
-  XI small = (b->bx1 - b->bx0 <= 1) & (b->by1 - b->by0 <= 1) & (span_x < 1024) & (span_y < 1024), hit = (XI)0;
-  XI dx[3], dy[3], bias[3];
+  XI small = (b->bx1 - b->bx0 <= 1) & (b->by1 - b->by0 <= 1) & (span_x < 1024) & (span_y < 1024);
+  XI step_x = (b->bx1 - b->bx0) << 8, step_y = (b->by1 - b->by0) << 8;
+  XI cx = (b->bx0 << 8) + 128, cy = (b->by0 << 8) + 128;
+  XI in00 = (XI)-1, in10 = (XI)-1, in01 = (XI)-1, in11 = (XI)-1;
   for (int e = 0; e < 3; ++e) {
     int j = (e + 1) % 3;
-    dx[e] = select((XI)0, b->X[j] - b->X[e], small);
-    dy[e] = select((XI)0, b->Y[j] - b->Y[e], small);
-    bias[e] = ((dy[e] > 0) | ((dy[e] == 0) & (dx[e] < 0))) + 1;
+    XI dx = select((XI)0, b->X[j] - b->X[e], small), dy = select((XI)0, b->Y[j] - b->Y[e], small);
+    XI bias = ((dy > 0) | ((dy == 0) & (dx < 0))) + 1;
+    XI ox = select((XI)0, cx - b->X[e], small), oy = select((XI)0, cy - b->Y[e], small);
+    XI f00 = dy * ox - dx * oy - bias, fx = dy * step_x, fy = dx * step_y;
+    in00 &= f00 >= 0;
+    in10 &= f00 + fx >= 0;
+    in01 &= f00 - fy >= 0;
+    in11 &= f00 + fx - fy >= 0;
   }
-  for (int k = 0; k < 4; ++k) {
-    XI cx = (((k & 1) ? b->bx1 : b->bx0) << 8) + 128, cy = (((k & 2) ? b->by1 : b->by0) << 8) + 128;
-    XI in = (XI)-1;
-    for (int e = 0; e < 3; ++e) {
-      XI ox = select((XI)0, cx - b->X[e], small), oy = select((XI)0, cy - b->Y[e], small);
-      in &= dy[e] * ox - dx[e] * oy - bias[e] >= 0;
-    }
-    hit |= in;
-  }
-  return ~small | hit;
+  return ~small | in00 | in10 | in01 | in11;
 }
 
-/* The lanes' source triangles (prims; valid lanes only) through project_xy, project_rest and
- * triangle_accepted, vector for vector. */
-__attribute__((always_inline)) inline void setup_block(__global const float* positions, __constant const float* mvp,
-                                                       XU prims, XI valid, int width, int height, StSetupParams sp,
+/* The lanes' triangles from setup_vertices' output (`verts`): their vertex
+ * indices at[k][lane] (valid lanes only; the others read vertex 0), through triangle_accepted's
+ * arithmetic, vector for vector. */
+__attribute__((always_inline)) inline void setup_block(__global const float4* verts, uint at[3][ST_ROW_W],
+                                                       XI valid, int width, int height, StSetupParams sp,
                                                        SetupBlock* b) {
-  uint at[ST_ROW_W]; /* each lane's triangle (lanes that are not valid read triangle 0) */
-  X_VSTORE(select((XU)0u, prims, X_AS_UINT(valid)), 0, at);
-  const float gx = 2.0f * ST_GUARD_BAND_PX / (float)width, gy = 2.0f * ST_GUARD_BAND_PX / (float)height;
-  const float4 user = (float4)(sp.clip_x, sp.clip_y, sp.clip_z, sp.clip_w);
-  const float half_w = 0.5f * (float)width, half_h = 0.5f * (float)height;
   XI finite = valid, outside = (XI)0;
   for (int k = 0; k < 3; ++k) {
-    __global const float* p = positions + 3 * k;
-    XClip c = x_transform(mvp, x_gather(p, at), x_gather(p + 1, at), x_gather(p + 2, at));
-    b->cx[k] = c.x;
-    b->cy[k] = c.y;
-    b->cz[k] = c.z;
-    b->cw[k] = c.w;
-    finite &= x_finite(c);
-    outside |= x_outside(c, gx, gy, user, sp.user_clip);
-    /* clamped to ±2^20 pixels, NaN to a bound, so that no lane converts a value beyond int (the
-     * lanes inside the guard band are within ±24576 and keep their bits; the others are not
-     * accepted) */
-    XF x_px = clamp((c.x / c.w + 1.0f) * half_w, -1048576.0f, 1048576.0f);
-    XF y_px = clamp((1.0f - c.y / c.w) * half_h, -1048576.0f, 1048576.0f);
-    b->X[k] = X_CONV_INT(rint(x_px * 256.0f));
-    b->Y[k] = X_CONV_INT(rint(y_px * 256.0f));
-    b->z[k] = (c.z / c.w) * 0.5f + 0.5f;
-    b->iw[k] = 1.0f / c.w;
+    XF x, y;
+    x_gather4(verts, at[k], &x, &y, &b->z[k], &b->iw[k]);
+    b->X[k] = X_AS_INT(x);
+    b->Y[k] = X_AS_INT(y);
+    finite &= ~isnan(b->iw[k]);
+    outside |= isless(b->iw[k], 0.0f);
   }
   /* u/w, v/w of the barycentrics (0,0), (1,0), (0,1): 0/w is +0 for w > 0, 1/w is iw */
   b->uw[0] = b->uw[2] = b->vw[0] = b->vw[1] = (XF)0.0f;
@@ -389,121 +408,172 @@ __attribute__((always_inline)) inline void setup_block(__global const float* pos
   b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1) & (m > 0 ? (XI)-1 : covers_a_centre(b));
 }
 
-/* Lane i of a block through the clipper (setup_source_triangle). */
-inline int lane_clipped(const SetupBlock* b, int i, uint prim, uint key_id, int width, int height, StSetupParams sp,
-                        __global StSetupTri* out, __global uint* work, volatile __global uint* stats, uint* flags) {
+/* Source triangle `prim` through the clipper (setup_source_triangle), its clip-space positions
+ * from the scene's positions by setup_vertices' transform (the same operations, so the same bits
+ * as the vertex table's). */
+inline int prim_clipped(__global const float* positions, __constant const float* mvp, uint prim, uint key_id,
+                        int width, int height, StSetupParams sp, __global StSetupTri* out, __global uint* work,
+                        volatile __global uint* stats, uint* flags) {
   float4 clip[3];
-  for (int k = 0; k < 3; ++k)
-    clip[k] = (float4)(X_LANE_F(b->cx[k], i), X_LANE_F(b->cy[k], i), X_LANE_F(b->cz[k], i), X_LANE_F(b->cw[k], i));
+  for (int k = 0; k < 3; ++k) {
+    __global const float* p = positions + 9 * (size_t)prim + 3 * k;
+    XClip c = x_transform(mvp, (XF)p[0], (XF)p[1], (XF)p[2]);
+    clip[k] = (float4)(X_LANE_F(c.x, 0), X_LANE_F(c.y, 0), X_LANE_F(c.z, 0), X_LANE_F(c.w, 0));
+  }
   return setup_source_triangle(clip, prim, key_id, width, height, sp, out, work, stats, flags);
 }
 
-/* The block of key ids key0 … key0 + ST_ROW_W − 1 (primitives, when primitive_of_key is 0): their
- * primitives (*prims) and the lanes that are triangles of the pass (below `triangles`, not left
- * out by sp). */
-inline XI block_prims(uint key0, uint triangles, __global const uint* primitive_of_key, StSetupParams sp,
-                      XU* prims) {
-  uint p[ST_ROW_W];
-  int v[ST_ROW_W];
-  for (int i = 0; i < ST_ROW_W; ++i) {
-    uint key = key0 + (uint)i;
-    uint prim = key >= triangles ? 0u : primitive_of_key ? primitive_of_key[key] : key;
-    int kept = !(prim - sp.skip_first < sp.skip_count) && !(sp.keep_count && prim - sp.keep_first >= sp.keep_count);
-    p[i] = prim;
-    v[i] = key < triangles && kept ? -1 : 0;
-  }
-  *prims = X_VLOAD(0, p);
-  return X_VLOAD(0, v);
+/* Whether primitives are triangles of the pass (not left out by sp's skip and keep ranges). */
+inline XI x_kept(XU prims, StSetupParams sp) {
+  XI skipped = (prims - (XU)sp.skip_first) < (XU)sp.skip_count;
+  XI dropped = sp.keep_count ? (prims - (XU)sp.keep_first) >= (XU)sp.keep_count : (XI)0;
+  return ~skipped & ~dropped;
 }
 
-/* counts[key] and key_flags[key], key = key_ids[prim], for a block of primitives (their positions
- * are contiguous): the setup triangles each one yields and the ST_FLAG_* of its first accepted
- * one (its facing, for methods that order by face). */
-__kernel void setup_count(__global const float* positions, uint triangles, __constant const float* mvp,
-                          int width, int height, StSetupParams sp, __global const uint* key_ids,
-                          __global uint* counts, volatile __global uint* stats, __global uint* key_flags) {
-  uint prim0 = get_global_id(0) * ST_ROW_W;
-  if (prim0 >= triangles) return;
-  XU prims;
-  XI valid = block_prims(prim0, triangles, 0, sp, &prims);
+/* The lanes' key ids' corners (DeviceScene::corners: three vertex indices and the primitive, a
+ * 16-byte record a key id, padded to whole blocks), transposed: the vertex indices as setup_block
+ * takes them (vertex 0 where a lane is not valid) and the primitives. */
+inline XU block_corners(__global const uint4* corners, const uint* keys, XI valid, uint at[3][ST_ROW_W]) {
+  XF c0, c1, c2, p;
+  x_gather4((__global const float4*)corners, keys, &c0, &c1, &c2, &p);
+  X_VSTORE(select((XU)0u, X_AS_UINT(c0), X_AS_UINT(valid)), 0, at[0]);
+  X_VSTORE(select((XU)0u, X_AS_UINT(c1), X_AS_UINT(valid)), 0, at[1]);
+  X_VSTORE(select((XU)0u, X_AS_UINT(c2), X_AS_UINT(valid)), 0, at[2]);
+  return X_AS_UINT(p);
+}
+
+/* counts[key] and key_flags[key] for the block of key ids key0 … key0 + ST_ROW_W − 1: the setup
+ * triangles each one yields and the ST_FLAG_* of its first accepted one (its facing, for methods
+ * that order by face). */
+__kernel void setup_count(__global const float4* verts, __global const uint4* corners,
+                          __global const float* positions, uint triangles, __constant const float* mvp, int width,
+                          int height, StSetupParams sp, __global uint* counts, volatile __global uint* stats,
+                          __global uint* key_flags) {
+  uint key0 = get_global_id(0) * ST_ROW_W;
+  if (key0 >= triangles) return;
+  uint keys[ST_ROW_W], at[3][ST_ROW_W];
+  X_VSTORE(X_AS_UINT(XLANES) + key0, 0, keys); /* inside the padding: corner_stride is a multiple of 16 */
+  XI valid = (XLANES + (XI)key0) < (XI)triangles; /* keys below 2^31 (ST_MAX_KEY_IDS) */
+  XU prims = block_corners(corners, keys, valid, at);
+  XI kept = x_kept(prims, sp);
+  if (!X_(all_lanes)(kept | ~valid)) { /* a pass that leaves triangles out: their lanes read vertex 0 */
+    valid &= kept;
+    for (int k = 0; k < 3; ++k) X_VSTORE(select((XU)0u, X_VLOAD(0, at[k]), X_AS_UINT(valid)), 0, at[k]);
+  }
   SetupBlock b;
-  setup_block(positions, mvp, prims, valid, width, height, sp, &b);
-  uint n[ST_ROW_W], f[ST_ROW_W];
-  X_VSTORE(X_AS_UINT(b.accepted & 1), 0, n);
-  X_VSTORE(X_AS_UINT(b.accepted & b.flags), 0, f);
-  uint nan = 0, degenerate = 0;
-  for (int i = 0; i < ST_ROW_W && prim0 + (uint)i < triangles; ++i) {
-    uint prim = prim0 + (uint)i, key = key_ids[prim];
-    if (X_LANE_I(b.slow, i)) n[i] = (uint)lane_clipped(&b, i, prim, key, width, height, sp, 0, 0, stats, &f[i]);
-    counts[key] = n[i];
-    key_flags[key] = f[i];
-    nan += X_LANE_I(b.nan, i) & 1;
-    degenerate += X_LANE_I(b.degenerate, i) & 1;
+  setup_block(verts, at, valid, width, height, sp, &b);
+  XU n = X_AS_UINT(b.accepted & 1), f = X_AS_UINT(b.accepted & b.flags);
+  if (X_(any_lane)(b.slow)) {
+    uint nn[ST_ROW_W], ff[ST_ROW_W];
+    X_VSTORE(n, 0, nn);
+    X_VSTORE(f, 0, ff);
+    for (int i = 0; i < ST_ROW_W; ++i)
+      if (X_LANE_I(b.slow, i))
+        nn[i] = (uint)prim_clipped(positions, mvp, X_LANE_U(prims, i), key0 + (uint)i, width, height, sp, 0, 0,
+                                   stats, &ff[i]);
+    n = X_VLOAD(0, nn);
+    f = X_VLOAD(0, ff);
   }
-  if (nan) atomic_add(&stats[ST_STAT_NAN], nan);
-  if (degenerate) atomic_add(&stats[ST_STAT_DEGENERATE], degenerate);
+  if (key0 + ST_ROW_W <= triangles) {
+    X_VSTORE(n, 0, counts + key0);
+    X_VSTORE(f, 0, key_flags + key0);
+  } else {
+    for (int i = 0; key0 + (uint)i < triangles; ++i) {
+      counts[key0 + i] = X_LANE_U(n, i);
+      key_flags[key0 + i] = X_LANE_U(f, i);
+    }
+  }
+  if (X_(any_lane)(b.nan | b.degenerate)) {
+    uint nan = 0, degenerate = 0;
+    for (int i = 0; i < ST_ROW_W; ++i) {
+      nan += X_LANE_I(b.nan, i) & 1;
+      degenerate += X_LANE_I(b.degenerate, i) & 1;
+    }
+    if (nan) atomic_add(&stats[ST_STAT_NAN], nan);
+    if (degenerate) atomic_add(&stats[ST_STAT_DEGENERATE], degenerate);
+  }
 }
 
-/* The setup records of a block's vector lanes: setup_triangle's arithmetic, vector for vector.
+/* The setup records of a block's vector lanes: setup_triangle's arithmetic, vector for vector,
+ * as the 32 words of StSetupTri, one vector a word (col[w] holds word w of every lane's record).
  * The edge constants are exact in double (products of 24-bit integers, and floor of a division
- * by 256). */
-typedef struct {
-  XD K[3];
-  XI A[3], B[3];
-  XF ox, oy, pz[3], pw[3], pu[3], pv[3]; /* plane origin; planes as (value, d/dx, d/dy) */
-  XI work;                               /* the tiles the bounding box spans */
-} XRecord;
-
+ * by 256), and split into the two 32-bit words of the record's long exactly: hi = ⌊K / 2^32⌋,
+ * lo = K − hi·2^32 (a vector conversion to 64-bit ints needs AVX-512). */
 inline void x_plane(XF* out, const XF* f, XF x10, XF y10, XF x20, XF y20, XF D) {
   out[0] = f[0];
   out[1] = ((f[1] - f[0]) * y20 - (f[2] - f[0]) * y10) / D;
   out[2] = ((f[2] - f[0]) * x10 - (f[1] - f[0]) * x20) / D;
 }
 
-__attribute__((always_inline)) inline void x_record(const SetupBlock* b, XRecord* r) {
+#define ST_RECORD_WORDS 32
+__attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prims, XU keys, XF* col, XI* work) {
   for (int e = 0; e < 3; ++e) {
     int i = e, j = (e + 1) % 3;
     XI dx = b->X[j] - b->X[i], dy = b->Y[j] - b->Y[i];
     XI bias = ((dy > 0) | ((dy == 0) & (dx < 0))) + 1; /* top-left rule: 0 on top and left edges */
     XD c = X_CONV_DOUBLE(dy) * X_CONV_DOUBLE(128 - b->X[i]) - X_CONV_DOUBLE(dx) * X_CONV_DOUBLE(128 - b->Y[i]);
-    r->K[e] = floor((c - X_CONV_DOUBLE(bias)) * (1.0 / 256.0));
-    r->A[e] = dy;
-    r->B[e] = -dx;
+    XD K = floor((c - X_CONV_DOUBLE(bias)) * (1.0 / 256.0));
+    XD hi = floor(K * (1.0 / 4294967296.0));
+    XI lo = X_CONV_INT((K - hi * 4294967296.0) - 2147483648.0) ^ (XI)0x80000000;
+    col[2 * e] = X_AS_FLOAT(lo);
+    col[2 * e + 1] = X_AS_FLOAT(X_CONV_INT(hi));
+    col[6 + e] = X_AS_FLOAT(dy);  /* A */
+    col[9 + e] = X_AS_FLOAT(-dx); /* B */
   }
+  col[12] = X_AS_FLOAT(b->bx0);
+  col[13] = X_AS_FLOAT(b->by0);
+  col[14] = X_AS_FLOAT(b->bx1);
+  col[15] = X_AS_FLOAT(b->by1);
   XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
   XF x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - x0, y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - y0;
   XF x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - x0, y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - y0;
   XF D = X_CONV_FLOAT(b->area2) * (1.0f / 65536.0f); /* exact area: float products cancel on slivers */
-  r->ox = x0;
-  r->oy = y0;
-  x_plane(r->pz, b->z, x10, y10, x20, y20, D);
-  x_plane(r->pw, b->iw, x10, y10, x20, y20, D);
-  x_plane(r->pu, b->uw, x10, y10, x20, y20, D);
-  x_plane(r->pv, b->vw, x10, y10, x20, y20, D);
-  r->work = ((b->bx1 >> ST_TILE_SHIFT) - (b->bx0 >> ST_TILE_SHIFT) + 1) *
-            ((b->by1 >> ST_TILE_SHIFT) - (b->by0 >> ST_TILE_SHIFT) + 1);
+  col[16] = x0;
+  col[17] = y0;
+  x_plane(col + 18, b->z, x10, y10, x20, y20, D);
+  x_plane(col + 21, b->iw, x10, y10, x20, y20, D);
+  x_plane(col + 24, b->uw, x10, y10, x20, y20, D);
+  x_plane(col + 27, b->vw, x10, y10, x20, y20, D);
+  col[30] = X_AS_FLOAT(prims);
+  col[31] = X_AS_FLOAT(keys << ST_FLAG_BITS | X_AS_UINT(b->flags));
+  *work = ((b->bx1 >> ST_TILE_SHIFT) - (b->bx0 >> ST_TILE_SHIFT) + 1) *
+          ((b->by1 >> ST_TILE_SHIFT) - (b->by0 >> ST_TILE_SHIFT) + 1);
 }
 
-/* Lane i of a block as setup record *t (setup_triangle's fields), written field by field: a
- * record assembled in private memory and copied stalls on store forwarding. */
-inline void lane_record(const SetupBlock* b, const XRecord* r, int i, uint prim, uint key_id, __global StSetupTri* t) {
-  for (int e = 0; e < 3; ++e) {
-    t->K[e] = (long)((const double*)&r->K[e])[i];
-    t->A[e] = X_LANE_I(r->A[e], i);
-    t->B[e] = X_LANE_I(r->B[e], i);
-  }
-  t->bbox[0] = X_LANE_I(b->bx0, i);
-  t->bbox[1] = X_LANE_I(b->by0, i);
-  t->bbox[2] = X_LANE_I(b->bx1, i);
-  t->bbox[3] = X_LANE_I(b->by1, i);
-  t->ox = X_LANE_F(r->ox, i);
-  t->oy = X_LANE_F(r->oy, i);
-  t->z0 = X_LANE_F(r->pz[0], i); t->zx = X_LANE_F(r->pz[1], i); t->zy = X_LANE_F(r->pz[2], i);
-  t->w0 = X_LANE_F(r->pw[0], i); t->wx = X_LANE_F(r->pw[1], i); t->wy = X_LANE_F(r->pw[2], i);
-  t->u0 = X_LANE_F(r->pu[0], i); t->ux = X_LANE_F(r->pu[1], i); t->uy = X_LANE_F(r->pu[2], i);
-  t->v0 = X_LANE_F(r->pv[0], i); t->vx = X_LANE_F(r->pv[1], i); t->vy = X_LANE_F(r->pv[2], i);
-  t->prim = prim;
-  t->id_flags = key_id << ST_FLAG_BITS | (uint)X_LANE_I(b->flags, i);
+/* Rows i = 0 … 7 of the 8 × 8 matrix whose columns are c0 … c7 (row i = (c0[i], …, c7[i])),
+ * stored at row + 32 i where store[i]: three rounds of two-input shuffles, unrolled by hand so
+ * that every vector stays in a register. */
+#define ST_UNPACK_LO(a, b) (float8)((a).s0, (b).s0, (a).s1, (b).s1, (a).s4, (b).s4, (a).s5, (b).s5)
+#define ST_UNPACK_HI(a, b) (float8)((a).s2, (b).s2, (a).s3, (b).s3, (a).s6, (b).s6, (a).s7, (b).s7)
+#define ST_PAIRS_LO(a, b) (float8)((a).s0, (a).s1, (b).s0, (b).s1, (a).s4, (a).s5, (b).s4, (b).s5)
+#define ST_PAIRS_HI(a, b) (float8)((a).s2, (a).s3, (b).s2, (b).s3, (a).s6, (a).s7, (b).s6, (b).s7)
+inline void store_rows8(float8 c0, float8 c1, float8 c2, float8 c3, float8 c4, float8 c5, float8 c6, float8 c7,
+                        const int* store, __global float* row) {
+  float8 t0 = ST_UNPACK_LO(c0, c1), t1 = ST_UNPACK_HI(c0, c1), t2 = ST_UNPACK_LO(c2, c3), t3 = ST_UNPACK_HI(c2, c3);
+  float8 t4 = ST_UNPACK_LO(c4, c5), t5 = ST_UNPACK_HI(c4, c5), t6 = ST_UNPACK_LO(c6, c7), t7 = ST_UNPACK_HI(c6, c7);
+  float8 u0 = ST_PAIRS_LO(t0, t2), u1 = ST_PAIRS_HI(t0, t2), u2 = ST_PAIRS_LO(t1, t3), u3 = ST_PAIRS_HI(t1, t3);
+  float8 u4 = ST_PAIRS_LO(t4, t6), u5 = ST_PAIRS_HI(t4, t6), u6 = ST_PAIRS_LO(t5, t7), u7 = ST_PAIRS_HI(t5, t7);
+  if (store[0]) vstore8((float8)(u0.lo, u4.lo), 0, row);
+  if (store[1]) vstore8((float8)(u1.lo, u5.lo), 0, row + ST_RECORD_WORDS);
+  if (store[2]) vstore8((float8)(u2.lo, u6.lo), 0, row + 2 * ST_RECORD_WORDS);
+  if (store[3]) vstore8((float8)(u3.lo, u7.lo), 0, row + 3 * ST_RECORD_WORDS);
+  if (store[4]) vstore8((float8)(u0.hi, u4.hi), 0, row + 4 * ST_RECORD_WORDS);
+  if (store[5]) vstore8((float8)(u1.hi, u5.hi), 0, row + 5 * ST_RECORD_WORDS);
+  if (store[6]) vstore8((float8)(u2.hi, u6.hi), 0, row + 6 * ST_RECORD_WORDS);
+  if (store[7]) vstore8((float8)(u3.hi, u7.hi), 0, row + 7 * ST_RECORD_WORDS);
+}
+
+/* The records of the lanes where `store` is set, lane i's at base + 32 i: the columns transposed
+ * eight words at a time and stored as rows (a record is 128 bytes; word by word, a lane's record
+ * would take 32 scalar stores). */
+inline void x_store_records(const XF* col, XI store, __global float* base) {
+  int st[ST_ROW_W];
+  X_VSTORE(store, 0, st);
+  for (int h = 0; h < ST_ROW_W / 8; ++h)
+    for (int g = 0; g < ST_RECORD_WORDS; g += 8)
+      store_rows8(X_HALF8(col[g], h), X_HALF8(col[g + 1], h), X_HALF8(col[g + 2], h), X_HALF8(col[g + 3], h),
+                  X_HALF8(col[g + 4], h), X_HALF8(col[g + 5], h), X_HALF8(col[g + 6], h), X_HALF8(col[g + 7], h),
+                  st + 8 * h, base + ST_RECORD_WORDS * 8 * h + g);
 }
 
 /* record_key[r] for every record r: the key id whose first record r is, ST_NONE for the further
@@ -519,34 +589,40 @@ __kernel void setup_record_keys(__global const uint* offsets, uint triangles, __
  * (sub-pixel meshes leave many key ids without a record), and only the vertices are read out of
  * order. Each record's work is capped at work_cap (the host's (2^32 − 1) / records), so that its
  * 32-bit prefix cannot wrap. */
-__kernel void setup_emit(__global const float* positions, uint records, __constant const float* mvp,
-                         int width, int height, StSetupParams sp, __global const uint* record_key,
-                         __global const uint* primitive_of_key, __global const uint* offsets,
+__kernel void setup_emit(__global const float4* verts, __global const uint4* corners,
+                         __global const float* positions, uint records, __constant const float* mvp, int width,
+                         int height, StSetupParams sp, __global const uint* record_key, __global const uint* offsets,
                          __global StSetupTri* out, __global uint* work, uint work_cap) {
   uint r0 = get_global_id(0) * ST_ROW_W;
   if (r0 >= records) return;
-  uint key[ST_ROW_W], p[ST_ROW_W];
+  uint key[ST_ROW_W], p[ST_ROW_W], at[3][ST_ROW_W];
   int v[ST_ROW_W];
   for (int i = 0; i < ST_ROW_W; ++i) {
     key[i] = r0 + (uint)i < records ? record_key[r0 + i] : ST_NONE;
     v[i] = key[i] != ST_NONE ? -1 : 0;
-    p[i] = v[i] ? primitive_of_key[key[i]] : 0u;
+    if (!v[i]) key[i] = 0; /* read key id 0's corners; the lane is not valid */
   }
-  XU prims = X_VLOAD(0, p);
+  X_VSTORE(block_corners(corners, key, X_VLOAD(0, v), at), 0, p);
   SetupBlock b;
-  setup_block(positions, mvp, prims, X_VLOAD(0, v), width, height, sp, &b);
-  XRecord rec;
-  x_record(&b, &rec);
+  XI valid = X_VLOAD(0, v);
+  setup_block(verts, at, valid, width, height, sp, &b);
+  XF col[ST_RECORD_WORDS];
+  XI w;
+  x_record(&b, X_VLOAD(0, p), X_VLOAD(0, key), col, &w);
+  XI fast = valid & ~b.slow;
+  x_store_records(col, fast, (__global float*)(out + r0));
+  if (r0 + ST_ROW_W <= records && X_(all_lanes)(fast)) {
+    X_VSTORE(X_AS_UINT(min(X_AS_UINT(w), (XU)work_cap)), 0, work + r0);
+    return;
+  }
   for (int i = 0; i < ST_ROW_W; ++i) {
     if (!v[i]) continue;
-    uint r = r0 + (uint)i;
     if (X_LANE_I(b.slow, i)) {
       uint first = offsets[key[i]], n = offsets[key[i] + 1] - first, flags;
-      lane_clipped(&b, i, p[i], key[i], width, height, sp, out + first, work + first, 0, &flags);
+      prim_clipped(positions, mvp, p[i], key[i], width, height, sp, out + first, work + first, 0, &flags);
       for (uint k = first; k < first + n; ++k) work[k] = min(work[k], work_cap);
       continue;
     }
-    lane_record(&b, &rec, i, p[i], key[i], out + r);
-    work[r] = min((uint)X_LANE_I(rec.work, i), work_cap);
+    work[r0 + i] = min((uint)X_LANE_I(w, i), work_cap);
   }
 }

@@ -8,6 +8,7 @@
 #include <map>
 #include <random>
 
+#include "device_scene.hpp"
 #include "reference_raster.hpp"
 #include "test_support.hpp"
 
@@ -357,6 +358,58 @@ TEST(Raster, OpaqueKeepsTheNearestKey) {
   size_t differ = 0;
   for (size_t p = 0; p < want.size(); ++p) differ += fr.nearest_key[p] != want[p];
   EXPECT_EQ(differ, 0u);
+}
+
+// Setup transforms each distinct vertex once (DeviceScene's vertex table): positions merge only
+// when all their bits are equal, so every corner transforms to the bits its own position would.
+TEST(Raster, VertexTableMergesEqualBitsOnly) {
+  const float nan = std::nanf("");
+  std::vector<Vec3> corners = {{1, 2, 3}, {0.0f, 1, 1}, {-0.0f, 1, 1}, {1, 2, 3},     {nan, 0, 0},
+                               {nan, 0, 0}, {1, 2, 3.0000002f},        {0.0f, 1, 1}};
+  detail::VertexTable t = detail::index_vertices(corners);
+  ASSERT_EQ(t.corner.size(), corners.size());
+  EXPECT_EQ(t.vertices.size(), 5u) << "+0 and -0 stay apart, equal NaN bits merge, the next float up is distinct";
+  EXPECT_EQ(t.corner, (std::vector<uint32_t>{0, 1, 2, 0, 3, 3, 4, 1})) << "numbered in order of first use";
+  for (size_t c = 0; c < corners.size(); ++c)
+    EXPECT_EQ(std::memcmp(&t.vertices[t.corner[c]], &corners[c], sizeof(Vec3)), 0) << "corner " << c;
+  // a large table: every corner finds its own bits back
+  auto pos = test::random_triangles(9, 20000);
+  std::vector<Vec3> doubled = pos;
+  doubled.insert(doubled.end(), pos.begin(), pos.end());
+  t = detail::index_vertices(doubled);
+  EXPECT_LE(t.vertices.size(), pos.size());
+  for (size_t c = 0; c < pos.size(); ++c) ASSERT_EQ(t.corner[c], t.corner[c + pos.size()]) << c;
+  for (size_t c = 0; c < doubled.size(); ++c)
+    ASSERT_EQ(std::memcmp(&t.vertices[t.corner[c]], &doubled[c], sizeof(Vec3)), 0) << "corner " << c;
+}
+
+// A mesh whose vertices are shared (a grid of quads, as real meshes are), crossing the near plane
+// and the image's edges: the vertex table path agrees with the reference pixel for pixel, and
+// clips exactly the triangles the reference clips.
+TEST(Raster, SharedVertexGridMatchesReference) {
+  const int w = 200, h = 150, n = 40;
+  std::vector<Vec3> pos;
+  auto at = [&](int i, int j) {
+    float x = -6.0f + 12.0f * float(i) / n, z = -8.0f + 14.0f * float(j) / n;
+    return Vec3{x, -1.0f + 0.3f * std::sin(x * 1.7f) * std::cos(z * 1.3f), z};
+  };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      Vec3 a = at(i, j), b = at(i + 1, j), c = at(i + 1, j + 1), d = at(i, j + 1);
+      pos.insert(pos.end(), {a, b, c, a, c, d});
+    }
+  Scene s = test::triangle_scene(pos, w, h);
+  EXPECT_LT(detail::index_vertices(s.positions).vertices.size(), pos.size() / 5) << "the grid shares its vertices";
+  auto m = ref::view_projection(test::camera_for_random(), w, h);
+  ref::RefStats rs;
+  FrameStats ds;
+  Comparison c = compare_with_reference(pos, m, w, h, &rs, &ds);
+  EXPECT_EQ(c.pixels_differing_coverage, 0u);
+  EXPECT_LE(c.max_depth_error, kDepthTolerance);
+  EXPECT_EQ(ds.clipped, rs.clipped);
+  EXPECT_EQ(ds.culled, rs.culled);
+  EXPECT_GT(ds.clipped, 0u) << "the grid should cross the near plane";
+  EXPECT_GT(ds.setup_triangles, 1000u);
 }
 
 TEST(Raster, SameBitsOnEveryRun) {
