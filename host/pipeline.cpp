@@ -118,6 +118,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = triangles_.ensure(rt_, size_t(total) * sizeof(StSetupTri));
   cl::Buffer& work = bin_work_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
+  cl::Buffer& spans = bin_spans_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(cl_uint2));
   cl::Buffer& record_key = setup_record_key_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
   k = rt_.kernel("setup_record_keys");
   set_args(k, offsets, triangles, record_key);
@@ -125,7 +126,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   k = rt_.kernel("setup_emit");
   const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
   set_args(k, verts, scene_.corners(), scene_.positions(), g.setup_triangles, mvp, width, height, sp, record_key,
-           offsets, tris, work, work_cap);
+           offsets, tris, work, spans, work_cap);
   rt_.launch("setup.emit", k, (size_t(total) + row_width - 1) / row_width, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
@@ -149,7 +150,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   const cl::Buffer& tile_mask = view_.tile_mask ? *view_.tile_mask : no_mirror_images_;
   const cl_uint use_mask = view_.tile_mask ? 1 : 0;
   k = rt_.kernel("bin_count");
-  set_args(k, tris, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts);
+  set_args(k, tris, spans, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts);
   rt_.launch("bin.count", k, chunks, kLocalTile);  // also zeroes each chunk's counters
   k = rt_.kernel("bin_offsets");
   set_args(k, bin_counts, chunks, g.tiles, totals);
@@ -157,7 +158,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   g.bin_entries = scan("bin.scan", totals, g.tiles, tile_start);
   cl::Buffer& bins = bin_entries_.ensure(rt_, size_t(g.bin_entries) * sizeof(uint32_t));
   k = rt_.kernel("bin_fill");
-  set_args(k, tris, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts, tile_start, bins);
+  set_args(k, tris, spans, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts, tile_start, bins);
   rt_.launch("bin.fill", k, g.setup_triangles ? chunks : 0, kLocalTile);
   std::memcpy(g.counters, frame_counters_, sizeof g.counters);  // complete: the bin scan's read waited
   return g;

@@ -33,9 +33,10 @@ typedef struct {
   int tx0, ty0, tx1, ty1;
 } TileSpan;
 
-inline TileSpan tile_span(__global const StSetupTri* t) {
-  TileSpan s = {t->bbox[0] >> ST_TILE_SHIFT, t->bbox[1] >> ST_TILE_SHIFT, t->bbox[2] >> ST_TILE_SHIFT,
-                t->bbox[3] >> ST_TILE_SHIFT};
+/* From setup's tile span words (setup.cl tile_span_words): 8 bytes a record, so that binning reads
+ * a record's 128 bytes only when it spans more than one tile. */
+inline TileSpan tile_span(uint2 w) {
+  TileSpan s = {(int)(w.x & 0xffffu), (int)(w.y & 0xffffu), (int)(w.x >> 16), (int)(w.y >> 16)};
   return s;
 }
 
@@ -43,7 +44,7 @@ inline TileSpan tile_span(__global const StSetupTri* t) {
  * (every tile when mask is 0: a view with no mask). A span of one tile needs no edge test. Walked
  * in row-major order by both binning kernels:
  *
- *   TileSpan s = tile_span(t);
+ *   TileSpan s = tile_span(spans[i]);
  *   for (int ty = s.ty0; ty <= s.ty1; ++ty)
  *     for (int tx = s.tx0; tx <= s.tx1; ++tx)
  *       if (touches_tile(t, &s, tx, ty, tiles_x, mask, samples)) ...
@@ -74,7 +75,7 @@ __kernel void bin_bounds(__global const uint* work_start, uint count, uint chunk
   bounds[c] = c == chunks ? count : lo;
 }
 
-__kernel void bin_count(__global const StSetupTri* tris, __global const uint* bounds, uint tiles_x,
+__kernel void bin_count(__global const StSetupTri* tris, __global const uint2* spans, __global const uint* bounds, uint tiles_x,
                         uint tiles, __global const uchar* tile_mask_buf, uint use_mask, uint samples,
                         __global uint* counts) {
   __global const uchar* tile_mask = use_mask ? tile_mask_buf : 0;
@@ -86,7 +87,7 @@ __kernel void bin_count(__global const StSetupTri* tris, __global const uint* bo
   uint begin = bounds[c], end = bounds[c + 1];
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
-    TileSpan sp = tile_span(t);
+    TileSpan sp = tile_span(spans[i]);
     for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
       for (int tx = sp.tx0; tx <= sp.tx1; ++tx)
         if (touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) row[ty * (int)tiles_x + tx] += 1;
@@ -106,7 +107,7 @@ __kernel void bin_offsets(__global uint* counts, uint chunks, uint tiles, __glob
   totals[tile] = acc;
 }
 
-__kernel void bin_fill(__global const StSetupTri* tris, __global const uint* bounds, uint tiles_x,
+__kernel void bin_fill(__global const StSetupTri* tris, __global const uint2* spans, __global const uint* bounds, uint tiles_x,
                        uint tiles, __global const uchar* tile_mask_buf, uint use_mask, uint samples,
                        __global uint* prefix, __global const uint* tile_start, __global uint* bins) {
   __global const uchar* tile_mask = use_mask ? tile_mask_buf : 0;
@@ -115,7 +116,7 @@ __kernel void bin_fill(__global const StSetupTri* tris, __global const uint* bou
   __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
   for (uint i = begin; i < end; ++i) {
     __global const StSetupTri* t = tris + i;
-    TileSpan sp = tile_span(t);
+    TileSpan sp = tile_span(spans[i]);
     for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
       for (int tx = sp.tx0; tx <= sp.tx1; ++tx) {
         if (!touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) continue;

@@ -187,13 +187,22 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
   return 1;
 }
 
+/* A record's tile span for binning (binning.cl): (tx0 | tx1 << 16, ty0 | ty1 << 16), the tiles
+ * its bounding box spans (an image side is at most max_image_side = 8192 pixels: 512 tiles). */
+inline uint2 tile_span_words(int bx0, int by0, int bx1, int by1) {
+  return (uint2)((uint)(bx0 >> ST_TILE_SHIFT) | (uint)(bx1 >> ST_TILE_SHIFT) << 16,
+                 (uint)(by0 >> ST_TILE_SHIFT) | (uint)(by1 >> ST_TILE_SHIFT) << 16);
+}
+
 /* Clips and sets up source triangle `prim` (key id `key_id`) from its vertices' clip-space
- * positions (prim_clipped's); writes up to 7 records to out (when out != 0) and returns how many
+ * positions (prim_clipped's); writes up to 7 records to out, their binning work and tile spans
+ * (when out != 0), and returns how many
  * were accepted. Counters go to stats (when stats != 0). The scalar path: the blocks below send
  * it only the triangles that need clipping. */
 __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint prim, uint key_id, int width, int height,
                                                     StSetupParams sp, __global StSetupTri* out, __global uint* work,
-                                                    volatile __global uint* stats, uint* flags) {
+                                                    __global uint2* spans, volatile __global uint* stats,
+                                                    uint* flags) {
   *flags = 0;
   ClipVert poly[ST_MAX_CLIP_VERTICES];
   for (int k = 0; k < 3; ++k) {
@@ -237,6 +246,7 @@ __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint pri
       out[accepted] = t;
       work[accepted] = (uint)(((t.bbox[2] >> ST_TILE_SHIFT) - (t.bbox[0] >> ST_TILE_SHIFT) + 1) *
                               ((t.bbox[3] >> ST_TILE_SHIFT) - (t.bbox[1] >> ST_TILE_SHIFT) + 1));
+      spans[accepted] = tile_span_words(t.bbox[0], t.bbox[1], t.bbox[2], t.bbox[3]);
       if (accepted == 0) *flags = t.id_flags & ((1u << ST_FLAG_BITS) - 1u);
       ++accepted;
     } else if (degenerate && stats) {
@@ -413,14 +423,14 @@ __attribute__((always_inline)) inline void setup_block(__global const float4* ve
  * as the vertex table's). */
 inline int prim_clipped(__global const float* positions, __constant const float* mvp, uint prim, uint key_id,
                         int width, int height, StSetupParams sp, __global StSetupTri* out, __global uint* work,
-                        volatile __global uint* stats, uint* flags) {
+                        __global uint2* spans, volatile __global uint* stats, uint* flags) {
   float4 clip[3];
   for (int k = 0; k < 3; ++k) {
     __global const float* p = positions + 9 * (size_t)prim + 3 * k;
     XClip c = x_transform(mvp, (XF)p[0], (XF)p[1], (XF)p[2]);
     clip[k] = (float4)(X_LANE_F(c.x, 0), X_LANE_F(c.y, 0), X_LANE_F(c.z, 0), X_LANE_F(c.w, 0));
   }
-  return setup_source_triangle(clip, prim, key_id, width, height, sp, out, work, stats, flags);
+  return setup_source_triangle(clip, prim, key_id, width, height, sp, out, work, spans, stats, flags);
 }
 
 /* Whether primitives are triangles of the pass (not left out by sp's skip and keep ranges). */
@@ -469,7 +479,7 @@ __kernel void setup_count(__global const float4* verts, __global const uint4* co
     X_VSTORE(f, 0, ff);
     for (int i = 0; i < ST_ROW_W; ++i)
       if (X_LANE_I(b.slow, i))
-        nn[i] = (uint)prim_clipped(positions, mvp, X_LANE_U(prims, i), key0 + (uint)i, width, height, sp, 0, 0,
+        nn[i] = (uint)prim_clipped(positions, mvp, X_LANE_U(prims, i), key0 + (uint)i, width, height, sp, 0, 0, 0,
                                    stats, &ff[i]);
     n = X_VLOAD(0, nn);
     f = X_VLOAD(0, ff);
@@ -592,7 +602,7 @@ __kernel void setup_record_keys(__global const uint* offsets, uint triangles, __
 __kernel void setup_emit(__global const float4* verts, __global const uint4* corners,
                          __global const float* positions, uint records, __constant const float* mvp, int width,
                          int height, StSetupParams sp, __global const uint* record_key, __global const uint* offsets,
-                         __global StSetupTri* out, __global uint* work, uint work_cap) {
+                         __global StSetupTri* out, __global uint* work, __global uint2* spans, uint work_cap) {
   uint r0 = get_global_id(0) * ST_ROW_W;
   if (r0 >= records) return;
   uint key[ST_ROW_W], p[ST_ROW_W], at[3][ST_ROW_W];
@@ -611,18 +621,23 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
   x_record(&b, X_VLOAD(0, p), X_VLOAD(0, key), col, &w);
   XI fast = valid & ~b.slow;
   x_store_records(col, fast, (__global float*)(out + r0));
+  XU sx = X_AS_UINT(b.bx0 >> ST_TILE_SHIFT) | X_AS_UINT(b.bx1 >> ST_TILE_SHIFT) << 16; /* tile_span_words */
+  XU sy = X_AS_UINT(b.by0 >> ST_TILE_SHIFT) | X_AS_UINT(b.by1 >> ST_TILE_SHIFT) << 16;
   if (r0 + ST_ROW_W <= records && X_(all_lanes)(fast)) {
-    X_VSTORE(X_AS_UINT(min(X_AS_UINT(w), (XU)work_cap)), 0, work + r0);
+    X_VSTORE(min(X_AS_UINT(w), (XU)work_cap), 0, work + r0);
+    for (int i = 0; i < ST_ROW_W; ++i) spans[r0 + i] = (uint2)(X_LANE_U(sx, i), X_LANE_U(sy, i));
     return;
   }
   for (int i = 0; i < ST_ROW_W; ++i) {
     if (!v[i]) continue;
     if (X_LANE_I(b.slow, i)) {
       uint first = offsets[key[i]], n = offsets[key[i] + 1] - first, flags;
-      prim_clipped(positions, mvp, p[i], key[i], width, height, sp, out + first, work + first, 0, &flags);
+      prim_clipped(positions, mvp, p[i], key[i], width, height, sp, out + first, work + first, spans + first, 0,
+                   &flags);
       for (uint k = first; k < first + n; ++k) work[k] = min(work[k], work_cap);
       continue;
     }
     work[r0 + i] = min((uint)X_LANE_I(w, i), work_cap);
+    spans[r0 + i] = (uint2)(X_LANE_U(sx, i), X_LANE_U(sy, i));
   }
 }
