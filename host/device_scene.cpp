@@ -48,7 +48,6 @@ DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(s
   static_assert(sizeof(Vec3) == 12);
   positions_ = upload_static(sc.positions, "positions");
   normals_ = upload_static(sc.normals, "normals");
-  tri_material_ = upload_static(sc.triangle_material, "triangle materials");
   std::vector<StMaterial> mats;
   for (const Material& m : sc.materials) mats.push_back(device_material(m));
   materials_ = upload_static(mats, "materials");
@@ -56,18 +55,17 @@ DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(s
   for (const Light& l : sc.lights) lights.push_back(device_light(l));
   lights_ = upload_static(lights, "lights");
   upload_textures();
+  const uint32_t triangles = sc.triangle_count();
+  triangle_mirror_.assign(triangles, ST_NONE);
+  for (size_t m = 0; m < sc.mirrors.size(); ++m) {
+    const Object& o = sc.objects.at(sc.mirrors[m].object);
+    for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count && t < triangles; ++t)
+      triangle_mirror_[t] = uint32_t(m);
+  }
   index_vertices();
   rank_triangles();
   use_environment(EnvmapKind::as_loaded);
   for (const Object& o : sc.objects) object_centres_.push_back(centre_of(sc, o));
-  const uint32_t triangles = sc.triangle_count();
-  std::vector<uint32_t> tri_mirror(triangles, ST_NONE);
-  for (size_t m = 0; m < sc.mirrors.size(); ++m) {
-    const Object& o = sc.objects.at(sc.mirrors[m].object);
-    for (uint32_t t = o.first_triangle; t < o.first_triangle + o.triangle_count && t < triangles; ++t)
-      tri_mirror[t] = uint32_t(m);
-  }
-  tri_mirror_buf_ = upload_static(tri_mirror, "triangle mirrors");
   cl_check(rt.queue().finish(), "clFinish");
   upload_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -187,13 +185,19 @@ void DeviceScene::index_vertices() {
 }
 
 void DeviceScene::upload_corners() {
-  std::vector<uint32_t> c(4 * size_t(corner_stride_), 0u);
-  for (size_t key = 0; key < primitive_of_key_.size(); ++key) {
+  const size_t triangles = primitive_of_key_.size();
+  std::vector<uint32_t> c(4 * size_t(corner_stride_), 0u), material(triangles), mirror(triangles);
+  for (size_t key = 0; key < triangles; ++key) {
     const uint32_t prim = primitive_of_key_[key];
     for (size_t k = 0; k < 3; ++k) c[4 * key + k] = corner_vertex_[3 * size_t(prim) + k];
     c[4 * key + 3] = prim;
+    material[key] = scene_.triangle_material[prim];
+    mirror[key] = triangle_mirror_[prim];
   }
   replace_static(corners_, corners_bytes_, c.data(), c.size() * sizeof(uint32_t), "corners by key id");
+  replace_static(key_material_, key_material_bytes_, material.data(), material.size() * sizeof(uint32_t),
+                 "materials by key id");
+  replace_static(key_mirror_, key_mirror_bytes_, mirror.data(), mirror.size() * sizeof(uint32_t), "mirrors by key id");
 }
 
 void DeviceScene::replace_static(cl::Buffer& b, size_t& bytes, const void* data, size_t size, const char* what) {

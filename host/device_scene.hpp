@@ -72,7 +72,9 @@ class DeviceScene {
   // The device copies the shading reads (kernels/tile.cl SHADE_INPUT_ARGS).
   const cl::Buffer& positions() const { return positions_; }
   const cl::Buffer& normals() const { return normals_; }
-  const cl::Buffer& triangle_materials() const { return tri_material_; }
+  // Each key id's material index: shading reads it from a setup record's key id, and records come
+  // in key-id order (spatially coherent), where a lookup by primitive index would jump about.
+  const cl::Buffer& key_materials() const { return key_material_; }
   const cl::Buffer& materials() const { return materials_; }
   // Whether a material has a coloured (non-white) transmittance: the frame then runs the tint
   // variant of the kernels (Runtime::use_tint), which composites per channel.
@@ -90,8 +92,8 @@ class DeviceScene {
   const cl::Buffer& texels() const { return texels_; }
   // The device memory they take (counted in scene_bytes too).
   size_t texture_bytes() const { return texture_bytes_; }
-  // Per source triangle: the index of the mirror it belongs to, or ST_NONE.
-  const cl::Buffer& triangle_mirrors() const { return tri_mirror_buf_; }
+  // Per key id: the index of the mirror its triangle belongs to, or ST_NONE.
+  const cl::Buffer& key_mirrors() const { return key_mirror_; }
 
   // The key id of each triangle (strata::key_ids of the scene as edited) and its inverse (key id →
   // triangle index), on the host and on the device.
@@ -125,13 +127,13 @@ class DeviceScene {
   void upload_textures();
   void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
   void index_vertices();  // the vertex table of the positions as they are now (corner_vertex_)
-  void upload_corners();  // the corners in key-id order, after both
+  void upload_corners();  // the corners, materials and mirrors in key-id order, after both
   // A static buffer replaced: written in place when its size is unchanged
   void replace_static(cl::Buffer& b, size_t& bytes, const void* data, size_t size, const char* what);
 
   Runtime& rt_;
   Scene scene_;  // owned: frames outlive the caller's scene
-  cl::Buffer positions_, normals_, tri_material_, materials_, lights_;
+  cl::Buffer positions_, normals_, materials_, lights_;
   cl::Buffer uvs_, textures_, texels_;
   size_t texture_bytes_ = 0;
   std::vector<uint32_t> key_ids_, primitive_of_key_;
@@ -144,7 +146,9 @@ class DeviceScene {
   double upload_ms_ = 0;
   size_t scene_bytes_ = 0;
   std::vector<glm::vec3> object_centres_;
-  cl::Buffer tri_mirror_buf_;
+  std::vector<uint32_t> triangle_mirror_;  // per source triangle: its mirror, or ST_NONE
+  cl::Buffer key_material_, key_mirror_;
+  size_t key_material_bytes_ = 0, key_mirror_bytes_ = 0;
   cl::Buffer env_;
   uint32_t env_kind_ = ST_ENV_NONE;  // with ST_ENV_BOX for a box-projected lookup
   int env_width_ = 0, env_height_ = 0;

@@ -221,8 +221,8 @@ void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first, const Geometry& g) {
   cl_uint i = first;
   const cl::Buffer* weight = view_.mirror_weight ? view_.mirror_weight : &no_mirror_weight_;
   const cl::Buffer* images = view_.mirror_images ? view_.mirror_images : &no_mirror_images_;
-  for (const cl::Buffer* b : {&scene_.positions(), &scene_.normals(), &scene_.triangle_materials(), &scene_.materials(),
-                             &scene_.lights(), env.buffer, &scene_.triangle_mirrors(), weight, images, &scene_.uvs(),
+  for (const cl::Buffer* b : {&scene_.positions(), &scene_.normals(), &scene_.key_materials(), &scene_.materials(),
+                             &scene_.lights(), env.buffer, &scene_.key_mirrors(), weight, images, &scene_.uvs(),
                              &scene_.textures(), &scene_.texels()})
     cl_check(k.setArg(i++, *b), "clSetKernelArg(shade inputs)");
   cl_check(k.setArg(i++, params), "clSetKernelArg(shade params)");

@@ -79,7 +79,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
-    StMaterial mt = materials[tri_material[t->prim]];
+    StMaterial mt = materials[key_material[key_id_of(t)]];
     /* a textured material's alpha varies per pixel: the stipple threshold, or its alpha test
      * (which decides whether the fragment exists at all: a cut-out texel never occludes) */
     int tested = mt.alpha_cutoff >= 0.0f;

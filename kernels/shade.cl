@@ -15,11 +15,11 @@
 typedef struct {
   __global const float* positions;   /* 9 floats per source triangle */
   __global const float* normals;     /* 9 floats per source triangle */
-  __global const uint* tri_material;
+  __global const uint* key_material; /* per key id (setup records carry it): its material */
   __global const StMaterial* materials;
   __global const StLight* lights;
   __global const float* env;         /* the environment map's texels (envmap.cl layout) */
-  __global const uint* tri_mirror;   /* per source triangle: its mirror, or ST_NONE (shared.h) */
+  __global const uint* key_mirror;   /* per key id: its triangle's mirror, or ST_NONE (shared.h) */
   __global const float* mirror_weight;  /* per mirror: its reflection's weight in this view */
   __global const float4* mirror_images; /* per mirror: its reflection, premultiplied */
   __global const float* uvs;         /* 6 floats per source triangle (s, t per vertex) */

@@ -161,7 +161,7 @@ inline void R_(source_uv_row)(__global const StSetupTri* t, RF px, float py, RF*
  * the mirror's weight here, and keep their own alpha: docs/reflections.md. Any other fragment, or
  * a mirror whose reflection this view does not render (k = 0), keeps `own`. */
 inline R_(Rgba) R_(mirror_row)(__global const StSetupTri* t, RF px, float py, const ShadeInputs* in, R_(Rgba) own) {
-  uint mi = in->tri_mirror[t->prim];
+  uint mi = in->key_mirror[key_id_of(t)];
   if (mi == ST_NONE) return own;
   float k = in->mirror_weight[mi];
   if (!(k > 0.0f)) return own;
@@ -300,7 +300,7 @@ inline void R_(glossy_environment_row)(const ShadeInputs* in, const StMaterial* 
 inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, const ShadeInputs* in) {
   px = px + in->params.shade_dx; /* multisample shading: the pixel's centre (+0: the same bits) */
   py = py + in->params.shade_dy;
-  StMaterial m = in->materials[in->tri_material[t->prim]];
+  StMaterial m = in->materials[in->key_material[key_id_of(t)]];
   R_(Rgba) out = R_(base_points)(t, &m, px, py, in);
   if (m.model != ST_MODEL_PHONG) return out;
   const RF br = out.r, bg = out.g, bb = out.b;

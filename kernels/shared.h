@@ -58,7 +58,7 @@ typedef struct {
   float w0, wx, wy;      /* 1/w plane */
   float u0, ux, uy;      /* u/w plane (source-triangle barycentric) */
   float v0, vx, vy;      /* v/w plane */
-  st_u32 prim;           /* source triangle: its index into positions, normals, tri_material, ... */
+  st_u32 prim;           /* source triangle: its index into positions, normals, uvs, ... */
   st_u32 id_flags;       /* key id << ST_FLAG_BITS | ST_FLAG_*: the key id is the id of the depth
                             key (the source triangle's canonical rank, docs/rasterization.md §6) */
 } StSetupTri;

@@ -144,12 +144,12 @@ inline void write_coverage_stats(const int16* cnt, __global uint* out) {
 }
 
 #define SHADE_INPUT_ARGS                                                                        \
-  __global const float *positions, __global const float *normals, __global const uint *tri_material, \
+  __global const float *positions, __global const float *normals, __global const uint *key_material, \
       __global const StMaterial *materials, __global const StLight *lights, __global const float *env_texels, \
-      __global const uint *tri_mirror, __global const float *mirror_weight, __global const float4 *mirror_images, \
+      __global const uint *key_mirror, __global const float *mirror_weight, __global const float4 *mirror_images, \
       __global const float *uvs, __global const StTexture *textures, __global const uint *texels, StShadeParams params
 #define SHADE_INPUTS_INIT                                                                                   \
-  {positions, normals,  tri_material, materials,     lights,   env_texels, tri_mirror, mirror_weight, mirror_images, \
+  {positions, normals,  key_material, materials,     lights,   env_texels, key_mirror, mirror_weight, mirror_images, \
    uvs,       textures, texels,       params}
 
 /* Shades one tile row whose lanes won triangles `ids` (setup indices; ST_NONE keeps `c`):
@@ -178,7 +178,7 @@ inline Rgba16 shade_winners(__global const StSetupTri* tris, uint16 ids, float16
 
 /* Triangle t's material's transmittance filter (Material::transmittance; common.cl). */
 inline float3 material_filter(__global const StSetupTri* t, const ShadeInputs* in) {
-  __global const StMaterial* m = in->materials + in->tri_material[t->prim];
+  __global const StMaterial* m = in->materials + in->key_material[key_id_of(t)];
   return (float3)(m->tr, m->tg, m->tb);
 }
 
@@ -277,8 +277,8 @@ typedef struct {
 } FlatColour;
 
 inline FlatColour flat_colour(__global const StSetupTri* t, const ShadeInputs* in) {
-  StMaterial mt = in->materials[in->tri_material[t->prim]];
-  uint mirror = in->tri_mirror[t->prim];
+  StMaterial mt = in->materials[in->key_material[key_id_of(t)]];
+  uint mirror = in->key_mirror[key_id_of(t)];
   FlatColour f;
   f.reflects = mirror != ST_NONE && in->mirror_weight[mirror] > 0.0f;
   f.flat = mt.model != ST_MODEL_PHONG && mt.texture == ST_NONE && !f.reflects;

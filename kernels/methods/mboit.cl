@@ -433,7 +433,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
-    const StMaterial mt = in.materials[in.tri_material[t->prim]];
+    const StMaterial mt = in.materials[in.key_material[key_id_of(t)]];
 #if ST_TINT
     const float3 lf = mboit_filter_absorbance(material_filter(t, &in));
     const float lf_mean = (lf.x + lf.y + lf.z) / 3.0f;
