@@ -46,8 +46,6 @@ DeviceScene::DeviceScene(Runtime& rt, Scene scene) : rt_(rt), scene_(std::move(s
   auto t0 = std::chrono::steady_clock::now();
   validate(sc);  // the loader's validation (scene.hpp), before any device work
   static_assert(sizeof(Vec3) == 12);
-  positions_ = upload_static(sc.positions, "positions");
-  normals_ = upload_static(sc.normals, "normals");
   std::vector<StMaterial> mats;
   for (const Material& m : sc.materials) mats.push_back(device_material(m));
   materials_ = upload_static(mats, "materials");
@@ -75,17 +73,14 @@ void DeviceScene::upload_textures() {
   const size_t before = scene_bytes_;
   // texture coordinates only where a texture reads them (6 floats per triangle, (0, 0) where the
   // scene has none)
+  // (in key-id order: upload_by_key; a placeholder without textures)
   const bool textured = !sc.textures.empty();  // materials may take one later (set_material)
-  if (textured && !sc.uvs.empty()) {
-    static_assert(sizeof(Vec2) == 8);
-    uvs_ = upload_static(sc.uvs, "texture coordinates");
-  } else {
-    uvs_ = upload_static(std::vector<float>(textured ? 6 * size_t(sc.triangle_count()) : 4, 0.0f), "texture coordinates");
-  }
+  if (!textured) uvs_ = upload_static(std::vector<float>(4, 0.0f), "texture coordinates");
   TexturePool pool = build_texture_pool(sc.textures);
   textures_ = upload_static(pool.textures, "textures");
   texels_ = upload_static(pool.texels, "texels");
-  texture_bytes_ = textured ? scene_bytes_ - before : 0;  // without textures: placeholders only
+  // without textures: placeholders only
+  texture_bytes_ = textured ? scene_bytes_ - before + 6 * sizeof(float) * size_t(sc.triangle_count()) : 0;
 }
 
 void DeviceScene::update_object(uint32_t object, const std::vector<Vec3>& positions, const std::vector<Vec3>& normals) {
@@ -95,11 +90,9 @@ void DeviceScene::update_object(uint32_t object, const std::vector<Vec3>& positi
     throw Error("internal: update_object needs 3 positions and normals per triangle", ErrorKind::Internal);
   std::copy(positions.begin(), positions.end(), scene_.positions.begin() + std::ptrdiff_t(first));
   std::copy(normals.begin(), normals.end(), scene_.normals.begin() + std::ptrdiff_t(first));
-  rt_.write(positions_, first * sizeof(Vec3), n * sizeof(Vec3), positions.data(), "positions");
-  rt_.write(normals_, first * sizeof(Vec3), n * sizeof(Vec3), normals.data(), "normals");
   object_centres_[object] = centre_of(scene_, o);
   index_vertices();
-  rank_triangles();  // the key ids follow the positions and normals
+  rank_triangles();  // the key ids follow the positions and normals (and the device copies, in key-id order)
 }
 
 void DeviceScene::update_material(uint32_t index, const Material& m) {
@@ -136,7 +129,7 @@ void DeviceScene::rank_triangles() {
   }
   replace_static(primitive_of_key_buf_, primitive_of_key_bytes_, primitive_of_key_.data(),
                  primitive_of_key_.size() * sizeof(uint32_t), "primitives by key id");
-  upload_corners();
+  upload_by_key();
 }
 
 VertexTable index_vertices(const std::vector<Vec3>& corners) {
@@ -184,20 +177,33 @@ void DeviceScene::index_vertices() {
   corner_vertex_ = std::move(t.corner);
 }
 
-void DeviceScene::upload_corners() {
+void DeviceScene::upload_by_key() {
+  const Scene& sc = scene_;
   const size_t triangles = primitive_of_key_.size();
+  const bool uvs = !sc.textures.empty();
   std::vector<uint32_t> c(4 * size_t(corner_stride_), 0u), material(triangles), mirror(triangles);
+  std::vector<Vec3> positions(3 * triangles), normals(3 * triangles);
+  std::vector<Vec2> uv(uvs ? 3 * triangles : 0, Vec2{0.0f, 0.0f});
   for (size_t key = 0; key < triangles; ++key) {
-    const uint32_t prim = primitive_of_key_[key];
-    for (size_t k = 0; k < 3; ++k) c[4 * key + k] = corner_vertex_[3 * size_t(prim) + k];
-    c[4 * key + 3] = prim;
-    material[key] = scene_.triangle_material[prim];
+    const size_t prim = primitive_of_key_[key];
+    for (size_t k = 0; k < 3; ++k) {
+      c[4 * key + k] = corner_vertex_[3 * prim + k];
+      positions[3 * key + k] = sc.positions[3 * prim + k];
+      normals[3 * key + k] = sc.normals[3 * prim + k];
+      if (uvs && !sc.uvs.empty()) uv[3 * key + k] = sc.uvs[3 * prim + k];
+    }
+    c[4 * key + 3] = uint32_t(prim);
+    material[key] = sc.triangle_material[prim];
     mirror[key] = triangle_mirror_[prim];
   }
   replace_static(corners_, corners_bytes_, c.data(), c.size() * sizeof(uint32_t), "corners by key id");
   replace_static(key_material_, key_material_bytes_, material.data(), material.size() * sizeof(uint32_t),
                  "materials by key id");
   replace_static(key_mirror_, key_mirror_bytes_, mirror.data(), mirror.size() * sizeof(uint32_t), "mirrors by key id");
+  static_assert(sizeof(Vec3) == 12 && sizeof(Vec2) == 8);
+  replace_static(positions_, positions_bytes_, positions.data(), positions.size() * sizeof(Vec3), "positions");
+  replace_static(normals_, normals_bytes_, normals.data(), normals.size() * sizeof(Vec3), "normals");
+  if (uvs) replace_static(uvs_, uvs_bytes_, uv.data(), uv.size() * sizeof(Vec2), "texture coordinates");
 }
 
 void DeviceScene::replace_static(cl::Buffer& b, size_t& bytes, const void* data, size_t size, const char* what) {

@@ -69,7 +69,9 @@ class DeviceScene {
     return {&env_, env_kind_, env_width_, env_height_, scene_.environment.intensity};
   }
 
-  // The device copies the shading reads (kernels/tile.cl SHADE_INPUT_ARGS).
+  // The device copies the shading reads (kernels/tile.cl SHADE_INPUT_ARGS), per triangle in
+  // key-id order (the order setup's records are in: a tile's records read nearby entries).
+  // Positions and normals: 3 a triangle.
   const cl::Buffer& positions() const { return positions_; }
   const cl::Buffer& normals() const { return normals_; }
   // Each key id's material index: shading reads it from a setup record's key id, and records come
@@ -85,7 +87,7 @@ class DeviceScene {
   }
   const cl::Buffer& lights() const { return lights_; }
   uint32_t light_count() const { return uint32_t(scene_.lights.size()); }
-  // Texturing: 6 floats of texture coordinates per source triangle, the StTexture records, the
+  // Texturing: 6 floats of texture coordinates per triangle (in key-id order), the StTexture records, the
   // texel pool with every mip level (kernels/texture_sample.inc.cl).
   const cl::Buffer& uvs() const { return uvs_; }
   const cl::Buffer& textures() const { return textures_; }
@@ -127,7 +129,7 @@ class DeviceScene {
   void upload_textures();
   void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
   void index_vertices();  // the vertex table of the positions as they are now (corner_vertex_)
-  void upload_corners();  // the corners, materials and mirrors in key-id order, after both
+  void upload_by_key();  // corners, materials, mirrors, positions, normals, uvs in key-id order, after both
   // A static buffer replaced: written in place when its size is unchanged
   void replace_static(cl::Buffer& b, size_t& bytes, const void* data, size_t size, const char* what);
 
@@ -148,7 +150,7 @@ class DeviceScene {
   std::vector<glm::vec3> object_centres_;
   std::vector<uint32_t> triangle_mirror_;  // per source triangle: its mirror, or ST_NONE
   cl::Buffer key_material_, key_mirror_;
-  size_t key_material_bytes_ = 0, key_mirror_bytes_ = 0;
+  size_t key_material_bytes_ = 0, key_mirror_bytes_ = 0, positions_bytes_ = 0, normals_bytes_ = 0, uvs_bytes_ = 0;
   cl::Buffer env_;
   uint32_t env_kind_ = ST_ENV_NONE;  // with ST_ENV_BOX for a box-projected lookup
   int env_width_ = 0, env_height_ = 0;

@@ -13,8 +13,8 @@
 #include "texture.h"
 
 typedef struct {
-  __global const float* positions;   /* 9 floats per source triangle */
-  __global const float* normals;     /* 9 floats per source triangle */
+  __global const float* positions;   /* 9 floats per key id (DeviceScene: in key-id order) */
+  __global const float* normals;     /* 9 floats per key id */
   __global const uint* key_material; /* per key id (setup records carry it): its material */
   __global const StMaterial* materials;
   __global const StLight* lights;
@@ -22,7 +22,7 @@ typedef struct {
   __global const uint* key_mirror;   /* per key id: its triangle's mirror, or ST_NONE (shared.h) */
   __global const float* mirror_weight;  /* per mirror: its reflection's weight in this view */
   __global const float4* mirror_images; /* per mirror: its reflection, premultiplied */
-  __global const float* uvs;         /* 6 floats per source triangle (s, t per vertex) */
+  __global const float* uvs;         /* 6 floats per key id (s, t per vertex) */
   __global const StTexture* textures;
   __global const uint* texels;       /* every texture's levels (shared.h) */
   StShadeParams params;

@@ -89,9 +89,9 @@ inline R_(Vec) R_(normalize)(R_(Vec) v) {
   return r;
 }
 
-/* a0 + u·(a1 − a0) + v·(a2 − a0) for the source triangle's vertex attribute `a`. */
-inline R_(Vec) R_(attribute)(__global const float* a, uint prim, RF u, RF v) {
-  __global const float* p = a + 9 * (size_t)prim;
+/* a0 + u·(a1 − a0) + v·(a2 − a0) for key id `key`'s vertex attribute `a` (in key-id order). */
+inline R_(Vec) R_(attribute)(__global const float* a, uint key, RF u, RF v) {
+  __global const float* p = a + 9 * (size_t)key;
   R_(Vec) r;
   r.x = (p[0] + u * (p[3] - p[0])) + v * (p[6] - p[0]);
   r.y = (p[1] + u * (p[4] - p[1])) + v * (p[7] - p[1]);
@@ -123,7 +123,7 @@ inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF 
   R_(source_uvw)(t, px, py, &u, &v, &iw);
   RF dudx = (t->ux - u * t->wx) / iw, dudy = (t->uy - u * t->wy) / iw;
   RF dvdx = (t->vx - v * t->wx) / iw, dvdy = (t->vy - v * t->wy) / iw;
-  __global const float* q = in->uvs + 6 * (size_t)t->prim;
+  __global const float* q = in->uvs + 6 * (size_t)key_id_of(t);
   float s1 = q[2] - q[0], s2 = q[4] - q[0], t1 = q[3] - q[1], t2 = q[5] - q[1];
   RF s = (q[0] + u * s1) + v * s2, tt = (q[1] + u * t1) + v * t2;
   RF dsdx = dudx * s1 + dvdx * s2, dtdx = dudx * t1 + dvdx * t2;
@@ -306,8 +306,8 @@ inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, con
   const RF br = out.r, bg = out.g, bb = out.b;
   RF u, v;
   R_(source_uv)(t, px, py, &u, &v);
-  R_(Vec) P = R_(attribute)(in->positions, t->prim, u, v);
-  R_(Vec) N = R_(normalize)(R_(attribute)(in->normals, t->prim, u, v));
+  R_(Vec) P = R_(attribute)(in->positions, key_id_of(t), u, v);
+  R_(Vec) N = R_(normalize)(R_(attribute)(in->normals, key_id_of(t), u, v));
   if (flags_of(t) & ST_FLAG_BACK_FACING) {
     N.x = -N.x;
     N.y = -N.y;
