@@ -28,9 +28,9 @@ glm::mat4 view_projection(const Camera& camera, int width, int height);
 // work-item a group.
 constexpr size_t kLocal1D = 64;
 constexpr size_t kLocalTile = 1;
-// Blocks of row-width triangles or vertices (setup.cl) per work-group: 64 (512 triangles) make
-// work-groups long enough that PoCL's per-group cost does not show (bunny x16 setup 48 → 35 ms
-// against 8, docs/benchmark.md).
+// Blocks of row-width triangles or vertices (setup.cl) per work-group: 64 (512 triangles) made
+// work-groups long enough that PoCL's per-group cost did not show (bunny x16 setup.count 48 → 35
+// ms against 8, before the vertex table; with it, 8, 16 and 64 measure alike).
 constexpr size_t kLocalSetup = 64;
 
 // The parameters of one raster_layer pass: which fragments compete for a pixel (all, those
