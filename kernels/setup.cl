@@ -426,7 +426,7 @@ inline int prim_clipped(__global const float* positions, __constant const float*
                         __global uint2* spans, volatile __global uint* stats, uint* flags) {
   float4 clip[3];
   for (int k = 0; k < 3; ++k) {
-    __global const float* p = positions + 9 * (size_t)prim + 3 * k;
+    __global const float* p = positions + 9 * (size_t)key_id + 3 * k; /* in key-id order (DeviceScene) */
     XClip c = x_transform(mvp, (XF)p[0], (XF)p[1], (XF)p[2]);
     clip[k] = (float4)(X_LANE_F(c.x, 0), X_LANE_F(c.y, 0), X_LANE_F(c.z, 0), X_LANE_F(c.w, 0));
   }
