@@ -56,7 +56,21 @@ uint32_t wrap_bits(TextureWrap w) {
   }
 }
 
+// The texel a level of n texels stores at index i in -1 … n along a side whose wrap is `mode`:
+// past an edge, the one across it (repeat) or the edge texel itself (clamp, mirror); OpenGL's
+// wrap of texel indices, which the kernels then need not apply.
+int border_source(int i, int n, int mode) {
+  if (i < 0) return mode == int(ST_TEX_WRAP_REPEAT) ? n - 1 : 0;
+  if (i >= n) return mode == int(ST_TEX_WRAP_REPEAT) ? 0 : n - 1;
+  return i;
+}
+
 }  // namespace
+
+size_t texel_word(const StTexture& texture, uint32_t level, int x, int y) {
+  const size_t w = size_t(std::max(int(texture.width >> level), 1));
+  return 2 * (size_t(texture.offset[level]) + size_t(y + 1) * (w + 2) + size_t(x + 1));
+}
 
 uint16_t linear16(uint8_t byte, bool srgb) {
   double v = byte / 255.0;
@@ -68,7 +82,7 @@ size_t texture_pool_bytes(const std::vector<Texture>& textures) {
   for (const Texture& t : textures) {
     int w = t.width, h = t.height;
     for (int l = 0, n = levels_of(w, h); l < n; ++l, w = std::max(w / 2, 1), h = std::max(h / 2, 1))
-      texels += size_t(w) * size_t(h);
+      texels += size_t(w + 2) * size_t(h + 2);  // with the border
   }
   return textures.size() * sizeof(StTexture) + texels * 2 * sizeof(uint32_t);
 }
@@ -76,9 +90,12 @@ size_t texture_pool_bytes(const std::vector<Texture>& textures) {
 TexturePool build_texture_pool(const std::vector<Texture>& textures) {
   TexturePool pool;
   pool.texels.reserve((texture_pool_bytes(textures) - textures.size() * sizeof(StTexture)) / sizeof(uint32_t));
+  // one level's texels (2 words each, row-major), stored with its border: a texel each side, the
+  // neighbour the wrap reads past that edge (shared.h)
+  std::vector<uint32_t> level;
   auto push = [&](uint32_t r, uint32_t g, uint32_t b, uint32_t a) {
-    pool.texels.push_back(r | g << 16);
-    pool.texels.push_back(b | a << 16);
+    level.push_back(r | g << 16);
+    level.push_back(b | a << 16);
   };
   for (const Texture& tex : textures) {
     StTexture rec{};
@@ -99,9 +116,10 @@ TexturePool build_texture_pool(const std::vector<Texture>& textures) {
     }
     for (uint32_t l = 0; l < rec.levels; ++l) {
       // texel indices (and their word indices, twice as large) stay below 2^31
-      if (pool.texels.size() / 2 > (size_t(1) << 31) - size_t(w) * size_t(h))
+      if (pool.texels.size() / 2 > (size_t(1) << 31) - size_t(w + 2) * size_t(h + 2))
         throw Error("textures: more than 2^31 texels with their mip levels", ErrorKind::BadInput);
       rec.offset[l] = uint32_t(pool.texels.size() / 2);
+      level.clear();
       if (l == 0) {
         const uint8_t* p = tex.rgba.data();
         for (size_t i = 0; i < tex.texel_count(); ++i, p += 4)
@@ -112,6 +130,15 @@ TexturePool build_texture_pool(const std::vector<Texture>& textures) {
           double a = q[3];
           auto straight = [&](int c) { return a > 0 ? q[c] / a : 0.0; };
           push(to16(straight(0)), to16(straight(1)), to16(straight(2)), to16(a));
+        }
+      }
+      const int ws = int(rec.flags & 3u), wt = int((rec.flags >> 2) & 3u);
+      for (int y = -1; y <= h; ++y) {
+        const size_t row = size_t(border_source(y, h, wt)) * size_t(w);
+        for (int x = -1; x <= w; ++x) {
+          const size_t i = 2 * (row + size_t(border_source(x, w, ws)));
+          pool.texels.push_back(level[i]);
+          pool.texels.push_back(level[i + 1]);
         }
       }
       if (l + 1 == rec.levels) break;

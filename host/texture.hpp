@@ -26,6 +26,10 @@ struct TexturePool {
 // level is stored rounded to the nearest 16-bit value in linear light, colour straight.
 TexturePool build_texture_pool(const std::vector<Texture>& textures);
 
+// The index in TexturePool::texels of texel (x, y)'s first word (r | g << 16; b | a << 16 is the
+// next) on a level of `texture`; x in -1 … width, y in -1 … height (the border, shared.h).
+size_t texel_word(const StTexture& texture, uint32_t level, int x, int y);
+
 // The device bytes build_texture_pool would produce, without building it (the memory budget's
 // check before any work).
 size_t texture_pool_bytes(const std::vector<Texture>& textures);

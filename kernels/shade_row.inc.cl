@@ -26,6 +26,29 @@
 inline RU R_(gather_u)(__global const uint* p, RU i) { return (RU)R_GATHER(p, i); }
 inline RF R_(gather_f)(__global const float* p, RU i) { return (RF)R_GATHER(p, i); }
 #undef R_GATHER
+/* Four consecutive words per lane (a texel pair of a stored row) as four vectors of the lanes:
+ * one 16-byte load per lane, then a transpose in registers. */
+#ifndef ST_GATHER_U4_8
+#define ST_GATHER_U4_8 /* once, for both widths */
+#define R_W(k) (v0.s##k, v1.s##k, v2.s##k, v3.s##k, v4.s##k, v5.s##k, v6.s##k, v7.s##k)
+inline void gather_u4_8(__global const uint* p, uint8 i, uint8* out) {
+  uint4 v0 = vload4(0, p + i.s0), v1 = vload4(0, p + i.s1), v2 = vload4(0, p + i.s2), v3 = vload4(0, p + i.s3);
+  uint4 v4 = vload4(0, p + i.s4), v5 = vload4(0, p + i.s5), v6 = vload4(0, p + i.s6), v7 = vload4(0, p + i.s7);
+  out[0] = (uint8)R_W(0);
+  out[1] = (uint8)R_W(1);
+  out[2] = (uint8)R_W(2);
+  out[3] = (uint8)R_W(3);
+}
+#undef R_W
+#endif
+#if RW == 16
+inline void gather_u4_16(__global const uint* p, uint16 i, uint16* out) {
+  uint8 a[4], b[4];
+  gather_u4_8(p, i.lo, a);
+  gather_u4_8(p, i.hi, b);
+  for (int k = 0; k < 4; ++k) out[k] = (uint16)(a[k], b[k]);
+}
+#endif
 #define T_(name) R_(name)
 #define T_F RF
 #define T_I RI
@@ -41,6 +64,7 @@ inline RF R_(gather_f)(__global const float* p, RU i) { return (RF)R_GATHER(p, i
 #define T_AS_F(x) R_AS_FLOAT(x)
 #define T_GATHER_U(p, i) R_(gather_u)(p, i)
 #define T_GATHER_F(p, i) R_(gather_f)(p, i)
+#define T_GATHER_U4(p, i, out) R_(gather_u4_)(p, i, out)
 #define T_ANY(c) any(c)
 #define T_SPLAT_F(x) ((RF)(x))
 #define T_SPLAT_I(x) ((RI)(x))

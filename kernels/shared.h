@@ -110,8 +110,11 @@ typedef struct {
 
 /* Textures (kernels/texture_sample.inc.cl, docs/textures.md): every level of every texture is in
  * one pool of texels in linear light, 16-bit unsigned normalized RGBA (two 32-bit words: r | g << 16,
- * b | a << 16), row-major, row 0 the top row. Level l is max(width >> l, 1) × max(height >> l, 1)
- * texels from texel offset[l]. */
+ * b | a << 16), row-major, row 0 the top row. Level l is w × h = max(width >> l, 1) ×
+ * max(height >> l, 1) texels, stored from texel offset[l] as (w + 2) × (h + 2) with a border: a
+ * texel each side holding what the side's wrap reads past that edge (the texel across it for
+ * repeat, the edge texel for clamp and mirror). Texel (x, y) is at offset[l] + (y + 1)·(w + 2) +
+ * x + 1, so a bilinear sample's two texels of a row are adjacent (texture_sample.inc.cl). */
 #define ST_MAX_TEXTURE_LEVELS 15 /* 16384 = 2^14: levels 0 .. 14 */
 #define ST_TEX_WRAP_REPEAT 0u
 #define ST_TEX_WRAP_CLAMP 1u

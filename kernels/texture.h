@@ -47,6 +47,13 @@ inline float st_as_f(st_u32 u) {
 #define T_AS_F(x) st_as_f(x)
 #define T_GATHER_U(p, i) ((p)[i])
 #define T_GATHER_F(p, i) ((p)[i])
+#define T_GATHER_U4(p, i, out) \
+  do {                         \
+    (out)[0] = (p)[(i)];       \
+    (out)[1] = (p)[(i) + 1];   \
+    (out)[2] = (p)[(i) + 2];   \
+    (out)[3] = (p)[(i) + 3];   \
+  } while (0)
 #define T_ANY(c) (c)
 #define T_SPLAT_F(x) static_cast<float>(x)
 #define T_SPLAT_I(x) static_cast<st_i32>(x)

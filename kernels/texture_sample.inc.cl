@@ -7,15 +7,19 @@
  * The includer defines T_(name) (the name at this width), the types T_F, T_I, T_U (float, int,
  * uint lanes), T_SEL(cond, if_true, if_false) for a comparison's result, T_FLOOR, T_FMIN, T_FMAX,
  * T_TO_I (float -> int, truncating), T_TO_F (int -> float), T_AS_U, T_AS_I, T_AS_F (bit casts),
- * T_GATHER_U(ptr, index lanes) and T_GATHER_F(…) (a load per lane), T_ANY (whether any lane of a comparison holds), T_SPLAT_F/I (a scalar in every
+ * T_GATHER_U(ptr, index lanes) and T_GATHER_F(…) (a load per lane), T_GATHER_U4(ptr, index lanes, out)
+ * (four consecutive words per lane: out[k] holds word k of every lane), T_ANY (whether any lane of a comparison holds), T_SPLAT_F/I (a scalar in every
  * lane), ST_GLOBAL and ST_FP_CONTRACT_OFF; the T_ macros are undefined at the end. */
 
-/* One axis of a bilinear lookup on a level of n texels: the two texels (a, b) and the weight of
- * b. The wrap is applied to the coordinate first (repeat: its fraction; mirrored repeat: folded
- * into [0, 1] over a period of 2; clamp: into [-1, 2], beyond which only the edge texel counts),
- * so that the texel indices need only comparisons: a neighbour past an edge is the texel across
- * it (repeat) or the edge texel itself (clamp, mirror) — OpenGL's wrap of texel indices. */
-inline void T_(st_axis)(T_F c, T_I n, st_u32 mode, T_I* a, T_I* b, T_F* f) {
+/* One axis of a bilinear lookup on a level of n texels: the stored index a of the first of its two
+ * texels (the second is a + 1) and the weight f of the second. The wrap is applied to the
+ * coordinate first (repeat: its fraction; mirrored repeat: folded into [0, 1] over a period of 2;
+ * clamp: into [-1, 2], beyond which only the edge texel counts); the texel index i is then
+ * clamped to [-1, n - 1], and a = i + 1 counts from the level's border. The border (shared.h)
+ * holds past each edge the texel across it (repeat) or the edge texel itself (clamp, mirror), so
+ * the two texels read are OpenGL's wrap of the indices i and i + 1 without a comparison per texel
+ * (a clamped index past the border stands for the edge texel, which the border repeats). */
+inline void T_(st_axis)(T_F c, T_I n, st_u32 mode, T_I* a, T_F* f) {
   ST_FP_CONTRACT_OFF
   c = T_FMIN(T_FMAX(c, T_SPLAT_F(-16777216.0f)), T_SPLAT_F(16777216.0f)); /* NaN becomes the lower bound */
   if (mode == ST_TEX_WRAP_REPEAT) {
@@ -29,16 +33,8 @@ inline void T_(st_axis)(T_F c, T_I n, st_u32 mode, T_I* a, T_I* b, T_F* f) {
   T_F x = c * T_TO_F(n) - 0.5f; /* texel space, centres at half-integers */
   T_F x0 = T_FLOOR(x);
   *f = x - x0;
-  T_I i = T_TO_I(x0), j = i + 1;
-  if (mode == ST_TEX_WRAP_REPEAT) { /* x0 in [-1, n - 1] */
-    i = T_SEL(i < 0, n - 1, i);
-    j = T_SEL(j >= n, T_SPLAT_I(0), j);
-  } else {
-    i = T_SEL(i < 0, T_SPLAT_I(0), T_SEL(i >= n, n - 1, i));
-    j = T_SEL(j < 0, T_SPLAT_I(0), T_SEL(j >= n, n - 1, j));
-  }
-  *a = i;
-  *b = j;
+  T_I i = T_TO_I(x0); /* repeat, mirror: in [-1, n - 1] already */
+  *a = T_SEL(i < -1, T_SPLAT_I(-1), T_SEL(i > n - 1, n - 1, i)) + 1;
 }
 
 /* log2 x for finite x > 0 (the level of detail): the exponent, and ln of the mantissa folded into
@@ -58,32 +54,32 @@ inline T_F T_(st_log2)(T_F x) {
 
 /* One level per lane (`level`, below tx->levels): the bilinear sample at (s, t), straight linear
  * RGBA. Texels are linear 16-bit unsigned normalized RGBA (decoded from sRGB on upload), so a
- * texel is two 32-bit loads and its channels four conversions: no decode table to gather from. */
+ * texel is two 32-bit words and its channels four conversions: no decode table to gather from.
+ * A level is stored with its border, so the two texels of a row are adjacent: one load of four
+ * words per row and lane. */
 inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u32* texels, T_I level, T_F s, T_F t,
                             T_F* out) {
   ST_FP_CONTRACT_OFF
   T_I w = T_SPLAT_I(tx->width) >> level, h = T_SPLAT_I(tx->height) >> level;
   w = T_SEL(w < 1, T_SPLAT_I(1), w);
   h = T_SEL(h < 1, T_SPLAT_I(1), h);
-  T_I xa, xb, ya, yb;
+  T_I xa, ya;
   T_F fx, fy;
-  T_(st_axis)(s, w, tx->flags & 3u, &xa, &xb, &fx);
-  T_(st_axis)(t, h, (tx->flags >> 2) & 3u, &ya, &yb, &fy);
-  T_U first = T_GATHER_U(tx->offset, T_AS_U(level));
-  T_U ra = first + T_AS_U(ya * w), rb = first + T_AS_U(yb * w);
-  T_U idx[4];
-  idx[0] = ra + T_AS_U(xa);
-  idx[1] = ra + T_AS_U(xb);
-  idx[2] = rb + T_AS_U(xa);
-  idx[3] = rb + T_AS_U(xb);
+  T_(st_axis)(s, w, tx->flags & 3u, &xa, &fx);
+  T_(st_axis)(t, h, (tx->flags >> 2) & 3u, &ya, &fy);
+  T_U pitch = T_AS_U(w + 2); /* texels a stored row */
+  T_U ra = T_GATHER_U(tx->offset, T_AS_U(level)) + T_AS_U(ya) * pitch + T_AS_U(xa);
+  T_U q[8]; /* per texel k = 0 … 3: words r | g << 16 and b | a << 16 */
+  T_GATHER_U4(texels, 2u * ra, q);
+  T_GATHER_U4(texels, 2u * (ra + pitch), q + 4);
   T_F wq[4];
   wq[0] = (1.0f - fx) * (1.0f - fy);
   wq[1] = fx * (1.0f - fy);
   wq[2] = (1.0f - fx) * fy;
   wq[3] = fx * fy;
   for (int c = 0; c < 4; ++c) out[c] = T_SPLAT_F(0.0f);
-  for (int k = 0; k < 4; ++k) { /* texel k: words r | g << 16 and b | a << 16 */
-    T_U lo = T_GATHER_U(texels, 2u * idx[k]), hi = T_GATHER_U(texels, 2u * idx[k] + 1u);
+  for (int k = 0; k < 4; ++k) {
+    T_U lo = q[2 * k], hi = q[2 * k + 1];
     out[0] = out[0] + wq[k] * (T_TO_F(T_AS_I(lo & 0xFFFFu)) * (1.0f / 65535));
     out[1] = out[1] + wq[k] * (T_TO_F(T_AS_I(lo >> 16)) * (1.0f / 65535));
     out[2] = out[2] + wq[k] * (T_TO_F(T_AS_I(hi & 0xFFFFu)) * (1.0f / 65535));
@@ -135,6 +131,7 @@ inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL
 #undef T_AS_F
 #undef T_GATHER_U
 #undef T_GATHER_F
+#undef T_GATHER_U4
 #undef T_ANY
 #undef T_SPLAT_F
 #undef T_SPLAT_I

@@ -7,6 +7,7 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -67,6 +68,37 @@ TEST(Texture, BilinearSamplesMatchOpenImageIOForEveryWrapMode) {
     // both are bilinear in float over the same texels; the sums' order differs (a few ulp)
     EXPECT_LT(worst, 2e-6) << "wrap mode " << int(mode);
   }
+}
+
+// Every stored level has a border a texel wide (shared.h): what the side's wrap reads past each
+// edge. Checked word for word on every level, for every pair of wrap modes, on odd sides down to 1.
+TEST(Texture, StoredBordersHoldWhatTheWrapReadsPastEachEdge) {
+  const TextureWrap modes[] = {TextureWrap::Repeat, TextureWrap::ClampToEdge, TextureWrap::MirroredRepeat};
+  // OpenGL's wrap of a texel index i on a side of n (repeat: modulo; clamp and mirror: the edge)
+  auto wrapped = [](int i, int n, TextureWrap m) {
+    return m == TextureWrap::Repeat ? (i % n + n) % n : std::clamp(i, 0, n - 1);
+  };
+  for (TextureWrap ms : modes)
+    for (TextureWrap mt : modes) {
+      Texture t = random_texture(5, 3, false, 3, false);
+      t.wrap_s = ms;
+      t.wrap_t = mt;
+      detail::TexturePool pool = build_texture_pool({t});
+      const StTexture& r = pool.textures[0];
+      ASSERT_EQ(r.levels, 3u);  // 5×3, 2×1, 1×1
+      for (uint32_t l = 0; l < r.levels; ++l) {
+        const int w = std::max(5 >> l, 1), h = std::max(3 >> l, 1);
+        for (int y = -1; y <= h; ++y)
+          for (int x = -1; x <= w; ++x) {
+            size_t at = detail::texel_word(r, l, x, y), from = detail::texel_word(r, l, wrapped(x, w, ms), wrapped(y, h, mt));
+            EXPECT_EQ(pool.texels[at], pool.texels[from]) << l << " " << x << " " << y;
+            EXPECT_EQ(pool.texels[at + 1], pool.texels[from + 1]) << l << " " << x << " " << y;
+          }
+        // the level's block ends where the next begins
+        if (l + 1 < r.levels) EXPECT_EQ(r.offset[l + 1], r.offset[l] + uint32_t((w + 2) * (h + 2)));
+      }
+      EXPECT_EQ(pool.texels.size(), size_t(2 * (7 * 5 + 4 * 3 + 3 * 3)));
+    }
 }
 
 TEST(Texture, SrgbDecodingOnUploadMatchesOpenImageIO) {
@@ -133,7 +165,7 @@ TEST(Texture, OddSidedLevelsKeepTheMean) {
   ASSERT_EQ(r.levels, 3u);  // 5×3, 2×1, 1×1
   for (int c = 0; c < 3; ++c) {
     auto value = [&](uint32_t level, size_t i) {
-      uint32_t word = pool.texels[2 * (r.offset[level] + i) + size_t(c / 2)];
+      uint32_t word = pool.texels[detail::texel_word(r, level, int(i), 0) + size_t(c / 2)];  // row 0
       return double((word >> (16 * (c % 2))) & 0xFFFF) / 65535;
     };
     // each level-1 texel covers 2.5 × 3 texels: its mean, the middle column split between them
@@ -159,7 +191,7 @@ TEST(Texture, MipLevelsAverageColourByCoverage) {
   t.srgb = true;
   t.rgba = {255, 0, 0, 255, 0, 255, 0, 0};
   detail::TexturePool pool = build_texture_pool({t});
-  size_t w = 2 * size_t(pool.textures[0].offset[1]);
+  size_t w = detail::texel_word(pool.textures[0], 1, 0, 0);
   EXPECT_EQ(pool.texels[w] & 0xFFFF, 65535u);   // red
   EXPECT_EQ(pool.texels[w] >> 16, 0u);          // green
   EXPECT_EQ(pool.texels[w + 1] >> 16, 32768u);  // alpha 0.5 rounds to 32768/65535
@@ -280,9 +312,11 @@ TEST(Texture, MemoryIsReportedAndBudgeted) {
   RenderOptions o;
   o.method = Method::abuffer;
   Frame f = r.render(o);
-  // 64×32 + 32×16 + 16×8 + 8×4 + 4×2 + 2×1 + 1×1 texels, 8 bytes each, one 80-byte record, and
-  // the texture coordinates (8 bytes a vertex)
-  EXPECT_EQ(f.stats.texture_bytes, (2048u + 512 + 128 + 32 + 8 + 2 + 1) * 8 + 80 + s.uvs.size() * 8);
+  // 64×32 + 32×16 + 16×8 + 8×4 + 4×2 + 2×1 + 1×1 texels, each level with its border (a texel
+  // each side: (w + 2)·(h + 2)), 8 bytes each, one 80-byte record, and the texture coordinates
+  // (8 bytes a vertex)
+  EXPECT_EQ(f.stats.texture_bytes,
+            (66u * 34 + 34 * 18 + 18 * 10 + 10 * 6 + 6 * 4 + 4 * 3 + 3 * 3) * 8 + 80 + s.uvs.size() * 8);
   o.memory_budget = 4096;
   EXPECT_THROW(r.render(o), Error);
 }
