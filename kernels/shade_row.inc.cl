@@ -30,16 +30,29 @@ inline RF R_(gather_f)(__global const float* p, RU i) { return (RF)R_GATHER(p, i
  * one 16-byte load per lane, then a transpose in registers. */
 #ifndef ST_GATHER_U4_8
 #define ST_GATHER_U4_8 /* once, for both widths */
-#define R_W(k) (v0.s##k, v1.s##k, v2.s##k, v3.s##k, v4.s##k, v5.s##k, v6.s##k, v7.s##k)
+/* 4 × 4 transposes of 32-bit words within each 128-bit half: unpack pairs, then pairs of pairs
+ * (the shuffles x86 has as single instructions) */
+#define R_UNPACK_LO(a, b) (uint8)((a).s0, (b).s0, (a).s1, (b).s1, (a).s4, (b).s4, (a).s5, (b).s5)
+#define R_UNPACK_HI(a, b) (uint8)((a).s2, (b).s2, (a).s3, (b).s3, (a).s6, (b).s6, (a).s7, (b).s7)
+#define R_PAIRS_LO(a, b) (uint8)((a).s0, (a).s1, (b).s0, (b).s1, (a).s4, (a).s5, (b).s4, (b).s5)
+#define R_PAIRS_HI(a, b) (uint8)((a).s2, (a).s3, (b).s2, (b).s3, (a).s6, (a).s7, (b).s6, (b).s7)
 inline void gather_u4_8(__global const uint* p, uint8 i, uint8* out) {
-  uint4 v0 = vload4(0, p + i.s0), v1 = vload4(0, p + i.s1), v2 = vload4(0, p + i.s2), v3 = vload4(0, p + i.s3);
-  uint4 v4 = vload4(0, p + i.s4), v5 = vload4(0, p + i.s5), v6 = vload4(0, p + i.s6), v7 = vload4(0, p + i.s7);
-  out[0] = (uint8)R_W(0);
-  out[1] = (uint8)R_W(1);
-  out[2] = (uint8)R_W(2);
-  out[3] = (uint8)R_W(3);
+  /* lanes k and k + 4 in one vector: words 0 … 3 of lane k, then of lane k + 4. The loaded words
+   * pass through an XOR with zero (the indices are below 2^31) that the compiler cannot see as
+   * zero: otherwise it folds the transpose into a load per word and a blend per word. */
+  const uint z = i.s0 >> 31;
+  uint8 p0 = (uint8)(vload4(0, p + i.s0), vload4(0, p + i.s4)) ^ z, p1 = (uint8)(vload4(0, p + i.s1), vload4(0, p + i.s5)) ^ z;
+  uint8 p2 = (uint8)(vload4(0, p + i.s2), vload4(0, p + i.s6)) ^ z, p3 = (uint8)(vload4(0, p + i.s3), vload4(0, p + i.s7)) ^ z;
+  uint8 t0 = R_UNPACK_LO(p0, p1), t1 = R_UNPACK_HI(p0, p1), t2 = R_UNPACK_LO(p2, p3), t3 = R_UNPACK_HI(p2, p3);
+  out[0] = R_PAIRS_LO(t0, t2);
+  out[1] = R_PAIRS_HI(t0, t2);
+  out[2] = R_PAIRS_LO(t1, t3);
+  out[3] = R_PAIRS_HI(t1, t3);
 }
-#undef R_W
+#undef R_UNPACK_LO
+#undef R_UNPACK_HI
+#undef R_PAIRS_LO
+#undef R_PAIRS_HI
 #endif
 #if RW == 16
 inline void gather_u4_16(__global const uint* p, uint16 i, uint16* out) {
@@ -54,7 +67,16 @@ inline void gather_u4_16(__global const uint* p, uint16 i, uint16* out) {
 #define T_I RI
 #define T_U RU
 #define T_SEL(c, a, b) select((b), (a), (c))
+/* floor is exact, so any implementation gives its bits: clang's elementwise builtin is one
+ * rounding instruction where PoCL's library floor is a conversion sequence */
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_elementwise_floor)
+#define T_FLOOR(x) __builtin_elementwise_floor(x)
+#endif
+#endif
+#ifndef T_FLOOR
 #define T_FLOOR(x) floor(x)
+#endif
 #define T_FMIN(a, b) fmin(a, b)
 #define T_FMAX(a, b) fmax(a, b)
 #define T_TO_I(x) R_CONV_INT(x)
@@ -66,6 +88,9 @@ inline void gather_u4_16(__global const uint* p, uint16 i, uint16* out) {
 #define T_GATHER_F(p, i) R_(gather_f)(p, i)
 #define T_GATHER_U4(p, i, out) R_(gather_u4_)(p, i, out)
 #define T_ANY(c) any(c)
+#define T_ALL(c) all(c)
+#define T_FIRST(x) ((x).s0)
+#define T_SPLAT_U(x) ((RU)(x))
 #define T_SPLAT_F(x) ((RF)(x))
 #define T_SPLAT_I(x) ((RI)(x))
 #include "texture_sample.inc.cl"

@@ -55,6 +55,9 @@ inline float st_as_f(st_u32 u) {
     (out)[3] = (p)[(i) + 3];   \
   } while (0)
 #define T_ANY(c) (c)
+#define T_ALL(c) (c)
+#define T_FIRST(x) (x)
+#define T_SPLAT_U(x) static_cast<st_u32>(x)
 #define T_SPLAT_F(x) static_cast<float>(x)
 #define T_SPLAT_I(x) static_cast<st_i32>(x)
 #include "texture_sample.inc.cl"

@@ -8,18 +8,14 @@
  * uint lanes), T_SEL(cond, if_true, if_false) for a comparison's result, T_FLOOR, T_FMIN, T_FMAX,
  * T_TO_I (float -> int, truncating), T_TO_F (int -> float), T_AS_U, T_AS_I, T_AS_F (bit casts),
  * T_GATHER_U(ptr, index lanes) and T_GATHER_F(…) (a load per lane), T_GATHER_U4(ptr, index lanes, out)
- * (four consecutive words per lane: out[k] holds word k of every lane), T_ANY (whether any lane of a comparison holds), T_SPLAT_F/I (a scalar in every
+ * (four consecutive words per lane: out[k] holds word k of every lane), T_FIRST (lane 0), T_ALL (whether
+ * every lane of a comparison holds), T_SPLAT_U, T_ANY (whether any lane of a comparison holds), T_SPLAT_F/I (a scalar in every
  * lane), ST_GLOBAL and ST_FP_CONTRACT_OFF; the T_ macros are undefined at the end. */
 
-/* One axis of a bilinear lookup on a level of n texels: the stored index a of the first of its two
- * texels (the second is a + 1) and the weight f of the second. The wrap is applied to the
- * coordinate first (repeat: its fraction; mirrored repeat: folded into [0, 1] over a period of 2;
- * clamp: into [-1, 2], beyond which only the edge texel counts); the texel index i is then
- * clamped to [-1, n - 1], and a = i + 1 counts from the level's border. The border (shared.h)
- * holds past each edge the texel across it (repeat) or the edge texel itself (clamp, mirror), so
- * the two texels read are OpenGL's wrap of the indices i and i + 1 without a comparison per texel
- * (a clamped index past the border stands for the edge texel, which the border repeats). */
-inline void T_(st_axis)(T_F c, T_I n, st_u32 mode, T_I* a, T_F* f) {
+/* A coordinate wrapped by `mode` (repeat: its fraction; mirrored repeat: folded into [0, 1] over a
+ * period of 2; clamp: into [-1, 2], beyond which only the edge texel counts). Both levels of a
+ * trilinear sample take the same wrapped coordinate. */
+inline T_F T_(st_wrap)(T_F c, st_u32 mode) {
   ST_FP_CONTRACT_OFF
   c = T_FMIN(T_FMAX(c, T_SPLAT_F(-16777216.0f)), T_SPLAT_F(16777216.0f)); /* NaN becomes the lower bound */
   if (mode == ST_TEX_WRAP_REPEAT) {
@@ -30,6 +26,18 @@ inline void T_(st_axis)(T_F c, T_I n, st_u32 mode, T_I* a, T_F* f) {
   } else {
     c = T_FMIN(T_FMAX(c, T_SPLAT_F(-1.0f)), T_SPLAT_F(2.0f));
   }
+  return c;
+}
+
+/* One axis of a bilinear lookup at wrapped coordinate c on a level of n texels: the stored index a
+ * of the first of its two texels (the second is a + 1) and the weight f of the second. The texel
+ * index i is clamped to [-1, n - 1], and a = i + 1 counts from the level's border. The border
+ * (shared.h) holds past each edge the texel across it (repeat) or the edge texel itself (clamp,
+ * mirror), so the two texels read are OpenGL's wrap of the indices i and i + 1 without a
+ * comparison per texel (a clamped index past the border stands for the edge texel, which the
+ * border repeats). */
+inline void T_(st_axis)(T_F c, T_I n, T_I* a, T_F* f) {
+  ST_FP_CONTRACT_OFF
   T_F x = c * T_TO_F(n) - 0.5f; /* texel space, centres at half-integers */
   T_F x0 = T_FLOOR(x);
   *f = x - x0;
@@ -65,10 +73,12 @@ inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u3
   h = T_SEL(h < 1, T_SPLAT_I(1), h);
   T_I xa, ya;
   T_F fx, fy;
-  T_(st_axis)(s, w, tx->flags & 3u, &xa, &fx);
-  T_(st_axis)(t, h, (tx->flags >> 2) & 3u, &ya, &fy);
+  T_(st_axis)(s, w, &xa, &fx);
+  T_(st_axis)(t, h, &ya, &fy);
   T_U pitch = T_AS_U(w + 2); /* texels a stored row */
-  T_U ra = T_GATHER_U(tx->offset, T_AS_U(level)) + T_AS_U(ya) * pitch + T_AS_U(xa);
+  const st_i32 l0 = T_FIRST(level); /* one level in every lane (the common case): no gather */
+  T_U first = T_ALL(level == l0) ? T_SPLAT_U(tx->offset[l0]) : T_GATHER_U(tx->offset, T_AS_U(level));
+  T_U ra = first + T_AS_U(ya) * pitch + T_AS_U(xa);
   T_U q[8]; /* per texel k = 0 … 3: words r | g << 16 and b | a << 16 */
   T_GATHER_U4(texels, 2u * ra, q);
   T_GATHER_U4(texels, 2u * (ra + pitch), q + 4);
@@ -77,14 +87,22 @@ inline void T_(st_bilinear)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL st_u3
   wq[1] = fx * (1.0f - fy);
   wq[2] = (1.0f - fx) * fy;
   wq[3] = fx * fy;
-  for (int c = 0; c < 4; ++c) out[c] = T_SPLAT_F(0.0f);
-  for (int k = 0; k < 4; ++k) {
-    T_U lo = q[2 * k], hi = q[2 * k + 1];
-    out[0] = out[0] + wq[k] * (T_TO_F(T_AS_I(lo & 0xFFFFu)) * (1.0f / 65535));
-    out[1] = out[1] + wq[k] * (T_TO_F(T_AS_I(lo >> 16)) * (1.0f / 65535));
-    out[2] = out[2] + wq[k] * (T_TO_F(T_AS_I(hi & 0xFFFFu)) * (1.0f / 65535));
-    out[3] = out[3] + wq[k] * (T_TO_F(T_AS_I(hi >> 16)) * (1.0f / 65535));
-  }
+  /* texel by texel, in the order 0 … 3 (written out: the words stay in registers) */
+  T_F r = T_SPLAT_F(0.0f), g = T_SPLAT_F(0.0f), b = T_SPLAT_F(0.0f), a = T_SPLAT_F(0.0f);
+#define ST_TEXEL(lo, hi, wk)                                             \
+  r = r + (wk) * (T_TO_F(T_AS_I((lo) & 0xFFFFu)) * (1.0f / 65535)); \
+  g = g + (wk) * (T_TO_F(T_AS_I((lo) >> 16)) * (1.0f / 65535));     \
+  b = b + (wk) * (T_TO_F(T_AS_I((hi) & 0xFFFFu)) * (1.0f / 65535)); \
+  a = a + (wk) * (T_TO_F(T_AS_I((hi) >> 16)) * (1.0f / 65535));
+  ST_TEXEL(q[0], q[1], wq[0])
+  ST_TEXEL(q[2], q[3], wq[1])
+  ST_TEXEL(q[4], q[5], wq[2])
+  ST_TEXEL(q[6], q[7], wq[3])
+#undef ST_TEXEL
+  out[0] = r;
+  out[1] = g;
+  out[2] = b;
+  out[3] = a;
 }
 
 /* Trilinear sample of texture tx at (s, t) whose derivatives along the image's x and y are
@@ -106,6 +124,8 @@ inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL
   T_I l0 = T_TO_I(lambda);
   T_F f = lambda - T_TO_F(l0);
   T_I l1 = T_SEL(f > 0.0f, l0 + 1, l0); /* within the chain: f > 0 only below the top */
+  s = T_(st_wrap)(s, tx->flags & 3u);
+  t = T_(st_wrap)(t, (tx->flags >> 2) & 3u);
   T_(st_bilinear)(tx, texels, l0, s, t, out);
   T_I minified = f > 0.0f;
   if (T_ANY(minified)) { /* a lane with f = 0 keeps its bits: out + 0·(o1 − out) = out */
@@ -133,5 +153,8 @@ inline void T_(st_texture_sample)(const ST_GLOBAL StTexture* tx, const ST_GLOBAL
 #undef T_GATHER_F
 #undef T_GATHER_U4
 #undef T_ANY
+#undef T_ALL
+#undef T_FIRST
+#undef T_SPLAT_U
 #undef T_SPLAT_F
 #undef T_SPLAT_I
