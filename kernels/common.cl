@@ -7,6 +7,21 @@
 /* Results must match the scalar reference bit for bit: no contraction into fma. */
 #pragma OPENCL FP_CONTRACT OFF
 
+/* floor and round-to-nearest-even (rint in OpenCL's only rounding mode) as one rounding
+ * instruction each, for scalars and vectors, where the compiler has clang's elementwise builtins
+ * (PoCL's clang): PoCL's library versions are a conversion-and-compare sequence. Both are exact,
+ * so every implementation gives their bits. */
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_elementwise_floor) && __has_builtin(__builtin_elementwise_roundeven)
+#define ST_FLOOR(x) __builtin_elementwise_floor(x)
+#define ST_RINT(x) __builtin_elementwise_roundeven(x)
+#endif
+#endif
+#ifndef ST_FLOOR
+#define ST_FLOOR(x) floor(x)
+#define ST_RINT(x) rint(x)
+#endif
+
 /* Floor division by a positive divisor (C's '/' truncates towards zero). */
 inline long floor_div_l(long a, long d) {
   long q = a / d;

@@ -74,7 +74,7 @@ inline float3 env_latlong_direction(float s, float t) {
 inline float4 env_sample_latlong(__global const float* data, int w, int h, float3 d) {
   float2 st = env_latlong_st(d);
   float x = st.x * (float)w - 0.5f, y = st.y * (float)h - 0.5f;
-  float fx = floor(x), fy = floor(y);
+  float fx = ST_FLOOR(x), fy = ST_FLOOR(y);
   float ax = x - fx, ay = y - fy;
   int x0 = (int)fx, y0 = (int)fy;
   x0 = x0 % w;
@@ -158,8 +158,8 @@ inline float4 env_cube_edge_texel(__global const float* data, int n, int face, i
   float3 p = env_cube_face_point(face, ((float)i + 0.5f) * scale - 1.0f, ((float)j + 0.5f) * scale - 1.0f);
   float2 st;
   int f2 = env_cube_face_st(p, &st);
-  int i2 = clamp((int)floor(st.x * (float)n), 0, n - 1);
-  int j2 = clamp((int)floor(st.y * (float)n), 0, n - 1);
+  int i2 = clamp((int)ST_FLOOR(st.x * (float)n), 0, n - 1);
+  int j2 = clamp((int)ST_FLOOR(st.y * (float)n), 0, n - 1);
   return env_cube_load(data, n, f2, i2, j2);
 }
 
@@ -178,7 +178,7 @@ inline float4 env_sample_cube(__global const float* data, int n, float3 d) {
   float2 st;
   int face = env_cube_face_st(d, &st);
   float x = st.x * (float)n - 0.5f, y = st.y * (float)n - 0.5f;
-  float fx = floor(x), fy = floor(y);
+  float fx = ST_FLOOR(x), fy = ST_FLOOR(y);
   int x0 = (int)fx, y0 = (int)fy;
   return env_bilerp(env_cube_tap(data, n, face, x0, y0), env_cube_tap(data, n, face, x0 + 1, y0),
                     env_cube_tap(data, n, face, x0, y0 + 1), env_cube_tap(data, n, face, x0 + 1, y0 + 1),
@@ -219,7 +219,7 @@ inline int env_sphere_direction(float u, float v, float3* r) {
 
 inline float4 env_sphere_bilinear(__global const float* data, int w, int h, float2 uv) {
   float x = uv.x * (float)w - 0.5f, y = (1.0f - uv.y) * (float)h - 0.5f;
-  float fx = floor(x), fy = floor(y);
+  float fx = ST_FLOOR(x), fy = ST_FLOOR(y);
   float ax = x - fx, ay = y - fy;
   int x0 = (int)fx, y0 = (int)fy;
   int x1 = clamp(x0 + 1, 0, w - 1), y1 = clamp(y0 + 1, 0, h - 1);

@@ -89,8 +89,8 @@ typedef struct {
 inline void project_xy(ClipVert a, float half_w, float half_h, ScreenVert* s) {
   float x_px = (a.c.x / a.c.w + 1.0f) * half_w;
   float y_px = (1.0f - a.c.y / a.c.w) * half_h;
-  s->X = (int)rint(x_px * 256.0f);
-  s->Y = (int)rint(y_px * 256.0f);
+  s->X = (int)ST_RINT(x_px * 256.0f);
+  s->Y = (int)ST_RINT(y_px * 256.0f);
 }
 
 inline void project_rest(ClipVert a, ScreenVert* s) {
@@ -319,7 +319,7 @@ __kernel void setup_vertices(__global const float* vertices, uint stride, __cons
    * outside go to the clipper) */
   XF x_px = clamp((c.x / c.w + 1.0f) * half_w, -1048576.0f, 1048576.0f);
   XF y_px = clamp((1.0f - c.y / c.w) * half_h, -1048576.0f, 1048576.0f);
-  XF X = X_AS_FLOAT(X_CONV_INT(rint(x_px * 256.0f))), Y = X_AS_FLOAT(X_CONV_INT(rint(y_px * 256.0f)));
+  XF X = X_AS_FLOAT(X_CONV_INT(ST_RINT(x_px * 256.0f))), Y = X_AS_FLOAT(X_CONV_INT(ST_RINT(y_px * 256.0f)));
   XF z = (c.z / c.w) * 0.5f + 0.5f;
   XF iw = select(1.0f / c.w, (XF)-1.0f, x_outside(c, gx, gy, user, sp.user_clip));
   iw = select(iw, (XF)NAN, ~x_finite(c));
@@ -522,8 +522,8 @@ __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prim
     XI dx = b->X[j] - b->X[i], dy = b->Y[j] - b->Y[i];
     XI bias = ((dy > 0) | ((dy == 0) & (dx < 0))) + 1; /* top-left rule: 0 on top and left edges */
     XD c = X_CONV_DOUBLE(dy) * X_CONV_DOUBLE(128 - b->X[i]) - X_CONV_DOUBLE(dx) * X_CONV_DOUBLE(128 - b->Y[i]);
-    XD K = floor((c - X_CONV_DOUBLE(bias)) * (1.0 / 256.0));
-    XD hi = floor(K * (1.0 / 4294967296.0));
+    XD K = ST_FLOOR((c - X_CONV_DOUBLE(bias)) * (1.0 / 256.0));
+    XD hi = ST_FLOOR(K * (1.0 / 4294967296.0));
     XI lo = X_CONV_INT((K - hi * 4294967296.0) - 2147483648.0) ^ (XI)0x80000000;
     col[2 * e] = X_AS_FLOAT(lo);
     col[2 * e + 1] = X_AS_FLOAT(X_CONV_INT(hi));

@@ -67,16 +67,7 @@ inline void gather_u4_16(__global const uint* p, uint16 i, uint16* out) {
 #define T_I RI
 #define T_U RU
 #define T_SEL(c, a, b) select((b), (a), (c))
-/* floor is exact, so any implementation gives its bits: clang's elementwise builtin is one
- * rounding instruction where PoCL's library floor is a conversion sequence */
-#if defined(__has_builtin)
-#if __has_builtin(__builtin_elementwise_floor)
-#define T_FLOOR(x) __builtin_elementwise_floor(x)
-#endif
-#endif
-#ifndef T_FLOOR
-#define T_FLOOR(x) floor(x)
-#endif
+#define T_FLOOR(x) ST_FLOOR(x)
 #define T_FMIN(a, b) fmin(a, b)
 #define T_FMAX(a, b) fmax(a, b)
 #define T_TO_I(x) R_CONV_INT(x)
@@ -124,7 +115,7 @@ inline RF R_(pow_unit)(RF x, float y) {
   RF ln_m = 2.0f * s * (1.0f + s2 * (1.0f / 3 + s2 * (1.0f / 5 + s2 * (1.0f / 7 + s2 * (1.0f / 9)))));
   RF t = y * (R_CONV_FLOAT(e) + ln_m * 1.44269504f); /* y · log2 x, ≤ 0 */
   t = fmax(t, -126.0f);
-  RF k = rint(t), f = (t - k) * 0.693147181f; /* 2^t = 2^k e^f, |f| ≤ ln2 / 2 */
+  RF k = ST_RINT(t), f = (t - k) * 0.693147181f; /* 2^t = 2^k e^f, |f| ≤ ln2 / 2 */
   RF p = 1.0f + f * (1.0f + f * (1.0f / 2 + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
               f * (1.0f / 720 + f * (1.0f / 5040)))))));
   RF scale = R_AS_FLOAT((R_CONV_INT(k) + 127) << 23);

@@ -44,7 +44,7 @@ inline float16 mb_log(float16 x) {
 }
 inline float16 mb_exp(float16 x) {
   float16 t = fmax(x * 1.44269504f, -126.0f); /* ≤ 0 */
-  float16 k = rint(t), f = (t - k) * 0.693147181f;
+  float16 k = ST_RINT(t), f = (t - k) * 0.693147181f;
   float16 p = 1.0f + f * (1.0f + f * (1.0f / 2 + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
               f * (1.0f / 720 + f * (1.0f / 5040)))))));
   return p * as_float16((convert_int16(k) + 127) << 23);
@@ -53,7 +53,7 @@ inline float16 mb_exp(float16 x) {
 /* e^x for |x| ≤ 87 (the same polynomial, both signs): cube roots below. */
 inline float16 mb_exp_signed(float16 x) {
   float16 t = clamp(x * 1.44269504f, -126.0f, 126.0f);
-  float16 k = rint(t), f = (t - k) * 0.693147181f;
+  float16 k = ST_RINT(t), f = (t - k) * 0.693147181f;
   float16 p = 1.0f + f * (1.0f + f * (1.0f / 2 + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
               f * (1.0f / 720 + f * (1.0f / 5040)))))));
   return p * as_float16((convert_int16(k) + 127) << 23);
@@ -88,7 +88,7 @@ inline float16 mb_cos_small(float16 t) {
          (1.0f - t2 * (1.0f / 90)))));
 }
 inline void mb_sincos(float16 x, float16* s, float16* c) {
-  float16 k = rint(x * 0.636619772f);
+  float16 k = ST_RINT(x * 0.636619772f);
   float16 r = (x - k * 1.57079637f) + k * 4.37113883e-8f;
   float16 r2 = r * r;
   float16 sr = r * (1.0f - r2 * (1.0f / 6) * (1.0f - r2 * (1.0f / 20) * (1.0f - r2 * (1.0f / 42) * (1.0f - r2 * (1.0f / 72)))));
