@@ -8,6 +8,7 @@
 #ifndef STRATA_SHADE_CL
 #define STRATA_SHADE_CL
 #include "common.cl"
+#include "lanes.cl"
 #include "envmap.cl"
 #include "glossy.cl"
 #include "texture.h"

@@ -78,8 +78,8 @@ inline void gather_u4_16(__global const uint* p, uint16 i, uint16* out) {
 #define T_GATHER_U(p, i) R_(gather_u)(p, i)
 #define T_GATHER_F(p, i) R_(gather_f)(p, i)
 #define T_GATHER_U4(p, i, out) R_(gather_u4_)(p, i, out)
-#define T_ANY(c) any(c)
-#define T_ALL(c) all(c)
+#define T_ANY(c) R_CAT(any_lane, RW)(c) /* lanes.cl: vector ors, not PoCL's lane-by-lane any() */
+#define T_ALL(c) R_CAT(all_lanes, RW)(c)
 #define T_FIRST(x) ((x).s0)
 #define T_SPLAT_U(x) ((RU)(x))
 #define T_SPLAT_F(x) ((RF)(x))

@@ -180,10 +180,23 @@ typedef struct {
 #endif
 } SegmentFragment;
 
+/* Triangle t's premultiplied colour at the pixel centres (px, py), shade_row's: out of line, so
+ * that a flat entry keeps the segment's state in registers (a call spills every vector register,
+ * and the shading would otherwise be inlined into, and make a call of, every entry's step). */
+__attribute__((noinline)) void segment_shade(__global const StSetupTri* t, XF px, float py, const ShadeInputs* in,
+                                             XF* rgba) {
+  X_(Rgba) s = X_(shade_row)(t, px, py, in);
+  rgba[0] = s.r * s.a;
+  rgba[1] = s.g * s.a;
+  rgba[2] = s.b * s.a;
+  rgba[3] = s.a;
+}
+
 /* Entry a's fragments on the segment at pixel centres (px, py): depth_row's and depth_columns'
  * operations for these lanes, and shade_row's colour (or the flat one). */
-inline SegmentFragment segment_fragment(const SortedTile* st, uint a, __global const StSetupTri* tris, XF px, float py,
-                                        const ShadeInputs* in) {
+__attribute__((always_inline)) inline SegmentFragment segment_fragment(const SortedTile* st, uint a,
+                                                                       __global const StSetupTri* tris, XF px,
+                                                                       float py, const ShadeInputs* in) {
   __global const StSetupTri* t = tris + st->tri[a];
   SegmentFragment f;
   XF z = (t->z0 + t->zx * (px - t->ox)) + t->zy * (py - t->oy);
@@ -195,11 +208,12 @@ inline SegmentFragment segment_fragment(const SortedTile* st, uint a, __global c
     f.b = (XF)st->fb[a];
     f.a = (XF)st->fa[a];
   } else {
-    X_(Rgba) s = X_(shade_row)(t, px, py, in);
-    f.r = s.r * s.a;
-    f.g = s.g * s.a;
-    f.b = s.b * s.a;
-    f.a = s.a;
+    XF c[4];
+    segment_shade(t, px, py, in, c);
+    f.r = c[0];
+    f.g = c[1];
+    f.b = c[2];
+    f.a = c[3];
   }
 #if ST_TINT
   XF o = 1.0f - f.a;

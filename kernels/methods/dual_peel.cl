@@ -125,7 +125,7 @@ __kernel void raster_dual_peel(__global const StSetupTri* tris, __global const u
     int y = ty0 + j;
     size_t row = (size_t)y * width + tx0;
     uint16 near_ids = vload16(j, ni), far_ids = vload16(j, xi), near_key, far_key;
-    if (!any(near_ids != (uint16)ST_NONE)) continue;
+    if (!any_lane(near_ids != (uint16)ST_NONE)) continue;
     Rgba16 none = {(float16)0.0f, (float16)0.0f, (float16)0.0f, (float16)0.0f};
     Rgba16 cn = shade_winners(tris, near_ids, px, (float)y + 0.5f, &in, none, &near_key);
     /* a distinct back fragment, unless only one was left between the layers */
