@@ -361,7 +361,7 @@ inline void segment_finish(Segment* s) {
 }
 
 /* One lane's fragments, kept sorted by the key (depth, id) as they are inserted: the rare path's
- * per-pixel lists (lane_resorted, lane_resorted_sample). */
+ * per-pixel lists (lanes_resorted, lane_resorted_sample). */
 typedef struct {
   float z[ST_TILE_SORT_MAX];
   uint id[ST_TILE_SORT_MAX];
@@ -412,23 +412,28 @@ inline float4 lane_composite(const LaneFragments* L, Transmit* T_out) {
   return acc;
 }
 
-/* Lane i of a segment composited on its own: its fragments gathered in the sorted triangles'
- * order (so nearly in key order), sorted by the key by insertion and composited with
- * composite_pixel's operations; returns the accumulator and sets *T. Out of line: the rare path
- * keeps its arrays off the hot loop's frame, and the segment's state never leaves registers. */
-__attribute__((noinline)) float4 lane_resorted(int i, const SortedTile* st, __global const StSetupTri* tris, int j,
-                                               int xo, XF px, float py, const ShadeInputs* in, Transmit* T_out) {
+/* The lanes `bad` of a segment composited again, each on its own: one walk over the row's
+ * entries in the sorted triangles' order (so nearly in key order) gathers every bad lane's
+ * fragments into its own list, sorted by the key by insertion; each list is then composited with
+ * composite_pixel's operations, into acc[i] and T[i]. One walk serves every bad lane (crossing
+ * planes leave a few neighbouring lanes out of order, not one). Out of line: the rare path keeps
+ * its lists off the hot loop's frame, and the segment's state never leaves registers. */
+__attribute__((noinline)) void lanes_resorted(XI bad, const SortedTile* st, __global const StSetupTri* tris, int j,
+                                              int xo, XF px, float py, const ShadeInputs* in, float4* acc,
+                                              Transmit* T) {
   const XI lanes = XLANES + xo;
-  LaneFragments L;
-  L.n = 0;
+  LaneFragments L[ST_ROW_W];
+  for (int i = 0; i < ST_ROW_W; ++i) L[i].n = 0;
   for (uint q = 0; q < st->row_n[j]; ++q) {
     uint a = st->row[j][q];
-    XI m = segment_mask(st, a, j, xo, lanes);
-    if (((int*)&m)[i] == 0) continue;
+    XI m = segment_mask(st, a, j, xo, lanes) & bad;
+    if (!X_(any_lane)(m)) continue;
     SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
-    lane_insert(&L, &f, i);
+    for (int i = 0; i < ST_ROW_W; ++i)
+      if (((int*)&m)[i]) lane_insert(&L[i], &f, i);
   }
-  return lane_composite(&L, T_out);
+  for (int i = 0; i < ST_ROW_W; ++i)
+    if (((int*)&bad)[i]) acc[i] = lane_composite(&L[i], &T[i]);
 }
 
 /* Lane i of the segment's state set to a lane composited on its own (by select, not through a
@@ -453,12 +458,11 @@ inline void segment_set_lane(Segment* s, int i, float4 acc, Transmit T) {
 inline void segment_resort(Segment* s, const SortedTile* st, __global const StSetupTri* tris, int j, int xo, XF px,
                            float py, const ShadeInputs* in) {
   XI bad = s->bad;
-  for (int i = 0; i < ST_ROW_W; ++i) {
-    if (((int*)&bad)[i] == 0) continue;
-    Transmit T;
-    float4 acc = lane_resorted(i, st, tris, j, xo, px, py, in, &T);
-    segment_set_lane(s, i, acc, T);
-  }
+  float4 acc[ST_ROW_W];
+  Transmit T[ST_ROW_W];
+  lanes_resorted(bad, st, tris, j, xo, px, py, in, acc, T);
+  for (int i = 0; i < ST_ROW_W; ++i)
+    if (((int*)&bad)[i]) segment_set_lane(s, i, acc[i], T[i]);
 }
 
 /* The segment over the background: its premultiplied colour. */
@@ -604,7 +608,7 @@ inline SegmentFragment cached_fragment(const ShadedSegment* c, uint k, XF z, uin
   return f;
 }
 
-/* lane_resorted at one sample: lane i's cached fragments that cover the sample, sorted by the
+/* lanes_resorted's list of one lane at one sample: lane i's cached fragments that cover the sample, sorted by the
  * key there by insertion, composited with composite_pixel's operations. */
 __attribute__((noinline)) float4 lane_resorted_sample(int i, const SortedTile* st, const int (*rem)[3],
                                                       const ShadedSegment* c, __global const StSetupTri* tris, int j,
