@@ -415,25 +415,31 @@ inline float4 lane_composite(const LaneFragments* L, Transmit* T_out) {
 /* The lanes `bad` of a segment composited again, each on its own: one walk over the row's
  * entries in the sorted triangles' order (so nearly in key order) gathers every bad lane's
  * fragments into its own list, sorted by the key by insertion; each list is then composited with
- * composite_pixel's operations, into acc[i] and T[i]. One walk serves every bad lane (crossing
- * planes leave a few neighbouring lanes out of order, not one). Out of line: the rare path keeps
- * its lists off the hot loop's frame, and the segment's state never leaves registers. */
+ * composite_pixel's operations, into acc[i] and T[i]. One walk serves eight lanes (crossing planes
+ * leave a few neighbouring lanes out of order, not one); a 16-lane segment takes a walk per half
+ * that has bad lanes, so the lists stay at eight (their private memory: 8 × ST_TILE_SORT_MAX
+ * fragments). Out of line: the rare path keeps its lists off the hot loop's frame, and the
+ * segment's state never leaves registers. */
 __attribute__((noinline)) void lanes_resorted(XI bad, const SortedTile* st, __global const StSetupTri* tris, int j,
                                               int xo, XF px, float py, const ShadeInputs* in, float4* acc,
                                               Transmit* T) {
   const XI lanes = XLANES + xo;
-  LaneFragments L[ST_ROW_W];
-  for (int i = 0; i < ST_ROW_W; ++i) L[i].n = 0;
-  for (uint q = 0; q < st->row_n[j]; ++q) {
-    uint a = st->row[j][q];
-    XI m = segment_mask(st, a, j, xo, lanes) & bad;
-    if (!X_(any_lane)(m)) continue;
-    SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
-    for (int i = 0; i < ST_ROW_W; ++i)
-      if (((int*)&m)[i]) lane_insert(&L[i], &f, i);
+  LaneFragments L[8];
+  for (int h = 0; h < ST_ROW_W; h += 8) {
+    const XI part = (XLANES >= h) & (XLANES < h + 8);
+    if (!X_(any_lane)(bad & part)) continue;
+    for (int i = 0; i < 8; ++i) L[i].n = 0;
+    for (uint q = 0; q < st->row_n[j]; ++q) {
+      uint a = st->row[j][q];
+      XI m = segment_mask(st, a, j, xo, lanes) & bad & part;
+      if (!X_(any_lane)(m)) continue;
+      SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
+      for (int i = 0; i < 8; ++i)
+        if (((int*)&m)[h + i]) lane_insert(&L[i], &f, h + i);
+    }
+    for (int i = 0; i < 8; ++i)
+      if (((int*)&bad)[h + i]) acc[h + i] = lane_composite(&L[i], &T[h + i]);
   }
-  for (int i = 0; i < ST_ROW_W; ++i)
-    if (((int*)&bad)[i]) acc[i] = lane_composite(&L[i], &T[i]);
 }
 
 /* Lane i of the segment's state set to a lane composited on its own (by select, not through a
