@@ -361,7 +361,7 @@ inline void segment_finish(Segment* s) {
 }
 
 /* One lane's fragments, kept sorted by the key (depth, id) as they are inserted: the rare path's
- * per-pixel lists (lanes_resorted, lane_resorted_sample). */
+ * per-pixel lists (lanes_resorted, lanes_resorted_sample). */
 typedef struct {
   float z[ST_TILE_SORT_MAX];
   uint id[ST_TILE_SORT_MAX];
@@ -614,25 +614,33 @@ inline SegmentFragment cached_fragment(const ShadedSegment* c, uint k, XF z, uin
   return f;
 }
 
-/* lanes_resorted's list of one lane at one sample: lane i's cached fragments that cover the sample, sorted by the
- * key there by insertion, composited with composite_pixel's operations. */
-__attribute__((noinline)) float4 lane_resorted_sample(int i, const SortedTile* st, const int (*rem)[3],
-                                                      const ShadedSegment* c, __global const StSetupTri* tris, int j,
-                                                      int xo, XF px, float py, int sx, int sy, Transmit* T_out) {
+/* lanes_resorted at one sample: the bad lanes' cached fragments that cover the sample, each lane's
+ * sorted by the key there by insertion and composited with composite_pixel's operations, into
+ * acc[i] and T[i]; one walk over the cache per eight lanes. */
+__attribute__((noinline)) void lanes_resorted_sample(XI bad, const SortedTile* st, const int (*rem)[3],
+                                                     const ShadedSegment* c, __global const StSetupTri* tris, int j,
+                                                     int xo, XF px, float py, int sx, int sy, float4* acc,
+                                                     Transmit* T) {
   const XI lanes = XLANES + xo;
   const XF spx = px + (float)sx / 16.0f;
   const float spy = py + (float)sy / 16.0f;
-  LaneFragments L;
-  L.n = 0;
-  for (uint k = 0; k < c->n; ++k) {
-    uint a = c->entry[k];
-    XI m = sample_mask(st, a, rem[a], j, xo, lanes, sx, sy);
-    if (((int*)&m)[i] == 0) continue;
-    __global const StSetupTri* t = tris + st->tri[a];
-    SegmentFragment f = cached_fragment(c, k, sample_depth(t, spx, spy), key_id_of(t));
-    lane_insert(&L, &f, i);
+  LaneFragments L[8];
+  for (int h = 0; h < ST_ROW_W; h += 8) {
+    const XI part = (XLANES >= h) & (XLANES < h + 8);
+    if (!X_(any_lane)(bad & part)) continue;
+    for (int i = 0; i < 8; ++i) L[i].n = 0;
+    for (uint k = 0; k < c->n; ++k) {
+      uint a = c->entry[k];
+      XI m = sample_mask(st, a, rem[a], j, xo, lanes, sx, sy) & bad & part;
+      if (!X_(any_lane)(m)) continue;
+      __global const StSetupTri* t = tris + st->tri[a];
+      SegmentFragment f = cached_fragment(c, k, sample_depth(t, spx, spy), key_id_of(t));
+      for (int i = 0; i < 8; ++i)
+        if (((int*)&m)[h + i]) lane_insert(&L[i], &f, h + i);
+    }
+    for (int i = 0; i < 8; ++i)
+      if (((int*)&bad)[h + i]) acc[h + i] = lane_composite(&L[i], &T[h + i]);
   }
-  return lane_composite(&L, T_out);
 }
 
 /* raster_exact with `samples` (2 … 16) sample positions, (sample_x[k], sample_y[k]) sixteenths of
@@ -706,12 +714,11 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
       segment_finish(&s);
       if (X_(any_lane)(s.bad)) {
         XI bad = s.bad;
-        for (int i = 0; i < ST_ROW_W; ++i) {
-          if (((int*)&bad)[i] == 0) continue;
-          Transmit T;
-          float4 acc = lane_resorted_sample(i, &st, rem, &c, tris, j, xo, px, py, sx, sy, &T);
-          segment_set_lane(&s, i, acc, T);
-        }
+        float4 acc[ST_ROW_W];
+        Transmit T[ST_ROW_W];
+        lanes_resorted_sample(bad, &st, rem, &c, tris, j, xo, px, py, sx, sy, acc, T);
+        for (int i = 0; i < ST_ROW_W; ++i)
+          if (((int*)&bad)[i]) segment_set_lane(&s, i, acc[i], T[i]);
       }
       SegmentColour o = segment_over(&s, background);
       if (k == 0) {
