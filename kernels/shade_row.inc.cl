@@ -36,7 +36,7 @@ inline RF R_(gather_f)(__global const float* p, RU i) { return (RF)R_GATHER(p, i
 #define R_UNPACK_HI(a, b) (uint8)((a).s2, (b).s2, (a).s3, (b).s3, (a).s6, (b).s6, (a).s7, (b).s7)
 #define R_PAIRS_LO(a, b) (uint8)((a).s0, (a).s1, (b).s0, (b).s1, (a).s4, (a).s5, (b).s4, (b).s5)
 #define R_PAIRS_HI(a, b) (uint8)((a).s2, (a).s3, (b).s2, (b).s3, (a).s6, (a).s7, (b).s6, (b).s7)
-inline void gather_u4_8(__global const uint* p, uint8 i, uint8* out) {
+__attribute__((always_inline)) inline void gather_u4_8(__global const uint* p, uint8 i, uint8* out) {
   /* lanes k and k + 4 in one vector: words 0 … 3 of lane k, then of lane k + 4. The loaded words
    * pass through an XOR with zero (the indices are below 2^31) that the compiler cannot see as
    * zero: otherwise it folds the transpose into a load per word and a blend per word. */
@@ -55,7 +55,7 @@ inline void gather_u4_8(__global const uint* p, uint8 i, uint8* out) {
 #undef R_PAIRS_HI
 #endif
 #if RW == 16
-inline void gather_u4_16(__global const uint* p, uint16 i, uint16* out) {
+__attribute__((always_inline)) inline void gather_u4_16(__global const uint* p, uint16 i, uint16* out) {
   uint8 a[4], b[4];
   gather_u4_8(p, i.lo, a);
   gather_u4_8(p, i.hi, b);

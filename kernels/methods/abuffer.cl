@@ -265,7 +265,7 @@ inline XU pick3u(XU a, XI ta, XU b, XI tb, XU c) { return select(select(c, b, tb
 /* The new fragment F where m covers, against the ST_HOLD held back: the front one of them is
  * composited (acc += T·E; T ·= 1 − α) and the others held back. Lanes F does not cover keep
  * what they hold and composite nothing. */
-inline void segment_add(Segment* s, const SegmentFragment* f, XI m) {
+__attribute__((always_inline)) inline void segment_add(Segment* s, const SegmentFragment* f, XI m) {
   XI nm = ~m;
 #if ST_HOLD == 2
   XI f1 = nm | key_before(f->z, f->id, s->h1.z, s->h1.id), f2 = nm | key_before(f->z, f->id, s->h2.z, s->h2.id);
