@@ -350,7 +350,7 @@ inline void swap12_f(XF* v, XI m) {
  * 2^10, so F is exact in 32 bits (other lanes are zeroed first and ignored). F is evaluated at
  * the box's first corner and stepped to the others (by 256·dy across, −256·dx down): the same
  * integers. */
-inline XI covers_a_centre(const SetupBlock* b) {
+__attribute__((always_inline)) inline XI covers_a_centre(const SetupBlock* b) {
   XI span_x = max(b->X[0], max(b->X[1], b->X[2])) - min(b->X[0], min(b->X[1], b->X[2]));
   XI span_y = max(b->Y[0], max(b->Y[1], b->Y[2])) - min(b->Y[0], min(b->Y[1], b->Y[2]));
   XI small = (b->bx1 - b->bx0 <= 1) & (b->by1 - b->by0 <= 1) & (span_x < 1024) & (span_y < 1024);
@@ -443,7 +443,7 @@ inline XI x_kept(XU prims, StSetupParams sp) {
 /* The lanes' key ids' corners (DeviceScene::corners: three vertex indices and the primitive, a
  * 16-byte record a key id, padded to whole blocks), transposed: the vertex indices as setup_block
  * takes them (vertex 0 where a lane is not valid) and the primitives. */
-inline XU block_corners(__global const uint4* corners, const uint* keys, XI valid, uint at[3][ST_ROW_W]) {
+__attribute__((always_inline)) inline XU block_corners(__global const uint4* corners, const uint* keys, XI valid, uint at[3][ST_ROW_W]) {
   XF c0, c1, c2, p;
   x_gather4((__global const float4*)corners, keys, &c0, &c1, &c2, &p);
   X_VSTORE(select((XU)0u, X_AS_UINT(c0), X_AS_UINT(valid)), 0, at[0]);
@@ -557,7 +557,7 @@ __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prim
 #define ST_UNPACK_HI(a, b) (float8)((a).s2, (b).s2, (a).s3, (b).s3, (a).s6, (b).s6, (a).s7, (b).s7)
 #define ST_PAIRS_LO(a, b) (float8)((a).s0, (a).s1, (b).s0, (b).s1, (a).s4, (a).s5, (b).s4, (b).s5)
 #define ST_PAIRS_HI(a, b) (float8)((a).s2, (a).s3, (b).s2, (b).s3, (a).s6, (a).s7, (b).s6, (b).s7)
-inline void store_rows8(float8 c0, float8 c1, float8 c2, float8 c3, float8 c4, float8 c5, float8 c6, float8 c7,
+__attribute__((always_inline)) inline void store_rows8(float8 c0, float8 c1, float8 c2, float8 c3, float8 c4, float8 c5, float8 c6, float8 c7,
                         const int* store, __global float* row) {
   float8 t0 = ST_UNPACK_LO(c0, c1), t1 = ST_UNPACK_HI(c0, c1), t2 = ST_UNPACK_LO(c2, c3), t3 = ST_UNPACK_HI(c2, c3);
   float8 t4 = ST_UNPACK_LO(c4, c5), t5 = ST_UNPACK_HI(c4, c5), t6 = ST_UNPACK_LO(c6, c7), t7 = ST_UNPACK_HI(c6, c7);
@@ -576,7 +576,7 @@ inline void store_rows8(float8 c0, float8 c1, float8 c2, float8 c3, float8 c4, f
 /* The records of the lanes where `store` is set, lane i's at base + 32 i: the columns transposed
  * eight words at a time and stored as rows (a record is 128 bytes; word by word, a lane's record
  * would take 32 scalar stores). */
-inline void x_store_records(const XF* col, XI store, __global float* base) {
+__attribute__((always_inline)) inline void x_store_records(const XF* col, XI store, __global float* base) {
   int st[ST_ROW_W];
   X_VSTORE(store, 0, st);
   for (int h = 0; h < ST_ROW_W / 8; ++h)
