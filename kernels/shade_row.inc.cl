@@ -37,12 +37,10 @@ inline RF R_(gather_f)(__global const float* p, RU i) { return (RF)R_GATHER(p, i
 #define R_PAIRS_LO(a, b) (uint8)((a).s0, (a).s1, (b).s0, (b).s1, (a).s4, (a).s5, (b).s4, (b).s5)
 #define R_PAIRS_HI(a, b) (uint8)((a).s2, (a).s3, (b).s2, (b).s3, (a).s6, (a).s7, (b).s6, (b).s7)
 __attribute__((always_inline)) inline void gather_u4_8(__global const uint* p, uint8 i, uint8* out) {
-  /* lanes k and k + 4 in one vector: words 0 … 3 of lane k, then of lane k + 4. The loaded words
-   * pass through an XOR with zero (the indices are below 2^31) that the compiler cannot see as
-   * zero: otherwise it folds the transpose into a load per word and a blend per word. */
-  const uint z = i.s0 >> 31;
-  uint8 p0 = (uint8)(vload4(0, p + i.s0), vload4(0, p + i.s4)) ^ z, p1 = (uint8)(vload4(0, p + i.s1), vload4(0, p + i.s5)) ^ z;
-  uint8 p2 = (uint8)(vload4(0, p + i.s2), vload4(0, p + i.s6)) ^ z, p3 = (uint8)(vload4(0, p + i.s3), vload4(0, p + i.s7)) ^ z;
+  /* lanes k and k + 4 in one vector: words 0 … 3 of lane k, then of lane k + 4 (LLVM 15 still
+   * folds the unpacks below into a broadcast and a blend per word: docs/performance.md) */
+  uint8 p0 = (uint8)(vload4(0, p + i.s0), vload4(0, p + i.s4)), p1 = (uint8)(vload4(0, p + i.s1), vload4(0, p + i.s5));
+  uint8 p2 = (uint8)(vload4(0, p + i.s2), vload4(0, p + i.s6)), p3 = (uint8)(vload4(0, p + i.s3), vload4(0, p + i.s7));
   uint8 t0 = R_UNPACK_LO(p0, p1), t1 = R_UNPACK_HI(p0, p1), t2 = R_UNPACK_LO(p2, p3), t3 = R_UNPACK_HI(p2, p3);
   out[0] = R_PAIRS_LO(t0, t2);
   out[1] = R_PAIRS_HI(t0, t2);
