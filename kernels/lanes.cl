@@ -9,20 +9,29 @@
 #include "common.cl"
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 
-/* Whether any lane of a mask is set: a reduction PoCL compiles to a few vector ors, where its
- * any() tests the lanes one by one. */
+/* Whether any lane of a mask is set: on AVX one move of the lanes' sign bits to a scalar
+ * (vmovmskps), elsewhere a reduction PoCL compiles to a few vector ors, where its any() tests the
+ * lanes one by one. */
 inline int any_lane8(int8 m) {
+#if defined(__AVX__)
+  return __builtin_ia32_movmskps256(as_float8(m)) != 0;
+#else
   int4 b = m.lo | m.hi;
   int2 c = b.lo | b.hi;
   return (c.x | c.y) < 0;
+#endif
 }
 inline int any_lane(int16 m) { return any_lane8(m.lo | m.hi); }
 #define any_lane16 any_lane
 /* Whether every lane of a mask is set. */
 inline int all_lanes8(int8 m) {
+#if defined(__AVX__)
+  return __builtin_ia32_movmskps256(as_float8(m)) == 0xFF;
+#else
   int4 b = m.lo & m.hi;
   int2 c = b.lo & b.hi;
   return (c.x & c.y) < 0;
+#endif
 }
 inline int all_lanes16(int16 m) { return all_lanes8(m.lo & m.hi); }
 

@@ -56,8 +56,10 @@ typedef struct {
 #endif
   uint order[ST_TILE_SORT_MAX];
   uint n;
-  TileEntry row[ST_TILE][ST_TILE_SORT_MAX]; /* per row, the entries that span it, in `order` */
-  uint row_n[ST_TILE];
+  /* per row segment (row j's segment k is j · X_SEGMENTS + k), the entries whose rows and
+   * columns reach it, in `order` */
+  TileEntry row[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
+  uint row_n[ST_TILE * X_SEGMENTS];
 } SortedTile;
 
 
@@ -141,19 +143,15 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
   }
   st->n = n;
   ulong* sorted = merge_sort(keys, tmp, n);
-  for (int j = 0; j < ST_TILE; ++j) st->row_n[j] = 0;
+  for (int k = 0; k < ST_TILE * X_SEGMENTS; ++k) st->row_n[k] = 0;
   for (uint q = 0; q < n; ++q) {
     uint a = (uint)sorted[q], sp = st->span[a];
     st->order[q] = a;
-    for (uint j = sp & 0xFF; j <= ((sp >> 8) & 0xFF); ++j) st->row[j][st->row_n[j]++] = (TileEntry)a;
+    uint k0 = ((sp >> 16) & 0xFF) / ST_ROW_W, k1 = (sp >> 24) / ST_ROW_W; /* the segments its columns reach */
+    for (uint j = sp & 0xFF; j <= ((sp >> 8) & 0xFF); ++j)
+      for (uint k = j * X_SEGMENTS + k0; k <= j * X_SEGMENTS + k1; ++k) st->row[k][st->row_n[k]++] = (TileEntry)a;
   }
   return 1;
-}
-
-/* Whether entry a's columns reach the segment of lanes xo … xo + ST_ROW_W − 1. */
-inline int reaches_segment(const SortedTile* st, uint a, int xo) {
-  uint sp = st->span[a];
-  return (int)(sp >> 24) >= xo && (int)((sp >> 16) & 0xFF) < xo + ST_ROW_W;
 }
 
 /* Row j's coverage mask of entry a (one of row j's entries) in the segment of lanes xo … xo + ST_ROW_W − 1:
@@ -429,8 +427,9 @@ __attribute__((noinline)) void lanes_resorted(XI bad, const SortedTile* st, __gl
     const XI part = (XLANES >= h) & (XLANES < h + 8);
     if (!X_(any_lane)(bad & part)) continue;
     for (int i = 0; i < 8; ++i) L[i].n = 0;
-    for (uint q = 0; q < st->row_n[j]; ++q) {
-      uint a = st->row[j][q];
+    const int seg = j * X_SEGMENTS + xo / ST_ROW_W;
+    for (uint q = 0; q < st->row_n[seg]; ++q) {
+      uint a = st->row[seg][q];
       XI m = segment_mask(st, a, j, xo, lanes) & bad & part;
       if (!X_(any_lane)(m)) continue;
       SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
@@ -533,9 +532,8 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     const XF px = X_CONV_FLOAT((XI)tx0 + lanes) + 0.5f;
     const float py = (float)(ty0 + j) + 0.5f;
     Segment s = segment_start();
-    for (uint q = 0; q < st.row_n[j]; ++q) {
-      uint a = st.row[j][q];
-      if (!reaches_segment(&st, a, xo)) continue;
+    for (uint q = 0; q < st.row_n[seg]; ++q) {
+      uint a = st.row[seg][q];
       XI m = segment_mask(&st, a, j, xo, lanes);
       if (!X_(any_lane)(m)) continue;
       s.count -= m; /* mask lanes are −1 */
@@ -674,9 +672,8 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
     /* each entry that covers a sample of a lane, shaded once at the centres */
     XI count = (XI)0;
     c.n = 0;
-    for (uint q = 0; q < st.row_n[j]; ++q) {
-      uint a = st.row[j][q];
-      if (!reaches_segment(&st, a, xo)) continue;
+    for (uint q = 0; q < st.row_n[seg]; ++q) {
+      uint a = st.row[seg][q];
       XI any = (XI)0;
       for (uint k = 0; k < samples; ++k)
         any |= sample_mask(&st, a, rem[a], j, xo, lanes, ((const int*)&sample_x)[k], ((const int*)&sample_y)[k]);
