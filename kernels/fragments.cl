@@ -27,7 +27,9 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
   int tx0 = (int)(tile % tiles_x) * ST_TILE, ty0 = (int)(tile / tiles_x) * ST_TILE;
   int16 cnt[ST_TILE];
   for (int j = 0; j < ST_TILE; ++j) cnt[j] = (int16)0;
-  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+  const uint b_end = tile_start[tile + 1];
+  for (uint b = tile_start[tile]; b < b_end; ++b) {
+    prefetch_record_ahead(tris, bins, b, b_end);
     __global const StSetupTri* t = tris + bins[b];
     TileCover c;
     if (!tile_cover_at(t, tx0, ty0, &c, 0, sample_x, sample_y)) continue;

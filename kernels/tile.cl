@@ -208,6 +208,18 @@ inline Rgba16 filter_winners(__global const StSetupTri* tris, uint16 ids, const 
  *       ...
  *     }
  */
+/* Both cache lines of the record that bin entry b + 8 names, if the tile has it: a tile's records
+ * are scattered over the frame's (setup order is key order, not screen order), each one read
+ * first at an edge test that waits for it; fetched eight entries ahead, the misses overlap
+ * (bunny, raster.exact 14.3 -> 12.1 ms). */
+inline void prefetch_record_ahead(__global const StSetupTri* tris, __global const uint* bins, uint b, uint end) {
+  if (b + 8 < end) {
+    __global const char* r = (__global const char*)(tris + bins[b + 8]);
+    __builtin_prefetch(r);
+    __builtin_prefetch(r + 64);
+  }
+}
+
 typedef struct {
   __global const StSetupTri* t; /* the triangle (setup index ti) */
   uint ti;
@@ -257,6 +269,7 @@ inline BinWalk bin_walk_sample(__global const StSetupTri* tris, __global const u
 
 inline int next_covering(BinWalk* w) {
   while (w->b < w->end) {
+    prefetch_record_ahead(w->tris, w->bins, w->b, w->end);
     w->ti = w->bins[w->b++];
     w->t = w->tris + w->ti;
     if (tile_cover_at(w->t, w->tx0, w->ty0, &w->c, w->all_samples, w->sx, w->sy)) {

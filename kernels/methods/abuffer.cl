@@ -128,9 +128,11 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
                      int samples) {
   ulong keys[ST_TILE_SORT_MAX], tmp[ST_TILE_SORT_MAX]; /* ordered depth << 32 | entry */
   uint n = 0;
-  for (uint b = tile_start[tile]; b < tile_start[tile + 1]; ++b) {
+  const uint b_end = tile_start[tile + 1];
+  for (uint b = tile_start[tile]; b < b_end; ++b) {
     uint ti = bins[b];
     __global const StSetupTri* t = tris + ti;
+    prefetch_record_ahead(tris, bins, b, b_end);
     TileCover cv;
     if (!tile_cover_at(t, tx0, ty0, &cv, samples, 0, 0)) continue;
     if (n == ST_TILE_SORT_MAX) return 0;
