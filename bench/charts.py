@@ -543,6 +543,39 @@ def fmt(v, spec="%.3g"):
     return spec % v
 
 
+def row_width_runs(runs):
+    """The "row-width" group by (scene key, method, row width)."""
+    return {(r["scene_key"], r["method"], r["row_width"]): r for r in runs
+            if r["group"] == "row-width" and r.get("row_width")}
+
+
+def row_width_headline(runs):
+    """Headline rows of the "row-width" group: per row width, abuffer's share of the streaming
+    bound on the quads scenes, wboit against abuffer there, and the demo's and the bunny's frames."""
+    rw = row_width_runs(runs)
+    rows = []
+    for w in sorted({k[2] for k in rw}):
+        for (scene, method, width), r in rw.items():
+            if width != w or method != "abuffer":
+                continue
+            ms = r["ms"]
+            if scene.startswith("quads"):
+                rows.append(("%s at row width %d: abuffer fragments/s, of the streaming bound" % (scene, w),
+                             "%.1f%%" % (100 * r["fraction_of_bound"]),
+                             "%.1f ms (%.1f–%.1f); goal ≥ 60%%" % (ms["median"], ms["min"], ms["max"])))
+                wb = rw.get((scene, "wboit", w))
+                if wb:
+                    rows.append(("%s at row width %d: wboit vs abuffer" % (scene, w),
+                                 "%.2f×" % (ms["median"] / wb["ms"]["median"]),
+                                 "abuffer %.1f ms, wboit %.1f ms (%.1f%% of the bound); goals ≥ 1.5× and ≥ 80%%" %
+                                 (ms["median"], wb["ms"]["median"], 100 * wb["fraction_of_bound"])))
+            else:
+                goal = "; goal < 10 ms" if scene.startswith("demo") else ""
+                rows.append(("%s at row width %d: abuffer frame" % (scene, w), "%.1f ms" % ms["median"],
+                             "%.1f–%.1f ms over %d repeats%s" % (ms["min"], ms["max"], r["repeats"], goal)))
+    return rows
+
+
 def headline(runs, slopes):
     """Rows of (what, value, detail) for the headline table."""
     rows = []
@@ -566,6 +599,7 @@ def headline(runs, slopes):
         if ab:
             rows.append(("%s: abuffer fragments/s, of the streaming bound" % scene, "%.1f%%" % (100 * ab["fraction_of_bound"]),
                          "%.0f M of %.0f M fragments/s" % (ab["fragments_per_second"] / 1e6, ab["streaming_bound_fps"] / 1e6)))
+    rows += row_width_headline(runs)
     for group, what in (("resolution", "pixels"), ("triangles", "triangles"), ("depth", "depth complexity")):
         s = slopes.get(group, {})
         if s:
@@ -641,6 +675,18 @@ def results_doc(path, meta, runs, rows):
                 r["scene_key"], r["triangles"], r["label"], fmt(r["ms"]["median"]), fmt(r["ms"]["min"]),
                 fmt(r["ms"]["max"]), 100 * r["error"]["over_1_255"],
                 "%.2f×" % (r["ms"]["median"] / b) if b else "—"))
+    rw = [r for r in runs if r["group"] == "row-width" and r.get("row_width")]
+    if rw:
+        L += ["", "## Row widths", "",
+              "The same scenes with the kernels at 8 lanes (256-bit vector units) and at 16 (512-bit ones), "
+              "in this one run on this machine (the width the device does not have natively is "
+              "emulated by the compiler); error against abuffer at the device's width, so an exact "
+              "method's 0 says both widths give the same bits.", "",
+              "| scene | method | row width | ms median (min–max) | of the bound | max abs |", "|---|---|---|---|---|---|"]
+        for r in rw:
+            L.append("| %s | %s | %d | %s (%s–%s) | %.1f%% | %s |" % (
+                r["scene_key"], r["method"], r["row_width"], fmt(r["ms"]["median"]), fmt(r["ms"]["min"]),
+                fmt(r["ms"]["max"]), 100 * r["fraction_of_bound"], fmt(r["error"]["max_abs"])))
     tex = [r for r in runs if r["group"] == "texture-cost"]
     if tex:
         L += ["", "## Cost of textures", "",

@@ -36,6 +36,7 @@ const std::vector<Column>& columns() {
       {"width", "/width", false},
       {"height", "/height", false},
       {"views", "/views", false},
+      {"row_width", "/row_width", true},
       {"repeats", "/repeats", false},
       {"triangles", "/triangles", false},
       {"fragments", "/fragments", false},

@@ -213,6 +213,7 @@ struct Measured {
   uint64_t device_bytes = 0, fragment_bytes = 0;
   bool device_memory = true;
   std::vector<double> bound_ms;  // strata runs: the streaming bound, one launch after each frame
+  int row_width = 0;             // strata runs: the kernels' row width (DeviceInfo::row_width)
 };
 
 class Bench {
@@ -275,6 +276,7 @@ class Bench {
         {"width", s.width},
         {"height", s.height},
         {"views", s.views},
+        {"row_width", m.row_width ? json(m.row_width) : json()},
         {"repeats", spec.repeats},
         {"triangles", ref.stats.triangles},
         {"fragments", frags},
@@ -300,16 +302,27 @@ class Bench {
   }
 
  private:
-  strata::Renderer& renderer(const SceneSpec& s) {
-    const std::string key = s.instance_key();
+  // The context of a row width (RunSpec::row_width): the bench's own for 0 or the width it
+  // already has, else one more context on the same device, made on first use (its kernels built
+  // once, from PoCL's cache after the first run).
+  strata::Context& context(int row_width) {
+    if (row_width == 0 || row_width == ctx_.device().row_width) return ctx_;
+    std::unique_ptr<strata::Context>& c = width_contexts_[row_width];
+    if (!c) c = std::make_unique<strata::Context>("", row_width);
+    return *c;
+  }
+
+  strata::Renderer& renderer(const SceneSpec& s, int row_width = 0) {
+    strata::Context& ctx = context(row_width);
+    const std::string key = s.instance_key() + "|w" + std::to_string(ctx.device().row_width);
     for (auto it = renderers_.begin(); it != renderers_.end(); ++it)
       if (it->first == key) {
         renderers_.splice(renderers_.begin(), renderers_, it);
         return *renderers_.front().second;
       }
     strata::Scene sc = scene(s);
-    strata::bench::resample_environment(ctx_, sc, s);
-    renderers_.emplace_front(key, std::make_unique<strata::Renderer>(ctx_, sc));
+    strata::bench::resample_environment(ctx, sc, s);
+    renderers_.emplace_front(key, std::make_unique<strata::Renderer>(ctx, sc));
     if (renderers_.size() > 3) renderers_.pop_back();
     return *renderers_.front().second;
   }
@@ -355,7 +368,8 @@ class Bench {
 
   void measure_strata(const RunSpec& spec, Measured& m) {
     const SceneSpec& s = spec.scene;
-    strata::Renderer& r = renderer(s);
+    strata::Renderer& r = renderer(s, spec.row_width);
+    m.row_width = context(spec.row_width).device().row_width;
     strata::RenderOptions o = spec.options();
     for (int v = 0; v < s.views; ++v) {  // the warm-up: first launches, a bsp tree, a dynamic cube map
       set_view(r, s, v);
@@ -540,6 +554,7 @@ class Bench {
   }
 
   strata::Context& ctx_;
+  std::map<int, std::unique_ptr<strata::Context>> width_contexts_;  // context(): other row widths
   std::optional<strata::gl::Baseline>& gl_;
   strata::bench::StreamingBoundProbe& bound_;
   std::string out_, examples_;

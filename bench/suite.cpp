@@ -63,6 +63,7 @@ std::string RunSpec::label() const {
   if (!stencil) l += " no-stencil";
   if (!envmap.empty()) l += " " + envmap;
   if (!scene.env_kind.empty()) l += " " + scene.env_kind + " " + std::to_string(scene.env_size);
+  if (row_width) l += " w" + std::to_string(row_width);
   return l;
 }
 
@@ -228,6 +229,22 @@ void textures(Builder& b, int w, int h) {
   b.some_methods(named("foliage", w, h), false, false);
 }
 
+// The kernels at both row widths in one run (strata::Context's row_width: 8 lanes for 256-bit
+// vector units, 16 for 512-bit ones; either runs on any CPU, the other one emulated by the
+// compiler), so every machine reports both: the quads scenes, the demo and the bunny under
+// abuffer and wboit.
+void row_widths(Builder& b, int w, int h) {
+  SceneSpec bunny = named("bunny-grid", w, h);
+  bunny.quads = 1;
+  for (const SceneSpec& s : {quads(64, 0, w, h), quads(64, 4000, w, h), named("demo", w, h), bunny})
+    for (int width : {8, 16})
+      for (const char* m : {"abuffer", "wboit"}) {
+        b.add("row-width", s, m);
+        b.runs.back().row_width = width;
+        b.runs.back().repeats = std::max(b.repeats, 11);  // headline figures: medians of 11
+      }
+}
+
 void envmap_resolution(Builder& b, int w, int h, const std::vector<int>& latlong, const std::vector<int>& cube,
                        const std::vector<int>& sphere) {
   auto sweep = [&](const char* kind, const std::vector<int>& sizes) {
@@ -292,6 +309,7 @@ std::vector<RunSpec> quick() {
   reflections(b, 800, 600);
   textures(b, 800, 600);
   meshes(b, 1024, 768);
+  row_widths(b, 1024, 768);
   for (int w : {256, 512, 1024, 2048}) {
     SceneSpec s = quads(64, 0, w, w * 3 / 4);
     for (auto [m, n] : {std::pair{"abuffer", 0}, std::pair{"peel", 8}, std::pair{"kbuffer", 4}, std::pair{"wboit", 0},
@@ -337,6 +355,7 @@ std::vector<RunSpec> full() {
   reflections(b, 800, 600);
   textures(b, 1024, 768);
   meshes(b, 1024, 768);
+  row_widths(b, 1024, 768);
   for (int w : {128, 256, 512, 1024, 2048, 4096}) {
     SceneSpec s = quads(64, 0, w, w * 3 / 4);
     for (auto [m, n] : {std::pair{"abuffer", 0}, std::pair{"peel", 0}, std::pair{"peel", 8}, std::pair{"kbuffer", 4},

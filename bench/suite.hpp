@@ -62,13 +62,16 @@ struct RunSpec {
   float tolerance = 0;       // peel
   bool stencil = true;       // planar mirrors
   std::string envmap;        // reflection scenes: RenderOptions::envmap
+  // The kernels' row width (8 or 16 lanes, strata::Context's row_width); 0: the device's own
+  // (DeviceInfo::row_width). The "row-width" group runs its scenes at both, in one run.
+  int row_width = 0;
   int repeats = 5;
 
   bool baseline() const {
     return method == "llvmpipe-peel" || method == "cpu-exact" || method == "embree-allhits" ||
            method == "llvmpipe-linked-list" || method == "llvmpipe-wboit";
   }
-  std::string label() const;  // the method with its parameters, e.g. "peel 8", "stipple bayer4"
+  std::string label() const;  // the method with its parameters, e.g. "peel 8", "stipple bayer4", "abuffer w16"
   std::string id() const;     // unique in a suite: "<group>/<scene key>/<label>"
   // The swept value of the run's group (pixels, triangles, quads, map size, object scale; the
   // method group: the layers/K, 0 otherwise).
