@@ -70,8 +70,8 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
         uint root = bsp->root[t->prim];
         piece = (root & ST_BSP_DECISION) ? bsp_row_pieces(root, m, z, bsp, tris, t, tx0, ty0 + j) : (uint16)root;
       }
-      for (int i = 0; i < ST_TILE; ++i) {
-        if (((int*)&m)[i] == 0) continue;
+      for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
+        const int i = __builtin_ctz(bits);
         uint slot = cursor[j * ST_TILE + i]++;
         frag_key[slot] = depth_key(((float*)&z)[i], key_id_of(t));
         float4 col = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);

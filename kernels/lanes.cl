@@ -34,6 +34,19 @@ inline int all_lanes8(int8 m) {
 #endif
 }
 inline int all_lanes16(int16 m) { return all_lanes8(m.lo & m.hi); }
+/* The set lanes of a mask as bits (lane i: bit i), for a loop over just those lanes:
+ *   for (uint b = lane_bits16(m); b; b &= b - 1) { int i = __builtin_ctz(b); ... }
+ * where a loop over every lane with a test mispredicts on sparse masks (small triangles). */
+inline uint lane_bits8(int8 m) {
+#if defined(__AVX__)
+  return (uint)__builtin_ia32_movmskps256(as_float8(m));
+#else
+  uint b = 0;
+  for (int i = 0; i < 8; ++i) b |= (uint)(((int*)&m)[i] < 0) << i;
+  return b;
+#endif
+}
+inline uint lane_bits16(int16 m) { return lane_bits8(m.lo) | lane_bits8(m.hi) << 8; }
 
 #ifndef ST_ROW_W
 #define ST_ROW_W 16

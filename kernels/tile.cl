@@ -319,8 +319,8 @@ __attribute__((noinline)) int pack_and_shade(__global const StSetupTri* t, const
   TileCover c = *cv;
   for (int j = cv->j0; j <= cv->j1; ++j) {
     int16 m = cover_row(&c);
-    for (int i = 0; i < ST_TILE; ++i) {
-      if (!((const int*)&m)[i]) continue;
+    for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
+      const int i = __builtin_ctz(bits);
       if (k == 16) return 0;
       x[k] = (float)(tx0 + i) + 0.5f;
       y[k] = (float)(ty0 + j) + 0.5f;
@@ -367,8 +367,8 @@ inline int packable(const FlatColour* fc) { return !fc->flat && !fc->reflects; }
 /* The next row's colours from the packed lanes: its covered lanes (m) in order; others are 0. */
 __attribute__((noinline)) Rgba16 unpack_row(PackedShade* ps, int16 m) {
   Rgba16 c = {(float16)0.0f, (float16)0.0f, (float16)0.0f, (float16)0.0f};
-  for (int i = 0; i < ST_TILE; ++i) {
-    if (!((int*)&m)[i]) continue;
+  for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
+    const int i = __builtin_ctz(bits);
     int k = ps->next++;
     ((float*)&c.r)[i] = ((float*)&ps->c.r)[k];
     ((float*)&c.g)[i] = ((float*)&ps->c.g)[k];

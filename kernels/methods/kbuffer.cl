@@ -52,8 +52,8 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
       float16 z = depth_row(t, bw.zcol, ty0 + j);
       cnt[j] -= m;
       Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
-      for (int i = 0; i < ST_TILE; ++i) {
-        if (((int*)&m)[i] == 0) continue;
+      for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
+        const int i = __builtin_ctz(bits);
         int p = j * ST_TILE + i;
         ulong k = depth_key(((float*)&z)[i], key_id_of(t));
         float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
