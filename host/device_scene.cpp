@@ -165,15 +165,7 @@ void DeviceScene::index_vertices() {
   auto t0 = std::chrono::steady_clock::now();
   VertexTable t = detail::index_vertices(scene_.positions);
   pending_rank_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  vertex_count_ = uint32_t(t.vertices.size());
-  vertex_stride_ = uint32_t(std::max<size_t>((t.vertices.size() + 15) / 16 * 16, 16));
-  std::vector<float> soa(3 * size_t(vertex_stride_), 0.0f);
-  for (size_t v = 0; v < t.vertices.size(); ++v) {
-    soa[v] = t.vertices[v].x;
-    soa[vertex_stride_ + v] = t.vertices[v].y;
-    soa[2 * size_t(vertex_stride_) + v] = t.vertices[v].z;
-  }
-  replace_static(vertices_, vertices_bytes_, soa.data(), soa.size() * sizeof(float), "vertex table");
+  distinct_vertices_ = std::move(t.vertices);
   corner_vertex_ = std::move(t.corner);
 }
 
@@ -184,10 +176,18 @@ void DeviceScene::upload_by_key() {
   std::vector<uint32_t> c(4 * size_t(corner_stride_), 0u), material(triangles), mirror(triangles);
   std::vector<Vec3> positions(3 * triangles), normals(3 * triangles);
   std::vector<Vec2> uv(uvs ? 3 * triangles : 0, Vec2{0.0f, 0.0f});
+  // The vertex table numbered in key-id order of first use: setup reads the vertices of
+  // consecutive key ids (near each other in space, docs/rasterization.md §6) from nearby table
+  // entries, where the scene's own vertex order would scatter them over the table.
+  constexpr uint32_t unnumbered = ~0u;
+  std::vector<uint32_t> number(distinct_vertices_.size(), unnumbered);
+  uint32_t next = 0;
   for (size_t key = 0; key < triangles; ++key) {
     const size_t prim = primitive_of_key_[key];
     for (size_t k = 0; k < 3; ++k) {
-      c[4 * key + k] = corner_vertex_[3 * prim + k];
+      uint32_t& v = number[corner_vertex_[3 * prim + k]];
+      if (v == unnumbered) v = next++;
+      c[4 * key + k] = v;
       positions[3 * key + k] = sc.positions[3 * prim + k];
       normals[3 * key + k] = sc.normals[3 * prim + k];
       if (uvs && !sc.uvs.empty()) uv[3 * key + k] = sc.uvs[3 * prim + k];
@@ -196,6 +196,17 @@ void DeviceScene::upload_by_key() {
     material[key] = sc.triangle_material[prim];
     mirror[key] = triangle_mirror_[prim];
   }
+  vertex_count_ = next;  // every distinct vertex is a corner of some triangle
+  vertex_stride_ = uint32_t(std::max<size_t>((size_t(next) + 15) / 16 * 16, 16));
+  std::vector<float> soa(3 * size_t(vertex_stride_), 0.0f);
+  for (size_t v = 0; v < distinct_vertices_.size(); ++v) {
+    const uint32_t n = number[v];
+    if (n == unnumbered) continue;  // not a corner of any triangle (cannot happen: they come from corners)
+    soa[n] = distinct_vertices_[v].x;
+    soa[vertex_stride_ + n] = distinct_vertices_[v].y;
+    soa[2 * size_t(vertex_stride_) + n] = distinct_vertices_[v].z;
+  }
+  replace_static(vertices_, vertices_bytes_, soa.data(), soa.size() * sizeof(float), "vertex table");
   replace_static(corners_, corners_bytes_, c.data(), c.size() * sizeof(uint32_t), "corners by key id");
   replace_static(key_material_, key_material_bytes_, material.data(), material.size() * sizeof(uint32_t),
                  "materials by key id");

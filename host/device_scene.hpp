@@ -128,8 +128,10 @@ class DeviceScene {
  private:
   void upload_textures();
   void rank_triangles();  // key ids of the scene as it is now, uploaded (an edit: what changed)
-  void index_vertices();  // the vertex table of the positions as they are now (corner_vertex_)
-  void upload_by_key();  // corners, materials, mirrors, positions, normals, uvs in key-id order, after both
+  void index_vertices();  // the distinct vertices of the positions as they are now (corner_vertex_)
+  // corners, materials, mirrors, positions, normals, uvs in key-id order, after both; and the
+  // vertex table, numbered in the order key ids first use its vertices
+  void upload_by_key();
   // A static buffer replaced: written in place when its size is unchanged
   void replace_static(cl::Buffer& b, size_t& bytes, const void* data, size_t size, const char* what);
 
@@ -140,7 +142,8 @@ class DeviceScene {
   size_t texture_bytes_ = 0;
   std::vector<uint32_t> key_ids_, primitive_of_key_;
   cl::Buffer key_ids_buf_, primitive_of_key_buf_;
-  std::vector<uint32_t> corner_vertex_;  // 3 per source triangle: its vertices' table indices
+  std::vector<Vec3> distinct_vertices_;   // index_vertices: in the order the scene first uses them
+  std::vector<uint32_t> corner_vertex_;  // 3 per source triangle: indices into distinct_vertices_
   cl::Buffer vertices_, corners_;
   size_t primitive_of_key_bytes_ = 0, vertices_bytes_ = 0, corners_bytes_ = 0;
   uint32_t vertex_count_ = 0, vertex_stride_ = 16, corner_stride_ = 16;
