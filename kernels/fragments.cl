@@ -28,9 +28,18 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
   int16 cnt[ST_TILE];
   for (int j = 0; j < ST_TILE; ++j) cnt[j] = (int16)0;
   const uint b_end = tile_start[tile + 1];
+  const int centres = (sample_x | sample_y) == 0;
   for (uint b = tile_start[tile]; b < b_end; ++b) {
     prefetch_record_ahead(tris, bins, b, b_end);
     __global const StSetupTri* t = tris + bins[b];
+    SmallRecord sr;
+    if (centres && small_record(t, tx0, ty0, &sr)) {
+      for (uint bits = sr.covered; bits; bits &= bits - 1) {
+        const int k = __builtin_ctz(bits);
+        ((int*)&cnt[sr.j0 + k / 2])[sr.i0 + k % 2] += 1;
+      }
+      continue;
+    }
     TileCover c;
     if (!tile_cover_at(t, tx0, ty0, &c, 0, sample_x, sample_y)) continue;
     for (int j = c.j0; j <= c.j1; ++j) cnt[j] -= cover_row(&c); /* mask lanes are −1 */
@@ -40,6 +49,42 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
       pixel_count[(size_t)(ty0 + j) * width + tx0 + i] = (uint)((int*)&cnt[j])[i];
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
   tile_count[tile] = tile_stats[ST_TILE_STATS * tile + ST_TS_FRAGMENTS];
+}
+
+/* A small record's covered fragments (small_record) at their pixels' cursors: fill_tile's keys
+ * and colours (a shaded material shaded by premultiplied_row with the row's covered lanes: their
+ * bits, as the row path's packing would give). */
+__attribute__((noinline)) void small_fragments(__global const StSetupTri* t, const SmallRecord* sr, int tx0, int ty0,
+                                               const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
+                                               __global float4* frag_color) {
+  FlatColour fc = flat_colour(t, in);
+#if ST_TINT
+  const float3 filter = material_filter(t, in);
+#endif
+  const float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
+  for (int dj = 0; dj < sr->h; ++dj) {
+    const uint row = (sr->covered >> (2 * dj)) & 3u;
+    if (!row) continue;
+    const int j = sr->j0 + dj;
+    Rgba16 c = {(float16)fc.c.x, (float16)fc.c.y, (float16)fc.c.z, (float16)fc.c.w};
+    if (!fc.flat) {
+      const int16 m = ((LANES16 == (int16)sr->i0) & (int16)(row & 1u ? -1 : 0)) |
+                      ((LANES16 == (int16)(sr->i0 + 1)) & (int16)(row & 2u ? -1 : 0));
+      c = premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, in);
+    }
+    for (uint bits = row; bits; bits &= bits - 1) {
+      const int di = __builtin_ctz(bits), i = sr->i0 + di;
+      uint slot = cursor[j * ST_TILE + i]++;
+      frag_key[slot] = depth_key(sr->z[dj * 2 + di], key_id_of(t));
+      const float4 col = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+#if ST_TINT
+      frag_color[2 * (size_t)slot] = col;
+      frag_color[2 * (size_t)slot + 1] = tint_transmittance(col.w, filter);
+#else
+      frag_color[slot] = col;
+#endif
+    }
+  }
 }
 
 /* Writes the tile's fragments: each pixel's from cursor[pixel] on, in key-id order — key,
@@ -52,7 +97,20 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   BinWalk bw = bin_walk_sample(tris, bins, tile_start, tile, tx0, ty0, sx, sy);
   const float dy = (float)sy / 16.0f;
-  while (next_covering(&bw)) {
+  const int smalls = (sx | sy) == 0 && !bsp; /* small_record: the centres, no BSP pieces */
+  for (;;) {
+    /* next_covering, with a small record's fragments written at once */
+    if (smalls) {
+      SmallRecord sr;
+      while (bw.b < bw.end) {
+        __global const StSetupTri* t = bw.tris + bw.bins[bw.b];
+        if (!small_record(t, tx0, ty0, &sr)) break;
+        prefetch_record_ahead(bw.tris, bw.bins, bw.b, bw.end);
+        ++bw.b;
+        if (sr.covered) small_fragments(t, &sr, tx0, ty0, in, cursor, frag_key, frag_color);
+      }
+    }
+    if (!next_covering(&bw)) break;
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, in);
     PackedShade ps;

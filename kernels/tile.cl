@@ -267,6 +267,39 @@ inline BinWalk bin_walk_sample(__global const StSetupTri* tris, __global const u
   return w;
 }
 
+/* A record whose bounding box is at most 2 × 2 pixels, all in the tile (most of a dense mesh's,
+ * far away): its box (i0, j0 within the tile, w × h), which of its pixel centres are covered
+ * (bit dj·2 + di) and the depths there, with tile_cover_at's and cover_row's test (K + A·x + B·y
+ * ≥ 0 for every edge, exact in 64 bits) and depth_columns_at's and depth_row_at's operations: the
+ * row path's fragments at a fraction of its work (no 16-lane rows for a pixel or two). Only for
+ * the centres (a sample's walk takes the row path). Returns 0 for any other record. */
+typedef struct {
+  int i0, j0, w, h;
+  uint covered;
+  float z[4];
+} SmallRecord;
+
+inline int small_record(__global const StSetupTri* t, int tx0, int ty0, SmallRecord* r) {
+  const int x0 = t->bbox[0], y0 = t->bbox[1];
+  r->w = t->bbox[2] - x0 + 1;
+  r->h = t->bbox[3] - y0 + 1;
+  r->i0 = x0 - tx0;
+  r->j0 = y0 - ty0;
+  if (r->w > 2 || r->h > 2 || (uint)r->i0 > ST_TILE - r->w || (uint)r->j0 > ST_TILE - r->h) return 0;
+  r->covered = 0;
+  for (int dj = 0; dj < r->h; ++dj)
+    for (int di = 0; di < r->w; ++di) {
+      const int x = x0 + di, y = y0 + dj;
+      int in = 1;
+      for (int e = 0; e < 3; ++e) in &= t->K[e] + (long)t->A[e] * x + (long)t->B[e] * y >= 0;
+      r->covered |= (uint)in << (dj * 2 + di);
+      const float zc = t->z0 + t->zx * ((((float)x + 0.5f) + 0.0f) - t->ox); /* depth_columns_at */
+      const float z = zc + t->zy * ((((float)y + 0.5f) + 0.0f) - t->oy);    /* depth_row_at */
+      r->z[dj * 2 + di] = isgreater(z, 0.0f) ? fmin(z, 1.0f) : 0.0f;
+    }
+  return 1;
+}
+
 inline int next_covering(BinWalk* w) {
   while (w->b < w->end) {
     prefetch_record_ahead(w->tris, w->bins, w->b, w->end);
