@@ -121,14 +121,18 @@ inline uint ordered_bits(float f) {
  * within the tile (equal depths in bin order, which is id order): the tile's centre for a
  * triangle over all of it, a point near a small one (its plane extrapolated to the tile's centre
  * may be far from any depth it has); then each row's list of the entries spanning it, in that
- * order. Returns 0 when there are more than ST_TILE_SORT_MAX. The order only decides which lanes
- * composite in the fast path: every order gives the same bits. */
+ * order. Returns 0 when the tile has more than ST_TILE_SORT_MAX bin entries. The order only
+ * decides which lanes composite in the fast path: every order gives the same bits. */
 inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global const uint* bins,
                      __global const uint* tile_start, uint tile, int tx0, int ty0, const ShadeInputs* in,
                      int samples) {
   ulong keys[ST_TILE_SORT_MAX], tmp[ST_TILE_SORT_MAX]; /* ordered depth << 32 | entry */
   uint n = 0;
   const uint b_end = tile_start[tile + 1];
+  /* more bin entries than the arrays hold: nearly every one covers (binning tests the edges of a
+   * box over several tiles, setup the centres of a small one), so the walk would only find out
+   * at entry ST_TILE_SORT_MAX + 1, after keeping as many */
+  if (b_end - tile_start[tile] > ST_TILE_SORT_MAX) return 0;
   for (uint b = tile_start[tile]; b < b_end; ++b) {
     uint ti = bins[b];
     __global const StSetupTri* t = tris + ti;
