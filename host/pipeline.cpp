@@ -122,7 +122,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& record_key = setup_record_key_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
   k = rt_.kernel("setup_record_keys");
   set_args(k, offsets, triangles, record_key);
-  rt_.launch("setup.keys", k, triangles, kLocal1D);
+  rt_.launch("setup.keys", k, (size_t(triangles) + 255) / 256, kLocalTile);  // setup.cl: 256 key ids a work-item
   k = rt_.kernel("setup_emit");
   const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
   set_args(k, verts, scene_.corners(), scene_.positions(), g.setup_triangles, mvp, width, height, sp, record_key,

@@ -587,12 +587,27 @@ __attribute__((always_inline)) inline void x_store_records(const XF* col, XI sto
 }
 
 /* record_key[r] for every record r: the key id whose first record r is, ST_NONE for the further
- * records of a clipped triangle (setup_emit writes those with the first). */
+ * records of a clipped triangle (setup_emit writes those with the first). A work-item takes
+ * ST_RECORD_KEYS_BLOCK key ids in turn (one each was a work-item's overhead per key, and a
+ * loop the work-group could not vectorize). */
+#define ST_RECORD_KEYS_BLOCK 256
 __kernel void setup_record_keys(__global const uint* offsets, uint triangles, __global uint* record_key) {
-  uint key = get_global_id(0);
-  if (key >= triangles) return;
-  uint first = offsets[key], end = offsets[key + 1];
-  for (uint r = first; r < end; ++r) record_key[r] = r == first ? key : ST_NONE;
+  const uint k0 = get_global_id(0) * ST_RECORD_KEYS_BLOCK;
+  if (k0 >= triangles) return;
+  const uint k1 = min(k0 + ST_RECORD_KEYS_BLOCK, triangles);
+  /* without a branch on the record count (0 or 1 at random on a dense mesh: a misprediction a
+   * key): key id k writes itself at the next record r whatever its count; when it has none, the
+   * key id whose record r is comes later in this block and overwrites it (r < this block's
+   * records' end, so no other work-item's record is written) */
+  const uint r_end = offsets[k1];
+  uint r = offsets[k0];
+  for (uint key = k0; key < k1; ++key) {
+    const uint end = offsets[key + 1];
+    if (r < r_end) record_key[r] = key;
+    if (end - r > 1) /* a clipped triangle's further records */
+      for (uint q = r + 1; q < end; ++q) record_key[q] = ST_NONE;
+    r = end;
+  }
 }
 
 /* A block of ST_ROW_W records, so the records are written in order, every lane one of them
