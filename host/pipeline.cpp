@@ -149,8 +149,9 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   cl::Buffer& tile_start = tile_start_.ensure(rt_, (size_t(g.tiles) + 1) * sizeof(uint32_t));
   const cl::Buffer& tile_mask = view_.tile_mask ? *view_.tile_mask : no_mirror_images_;
   const cl_uint use_mask = view_.tile_mask ? 1 : 0;
+  cl::Buffer& touch = bin_touch_.ensure(rt_, std::max<size_t>(g.setup_triangles, 1));
   k = rt_.kernel("bin_count");
-  set_args(k, tris, spans, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts);
+  set_args(k, tris, spans, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts, touch);
   rt_.launch("bin.count", k, chunks, kLocalTile);  // also zeroes each chunk's counters
   k = rt_.kernel("bin_offsets");
   set_args(k, bin_counts, chunks, g.tiles, totals);
@@ -158,7 +159,8 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   g.bin_entries = scan("bin.scan", totals, g.tiles, tile_start);
   cl::Buffer& bins = bin_entries_.ensure(rt_, size_t(g.bin_entries) * sizeof(uint32_t));
   k = rt_.kernel("bin_fill");
-  set_args(k, tris, spans, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, bin_counts, tile_start, bins);
+  set_args(k, tris, spans, bounds, g.tiles_x, g.tiles, tile_mask, use_mask, multisample, touch, bin_counts, tile_start,
+           bins);
   rt_.launch("bin.fill", k, g.setup_triangles ? chunks : 0, kLocalTile);
   std::memcpy(g.counters, frame_counters_, sizeof g.counters);  // complete: the bin scan's read waited
   return g;

@@ -221,7 +221,7 @@ class Pipeline {
   DeviceBuffer mvp_{"view-projection"}, setup_vertices_{"setup vertices"}, setup_stats_{"setup counters"}, setup_counts_{"setup counts"},
       setup_offsets_{"setup offsets"}, key_flags_{"setup key flags"}, setup_record_key_{"setup record keys"},
       triangles_{"setup records"},
-      scan_sums_{"scan block sums"}, bin_work_{"binning work"}, bin_spans_{"binning tile spans"}, bin_work_start_{"binning work starts"},
+      scan_sums_{"scan block sums"}, bin_work_{"binning work"}, bin_spans_{"binning tile spans"}, bin_touch_{"binning touched tiles"}, bin_work_start_{"binning work starts"},
       bin_bounds_{"binning chunk bounds"}, bin_counts_{"binning counts"}, bin_totals_{"binning totals"},
       tile_start_{"tile starts"}, bin_entries_{"bin entries"};
   // the frame's shared outputs

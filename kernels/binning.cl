@@ -75,9 +75,14 @@ __kernel void bin_bounds(__global const uint* work_start, uint count, uint chunk
   bounds[c] = c == chunks ? count : lo;
 }
 
+/* touch[i] (bin_count for bin_fill): for a span of at most 2 × 2 tiles, which of them triangle i
+ * touches (bit (ty − ty0)·2 + (tx − tx0)), so that bin_fill neither reads its record again nor
+ * repeats the edge tests; TOUCH_WALK for a larger span (bin_fill walks it). */
+#define TOUCH_WALK 0x80u
+
 __kernel void bin_count(__global const StSetupTri* tris, __global const uint2* spans, __global const uint* bounds, uint tiles_x,
                         uint tiles, __global const uchar* tile_mask_buf, uint use_mask, uint samples,
-                        __global uint* counts) {
+                        __global uint* counts, __global uchar* touch) {
   __global const uchar* tile_mask = use_mask ? tile_mask_buf : 0;
   /* launched with exactly `chunks` work-items (even when there are no triangles: the zeroing
    * matters) */
@@ -92,9 +97,15 @@ __kernel void bin_count(__global const StSetupTri* tris, __global const uint2* s
      * does not follow; without it bin_count waited on every such read (bunny: 1.25 -> 1.0 ms) */
     __builtin_prefetch(t + 16);
     TileSpan sp = tile_span(spans[i]);
+    const int small = sp.tx1 - sp.tx0 <= 1 && sp.ty1 - sp.ty0 <= 1;
+    uint bits = 0;
     for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
       for (int tx = sp.tx0; tx <= sp.tx1; ++tx)
-        if (touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) row[ty * (int)tiles_x + tx] += 1;
+        if (touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) {
+          row[ty * (int)tiles_x + tx] += 1;
+          bits |= 1u << ((ty - sp.ty0) * 2 + (tx - sp.tx0));
+        }
+    touch[i] = (uchar)(small ? bits : TOUCH_WALK);
   }
 }
 
@@ -113,15 +124,24 @@ __kernel void bin_offsets(__global uint* counts, uint chunks, uint tiles, __glob
 
 __kernel void bin_fill(__global const StSetupTri* tris, __global const uint2* spans, __global const uint* bounds, uint tiles_x,
                        uint tiles, __global const uchar* tile_mask_buf, uint use_mask, uint samples,
-                       __global uint* prefix, __global const uint* tile_start, __global uint* bins) {
+                       __global const uchar* touch, __global uint* prefix, __global const uint* tile_start,
+                       __global uint* bins) {
   __global const uchar* tile_mask = use_mask ? tile_mask_buf : 0;
   uint c = get_global_id(0);
   uint begin = bounds[c], end = bounds[c + 1];
   __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
   for (uint i = begin; i < end; ++i) {
-    __global const StSetupTri* t = tris + i;
-    __builtin_prefetch(t + 16); /* as in bin_count */
+    __global const StSetupTri* t = tris + i; /* read only for a span of more than 2 × 2 tiles */
     TileSpan sp = tile_span(spans[i]);
+    const uint bits = touch[i];
+    if (bits != TOUCH_WALK) { /* bin_count's tests, in the same row-major order */
+      for (uint b = bits; b; b &= b - 1) {
+        const int d = __builtin_ctz(b);
+        uint k = (uint)((sp.ty0 + d / 2) * (int)tiles_x + sp.tx0 + d % 2);
+        bins[tile_start[k] + cursor[k]++] = i;
+      }
+      continue;
+    }
     for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
       for (int tx = sp.tx0; tx <= sp.tx1; ++tx) {
         if (!touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) continue;
