@@ -51,6 +51,23 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
   tile_count[tile] = tile_stats[ST_TILE_STATS * tile + ST_TS_FRAGMENTS];
 }
 
+/* Lane i of row colours c as one fragment at pixel p's cursor: its key and premultiplied colour
+ * (in the tint variant followed by its transmittance through `filter`); returns its slot. */
+inline uint put_fragment(uint* cursor, int p, float z, uint key_id, const Rgba16* c, int i, float3 filter,
+                         __global ulong* frag_key, __global float4* frag_color) {
+  const uint slot = cursor[p]++;
+  frag_key[slot] = depth_key(z, key_id);
+  const float4 col = (float4)(((const float*)&c->r)[i], ((const float*)&c->g)[i], ((const float*)&c->b)[i],
+                              ((const float*)&c->a)[i]);
+#if ST_TINT
+  frag_color[2 * (size_t)slot] = col;
+  frag_color[2 * (size_t)slot + 1] = tint_transmittance(col.w, filter);
+#else
+  frag_color[slot] = col;
+#endif
+  return slot;
+}
+
 /* A small record's covered fragments (small_record) at their pixels' cursors: fill_tile's keys
  * and colours (a shaded material shaded by premultiplied_row with the row's covered lanes: their
  * bits, as the row path's packing would give). */
@@ -60,6 +77,8 @@ __attribute__((noinline)) void small_fragments(__global const StSetupTri* t, con
   FlatColour fc = flat_colour(t, in);
 #if ST_TINT
   const float3 filter = material_filter(t, in);
+#else
+  const float3 filter = (float3)(1.0f);
 #endif
   const float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   for (int dj = 0; dj < sr->h; ++dj) {
@@ -74,15 +93,7 @@ __attribute__((noinline)) void small_fragments(__global const StSetupTri* t, con
     }
     for (uint bits = row; bits; bits &= bits - 1) {
       const int di = __builtin_ctz(bits), i = sr->i0 + di;
-      uint slot = cursor[j * ST_TILE + i]++;
-      frag_key[slot] = depth_key(sr->z[dj * 2 + di], key_id_of(t));
-      const float4 col = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
-#if ST_TINT
-      frag_color[2 * (size_t)slot] = col;
-      frag_color[2 * (size_t)slot + 1] = tint_transmittance(col.w, filter);
-#else
-      frag_color[slot] = col;
-#endif
+      put_fragment(cursor, j * ST_TILE + i, sr->z[dj * 2 + di], key_id_of(t), &c, i, filter, frag_key, frag_color);
     }
   }
 }
@@ -117,6 +128,8 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, in, &ps);
 #if ST_TINT
     float3 filter = material_filter(t, in);
+#else
+    float3 filter = (float3)(1.0f);
 #endif
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
@@ -130,15 +143,8 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
       }
       for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
         const int i = __builtin_ctz(bits);
-        uint slot = cursor[j * ST_TILE + i]++;
-        frag_key[slot] = depth_key(((float*)&z)[i], key_id_of(t));
-        float4 col = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
-#if ST_TINT
-        frag_color[2 * (size_t)slot] = col;
-        frag_color[2 * (size_t)slot + 1] = tint_transmittance(col.w, filter);
-#else
-        frag_color[slot] = col;
-#endif
+        uint slot =
+            put_fragment(cursor, j * ST_TILE + i, ((float*)&z)[i], key_id_of(t), &c, i, filter, frag_key, frag_color);
         if (bsp) frag_piece[slot] = ((uint*)&piece)[i];
       }
     }
