@@ -279,24 +279,30 @@ typedef struct {
   float z[4];
 } SmallRecord;
 
-inline int small_record(__global const StSetupTri* t, int tx0, int ty0, SmallRecord* r) {
-  const int x0 = t->bbox[0], y0 = t->bbox[1];
-  r->w = t->bbox[2] - x0 + 1;
-  r->h = t->bbox[3] - y0 + 1;
-  r->i0 = x0 - tx0;
-  r->j0 = y0 - ty0;
+__attribute__((always_inline)) inline int small_record(__global const StSetupTri* t, int tx0, int ty0,
+                                                       SmallRecord* r) {
+  const int4 box = vload4(0, t->bbox);
+  r->w = box.z - box.x + 1;
+  r->h = box.w - box.y + 1;
+  r->i0 = box.x - tx0;
+  r->j0 = box.y - ty0;
   if (r->w > 2 || r->h > 2 || (uint)r->i0 > ST_TILE - r->w || (uint)r->j0 > ST_TILE - r->h) return 0;
+  /* each edge at the box's first pixel, then stepped by A across and B down: the same integers */
+  long v[3];
+  for (int e = 0; e < 3; ++e) v[e] = t->K[e] + (long)t->A[e] * box.x + (long)t->B[e] * box.y;
+  float zc[2]; /* depth_columns_at's values at the box's columns */
+  for (int di = 0; di < r->w; ++di) zc[di] = t->z0 + t->zx * ((((float)(box.x + di) + 0.5f) + 0.0f) - t->ox);
   r->covered = 0;
-  for (int dj = 0; dj < r->h; ++dj)
+  for (int dj = 0; dj < r->h; ++dj) {
+    const float zr = t->zy * ((((float)(box.y + dj) + 0.5f) + 0.0f) - t->oy); /* depth_row_at's row term */
     for (int di = 0; di < r->w; ++di) {
-      const int x = x0 + di, y = y0 + dj;
       int in = 1;
-      for (int e = 0; e < 3; ++e) in &= t->K[e] + (long)t->A[e] * x + (long)t->B[e] * y >= 0;
+      for (int e = 0; e < 3; ++e) in &= v[e] + (long)t->A[e] * di + (long)t->B[e] * dj >= 0;
       r->covered |= (uint)in << (dj * 2 + di);
-      const float zc = t->z0 + t->zx * ((((float)x + 0.5f) + 0.0f) - t->ox); /* depth_columns_at */
-      const float z = zc + t->zy * ((((float)y + 0.5f) + 0.0f) - t->oy);    /* depth_row_at */
+      const float z = zc[di] + zr;
       r->z[dj * 2 + di] = isgreater(z, 0.0f) ? fmin(z, 1.0f) : 0.0f;
     }
+  }
   return 1;
 }
 
