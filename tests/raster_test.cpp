@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -106,6 +107,44 @@ TEST(Raster, MatchesReferenceAtOddSizesAndTileEdges) {
     EXPECT_EQ(c.pixels_differing_coverage, 0u) << w << "x" << h;
     EXPECT_LE(c.max_depth_error, kDepthTolerance);
   }
+}
+
+// Triangles of a pixel or two, as a dense mesh far away makes them: the fragment lists count and
+// fill a record whose box is at most 2×2 pixels of one tile from its pixel centres directly
+// (kernels/tile.cl small_record), larger or tile-straddling ones by rows. Both must give the
+// reference rasterizer's coverage and depths. Positions are in clip space (identity matrix, w =
+// 1), a pixel 2/w wide; centres are random, so boxes of 1×1 up to 3×3 pixels (a quarter of the
+// triangles three times as large) and ones across a tile edge all occur (checked below from the
+// reference's fragments).
+TEST(Raster, SmallTrianglesMatchReference) {
+  const int w = 160, h = 96;
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> cx(-1.0f, 1.0f), off(-1.3f, 1.3f), z(-0.9f, 0.9f);
+  std::vector<Vec3> pos;
+  for (int t = 0; t < 4000; ++t) {
+    const float x = cx(rng), y = cx(rng), d = z(rng), size = t % 4 == 0 ? 3.0f : 1.0f;  // a quarter larger
+    for (int k = 0; k < 3; ++k)
+      pos.push_back({x + size * off(rng) * 2.0f / w, y + size * off(rng) * 2.0f / h, d + 0.01f * off(rng)});
+  }
+  const glm::mat4 m(1.0f);
+  Comparison c = compare_with_reference(pos, m, w, h, nullptr, nullptr);
+  EXPECT_EQ(c.pixels_differing_coverage, 0u);
+  EXPECT_LE(c.max_depth_error, kDepthTolerance);
+  // the scene has both kinds: triangles whose covered pixels fit a 2×2 box in one tile, and others
+  auto rf = ref::rasterize(pos, m, w, h, nullptr, ref::RefOptions{});
+  std::map<uint32_t, std::array<int, 4>> box;  // per triangle: min x, min y, max x, max y of its fragments
+  for (const auto& f : rf) {
+    auto [it, fresh] = box.try_emplace(f.prim, std::array<int, 4>{f.x, f.y, f.x, f.y});
+    auto& b = it->second;
+    if (!fresh) b = {std::min(b[0], f.x), std::min(b[1], f.y), std::max(b[2], f.x), std::max(b[3], f.y)};
+  }
+  size_t small = 0, other = 0;
+  for (const auto& [prim, b] : box) {
+    const bool fits = b[2] - b[0] <= 1 && b[3] - b[1] <= 1 && b[0] / 16 == b[2] / 16 && b[1] / 16 == b[3] / 16;
+    (fits ? small : other) += 1;
+  }
+  EXPECT_GT(small, 1000u);
+  EXPECT_GT(other, 100u);
 }
 
 // Long slivers reaching in from far outside the image (inside the guard band, so unclipped), their
