@@ -139,7 +139,36 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
   ShadeInputs in = SHADE_INPUTS_INIT;
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
-  while (next_covering(&bw)) {
+  for (;;) {
+    /* a small record (tile.cl small_record) straight from its centres: per covered row the mask,
+     * the depths and the colour at its lanes, into wb_add as the row path would (the same bits) */
+    SmallRecord sr;
+    while (bw.b < bw.end) {
+      __global const StSetupTri* t = bw.tris + bw.bins[bw.b];
+      if (!small_record(t, tx0, ty0, &sr)) break;
+      prefetch_record_ahead(bw.tris, bw.bins, bw.b, bw.end);
+      ++bw.b;
+      if (!sr.covered) continue;
+      FlatColour fc = flat_colour(t, &in);
+      float3 filter = wb_filter(t, &in);
+      for (int dj = 0; dj < sr.h; ++dj) {
+        const uint row = (sr.covered >> (2 * dj)) & 3u;
+        if (!row) continue;
+        const int j = sr.j0 + dj;
+        int16 m = (int16)0;
+        float16 z = (float16)0.0f;
+        for (uint bits = row; bits; bits &= bits - 1) {
+          const int di = __builtin_ctz(bits);
+          const int16 lane = LANES16 == (int16)(sr.i0 + di);
+          m |= lane;
+          z = select(z, (float16)sr.z[dj * 2 + di], lane);
+        }
+        cnt[j] -= m;
+        wb_add(&acc[j], premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in), z, m, near, far, average,
+               filter);
+      }
+    }
+    if (!next_covering(&bw)) break;
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, &in);
     PackedShade ps;
