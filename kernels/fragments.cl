@@ -111,16 +111,9 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
   const int smalls = (sx | sy) == 0 && !bsp; /* small_record: the centres, no BSP pieces */
   for (;;) {
     /* next_covering, with a small record's fragments written at once */
-    if (smalls) {
-      SmallRecord sr;
-      while (bw.b < bw.end) {
-        __global const StSetupTri* t = bw.tris + bw.bins[bw.b];
-        if (!small_record(t, tx0, ty0, &sr)) break;
-        prefetch_record_ahead(bw.tris, bw.bins, bw.b, bw.end);
-        ++bw.b;
-        if (sr.covered) small_fragments(t, &sr, tx0, ty0, in, cursor, frag_key, frag_color);
-      }
-    }
+    SmallRecord sr;
+    while (smalls && next_small(&bw, &sr))
+      if (sr.covered) small_fragments(bw.t, &sr, tx0, ty0, in, cursor, frag_key, frag_color);
     if (!next_covering(&bw)) break;
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, in);

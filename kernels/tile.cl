@@ -306,6 +306,18 @@ __attribute__((always_inline)) inline int small_record(__global const StSetupTri
   return 1;
 }
 
+/* The walk's next entry, taken (w->t, w->ti) if it is a small record (small_record into *sr):
+ * the fast path's step before next_covering, which takes the other entries. */
+inline int next_small(BinWalk* w, SmallRecord* sr) {
+  if (w->b >= w->end) return 0;
+  __global const StSetupTri* t = w->tris + w->bins[w->b];
+  if (!small_record(t, w->tx0, w->ty0, sr)) return 0;
+  prefetch_record_ahead(w->tris, w->bins, w->b, w->end);
+  w->ti = w->bins[w->b++];
+  w->t = t;
+  return 1;
+}
+
 inline int next_covering(BinWalk* w) {
   while (w->b < w->end) {
     prefetch_record_ahead(w->tris, w->bins, w->b, w->end);

@@ -143,12 +143,9 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
     /* a small record (tile.cl small_record) straight from its centres: per covered row the mask,
      * the depths and the colour at its lanes, into wb_add as the row path would (the same bits) */
     SmallRecord sr;
-    while (bw.b < bw.end) {
-      __global const StSetupTri* t = bw.tris + bw.bins[bw.b];
-      if (!small_record(t, tx0, ty0, &sr)) break;
-      prefetch_record_ahead(bw.tris, bw.bins, bw.b, bw.end);
-      ++bw.b;
+    while (next_small(&bw, &sr)) {
       if (!sr.covered) continue;
+      __global const StSetupTri* t = bw.t;
       FlatColour fc = flat_colour(t, &in);
       float3 filter = wb_filter(t, &in);
       for (int dj = 0; dj < sr.h; ++dj) {
