@@ -17,6 +17,59 @@
   } while (0)
 #endif
 
+/* Fragment (key k, premultiplied colour v; tinted, its transmittance vt) into pixel p's K slots:
+ * inserted in key order; a full buffer first makes room by merging its two farthest. */
+__attribute__((always_inline)) inline void kb_insert(ulong* key, float4* col, float4* tc, uchar* used, uint K, int p,
+                                                     ulong k, float4 v, float4 vt) {
+  uint n = used[p];
+  if (n == K) {
+    uint s = K - 1;
+    if (k > key[s * 256 + p]) { /* the newcomer is the farthest: merge it behind slot K−1 */
+#if ST_TINT
+      KB_MERGE(col[s * 256 + p], tc[s * 256 + p], v, vt);
+#else
+      col[s * 256 + p] += (1.0f - col[s * 256 + p].w) * v;
+#endif
+      return;
+    }
+    if (K >= 2) {
+#if ST_TINT
+      KB_MERGE(col[(s - 1) * 256 + p], tc[(s - 1) * 256 + p], col[s * 256 + p], tc[s * 256 + p]);
+#else
+      float4 near_c = col[(s - 1) * 256 + p];
+      col[(s - 1) * 256 + p] = near_c + (1.0f - near_c.w) * col[s * 256 + p];
+#endif
+      n = K - 1;
+    } else { /* K == 1: the newcomer is nearer; the old one goes behind it */
+#if ST_TINT
+      float4 old_c = col[p], old_t = tc[p];
+      col[p] = v;
+      tc[p] = vt;
+      KB_MERGE(col[p], tc[p], old_c, old_t);
+#else
+      col[p] = v + (1.0f - v.w) * col[p];
+#endif
+      key[p] = k;
+      return;
+    }
+  }
+  uint s = n;
+  while (s > 0 && key[(s - 1) * 256 + p] > k) {
+    key[s * 256 + p] = key[(s - 1) * 256 + p];
+    col[s * 256 + p] = col[(s - 1) * 256 + p];
+#if ST_TINT
+    tc[s * 256 + p] = tc[(s - 1) * 256 + p];
+#endif
+    --s;
+  }
+  key[s * 256 + p] = k;
+  col[s * 256 + p] = v;
+#if ST_TINT
+  tc[s * 256 + p] = vt;
+#endif
+  used[p] = (uchar)(n + 1);
+}
+
 __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uint* bins,
                              __global const uint* tile_start, uint tiles_x, int width, int height,
                              SHADE_INPUT_ARGS, float4 background, uint K, __global float4* image,
@@ -30,6 +83,9 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
   /* and the slot's transmittance per colour channel (a merged slot's, the product of its
    * fragments'); the alpha channel's stays 1 − col.w as without tint */
   float4 tc[ST_KBUFFER_MAX * ST_TILE * ST_TILE];
+#define KB_TC tc
+#else
+#define KB_TC ((float4*)0)
 #endif
   uchar used[ST_TILE * ST_TILE];
   int16 cnt[ST_TILE];
@@ -38,7 +94,38 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
   ShadeInputs in = SHADE_INPUTS_INIT;
   float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   BinWalk bw = bin_walk(tris, bins, tile_start, tile, tx0, ty0);
-  while (next_covering(&bw)) {
+  for (;;) {
+    /* a small record (tile.cl small_record) straight from its centres: the row path's keys and
+     * colours (the same bits) into the slots */
+    SmallRecord sr;
+    while (next_small(&bw, &sr)) {
+      if (!sr.covered) continue;
+      __global const StSetupTri* t = bw.t;
+      FlatColour fc = flat_colour(t, &in);
+#if ST_TINT
+      float3 filter = material_filter(t, &in);
+#endif
+      for (int dj = 0; dj < sr.h; ++dj) {
+        const uint row = (sr.covered >> (2 * dj)) & 3u;
+        if (!row) continue;
+        const int j = sr.j0 + dj;
+        int16 m = (int16)0;
+        for (uint bits = row; bits; bits &= bits - 1) m |= LANES16 == (int16)(sr.i0 + __builtin_ctz(bits));
+        cnt[j] -= m;
+        Rgba16 c = premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
+        for (uint bits = row; bits; bits &= bits - 1) {
+          const int di = __builtin_ctz(bits), i = sr.i0 + di;
+          float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+#if ST_TINT
+          float4 vt = tint_transmittance(v.w, filter);
+#else
+          float4 vt = (float4)(0.0f);
+#endif
+          kb_insert(key, col, KB_TC, used, K, j * ST_TILE + i, depth_key(sr.z[dj * 2 + di], key_id_of(t)), v, vt);
+        }
+      }
+    }
+    if (!next_covering(&bw)) break;
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, &in);
     PackedShade ps;
@@ -57,57 +144,12 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
         int p = j * ST_TILE + i;
         ulong k = depth_key(((float*)&z)[i], key_id_of(t));
         float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
-        uint n = used[p];
 #if ST_TINT
         float4 vt = tint_transmittance(v.w, filter);
-#endif
-        /* insert in key order; a full buffer first makes room by merging its two farthest */
-        if (n == K) {
-          uint s = K - 1;
-          if (k > key[s * 256 + p]) { /* the newcomer is the farthest: merge it behind slot K−1 */
-#if ST_TINT
-            KB_MERGE(col[s * 256 + p], tc[s * 256 + p], v, vt);
 #else
-            col[s * 256 + p] += (1.0f - col[s * 256 + p].w) * v;
+        float4 vt = (float4)(0.0f);
 #endif
-            continue;
-          }
-          if (K >= 2) {
-#if ST_TINT
-            KB_MERGE(col[(s - 1) * 256 + p], tc[(s - 1) * 256 + p], col[s * 256 + p], tc[s * 256 + p]);
-#else
-            float4 near_c = col[(s - 1) * 256 + p];
-            col[(s - 1) * 256 + p] = near_c + (1.0f - near_c.w) * col[s * 256 + p];
-#endif
-            n = K - 1;
-          } else { /* K == 1: the newcomer is nearer; the old one goes behind it */
-#if ST_TINT
-            float4 old_c = col[p], old_t = tc[p];
-            col[p] = v;
-            tc[p] = vt;
-            KB_MERGE(col[p], tc[p], old_c, old_t);
-#else
-            col[p] = v + (1.0f - v.w) * col[p];
-#endif
-            key[p] = k;
-            continue;
-          }
-        }
-        uint s = n;
-        while (s > 0 && key[(s - 1) * 256 + p] > k) {
-          key[s * 256 + p] = key[(s - 1) * 256 + p];
-          col[s * 256 + p] = col[(s - 1) * 256 + p];
-#if ST_TINT
-          tc[s * 256 + p] = tc[(s - 1) * 256 + p];
-#endif
-          --s;
-        }
-        key[s * 256 + p] = k;
-        col[s * 256 + p] = v;
-#if ST_TINT
-        tc[s * 256 + p] = vt;
-#endif
-        used[p] = (uchar)(n + 1);
+        kb_insert(key, col, KB_TC, used, K, p, k, v, vt);
       }
     }
   }
@@ -131,4 +173,5 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
     }
   }
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
+#undef KB_TC
 }
