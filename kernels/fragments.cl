@@ -75,11 +75,7 @@ __attribute__((noinline)) void small_fragments(__global const StSetupTri* t, con
                                                const ShadeInputs* in, uint* cursor, __global ulong* frag_key,
                                                __global float4* frag_color) {
   FlatColour fc = flat_colour(t, in);
-#if ST_TINT
-  const float3 filter = material_filter(t, in);
-#else
-  const float3 filter = (float3)(1.0f);
-#endif
+  const float3 filter = tint_filter(t, in);
   const float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   for (int dj = 0; dj < sr->h; ++dj) {
     const uint row = (sr->covered >> (2 * dj)) & 3u;
@@ -119,11 +115,7 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
     FlatColour fc = flat_colour(t, in);
     PackedShade ps;
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, in, &ps);
-#if ST_TINT
-    float3 filter = material_filter(t, in);
-#else
-    float3 filter = (float3)(1.0f);
-#endif
+    float3 filter = tint_filter(t, in);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;

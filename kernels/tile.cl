@@ -182,6 +182,15 @@ inline float3 material_filter(__global const StSetupTri* t, const ShadeInputs* i
   return (float3)(m->tr, m->tg, m->tb);
 }
 
+/* material_filter in the tint variant; white (unused) without it. */
+inline float3 tint_filter(__global const StSetupTri* t, const ShadeInputs* in) {
+#if ST_TINT
+  return material_filter(t, in);
+#else
+  return (float3)(1.0f);
+#endif
+}
+
 /* The material filters (Material::transmittance) of a row's winners `ids` (ST_NONE: white). */
 inline Rgba16 filter_winners(__global const StSetupTri* tris, uint16 ids, const ShadeInputs* in) {
   Rgba16 f = {(float16)1.0f, (float16)1.0f, (float16)1.0f, (float16)1.0f};
@@ -304,6 +313,21 @@ __attribute__((always_inline)) inline int small_record(__global const StSetupTri
     }
   }
   return 1;
+}
+
+/* Row dj of a small record as the row path has it: the covered lanes (returned as bits, and as
+ * the mask *m) and the depths at them (*z; 0 at the other lanes). */
+inline uint small_row(const SmallRecord* sr, int dj, int16* m, float16* z) {
+  const uint row = (sr->covered >> (2 * dj)) & 3u;
+  *m = (int16)0;
+  *z = (float16)0.0f;
+  for (uint bits = row; bits; bits &= bits - 1) {
+    const int di = __builtin_ctz(bits);
+    const int16 lane = LANES16 == (int16)(sr->i0 + di);
+    *m |= lane;
+    *z = select(*z, (float16)sr->z[dj * 2 + di], lane);
+  }
+  return row << sr->i0;
 }
 
 /* The walk's next entry, taken (w->t, w->ti) if it is a small record (small_record into *sr):

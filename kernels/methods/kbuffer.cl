@@ -70,6 +70,22 @@ __attribute__((always_inline)) inline void kb_insert(ulong* key, float4* col, fl
   used[p] = (uchar)(n + 1);
 }
 
+/* A row's covered lanes (m) of one triangle into their pixels' slots: keys from the depths z and
+ * key id, colours c (tinted: transmittances through `filter`). */
+__attribute__((always_inline)) inline void kb_row(ulong* key, float4* col, float4* tc, uchar* used, uint K, int j, int16 m,
+                                                  float16 z, Rgba16 c, uint key_id, float3 filter) {
+  for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
+    const int i = __builtin_ctz(bits);
+    float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
+#if ST_TINT
+    float4 vt = tint_transmittance(v.w, filter);
+#else
+    float4 vt = (float4)(0.0f);
+#endif
+    kb_insert(key, col, tc, used, K, j * ST_TILE + i, depth_key(((float*)&z)[i], key_id), v, vt);
+  }
+}
+
 __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uint* bins,
                              __global const uint* tile_start, uint tiles_x, int width, int height,
                              SHADE_INPUT_ARGS, float4 background, uint K, __global float4* image,
@@ -102,27 +118,15 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
       if (!sr.covered) continue;
       __global const StSetupTri* t = bw.t;
       FlatColour fc = flat_colour(t, &in);
-#if ST_TINT
-      float3 filter = material_filter(t, &in);
-#endif
+      float3 filter = tint_filter(t, &in);
       for (int dj = 0; dj < sr.h; ++dj) {
-        const uint row = (sr.covered >> (2 * dj)) & 3u;
-        if (!row) continue;
+        int16 m;
+        float16 z;
+        if (!small_row(&sr, dj, &m, &z)) continue;
         const int j = sr.j0 + dj;
-        int16 m = (int16)0;
-        for (uint bits = row; bits; bits &= bits - 1) m |= LANES16 == (int16)(sr.i0 + __builtin_ctz(bits));
         cnt[j] -= m;
-        Rgba16 c = premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
-        for (uint bits = row; bits; bits &= bits - 1) {
-          const int di = __builtin_ctz(bits), i = sr.i0 + di;
-          float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
-#if ST_TINT
-          float4 vt = tint_transmittance(v.w, filter);
-#else
-          float4 vt = (float4)(0.0f);
-#endif
-          kb_insert(key, col, KB_TC, used, K, j * ST_TILE + i, depth_key(sr.z[dj * 2 + di], key_id_of(t)), v, vt);
-        }
+        kb_row(key, col, KB_TC, used, K, j, m, z, premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in),
+               key_id_of(t), filter);
       }
     }
     if (!next_covering(&bw)) break;
@@ -130,27 +134,14 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
     FlatColour fc = flat_colour(t, &in);
     PackedShade ps;
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
-#if ST_TINT
-    float3 filter = material_filter(t, &in);
-#endif
+    float3 filter = tint_filter(t, &in);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       float16 z = depth_row(t, bw.zcol, ty0 + j);
       cnt[j] -= m;
       Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
-      for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
-        const int i = __builtin_ctz(bits);
-        int p = j * ST_TILE + i;
-        ulong k = depth_key(((float*)&z)[i], key_id_of(t));
-        float4 v = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
-#if ST_TINT
-        float4 vt = tint_transmittance(v.w, filter);
-#else
-        float4 vt = (float4)(0.0f);
-#endif
-        kb_insert(key, col, KB_TC, used, K, p, k, v, vt);
-      }
+      kb_row(key, col, KB_TC, used, K, j, m, z, c, key_id_of(t), filter);
     }
   }
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j) {

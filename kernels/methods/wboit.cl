@@ -116,15 +116,6 @@ inline void write_row(Rgba16 c, __global float4* row, int lanes_in_image) {
     row[i] = (float4)(((float*)&c.r)[i], ((float*)&c.g)[i], ((float*)&c.b)[i], ((float*)&c.a)[i]);
 }
 
-/* The material filter of a triangle (white without the tint variant: unused there). */
-inline float3 wb_filter(__global const StSetupTri* t, const ShadeInputs* in) {
-#if ST_TINT
-  return material_filter(t, in);
-#else
-  return (float3)(1.0f);
-#endif
-}
-
 __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint* bins, __global const uint* tile_start,
                            uint tiles_x, int width, int height, SHADE_INPUT_ARGS, float4 background, float near,
                            float far, uint average, __global float4* image, __global uint* tile_stats) {
@@ -147,19 +138,12 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
       if (!sr.covered) continue;
       __global const StSetupTri* t = bw.t;
       FlatColour fc = flat_colour(t, &in);
-      float3 filter = wb_filter(t, &in);
+      float3 filter = tint_filter(t, &in);
       for (int dj = 0; dj < sr.h; ++dj) {
-        const uint row = (sr.covered >> (2 * dj)) & 3u;
-        if (!row) continue;
+        int16 m;
+        float16 z;
+        if (!small_row(&sr, dj, &m, &z)) continue;
         const int j = sr.j0 + dj;
-        int16 m = (int16)0;
-        float16 z = (float16)0.0f;
-        for (uint bits = row; bits; bits &= bits - 1) {
-          const int di = __builtin_ctz(bits);
-          const int16 lane = LANES16 == (int16)(sr.i0 + di);
-          m |= lane;
-          z = select(z, (float16)sr.z[dj * 2 + di], lane);
-        }
         cnt[j] -= m;
         wb_add(&acc[j], premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in), z, m, near, far, average,
                filter);
@@ -170,7 +154,7 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
     FlatColour fc = flat_colour(t, &in);
     PackedShade ps;
     int packed = packable(&fc) && pack_and_shade(t, &bw.c, tx0, ty0, &in, &ps);
-    float3 filter = wb_filter(t, &in);
+    float3 filter = tint_filter(t, &in);
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
@@ -210,7 +194,7 @@ __kernel void raster_wboit_ms(__global const StSetupTri* tris, __global const ui
   while (next_covering(&bw)) {
     __global const StSetupTri* t = bw.t;
     FlatColour fc = flat_colour(t, &in);
-    float3 filter = wb_filter(t, &in);
+    float3 filter = tint_filter(t, &in);
     int rem[3], step[WB_MAX_SAMPLES][3];
     float16 zcol[WB_MAX_SAMPLES]; /* depth_columns at each sample: once per triangle, not per row */
     edge_remainders(t, rem);
