@@ -78,15 +78,11 @@ __attribute__((noinline)) void small_fragments(__global const StSetupTri* t, con
   const float3 filter = tint_filter(t, in);
   const float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   for (int dj = 0; dj < sr->h; ++dj) {
-    const uint row = (sr->covered >> (2 * dj)) & 3u;
+    const uint row = small_row_bits(sr, dj);
     if (!row) continue;
     const int j = sr->j0 + dj;
     Rgba16 c = {(float16)fc.c.x, (float16)fc.c.y, (float16)fc.c.z, (float16)fc.c.w};
-    if (!fc.flat) {
-      const int16 m = ((LANES16 == (int16)sr->i0) & (int16)(row & 1u ? -1 : 0)) |
-                      ((LANES16 == (int16)(sr->i0 + 1)) & (int16)(row & 2u ? -1 : 0));
-      c = premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, in);
-    }
+    if (!fc.flat) c = premultiplied_row(t, &fc, small_row_mask(sr, row), px, (float)(ty0 + j) + 0.5f, in);
     for (uint bits = row; bits; bits &= bits - 1) {
       const int di = __builtin_ctz(bits), i = sr->i0 + di;
       put_fragment(cursor, j * ST_TILE + i, sr->z[dj * 2 + di], key_id_of(t), &c, i, filter, frag_key, frag_color);

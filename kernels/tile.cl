@@ -315,19 +315,26 @@ __attribute__((always_inline)) inline int small_record(__global const StSetupTri
   return 1;
 }
 
-/* Row dj of a small record as the row path has it: the covered lanes (returned as bits, and as
- * the mask *m) and the depths at them (*z; 0 at the other lanes). */
-inline uint small_row(const SmallRecord* sr, int dj, int16* m, float16* z) {
-  const uint row = (sr->covered >> (2 * dj)) & 3u;
-  *m = (int16)0;
+/* The covered pixels of row dj of a small record: bit di for its pixel i0 + di. */
+inline uint small_row_bits(const SmallRecord* sr, int dj) { return (sr->covered >> (2 * dj)) & 3u; }
+
+/* Those pixels (small_row_bits) as a row mask of the tile's 16 lanes. */
+inline int16 small_row_mask(const SmallRecord* sr, uint row) {
+  return ((LANES16 == (int16)sr->i0) & (int16)(row & 1u ? -1 : 0)) |
+         ((LANES16 == (int16)(sr->i0 + 1)) & (int16)(row & 2u ? -1 : 0));
+}
+
+/* Row dj of a small record as the row path has it: the covered lanes (the mask *m; returns
+ * whether there is any) and the depths at them (*z; 0 at the other lanes). */
+inline int small_row(const SmallRecord* sr, int dj, int16* m, float16* z) {
+  const uint row = small_row_bits(sr, dj);
+  *m = small_row_mask(sr, row);
   *z = (float16)0.0f;
   for (uint bits = row; bits; bits &= bits - 1) {
     const int di = __builtin_ctz(bits);
-    const int16 lane = LANES16 == (int16)(sr->i0 + di);
-    *m |= lane;
-    *z = select(*z, (float16)sr->z[dj * 2 + di], lane);
+    *z = select(*z, (float16)sr->z[dj * 2 + di], LANES16 == (int16)(sr->i0 + di));
   }
-  return row << sr->i0;
+  return row != 0;
 }
 
 /* The walk's next entry, taken (w->t, w->ti) if it is a small record (small_record into *sr):
