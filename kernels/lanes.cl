@@ -48,10 +48,42 @@ inline uint lane_bits8(int8 m) {
 }
 inline uint lane_bits16(int16 m) { return lane_bits8(m.lo) | lane_bits8(m.hi) << 8; }
 
+/* Eight float4 pixels (32 floats) to out. A whole group at a 32-byte aligned address is
+ * streamed (non-temporal stores): the image is written once per frame and read next by the host
+ * or another kernel, so fetching its lines into the cache before overwriting them (a normal
+ * store's read for ownership) only doubles the traffic (an empty 1024 × 768 frame's tile pass:
+ * half the time). A kernel that streams calls stream_fence once it has written its pixels. */
+inline void store_pixels8(float8 a, float8 b, float8 c, float8 d, __global float* out) {
+  if (((ulong)out & 31) == 0) {
+    __global float8* o = (__global float8*)out;
+    __builtin_nontemporal_store(a, o);
+    __builtin_nontemporal_store(b, o + 1);
+    __builtin_nontemporal_store(c, o + 2);
+    __builtin_nontemporal_store(d, o + 3);
+    return;
+  }
+  vstore8(a, 0, out);
+  vstore8(b, 1, out);
+  vstore8(c, 2, out);
+  vstore8(d, 3, out);
+}
+
+/* One float4 pixel, streamed (as store_pixels8; a pixel is 16-byte aligned): for a kernel that
+ * writes its tile's pixels one by one, row by row, so each row's lines are written whole. */
+inline void store_pixel(float4 v, __global float4* out) { __builtin_nontemporal_store(v, out); }
+
+/* Orders a work-item's streamed stores (store_pixels8) before whatever follows the kernel:
+ * non-temporal stores are weakly ordered on x86. */
+inline void stream_fence(void) {
+#if defined(__SSE__)
+  __builtin_ia32_sfence();
+#endif
+}
+
 /* The first n pixels (all 8 when n ≥ 8, none when n ≤ 0: n counts those within the image) of
  * four channel vectors stored as float4s from out: two 4 × 4 transposes in registers (unpacks,
  * then pairs of pairs: single x86 shuffles), where a float4 built lane by lane takes an insert
- * per channel. */
+ * per channel. A whole group goes through store_pixels8. */
 inline void store_rgba8(float8 r, float8 g, float8 b, float8 a, __global float4* out, int n) {
   float8 t0 = (float8)(r.s0, g.s0, r.s1, g.s1, r.s4, g.s4, r.s5, g.s5);
   float8 t1 = (float8)(r.s2, g.s2, r.s3, g.s3, r.s6, g.s6, r.s7, g.s7);
@@ -62,11 +94,8 @@ inline void store_rgba8(float8 r, float8 g, float8 b, float8 a, __global float4*
   float8 p26 = (float8)(t1.s0, t1.s1, t3.s0, t3.s1, t1.s4, t1.s5, t3.s4, t3.s5);
   float8 p37 = (float8)(t1.s2, t1.s3, t3.s2, t3.s3, t1.s6, t1.s7, t3.s6, t3.s7);
   if (n >= 8) {
-    __global float* o = (__global float*)out;
-    vstore8((float8)(p04.lo, p15.lo), 0, o);
-    vstore8((float8)(p26.lo, p37.lo), 1, o);
-    vstore8((float8)(p04.hi, p15.hi), 2, o);
-    vstore8((float8)(p26.hi, p37.hi), 3, o);
+    store_pixels8((float8)(p04.lo, p15.lo), (float8)(p26.lo, p37.lo), (float8)(p04.hi, p15.hi),
+                  (float8)(p26.hi, p37.hi), (__global float*)out);
     return;
   }
   const float4 px[8] = {p04.lo, p15.lo, p26.lo, p37.lo, p04.hi, p15.hi, p26.hi, p37.hi};

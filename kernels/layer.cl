@@ -154,6 +154,7 @@ __kernel void raster_layer(__global const StSetupTri* tris, __global const uint*
         nearest_key[row + i] = kid == ST_NONE ? ~0UL : depth_key(((float*)&z)[i], kid);
       }
   }
+  stream_fence();
   __global uint* ts = tile_stats + ST_TILE_STATS * tile;
   write_coverage_stats(cnt, ts);
   ts[ST_TS_WON] = won;

@@ -601,6 +601,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     if (ty0 + j < height)
       colour_write(segment_over(&s, background), image, (size_t)(ty0 + j) * width + tx0 + xo, width - tx0 - xo);
   }
+  stream_fence();
   composited_tile_stats(cnt, ts);
 }
 
@@ -790,5 +791,6 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
       colour_write(sum, image, (size_t)(ty0 + j) * width + tx0 + xo, width - tx0 - xo);
     }
   }
+  stream_fence();
   composited_tile_stats(cnt, ts);
 }

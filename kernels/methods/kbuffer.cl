@@ -160,9 +160,10 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
         T *= 1.0f - v.w;
 #endif
       }
-      image[row + i] = acc + T * background;
+      store_pixel(acc + T * background, image + row + i);
     }
   }
+  stream_fence();
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
 #undef KB_TC
 }

@@ -545,7 +545,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
       float4 reveal4 = (float4)(((float*)&rr)[i], ((float*)&rg)[i], ((float*)&rb)[i], ((float*)&ra)[i]);
       float4 c = (float4)(((float*)&ar[j])[i] * ((float*)&kr)[i], ((float*)&ag[j])[i] * ((float*)&kg)[i],
                           ((float*)&ab[j])[i] * ((float*)&kb)[i], 1.0f - reveal4.w);
-      image[trow + i] = c + reveal4 * background;
+      store_pixel(c + reveal4 * background, image + trow + i);
     }
 #else
     float16 reveal = mb_exp(-mom[j][0]);
@@ -554,10 +554,11 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
     for (int i = 0; i < ST_TILE && tx0 + i < width; ++i) {
       float ki = ((float*)&k)[i], ri = ((float*)&reveal)[i];
       float4 c = (float4)(((float*)&ar[j])[i] * ki, ((float*)&ag[j])[i] * ki, ((float*)&ab[j])[i] * ki, 1.0f - ri);
-      image[row + i] = c + ri * background;
+      store_pixel(c + ri * background, image + row + i);
     }
 #endif
   }
+  stream_fence();
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
 }
 

@@ -206,6 +206,7 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
   }
   for (int j = 0; j < ST_TILE && ty0 + j < height; ++j)
     write_row(wb_resolve(acc[j], average, background), image + (size_t)(ty0 + j) * width + tx0, width - tx0);
+  stream_fence();
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
 }
 
@@ -276,5 +277,6 @@ __kernel void raster_wboit_ms(__global const StSetupTri* tris, __global const ui
     sum.a = sum.a * scale;
     write_row(sum, image + (size_t)(ty0 + j) * width + tx0, width - tx0);
   }
+  stream_fence();
   write_coverage_stats(cnt, tile_stats + ST_TILE_STATS * tile);
 }
