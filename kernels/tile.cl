@@ -50,9 +50,11 @@ inline int edge_sample_step(long A, long B, int rem, int sx, int sy) {
  * an edge is kept or dropped against every sample position around the centres: up to 8/16 pixel
  * off, so its value there is within (|A| + |B|)/2 + 1 of the centre's. With a sample (sx, sy)
  * sixteenths of a pixel off instead (the fragment lists of one sample, Renderer::fragments), the
- * cover is that sample's, exactly. tile_cover is (0, 0, 0). */
-inline int tile_cover_at(__global const StSetupTri* t, int tx0, int ty0, TileCover* c, int all_samples, int sx,
-                         int sy) {
+ * cover is that sample's, exactly. tile_cover is (0, 0, 0). Always inlined: called out of line
+ * (as PoCL left it in next_covering) the cover goes through memory and the walk's constant
+ * arguments are tested at run time (wboit on the bunny: a quarter of the tile pass's samples). */
+__attribute__((always_inline)) inline int tile_cover_at(__global const StSetupTri* t, int tx0, int ty0, TileCover* c,
+                                                        int all_samples, int sx, int sy) {
   int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
   c->j0 = max(t->bbox[1] - ty0, 0);
   c->j1 = min(t->bbox[3] - ty0, ST_TILE - 1);
