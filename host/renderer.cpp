@@ -94,13 +94,23 @@ void fill_geometry_stats(FrameStats& s, const detail::Pipeline::Geometry& g) {
   s.bin_entries = g.bin_entries;
 }
 
+// A device buffer's first `count` values, copied once from the buffer mapped for reading: a
+// vector sized first and then read into would be zeroed first, a second pass over a 12.6 MB
+// image for nothing (on a CPU device the map is the buffer's own memory).
 template <typename T>
 std::vector<T> read_buffer(detail::Runtime& rt, cl::Buffer& b, size_t count, const char* what) {
-  std::vector<T> v(count);
-  if (count)
-    detail::cl_check(rt.queue().enqueueReadBuffer(b, CL_TRUE, 0, count * sizeof(T), v.data()),
-                     (std::string("clEnqueueReadBuffer(") + what + ")").c_str());
-  return v;
+  if (!count) return {};
+  cl_int err = CL_SUCCESS;
+  void* mapped = rt.queue().enqueueMapBuffer(b, CL_TRUE, CL_MAP_READ, 0, count * sizeof(T), nullptr, nullptr, &err);
+  detail::cl_check(err, (std::string("clEnqueueMapBuffer(") + what + ")").c_str());
+  struct Unmap {  // also when the copy throws (std::bad_alloc)
+    cl::CommandQueue& q;
+    cl::Buffer& b;
+    void* p;
+    ~Unmap() { q.enqueueUnmapMemObject(b, p); }
+  } unmap{rt.queue(), b, mapped};
+  const T* src = static_cast<const T*>(mapped);
+  return std::vector<T>(src, src + count);
 }
 
 }  // namespace
