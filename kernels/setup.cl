@@ -628,17 +628,30 @@ __attribute__((always_inline)) inline void store_rows8(float8 c0, float8 c1, flo
   if (store[7]) vstore8((float8)(u3.hi, u7.hi), 0, row + 7 * ST_RECORD_WORDS);
 }
 
+/* Words g … g + 7 of the records of lanes 8h … 8h + 7 (store_rows8), each stored where st[lane]. */
+__attribute__((always_inline)) inline void x_store_words8(const XF* col, int h, int g, const int* st,
+                                                          __global float* base) {
+  store_rows8(X_HALF8(col[g], h), X_HALF8(col[g + 1], h), X_HALF8(col[g + 2], h), X_HALF8(col[g + 3], h),
+              X_HALF8(col[g + 4], h), X_HALF8(col[g + 5], h), X_HALF8(col[g + 6], h), X_HALF8(col[g + 7], h),
+              st + 8 * h, base + ST_RECORD_WORDS * 8 * h + g);
+}
+
 /* The records of the lanes where `store` is set, lane i's at base + 32 i: the columns transposed
  * eight words at a time and stored as rows (a record is 128 bytes; word by word, a lane's record
- * would take 32 scalar stores). */
+ * would take 32 scalar stores). A block whose every lane is stored (nearly all of them) has its
+ * own copy of the loop, with constant tests: with run-time tests between its shuffles and stores,
+ * setup_emit took 7–12% more samples (16 bunnies, the bunny). */
 __attribute__((always_inline)) inline void x_store_records(const XF* col, XI store, __global float* base) {
+  if (X_(all_lanes)(store)) {
+    const int every[16] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+    for (int h = 0; h < ST_ROW_W / 8; ++h)
+      for (int g = 0; g < ST_RECORD_WORDS; g += 8) x_store_words8(col, h, g, every, base);
+    return;
+  }
   int st[ST_ROW_W];
   X_VSTORE(store, 0, st);
   for (int h = 0; h < ST_ROW_W / 8; ++h)
-    for (int g = 0; g < ST_RECORD_WORDS; g += 8)
-      store_rows8(X_HALF8(col[g], h), X_HALF8(col[g + 1], h), X_HALF8(col[g + 2], h), X_HALF8(col[g + 3], h),
-                  X_HALF8(col[g + 4], h), X_HALF8(col[g + 5], h), X_HALF8(col[g + 6], h), X_HALF8(col[g + 7], h),
-                  st + 8 * h, base + ST_RECORD_WORDS * 8 * h + g);
+    for (int g = 0; g < ST_RECORD_WORDS; g += 8) x_store_words8(col, h, g, st, base);
 }
 
 /* record_key[r] for every record r: the key id whose first record r is, ST_NONE for the further
