@@ -72,8 +72,8 @@ inline void store_pixels8(float8 a, float8 b, float8 c, float8 d, __global float
  * writes its tile's pixels one by one, row by row, so each row's lines are written whole. */
 inline void store_pixel(float4 v, __global float4* out) { __builtin_nontemporal_store(v, out); }
 
-/* Orders a work-item's streamed stores (store_pixels8) before whatever follows the kernel:
- * non-temporal stores are weakly ordered on x86. */
+/* Orders a work-item's streamed stores (store_pixels8, store_pixel) before whatever follows the
+ * kernel: non-temporal stores are weakly ordered on x86. */
 inline void stream_fence(void) {
 #if defined(__SSE__)
   __builtin_ia32_sfence();

@@ -73,8 +73,9 @@ typedef struct {
 
 
 /* Keeps triangle t (setup index ti, covering the tile as cv) as entry a of the tile. */
-__attribute__((always_inline)) inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t, uint ti, const TileCover* cv, int tx0,
-                          const ShadeInputs* in) {
+__attribute__((always_inline)) inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t,
+                                                         uint ti, const TileCover* cv, int tx0,
+                                                         const ShadeInputs* in) {
   int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
   /* tile_cover zeroes the value and both steps of an edge that contains the rows */
   st->inside[a] = (cv->eb[0] | cv->eb[1] | cv->eb[2] | cv->erow[0] | cv->erow[1] | cv->erow[2] | cv->ea[0].s1 |
