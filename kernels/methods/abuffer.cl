@@ -51,6 +51,10 @@ typedef ushort SegmentBits;
  * steps (0, 0, 0 for an edge containing the tile), the rows and columns, and for a material shaded
  * alike at every pixel (unlit, no reflection) its premultiplied colour; `order` lists them
  * sorted by their depth at the centre of their bounding box within the tile. */
+/* The most fragments of a tile that raster_exact shades ahead, packed (SortedTile::pos). */
+#define ST_SHADE_AHEAD_MAX 2048
+#define ST_SHADE_AHEAD_SIZE (ST_ROW_W + ST_SHADE_AHEAD_MAX + ST_TILE)
+#define LANES_UCHAR16 ((uchar16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 typedef struct {
   int ke[3][ST_TILE_SORT_MAX], ka[3][ST_TILE_SORT_MAX], kb[3][ST_TILE_SORT_MAX];
   uint span[ST_TILE_SORT_MAX]; /* j0 | j1 << 8 | x0 << 16 | x1 << 24 */
@@ -69,6 +73,20 @@ typedef struct {
   TileEntry row[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
   SegmentBits bits[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
   uint row_n[ST_TILE * X_SEGMENTS];
+  /* Shading ahead (shade_ahead): an entry shaded per pixel whose covered pixels fill its row
+   * segments' lanes poorly has them packed, in row order, at pbase[a] … pbase[a] + pcount[a] − 1
+   * of pos (row << 4 | column) and shaded ST_ROW_W at a time into the premultiplied colours
+   * pr, pg, pb, pa; off[seg][q] is where the entry's pixels in that segment begin. pbase[a] < 0:
+   * the entry is shaded per segment (flat, a reflecting mirror, its lanes full, or no room). */
+  int pbase[ST_TILE_SORT_MAX];
+  TileEntry ahead[ST_TILE_SORT_MAX]; /* the packed entries, in `order` */
+  uint ahead_n;
+  ushort pcount[ST_TILE_SORT_MAX];
+  ushort off[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
+  uchar pos[ST_SHADE_AHEAD_MAX + ST_TILE];
+  /* a segment's lanes load a run of these from ST_ROW_W before its first pixel's to ST_TILE past
+   * the last (shade_ahead stores up to ST_ROW_W − 1 past) */
+  float pr[ST_SHADE_AHEAD_SIZE], pg[ST_SHADE_AHEAD_SIZE], pb[ST_SHADE_AHEAD_SIZE], pa[ST_SHADE_AHEAD_SIZE];
 } SortedTile;
 
 
@@ -93,12 +111,67 @@ __attribute__((always_inline)) inline void keep_triangle(SortedTile* st, uint a,
   st->fg[a] = fc.c.y;
   st->fb[a] = fc.c.z;
   st->fa[a] = fc.c.w;
+  st->pbase[a] = fc.flat || fc.reflects ? -1 : 0; /* 0: may be packed (sort_tile decides) */
 #if ST_TINT
   float3 filter = material_filter(t, in);
   st->tr[a] = filter.x;
   st->tg[a] = filter.y;
   st->tb[a] = filter.z;
 #endif
+}
+
+/* Entry a's rows j0 … j1 (span sp) into the row segments' lists: each row's centres covered, the
+ * tile's 16 lanes at once (the values cover_row reaches by adding the steps row by row), and the
+ * entry in each segment with one. With `may_pack` (a constant: the entries that are not packed take
+ * a copy without its work), also its covered pixels packed from `packed` on for shade_ahead;
+ * returns where the next entry's pixels go. */
+__attribute__((always_inline)) inline uint list_rows(SortedTile* st, uint a, uint j0, uint j1, uint sp, uint packed,
+                                                   const int may_pack) {
+  const int16 cols = (LANES16 >= (int)((sp >> 16) & 0xFF)) & (LANES16 <= (int)(sp >> 24));
+  const int inside = st->inside[a];
+  const int16 ea0 = st->ka[0][a] * LANES16, ea1 = st->ka[1][a] * LANES16, ea2 = st->ka[2][a] * LANES16;
+  int e0 = st->ke[0][a], e1 = st->ke[1][a], e2 = st->ke[2][a];
+  int pack = may_pack;
+  const uint base = packed;
+  uint o = packed, segments = 0; /* the entry's pixels packed so far, the segments it covers */
+  for (uint j = j0; j <= j1; ++j) {
+    int16 m = cols;
+    if (!inside) m &= ((int16)e0 + ea0 >= 0) & ((int16)e1 + ea1 >= 0) & ((int16)e2 + ea2 >= 0);
+    e0 += st->kb[0][a];
+    e1 += st->kb[1][a];
+    e2 += st->kb[2][a];
+    const uint b = lane_bits16(m);
+    if (o + ST_TILE > ST_SHADE_AHEAD_MAX) pack = 0; /* no room: this entry is shaded per segment */
+    const uint ro = o;
+    if (pack) { /* the row's covered centres are one run of lanes (the triangle is convex) */
+      const uint c0 = b ? (uint)__builtin_ctz(b) : 0u;
+      const uchar16 run = (uchar16)(uchar)(j << 4 | c0) + LANES_UCHAR16;
+      __builtin_memcpy(st->pos + o, &run, sizeof run); /* one unaligned store (vstore16: byte by byte) */
+      o += (uint)popcount(b);
+    }
+    for (uint k = 0; k < X_SEGMENTS; ++k) { /* written always, kept if any (no branch to mispredict) */
+      const uint sb = (b >> (k * ST_ROW_W)) & ((1u << ST_ROW_W) - 1u);
+      const uint seg = j * X_SEGMENTS + k, at = st->row_n[seg];
+      st->row[seg][at] = (TileEntry)a;
+      st->bits[seg][at] = (SegmentBits)sb;
+      st->row_n[seg] = at + (sb != 0);
+      if (pack) {
+        st->off[seg][at] = (ushort)(ro + (uint)popcount(b & ((1u << (k * ST_ROW_W)) - 1u)));
+        segments += sb != 0;
+      }
+    }
+  }
+  /* packed unless its pixels fill its segments' lanes (then packing gains nothing; leaving
+   * the entries that fill three quarters or more to shade per segment measured slower on the
+   * demo scene than packing them) */
+  if (pack && o - base < segments * ST_ROW_W) {
+    st->ahead[st->ahead_n++] = (TileEntry)a;
+    st->pbase[a] = (int)base;
+    st->pcount[a] = (ushort)(o - base);
+    return o;
+  }
+  st->pbase[a] = -1;
+  return packed;
 }
 
 /* keys[0 … n) in ascending order by insertion: each key moves past the larger ones before it. */
@@ -184,39 +257,48 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
   st->n = n;
   ulong* sorted = radix_sort(keys, tmp, n, lo, hi);
   for (int k = 0; k < ST_TILE * X_SEGMENTS; ++k) st->row_n[k] = 0;
+  uint packed = 0; /* pixels packed for shading ahead */
+  st->ahead_n = 0;
   for (uint q = 0; q < n; ++q) {
     uint a = (uint)sorted[q], sp = st->span[a];
     st->order[q] = a;
     const uint j0 = sp & 0xFF, j1 = (sp >> 8) & 0xFF;
     if (samples) { /* every segment its rows and columns reach: a sample may be covered off the centres */
+      st->pbase[a] = -1;
       uint k0 = ((sp >> 16) & 0xFF) / ST_ROW_W, k1 = (sp >> 24) / ST_ROW_W;
       for (uint j = j0; j <= j1; ++j)
         for (uint k = j * X_SEGMENTS + k0; k <= j * X_SEGMENTS + k1; ++k) st->row[k][st->row_n[k]++] = (TileEntry)a;
       continue;
     }
-    /* each row's centres covered, the tile's 16 lanes at once (the values cover_row reaches by
-     * adding the steps row by row), and the entry in each segment with one */
-    const int16 cols = (LANES16 >= (int)((sp >> 16) & 0xFF)) & (LANES16 <= (int)(sp >> 24));
-    const int inside = st->inside[a];
-    const int16 ea0 = st->ka[0][a] * LANES16, ea1 = st->ka[1][a] * LANES16, ea2 = st->ka[2][a] * LANES16;
-    int e0 = st->ke[0][a], e1 = st->ke[1][a], e2 = st->ke[2][a];
-    for (uint j = j0; j <= j1; ++j) {
-      int16 m = cols;
-      if (!inside) m &= ((int16)e0 + ea0 >= 0) & ((int16)e1 + ea1 >= 0) & ((int16)e2 + ea2 >= 0);
-      e0 += st->kb[0][a];
-      e1 += st->kb[1][a];
-      e2 += st->kb[2][a];
-      const uint b = lane_bits16(m);
-      for (uint k = 0; k < X_SEGMENTS; ++k) { /* written always, kept if any (no branch to mispredict) */
-        const uint sb = (b >> (k * ST_ROW_W)) & ((1u << ST_ROW_W) - 1u);
-        const uint seg = j * X_SEGMENTS + k, at = st->row_n[seg];
-        st->row[seg][at] = (TileEntry)a;
-        st->bits[seg][at] = (SegmentBits)sb;
-        st->row_n[seg] = at + (sb != 0);
-      }
-    }
+    /* each row's centres covered, and the entry in each segment with one */
+    packed = st->pbase[a] == 0 ? list_rows(st, a, j0, j1, sp, packed, 1) : list_rows(st, a, j0, j1, sp, packed, 0);
   }
   return 1;
+}
+
+/* Every packed entry's pixels (sort_tile) shaded ST_ROW_W at a time, in the order they were
+ * packed, premultiplied as segment_shade does: each lane gets shade_row's bits for its pixel.
+ * A last partial group's spare lanes shade the entry's first pixel; what they store past the
+ * entry's pixels the next entry's overwrites. */
+inline void shade_ahead(SortedTile* st, __global const StSetupTri* tris, int tx0, int ty0, const ShadeInputs* in) {
+  for (uint q = 0; q < st->ahead_n; ++q) {
+    const uint a = st->ahead[q];
+    const int base = st->pbase[a];
+    __global const StSetupTri* t = tris + st->tri[a];
+    const int count = st->pcount[a];
+    const XI first = (XI)(int)st->pos[base];
+    for (int c = 0; c < count; c += ST_ROW_W) {
+      XI p = select(first, X_CONV_INT(X_VLOAD(0, st->pos + base + c)), XLANES < count - c);
+      const XF px = X_CONV_FLOAT((XI)tx0 + (p & 15)) + 0.5f;
+      const XF py = X_CONV_FLOAT((XI)ty0 + (p >> 4)) + 0.5f;
+      X_(Rgba) s = X_(shade_points)(t, px, py, in);
+      const int at = ST_ROW_W + base + c;
+      X_VSTORE(s.r * s.a, 0, st->pr + at);
+      X_VSTORE(s.g * s.a, 0, st->pg + at);
+      X_VSTORE(s.b * s.a, 0, st->pb + at);
+      X_VSTORE(s.a, 0, st->pa + at);
+    }
+  }
 }
 
 /* Entry q of a segment's list: its covered lanes as a mask. */
@@ -247,11 +329,14 @@ __attribute__((noinline)) void segment_shade(__global const StSetupTri* t, XF px
   rgba[3] = s.a;
 }
 
-/* Entry a's fragments on the segment at pixel centres (px, py): depth_row's and depth_columns'
- * operations for these lanes, and shade_row's colour (or the flat one). */
+/* Entry a's fragments on the segment at pixel centres (px, py) (entry q of segment seg's list):
+ * depth_row's and depth_columns' operations for these lanes, and shade_row's colour: the flat
+ * one, the one shaded ahead (the covered lanes their packed pixels'; the others whatever lies
+ * beside those, never composited), or shaded here. */
 __attribute__((always_inline)) inline SegmentFragment segment_fragment(const SortedTile* st, uint a,
                                                                        __global const StSetupTri* tris, XF px,
-                                                                       float py, const ShadeInputs* in) {
+                                                                       float py, const ShadeInputs* in, int seg,
+                                                                       uint q) {
   __global const StSetupTri* t = tris + st->tri[a];
   SegmentFragment f;
   XF z = (t->z0 + t->zx * (px - t->ox)) + t->zy * (py - t->oy);
@@ -262,6 +347,14 @@ __attribute__((always_inline)) inline SegmentFragment segment_fragment(const Sor
     f.g = (XF)st->fg[a];
     f.b = (XF)st->fb[a];
     f.a = (XF)st->fa[a];
+  } else if (st->pbase[a] >= 0) {
+    /* the covered lanes are one run, their colours one run from off: lane i takes
+     * off + i − (the run's first lane) */
+    const int at = ST_ROW_W + (int)st->off[seg][q] - __builtin_ctz((uint)st->bits[seg][q]);
+    f.r = X_VLOAD(0, st->pr + at);
+    f.g = X_VLOAD(0, st->pg + at);
+    f.b = X_VLOAD(0, st->pb + at);
+    f.a = X_VLOAD(0, st->pa + at);
   } else {
     XF c[4];
     segment_shade(t, px, py, in, c);
@@ -488,7 +581,7 @@ __attribute__((noinline)) void lanes_resorted(XI bad, const SortedTile* st, __gl
       uint a = st->row[seg][q];
       XI m = segment_mask(st, seg, q) & bad & part;
       if (!X_(any_lane)(m)) continue;
-      SegmentFragment f = segment_fragment(st, a, tris, px, py, in);
+      SegmentFragment f = segment_fragment(st, a, tris, px, py, in, seg, q);
       for (int i = 0; i < 8; ++i)
         if (((int*)&m)[h + i]) lane_insert(&L[i], &f, h + i);
     }
@@ -582,6 +675,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
     flag_crowded_tile(ts);
     return;
   }
+  shade_ahead(&st, tris, tx0, ty0, in);
   int16 cnt[ST_TILE];
   for (int seg = 0; seg < ST_TILE * X_SEGMENTS; ++seg) {
     const int j = seg / X_SEGMENTS, xo = (seg % X_SEGMENTS) * ST_ROW_W; /* row, first lane */
@@ -593,7 +687,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
       uint a = st.row[seg][q];
       XI m = segment_mask(&st, seg, q); /* never empty */
       s.count -= m; /* mask lanes are −1 */
-      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in);
+      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in, seg, q);
       segment_add(&s, &f, m);
     }
     segment_finish(&s);
@@ -736,7 +830,7 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
         any |= sample_mask(&st, a, rem[a], j, xo, lanes, ((const int*)&sample_x)[k], ((const int*)&sample_y)[k]);
       if (!X_(any_lane)(any)) continue;
       count -= any; /* a fragment is a triangle's covered pixel, shaded once */
-      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in);
+      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in, seg, q); /* never shaded ahead */
       uint k = c.n++;
       c.entry[k] = (TileEntry)a;
       c.r[k] = f.r;
