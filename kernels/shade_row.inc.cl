@@ -120,6 +120,34 @@ inline RF R_(pow_unit)(RF x, float y) {
   return select(p * scale, (RF)0.0f, isless(t, -125.5f));
 }
 
+/* x^n for RW lanes of x in (0, 1] and a whole exponent n (a material's shininess, the same for
+ * every lane): square-and-multiply, one multiply per bit of n and one per set bit after the
+ * lowest (x^48: six). Relative error under n·2^-24 (each product rounds once, and squaring doubles
+ * the error before it), so under 3·10⁻⁶ for n ≤ 48, far below what 8 bits show. Lanes whose power
+ * falls below 2^-126 give 0 (as pow_unit), and are computed from 1, so no product is ever a
+ * subnormal (a microcode assist per operation on some CPUs). */
+inline RF R_(pow_whole)(RF x, uint n, float lowest) {
+  RI under = isless(x, lowest); /* x^n < 2^-126 */
+  RF p = select(x, (RF)1.0f, under), r = (RF)1.0f;
+  for (;;) {
+    if (n & 1u) r *= p;
+    n >>= 1;
+    if (n == 0u) break;
+    p *= p;
+  }
+  return select(r, (RF)0.0f, under);
+}
+
+/* x^y for RW lanes of x in (0, 1] (the specular term): pow_whole for a whole y up to 4096 (every
+ * shininess a scene writes by hand), pow_unit otherwise. */
+inline RF R_(pow_specular)(RF x, float y) {
+  if (y >= 0.0f && y <= 4096.0f && y == ST_FLOOR(y)) {
+    const uint n = (uint)y;
+    return R_(pow_whole)(x, n, n ? exp2(-126.0f / (float)n) : 0.0f);
+  }
+  return R_(pow_unit)(x, y);
+}
+
 inline R_(Vec) R_(normalize)(R_(Vec) v) {
   RF len = sqrt(R_(dot)(v, v));
   RF inv = select((RF)0.0f, 1.0f / len, isgreater(len, 0.0f));
@@ -376,7 +404,7 @@ inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, con
       RF rv = R_(dot)(R, V);
       RI hit = lit & isgreater(rv, 0.0f);
       /* rv in (0, 1] where it counts (R and V are unit vectors) */
-      spec = select((RF)0.0f, m.specular * R_(pow_unit)(fmin(select((RF)1.0f, rv, hit), 1.0f), m.shininess),
+      spec = select((RF)0.0f, m.specular * R_(pow_specular)(fmin(select((RF)1.0f, rv, hit), 1.0f), m.shininess),
                     hit);
     }
     cr += (diff * br + spec) * l.r;
