@@ -43,6 +43,7 @@ inline uint flags_of(__global const StSetupTri* t) { return t->id_flags & ((1u <
 inline float clamp_depth(float z) { return z > 0.0f ? fmin(z, 1.0f) : 0.0f; }
 
 #define LANES16 ((int16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
+#define LANES_UCHAR16 ((uchar16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 
 /* Coloured transmission (docs/methods.md, "Coloured transmission"): the tint variant of the
  * program (-DST_TINT=1, built only for a scene with a tinted material) composites per channel.

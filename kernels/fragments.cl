@@ -116,7 +116,7 @@ inline void fill_tile(__global const StSetupTri* tris, __global const uint* bins
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       float16 z = depth_row_at(t, bw.zcol, ty0 + j, dy);
-      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, in);
+      Rgba16 c = packed ? unpack_row(&ps, j) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, in);
       uint16 piece = (uint16)0;
       if (bsp) {
         uint root = bsp->root[t->prim];

@@ -400,55 +400,80 @@ inline FlatColour flat_colour(__global const StSetupTri* t, const ShadeInputs* i
   return f;
 }
 
-/* A small triangle's covered pixels in the tile, packed into 8 or 16 lanes and shaded in one call
- * (premultiplied), then handed out row by row in the same order: a triangle of a few pixels
- * over several rows costs one shading call, not one a row. Each lane gets shade_row's bits. */
+/* A triangle's covered pixels in the tile, packed and shaded 16 (or, last, 8) at a time
+ * (premultiplied), then handed out row by row: a triangle shaded per pixel whose rows leave
+ * lanes empty (a few pixels a row over several rows, or the edge of a larger one) costs a lane
+ * per pixel, not 16 (or 8) a row. Each row's covered centres are one run of lanes (the triangle
+ * is convex), packed in row order: row j's lane i has its colour at from[j] + i. Lanes around
+ * the runs hold other finite colours (a neighbour's, or 0 before the first and after the last),
+ * never used: every caller selects the covered lanes. Each lane gets shade_row's bits. */
+#define ST_PACK_LEAD ST_TILE /* the zeros before the first packed pixel */
+#define ST_PACK_SIZE (ST_PACK_LEAD + ST_TILE * ST_TILE + ST_TILE)
 typedef struct {
-  Rgba16 c;
-  int count; /* the packed lanes */
-  int next;  /* the next one to hand out */
+  float r[ST_PACK_SIZE], g[ST_PACK_SIZE], b[ST_PACK_SIZE], a[ST_PACK_SIZE];
+  int from[ST_TILE];
 } PackedShade;
 
+/* Row j's covered lanes b (bits) packed at pos + k: the lanes from the first to the last (at the
+ * centres that is every covered lane and no other, the triangle being convex), each as
+ * j << 4 | column, with one unaligned 16-byte store (vstore16 of a private uchar16 is sixteen
+ * byte stores; pos needs 16 bytes past the last pixel). Returns the run's first lane; *run is its
+ * length (0 for no lane). */
+inline uint pack_run(uchar* pos, uint k, uint j, uint b, uint* run) {
+  const uint c0 = b ? (uint)__builtin_ctz(b) : 0u;
+  *run = b ? 32u - (uint)__builtin_clz(b) - c0 : 0u;
+  const uchar16 at = (uchar16)(uchar)(j << 4 | c0) + LANES_UCHAR16;
+  __builtin_memcpy(pos + k, &at, sizeof at);
+  return c0;
+}
+
 /* Packs and shades the covered lanes of the triangle's rows (its cover cv, not advanced); 0 when
- * it is flat, a reflecting mirror, or covers more than 16 of the tile's pixels (then shade by
- * rows). Out of line, and called only for triangles shaded per pixel: flat ones keep the row
- * loop as lean as without it. */
+ * its rows fill the lanes the row path would shade (16 a row, or 8 for a row within one half:
+ * then shade by rows). Out of line, and called only for triangles shaded per pixel: flat ones keep
+ * the row loop as lean as without it. */
 __attribute__((noinline)) int pack_and_shade(__global const StSetupTri* t, const TileCover* cv, int tx0, int ty0,
                                              const ShadeInputs* in, PackedShade* ps) {
-  float x[16], y[16];
-  int k = 0;
+  uchar pos[ST_TILE * ST_TILE + ST_TILE]; /* row << 4 | column per packed pixel */
+  int k = 0, row_lanes = 0;
   TileCover c = *cv;
   for (int j = cv->j0; j <= cv->j1; ++j) {
-    int16 m = cover_row(&c);
-    for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
-      const int i = __builtin_ctz(bits);
-      if (k == 16) return 0;
-      x[k] = (float)(tx0 + i) + 0.5f;
-      y[k] = (float)(ty0 + j) + 0.5f;
-      ++k;
+    const uint b = lane_bits16(cover_row(&c));
+    uint run;
+    ps->from[j] = ST_PACK_LEAD + k - (int)pack_run(pos, (uint)k, (uint)j, b, &run);
+    k += (int)run;
+    row_lanes += b == 0 ? 0 : ((b & 0xFFu) && (b >> 8)) ? 16 : 8; /* as shaded_row */
+  }
+  if (k == 0 || k >= row_lanes) return 0;
+  const int16 first = (int16)(int)pos[0];
+  for (int q = 0; q < k; q += 16) {
+    const int16 p = select(first, convert_int16(vload16(0, pos + q)), LANES16 < k - q);
+    const float16 x = convert_float16((int16)tx0 + (p & 15)) + 0.5f;
+    const float16 y = convert_float16((int16)ty0 + (p >> 4)) + 0.5f;
+    Rgba16 s;
+    if (k - q <= 8) {
+      Rgba8 h = shade_points8(t, x.lo, y.lo, in);
+      s.r = (float16)(h.r, h.r);
+      s.g = (float16)(h.g, h.g);
+      s.b = (float16)(h.b, h.b);
+      s.a = (float16)(h.a, h.a);
+    } else {
+      s = shade_points16(t, x, y, in);
     }
+    const int at = ST_PACK_LEAD + q;
+    vstore16(s.r * s.a, 0, ps->r + at);
+    vstore16(s.g * s.a, 0, ps->g + at);
+    vstore16(s.b * s.a, 0, ps->b + at);
+    vstore16(s.a, 0, ps->a + at);
   }
-  if (k == 0) return 0;
-  for (int q = k; q < 16; ++q) { /* finite values for the spare lanes */
-    x[q] = x[0];
-    y[q] = y[0];
-  }
-  Rgba16 s;
-  if (k <= 8) {
-    Rgba8 h = shade_points8(t, vload8(0, x), vload8(0, y), in);
-    s.r = (float16)(h.r, h.r);
-    s.g = (float16)(h.g, h.g);
-    s.b = (float16)(h.b, h.b);
-    s.a = (float16)(h.a, h.a);
-  } else {
-    s = shade_points16(t, vload16(0, x), vload16(0, y), in);
-  }
-  ps->c.r = s.r * s.a;
-  ps->c.g = s.g * s.a;
-  ps->c.b = s.b * s.a;
-  ps->c.a = s.a;
-  ps->count = k;
-  ps->next = 0;
+  const float16 zero = (float16)0.0f; /* the lanes before the first pixel and after the last */
+  vstore16(zero, 0, ps->r);
+  vstore16(zero, 0, ps->g);
+  vstore16(zero, 0, ps->b);
+  vstore16(zero, 0, ps->a);
+  vstore16(zero, 0, ps->r + ST_PACK_LEAD + k);
+  vstore16(zero, 0, ps->g + ST_PACK_LEAD + k);
+  vstore16(zero, 0, ps->b + ST_PACK_LEAD + k);
+  vstore16(zero, 0, ps->a + ST_PACK_LEAD + k);
   return 1;
 }
 
@@ -465,17 +490,10 @@ inline float16 alpha_row(__global const StSetupTri* t, const StMaterial* mt, flo
 /* Whether pack_and_shade may take the triangle. */
 inline int packable(const FlatColour* fc) { return !fc->flat && !fc->reflects; }
 
-/* The next row's colours from the packed lanes: its covered lanes (m) in order; others are 0. */
-__attribute__((noinline)) Rgba16 unpack_row(PackedShade* ps, int16 m) {
-  Rgba16 c = {(float16)0.0f, (float16)0.0f, (float16)0.0f, (float16)0.0f};
-  for (uint bits = lane_bits16(m); bits; bits &= bits - 1) {
-    const int i = __builtin_ctz(bits);
-    int k = ps->next++;
-    ((float*)&c.r)[i] = ((float*)&ps->c.r)[k];
-    ((float*)&c.g)[i] = ((float*)&ps->c.g)[k];
-    ((float*)&c.b)[i] = ((float*)&ps->c.b)[k];
-    ((float*)&c.a)[i] = ((float*)&ps->c.a)[k];
-  }
+/* Row j's colours from the packed lanes (pack_and_shade): its covered lanes'; the others finite. */
+inline Rgba16 unpack_row(const PackedShade* ps, int j) {
+  const int at = ps->from[j];
+  Rgba16 c = {vload16(0, ps->r + at), vload16(0, ps->g + at), vload16(0, ps->b + at), vload16(0, ps->a + at)};
   return c;
 }
 

@@ -54,7 +54,8 @@ typedef ushort SegmentBits;
 /* The most fragments of a tile that raster_exact shades ahead, packed (SortedTile::pos). */
 #define ST_SHADE_AHEAD_MAX 2048
 #define ST_SHADE_AHEAD_SIZE (ST_ROW_W + ST_SHADE_AHEAD_MAX + ST_TILE)
-#define LANES_UCHAR16 ((uchar16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
+/* The most sample positions of the multisample pass (RenderOptions::samples). */
+#define ST_MAX_SAMPLES 16
 typedef struct {
   int ke[3][ST_TILE_SORT_MAX], ka[3][ST_TILE_SORT_MAX], kb[3][ST_TILE_SORT_MAX];
   uint span[ST_TILE_SORT_MAX]; /* j0 | j1 << 8 | x0 << 16 | x1 << 24 */
@@ -69,20 +70,21 @@ typedef struct {
   uint n;
   /* per row segment (row j's segment k is j · X_SEGMENTS + k), in `order`, the entries that
    * cover a pixel centre of it, with those pixels (bits); for the multisample pass, the entries
-   * whose rows and columns reach it (bits unset) */
+   * that cover a sample of it, with the pixels that have one covered */
   TileEntry row[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
   SegmentBits bits[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
   uint row_n[ST_TILE * X_SEGMENTS];
   /* Shading ahead (shade_ahead): an entry shaded per pixel whose covered pixels fill its row
    * segments' lanes poorly has them packed, in row order, at pbase[a] … pbase[a] + pcount[a] − 1
    * of pos (row << 4 | column) and shaded ST_ROW_W at a time into the premultiplied colours
-   * pr, pg, pb, pa; off[seg][q] is where the entry's pixels in that segment begin. pbase[a] < 0:
+   * pr, pg, pb, pa; lane i of segment seg's entry q has colour from[seg][q] + i there. pbase[a] < 0:
    * the entry is shaded per segment (flat, a reflecting mirror, its lanes full, or no room). */
   int pbase[ST_TILE_SORT_MAX];
   TileEntry ahead[ST_TILE_SORT_MAX]; /* the packed entries, in `order` */
   uint ahead_n;
   ushort pcount[ST_TILE_SORT_MAX];
-  ushort off[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
+  ushort from[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
+  int rem[ST_TILE_SORT_MAX][3]; /* the multisample pass: edge_remainders of each entry */
   uchar pos[ST_SHADE_AHEAD_MAX + ST_TILE];
   /* a segment's lanes load a run of these from ST_ROW_W before its first pixel's to ST_TILE past
    * the last (shade_ahead stores up to ST_ROW_W − 1 past) */
@@ -120,13 +122,16 @@ __attribute__((always_inline)) inline void keep_triangle(SortedTile* st, uint a,
 #endif
 }
 
-/* Entry a's rows j0 … j1 (span sp) into the row segments' lists: each row's centres covered, the
- * tile's 16 lanes at once (the values cover_row reaches by adding the steps row by row), and the
- * entry in each segment with one. With `may_pack` (a constant: the entries that are not packed take
- * a copy without its work), also its covered pixels packed from `packed` on for shade_ahead;
- * returns where the next entry's pixels go. */
+/* Entry a's rows j0 … j1 (span sp) into the row segments' lists: each row's covered lanes, the
+ * tile's 16 at once (the values cover_row reaches by adding the steps row by row), and the entry
+ * in each segment with one. Covered: at the pixel centre, or with `samples` (the multisample
+ * pass) at any of the sample positions whose edge steps are step[k][e] (sample_mask's
+ * operations). With `may_pack` (a constant: the entries that are not packed take a copy without
+ * its work), also the covered pixels packed from `packed` on for shade_ahead, a run a row
+ * (pack_run; a sample pattern may leave a lane inside the run uncovered, shaded all the same).
+ * Returns where the next entry's pixels go. */
 __attribute__((always_inline)) inline uint list_rows(SortedTile* st, uint a, uint j0, uint j1, uint sp, uint packed,
-                                                   const int may_pack) {
+                                                   const int may_pack, uint samples, const int (*step)[3]) {
   const int16 cols = (LANES16 >= (int)((sp >> 16) & 0xFF)) & (LANES16 <= (int)(sp >> 24));
   const int inside = st->inside[a];
   const int16 ea0 = st->ka[0][a] * LANES16, ea1 = st->ka[1][a] * LANES16, ea2 = st->ka[2][a] * LANES16;
@@ -136,18 +141,27 @@ __attribute__((always_inline)) inline uint list_rows(SortedTile* st, uint a, uin
   uint o = packed, segments = 0; /* the entry's pixels packed so far, the segments it covers */
   for (uint j = j0; j <= j1; ++j) {
     int16 m = cols;
-    if (!inside) m &= ((int16)e0 + ea0 >= 0) & ((int16)e1 + ea1 >= 0) & ((int16)e2 + ea2 >= 0);
+    if (!inside) {
+      if (samples == 0) {
+        m &= ((int16)e0 + ea0 >= 0) & ((int16)e1 + ea1 >= 0) & ((int16)e2 + ea2 >= 0);
+      } else {
+        int16 any = (int16)0;
+        for (uint k = 0; k < samples; ++k)
+          any |= ((int16)(e0 + step[k][0]) + ea0 >= 0) & ((int16)(e1 + step[k][1]) + ea1 >= 0) &
+                 ((int16)(e2 + step[k][2]) + ea2 >= 0);
+        m &= any;
+      }
+    }
     e0 += st->kb[0][a];
     e1 += st->kb[1][a];
     e2 += st->kb[2][a];
     const uint b = lane_bits16(m);
     if (o + ST_TILE > ST_SHADE_AHEAD_MAX) pack = 0; /* no room: this entry is shaded per segment */
     const uint ro = o;
-    if (pack) { /* the row's covered centres are one run of lanes (the triangle is convex) */
-      const uint c0 = b ? (uint)__builtin_ctz(b) : 0u;
-      const uchar16 run = (uchar16)(uchar)(j << 4 | c0) + LANES_UCHAR16;
-      __builtin_memcpy(st->pos + o, &run, sizeof run); /* one unaligned store (vstore16: byte by byte) */
-      o += (uint)popcount(b);
+    uint c0 = 0, run = 0;
+    if (pack) {
+      c0 = pack_run(st->pos, o, j, b, &run);
+      o += run;
     }
     for (uint k = 0; k < X_SEGMENTS; ++k) { /* written always, kept if any (no branch to mispredict) */
       const uint sb = (b >> (k * ST_ROW_W)) & ((1u << ST_ROW_W) - 1u);
@@ -156,7 +170,8 @@ __attribute__((always_inline)) inline uint list_rows(SortedTile* st, uint a, uin
       st->bits[seg][at] = (SegmentBits)sb;
       st->row_n[seg] = at + (sb != 0);
       if (pack) {
-        st->off[seg][at] = (ushort)(ro + (uint)popcount(b & ((1u << (k * ST_ROW_W)) - 1u)));
+        /* lane i of the segment is packed pixel ro + (k·ST_ROW_W + i − c0): ST_ROW_W before it */
+        st->from[seg][at] = (ushort)(ST_ROW_W + ro + k * ST_ROW_W - c0);
         segments += sb != 0;
       }
     }
@@ -229,7 +244,7 @@ inline uint ordered_bits(float f) {
  * decides which lanes composite in the fast path: every order gives the same bits. */
 inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global const uint* bins,
                      __global const uint* tile_start, uint tile, int tx0, int ty0, const ShadeInputs* in,
-                     int samples) {
+                     uint samples, int16 sample_x, int16 sample_y) {
   ulong keys[ST_TILE_SORT_MAX], tmp[ST_TILE_SORT_MAX]; /* ordered depth << 32 | entry */
   uint n = 0, lo = 0xFFFFFFFFu, hi = 0; /* the keys' least and greatest ordered depth */
   const uint b_end = tile_start[tile + 1];
@@ -263,15 +278,16 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
     uint a = (uint)sorted[q], sp = st->span[a];
     st->order[q] = a;
     const uint j0 = sp & 0xFF, j1 = (sp >> 8) & 0xFF;
-    if (samples) { /* every segment its rows and columns reach: a sample may be covered off the centres */
-      st->pbase[a] = -1;
-      uint k0 = ((sp >> 16) & 0xFF) / ST_ROW_W, k1 = (sp >> 24) / ST_ROW_W;
-      for (uint j = j0; j <= j1; ++j)
-        for (uint k = j * X_SEGMENTS + k0; k <= j * X_SEGMENTS + k1; ++k) st->row[k][st->row_n[k]++] = (TileEntry)a;
-      continue;
+    int step[ST_MAX_SAMPLES][3]; /* the multisample pass: each sample's edge steps */
+    if (samples) {
+      edge_remainders(tris + st->tri[a], st->rem[a]);
+      for (uint k = 0; k < samples; ++k)
+        for (int e = 0; e < 3; ++e)
+          step[k][e] = edge_sample_step(st->ka[e][a], st->kb[e][a], st->rem[a][e], ((const int*)&sample_x)[k],
+                                        ((const int*)&sample_y)[k]);
     }
-    /* each row's centres covered, and the entry in each segment with one */
-    packed = st->pbase[a] == 0 ? list_rows(st, a, j0, j1, sp, packed, 1) : list_rows(st, a, j0, j1, sp, packed, 0);
+    packed = st->pbase[a] == 0 ? list_rows(st, a, j0, j1, sp, packed, 1, samples, step)
+                               : list_rows(st, a, j0, j1, sp, packed, 0, samples, step);
   }
   return 1;
 }
@@ -348,9 +364,7 @@ __attribute__((always_inline)) inline SegmentFragment segment_fragment(const Sor
     f.b = (XF)st->fb[a];
     f.a = (XF)st->fa[a];
   } else if (st->pbase[a] >= 0) {
-    /* the covered lanes are one run, their colours one run from off: lane i takes
-     * off + i − (the run's first lane) */
-    const int at = ST_ROW_W + (int)st->off[seg][q] - __builtin_ctz((uint)st->bits[seg][q]);
+    const int at = st->from[seg][q]; /* lane i's colour is at + i */
     f.r = X_VLOAD(0, st->pr + at);
     f.g = X_VLOAD(0, st->pg + at);
     f.b = X_VLOAD(0, st->pb + at);
@@ -671,7 +685,7 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
   ShadeInputs sin_ = SHADE_INPUTS_INIT;
   const ShadeInputs* in = &sin_;
   SortedTile st;
-  if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in, 0)) {
+  if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in, 0, (int16)0, (int16)0)) {
     flag_crowded_tile(ts);
     return;
   }
@@ -704,8 +718,8 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
  * sample_shading; docs/rasterization.md §8). ----
  *
  * raster_exact's walk over each row segment, in two steps. First every entry of the row that
- * covers any of a lane's samples is shaded once, at the pixel centres (the colour is cached in
- * private memory, in the row's order); then, for each sample position in turn, the cached
+ * covers any of a lane's samples (sort_tile's lists) has its colour at the pixel centres, shaded
+ * ahead or here, cached in private memory in the row's order; then, for each sample position in turn, the cached
  * fragments are composited with raster_exact's operations (held back, order-checked, a lane seen
  * out of order composited again on its own), each with its coverage at that sample and its depth
  * there, over the background; the samples' colours are summed in sample order and times
@@ -806,12 +820,12 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
   ShadeInputs sin_ = SHADE_INPUTS_INIT;
   const ShadeInputs* in = &sin_;
   SortedTile st;
-  if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in, 1)) {
+  if (!sort_tile(&st, tris, bins, tile_start, tile, tx0, ty0, in, samples, sample_x, sample_y)) {
     flag_crowded_tile(ts);
     return;
   }
-  int rem[ST_TILE_SORT_MAX][3];
-  for (uint a = 0; a < st.n; ++a) edge_remainders(tris + st.tri[a], rem[a]);
+  const int(*rem)[3] = st.rem;
+  shade_ahead(&st, tris, tx0, ty0, in);
   const float scale = 1.0f / (float)samples; /* exact: a power of two */
   ShadedSegment c;
   int16 cnt[ST_TILE];
@@ -820,17 +834,14 @@ __kernel void raster_exact_ms(__global const StSetupTri* tris, __global const ui
     const XI lanes = XLANES + xo;
     const XF px = X_CONV_FLOAT((XI)tx0 + lanes) + 0.5f;
     const float py = (float)(ty0 + j) + 0.5f;
-    /* each entry that covers a sample of a lane, shaded once at the centres */
+    /* each entry that covers a sample of a lane (sort_tile listed those), shaded once at the
+     * centres (or ahead) */
     XI count = (XI)0;
     c.n = 0;
     for (uint q = 0; q < st.row_n[seg]; ++q) {
       uint a = st.row[seg][q];
-      XI any = (XI)0;
-      for (uint k = 0; k < samples; ++k)
-        any |= sample_mask(&st, a, rem[a], j, xo, lanes, ((const int*)&sample_x)[k], ((const int*)&sample_y)[k]);
-      if (!X_(any_lane)(any)) continue;
-      count -= any; /* a fragment is a triangle's covered pixel, shaded once */
-      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in, seg, q); /* never shaded ahead */
+      count -= segment_mask(&st, seg, q); /* a fragment is a triangle's covered pixel, shaded once */
+      SegmentFragment f = segment_fragment(&st, a, tris, px, py, in, seg, q);
       uint k = c.n++;
       c.entry[k] = (TileEntry)a;
       c.r[k] = f.r;

@@ -140,7 +140,7 @@ __kernel void raster_kbuffer(__global const StSetupTri* tris, __global const uin
       if (!any_lane(m)) continue;
       float16 z = depth_row(t, bw.zcol, ty0 + j);
       cnt[j] -= m;
-      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
+      Rgba16 c = packed ? unpack_row(&ps, j) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
       kb_row(key, col, KB_TC, used, K, j, m, z, c, key_id_of(t), filter);
     }
   }

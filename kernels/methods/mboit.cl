@@ -506,7 +506,7 @@ __kernel void raster_mboit(__global const StSetupTri* tris, __global const uint*
     for (int j = bw.c.j0; j <= bw.c.j1; ++j) {
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
-      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
+      Rgba16 c = packed ? unpack_row(&ps, j) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
       float16 zw = mb_warp(depth_row(t, bw.zcol, ty0 + j), near, far, warp);
 #if ST_TINT
       /* per channel: T_c = e^{−b0_c·F}, with the one F of the mean absorbance's moments; the

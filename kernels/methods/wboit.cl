@@ -200,7 +200,7 @@ __kernel void raster_wboit(__global const StSetupTri* tris, __global const uint*
       int16 m = cover_row(&bw.c);
       if (!any_lane(m)) continue;
       cnt[j] -= m;
-      Rgba16 c = packed ? unpack_row(&ps, m) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
+      Rgba16 c = packed ? unpack_row(&ps, j) : premultiplied_row(t, &fc, m, px, (float)(ty0 + j) + 0.5f, &in);
       wb_add(&acc[j], c, depth_row(t, bw.zcol, ty0 + j), m, dp, average, filter);
     }
   }
