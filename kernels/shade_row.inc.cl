@@ -126,7 +126,7 @@ inline RF R_(pow_unit)(RF x, float y) {
  * the error before it), so under 3·10⁻⁶ for n ≤ 48, far below what 8 bits show. Lanes whose power
  * falls below 2^-126 give 0 (as pow_unit), and are computed from 1, so no product is ever a
  * subnormal (a microcode assist per operation on some CPUs). */
-inline RF R_(pow_whole)(RF x, uint n, float lowest) {
+__attribute__((always_inline)) inline RF R_(pow_whole)(RF x, uint n, float lowest) {
   RI under = isless(x, lowest); /* x^n < 2^-126 */
   RF p = select(x, (RF)1.0f, under), r = (RF)1.0f;
   for (;;) {
@@ -139,12 +139,19 @@ inline RF R_(pow_whole)(RF x, uint n, float lowest) {
 }
 
 /* x^y for RW lanes of x in (0, 1] (the specular term): pow_whole for a whole y up to 4096 (every
- * shininess a scene writes by hand), pow_unit otherwise. */
-inline RF R_(pow_specular)(RF x, float y) {
-  if (y >= 0.0f && y <= 4096.0f && y == ST_FLOOR(y)) {
+ * shininess a scene writes by hand), pow_unit otherwise. pow_whole's bound 2^(-126/n) is the
+ * line between the powers of two around it (one conversion, not a scalar exp2 of some hundred
+ * cycles a call): 2^t is convex, so the line lies above it, and a lane at or above it cannot
+ * reach a subnormal; the lanes just under it that give 0 have powers below 2^-120. Always inlined:
+ * out of line its vectors went through memory. */
+__attribute__((always_inline)) inline RF R_(pow_specular)(RF x, float y) {
+  if (y >= 1.0f && y <= 4096.0f && y == ST_FLOOR(y)) {
     const uint n = (uint)y;
-    return R_(pow_whole)(x, n, n ? exp2(-126.0f / (float)n) : 0.0f);
+    const float t = 127.0f - 126.0f / (float)n; /* the bound's biased exponent, in (1, 127) */
+    const float line = as_float((int)(t * 8388608.0f)); /* 2^⌊t⌋·(1 + frac t), ≥ 2^(t - 127) */
+    return R_(pow_whole)(x, n, line);
   }
+  if (y == 0.0f) return (RF)1.0f;
   return R_(pow_unit)(x, y);
 }
 

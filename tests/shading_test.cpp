@@ -3,10 +3,10 @@
 // kernels/shade.cl is evaluated in double on the host.
 //
 // Tolerance 2e-4 absolute: the device interpolates the position with perspective-correct float
-// barycentrics (relative error ~1e-6 on a 10-unit quad) and raises R·V to the shininess with
-// native_powr, whose error PoCL bounds at a few ulp of the result; 2e-4 covers both with margin
-// while a wrong term (a missing ambient, an unnormalised vector, a wrong reflection) is off by
-// 1e-2 or more.
+// barycentrics (relative error ~1e-6 on a 10-unit quad) and raises R·V to the shininess by
+// square-and-multiply for a whole shininess (relative error under n·2^-24) or by pow_unit's
+// series otherwise (~2e-7); 2e-4 covers both with margin while a wrong term (a missing ambient,
+// an unnormalised vector, a wrong reflection, a power off by one) is off by 1e-2 or more.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -78,9 +78,9 @@ glm::dvec3 phong(const Scene& s, glm::dvec3 P, glm::dvec3 N) {
   return c;
 }
 
-double max_error(const Scene& s) {
+double max_error(const Scene& s, const RenderOptions& o = {}) {
   Renderer r(test::context(), s);
-  Frame f = r.render({});
+  Frame f = r.render(o);
   double worst = 0;
   for (int y = 0; y < s.height; ++y)
     for (int x = 0; x < s.width; ++x) {
@@ -104,6 +104,24 @@ TEST(Shading, PhongPointLightMatchesAnalyticValue) {
   s.lights.push_back({LightType::Point, {}, {1.0f, 1.5f, 2.0f}, {0.9f, 0.9f, 1.0f}});
   s.lights.push_back({LightType::Directional, {0.5f, 0.0f, -1.0f}, {}, {0.2f, 0.2f, 0.2f}});
   EXPECT_LE(max_error(s), kTolerance);
+}
+
+// The specular power on both of its paths: square-and-multiply for a whole shininess (one, two, an
+// odd and an even number of bits, the demo's 48) and the log-and-exp series for a fractional one,
+// under the exact method (shaded ahead, packed) and the opaque one (shaded per row). A shininess
+// under 1 is left out: x^y is then steep at R·V = 0, where the float dot product's rounding (~1e-7)
+// alone moves it by more than the tolerance, whatever the power's own error.
+TEST(Shading, SpecularPowerMatchesStdPowForWholeAndFractionalShininess) {
+  for (float shininess : {1.0f, 2.0f, 7.0f, 48.0f, 127.0f, 1.5f, 7.3f, 61.25f}) {
+    SCOPED_TRACE("shininess " + std::to_string(shininess));
+    Scene s = quad_scene(true);
+    s.materials[0].shininess = shininess;
+    s.lights.push_back({LightType::Point, {}, {0.3f, 0.1f, 2.5f}, {1.0f, 1.0f, 1.0f}});
+    EXPECT_LE(max_error(s), kTolerance);
+    RenderOptions exact;
+    exact.method = Method::abuffer;
+    EXPECT_LE(max_error(s, exact), kTolerance);
+  }
 }
 
 TEST(Shading, BackFacesAreLitWithTheirNormalFlipped) {
