@@ -46,16 +46,17 @@ typedef uchar SegmentBits;
 typedef ushort SegmentBits;
 #endif
 
-/* A tile's covering triangles as the exact pass keeps them (one work-item's private memory), in
- * bin (key-id) order a = 0 … n − 1: per edge the value at the first covered row's lane 0 and the
- * steps (0, 0, 0 for an edge containing the tile), the rows and columns, and for a material shaded
- * alike at every pixel (unlit, no reflection) its premultiplied colour; `order` lists them
- * sorted by their depth at the centre of their bounding box within the tile. */
 /* The most fragments of a tile that raster_exact shades ahead, packed (SortedTile::pos). */
 #define ST_SHADE_AHEAD_MAX 2048
 #define ST_SHADE_AHEAD_SIZE (ST_ROW_W + ST_SHADE_AHEAD_MAX + ST_TILE)
 /* The most sample positions of the multisample pass (RenderOptions::samples). */
 #define ST_MAX_SAMPLES 16
+
+/* A tile's covering triangles as the exact pass keeps them (one work-item's private memory), in
+ * bin (key-id) order a = 0 … n − 1: per edge the value at the first covered row's lane 0 and the
+ * steps (0, 0, 0 for an edge containing the tile), the rows and columns, and for a material shaded
+ * alike at every pixel (unlit, no reflection) its premultiplied colour; `order` lists them
+ * sorted by their depth at the centre of their bounding box within the tile. */
 typedef struct {
   int ke[3][ST_TILE_SORT_MAX], ka[3][ST_TILE_SORT_MAX], kb[3][ST_TILE_SORT_MAX];
   uint span[ST_TILE_SORT_MAX]; /* j0 | j1 << 8 | x0 << 16 | x1 << 24 */
@@ -80,14 +81,14 @@ typedef struct {
    * pr, pg, pb, pa; lane i of segment seg's entry q has colour from[seg][q] + i there. pbase[a] < 0:
    * the entry is shaded per segment (flat, a reflecting mirror, its lanes full, or no room). */
   int pbase[ST_TILE_SORT_MAX];
-  TileEntry ahead[ST_TILE_SORT_MAX]; /* the packed entries, in `order` */
-  uint ahead_n;
+  TileEntry ahead[ST_TILE_SORT_MAX]; /* in `order` */
+  uint ahead_n, packed_n; /* the packed entries, their pixels */
   ushort pcount[ST_TILE_SORT_MAX];
   ushort from[ST_TILE * X_SEGMENTS][ST_TILE_SORT_MAX];
   int rem[ST_TILE_SORT_MAX][3]; /* the multisample pass: edge_remainders of each entry */
   uchar pos[ST_SHADE_AHEAD_MAX + ST_TILE];
-  /* a segment's lanes load a run of these from ST_ROW_W before its first pixel's to ST_TILE past
-   * the last (shade_ahead stores up to ST_ROW_W − 1 past) */
+  /* a segment's lanes load a run of these from up to ST_ROW_W − 1 before its first pixel's to
+   * ST_ROW_W − 1 past its last: ST_ROW_W zeros lead, ST_TILE zeros follow the packed_n pixels */
   float pr[ST_SHADE_AHEAD_SIZE], pg[ST_SHADE_AHEAD_SIZE], pb[ST_SHADE_AHEAD_SIZE], pa[ST_SHADE_AHEAD_SIZE];
 } SortedTile;
 
@@ -289,14 +290,22 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
     packed = st->pbase[a] == 0 ? list_rows(st, a, j0, j1, sp, packed, 1, samples, step)
                                : list_rows(st, a, j0, j1, sp, packed, 0, samples, step);
   }
+  st->packed_n = packed;
   return 1;
 }
 
 /* Every packed entry's pixels (sort_tile) shaded ST_ROW_W at a time, in the order they were
  * packed, premultiplied as segment_shade does: each lane gets shade_row's bits for its pixel.
  * A last partial group's spare lanes shade the entry's first pixel; what they store past the
- * entry's pixels the next entry's overwrites. */
+ * entry's pixels the next entry's overwrites. Zeros before the first pixel and after the last,
+ * so that every lane a segment loads is finite. */
 inline void shade_ahead(SortedTile* st, __global const StSetupTri* tris, int tx0, int ty0, const ShadeInputs* in) {
+  if (st->ahead_n == 0) return;
+  const XF zero = (XF)0.0f;
+  X_VSTORE(zero, 0, st->pr);
+  X_VSTORE(zero, 0, st->pg);
+  X_VSTORE(zero, 0, st->pb);
+  X_VSTORE(zero, 0, st->pa);
   for (uint q = 0; q < st->ahead_n; ++q) {
     const uint a = st->ahead[q];
     const int base = st->pbase[a];
@@ -314,6 +323,13 @@ inline void shade_ahead(SortedTile* st, __global const StSetupTri* tris, int tx0
       X_VSTORE(s.b * s.a, 0, st->pb + at);
       X_VSTORE(s.a, 0, st->pa + at);
     }
+  }
+  for (int h = 0; h < ST_TILE; h += ST_ROW_W) {
+    const int at = ST_ROW_W + (int)st->packed_n + h;
+    X_VSTORE(zero, 0, st->pr + at);
+    X_VSTORE(zero, 0, st->pg + at);
+    X_VSTORE(zero, 0, st->pb + at);
+    X_VSTORE(zero, 0, st->pa + at);
   }
 }
 
@@ -719,10 +735,10 @@ __kernel void raster_exact(__global const StSetupTri* tris, __global const uint*
  *
  * raster_exact's walk over each row segment, in two steps. First every entry of the row that
  * covers any of a lane's samples (sort_tile's lists) has its colour at the pixel centres, shaded
- * ahead or here, cached in private memory in the row's order; then, for each sample position in turn, the cached
- * fragments are composited with raster_exact's operations (held back, order-checked, a lane seen
- * out of order composited again on its own), each with its coverage at that sample and its depth
- * there, over the background; the samples' colours are summed in sample order and times
+ * ahead or here, cached in private memory in the row's order; then, for each sample position in
+ * turn, the cached fragments are composited with raster_exact's operations (held back,
+ * order-checked, a lane seen out of order composited again on its own), each with its coverage
+ * at that sample and its depth there, over the background; the samples' colours are summed in sample order and times
  * 1/samples, the resolve's operations (resolve.cl). So each sample is the exact composite of the
  * fragments that cover it, in its own key order (Carpenter's A-buffer with the depth per sample),
  * and each pixel is their box-filtered average. The setup records' boxes reach half a pixel past
