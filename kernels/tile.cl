@@ -400,14 +400,14 @@ inline FlatColour flat_colour(__global const StSetupTri* t, const ShadeInputs* i
   return f;
 }
 
-/* A triangle's covered pixels in the tile, packed and shaded 16 (or, last, 8) at a time
+/* A triangle's covered pixels in the tile, packed and shaded ST_ROW_W at a time
  * (premultiplied), then handed out row by row: a triangle shaded per pixel whose rows leave
  * lanes empty (a few pixels a row over several rows, or the edge of a larger one) costs a lane
  * per pixel, not 16 (or 8) a row. Each row's covered centres are one run of lanes (the triangle
  * is convex), packed in row order: row j's lane i has its colour at from[j] + i. Lanes around
  * the runs hold other finite colours (a neighbour's, or 0 before the first and after the last),
  * never used: every caller selects the covered lanes. Each lane gets shade_row's bits. */
-#define ST_PACK_LEAD ST_TILE /* the zeros before the first packed pixel */
+#define ST_PACK_LEAD ST_TILE /* the zeros before the first packed pixel (a run loads from 15 before) */
 #define ST_PACK_SIZE (ST_PACK_LEAD + ST_TILE * ST_TILE + ST_TILE)
 typedef struct {
   float r[ST_PACK_SIZE], g[ST_PACK_SIZE], b[ST_PACK_SIZE], a[ST_PACK_SIZE];
@@ -427,6 +427,39 @@ inline uint pack_run(uchar* pos, uint k, uint j, uint b, uint* run) {
   return c0;
 }
 
+/* Triangle t's `count` packed pixels (pack_run's positions from pos) shaded ST_ROW_W at a time
+ * and stored premultiplied from r, g, b, a on: each lane gets shade_row's bits for its pixel. A
+ * last partial group's spare lanes shade the first pixel and store up to ST_ROW_W − 1 past the
+ * last. The exact method's shade_ahead and the row methods' pack_and_shade. */
+inline void shade_packed(__global const StSetupTri* t, const uchar* pos, int count, int tx0, int ty0,
+                         const ShadeInputs* in, float* r, float* g, float* b, float* a) {
+  const XI first = (XI)(int)pos[0];
+  for (int c = 0; c < count; c += ST_ROW_W) {
+    const XI p = select(first, X_CONV_INT(X_VLOAD(0, pos + c)), XLANES < count - c);
+    const XF px = X_CONV_FLOAT((XI)tx0 + (p & 15)) + 0.5f;
+    const XF py = X_CONV_FLOAT((XI)ty0 + (p >> 4)) + 0.5f;
+    X_(Rgba) s = X_(shade_points)(t, px, py, in);
+    X_VSTORE(s.r * s.a, 0, r + c);
+    X_VSTORE(s.g * s.a, 0, g + c);
+    X_VSTORE(s.b * s.a, 0, b + c);
+    X_VSTORE(s.a, 0, a + c);
+  }
+}
+
+/* Zeros in the ST_PACK_LEAD colours before the first packed pixel and the ST_TILE after the
+ * `count` packed ones, so that every lane a row or segment loads around its run is finite. */
+inline void zero_packed_ends(float* r, float* g, float* b, float* a, int count) {
+  const float16 zero = (float16)0.0f;
+  vstore16(zero, 0, r);
+  vstore16(zero, 0, g);
+  vstore16(zero, 0, b);
+  vstore16(zero, 0, a);
+  vstore16(zero, 0, r + ST_PACK_LEAD + count);
+  vstore16(zero, 0, g + ST_PACK_LEAD + count);
+  vstore16(zero, 0, b + ST_PACK_LEAD + count);
+  vstore16(zero, 0, a + ST_PACK_LEAD + count);
+}
+
 /* Packs and shades the covered lanes of the triangle's rows (its cover cv, not advanced); 0 when
  * its rows fill the lanes the row path would shade (16 a row, or 8 for a row within one half:
  * then shade by rows). Out of line, and called only for triangles shaded per pixel: flat ones keep
@@ -444,36 +477,9 @@ __attribute__((noinline)) int pack_and_shade(__global const StSetupTri* t, const
     row_lanes += b == 0 ? 0 : ((b & 0xFFu) && (b >> 8)) ? 16 : 8; /* as shaded_row */
   }
   if (k == 0 || k >= row_lanes) return 0;
-  const int16 first = (int16)(int)pos[0];
-  for (int q = 0; q < k; q += 16) {
-    const int16 p = select(first, convert_int16(vload16(0, pos + q)), LANES16 < k - q);
-    const float16 x = convert_float16((int16)tx0 + (p & 15)) + 0.5f;
-    const float16 y = convert_float16((int16)ty0 + (p >> 4)) + 0.5f;
-    Rgba16 s;
-    if (k - q <= 8) {
-      Rgba8 h = shade_points8(t, x.lo, y.lo, in);
-      s.r = (float16)(h.r, h.r);
-      s.g = (float16)(h.g, h.g);
-      s.b = (float16)(h.b, h.b);
-      s.a = (float16)(h.a, h.a);
-    } else {
-      s = shade_points16(t, x, y, in);
-    }
-    const int at = ST_PACK_LEAD + q;
-    vstore16(s.r * s.a, 0, ps->r + at);
-    vstore16(s.g * s.a, 0, ps->g + at);
-    vstore16(s.b * s.a, 0, ps->b + at);
-    vstore16(s.a, 0, ps->a + at);
-  }
-  const float16 zero = (float16)0.0f; /* the lanes before the first pixel and after the last */
-  vstore16(zero, 0, ps->r);
-  vstore16(zero, 0, ps->g);
-  vstore16(zero, 0, ps->b);
-  vstore16(zero, 0, ps->a);
-  vstore16(zero, 0, ps->r + ST_PACK_LEAD + k);
-  vstore16(zero, 0, ps->g + ST_PACK_LEAD + k);
-  vstore16(zero, 0, ps->b + ST_PACK_LEAD + k);
-  vstore16(zero, 0, ps->a + ST_PACK_LEAD + k);
+  shade_packed(t, pos, k, tx0, ty0, in, ps->r + ST_PACK_LEAD, ps->g + ST_PACK_LEAD, ps->b + ST_PACK_LEAD,
+               ps->a + ST_PACK_LEAD);
+  zero_packed_ends(ps->r, ps->g, ps->b, ps->a, k);
   return 1;
 }
 

@@ -48,7 +48,7 @@ typedef ushort SegmentBits;
 
 /* The most fragments of a tile that raster_exact shades ahead, packed (SortedTile::pos). */
 #define ST_SHADE_AHEAD_MAX 2048
-#define ST_SHADE_AHEAD_SIZE (ST_ROW_W + ST_SHADE_AHEAD_MAX + ST_TILE)
+#define ST_SHADE_AHEAD_SIZE (ST_PACK_LEAD + ST_SHADE_AHEAD_MAX + ST_TILE)
 /* The most sample positions of the multisample pass (RenderOptions::samples). */
 #define ST_MAX_SAMPLES 16
 
@@ -88,7 +88,7 @@ typedef struct {
   int rem[ST_TILE_SORT_MAX][3]; /* the multisample pass: edge_remainders of each entry */
   uchar pos[ST_SHADE_AHEAD_MAX + ST_TILE];
   /* a segment's lanes load a run of these from up to ST_ROW_W − 1 before its first pixel's to
-   * ST_ROW_W − 1 past its last: ST_ROW_W zeros lead, ST_TILE zeros follow the packed_n pixels */
+   * ST_ROW_W − 1 past its last: ST_PACK_LEAD zeros lead, ST_TILE follow the packed_n pixels */
   float pr[ST_SHADE_AHEAD_SIZE], pg[ST_SHADE_AHEAD_SIZE], pb[ST_SHADE_AHEAD_SIZE], pa[ST_SHADE_AHEAD_SIZE];
 } SortedTile;
 
@@ -171,8 +171,8 @@ __attribute__((always_inline)) inline uint list_rows(SortedTile* st, uint a, uin
       st->bits[seg][at] = (SegmentBits)sb;
       st->row_n[seg] = at + (sb != 0);
       if (pack) {
-        /* lane i of the segment is packed pixel ro + (k·ST_ROW_W + i − c0): ST_ROW_W before it */
-        st->from[seg][at] = (ushort)(ST_ROW_W + ro + k * ST_ROW_W - c0);
+        /* lane i of the segment is packed pixel ro + (k·ST_ROW_W + i − c0), after the lead */
+        st->from[seg][at] = (ushort)(ST_PACK_LEAD + ro + k * ST_ROW_W - c0);
         segments += sb != 0;
       }
     }
@@ -294,43 +294,17 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
   return 1;
 }
 
-/* Every packed entry's pixels (sort_tile) shaded ST_ROW_W at a time, in the order they were
- * packed, premultiplied as segment_shade does: each lane gets shade_row's bits for its pixel.
- * A last partial group's spare lanes shade the entry's first pixel; what they store past the
- * entry's pixels the next entry's overwrites. Zeros before the first pixel and after the last,
- * so that every lane a segment loads is finite. */
+/* Every packed entry's pixels (sort_tile) shaded (shade_packed) in the order they were packed;
+ * what an entry's last group stores past its pixels the next entry's overwrites. */
 inline void shade_ahead(SortedTile* st, __global const StSetupTri* tris, int tx0, int ty0, const ShadeInputs* in) {
   if (st->ahead_n == 0) return;
-  const XF zero = (XF)0.0f;
-  X_VSTORE(zero, 0, st->pr);
-  X_VSTORE(zero, 0, st->pg);
-  X_VSTORE(zero, 0, st->pb);
-  X_VSTORE(zero, 0, st->pa);
   for (uint q = 0; q < st->ahead_n; ++q) {
     const uint a = st->ahead[q];
-    const int base = st->pbase[a];
-    __global const StSetupTri* t = tris + st->tri[a];
-    const int count = st->pcount[a];
-    const XI first = (XI)(int)st->pos[base];
-    for (int c = 0; c < count; c += ST_ROW_W) {
-      XI p = select(first, X_CONV_INT(X_VLOAD(0, st->pos + base + c)), XLANES < count - c);
-      const XF px = X_CONV_FLOAT((XI)tx0 + (p & 15)) + 0.5f;
-      const XF py = X_CONV_FLOAT((XI)ty0 + (p >> 4)) + 0.5f;
-      X_(Rgba) s = X_(shade_points)(t, px, py, in);
-      const int at = ST_ROW_W + base + c;
-      X_VSTORE(s.r * s.a, 0, st->pr + at);
-      X_VSTORE(s.g * s.a, 0, st->pg + at);
-      X_VSTORE(s.b * s.a, 0, st->pb + at);
-      X_VSTORE(s.a, 0, st->pa + at);
-    }
+    const int at = ST_PACK_LEAD + st->pbase[a];
+    shade_packed(tris + st->tri[a], st->pos + st->pbase[a], st->pcount[a], tx0, ty0, in, st->pr + at, st->pg + at,
+                 st->pb + at, st->pa + at);
   }
-  for (int h = 0; h < ST_TILE; h += ST_ROW_W) {
-    const int at = ST_ROW_W + (int)st->packed_n + h;
-    X_VSTORE(zero, 0, st->pr + at);
-    X_VSTORE(zero, 0, st->pg + at);
-    X_VSTORE(zero, 0, st->pb + at);
-    X_VSTORE(zero, 0, st->pa + at);
-  }
+  zero_packed_ends(st->pr, st->pg, st->pb, st->pa, (int)st->packed_n);
 }
 
 /* Entry q of a segment's list: its covered lanes as a mask. */
