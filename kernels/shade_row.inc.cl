@@ -151,7 +151,6 @@ __attribute__((always_inline)) inline RF R_(pow_specular)(RF x, float y) {
     const float line = as_float((int)(t * 8388608.0f)); /* 2^⌊t⌋·(1 + frac t), ≥ 2^(t - 127) */
     return R_(pow_whole)(x, n, line);
   }
-  if (y == 0.0f) return (RF)1.0f;
   return R_(pow_unit)(x, y);
 }
 
