@@ -51,14 +51,12 @@ __kernel void raster_count(__global const StSetupTri* tris, __global const uint*
   tile_count[tile] = tile_stats[ST_TILE_STATS * tile + ST_TS_FRAGMENTS];
 }
 
-/* Lane i of row colours c as one fragment at pixel p's cursor: its key and premultiplied colour
- * (in the tint variant followed by its transmittance through `filter`); returns its slot. */
-inline uint put_fragment(uint* cursor, int p, float z, uint key_id, const Rgba16* c, int i, float3 filter,
-                         __global ulong* frag_key, __global float4* frag_color) {
+/* One fragment at pixel p's cursor: its key and premultiplied colour col (in the tint variant
+ * followed by its transmittance through `filter`); returns its slot. */
+inline uint put_fragment_colour(uint* cursor, int p, float z, uint key_id, float4 col, float3 filter,
+                                __global ulong* frag_key, __global float4* frag_color) {
   const uint slot = cursor[p]++;
   frag_key[slot] = depth_key(z, key_id);
-  const float4 col = (float4)(((const float*)&c->r)[i], ((const float*)&c->g)[i], ((const float*)&c->b)[i],
-                              ((const float*)&c->a)[i]);
 #if ST_TINT
   frag_color[2 * (size_t)slot] = col;
   frag_color[2 * (size_t)slot + 1] = tint_transmittance(col.w, filter);
@@ -66,6 +64,14 @@ inline uint put_fragment(uint* cursor, int p, float z, uint key_id, const Rgba16
   frag_color[slot] = col;
 #endif
   return slot;
+}
+
+/* Lane i of row colours c as one fragment at pixel p's cursor (put_fragment_colour). */
+inline uint put_fragment(uint* cursor, int p, float z, uint key_id, const Rgba16* c, int i, float3 filter,
+                         __global ulong* frag_key, __global float4* frag_color) {
+  const float4 col = (float4)(((const float*)&c->r)[i], ((const float*)&c->g)[i], ((const float*)&c->b)[i],
+                              ((const float*)&c->a)[i]);
+  return put_fragment_colour(cursor, p, z, key_id, col, filter, frag_key, frag_color);
 }
 
 /* A small record's covered fragments (small_record) at their pixels' cursors: fill_tile's keys
@@ -76,6 +82,14 @@ __attribute__((noinline)) void small_fragments(__global const StSetupTri* t, con
                                                __global float4* frag_color) {
   FlatColour fc = flat_colour(t, in);
   const float3 filter = tint_filter(t, in);
+  if (fc.flat) { /* one colour: no rows of lanes */
+    for (uint bits = sr->covered; bits; bits &= bits - 1) {
+      const int k = __builtin_ctz(bits);
+      put_fragment_colour(cursor, (sr->j0 + k / 2) * ST_TILE + sr->i0 + k % 2, sr->z[k], key_id_of(t), fc.c, filter,
+                          frag_key, frag_color);
+    }
+    return;
+  }
   const float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f;
   for (int dj = 0; dj < sr->h; ++dj) {
     const uint row = small_row_bits(sr, dj);
