@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -11,6 +12,11 @@
 namespace strata::detail {
 
 static_assert(sizeof(StSetupTri) == 128, "StSetupTri must match its OpenCL C layout");
+// setup.cl's x_record writes the record as 32 words in this order; a small record's walk reads
+// the first cache line alone
+static_assert(offsetof(StSetupTri, centres) == 32 && offsetof(StSetupTri, u0) == 52 &&
+                  offsetof(StSetupTri, K) == 64 && offsetof(StSetupTri, v0) == 112,
+              "StSetupTri's words as setup.cl writes them");
 
 namespace {
 

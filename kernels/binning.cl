@@ -53,8 +53,8 @@ __attribute__((always_inline)) inline int touches_tile(__global const StSetupTri
                                                        uint tiles_x, __global const uchar* mask, uint samples) {
   if (mask && !mask[ty * (int)tiles_x + tx]) return 0;
   if (s->tx0 == s->tx1 && s->ty0 == s->ty1) return 1;
-  int px0 = max(t->bbox[0], tx * ST_TILE), py0 = max(t->bbox[1], ty * ST_TILE);
-  int px1 = min(t->bbox[2], tx * ST_TILE + ST_TILE - 1), py1 = min(t->bbox[3], ty * ST_TILE + ST_TILE - 1);
+  int px0 = max((int)t->bbox[0], tx * ST_TILE), py0 = max((int)t->bbox[1], ty * ST_TILE);
+  int px1 = min((int)t->bbox[2], tx * ST_TILE + ST_TILE - 1), py1 = min((int)t->bbox[3], ty * ST_TILE + ST_TILE - 1);
   return tile_touched(t, px0, py0, px1, py1, samples);
 }
 

@@ -184,6 +184,8 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
   t->v0 = pv.x; t->vx = pv.y; t->vy = pv.z;
   t->prim = prim;
   t->id_flags = key_id << ST_FLAG_BITS | flags;
+  t->centres = 0; /* the walk tests them (a clipped triangle) */
+  t->unused = 0;
   return 1;
 }
 
@@ -264,6 +266,7 @@ typedef struct {
   XD area2;               /* exact (products of 24-bit integers) */
   XI flags;               /* ST_FLAG_* */
   XI bx0, by0, bx1, by1;  /* inclusive pixels, clamped to the image */
+  XI centres;             /* StSetupTri::centres */
   XI accepted;            /* one setup triangle from the vector path */
   XI slow;                /* the lane needs the clipper: setup_source_triangle */
   XI nan, degenerate;     /* for the counters */
@@ -360,7 +363,7 @@ inline void x_edge(const SetupBlock* b, int e, XI* dx, XI* dy, XI* bias) {
  * 2^10, so F is exact in 32 bits (other lanes are zeroed first and ignored). F is evaluated at
  * the box's first corner and stepped to the others (by 256·dy across, −256·dx down): the same
  * integers. */
-__attribute__((always_inline)) inline XI covers_a_centre(const SetupBlock* b) {
+__attribute__((always_inline)) inline XI covers_a_centre(SetupBlock* b) {
   XI span_x = max(b->X[0], max(b->X[1], b->X[2])) - min(b->X[0], min(b->X[1], b->X[2]));
   XI span_y = max(b->Y[0], max(b->Y[1], b->Y[2])) - min(b->Y[0], min(b->Y[1], b->Y[2]));
   XI small = (b->bx1 - b->bx0 <= 1) & (b->by1 - b->by0 <= 1) & (span_x < 1024) & (span_y < 1024);
@@ -379,6 +382,10 @@ __attribute__((always_inline)) inline XI covers_a_centre(const SetupBlock* b) {
     in01 &= f00 - fy >= 0;
     in11 &= f00 + fx - fy >= 0;
   }
+  const XI w2 = b->bx1 > b->bx0, h2 = b->by1 > b->by0; /* the box's second column, row */
+  b->centres = select((XI)0,
+                      (XI)ST_CENTRES_KNOWN | (in00 & 1) | (in10 & w2 & 2) | (in01 & h2 & 4) | (in11 & w2 & h2 & 8),
+                      small);
   return ~small | in00 | in10 | in01 | in11;
 }
 
@@ -426,6 +433,7 @@ __attribute__((always_inline)) inline void setup_block(__global const float4* ve
   b->by0 = max((minY - 128 - m + 255) >> 8, 0);
   b->by1 = min((maxY - 128 + m) >> 8, height - 1);
   /* with a margin the samples, not the centres, decide: the raster tests them */
+  b->centres = (XI)0;
   b->accepted = fast & ~zero & (b->bx0 <= b->bx1) & (b->by0 <= b->by1) & (m > 0 ? (XI)-1 : covers_a_centre(b));
 }
 
@@ -528,6 +536,20 @@ inline void x_plane(XF* out, const XF* f, XF x10, XF y10, XF x20, XF y20, XF D) 
 
 #define ST_RECORD_WORDS 32
 __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prims, XU keys, XF* col, XI* work) {
+  col[0] = X_AS_FLOAT((b->bx0 & 0xFFFF) | b->by0 << 16); /* bbox: 16-bit pairs, all below 8192 */
+  col[1] = X_AS_FLOAT((b->bx1 & 0xFFFF) | b->by1 << 16);
+  XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
+  XF x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - x0, y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - y0;
+  XF x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - x0, y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - y0;
+  XF D = X_CONV_FLOAT(b->area2) * (1.0f / 65536.0f); /* exact area: float products cancel on slivers */
+  col[2] = x0;
+  col[3] = y0;
+  x_plane(col + 4, b->z, x10, y10, x20, y20, D);
+  col[7] = X_AS_FLOAT(keys << ST_FLAG_BITS | X_AS_UINT(b->flags));
+  col[8] = X_AS_FLOAT(b->centres);
+  col[9] = X_AS_FLOAT(prims);
+  x_plane(col + 10, b->iw, x10, y10, x20, y20, D);
+  x_plane(col + 13, b->uw, x10, y10, x20, y20, D);
   for (int e = 0; e < 3; ++e) {
     int i = e;
     XI dx, dy, bias;
@@ -536,27 +558,13 @@ __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prim
     XD K = ST_FLOOR((c - X_CONV_DOUBLE(bias)) * (1.0 / 256.0));
     XD hi = ST_FLOOR(K * (1.0 / 4294967296.0));
     XI lo = X_CONV_INT((K - hi * 4294967296.0) - 2147483648.0) ^ (XI)0x80000000;
-    col[2 * e] = X_AS_FLOAT(lo);
-    col[2 * e + 1] = X_AS_FLOAT(X_CONV_INT(hi));
-    col[6 + e] = X_AS_FLOAT(dy);  /* A */
-    col[9 + e] = X_AS_FLOAT(-dx); /* B */
+    col[16 + 2 * e] = X_AS_FLOAT(lo);
+    col[16 + 2 * e + 1] = X_AS_FLOAT(X_CONV_INT(hi));
+    col[22 + e] = X_AS_FLOAT(dy);  /* A */
+    col[25 + e] = X_AS_FLOAT(-dx); /* B */
   }
-  col[12] = X_AS_FLOAT(b->bx0);
-  col[13] = X_AS_FLOAT(b->by0);
-  col[14] = X_AS_FLOAT(b->bx1);
-  col[15] = X_AS_FLOAT(b->by1);
-  XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
-  XF x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - x0, y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - y0;
-  XF x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - x0, y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - y0;
-  XF D = X_CONV_FLOAT(b->area2) * (1.0f / 65536.0f); /* exact area: float products cancel on slivers */
-  col[16] = x0;
-  col[17] = y0;
-  x_plane(col + 18, b->z, x10, y10, x20, y20, D);
-  x_plane(col + 21, b->iw, x10, y10, x20, y20, D);
-  x_plane(col + 24, b->uw, x10, y10, x20, y20, D);
-  x_plane(col + 27, b->vw, x10, y10, x20, y20, D);
-  col[30] = X_AS_FLOAT(prims);
-  col[31] = X_AS_FLOAT(keys << ST_FLAG_BITS | X_AS_UINT(b->flags));
+  x_plane(col + 28, b->vw, x10, y10, x20, y20, D);
+  col[31] = (XF)0.0f;
   *work = ((b->bx1 >> ST_TILE_SHIFT) - (b->bx0 >> ST_TILE_SHIFT) + 1) *
           ((b->by1 >> ST_TILE_SHIFT) - (b->by0 >> ST_TILE_SHIFT) + 1);
 }

@@ -1,18 +1,20 @@
 /* strata — definitions shared by the OpenCL kernels and the host.
  *
- * Plain C, included by kernels/ (OpenCL C) and host/ (C++). Structs hold only 32- and 64-bit
- * scalars, ordered so that both compilers lay them out identically (checked by static_assert
- * on the host). See docs/rasterization.md for what the fields mean. */
+ * Plain C, included by kernels/ (OpenCL C) and host/ (C++). Structs hold 16-, 32- and 64-bit
+ * scalars, each at a multiple of its size, so that both compilers lay them out identically
+ * (checked by static_assert on the host). See docs/rasterization.md for what the fields mean. */
 #ifndef STRATA_SHARED_H
 #define STRATA_SHARED_H
 
 #ifdef __OPENCL_C_VERSION__
+typedef short st_i16;
 typedef int st_i32;
 typedef uint st_u32;
 typedef long st_i64;
 typedef ulong st_u64;
 #else
 #include <cstdint>
+typedef int16_t st_i16;
 typedef int32_t st_i32;
 typedef uint32_t st_u32;
 typedef int64_t st_i64;
@@ -47,20 +49,29 @@ typedef uint64_t st_u64;
 /* Key ids are below 2^31: they share a 32-bit word with the flag bit. */
 #define ST_MAX_KEY_IDS 0x80000000u
 
-/* One accepted triangle after clipping, snapping and orientation (128 bytes). */
+/* One accepted triangle after clipping, snapping and orientation (128 bytes, two 64-byte cache
+ * lines). The first line holds all that a small record's walk reads (tile.cl small_record: the
+ * box, its covered centres, the depth plane and the key id), so a mesh of sub-pixel triangles
+ * costs a walk one line a bin entry; the edges, which every other record's cover needs, are
+ * the second. */
+#define ST_CENTRES_KNOWN 16u /* StSetupTri::centres: bits 0 … 3 hold the box's covered centres */
 typedef struct {
+  st_i16 bbox[4];        /* min x, min y, max x, max y: inclusive pixels, clamped to the image */
+  float ox, oy;          /* vertex 0 in pixels: the planes' origin */
+  float z0, zx, zy;      /* window depth plane */
+  st_u32 id_flags;       /* key id << ST_FLAG_BITS | ST_FLAG_*: the key id is the id of the depth
+                            key (the source triangle's canonical rank, docs/rasterization.md §6) */
+  st_u32 centres;        /* a box of at most 2 × 2 pixels: ST_CENTRES_KNOWN | the pixel centres
+                            the triangle covers (bit dj·2 + di for pixel bbox[0] + di,
+                            bbox[1] + dj), by the edge test below; else 0 (the walk tests them) */
+  st_u32 prim;           /* source triangle: its index into positions, normals, uvs, ... */
+  float w0, wx, wy;      /* 1/w plane */
+  float u0, ux, uy;      /* u/w plane (source-triangle barycentric) */
   st_i64 K[3];           /* edge constants at pixel (0, 0): covered iff A*i + B*j + K >= 0 */
   st_i32 A[3];           /* per-pixel step in x (dy) */
   st_i32 B[3];           /* per-pixel step in y (-dx) */
-  st_i32 bbox[4];        /* min x, min y, max x, max y: inclusive pixels, clamped to the image */
-  float ox, oy;          /* vertex 0 in pixels: the planes' origin */
-  float z0, zx, zy;      /* window depth plane */
-  float w0, wx, wy;      /* 1/w plane */
-  float u0, ux, uy;      /* u/w plane (source-triangle barycentric) */
   float v0, vx, vy;      /* v/w plane */
-  st_u32 prim;           /* source triangle: its index into positions, normals, uvs, ... */
-  st_u32 id_flags;       /* key id << ST_FLAG_BITS | ST_FLAG_*: the key id is the id of the depth
-                            key (the source triangle's canonical rank, docs/rasterization.md §6) */
+  st_u32 unused;         /* 0 */
 } StSetupTri;
 
 /* One step of the bsp method's fragment classification (host/bsp_tree.hpp, BspDecision): a

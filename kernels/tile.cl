@@ -298,8 +298,10 @@ inline BinWalk bin_walk_sample(__global const StSetupTri* tris, __global const u
 /* A record whose bounding box is at most 2 × 2 pixels, all in the tile (most of a dense mesh's,
  * far away): its box (i0, j0 within the tile, w × h), which of its pixel centres are covered
  * (bit dj·2 + di) and the depths there, with tile_cover_at's and cover_row's test (K + A·x + B·y
- * ≥ 0 for every edge, exact in 64 bits) and depth_columns_at's and depth_row_at's operations: the
- * row path's fragments at a fraction of its work (no 16-lane rows for a pixel or two). Only for
+ * ≥ 0 for every edge, exact in 64 bits; or setup's result of it, StSetupTri::centres, where setup
+ * made it: then the walk waits for the record's first cache line alone) and depth_columns_at's
+ * and depth_row_at's operations: the row path's fragments at a fraction of its work (no 16-lane
+ * rows for a pixel or two). Only for
  * the centres (a sample's walk takes the row path). Returns 0 for any other record. */
 typedef struct {
   int i0, j0, w, h;
@@ -309,24 +311,32 @@ typedef struct {
 
 __attribute__((always_inline)) inline int small_record(__global const StSetupTri* t, int tx0, int ty0,
                                                        SmallRecord* r) {
-  const int4 box = vload4(0, t->bbox);
+  const int4 box = convert_int4(vload4(0, t->bbox));
   r->w = box.z - box.x + 1;
   r->h = box.w - box.y + 1;
   r->i0 = box.x - tx0;
   r->j0 = box.y - ty0;
   if (r->w > 2 || r->h > 2 || (uint)r->i0 > ST_TILE - r->w || (uint)r->j0 > ST_TILE - r->h) return 0;
-  /* each edge at the box's first pixel, then stepped by A across and B down: the same integers */
-  long v[3];
-  for (int e = 0; e < 3; ++e) v[e] = t->K[e] + (long)t->A[e] * box.x + (long)t->B[e] * box.y;
+  const uint centres = t->centres;
+  if (centres & ST_CENTRES_KNOWN) {
+    r->covered = centres & 15u; /* setup's test, from the record's first line alone */
+  } else {
+    /* each edge at the box's first pixel, then stepped by A across and B down: the same integers */
+    long v[3];
+    for (int e = 0; e < 3; ++e) v[e] = t->K[e] + (long)t->A[e] * box.x + (long)t->B[e] * box.y;
+    r->covered = 0;
+    for (int dj = 0; dj < r->h; ++dj)
+      for (int di = 0; di < r->w; ++di) {
+        int in = 1;
+        for (int e = 0; e < 3; ++e) in &= v[e] + (long)t->A[e] * di + (long)t->B[e] * dj >= 0;
+        r->covered |= (uint)in << (dj * 2 + di);
+      }
+  }
   float zc[2]; /* depth_columns_at's values at the box's columns */
   for (int di = 0; di < r->w; ++di) zc[di] = t->z0 + t->zx * ((((float)(box.x + di) + 0.5f) + 0.0f) - t->ox);
-  r->covered = 0;
   for (int dj = 0; dj < r->h; ++dj) {
     const float zr = t->zy * ((((float)(box.y + dj) + 0.5f) + 0.0f) - t->oy); /* depth_row_at's row term */
     for (int di = 0; di < r->w; ++di) {
-      int in = 1;
-      for (int e = 0; e < 3; ++e) in &= v[e] + (long)t->A[e] * di + (long)t->B[e] * dj >= 0;
-      r->covered |= (uint)in << (dj * 2 + di);
       const float z = zc[di] + zr;
       r->z[dj * 2 + di] = isgreater(z, 0.0f) ? fmin(z, 1.0f) : 0.0f;
     }

@@ -130,7 +130,9 @@ TEST(Raster, SmallTrianglesMatchReference) {
   Comparison c = compare_with_reference(pos, m, w, h, nullptr, nullptr);
   EXPECT_EQ(c.pixels_differing_coverage, 0u);
   EXPECT_LE(c.max_depth_error, kDepthTolerance);
-  // the scene has both kinds: triangles whose covered pixels fit a 2×2 box in one tile, and others
+  // the scene has both kinds: triangles whose covered pixels fit a 2×2 box in one tile (their
+  // covered centres from setup's test, StSetupTri::centres: one wrong bit there fails the
+  // comparison above), and others
   auto rf = ref::rasterize(pos, m, w, h, nullptr, ref::RefOptions{});
   std::map<uint32_t, std::array<int, 4>> box;  // per triangle: min x, min y, max x, max y of its fragments
   for (const auto& f : rf) {
