@@ -362,7 +362,8 @@ inline void x_edge(const SetupBlock* b, int e, XI* dx, XI* dy, XI* bias) {
  * setup_triangle's K is ⌊(F(0, 0) − bias) / 256⌋); for a small triangle every factor is below
  * 2^10, so F is exact in 32 bits (other lanes are zeroed first and ignored). F is evaluated at
  * the box's first corner and stepped to the others (by 256·dy across, −256·dx down): the same
- * integers. */
+ * integers. A small lane's covered centres go to b->centres (StSetupTri::centres), so that the
+ * tile walks need not test them again; the other lanes' are 0 (the walks test them). */
 __attribute__((always_inline)) inline XI covers_a_centre(SetupBlock* b) {
   XI span_x = max(b->X[0], max(b->X[1], b->X[2])) - min(b->X[0], min(b->X[1], b->X[2]));
   XI span_y = max(b->Y[0], max(b->Y[1], b->Y[2])) - min(b->Y[0], min(b->Y[1], b->Y[2]));

@@ -301,8 +301,8 @@ inline BinWalk bin_walk_sample(__global const StSetupTri* tris, __global const u
  * ≥ 0 for every edge, exact in 64 bits; or setup's result of it, StSetupTri::centres, where setup
  * made it: then the walk waits for the record's first cache line alone) and depth_columns_at's
  * and depth_row_at's operations: the row path's fragments at a fraction of its work (no 16-lane
- * rows for a pixel or two). Only for
- * the centres (a sample's walk takes the row path). Returns 0 for any other record. */
+ * rows for a pixel or two). Only for the centres (a sample's walk takes the row path). Returns 0
+ * for any other record. */
 typedef struct {
   int i0, j0, w, h;
   uint covered;
