@@ -109,8 +109,9 @@ TEST(Shading, PhongPointLightMatchesAnalyticValue) {
 // The specular power on both of its paths: square-and-multiply for a whole shininess (one, two, an
 // odd and an even number of bits, the demo's 48) and the log-and-exp series for a fractional one (and 0),
 // under the exact method (shaded ahead, packed) and the opaque one (shaded per row). A shininess
-// under 1 is left out: x^y is then steep at R·V = 0, where the float dot product's rounding (~1e-7)
-// alone moves it by more than the tolerance, whatever the power's own error.
+// strictly between 0 and 1 is left out: x^y is then steep at R·V = 0, where the float dot
+// product's rounding (~1e-7) alone moves it by more than the tolerance, whatever the power's own
+// error (0 gives x^0 = 1, flat, and is kept).
 TEST(Shading, SpecularPowerMatchesStdPowForWholeAndFractionalShininess) {
   for (float shininess : {1.0f, 2.0f, 7.0f, 48.0f, 127.0f, 0.0f, 1.5f, 7.3f, 61.25f}) {
     SCOPED_TRACE("shininess " + std::to_string(shininess));
