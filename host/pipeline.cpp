@@ -11,12 +11,12 @@
 
 namespace strata::detail {
 
-static_assert(sizeof(StSetupTri) == 128, "StSetupTri must match its OpenCL C layout");
-// setup.cl's x_record writes the record as 32 words in this order; a small record's walk reads
-// the first cache line alone
-static_assert(offsetof(StSetupTri, centres) == 32 && offsetof(StSetupTri, u0) == 52 &&
-                  offsetof(StSetupTri, K) == 64 && offsetof(StSetupTri, v0) == 112,
+static_assert(sizeof(StSetupTri) == 64, "StSetupTri must match its OpenCL C layout");
+// setup.cl's x_record writes the record as 16 words in this order (one cache line: all a tile
+// walk reads) and the planes as 9
+static_assert(offsetof(StSetupTri, centres) == 32 && offsetof(StSetupTri, X) == 40 && offsetof(StSetupTri, Y) == 52,
               "StSetupTri's words as setup.cl writes them");
+static_assert(sizeof(StTriPlanes) == 36 && offsetof(StTriPlanes, v0) == 24, "StTriPlanes's words as setup.cl writes them");
 
 namespace {
 
@@ -123,6 +123,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   uint64_t total = scan("setup.scan", counts, triangles, offsets);
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = triangles_.ensure(rt_, size_t(total) * sizeof(StSetupTri));
+  cl::Buffer& planes = triangle_planes_.ensure(rt_, size_t(total) * sizeof(StTriPlanes));
   cl::Buffer& work = bin_work_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
   cl::Buffer& spans = bin_spans_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(cl_uint2));
   cl::Buffer& record_key = setup_record_key_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
@@ -133,7 +134,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   k = rt_.kernel("setup_emit");
   const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
   set_args(k, verts, scene_.corners(), scene_.positions(), g.setup_triangles, mvp, width, height, sp, record_key,
-           offsets, tris, work, spans, work_cap, touch);
+           offsets, tris, planes, work, spans, work_cap, touch);
   rt_.launch("setup.emit", k, (size_t(total) + row_width - 1) / row_width, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");
@@ -229,7 +230,8 @@ void Pipeline::set_shade_args(cl::Kernel& k, cl_uint first, const Geometry& g) {
   cl_uint i = first;
   const cl::Buffer* weight = view_.mirror_weight ? view_.mirror_weight : &no_mirror_weight_;
   const cl::Buffer* images = view_.mirror_images ? view_.mirror_images : &no_mirror_images_;
-  for (const cl::Buffer* b : {&scene_.positions(), &scene_.normals(), &scene_.key_materials(), &scene_.materials(),
+  const cl::Buffer* planes = &triangle_planes_.get(rt_);  // the records' barycentric planes
+  for (const cl::Buffer* b : {planes, &scene_.positions(), &scene_.normals(), &scene_.key_materials(), &scene_.materials(),
                              &scene_.lights(), env.buffer, &scene_.key_mirrors(), weight, images, &scene_.uvs(),
                              &scene_.textures(), &scene_.texels()})
     cl_check(k.setArg(i++, *b), "clSetKernelArg(shade inputs)");

@@ -69,7 +69,8 @@ class Pipeline {
     size_t pixels() const { return size_t(width) * size_t(height); }
   };
   Geometry setup_and_bin(const glm::mat4& view_projection, int width, int height, const StSetupParams& sp = {});
-  // The last setup_and_bin's output: the setup records (StSetupTri, key-id order), each tile's
+  // The last setup_and_bin's output: the setup records (StSetupTri, key-id order; their planes,
+  // StTriPlanes, in the shading arguments), each tile's
   // bin entries (setup indices) and each tile's first entry (tiles + 1).
   cl::Buffer& setup_records() { return triangles_.get(rt_); }
   cl::Buffer& bins() { return bin_entries_.get(rt_); }
@@ -220,7 +221,7 @@ class Pipeline {
   // setup and binning
   DeviceBuffer mvp_{"view-projection"}, setup_vertices_{"setup vertices"}, setup_stats_{"setup counters"}, setup_counts_{"setup counts"},
       setup_offsets_{"setup offsets"}, key_flags_{"setup key flags"}, setup_record_key_{"setup record keys"},
-      triangles_{"setup records"},
+      triangles_{"setup records"}, triangle_planes_{"setup barycentric planes"},
       scan_sums_{"scan block sums"}, bin_work_{"binning work"}, bin_spans_{"binning tile spans"}, bin_touch_{"binning touched tiles"}, bin_work_start_{"binning work starts"},
       bin_bounds_{"binning chunk bounds"}, bin_counts_{"binning counts"}, bin_totals_{"binning totals"},
       tile_start_{"tile starts"}, bin_entries_{"bin entries"};

@@ -20,8 +20,9 @@
 __attribute__((always_inline)) inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, int y1,
                                                        uint samples) {
   for (int e = 0; e < 3; ++e) {
-    long A = t->A[e], B = t->B[e];
-    long best = t->K[e] + A * (A > 0 ? x1 : x0) + B * (B > 0 ? y1 : y0);
+    long A, B;
+    record_edge_steps(t, e, &A, &B);
+    long best = record_edge_at(t, e, A, B, A > 0 ? x1 : x0, B > 0 ? y1 : y0);
     if (samples) best += ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1;
     if (best < 0) return 0;
   }
@@ -34,7 +35,7 @@ typedef struct {
 } TileSpan;
 
 /* From setup's tile span words (setup.cl tile_span_words): 8 bytes a record, so that binning reads
- * a record's 128 bytes only when it spans more than one tile. */
+ * a record's 64 bytes only when it spans more than one tile. */
 inline TileSpan tile_span(uint2 w) {
   TileSpan s = {(int)(w.x & 0xffffu), (int)(w.y & 0xffffu), (int)(w.x >> 16), (int)(w.y >> 16)};
   return s;

@@ -39,6 +39,27 @@ inline ulong depth_key(float z, uint key_id) { return ((ulong)as_uint(z) << 32) 
 inline uint key_id_of(__global const StSetupTri* t) { return t->id_flags >> ST_FLAG_BITS; }
 inline uint flags_of(__global const StSetupTri* t) { return t->id_flags & ((1u << ST_FLAG_BITS) - 1u); }
 
+/* Edge e of a setup record, from vertex e to vertex e + 1 (dx, dy in sub-pixels): its steps per
+ * pixel, A = dy across and B = −dx down. */
+inline void record_edge_steps(__global const StSetupTri* t, int e, long* A, long* B) {
+  const int f = e == 2 ? 0 : e + 1;
+  *A = (long)t->Y[f] - t->Y[e];
+  *B = (long)t->X[e] - t->X[f];
+}
+
+/* Edge e's top-left bias: 0 on a top or left edge (dy > 0, or dy = 0 and dx < 0), else 1 (setup
+ * keeps it in StSetupTri::centres). */
+inline long record_edge_bias(__global const StSetupTri* t, int e) { return (t->centres >> (ST_EDGE_BIAS_SHIFT + e)) & 1u; }
+
+/* The edge function of edge e (steps A, B: record_edge_steps) at pixel (i, j):
+ * E = ⌊(dy·(256 i + 128 − X_e) − dx·(256 j + 128 − Y_e) − bias) / 256⌋, with the top-left rule's
+ * bias (record_edge_bias); the centre of (i, j) is covered iff E ≥ 0 for every edge. E(i, j) = E(0, 0) + A·i + B·j exactly (the steps are whole multiples of 256 inside the
+ * floor). Exact in 64 bits: vertices within the guard band (|X|, |Y| < 2^23) and pixels below
+ * 2^13 keep every product below 2^48. */
+inline long record_edge_at(__global const StSetupTri* t, int e, long A, long B, long i, long j) {
+  return (A * (256 * i + 128 - t->X[e]) + B * (256 * j + 128 - t->Y[e]) - record_edge_bias(t, e)) >> 8; /* floor */
+}
+
 /* Window depth clamped to [0, 1], NaN to 0, so its bits order like its value. */
 inline float clamp_depth(float z) { return z > 0.0f ? fmin(z, 1.0f) : 0.0f; }
 

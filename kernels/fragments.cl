@@ -201,7 +201,7 @@ __kernel void raster_composite(__global const StSetupTri* tris, __global const u
   __global float4* c = frag_color + ST_FRAG_VECS * base;
   __global uint* pc = frag_piece + (mode == ST_ORDER_PIECE ? base : 0);
   ShadeInputs in = SHADE_INPUTS_INIT;
-  const BspTree tree = {bsp_root, bsp_decisions, bsp_candidates, bsp_eye_front, key_ids, setup_offsets};
+  const BspTree tree = {bsp_root, bsp_decisions, bsp_candidates, bsp_eye_front, key_ids, setup_offsets, planes};
   const BspTree* bsp = mode == ST_ORDER_PIECE ? &tree : 0;
   for (uint tile = slot; tile < tiles; tile += slots) {
     if (only_flagged && tile_stats[ST_TILE_STATS * tile + ST_TS_WON] == 0) continue;

@@ -141,10 +141,11 @@ inline int triangle_accepted(ScreenVert* v0, ScreenVert* v1, ScreenVert* v2, int
   return bbox[0] <= bbox[2] && bbox[1] <= bbox[3];
 }
 
-/* Builds the setup record of one snapped triangle; returns 0 (degenerate or no pixel centre),
- * 1 (accepted). */
+/* Builds the setup record of one snapped triangle and its barycentric planes; returns 0
+ * (degenerate or no pixel centre), 1 (accepted). */
 inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim, uint key_id, int width,
-                          int height, uint flip_winding, int margin, StSetupTri* t, int* degenerate) {
+                          int height, uint flip_winding, int margin, StSetupTri* t, StTriPlanes* pl,
+                          int* degenerate) {
   long area2;
   int bbox[4];
   uint flags;
@@ -152,17 +153,12 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
     return 0;
   int bx0 = bbox[0], by0 = bbox[1], bx1 = bbox[2], by1 = bbox[3];
 
-  int X[3] = {v0.X, v1.X, v2.X};
-  int Y[3] = {v0.Y, v1.Y, v2.Y};
-  for (int e = 0; e < 3; ++e) {
-    int i = e, j = (e + 1) % 3;
-    long dx = (long)X[j] - X[i], dy = (long)Y[j] - Y[i];
-    long bias = (dy > 0 || (dy == 0 && dx < 0)) ? 0 : 1; /* top-left rule */
-    long c = dy * (128 - (long)X[i]) - dx * (128 - (long)Y[i]);
-    t->A[e] = (int)dy;
-    t->B[e] = (int)(-dx);
-    t->K[e] = floor_div_l(c - bias, 256);
-  }
+  t->X[0] = v0.X;
+  t->X[1] = v1.X;
+  t->X[2] = v2.X;
+  t->Y[0] = v0.Y;
+  t->Y[1] = v1.Y;
+  t->Y[2] = v2.Y;
   t->bbox[0] = bx0;
   t->bbox[1] = by0;
   t->bbox[2] = bx1;
@@ -179,13 +175,17 @@ inline int setup_triangle(ScreenVert v0, ScreenVert v1, ScreenVert v2, uint prim
   t->ox = x0;
   t->oy = y0;
   t->z0 = pz.x; t->zx = pz.y; t->zy = pz.z;
-  t->w0 = pw.x; t->wx = pw.y; t->wy = pw.z;
-  t->u0 = pu.x; t->ux = pu.y; t->uy = pu.z;
-  t->v0 = pv.x; t->vx = pv.y; t->vy = pv.z;
+  pl->w0 = pw.x; pl->wx = pw.y; pl->wy = pw.z;
+  pl->u0 = pu.x; pl->ux = pu.y; pl->uy = pu.z;
+  pl->v0 = pv.x; pl->vx = pv.y; pl->vy = pv.z;
   t->prim = prim;
   t->id_flags = key_id << ST_FLAG_BITS | flags;
-  t->centres = 0; /* the walk tests them (a clipped triangle) */
-  t->unused = 0;
+  t->centres = 0; /* the walk tests them (a clipped triangle); then the edges' biases */
+  for (int e = 0; e < 3; ++e) {
+    const int f = e == 2 ? 0 : e + 1;
+    const long dx = (long)t->X[f] - t->X[e], dy = (long)t->Y[f] - t->Y[e];
+    t->centres |= (dy > 0 || (dy == 0 && dx < 0) ? 0u : 1u) << (ST_EDGE_BIAS_SHIFT + e); /* top-left rule */
+  }
   return 1;
 }
 
@@ -197,12 +197,13 @@ inline uint2 tile_span_words(int bx0, int by0, int bx1, int by1) {
 }
 
 /* Clips and sets up source triangle `prim` (key id `key_id`) from its vertices' clip-space
- * positions (prim_clipped's); writes up to 7 records to out, their binning work and tile spans
- * (when out != 0), and returns how many
+ * positions (prim_clipped's); writes up to 7 records to out, their planes to planes, their
+ * binning work and tile spans (when out != 0), and returns how many
  * were accepted. Counters go to stats (when stats != 0). The scalar path: the blocks below send
  * it only the triangles that need clipping. */
 __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint prim, uint key_id, int width, int height,
-                                                    StSetupParams sp, __global StSetupTri* out, __global uint* work,
+                                                    StSetupParams sp, __global StSetupTri* out,
+                                                    __global StTriPlanes* planes, __global uint* work,
                                                     __global uint2* spans, volatile __global uint* stats,
                                                     uint* flags) {
   *flags = 0;
@@ -244,8 +245,11 @@ __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint pri
       continue;
     }
     StSetupTri t;
-    if (setup_triangle(s[0], s[k], s[k + 1], prim, key_id, width, height, sp.flip_winding, sp.sample_margin, &t, &degenerate)) {
+    StTriPlanes pl;
+    if (setup_triangle(s[0], s[k], s[k + 1], prim, key_id, width, height, sp.flip_winding, sp.sample_margin, &t, &pl,
+                       &degenerate)) {
       out[accepted] = t;
+      planes[accepted] = pl;
       work[accepted] = (uint)(((t.bbox[2] >> ST_TILE_SHIFT) - (t.bbox[0] >> ST_TILE_SHIFT) + 1) *
                               ((t.bbox[3] >> ST_TILE_SHIFT) - (t.bbox[1] >> ST_TILE_SHIFT) + 1));
       spans[accepted] = tile_span_words(t.bbox[0], t.bbox[1], t.bbox[2], t.bbox[3]);
@@ -442,15 +446,16 @@ __attribute__((always_inline)) inline void setup_block(__global const float4* ve
  * from the scene's positions by setup_vertices' transform (the same operations, so the same bits
  * as the vertex table's). */
 inline int prim_clipped(__global const float* positions, __constant const float* mvp, uint prim, uint key_id,
-                        int width, int height, StSetupParams sp, __global StSetupTri* out, __global uint* work,
-                        __global uint2* spans, volatile __global uint* stats, uint* flags) {
+                        int width, int height, StSetupParams sp, __global StSetupTri* out,
+                        __global StTriPlanes* planes, __global uint* work, __global uint2* spans,
+                        volatile __global uint* stats, uint* flags) {
   float4 clip[3];
   for (int k = 0; k < 3; ++k) {
     __global const float* p = positions + 9 * (size_t)key_id + 3 * k; /* in key-id order (DeviceScene) */
     XClip c = x_transform(mvp, (XF)p[0], (XF)p[1], (XF)p[2]);
     clip[k] = (float4)(X_LANE_F(c.x, 0), X_LANE_F(c.y, 0), X_LANE_F(c.z, 0), X_LANE_F(c.w, 0));
   }
-  return setup_source_triangle(clip, prim, key_id, width, height, sp, out, work, spans, stats, flags);
+  return setup_source_triangle(clip, prim, key_id, width, height, sp, out, planes, work, spans, stats, flags);
 }
 
 /* Whether primitives are triangles of the pass (not left out by sp's skip and keep ranges). */
@@ -500,7 +505,7 @@ __kernel void setup_count(__global const float4* verts, __global const uint4* co
     for (int i = 0; i < ST_ROW_W; ++i)
       if (X_LANE_I(b.slow, i))
         nn[i] = (uint)prim_clipped(positions, mvp, X_LANE_U(prims, i), key0 + (uint)i, width, height, sp, 0, 0, 0,
-                                   stats, &ff[i]);
+                                   0, stats, &ff[i]);
     n = X_VLOAD(0, nn);
     f = X_VLOAD(0, ff);
   }
@@ -524,19 +529,19 @@ __kernel void setup_count(__global const float4* verts, __global const uint4* co
   }
 }
 
-/* The setup records of a block's vector lanes: setup_triangle's arithmetic, vector for vector,
- * as the 32 words of StSetupTri, one vector a word (col[w] holds word w of every lane's record).
- * The edge constants are exact in double (products of 24-bit integers, and floor of a division
- * by 256), and split into the two 32-bit words of the record's long exactly: hi = ⌊K / 2^32⌋,
- * lo = K − hi·2^32 (a vector conversion to 64-bit ints needs AVX-512). */
+/* The setup records of a block's vector lanes and their barycentric planes: setup_triangle's
+ * arithmetic, vector for vector, as the 16 words of StSetupTri and the 9 of StTriPlanes, one
+ * vector a word (col[w] holds word w of every lane's record, pl[w] word w of its planes). */
 inline void x_plane(XF* out, const XF* f, XF x10, XF y10, XF x20, XF y20, XF D) {
   out[0] = f[0];
   out[1] = ((f[1] - f[0]) * y20 - (f[2] - f[0]) * y10) / D;
   out[2] = ((f[2] - f[0]) * x10 - (f[1] - f[0]) * x20) / D;
 }
 
-#define ST_RECORD_WORDS 32
-__attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prims, XU keys, XF* col, XI* work) {
+#define ST_RECORD_WORDS 16
+#define ST_PLANE_WORDS 9
+__attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prims, XU keys, XF* col, XF* pl,
+                                                    XI* work) {
   col[0] = X_AS_FLOAT((b->bx0 & 0xFFFF) | b->by0 << 16); /* bbox: 16-bit pairs, all below 8192 */
   col[1] = X_AS_FLOAT((b->bx1 & 0xFFFF) | b->by1 << 16);
   XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
@@ -547,25 +552,21 @@ __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prim
   col[3] = y0;
   x_plane(col + 4, b->z, x10, y10, x20, y20, D);
   col[7] = X_AS_FLOAT(keys << ST_FLAG_BITS | X_AS_UINT(b->flags));
-  col[8] = X_AS_FLOAT(b->centres);
-  col[9] = X_AS_FLOAT(prims);
-  x_plane(col + 10, b->iw, x10, y10, x20, y20, D);
-  x_plane(col + 13, b->uw, x10, y10, x20, y20, D);
+  XI biases = (XI)0;
   for (int e = 0; e < 3; ++e) {
-    int i = e;
     XI dx, dy, bias;
     x_edge(b, e, &dx, &dy, &bias);
-    XD c = X_CONV_DOUBLE(dy) * X_CONV_DOUBLE(128 - b->X[i]) - X_CONV_DOUBLE(dx) * X_CONV_DOUBLE(128 - b->Y[i]);
-    XD K = ST_FLOOR((c - X_CONV_DOUBLE(bias)) * (1.0 / 256.0));
-    XD hi = ST_FLOOR(K * (1.0 / 4294967296.0));
-    XI lo = X_CONV_INT((K - hi * 4294967296.0) - 2147483648.0) ^ (XI)0x80000000;
-    col[16 + 2 * e] = X_AS_FLOAT(lo);
-    col[16 + 2 * e + 1] = X_AS_FLOAT(X_CONV_INT(hi));
-    col[22 + e] = X_AS_FLOAT(dy);  /* A */
-    col[25 + e] = X_AS_FLOAT(-dx); /* B */
+    biases |= bias << (ST_EDGE_BIAS_SHIFT + e);
   }
-  x_plane(col + 28, b->vw, x10, y10, x20, y20, D);
-  col[31] = (XF)0.0f;
+  col[8] = X_AS_FLOAT(b->centres | biases);
+  col[9] = X_AS_FLOAT(prims);
+  for (int k = 0; k < 3; ++k) {
+    col[10 + k] = X_AS_FLOAT(b->X[k]);
+    col[13 + k] = X_AS_FLOAT(b->Y[k]);
+  }
+  x_plane(pl, b->iw, x10, y10, x20, y20, D);
+  x_plane(pl + 3, b->uw, x10, y10, x20, y20, D);
+  x_plane(pl + 6, b->vw, x10, y10, x20, y20, D);
   *work = ((b->bx1 >> ST_TILE_SHIFT) - (b->bx0 >> ST_TILE_SHIFT) + 1) *
           ((b->by1 >> ST_TILE_SHIFT) - (b->by0 >> ST_TILE_SHIFT) + 1);
 }
@@ -615,52 +616,60 @@ __attribute__((always_inline)) inline XI x_touch(const SetupBlock* b, int sample
 }
 
 /* Rows i = 0 … 7 of the 8 × 8 matrix whose columns are c0 … c7 (row i = (c0[i], …, c7[i])),
- * stored at row + 32 i where store[i]: three rounds of two-input shuffles, unrolled by hand so
+ * stored at row + stride·i where store[i]: three rounds of two-input shuffles, unrolled by hand so
  * that every vector stays in a register. */
 #define ST_UNPACK_LO(a, b) (float8)((a).s0, (b).s0, (a).s1, (b).s1, (a).s4, (b).s4, (a).s5, (b).s5)
 #define ST_UNPACK_HI(a, b) (float8)((a).s2, (b).s2, (a).s3, (b).s3, (a).s6, (b).s6, (a).s7, (b).s7)
 #define ST_PAIRS_LO(a, b) (float8)((a).s0, (a).s1, (b).s0, (b).s1, (a).s4, (a).s5, (b).s4, (b).s5)
 #define ST_PAIRS_HI(a, b) (float8)((a).s2, (a).s3, (b).s2, (b).s3, (a).s6, (a).s7, (b).s6, (b).s7)
 __attribute__((always_inline)) inline void store_rows8(float8 c0, float8 c1, float8 c2, float8 c3, float8 c4, float8 c5, float8 c6, float8 c7,
-                        const int* store, __global float* row) {
+                        const int* store, int stride, __global float* row) {
   float8 t0 = ST_UNPACK_LO(c0, c1), t1 = ST_UNPACK_HI(c0, c1), t2 = ST_UNPACK_LO(c2, c3), t3 = ST_UNPACK_HI(c2, c3);
   float8 t4 = ST_UNPACK_LO(c4, c5), t5 = ST_UNPACK_HI(c4, c5), t6 = ST_UNPACK_LO(c6, c7), t7 = ST_UNPACK_HI(c6, c7);
   float8 u0 = ST_PAIRS_LO(t0, t2), u1 = ST_PAIRS_HI(t0, t2), u2 = ST_PAIRS_LO(t1, t3), u3 = ST_PAIRS_HI(t1, t3);
   float8 u4 = ST_PAIRS_LO(t4, t6), u5 = ST_PAIRS_HI(t4, t6), u6 = ST_PAIRS_LO(t5, t7), u7 = ST_PAIRS_HI(t5, t7);
   if (store[0]) vstore8((float8)(u0.lo, u4.lo), 0, row);
-  if (store[1]) vstore8((float8)(u1.lo, u5.lo), 0, row + ST_RECORD_WORDS);
-  if (store[2]) vstore8((float8)(u2.lo, u6.lo), 0, row + 2 * ST_RECORD_WORDS);
-  if (store[3]) vstore8((float8)(u3.lo, u7.lo), 0, row + 3 * ST_RECORD_WORDS);
-  if (store[4]) vstore8((float8)(u0.hi, u4.hi), 0, row + 4 * ST_RECORD_WORDS);
-  if (store[5]) vstore8((float8)(u1.hi, u5.hi), 0, row + 5 * ST_RECORD_WORDS);
-  if (store[6]) vstore8((float8)(u2.hi, u6.hi), 0, row + 6 * ST_RECORD_WORDS);
-  if (store[7]) vstore8((float8)(u3.hi, u7.hi), 0, row + 7 * ST_RECORD_WORDS);
+  if (store[1]) vstore8((float8)(u1.lo, u5.lo), 0, row + 1 * stride);
+  if (store[2]) vstore8((float8)(u2.lo, u6.lo), 0, row + 2 * stride);
+  if (store[3]) vstore8((float8)(u3.lo, u7.lo), 0, row + 3 * stride);
+  if (store[4]) vstore8((float8)(u0.hi, u4.hi), 0, row + 4 * stride);
+  if (store[5]) vstore8((float8)(u1.hi, u5.hi), 0, row + 5 * stride);
+  if (store[6]) vstore8((float8)(u2.hi, u6.hi), 0, row + 6 * stride);
+  if (store[7]) vstore8((float8)(u3.hi, u7.hi), 0, row + 7 * stride);
 }
 
-/* Words g … g + 7 of the records of lanes 8h … 8h + 7 (store_rows8), each stored where st[lane]. */
-__attribute__((always_inline)) inline void x_store_words8(const XF* col, int h, int g, const int* st,
+/* Words g … g + 7 of the records (`stride` words each) of lanes 8h … 8h + 7 (store_rows8), each
+ * stored where st[lane]. */
+__attribute__((always_inline)) inline void x_store_words8(const XF* col, int h, int g, const int* st, int stride,
                                                           __global float* base) {
   store_rows8(X_HALF8(col[g], h), X_HALF8(col[g + 1], h), X_HALF8(col[g + 2], h), X_HALF8(col[g + 3], h),
               X_HALF8(col[g + 4], h), X_HALF8(col[g + 5], h), X_HALF8(col[g + 6], h), X_HALF8(col[g + 7], h),
-              st + 8 * h, base + ST_RECORD_WORDS * 8 * h + g);
+              st + 8 * h, stride, base + stride * 8 * h + g);
 }
 
-/* The records of the lanes where `store` is set, lane i's at base + 32 i: the columns transposed
- * eight words at a time and stored as rows (a record is 128 bytes; word by word, a lane's record
- * would take 32 scalar stores). A block whose every lane is stored (nearly all of them) has its
- * own copy of the loop, with constant tests: with run-time tests between its shuffles and stores,
- * setup_emit took 7–12% more samples (16 bunnies, the bunny). */
-__attribute__((always_inline)) inline void x_store_records(const XF* col, XI store, __global float* base) {
+/* The records (`words` words each) of the lanes where `store` is set, lane i's at base + words·i:
+ * the columns transposed eight words at a time and stored as rows (word by word, a lane's record
+ * would take a scalar store a word); the words past the last whole eight (the planes' ninth) one
+ * by one. A block whose every lane is stored (nearly all of them) has its own copy of the loop,
+ * with constant tests: with run-time tests between its shuffles and stores, setup_emit took 7–12%
+ * more samples (16 bunnies, the bunny). */
+__attribute__((always_inline)) inline void x_store_records(const XF* col, int words, XI store, __global float* base) {
+  const int whole = words & ~7;
   if (X_(all_lanes)(store)) {
     const int every[16] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
     for (int h = 0; h < ST_ROW_W / 8; ++h)
-      for (int g = 0; g < ST_RECORD_WORDS; g += 8) x_store_words8(col, h, g, every, base);
+      for (int g = 0; g < whole; g += 8) x_store_words8(col, h, g, every, words, base);
+    for (int g = whole; g < words; ++g)
+      for (int i = 0; i < ST_ROW_W; ++i) base[words * i + g] = X_LANE_F(col[g], i);
     return;
   }
   int st[ST_ROW_W];
   X_VSTORE(store, 0, st);
   for (int h = 0; h < ST_ROW_W / 8; ++h)
-    for (int g = 0; g < ST_RECORD_WORDS; g += 8) x_store_words8(col, h, g, st, base);
+    for (int g = 0; g < whole; g += 8) x_store_words8(col, h, g, st, words, base);
+  for (int g = whole; g < words; ++g)
+    for (int i = 0; i < ST_ROW_W; ++i)
+      if (st[i]) base[words * i + g] = X_LANE_F(col[g], i);
 }
 
 /* record_key[r] for every record r: the key id whose first record r is, ST_NONE for the further
@@ -694,8 +703,8 @@ __kernel void setup_record_keys(__global const uint* offsets, uint triangles, __
 __kernel void setup_emit(__global const float4* verts, __global const uint4* corners,
                          __global const float* positions, uint records, __constant const float* mvp, int width,
                          int height, StSetupParams sp, __global const uint* record_key, __global const uint* offsets,
-                         __global StSetupTri* out, __global uint* work, __global uint2* spans, uint work_cap,
-                         __global uchar* touch) {
+                         __global StSetupTri* out, __global StTriPlanes* planes, __global uint* work,
+                         __global uint2* spans, uint work_cap, __global uchar* touch) {
   uint r0 = get_global_id(0) * ST_ROW_W;
   if (r0 >= records) return;
   uint key[ST_ROW_W], p[ST_ROW_W], at[3][ST_ROW_W];
@@ -709,11 +718,12 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
   SetupBlock b;
   XI valid = X_VLOAD(0, v);
   setup_block(verts, at, valid, width, height, sp, &b);
-  XF col[ST_RECORD_WORDS];
+  XF col[ST_RECORD_WORDS], pl[ST_PLANE_WORDS];
   XI w;
-  x_record(&b, X_VLOAD(0, p), X_VLOAD(0, key), col, &w);
+  x_record(&b, X_VLOAD(0, p), X_VLOAD(0, key), col, pl, &w);
   XI fast = valid & ~b.slow;
-  x_store_records(col, fast, (__global float*)(out + r0));
+  x_store_records(col, ST_RECORD_WORDS, fast, (__global float*)(out + r0));
+  x_store_records(pl, ST_PLANE_WORDS, fast, (__global float*)(planes + r0));
   const XI bits = x_touch(&b, sp.sample_margin > 0);
   XU sx = X_AS_UINT(b.bx0 >> ST_TILE_SHIFT) | X_AS_UINT(b.bx1 >> ST_TILE_SHIFT) << 16; /* tile_span_words */
   XU sy = X_AS_UINT(b.by0 >> ST_TILE_SHIFT) | X_AS_UINT(b.by1 >> ST_TILE_SHIFT) << 16;
@@ -727,8 +737,8 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
     if (!v[i]) continue;
     if (X_LANE_I(b.slow, i)) {
       uint first = offsets[key[i]], n = offsets[key[i] + 1] - first, flags;
-      prim_clipped(positions, mvp, p[i], key[i], width, height, sp, out + first, work + first, spans + first, 0,
-                   &flags);
+      prim_clipped(positions, mvp, p[i], key[i], width, height, sp, out + first, planes + first, work + first,
+                   spans + first, 0, &flags);
       for (uint k = first; k < first + n; ++k) {
         work[k] = min(work[k], work_cap);
         touch[k] = ST_TOUCH_WALK; /* bin_count tests the clipped records */

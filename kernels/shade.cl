@@ -14,6 +14,8 @@
 #include "texture.h"
 
 typedef struct {
+  __global const StSetupTri* tris;   /* the setup records, and their barycentric planes (same index) */
+  __global const StTriPlanes* planes;
   __global const float* positions;   /* 9 floats per key id (DeviceScene: in key-id order) */
   __global const float* normals;     /* 9 floats per key id */
   __global const uint* key_material; /* per key id (setup records carry it): its material */
@@ -28,6 +30,11 @@ typedef struct {
   __global const uint* texels;       /* every texture's levels (shared.h) */
   StShadeParams params;
 } ShadeInputs;
+
+/* Setup record t's barycentric planes. */
+inline __global const StTriPlanes* tri_planes(const ShadeInputs* in, __global const StSetupTri* t) {
+  return in->planes + (t - in->tris);
+}
 
 /* the row functions at 16 lanes (every per-tile kernel) and 8 (raster_exact on 256-bit units) */
 #define RW 16

@@ -173,17 +173,18 @@ inline R_(Vec) R_(attribute)(__global const float* a, uint key, RF u, RF v) {
 
 /* Perspective-correct source barycentrics at the pixel centres (px[lane], py[lane])
  * (docs/rasterization.md §5), and the 1/w they were divided by. */
-inline void R_(source_uvw)(__global const StSetupTri* t, RF px, RF py, RF* u, RF* v, RF* iw) {
+inline void R_(source_uvw)(__global const StSetupTri* t, __global const StTriPlanes* p, RF px, RF py, RF* u, RF* v,
+                           RF* iw) {
   RF dx = px - t->ox;
   RF dy = py - t->oy;
-  *iw = (t->w0 + t->wx * dx) + t->wy * dy;
-  *u = ((t->u0 + t->ux * dx) + t->uy * dy) / *iw;
-  *v = ((t->v0 + t->vx * dx) + t->vy * dy) / *iw;
+  *iw = (p->w0 + p->wx * dx) + p->wy * dy;
+  *u = ((p->u0 + p->ux * dx) + p->uy * dy) / *iw;
+  *v = ((p->v0 + p->vx * dx) + p->vy * dy) / *iw;
 }
 
-inline void R_(source_uv)(__global const StSetupTri* t, RF px, RF py, RF* u, RF* v) {
+inline void R_(source_uv)(__global const StSetupTri* t, __global const StTriPlanes* p, RF px, RF py, RF* u, RF* v) {
   RF iw;
-  R_(source_uvw)(t, px, py, u, v, &iw);
+  R_(source_uvw)(t, p, px, py, u, v, &iw);
 }
 
 /* Texture `texture`'s straight linear RGBA at the pixel centres (px[lane], py[lane]) of triangle
@@ -192,9 +193,10 @@ inline void R_(source_uv)(__global const StSetupTri* t, RF px, RF py, RF* u, RF*
  * trilinear sample in vector lanes (its texel loads are one per lane). */
 inline R_(Rgba) R_(texel_points)(__global const StSetupTri* t, uint texture, RF px, RF py, const ShadeInputs* in) {
   RF u, v, iw;
-  R_(source_uvw)(t, px, py, &u, &v, &iw);
-  RF dudx = (t->ux - u * t->wx) / iw, dudy = (t->uy - u * t->wy) / iw;
-  RF dvdx = (t->vx - v * t->wx) / iw, dvdy = (t->vy - v * t->wy) / iw;
+  __global const StTriPlanes* p = tri_planes(in, t);
+  R_(source_uvw)(t, p, px, py, &u, &v, &iw);
+  RF dudx = (p->ux - u * p->wx) / iw, dudy = (p->uy - u * p->wy) / iw;
+  RF dvdx = (p->vx - v * p->wx) / iw, dvdy = (p->vy - v * p->wy) / iw;
   __global const float* q = in->uvs + 6 * (size_t)key_id_of(t);
   float s1 = q[2] - q[0], s2 = q[4] - q[0], t1 = q[3] - q[1], t2 = q[5] - q[1];
   RF s = (q[0] + u * s1) + v * s2, tt = (q[1] + u * t1) + v * t2;
@@ -223,8 +225,9 @@ inline R_(Rgba) R_(base_points)(__global const StSetupTri* t, const StMaterial* 
 }
 
 /* The same along one row (py for every lane). */
-inline void R_(source_uv_row)(__global const StSetupTri* t, RF px, float py, RF* u, RF* v) {
-  R_(source_uv)(t, px, (RF)py, u, v);
+inline void R_(source_uv_row)(__global const StSetupTri* t, __global const StTriPlanes* p, RF px, float py, RF* u,
+                              RF* v) {
+  R_(source_uv)(t, p, px, (RF)py, u, v);
 }
 
 /* A mirror's fragments in a view that renders its reflection R (premultiplied, over the
@@ -377,7 +380,7 @@ inline R_(Rgba) R_(shade_points)(__global const StSetupTri* t, RF px, RF py, con
   if (m.model != ST_MODEL_PHONG) return out;
   const RF br = out.r, bg = out.g, bb = out.b;
   RF u, v;
-  R_(source_uv)(t, px, py, &u, &v);
+  R_(source_uv)(t, tri_planes(in, t), px, py, &u, &v);
   R_(Vec) P = R_(attribute)(in->positions, key_id_of(t), u, v);
   R_(Vec) N = R_(normalize)(R_(attribute)(in->normals, key_id_of(t), u, v));
   if (flags_of(t) & ST_FLAG_BACK_FACING) {

@@ -49,30 +49,36 @@ typedef uint64_t st_u64;
 /* Key ids are below 2^31: they share a 32-bit word with the flag bit. */
 #define ST_MAX_KEY_IDS 0x80000000u
 
-/* One accepted triangle after clipping, snapping and orientation (128 bytes, two 64-byte cache
- * lines). The first line holds all that a small record's walk reads (tile.cl small_record: the
- * box, its covered centres, the depth plane and the key id), so a mesh of sub-pixel triangles
- * costs a walk one line a bin entry; the edges, which every other record's cover needs, are
- * the second. */
+/* One accepted triangle after clipping, snapping and orientation, as the rasterizer sees it:
+ * 64 bytes, one cache line, all that a tile walk reads (the box, the edges, the depth plane, the
+ * key id): a bin entry costs the walk one line. The edges are kept as the snapped vertices they
+ * run between (common.cl record_edge: E(i, j) = A·i + B·j + K, exact in 64 bits, computed where a
+ * walk needs it), not as the three 64-bit constants and six steps they give (48 bytes). What only
+ * shading reads, the barycentric planes, is StTriPlanes, in an array of its own. */
 #define ST_CENTRES_KNOWN 16u /* StSetupTri::centres: bits 0 … 3 hold the box's covered centres */
+#define ST_EDGE_BIAS_SHIFT 5 /* StSetupTri::centres bit 5 + e: edge e's top-left bias (1 unless a top or left edge) */
 typedef struct {
   st_i16 bbox[4];        /* min x, min y, max x, max y: inclusive pixels, clamped to the image */
-  float ox, oy;          /* vertex 0 in pixels: the planes' origin */
+  float ox, oy;          /* vertex 0 in pixels (X[0] / 256, Y[0] / 256): the planes' origin */
   float z0, zx, zy;      /* window depth plane */
   st_u32 id_flags;       /* key id << ST_FLAG_BITS | ST_FLAG_*: the key id is the id of the depth
                             key (the source triangle's canonical rank, docs/rasterization.md §6) */
   st_u32 centres;        /* a box of at most 2 × 2 pixels: ST_CENTRES_KNOWN | the pixel centres
                             the triangle covers (bit dj·2 + di for pixel bbox[0] + di,
-                            bbox[1] + dj), by the edge test below; else 0 (the walk tests them) */
+                            bbox[1] + dj), by the edge test; else those bits 0 (the walk tests
+                            them); and every record: the edges' biases (ST_EDGE_BIAS_SHIFT) */
   st_u32 prim;           /* source triangle: its index into positions, normals, uvs, ... */
-  float w0, wx, wy;      /* 1/w plane */
-  float u0, ux, uy;      /* u/w plane (source-triangle barycentric) */
-  st_i64 K[3];           /* edge constants at pixel (0, 0): covered iff A*i + B*j + K >= 0 */
-  st_i32 A[3];           /* per-pixel step in x (dy) */
-  st_i32 B[3];           /* per-pixel step in y (-dx) */
-  float v0, vx, vy;      /* v/w plane */
-  st_u32 unused;         /* 0 */
+  st_i32 X[3], Y[3];     /* the snapped vertices, 8 sub-pixel bits, in the order that makes the
+                            doubled area negative (edge e runs from vertex e to e + 1) */
 } StSetupTri;
+
+/* The barycentric planes of setup record r (the same index in their own array): what shading
+ * reads, perspective-correct (docs/rasterization.md §5), relative to (ox, oy). */
+typedef struct {
+  float w0, wx, wy; /* 1/w */
+  float u0, ux, uy; /* u/w (source-triangle barycentric) */
+  float v0, vx, vy; /* v/w */
+} StTriPlanes;
 
 /* One step of the bsp method's fragment classification (host/bsp_tree.hpp, BspDecision): a
  * source triangle's part straddling a BSP node's plane. The fragment goes to the near side iff
@@ -190,7 +196,7 @@ typedef struct {
 #define ST_KBUFFER_MAX 8
 
 /* The arguments SHADE_INPUT_ARGS (tile.cl) stands for, after a per-tile kernel's first six. */
-#define ST_SHADE_ARG_COUNT 13
+#define ST_SHADE_ARG_COUNT 14
 
 /* Per-tile statistics written by the raster kernels (ST_TILE_STATS uints a tile). */
 #define ST_TS_FRAGMENTS 0  /* covered (pixel, triangle) pairs */

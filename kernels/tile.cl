@@ -25,17 +25,13 @@ typedef struct {
   int j0, j1;
 } TileCover;
 
-/* Per edge: (F − bias) − 256·K, the remainder of the edge's value at pixel (0, 0) in sub-pixels
- * that K's floor dropped (setup.cl), in [0, 256). The vertices come back from the record: vertex 0
- * is (ox, oy)·256, exact in float, and edge e goes from vertex e by (dx, dy) = (−B, A). */
+/* Per edge: (F − bias) − 256·E(0, 0), the remainder of the edge's value at pixel (0, 0) in
+ * sub-pixels that the floor of record_edge_at dropped, in [0, 256). */
 inline void edge_remainders(__global const StSetupTri* t, int* rem) {
-  long X = (long)(t->ox * 256.0f), Y = (long)(t->oy * 256.0f);
   for (int e = 0; e < 3; ++e) {
-    long dy = t->A[e], dx = -(long)t->B[e];
-    long bias = (dy > 0 || (dy == 0 && dx < 0)) ? 0 : 1;
-    rem[e] = (int)((dy * (128 - X) - dx * (128 - Y) - bias) - 256 * t->K[e]);
-    X += dx;
-    Y += dy;
+    long A, B;
+    record_edge_steps(t, e, &A, &B);
+    rem[e] = (int)((A * (128 - (long)t->X[e]) + B * (128 - (long)t->Y[e]) - record_edge_bias(t, e)) & 255);
   }
 }
 
@@ -63,9 +59,10 @@ __attribute__((always_inline)) inline int tile_cover_at(__global const StSetupTr
   long rows = c->j1 - c->j0;
   int rem[3] = {0, 0, 0};
   if (sx | sy) edge_remainders(t, rem);
-  for (int e = 0; e < 3; ++e) {
-    long A = t->A[e], B = t->B[e];
-    long k = t->K[e] + A * tx0 + B * (ty0 + c->j0) + ((sx | sy) ? edge_sample_step(A, B, rem[e], sx, sy) : 0);
+  _Pragma("unroll") for (int e = 0; e < 3; ++e) {
+    long A, B;
+    record_edge_steps(t, e, &A, &B);
+    long k = record_edge_at(t, e, A, B, tx0, ty0 + c->j0) + ((sx | sy) ? edge_sample_step(A, B, rem[e], sx, sy) : 0);
     long slack = all_samples ? ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1 : 0;
     long kmin = k + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows - slack;
     long kmax = k + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows + slack;
@@ -163,12 +160,12 @@ inline void write_coverage_stats(const int16* cnt, __global uint* out) {
 }
 
 #define SHADE_INPUT_ARGS                                                                        \
-  __global const float *positions, __global const float *normals, __global const uint *key_material, \
+  __global const StTriPlanes *planes, __global const float *positions, __global const float *normals, __global const uint *key_material, \
       __global const StMaterial *materials, __global const StLight *lights, __global const float *env_texels, \
       __global const uint *key_mirror, __global const float *mirror_weight, __global const float4 *mirror_images, \
       __global const float *uvs, __global const StTexture *textures, __global const uint *texels, StShadeParams params
 #define SHADE_INPUTS_INIT                                                                                   \
-  {positions, normals,  key_material, materials,     lights,   env_texels, key_mirror, mirror_weight, mirror_images, \
+  {tris, planes, positions, normals,  key_material, materials,     lights,   env_texels, key_mirror, mirror_weight, mirror_images, \
    uvs,       textures, texels,       params}
 
 /* Shades one tile row whose lanes won triangles `ids` (setup indices; ST_NONE keeps `c`):
@@ -236,16 +233,12 @@ inline Rgba16 filter_winners(__global const StSetupTri* tris, uint16 ids, const 
  *       ...
  *     }
  */
-/* Both cache lines of the record that bin entry b + 8 names, if the tile has it: a tile's records
+/* The record (one cache line) that bin entry b + 8 names, if the tile has it: a tile's records
  * are scattered over the frame's (setup order is key order, not screen order), each one read
  * first at an edge test that waits for it; fetched eight entries ahead, the misses overlap
  * (bunny, raster.exact 14.3 -> 12.1 ms). */
 inline void prefetch_record_ahead(__global const StSetupTri* tris, __global const uint* bins, uint b, uint end) {
-  if (b + 8 < end) {
-    __global const char* r = (__global const char*)(tris + bins[b + 8]);
-    __builtin_prefetch(r);
-    __builtin_prefetch(r + 64);
-  }
+  if (b + 8 < end) __builtin_prefetch((__global const char*)(tris + bins[b + 8]));
 }
 
 typedef struct {
@@ -297,9 +290,9 @@ inline BinWalk bin_walk_sample(__global const StSetupTri* tris, __global const u
 
 /* A record whose bounding box is at most 2 × 2 pixels, all in the tile (most of a dense mesh's,
  * far away): its box (i0, j0 within the tile, w × h), which of its pixel centres are covered
- * (bit dj·2 + di) and the depths there, with tile_cover_at's and cover_row's test (K + A·x + B·y
- * ≥ 0 for every edge, exact in 64 bits; or setup's result of it, StSetupTri::centres, where setup
- * made it: then the walk waits for the record's first cache line alone) and depth_columns_at's
+ * (bit dj·2 + di) and the depths there, with tile_cover_at's and cover_row's test
+ * (record_edge_at ≥ 0 for every edge, exact in 64 bits; or setup's result of it,
+ * StSetupTri::centres, where setup made it: then no edge is computed) and depth_columns_at's
  * and depth_row_at's operations: the row path's fragments at a fraction of its work (no 16-lane
  * rows for a pixel or two). Only for the centres (a sample's walk takes the row path). Returns 0
  * for any other record. */
@@ -319,16 +312,19 @@ __attribute__((always_inline)) inline int small_record(__global const StSetupTri
   if (r->w > 2 || r->h > 2 || (uint)r->i0 > ST_TILE - r->w || (uint)r->j0 > ST_TILE - r->h) return 0;
   const uint centres = t->centres;
   if (centres & ST_CENTRES_KNOWN) {
-    r->covered = centres & 15u; /* setup's test, from the record's first line alone */
+    r->covered = centres & 15u; /* setup's test */
   } else {
     /* each edge at the box's first pixel, then stepped by A across and B down: the same integers */
-    long v[3];
-    for (int e = 0; e < 3; ++e) v[e] = t->K[e] + (long)t->A[e] * box.x + (long)t->B[e] * box.y;
+    long v[3], A[3], B[3];
+    for (int e = 0; e < 3; ++e) {
+      record_edge_steps(t, e, &A[e], &B[e]);
+      v[e] = record_edge_at(t, e, A[e], B[e], box.x, box.y);
+    }
     r->covered = 0;
     for (int dj = 0; dj < r->h; ++dj)
       for (int di = 0; di < r->w; ++di) {
         int in = 1;
-        for (int e = 0; e < 3; ++e) in &= v[e] + (long)t->A[e] * di + (long)t->B[e] * dj >= 0;
+        for (int e = 0; e < 3; ++e) in &= v[e] + A[e] * di + B[e] * dj >= 0;
         r->covered |= (uint)in << (dj * 2 + di);
       }
   }

@@ -13,6 +13,7 @@ typedef struct {
   __global const uchar* eye_front;         /* per node: the eye on its front side, this view */
   __global const uint* key_ids;            /* per scene triangle */
   __global const uint* setup_offsets;      /* per key id: its first setup record (setup.cl) */
+  __global const StTriPlanes* planes;      /* the setup records' barycentric planes */
 } BspTree;
 
 /* The lanes of tile row y (pixels tx0 + lane) that setup record r covers: its bounding box and
@@ -22,8 +23,9 @@ inline int16 cover_lanes(__global const StSetupTri* r, int tx0, int y) {
   int16 x = (int16)tx0 + LANES16;
   int16 m = (x >= (int16)r->bbox[0]) & (x <= (int16)r->bbox[2]);
   for (int e = 0; e < 3 && any_lane(m); ++e) {
-    long A = r->A[e];
-    long k = r->K[e] + A * tx0 + (long)r->B[e] * y;
+    long A, B;
+    record_edge_steps(r, e, &A, &B);
+    long k = record_edge_at(r, e, A, B, tx0, y);
     if (k + max(A, 0L) * (ST_TILE - 1) < 0) return (int16)0;
     if (k + min(A, 0L) * (ST_TILE - 1) >= 0) continue;
     m &= ((int16)(int)k + (int)A * LANES16) >= 0; /* within 15·|A| of zero: fits */
@@ -89,7 +91,7 @@ inline uint16 bsp_row_pieces(uint root, int16 lanes, float16 z, const BspTree* b
       int16 front;
       if (!any) {
         float16 px = convert_float16((int16)tx0 + LANES16) + 0.5f, u, v;
-        source_uv_row16(t, px, (float)y + 0.5f, &u, &v);
+        source_uv_row16(t, bsp->planes + (t - tris), px, (float)y + 0.5f, &u, &v);
         front = isgreater((d->d0 + d->du * u) + d->dv * v, 0.0f);
       } else {
         int16 rest = ~have;
