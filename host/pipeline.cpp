@@ -134,8 +134,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   k = rt_.kernel("setup_emit");
   const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
   set_args(k, verts, scene_.corners(), scene_.positions(), g.setup_triangles, mvp, width, height, sp, record_key,
-           offsets, tris, planes, work, spans, work_cap, touch, scene_.key_materials(), scene_.materials(),
-           cl_uint(every_plane_ ? 1 : 0));
+           offsets, tris, planes, work, spans, work_cap, touch);
   rt_.launch("setup.emit", k, (size_t(total) + row_width - 1) / row_width, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");

@@ -69,9 +69,6 @@ class Pipeline {
     size_t pixels() const { return size_t(width) * size_t(height); }
   };
   Geometry setup_and_bin(const glm::mat4& view_projection, int width, int height, const StSetupParams& sp = {});
-  // Whether setup writes every record's barycentric planes (StTriPlanes), or (the default) only
-  // those of records whose material is lit or textured: the only ones shading reads.
-  void set_every_plane(bool every) { every_plane_ = every; }
   // The last setup_and_bin's output: the setup records (StSetupTri, key-id order; their planes,
   // StTriPlanes, in the shading arguments), each tile's
   // bin entries (setup indices) and each tile's first entry (tiles + 1).
@@ -220,7 +217,6 @@ class Pipeline {
   ViewState view_;
   glm::mat4 frame_mvp_{1.0f};
   uint32_t frame_counters_[ST_STAT_COUNT] = {};
-  bool every_plane_ = false;
   cl::Buffer no_mirror_weight_, no_mirror_images_;
   // setup and binning
   DeviceBuffer mvp_{"view-projection"}, setup_vertices_{"setup vertices"}, setup_stats_{"setup counters"}, setup_counts_{"setup counts"},

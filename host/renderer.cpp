@@ -180,7 +180,6 @@ Frame Renderer::render(const RenderOptions& options) {
   detail::DeviceScene& ds = p.device_scene();
   detail::RenderingMethod& renderer = methods_->get(options.method);
   const bool bsp_built = renderer.prepare(p);  // one-time work (the BSP tree) outside the frame time
-  p.set_every_plane(renderer.reads_every_plane());
   rt.use_tint(ds.tinted());   // the tint variant only for a scene that has a tinted material
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
   const Environment& env = p.scene().environment;

@@ -704,9 +704,7 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
                          __global const float* positions, uint records, __constant const float* mvp, int width,
                          int height, StSetupParams sp, __global const uint* record_key, __global const uint* offsets,
                          __global StSetupTri* out, __global StTriPlanes* planes, __global uint* work,
-                         __global uint2* spans, uint work_cap, __global uchar* touch,
-                         __global const uint* key_material, __global const StMaterial* materials,
-                         uint every_plane) {
+                         __global uint2* spans, uint work_cap, __global uchar* touch) {
   uint r0 = get_global_id(0) * ST_ROW_W;
   if (r0 >= records) return;
   uint key[ST_ROW_W], p[ST_ROW_W], at[3][ST_ROW_W];
@@ -725,18 +723,7 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
   x_record(&b, X_VLOAD(0, p), X_VLOAD(0, key), col, pl, &w);
   XI fast = valid & ~b.slow;
   x_store_records(col, ST_RECORD_WORDS, fast, (__global float*)(out + r0));
-  /* the planes only where shading reads them (a lit or a textured material: shade_row.inc.cl
-   * source_uvw's callers), unless the pass reads every record's (bsp) */
-  XI shaded = (XI)-1;
-  if (!every_plane) {
-    int sh[ST_ROW_W];
-    for (int i = 0; i < ST_ROW_W; ++i) {
-      const StMaterial m = materials[key_material[key[i]]];
-      sh[i] = m.model == ST_MODEL_PHONG || m.texture != ST_NONE ? -1 : 0;
-    }
-    shaded = X_VLOAD(0, sh);
-  }
-  x_store_records(pl, ST_PLANE_WORDS, fast & shaded, (__global float*)(planes + r0));
+  x_store_records(pl, ST_PLANE_WORDS, fast, (__global float*)(planes + r0));
   const XI bits = x_touch(&b, sp.sample_margin > 0);
   XU sx = X_AS_UINT(b.bx0 >> ST_TILE_SHIFT) | X_AS_UINT(b.bx1 >> ST_TILE_SHIFT) << 16; /* tile_span_words */
   XU sy = X_AS_UINT(b.by0 >> ST_TILE_SHIFT) | X_AS_UINT(b.by1 >> ST_TILE_SHIFT) << 16;

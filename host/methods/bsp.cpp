@@ -41,7 +41,6 @@ class Bsp final : public RenderingMethod {
     return true;
   }
 
-  bool reads_every_plane() const override { return true; }  // methods/bsp.cl: a straddling fragment's side
   void geometry_changed() override { tree_.reset(); }  // the tree's planes are the triangles'
 
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {

@@ -28,10 +28,6 @@ class RenderingMethod {
   // Whether render() takes a multisample view (Pipeline::Sampling::multisample) in one pass;
   // the others are run once per sample position.
   virtual bool multisample() const { return false; }
-  // Whether the method reads the barycentric planes of every setup record (bsp: its fragments'
-  // plane tests); the others read them only where shading does (lit or textured materials), and
-  // setup writes only those (Pipeline::set_every_plane).
-  virtual bool reads_every_plane() const { return false; }
 };
 
 // What the registry knows of a method before making one.
