@@ -49,15 +49,18 @@ inline void record_edge_steps(__global const StSetupTri* t, int e, long* A, long
 
 /* Edge e's top-left bias: 0 on a top or left edge (dy > 0, or dy = 0 and dx < 0), else 1 (setup
  * keeps it in StSetupTri::centres). */
-inline long record_edge_bias(__global const StSetupTri* t, int e) { return (t->centres >> (ST_EDGE_BIAS_SHIFT + e)) & 1u; }
+inline long record_edge_bias(__global const StSetupTri* t, int e) {
+  return (t->centres >> (ST_EDGE_BIAS_SHIFT + e)) & 1u;
+}
 
 /* The edge function of edge e (steps A, B: record_edge_steps) at pixel (i, j):
  * E = ⌊(dy·(256 i + 128 − X_e) − dx·(256 j + 128 − Y_e) − bias) / 256⌋, with the top-left rule's
- * bias (record_edge_bias); the centre of (i, j) is covered iff E ≥ 0 for every edge. E(i, j) = E(0, 0) + A·i + B·j exactly (the steps are whole multiples of 256 inside the
- * floor). Exact in 64 bits: vertices within the guard band (|X|, |Y| < 2^23) and pixels below
- * 2^13 keep every product below 2^48. */
+ * bias (record_edge_bias); the centre of (i, j) is covered iff E ≥ 0 for every edge, and
+ * E(i, j) = E(0, 0) + A·i + B·j exactly (the steps are whole multiples of 256 inside the floor).
+ * Exact in 64 bits: vertices within the guard band (|X|, |Y| < 2^23) and pixels below 2^13 keep
+ * every product below 2^48. The shift is arithmetic: a floor. */
 inline long record_edge_at(__global const StSetupTri* t, int e, long A, long B, long i, long j) {
-  return (A * (256 * i + 128 - t->X[e]) + B * (256 * j + 128 - t->Y[e]) - record_edge_bias(t, e)) >> 8; /* floor */
+  return (A * (256 * i + 128 - t->X[e]) + B * (256 * j + 128 - t->Y[e]) - record_edge_bias(t, e)) >> 8;
 }
 
 /* Window depth clamped to [0, 1], NaN to 0, so its bits order like its value. */
