@@ -53,14 +53,19 @@ inline long record_edge_bias(__global const StSetupTri* t, int e) {
   return (t->centres >> (ST_EDGE_BIAS_SHIFT + e)) & 1u;
 }
 
-/* The edge function of edge e (steps A, B: record_edge_steps) at pixel (i, j):
- * E = ⌊(dy·(256 i + 128 − X_e) − dx·(256 j + 128 − Y_e) − bias) / 256⌋, with the top-left rule's
- * bias (record_edge_bias); the centre of (i, j) is covered iff E ≥ 0 for every edge, and
- * E(i, j) = E(0, 0) + A·i + B·j exactly (the steps are whole multiples of 256 inside the floor).
- * Exact in 64 bits: vertices within the guard band (|X|, |Y| < 2^23) and pixels below 2^13 keep
- * every product below 2^48. The shift is arithmetic: a floor. */
+/* Edge e's value in sub-pixels at the centre of pixel (i, j), less its bias (steps A, B:
+ * record_edge_steps): F − bias = dy·(256 i + 128 − X_e) − dx·(256 j + 128 − Y_e) − bias, with the
+ * top-left rule's bias (record_edge_bias). Exact in 64 bits: vertices within the guard band
+ * (|X|, |Y| < 2^23) and pixels below 2^13 keep every product below 2^48. */
+inline long record_edge_subpixels(__global const StSetupTri* t, int e, long A, long B, long i, long j) {
+  return A * (256 * i + 128 - t->X[e]) + B * (256 * j + 128 - t->Y[e]) - record_edge_bias(t, e);
+}
+
+/* The edge function of edge e at pixel (i, j): E = ⌊(F − bias) / 256⌋ (record_edge_subpixels; the
+ * shift is arithmetic, a floor). The centre of (i, j) is covered iff E ≥ 0 for every edge, and
+ * E(i, j) = E(0, 0) + A·i + B·j exactly (the steps are whole multiples of 256 inside the floor). */
 inline long record_edge_at(__global const StSetupTri* t, int e, long A, long B, long i, long j) {
-  return (A * (256 * i + 128 - t->X[e]) + B * (256 * j + 128 - t->Y[e]) - record_edge_bias(t, e)) >> 8;
+  return record_edge_subpixels(t, e, A, B, i, j) >> 8;
 }
 
 /* Window depth clamped to [0, 1], NaN to 0, so its bits order like its value. */

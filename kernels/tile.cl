@@ -31,7 +31,7 @@ inline void edge_remainders(__global const StSetupTri* t, int* rem) {
   for (int e = 0; e < 3; ++e) {
     long A, B;
     record_edge_steps(t, e, &A, &B);
-    rem[e] = (int)((A * (128 - (long)t->X[e]) + B * (128 - (long)t->Y[e]) - record_edge_bias(t, e)) & 255);
+    rem[e] = (int)(record_edge_subpixels(t, e, A, B, 0, 0) & 255);
   }
 }
 
@@ -159,14 +159,15 @@ inline void write_coverage_stats(const int16* cnt, __global uint* out) {
   out[ST_TS_COVERED] = c;
 }
 
-#define SHADE_INPUT_ARGS                                                                        \
-  __global const StTriPlanes *planes, __global const float *positions, __global const float *normals, __global const uint *key_material, \
-      __global const StMaterial *materials, __global const StLight *lights, __global const float *env_texels, \
-      __global const uint *key_mirror, __global const float *mirror_weight, __global const float4 *mirror_images, \
-      __global const float *uvs, __global const StTexture *textures, __global const uint *texels, StShadeParams params
-#define SHADE_INPUTS_INIT                                                                                   \
-  {tris, planes, positions, normals,  key_material, materials,     lights,   env_texels, key_mirror, mirror_weight, mirror_images, \
-   uvs,       textures, texels,       params}
+#define SHADE_INPUT_ARGS                                                                                     \
+  __global const StTriPlanes *planes, __global const float *positions, __global const float *normals,         \
+      __global const uint *key_material, __global const StMaterial *materials, __global const StLight *lights, \
+      __global const float *env_texels, __global const uint *key_mirror, __global const float *mirror_weight,  \
+      __global const float4 *mirror_images, __global const float *uvs, __global const StTexture *textures,      \
+      __global const uint *texels, StShadeParams params
+#define SHADE_INPUTS_INIT                                                                               \
+  {tris, planes, positions, normals, key_material, materials, lights, env_texels, key_mirror, mirror_weight, \
+   mirror_images, uvs, textures, texels, params}
 
 /* Shades one tile row whose lanes won triangles `ids` (setup indices; ST_NONE keeps `c`):
  * each distinct triangle of the row is shaded once for all 16 lanes. Straight RGBA; `key`
