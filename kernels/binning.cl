@@ -14,21 +14,6 @@
  * order (setup.cl). */
 #include "common.cl"
 
-/* Is any pixel centre of the tile's part of the bounding box inside all three edges?
- * (Exact 64-bit test at the box corners that maximise each edge function.) With `samples` (a
- * multisample view), any sample position up to 8/16 pixel off a centre: tile_cover_at's slack. */
-__attribute__((always_inline)) inline int tile_touched(__global const StSetupTri* t, int x0, int y0, int x1, int y1,
-                                                       uint samples) {
-  for (int e = 0; e < 3; ++e) {
-    long A, B;
-    record_edge_steps(t, e, &A, &B);
-    long best = record_edge_at(t, e, A, B, A > 0 ? x1 : x0, B > 0 ? y1 : y0);
-    if (samples) best += ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1;
-    if (best < 0) return 0;
-  }
-  return 1;
-}
-
 /* The tiles a triangle's bounding box spans (tx0 … tx1, ty0 … ty1). */
 typedef struct {
   int tx0, ty0, tx1, ty1;
@@ -41,22 +26,38 @@ inline TileSpan tile_span(uint2 w) {
   return s;
 }
 
-/* Whether the triangle touches tile (tx, ty) of its span, among the tiles whose `mask` byte is set
- * (every tile when mask is 0: a view with no mask). A span of one tile needs no edge test. Walked
- * in row-major order by both binning kernels:
- *
- *   TileSpan s = tile_span(spans[i]);
- *   for (int ty = s.ty0; ty <= s.ty1; ++ty)
- *     for (int tx = s.tx0; tx <= s.tx1; ++tx)
- *       if (touches_tile(t, &s, tx, ty, tiles_x, mask, samples)) ...
- */
-__attribute__((always_inline)) inline int touches_tile(__global const StSetupTri* t, const TileSpan* s, int tx, int ty,
-                                                       uint tiles_x, __global const uchar* mask, uint samples) {
-  if (mask && !mask[ty * (int)tiles_x + tx]) return 0;
-  if (s->tx0 == s->tx1 && s->ty0 == s->ty1) return 1;
-  int px0 = max((int)t->bbox[0], tx * ST_TILE), py0 = max((int)t->bbox[1], ty * ST_TILE);
-  int px1 = min((int)t->bbox[2], tx * ST_TILE + ST_TILE - 1), py1 = min((int)t->bbox[3], ty * ST_TILE + ST_TILE - 1);
-  return tile_touched(t, px0, py0, px1, py1, samples);
+/* The tiles of row ty that the triangle touches, [*lo, *hi] (empty when *lo > *hi): those where
+ * each edge, at the corner of the tile's part of the bounding box that maximises it, is ≥ 0 (an
+ * exact 64-bit test of that corner's pixel centre; with `samples`, a multisample view, plus the
+ * slack of a sample up to 8/16 pixel off the centre, tile_cover_at's). Along the row an edge's
+ * value there is E = K + A·x exactly (record_edge_at; K its value at x = 0 and the row's
+ * maximising y), with x = min(bbox x1, 16 tx + 15) for A > 0 and x = max(bbox x0, 16 tx) for
+ * A < 0, both rising with tx: so E ≥ 0 on a suffix of the row (A > 0) or a prefix (A < 0), each
+ * found by one floor division, and all three edges on an interval, with no test a tile (a large
+ * triangle spans hundreds of tiles). A span of one tile is that tile, untested. */
+inline void touched_row(__global const StSetupTri* t, const TileSpan* s, int ty, uint samples, int* lo, int* hi) {
+  *lo = s->tx0;
+  *hi = s->tx1;
+  if (s->tx0 == s->tx1 && s->ty0 == s->ty1) return;
+  const long py0 = max((int)t->bbox[1], ty * ST_TILE), py1 = min((int)t->bbox[3], ty * ST_TILE + ST_TILE - 1);
+  const long bx0 = t->bbox[0], bx1 = t->bbox[2];
+  for (int e = 0; e < 3; ++e) {
+    long A, B;
+    record_edge_steps(t, e, &A, &B);
+    long K = record_edge_at(t, e, A, B, 0, B > 0 ? py1 : py0);
+    if (samples) K += ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1;
+    if (A > 0) { /* K + A·x ≥ 0 from x = ⌈−K / A⌉ on */
+      const long xmin = -floor_div_l(K, A);
+      if (bx1 < xmin) *hi = -1;
+      else *lo = max(*lo, (int)max(-((15 - xmin) >> 4), (long)s->tx0)); /* the first tile whose 16 tx + 15 ≥ xmin */
+    } else if (A < 0) { /* up to x = ⌊K / −A⌋ */
+      const long xmax = floor_div_l(K, -A);
+      if (bx0 > xmax) *hi = -1;
+      else *hi = min(*hi, (int)min(xmax >> 4, (long)s->tx1)); /* the last tile whose 16 tx ≤ xmax */
+    } else if (K < 0) {
+      *hi = -1;
+    }
+  }
 }
 
 /* bounds[c] for c = 0..chunks: the first triangle of chunk c (bounds[chunks] = count), from the
@@ -108,12 +109,16 @@ __kernel void bin_count(__global const StSetupTri* tris, __global const uint2* s
     __global const StSetupTri* t = tris + i;
     const int small = sp.tx1 - sp.tx0 <= 1 && sp.ty1 - sp.ty0 <= 1;
     bits = 0;
-    for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
-      for (int tx = sp.tx0; tx <= sp.tx1; ++tx)
-        if (touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) {
-          row[ty * (int)tiles_x + tx] += 1;
-          bits |= 1u << ((ty - sp.ty0) * 2 + (tx - sp.tx0));
-        }
+    for (int ty = sp.ty0; ty <= sp.ty1; ++ty) {
+      int lo, hi;
+      touched_row(t, &sp, ty, samples, &lo, &hi);
+      for (int tx = lo; tx <= hi; ++tx) {
+        const int k = ty * (int)tiles_x + tx;
+        if (tile_mask && !tile_mask[k]) continue;
+        row[k] += 1;
+        if (small) bits |= 1u << ((ty - sp.ty0) * 2 + (tx - sp.tx0));
+      }
+    }
     if (small) touch[i] = (uchar)bits;
   }
 }
@@ -167,11 +172,14 @@ __kernel void bin_fill(__global const StSetupTri* tris, __global const uint2* sp
       }
       continue;
     }
-    for (int ty = sp.ty0; ty <= sp.ty1; ++ty)
-      for (int tx = sp.tx0; tx <= sp.tx1; ++tx) {
-        if (!touches_tile(t, &sp, tx, ty, tiles_x, tile_mask, samples)) continue;
-        uint k = (uint)(ty * (int)tiles_x + tx);
+    for (int ty = sp.ty0; ty <= sp.ty1; ++ty) {
+      int lo, hi;
+      touched_row(t, &sp, ty, samples, &lo, &hi);
+      for (int tx = lo; tx <= hi; ++tx) {
+        const uint k = (uint)(ty * (int)tiles_x + tx);
+        if (tile_mask && !tile_mask[k]) continue;
         bins[tile_start[k] + cursor[k]++] = i;
       }
+    }
   }
 }

@@ -573,9 +573,9 @@ __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prim
 
 /* binning.cl's touch bits of each lane's record (bin_count takes them instead of reading the
  * record): for a span of at most 2 × 2 tiles, bit (ty − ty0)·2 + (tx − tx0) when the triangle
- * touches that tile — binning.cl's tile_touched: each edge at the corner of the tile's part of the
+ * touches that tile — binning.cl's touched_row: each edge at the corner of the tile's part of the
  * box that maximises it, plus the multisample slack — and bit 0 alone for a span of one tile (no
- * test, as touches_tile); ST_TOUCH_WALK for a larger span. Without the mask of a view: bin_count
+ * test, as touched_row); ST_TOUCH_WALK for a larger span. Without the mask of a view: bin_count
  * applies that.
  *
  * In 32-bit integers, relative to the point (sx, sy) where the span's tiles meet: the edge
