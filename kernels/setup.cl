@@ -267,7 +267,7 @@ __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint pri
 typedef struct {
   XI X[3], Y[3];          /* snapped, 8 sub-pixel bits; oriented so that area2 < 0 */
   XF z[3], iw[3], uw[3], vw[3];
-  XD area2;               /* exact (products of 24-bit integers) */
+  XF area2;               /* twice the signed area, < 0 after the orientation (exact, rounded once) */
   XI flags;               /* ST_FLAG_* */
   XI bx0, by0, bx1, by1;  /* inclusive pixels, clamped to the image */
   XI centres;             /* StSetupTri::centres */
@@ -416,9 +416,25 @@ __attribute__((always_inline)) inline void setup_block(__global const float4* ve
   b->nan = valid & ~finite;
   b->slow = finite & outside;
   XI fast = finite & ~outside;
-  XD a2 = X_CONV_DOUBLE(b->X[1] - b->X[0]) * X_CONV_DOUBLE(b->Y[2] - b->Y[0]) -
-          X_CONV_DOUBLE(b->X[2] - b->X[0]) * X_CONV_DOUBLE(b->Y[1] - b->Y[0]);
-  XI zero = X_CONV_INT(a2 == 0.0), back = X_CONV_INT(a2 > 0.0); /* long masks, as int masks */
+  XI minX = min(b->X[0], min(b->X[1], b->X[2])), maxX = max(b->X[0], max(b->X[1], b->X[2]));
+  XI minY = min(b->Y[0], min(b->Y[1], b->Y[2])), maxY = max(b->Y[0], max(b->Y[1], b->Y[2]));
+  /* twice the signed area, exactly: in 32 bits where every lane's vertices lie within 2^15
+   * sub-pixels (128 pixels) of each other on both axes (each product below 2^30, so their
+   * difference fits), in double otherwise (products of 24-bit integers); either way rounded to
+   * float once */
+  XI zero, back;
+  if (X_(all_lanes)((maxX - minX < 32768) & (maxY - minY < 32768))) {
+    XI a2 = (b->X[1] - b->X[0]) * (b->Y[2] - b->Y[0]) - (b->X[2] - b->X[0]) * (b->Y[1] - b->Y[0]);
+    zero = a2 == 0;
+    back = a2 > 0;
+    b->area2 = X_CONV_FLOAT(select(a2, -a2, back));
+  } else {
+    XD a2 = X_CONV_DOUBLE(b->X[1] - b->X[0]) * X_CONV_DOUBLE(b->Y[2] - b->Y[0]) -
+            X_CONV_DOUBLE(b->X[2] - b->X[0]) * X_CONV_DOUBLE(b->Y[1] - b->Y[0]);
+    zero = X_CONV_INT(a2 == 0.0); /* long masks, as int masks */
+    back = X_CONV_INT(a2 > 0.0);
+    b->area2 = X_CONV_FLOAT(select(a2, -a2, a2 > 0.0));
+  }
   b->degenerate = fast & zero;
   swap12_i(b->X, back);
   swap12_i(b->Y, back);
@@ -426,10 +442,7 @@ __attribute__((always_inline)) inline void setup_block(__global const float4* ve
   swap12_f(b->iw, back);
   swap12_f(b->uw, back);
   swap12_f(b->vw, back);
-  b->area2 = select(a2, -a2, a2 > 0.0);
   b->flags = (back & (XI)ST_FLAG_BACK_FACING) ^ (XI)(sp.flip_winding ? ST_FLAG_BACK_FACING : 0u);
-  XI minX = min(b->X[0], min(b->X[1], b->X[2])), maxX = max(b->X[0], max(b->X[1], b->X[2]));
-  XI minY = min(b->Y[0], min(b->Y[1], b->Y[2])), maxY = max(b->Y[0], max(b->Y[1], b->Y[2]));
   /* pixel i is a candidate iff its centre 256 i + 128 lies in [minX − m, maxX + m], m the
    * multisample margin; >> 8 floors */
   const int m = sp.sample_margin;
@@ -547,7 +560,7 @@ __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prim
   XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
   XF x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - x0, y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - y0;
   XF x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - x0, y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - y0;
-  XF D = X_CONV_FLOAT(b->area2) * (1.0f / 65536.0f); /* exact area: float products cancel on slivers */
+  XF D = b->area2 * (1.0f / 65536.0f); /* from the exact area: float products cancel on slivers */
   col[2] = x0;
   col[3] = y0;
   x_plane(col + 4, b->z, x10, y10, x20, y20, D);
