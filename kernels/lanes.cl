@@ -161,23 +161,42 @@ inline float16 x_gather(__global const float* base, const uint* at) {
 #endif
 #undef X_AT
 
-/* The records base[at[i]] of four floats, transposed: component c of lane i's record in lane i of
- * the c-th vector (16-byte loads and shuffles, not four loads a lane). */
+/* Eight records of four floats, q[0] … q[7], transposed: component c of record i in lane i of the
+ * c-th vector. */
+inline void x_transpose4_8(const float4* q, float8* x, float8* y, float8* z, float8* w) {
+  *x = (float8)(q[0].x, q[1].x, q[2].x, q[3].x, q[4].x, q[5].x, q[6].x, q[7].x);
+  *y = (float8)(q[0].y, q[1].y, q[2].y, q[3].y, q[4].y, q[5].y, q[6].y, q[7].y);
+  *z = (float8)(q[0].z, q[1].z, q[2].z, q[3].z, q[4].z, q[5].z, q[6].z, q[7].z);
+  *w = (float8)(q[0].w, q[1].w, q[2].w, q[3].w, q[4].w, q[5].w, q[6].w, q[7].w);
+}
+/* The records base[at[i]], transposed (16-byte loads and shuffles, not four loads a lane). */
 inline void x_gather4_8(__global const float4* base, const uint* at, float8* x, float8* y, float8* z, float8* w) {
-  float4 q0 = base[at[0]], q1 = base[at[1]], q2 = base[at[2]], q3 = base[at[3]];
-  float4 q4 = base[at[4]], q5 = base[at[5]], q6 = base[at[6]], q7 = base[at[7]];
-  *x = (float8)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x);
-  *y = (float8)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y);
-  *z = (float8)(q0.z, q1.z, q2.z, q3.z, q4.z, q5.z, q6.z, q7.z);
-  *w = (float8)(q0.w, q1.w, q2.w, q3.w, q4.w, q5.w, q6.w, q7.w);
+  const float4 q[8] = {base[at[0]], base[at[1]], base[at[2]], base[at[3]],
+                       base[at[4]], base[at[5]], base[at[6]], base[at[7]]};
+  x_transpose4_8(q, x, y, z, w);
+}
+/* The consecutive records base[0] … base[7], transposed (constant offsets: no index a lane). */
+inline void x_rows4_8(__global const float4* base, float8* x, float8* y, float8* z, float8* w) {
+  const float4 q[8] = {base[0], base[1], base[2], base[3], base[4], base[5], base[6], base[7]};
+  x_transpose4_8(q, x, y, z, w);
 }
 #if ST_ROW_W == 8
 #define x_gather4 x_gather4_8
+#define x_rows4 x_rows4_8
 #else
 inline void x_gather4(__global const float4* base, const uint* at, float16* x, float16* y, float16* z, float16* w) {
   float8 x0, y0, z0, w0, x1, y1, z1, w1;
   x_gather4_8(base, at, &x0, &y0, &z0, &w0);
   x_gather4_8(base, at + 8, &x1, &y1, &z1, &w1);
+  *x = (float16)(x0, x1);
+  *y = (float16)(y0, y1);
+  *z = (float16)(z0, z1);
+  *w = (float16)(w0, w1);
+}
+inline void x_rows4(__global const float4* base, float16* x, float16* y, float16* z, float16* w) {
+  float8 x0, y0, z0, w0, x1, y1, z1, w1;
+  x_rows4_8(base, &x0, &y0, &z0, &w0);
+  x_rows4_8(base + 8, &x1, &y1, &z1, &w1);
   *x = (float16)(x0, x1);
   *y = (float16)(y0, y1);
   *z = (float16)(z0, z1);

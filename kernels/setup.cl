@@ -479,11 +479,10 @@ inline XI x_kept(XU prims, StSetupParams sp) {
 }
 
 /* The lanes' key ids' corners (DeviceScene::corners: three vertex indices and the primitive, a
- * 16-byte record a key id, padded to whole blocks), transposed: the vertex indices as setup_block
- * takes them (vertex 0 where a lane is not valid) and the primitives. */
-__attribute__((always_inline)) inline XU block_corners(__global const uint4* corners, const uint* keys, XI valid, uint at[3][ST_ROW_W]) {
-  XF c0, c1, c2, p;
-  x_gather4((__global const float4*)corners, keys, &c0, &c1, &c2, &p);
+ * 16-byte record a key id, padded to whole blocks), transposed (c0, c1, c2, p: x_gather4's or
+ * x_rows4's vectors): the vertex indices as setup_block takes them (vertex 0 where a lane is not
+ * valid) and the primitives. */
+__attribute__((always_inline)) inline XU block_corners(XF c0, XF c1, XF c2, XF p, XI valid, uint at[3][ST_ROW_W]) {
   X_VSTORE(select((XU)0u, X_AS_UINT(c0), X_AS_UINT(valid)), 0, at[0]);
   X_VSTORE(select((XU)0u, X_AS_UINT(c1), X_AS_UINT(valid)), 0, at[1]);
   X_VSTORE(select((XU)0u, X_AS_UINT(c2), X_AS_UINT(valid)), 0, at[2]);
@@ -499,10 +498,11 @@ __kernel void setup_count(__global const float4* verts, __global const uint4* co
                           __global uint* key_flags) {
   uint key0 = get_global_id(0) * ST_ROW_W;
   if (key0 >= triangles) return;
-  uint keys[ST_ROW_W], at[3][ST_ROW_W];
-  X_VSTORE(X_AS_UINT(XLANES) + key0, 0, keys); /* inside the padding: corner_stride is a multiple of 16 */
+  uint at[3][ST_ROW_W];
   XI valid = (XLANES + (XI)key0) < (XI)triangles; /* keys below 2^31 (ST_MAX_KEY_IDS) */
-  XU prims = block_corners(corners, keys, valid, at);
+  XF c0, c1, c2, c3;
+  x_rows4((__global const float4*)corners + key0, &c0, &c1, &c2, &c3); /* inside the padding: corner_stride is a multiple of 16 */
+  XU prims = block_corners(c0, c1, c2, c3, valid, at);
   XI kept = x_kept(prims, sp);
   if (!X_(all_lanes)(kept | ~valid)) { /* a pass that leaves triangles out: their lanes read vertex 0 */
     valid &= kept;
@@ -727,7 +727,9 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
     v[i] = key[i] != ST_NONE ? -1 : 0;
     if (!v[i]) key[i] = 0; /* read key id 0's corners; the lane is not valid */
   }
-  X_VSTORE(block_corners(corners, key, X_VLOAD(0, v), at), 0, p);
+  XF c0, c1, c2, c3;
+  x_gather4((__global const float4*)corners, key, &c0, &c1, &c2, &c3);
+  X_VSTORE(block_corners(c0, c1, c2, c3, X_VLOAD(0, v), at), 0, p);
   SetupBlock b;
   XI valid = X_VLOAD(0, v);
   setup_block(verts, at, valid, width, height, sp, &b);
