@@ -149,6 +149,67 @@ TEST(Raster, SmallTrianglesMatchReference) {
   EXPECT_GT(other, 100u);
 }
 
+// Binning's tile lists hold, for every triangle, the tiles where each edge at the corner of the
+// tile's part of the bounding box that maximises it is >= 0 (one tile, untested, for a box in one
+// tile): setup's touch bits for spans of up to 2 × 2 tiles, binning's row intervals for larger
+// ones (kernels/binning.cl touched_row). Counted here from the reference's edge equations tile by
+// tile, for triangles from a few pixels to most of the image, some of them cut by its edges (the
+// box clamped; all inside the guard band, so none is clipped), at a size that is not a whole
+// number of tiles. Positions are in clip space (identity matrix, w = 1).
+TEST(Raster, BinEntriesAreTheTilesEachEdgeReaches) {
+  const int w = 333, h = 250;
+  std::mt19937 rng(59);
+  std::uniform_real_distribution<float> centre(-1.1f, 1.1f), off(-1.0f, 1.0f), z(-0.9f, 0.9f);
+  std::vector<Vec3> pos;
+  for (int t = 0; t < 400; ++t) {
+    const float x = centre(rng), y = centre(rng), d = z(rng);
+    const float size = t % 4 == 0 ? 0.8f : t % 4 == 1 ? 0.25f : t % 4 == 2 ? 0.08f : 0.03f;  // in clip units
+    for (int k = 0; k < 3; ++k) pos.push_back({x + size * off(rng), y + size * off(rng), d});
+  }
+  const glm::mat4 m(1.0f);
+  ref::RefStats rs;
+  const auto tris = ref::setup(pos, m, w, h, &rs);
+  ASSERT_EQ(rs.clipped + rs.culled, 0u) << "the scene is meant to stay inside the guard band";
+  uint64_t want = 0;
+  size_t multi = 0, large = 0, records = 0;
+  for (const auto& t : tris) {
+    // setup drops a small triangle (a box of at most 2 × 2 pixels, vertices less than 4 pixels
+    // apart: edge steps below 1024 sub-pixels) that covers none of its box's pixel centres
+    int64_t span_x = 0, span_y = 0;
+    for (int e = 0; e < 3; ++e) span_x = std::max(span_x, std::abs(t.B[e])), span_y = std::max(span_y, std::abs(t.A[e]));
+    if (t.bbox[2] - t.bbox[0] <= 1 && t.bbox[3] - t.bbox[1] <= 1 && span_x < 1024 && span_y < 1024) {
+      bool covered = false;
+      for (int j = t.bbox[1]; j <= t.bbox[3]; ++j)
+        for (int i = t.bbox[0]; i <= t.bbox[2]; ++i) covered = covered || ref::covers(t, i, j);
+      if (!covered) continue;
+    }
+    records += 1;
+    const int tx0 = t.bbox[0] / 16, ty0 = t.bbox[1] / 16, tx1 = t.bbox[2] / 16, ty1 = t.bbox[3] / 16;
+    if (tx0 == tx1 && ty0 == ty1) {
+      want += 1;
+      continue;
+    }
+    multi += 1;
+    large += (tx1 - tx0 > 1 || ty1 - ty0 > 1) ? 1 : 0;
+    for (int ty = ty0; ty <= ty1; ++ty)
+      for (int tx = tx0; tx <= tx1; ++tx) {
+        const int64_t x0 = std::max(t.bbox[0], tx * 16), x1 = std::min(t.bbox[2], tx * 16 + 15);
+        const int64_t y0 = std::max(t.bbox[1], ty * 16), y1 = std::min(t.bbox[3], ty * 16 + 15);
+        bool touched = true;
+        for (int e = 0; e < 3; ++e)
+          touched = touched && t.A[e] * (t.A[e] > 0 ? x1 : x0) + t.B[e] * (t.B[e] > 0 ? y1 : y0) + t.K[e] >= 0;
+        want += touched ? 1 : 0;
+      }
+  }
+  EXPECT_GT(multi, 100u);
+  EXPECT_GT(large, 50u);
+  Scene s = test::triangle_scene(pos, w, h);
+  Renderer r(context(), s);
+  const Frame f = r.render(test::with_matrix(m));
+  EXPECT_EQ(f.stats.setup_triangles, records);
+  EXPECT_EQ(f.stats.bin_entries, want);
+}
+
 // Long slivers reaching in from far outside the image (inside the guard band, so unclipped), their
 // base a pixel or two long and about a pixel inside a border: their box, clamped to the image, is
 // at most 2×2 pixels, while their vertices are thousands of pixels apart. Setup tests small boxes for a covered
