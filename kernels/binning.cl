@@ -26,6 +26,11 @@ inline TileSpan tile_span(uint2 w) {
   return s;
 }
 
+/* The first tile of a span (its top-left), as an index into the image's tiles, and the offset
+ * from it of touch bit d's tile (bit (ty − ty0)·2 + (tx − tx0) of a span of up to 2 × 2 tiles). */
+inline uint span_first_tile(uint2 w, uint tiles_x) { return (w.y & 0xffffu) * tiles_x + (w.x & 0xffffu); }
+inline uint touch_bit_offset(uint d, uint tiles_x) { return (d >> 1) * tiles_x + (d & 1u); }
+
 /* The tiles of row ty that the triangle touches, [*lo, *hi] (empty when *lo > *hi): those where
  * each edge, at the corner of the tile's part of the bounding box that maximises it, is ≥ 0 (an
  * exact 64-bit test of that corner's pixel centre; with `samples`, a multisample view, plus the
@@ -94,18 +99,22 @@ __kernel void bin_count(__global const StSetupTri* tris, __global const uint2* s
   for (uint t = 0; t < tiles; ++t) row[t] = 0;
   uint begin = bounds[c], end = bounds[c + 1];
   for (uint i = begin; i < end; ++i) {
-    TileSpan sp = tile_span(spans[i]);
     uint bits = touch[i];
     if (bits != ST_TOUCH_WALK) {
+      const uint k0 = span_first_tile(spans[i], tiles_x);
+      if (!tile_mask) {
+        for (uint b = bits; b; b &= b - 1) row[k0 + touch_bit_offset(__builtin_ctz(b), tiles_x)] += 1;
+        continue;
+      }
       for (uint b = bits; b; b &= b - 1) {
-        const int d = __builtin_ctz(b);
-        const int k = (sp.ty0 + d / 2) * (int)tiles_x + sp.tx0 + d % 2;
-        if (tile_mask && !tile_mask[k]) bits &= ~(1u << d);
+        const uint d = __builtin_ctz(b), k = k0 + touch_bit_offset(d, tiles_x);
+        if (!tile_mask[k]) bits &= ~(1u << d);
         else row[k] += 1;
       }
-      if (tile_mask) touch[i] = (uchar)bits;
+      touch[i] = (uchar)bits;
       continue;
     }
+    TileSpan sp = tile_span(spans[i]);
     __global const StSetupTri* t = tris + i;
     const int small = sp.tx1 - sp.tx0 <= 1 && sp.ty1 - sp.ty0 <= 1;
     bits = 0;
@@ -161,17 +170,17 @@ __kernel void bin_fill(__global const StSetupTri* tris, __global const uint2* sp
   uint begin = bounds[c], end = bounds[c + 1];
   __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
   for (uint i = begin; i < end; ++i) {
-    __global const StSetupTri* t = tris + i; /* read only for a span of more than 2 × 2 tiles */
-    TileSpan sp = tile_span(spans[i]);
     const uint bits = touch[i];
     if (bits != ST_TOUCH_WALK) { /* bin_count's tests, in the same row-major order */
+      const uint k0 = span_first_tile(spans[i], tiles_x);
       for (uint b = bits; b; b &= b - 1) {
-        const int d = __builtin_ctz(b);
-        uint k = (uint)((sp.ty0 + d / 2) * (int)tiles_x + sp.tx0 + d % 2);
+        const uint k = k0 + touch_bit_offset(__builtin_ctz(b), tiles_x);
         bins[tile_start[k] + cursor[k]++] = i;
       }
       continue;
     }
+    __global const StSetupTri* t = tris + i; /* read only for a span of more than 2 × 2 tiles */
+    TileSpan sp = tile_span(spans[i]);
     for (int ty = sp.ty0; ty <= sp.ty1; ++ty) {
       int lo, hi;
       touched_row(t, &sp, ty, samples, &lo, &hi);
