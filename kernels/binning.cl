@@ -50,7 +50,7 @@ inline void touched_row(__global const StSetupTri* t, const TileSpan* s, int ty,
     long A, B;
     record_edge_steps(t, e, &A, &B);
     long K = record_edge_at(t, e, A, B, 0, B > 0 ? py1 : py0);
-    if (samples) K += ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1;
+    if (samples) K += sample_slack(A, B);
     if (A > 0) { /* K + A·x ≥ 0 from x = ⌈−K / A⌉ on */
       const long xmin = -floor_div_l(K, A);
       if (bx1 < xmin) *hi = -1;

@@ -68,6 +68,12 @@ inline long record_edge_at(__global const StSetupTri* t, int e, long A, long B, 
   return record_edge_subpixels(t, e, A, B, i, j) >> 8;
 }
 
+/* How far an edge's value at a pixel centre may rise at a sample position up to 8/16 pixel off it
+ * (steps A, B; in the units of record_edge_at, rounded up): the slack with which the tile tests of
+ * a multisample view keep every tile and row that reaches a sample (tile_cover_at, binning.cl
+ * touched_row; setup.cl x_touch has it in vector lanes). */
+inline long sample_slack(long A, long B) { return ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1; }
+
 /* Window depth clamped to [0, 1], NaN to 0, so its bits order like its value. */
 inline float clamp_depth(float z) { return z > 0.0f ? fmin(z, 1.0f) : 0.0f; }
 

@@ -184,23 +184,24 @@ inline void x_rows4_8(__global const float4* base, float8* x, float8* y, float8*
 #define x_gather4 x_gather4_8
 #define x_rows4 x_rows4_8
 #else
+/* Two halves' transposed records as 16-lane vectors (lanes 0 … 7 from a, 8 … 15 from b). */
+inline void x_join4(const float8* a, const float8* b, float16* x, float16* y, float16* z, float16* w) {
+  *x = (float16)(a[0], b[0]);
+  *y = (float16)(a[1], b[1]);
+  *z = (float16)(a[2], b[2]);
+  *w = (float16)(a[3], b[3]);
+}
 inline void x_gather4(__global const float4* base, const uint* at, float16* x, float16* y, float16* z, float16* w) {
-  float8 x0, y0, z0, w0, x1, y1, z1, w1;
-  x_gather4_8(base, at, &x0, &y0, &z0, &w0);
-  x_gather4_8(base, at + 8, &x1, &y1, &z1, &w1);
-  *x = (float16)(x0, x1);
-  *y = (float16)(y0, y1);
-  *z = (float16)(z0, z1);
-  *w = (float16)(w0, w1);
+  float8 a[4], b[4];
+  x_gather4_8(base, at, &a[0], &a[1], &a[2], &a[3]);
+  x_gather4_8(base, at + 8, &b[0], &b[1], &b[2], &b[3]);
+  x_join4(a, b, x, y, z, w);
 }
 inline void x_rows4(__global const float4* base, float16* x, float16* y, float16* z, float16* w) {
-  float8 x0, y0, z0, w0, x1, y1, z1, w1;
-  x_rows4_8(base, &x0, &y0, &z0, &w0);
-  x_rows4_8(base + 8, &x1, &y1, &z1, &w1);
-  *x = (float16)(x0, x1);
-  *y = (float16)(y0, y1);
-  *z = (float16)(z0, z1);
-  *w = (float16)(w0, w1);
+  float8 a[4], b[4];
+  x_rows4_8(base, &a[0], &a[1], &a[2], &a[3]);
+  x_rows4_8(base + 8, &b[0], &b[1], &b[2], &b[3]);
+  x_join4(a, b, x, y, z, w);
 }
 #endif
 

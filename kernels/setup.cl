@@ -616,7 +616,7 @@ __attribute__((always_inline)) inline XI x_touch(const SetupBlock* b, int sample
     exact &= (ox < 8192) & (ox > -8192) & (oy < 8192) & (oy > -8192); /* so |dx|, |dy| < 2^14 too */
     const XI A = dy, B = -dx;
     XI k = (dy * ox - dx * oy - bias) >> 8; /* arithmetic: ⌊ / 256⌋ */
-    if (samples) k += X_AS_INT(((abs(A) + abs(B) + (XU)1) >> 1) + (XU)1);
+    if (samples) k += X_AS_INT(((abs(A) + abs(B) + (XU)1) >> 1) + (XU)1); /* common.cl sample_slack */
     XI ax[2], by[2];
     _Pragma("unroll") for (int d = 0; d < 2; ++d) {
       ax[d] = A * select(xlo[d], xhi[d], A > 0);

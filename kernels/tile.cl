@@ -63,7 +63,7 @@ __attribute__((always_inline)) inline int tile_cover_at(__global const StSetupTr
     long A, B;
     record_edge_steps(t, e, &A, &B);
     long k = record_edge_at(t, e, A, B, tx0, ty0 + c->j0) + ((sx | sy) ? edge_sample_step(A, B, rem[e], sx, sy) : 0);
-    long slack = all_samples ? ((A < 0 ? -A : A) + (B < 0 ? -B : B) + 1) / 2 + 1 : 0;
+    long slack = all_samples ? sample_slack(A, B) : 0;
     long kmin = k + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows - slack;
     long kmax = k + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows + slack;
     if (kmax < 0) return 0;
