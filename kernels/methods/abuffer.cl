@@ -201,19 +201,22 @@ inline void insertion_sort(ulong* keys, uint n) {
 }
 
 /* keys[0 … n) (ordered depth bits << 32 | entry: distinct) in ascending order, through tmp (both
- * ST_TILE_SORT_MAX long); returns the array that holds the result. A radix sort of the depth
- * bits above lo (the keys' least; hi their greatest), eight bits a pass from the lowest, as many
- * passes as hi − lo has bytes: each pass counts the keys per digit and scatters them, stably, so
- * equal depths keep the entry order. A pass over the keys where a merge sort takes log2 n of
- * them, each with a data-dependent select (the bunny's tiles hold ~250 triangles, over a depth
- * range of 2^20 or so ordered steps: three passes). Few keys: insertion alone. */
+ * ST_TILE_SORT_MAX long); returns the array that holds the result. A radix sort of the top 16
+ * depth bits above lo (the keys' least; hi their greatest), eight bits a pass from the lowest of
+ * them (all bits when hi − lo has fewer), each pass counting the keys per digit and scattering
+ * them stably; then insertion, which moves only keys whose depths lie within 1/65536 of the
+ * tile's range of one another: a pass over the keys, and a few moves, where a third radix pass
+ * over the lowest byte was two fifths of the sort on the bunny (its tiles hold ~250 triangles
+ * over 2^20 or so ordered steps). Many depths that close (40 sheets 10^-6 apart before a far
+ * floor) cost the insertion their square, 256 keys at most; an order left approximate instead
+ * sent every such lane to the re-sort. Few keys: insertion alone. */
 inline ulong* radix_sort(ulong* keys, ulong* tmp, uint n, uint lo, uint hi) {
   if (n <= 32) {
     insertion_sort(keys, n);
     return keys;
   }
-  const uint bits = 32 - clz(hi - lo);
-  for (uint shift = 0; shift < bits; shift += 8) {
+  const uint bits = 32 - clz(hi - lo), drop = bits > 16 ? bits - 16 : 0;
+  for (uint shift = drop; shift < bits; shift += 8) {
     uint start[256];
     for (int k = 0; k < 256; ++k) start[k] = 0;
     for (uint q = 0; q < n; ++q) ++start[(((uint)(keys[q] >> 32) - lo) >> shift) & 0xFFu];
@@ -228,6 +231,7 @@ inline ulong* radix_sort(ulong* keys, ulong* tmp, uint n, uint lo, uint hi) {
     keys = tmp;
     tmp = t;
   }
+  if (drop) insertion_sort(keys, n);
   return keys;
 }
 
