@@ -127,17 +127,17 @@ __attribute__((always_inline)) inline void keep_triangle(SortedTile* st, uint a,
  * tile's 16 at once (the values cover_row reaches by adding the steps row by row), and the entry
  * in each segment with one. Covered: at the pixel centre, or with `samples` (the multisample
  * pass) at any of the sample positions whose edge steps are step[k][e] (sample_mask's
- * operations). With `may_pack` (a constant: the entries that are not packed take a copy without
- * its work), also the covered pixels packed from `packed` on for shade_ahead, a run a row
- * (pack_run; a sample pattern may leave a lane inside the run uncovered, shaded all the same).
- * Returns where the next entry's pixels go. */
+ * operations). Also the covered pixels packed from `packed` on for shade_ahead, a run a row
+ * (pack_run; a sample pattern may leave a lane inside the run uncovered, shaded all the same),
+ * while they fit and unless they fill the entry's segments (then pbase[a] = −1). Returns where
+ * the next entry's pixels go. The entries that are not to be packed take list_segments. */
 __attribute__((always_inline)) inline uint list_rows(SortedTile* st, uint a, uint j0, uint j1, uint sp, uint packed,
-                                                   const int may_pack, uint samples, const int (*step)[3]) {
+                                                   uint samples, const int (*step)[3]) {
   const int16 cols = (LANES16 >= (int)((sp >> 16) & 0xFF)) & (LANES16 <= (int)(sp >> 24));
   const int inside = st->inside[a];
   const int16 ea0 = st->ka[0][a] * LANES16, ea1 = st->ka[1][a] * LANES16, ea2 = st->ka[2][a] * LANES16;
   int e0 = st->ke[0][a], e1 = st->ke[1][a], e2 = st->ke[2][a];
-  int pack = may_pack;
+  int pack = 1;
   const uint base = packed;
   uint o = packed, segments = 0; /* the entry's pixels packed so far, the segments it covers */
   for (uint j = j0; j <= j1; ++j) {
@@ -188,6 +188,44 @@ __attribute__((always_inline)) inline uint list_rows(SortedTile* st, uint a, uin
   }
   st->pbase[a] = -1;
   return packed;
+}
+
+/* list_rows for an entry that is not packed, a segment at a time: only the segments its columns
+ * reach (a small triangle's are one of the two at row width 8), each row's lanes tested at
+ * ST_ROW_W lanes (lane i of segment k holds A·(k·ST_ROW_W + i), the values cover_row reaches, so
+ * the same masks). */
+__attribute__((always_inline)) inline void list_segments(SortedTile* st, uint a, uint j0, uint j1, uint sp,
+                                                        uint samples, const int (*step)[3]) {
+  const int x0 = (int)((sp >> 16) & 0xFF), x1 = (int)(sp >> 24);
+  const int inside = st->inside[a];
+  for (int k = x0 / ST_ROW_W; k <= x1 / ST_ROW_W; ++k) {
+    const XI lanes = XLANES + k * ST_ROW_W;
+    const XI cols = (lanes >= x0) & (lanes <= x1);
+    const XI ea0 = st->ka[0][a] * lanes, ea1 = st->ka[1][a] * lanes, ea2 = st->ka[2][a] * lanes;
+    int e0 = st->ke[0][a], e1 = st->ke[1][a], e2 = st->ke[2][a];
+    for (uint j = j0; j <= j1; ++j) {
+      XI m = cols;
+      if (!inside) {
+        if (samples == 0) {
+          m &= ((XI)e0 + ea0 >= 0) & ((XI)e1 + ea1 >= 0) & ((XI)e2 + ea2 >= 0);
+        } else {
+          XI any = (XI)0;
+          for (uint q = 0; q < samples; ++q)
+            any |= ((XI)(e0 + step[q][0]) + ea0 >= 0) & ((XI)(e1 + step[q][1]) + ea1 >= 0) &
+                   ((XI)(e2 + step[q][2]) + ea2 >= 0);
+          m &= any;
+        }
+      }
+      e0 += st->kb[0][a];
+      e1 += st->kb[1][a];
+      e2 += st->kb[2][a];
+      const uint sb = X_(lane_bits)(m);
+      const uint seg = j * X_SEGMENTS + (uint)k, at = st->row_n[seg];
+      st->row[seg][at] = (TileEntry)a; /* written always, kept if any (no branch to mispredict) */
+      st->bits[seg][at] = (SegmentBits)sb;
+      st->row_n[seg] = at + (sb != 0);
+    }
+  }
 }
 
 /* keys[0 … n) in ascending order by insertion: each key moves past the larger ones before it. */
@@ -291,8 +329,10 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
           step[k][e] = edge_sample_step(st->ka[e][a], st->kb[e][a], st->rem[a][e], ((const int*)&sample_x)[k],
                                         ((const int*)&sample_y)[k]);
     }
-    packed = st->pbase[a] == 0 ? list_rows(st, a, j0, j1, sp, packed, 1, samples, step)
-                               : list_rows(st, a, j0, j1, sp, packed, 0, samples, step);
+    if (st->pbase[a] == 0)
+      packed = list_rows(st, a, j0, j1, sp, packed, samples, step);
+    else
+      list_segments(st, a, j0, j1, sp, samples, step);
   }
   st->packed_n = packed;
   return 1;
