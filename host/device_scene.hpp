@@ -85,6 +85,14 @@ class DeviceScene {
       if (m.tinted()) return true;
     return false;
   }
+  // Whether shading reads the setup records' barycentric planes: a Phong material (its normals,
+  // positions and the environment are interpolated) or a textured one (its texture coordinates).
+  // An unlit, untextured scene's records go without them (kernels/setup.cl setup_emit).
+  bool shading_reads_planes() const {
+    for (const Material& m : scene_.materials)
+      if (m.model == ShadingModel::Phong || m.texture >= 0) return true;
+    return false;
+  }
   const cl::Buffer& lights() const { return lights_; }
   uint32_t light_count() const { return uint32_t(scene_.lights.size()); }
   // Texturing: 6 floats of texture coordinates per triangle (in key-id order), the StTexture records, the

@@ -123,7 +123,8 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   uint64_t total = scan("setup.scan", counts, triangles, offsets);
   g.setup_triangles = uint32_t(total);
   cl::Buffer& tris = triangles_.ensure(rt_, size_t(total) * sizeof(StSetupTri));
-  cl::Buffer& planes = triangle_planes_.ensure(rt_, size_t(total) * sizeof(StTriPlanes));
+  const cl_uint with_planes = records_have_planes() ? 1 : 0;  // else a 16-byte buffer no kernel reads
+  cl::Buffer& planes = triangle_planes_.ensure(rt_, with_planes ? size_t(total) * sizeof(StTriPlanes) : 0);
   cl::Buffer& work = bin_work_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
   cl::Buffer& spans = bin_spans_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(cl_uint2));
   cl::Buffer& record_key = setup_record_key_.ensure(rt_, std::max<size_t>(total, 1) * sizeof(uint32_t));
@@ -134,7 +135,7 @@ Pipeline::Geometry Pipeline::setup_and_bin(const glm::mat4& m, int width, int he
   k = rt_.kernel("setup_emit");
   const cl_uint work_cap = cl_uint(std::max<uint64_t>(1, 0xffffffffull / std::max<uint64_t>(total, 1)));
   set_args(k, verts, scene_.corners(), scene_.positions(), g.setup_triangles, mvp, width, height, sp, record_key,
-           offsets, tris, planes, work, spans, work_cap, touch);
+           offsets, tris, planes, work, spans, work_cap, touch, with_planes);
   rt_.launch("setup.emit", k, (size_t(total) + row_width - 1) / row_width, kLocalSetup);
   cl_check(rt_.queue().enqueueReadBuffer(stats, CL_FALSE, 0, sizeof frame_counters_, frame_counters_),
            "clEnqueueReadBuffer(setup counters)");

@@ -208,6 +208,11 @@ class Pipeline {
     bool widened() const { return multisample.size() > 1 || fragment_sample; }  // the setup's margin
   };
   Sampling& sampling() { return sampling_; }
+  // Whether the frame's method reads the setup records' barycentric planes besides shading (the
+  // BSP tree's straddling fragments): setup writes them only when it or the scene's shading does
+  // (DeviceScene::shading_reads_planes). Set per frame by the renderer.
+  void set_method_reads_planes(bool reads) { method_reads_planes_ = reads; }
+  bool records_have_planes() const { return scene_.shading_reads_planes() || method_reads_planes_; }
 
  private:
   void set_shade_args(cl::Kernel& k, cl_uint first, const Geometry& g);
@@ -231,6 +236,7 @@ class Pipeline {
   std::unique_ptr<FragmentLists> fragments_;
   ReflectionBuffers reflection_;
   Sampling sampling_;
+  bool method_reads_planes_ = false;
 
 };
 

@@ -179,6 +179,7 @@ Frame Renderer::render(const RenderOptions& options) {
   detail::Pipeline& p = *pipeline_;
   detail::DeviceScene& ds = p.device_scene();
   detail::RenderingMethod& renderer = methods_->get(options.method);
+  p.set_method_reads_planes(renderer.reads_planes());
   const bool bsp_built = renderer.prepare(p);  // one-time work (the BSP tree) outside the frame time
   rt.use_tint(ds.tinted());   // the tint variant only for a scene that has a tinted material
   rt.kernel("raster_layer");  // one-time program build stays out of the frame time
@@ -439,6 +440,7 @@ Fragments Renderer::fragments(const RenderOptions& options) {
   }
   int w = 0, h = 0;
   resolve_size(p.scene(), options, rt.info(), w, h);
+  p.set_method_reads_planes(false);  // the lists' shading alone reads them
   auto g = p.setup_and_bin(clip_matrix(p.scene(), options, w, h), w, h);
   std::vector<uint32_t> start;
   detail::FragmentLists& lists = p.fragment_lists();

@@ -197,8 +197,8 @@ inline uint2 tile_span_words(int bx0, int by0, int bx1, int by1) {
 }
 
 /* Clips and sets up source triangle `prim` (key id `key_id`) from its vertices' clip-space
- * positions (prim_clipped's); writes up to 7 records to out, their planes to planes, their
- * binning work and tile spans (when out != 0), and returns how many
+ * positions (prim_clipped's); writes up to 7 records to out, their planes to planes (when
+ * planes != 0), their binning work and tile spans (when out != 0), and returns how many
  * were accepted. Counters go to stats (when stats != 0). The scalar path: the blocks below send
  * it only the triangles that need clipping. */
 __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint prim, uint key_id, int width, int height,
@@ -249,7 +249,7 @@ __attribute__((noinline)) int setup_source_triangle(const float4* clip, uint pri
     if (setup_triangle(s[0], s[k], s[k + 1], prim, key_id, width, height, sp.flip_winding, sp.sample_margin, &t, &pl,
                        &degenerate)) {
       out[accepted] = t;
-      planes[accepted] = pl;
+      if (planes) planes[accepted] = pl;
       work[accepted] = (uint)(((t.bbox[2] >> ST_TILE_SHIFT) - (t.bbox[0] >> ST_TILE_SHIFT) + 1) *
                               ((t.bbox[3] >> ST_TILE_SHIFT) - (t.bbox[1] >> ST_TILE_SHIFT) + 1));
       spans[accepted] = tile_span_words(t.bbox[0], t.bbox[1], t.bbox[2], t.bbox[3]);
@@ -542,9 +542,9 @@ __kernel void setup_count(__global const float4* verts, __global const uint4* co
   }
 }
 
-/* The setup records of a block's vector lanes and their barycentric planes: setup_triangle's
- * arithmetic, vector for vector, as the 16 words of StSetupTri and the 9 of StTriPlanes, one
- * vector a word (col[w] holds word w of every lane's record, pl[w] word w of its planes). */
+/* The setup records of a block's vector lanes: setup_triangle's arithmetic, vector for vector,
+ * as the 16 words of StSetupTri, one vector a word (col[w] holds word w of every lane's record);
+ * x_planes gives the 9 of StTriPlanes. */
 inline void x_plane(XF* out, const XF* f, XF x10, XF y10, XF x20, XF y20, XF D) {
   out[0] = f[0];
   out[1] = ((f[1] - f[0]) * y20 - (f[2] - f[0]) * y10) / D;
@@ -553,8 +553,7 @@ inline void x_plane(XF* out, const XF* f, XF x10, XF y10, XF x20, XF y20, XF D) 
 
 #define ST_RECORD_WORDS 16
 #define ST_PLANE_WORDS 9
-__attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prims, XU keys, XF* col, XF* pl,
-                                                    XI* work) {
+__attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prims, XU keys, XF* col, XI* work) {
   col[0] = X_AS_FLOAT((b->bx0 & 0xFFFF) | b->by0 << 16); /* bbox: 16-bit pairs, all below 8192 */
   col[1] = X_AS_FLOAT((b->bx1 & 0xFFFF) | b->by1 << 16);
   XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
@@ -577,11 +576,20 @@ __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prim
     col[10 + k] = X_AS_FLOAT(b->X[k]);
     col[13 + k] = X_AS_FLOAT(b->Y[k]);
   }
+  *work = ((b->bx1 >> ST_TILE_SHIFT) - (b->bx0 >> ST_TILE_SHIFT) + 1) *
+          ((b->by1 >> ST_TILE_SHIFT) - (b->by0 >> ST_TILE_SHIFT) + 1);
+}
+
+/* The barycentric planes of the lanes' records (StTriPlanes, one vector a word): x_record's
+ * origin and area, setup_triangle's arithmetic. */
+__attribute__((always_inline)) inline void x_planes(const SetupBlock* b, XF* pl) {
+  XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
+  XF x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - x0, y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - y0;
+  XF x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - x0, y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - y0;
+  XF D = b->area2 * (1.0f / 65536.0f);
   x_plane(pl, b->iw, x10, y10, x20, y20, D);
   x_plane(pl + 3, b->uw, x10, y10, x20, y20, D);
   x_plane(pl + 6, b->vw, x10, y10, x20, y20, D);
-  *work = ((b->bx1 >> ST_TILE_SHIFT) - (b->bx0 >> ST_TILE_SHIFT) + 1) *
-          ((b->by1 >> ST_TILE_SHIFT) - (b->by0 >> ST_TILE_SHIFT) + 1);
 }
 
 /* binning.cl's touch bits of each lane's record (bin_count takes them instead of reading the
@@ -712,12 +720,14 @@ __kernel void setup_record_keys(__global const uint* offsets, uint triangles, __
 /* A block of ST_ROW_W records, so the records are written in order, every lane one of them
  * (sub-pixel meshes leave many key ids without a record), and only the vertices are read out of
  * order. Each record's work is capped at work_cap (the host's (2^32 − 1) / records), so that its
- * 32-bit prefix cannot wrap. */
+ * 32-bit prefix cannot wrap. The barycentric planes only `with_planes`: when the frame's shading
+ * or method reads them (Pipeline::setup_and_bin); a frame of unlit, untextured materials has no
+ * use for them, and they were a third of the bytes this kernel writes. */
 __kernel void setup_emit(__global const float4* verts, __global const uint4* corners,
                          __global const float* positions, uint records, __constant const float* mvp, int width,
                          int height, StSetupParams sp, __global const uint* record_key, __global const uint* offsets,
                          __global StSetupTri* out, __global StTriPlanes* planes, __global uint* work,
-                         __global uint2* spans, uint work_cap, __global uchar* touch) {
+                         __global uint2* spans, uint work_cap, __global uchar* touch, uint with_planes) {
   uint r0 = get_global_id(0) * ST_ROW_W;
   if (r0 >= records) return;
   uint key[ST_ROW_W], p[ST_ROW_W], at[3][ST_ROW_W];
@@ -733,12 +743,16 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
   SetupBlock b;
   XI valid = X_VLOAD(0, v);
   setup_block(verts, at, valid, width, height, sp, &b);
-  XF col[ST_RECORD_WORDS], pl[ST_PLANE_WORDS];
+  XF col[ST_RECORD_WORDS];
   XI w;
-  x_record(&b, X_VLOAD(0, p), X_VLOAD(0, key), col, pl, &w);
+  x_record(&b, X_VLOAD(0, p), X_VLOAD(0, key), col, &w);
   XI fast = valid & ~b.slow;
   x_store_records(col, ST_RECORD_WORDS, fast, (__global float*)(out + r0));
-  x_store_records(pl, ST_PLANE_WORDS, fast, (__global float*)(planes + r0));
+  if (with_planes) {
+    XF pl[ST_PLANE_WORDS];
+    x_planes(&b, pl);
+    x_store_records(pl, ST_PLANE_WORDS, fast, (__global float*)(planes + r0));
+  }
   const XI bits = x_touch(&b, sp.sample_margin > 0);
   XU sx = X_AS_UINT(b.bx0 >> ST_TILE_SHIFT) | X_AS_UINT(b.bx1 >> ST_TILE_SHIFT) << 16; /* tile_span_words */
   XU sy = X_AS_UINT(b.by0 >> ST_TILE_SHIFT) | X_AS_UINT(b.by1 >> ST_TILE_SHIFT) << 16;
@@ -752,8 +766,8 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
     if (!v[i]) continue;
     if (X_LANE_I(b.slow, i)) {
       uint first = offsets[key[i]], n = offsets[key[i] + 1] - first, flags;
-      prim_clipped(positions, mvp, p[i], key[i], width, height, sp, out + first, planes + first, work + first,
-                   spans + first, 0, &flags);
+      prim_clipped(positions, mvp, p[i], key[i], width, height, sp, out + first, with_planes ? planes + first : 0,
+                   work + first, spans + first, 0, &flags);
       for (uint k = first; k < first + n; ++k) {
         work[k] = min(work[k], work_cap);
         touch[k] = ST_TOUCH_WALK; /* bin_count tests the clipped records */

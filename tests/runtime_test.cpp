@@ -121,5 +121,27 @@ TEST(Runtime, StageTimesAreNamedAndPositive) {
   EXPECT_GT(f.stats.device_bytes, 0u);
 }
 
+// Setup writes the records' barycentric planes (9 floats a record) only for a frame that reads
+// them: a Phong or textured material, or the BSP method. The same triangles, unlit and then lit,
+// each on a Context of its own (device_bytes is the Context's peak): the lit frame holds exactly
+// the planes more, the unlit one a 16-byte stand-in. (That the frames which read planes get them
+// is what the shading, texture and BSP tests check: without them those images go wrong.)
+TEST(Runtime, RecordsCarryTheirPlanesOnlyForAFrameThatReadsThem) {
+  const Scene unlit = test::transparent_triangles(5, 40, 0);
+  Scene lit = unlit;
+  for (Material& m : lit.materials) m.model = ShadingModel::Phong;
+  auto frame = [](const Scene& s) {
+    Context ctx;
+    Renderer r(ctx, s);
+    RenderOptions o;
+    o.method = Method::abuffer;
+    return r.render(o).stats;
+  };
+  const FrameStats u = frame(unlit), l = frame(lit);
+  ASSERT_GT(u.setup_triangles, 20u);
+  EXPECT_EQ(l.setup_triangles, u.setup_triangles);
+  EXPECT_EQ(l.device_bytes - u.device_bytes, uint64_t(u.setup_triangles) * 9 * sizeof(float) - 16);
+}
+
 }  // namespace
 }  // namespace strata

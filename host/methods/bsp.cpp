@@ -42,6 +42,7 @@ class Bsp final : public RenderingMethod {
   }
 
   void geometry_changed() override { tree_.reset(); }  // the tree's planes are the triangles'
+  bool reads_planes() const override { return true; }  // a straddling fragment's barycentrics
 
   void render(Pipeline& p, const Pipeline::Geometry& g, const RenderOptions& o, FrameStats& s) override {
     if (!tree_) throw Error("internal: the bsp method renders before its tree is built", ErrorKind::Internal);

@@ -28,6 +28,9 @@ class RenderingMethod {
   // Whether render() takes a multisample view (Pipeline::Sampling::multisample) in one pass;
   // the others are run once per sample position.
   virtual bool multisample() const { return false; }
+  // Whether render() reads the setup records' barycentric planes where shading would not (the
+  // BSP method's classification of straddling fragments): Pipeline::set_method_reads_planes.
+  virtual bool reads_planes() const { return false; }
 };
 
 // What the registry knows of a method before making one.
