@@ -7,7 +7,8 @@
  * bin_count:  counts[chunk][tile] = how many of the chunk's triangles touch the tile;
  * bin_offsets: per tile, turns the column counts[·][tile] into exclusive prefixes and writes the
  *             tile's total (the host then scans totals into tile starts);
- * bin_fill:   each chunk writes its triangles from tile_start[tile] + prefix[chunk][tile] on.
+ * bin_fill:   each chunk writes its triangles from tile_start[tile] + prefix[chunk][tile] on
+ *             (its row of prefixes made absolute first: one load an entry fewer).
  * bin_count and bin_fill skip the tiles a view's tile mask leaves out (a reflected view renders
  * only the tiles its mirror covers).
  * Within a tile, chunks come in order and each chunk in order: setup order, which is key-id
@@ -169,13 +170,14 @@ __kernel void bin_fill(__global const StSetupTri* tris, __global const uint2* sp
   uint c = get_global_id(0);
   uint begin = bounds[c], end = bounds[c + 1];
   __global uint* cursor = prefix + (size_t)c * tiles; /* advanced in place: this chunk's own */
+  for (uint k = 0; k < tiles; ++k) cursor[k] += tile_start[k]; /* from the chunk's place in the tile to the bins' */
   for (uint i = begin; i < end; ++i) {
     const uint bits = touch[i];
     if (bits != ST_TOUCH_WALK) { /* bin_count's tests, in the same row-major order */
       const uint k0 = span_first_tile(spans[i], tiles_x);
       for (uint b = bits; b; b &= b - 1) {
         const uint k = k0 + touch_bit_offset(__builtin_ctz(b), tiles_x);
-        bins[tile_start[k] + cursor[k]++] = i;
+        bins[cursor[k]++] = i;
       }
       continue;
     }
@@ -187,7 +189,7 @@ __kernel void bin_fill(__global const StSetupTri* tris, __global const uint2* sp
       for (int tx = lo; tx <= hi; ++tx) {
         const uint k = (uint)(ty * (int)tiles_x + tx);
         if (tile_mask && !tile_mask[k]) continue;
-        bins[tile_start[k] + cursor[k]++] = i;
+        bins[cursor[k]++] = i;
       }
     }
   }
