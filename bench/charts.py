@@ -575,7 +575,23 @@ def row_width_headline(runs):
                 goal = "; goal < 10 ms" if scene.startswith("demo") else ""
                 rows.append(("%s at row width %d: abuffer frame" % (scene, w), "%.1f ms" % ms["median"],
                              "%.1f–%.1f ms over %d repeats%s" % (ms["min"], ms["max"], r["repeats"], goal)))
+                if scene.startswith("bunny"):
+                    sb = setup_and_binning(r)
+                    if sb:
+                        rows.append(("%s at row width %d: setup + binning" % (scene, w), "%.2f ms" % sb[0],
+                                     "%.1f M triangles/s (%d triangles); of the stages' minima %.2f ms; "
+                                     "goal < 1.5 ms (≥ 50 M triangles/s)" % (r["triangles"] / sb[0] / 1e3,
+                                                                             r["triangles"], sb[1])))
     return rows
+
+
+def setup_and_binning(run):
+    """A run's setup + binning: the sums of its setup.* and bin.* stages' medians and minima (ms),
+    or None when it has no such stages."""
+    st = [s for s in run.get("stages", []) if s["name"].startswith(("setup.", "bin."))]
+    if not st:
+        return None
+    return sum(s["ms"]["median"] for s in st), sum(s["ms"]["min"] for s in st)
 
 
 def headline(runs, slopes):
