@@ -42,6 +42,32 @@ inline int edge_sample_step(long A, long B, int rem, int sx, int sy) {
   return (int)(((long)rem + 16 * (A * sx + B * sy)) >> 8);
 }
 
+/* tile_cover_at's edges, for the tile's rows j0 … j1 (within the triangle's box): per edge e its
+ * value at the first row's lane 0 (k[e]) and its steps across (a[e]) and down (b[e]), all three
+ * 0 for an edge that contains those rows of the tile. Returns 0 when an edge excludes them all.
+ * The exact pass keeps these scalars per entry (no lane vectors). */
+__attribute__((always_inline)) inline int tile_edges_at(__global const StSetupTri* t, int tx0, int ty0, int j0,
+                                                        int j1, int all_samples, int sx, int sy, int* k, int* a,
+                                                        int* b) {
+  const long rows = j1 - j0;
+  int rem[3] = {0, 0, 0};
+  if (sx | sy) edge_remainders(t, rem);
+  _Pragma("unroll") for (int e = 0; e < 3; ++e) {
+    long A, B;
+    record_edge_steps(t, e, &A, &B);
+    long v = record_edge_at(t, e, A, B, tx0, ty0 + j0) + ((sx | sy) ? edge_sample_step(A, B, rem[e], sx, sy) : 0);
+    long slack = all_samples ? sample_slack(A, B) : 0;
+    long kmin = v + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows - slack;
+    long kmax = v + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows + slack;
+    if (kmax < 0) return 0;
+    const int keep = kmin < 0;
+    k[e] = keep ? (int)v : 0;
+    a[e] = keep ? (int)A : 0;
+    b[e] = keep ? (int)B : 0;
+  }
+  return 1;
+}
+
 /* tile_cover, for the multisample raster and its reference. With `all_samples` (raster_exact_ms),
  * an edge is kept or dropped against every sample position around the centres: up to 8/16 pixel
  * off, so its value there is within (|A| + |B|)/2 + 1 of the centre's. With a sample (sx, sy)
@@ -56,26 +82,12 @@ __attribute__((always_inline)) inline int tile_cover_at(__global const StSetupTr
   c->j1 = min(t->bbox[3] - ty0, ST_TILE - 1);
   if (x0 > x1 || c->j0 > c->j1) return 0;
   c->colmask = (LANES16 >= x0) & (LANES16 <= x1);
-  long rows = c->j1 - c->j0;
-  int rem[3] = {0, 0, 0};
-  if (sx | sy) edge_remainders(t, rem);
+  int k[3], a[3], b[3];
+  if (!tile_edges_at(t, tx0, ty0, c->j0, c->j1, all_samples, sx, sy, k, a, b)) return 0;
   _Pragma("unroll") for (int e = 0; e < 3; ++e) {
-    long A, B;
-    record_edge_steps(t, e, &A, &B);
-    long k = record_edge_at(t, e, A, B, tx0, ty0 + c->j0) + ((sx | sy) ? edge_sample_step(A, B, rem[e], sx, sy) : 0);
-    long slack = all_samples ? sample_slack(A, B) : 0;
-    long kmin = k + min(A, 0L) * (ST_TILE - 1) + min(B, 0L) * rows - slack;
-    long kmax = k + max(A, 0L) * (ST_TILE - 1) + max(B, 0L) * rows + slack;
-    if (kmax < 0) return 0;
-    if (kmin >= 0) {
-      c->ea[e] = (int16)0;
-      c->erow[e] = 0;
-      c->eb[e] = 0;
-    } else {
-      c->ea[e] = (int)A * LANES16;
-      c->erow[e] = (int)k;
-      c->eb[e] = (int)B;
-    }
+    c->ea[e] = a[e] * LANES16;
+    c->erow[e] = k[e];
+    c->eb[e] = b[e];
   }
   return 1;
 }

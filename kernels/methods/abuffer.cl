@@ -93,20 +93,19 @@ typedef struct {
 } SortedTile;
 
 
-/* Keeps triangle t (setup index ti, covering the tile as cv) as entry a of the tile. */
+/* Keeps triangle t (setup index ti) as entry a of the tile: its columns x0 … x1 and rows j0 … j1
+ * of the tile, its edges there as tile_edges_at gives them (k, A, B). */
 __attribute__((always_inline)) inline void keep_triangle(SortedTile* st, uint a, __global const StSetupTri* t,
-                                                         uint ti, const TileCover* cv, int tx0,
-                                                         const ShadeInputs* in) {
-  int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
-  /* tile_cover zeroes the value and both steps of an edge that contains the rows */
-  st->inside[a] = (cv->eb[0] | cv->eb[1] | cv->eb[2] | cv->erow[0] | cv->erow[1] | cv->erow[2] | cv->ea[0].s1 |
-                   cv->ea[1].s1 | cv->ea[2].s1) == 0;
+                                                         uint ti, int x0, int x1, int j0, int j1, const int* k,
+                                                         const int* A, const int* B, const ShadeInputs* in) {
+  /* tile_edges_at zeroes the value and both steps of an edge that contains the rows */
+  st->inside[a] = (k[0] | k[1] | k[2] | A[0] | A[1] | A[2] | B[0] | B[1] | B[2]) == 0;
   for (int e = 0; e < 3; ++e) {
-    st->ke[e][a] = cv->erow[e];
-    st->ka[e][a] = cv->ea[e].s1; /* lane i holds A·i */
-    st->kb[e][a] = cv->eb[e];
+    st->ke[e][a] = k[e];
+    st->ka[e][a] = A[e];
+    st->kb[e][a] = B[e];
   }
-  st->span[a] = (uint)cv->j0 | (uint)cv->j1 << 8 | (uint)x0 << 16 | (uint)x1 << 24;
+  st->span[a] = (uint)j0 | (uint)j1 << 8 | (uint)x0 << 16 | (uint)x1 << 24;
   st->tri[a] = ti;
   FlatColour fc = flat_colour(t, in);
   st->flat[a] = fc.flat;
@@ -299,13 +298,15 @@ inline int sort_tile(SortedTile* st, __global const StSetupTri* tris, __global c
     uint ti = bins[b];
     __global const StSetupTri* t = tris + ti;
     prefetch_record_ahead(tris, bins, b, b_end);
-    TileCover cv;
-    if (!tile_cover_at(t, tx0, ty0, &cv, samples, 0, 0)) continue;
+    /* tile_cover_at's cover, as scalars */
+    const int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
+    const int j0 = max(t->bbox[1] - ty0, 0), j1 = min(t->bbox[3] - ty0, ST_TILE - 1);
+    int k[3], A[3], B[3];
+    if (x0 > x1 || j0 > j1 || !tile_edges_at(t, tx0, ty0, j0, j1, samples, 0, 0, k, A, B)) continue;
     if (n == ST_TILE_SORT_MAX) return 0;
     uint a = n++;
-    keep_triangle(st, a, t, ti, &cv, tx0, in);
-    int x0 = max(t->bbox[0] - tx0, 0), x1 = min(t->bbox[2] - tx0, ST_TILE - 1);
-    float rx = (float)tx0 + (float)(x0 + x1 + 1) * 0.5f, ry = (float)ty0 + (float)(cv.j0 + cv.j1 + 1) * 0.5f;
+    keep_triangle(st, a, t, ti, x0, x1, j0, j1, k, A, B, in);
+    float rx = (float)tx0 + (float)(x0 + x1 + 1) * 0.5f, ry = (float)ty0 + (float)(j0 + j1 + 1) * 0.5f;
     float z = (t->z0 + t->zx * (rx - t->ox)) + t->zy * (ry - t->oy);
     const uint zb = ordered_bits(z);
     lo = min(lo, zb);
