@@ -122,11 +122,31 @@ __attribute__((always_inline)) inline void keep_triangle(SortedTile* st, uint a,
 #endif
 }
 
+/* A row's covered lanes among `cols` for an entry's edges at that row (e0 + ea0 … at its lanes,
+ * the values cover_row reaches): at the pixel centres, or with `samples` (the multisample pass)
+ * at any sample position whose edge steps are step[k][e] (sample_mask's operations); `inside`:
+ * every edge contains the rows, the columns decide. At the tile's 16 lanes (list_rows) and at the
+ * row width's (list_segments). */
+#define ST_ROW_COVER(T, name)                                                                                   \
+  __attribute__((always_inline)) inline T name(T cols, int inside, uint samples, const int(*step)[3], int e0,  \
+                                               int e1, int e2, T ea0, T ea1, T ea2) {                          \
+    if (inside) return cols;                                                                                  \
+    if (samples == 0) return cols & ((T)e0 + ea0 >= 0) & ((T)e1 + ea1 >= 0) & ((T)e2 + ea2 >= 0);             \
+    T any = (T)0;                                                                                             \
+    for (uint k = 0; k < samples; ++k)                                                                        \
+      any |= ((T)(e0 + step[k][0]) + ea0 >= 0) & ((T)(e1 + step[k][1]) + ea1 >= 0) &                          \
+             ((T)(e2 + step[k][2]) + ea2 >= 0);                                                               \
+    return cols & any;                                                                                        \
+  }
+ST_ROW_COVER(int16, row_cover16)
+#if ST_ROW_W == 8
+ST_ROW_COVER(int8, row_cover8)
+#endif
+#undef ST_ROW_COVER
+
 /* Entry a's rows j0 … j1 (span sp) into the row segments' lists: each row's covered lanes, the
  * tile's 16 at once (the values cover_row reaches by adding the steps row by row), and the entry
- * in each segment with one. Covered: at the pixel centre, or with `samples` (the multisample
- * pass) at any of the sample positions whose edge steps are step[k][e] (sample_mask's
- * operations). Also the covered pixels packed from `packed` on for shade_ahead, a run a row
+ * in each segment with one (covered: row_cover16). Also the covered pixels packed from `packed` on for shade_ahead, a run a row
  * (pack_run; a sample pattern may leave a lane inside the run uncovered, shaded all the same),
  * while they fit and unless they fill the entry's segments (then pbase[a] = −1). Returns where
  * the next entry's pixels go. The entries that are not to be packed take list_segments. */
@@ -140,18 +160,7 @@ __attribute__((always_inline)) inline uint list_rows(SortedTile* st, uint a, uin
   const uint base = packed;
   uint o = packed, segments = 0; /* the entry's pixels packed so far, the segments it covers */
   for (uint j = j0; j <= j1; ++j) {
-    int16 m = cols;
-    if (!inside) {
-      if (samples == 0) {
-        m &= ((int16)e0 + ea0 >= 0) & ((int16)e1 + ea1 >= 0) & ((int16)e2 + ea2 >= 0);
-      } else {
-        int16 any = (int16)0;
-        for (uint k = 0; k < samples; ++k)
-          any |= ((int16)(e0 + step[k][0]) + ea0 >= 0) & ((int16)(e1 + step[k][1]) + ea1 >= 0) &
-                 ((int16)(e2 + step[k][2]) + ea2 >= 0);
-        m &= any;
-      }
-    }
+    const int16 m = row_cover16(cols, inside, samples, step, e0, e1, e2, ea0, ea1, ea2);
     e0 += st->kb[0][a];
     e1 += st->kb[1][a];
     e2 += st->kb[2][a];
@@ -203,18 +212,7 @@ __attribute__((always_inline)) inline void list_segments(SortedTile* st, uint a,
     const XI ea0 = st->ka[0][a] * lanes, ea1 = st->ka[1][a] * lanes, ea2 = st->ka[2][a] * lanes;
     int e0 = st->ke[0][a], e1 = st->ke[1][a], e2 = st->ke[2][a];
     for (uint j = j0; j <= j1; ++j) {
-      XI m = cols;
-      if (!inside) {
-        if (samples == 0) {
-          m &= ((XI)e0 + ea0 >= 0) & ((XI)e1 + ea1 >= 0) & ((XI)e2 + ea2 >= 0);
-        } else {
-          XI any = (XI)0;
-          for (uint q = 0; q < samples; ++q)
-            any |= ((XI)(e0 + step[q][0]) + ea0 >= 0) & ((XI)(e1 + step[q][1]) + ea1 >= 0) &
-                   ((XI)(e2 + step[q][2]) + ea2 >= 0);
-          m &= any;
-        }
-      }
+      const XI m = X_(row_cover)(cols, inside, samples, step, e0, e1, e2, ea0, ea1, ea2);
       e0 += st->kb[0][a];
       e1 += st->kb[1][a];
       e2 += st->kb[2][a];
