@@ -551,18 +551,34 @@ inline void x_plane(XF* out, const XF* f, XF x10, XF y10, XF x20, XF y20, XF D) 
   out[2] = ((f[2] - f[0]) * x10 - (f[1] - f[0]) * x20) / D;
 }
 
+/* The planes' origin (vertex 0 in pixels), the other vertices relative to it, and the doubled
+ * area in pixels² (from the exact area: float products cancel on slivers), per lane: what
+ * x_record's depth plane and x_planes' barycentric planes share. */
+typedef struct {
+  XF x0, y0, x10, y10, x20, y20, D;
+} XPlaneBasis;
+
+__attribute__((always_inline)) inline XPlaneBasis x_plane_basis(const SetupBlock* b) {
+  XPlaneBasis o;
+  o.x0 = X_CONV_FLOAT(b->X[0]) / 256.0f;
+  o.y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
+  o.x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - o.x0;
+  o.y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - o.y0;
+  o.x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - o.x0;
+  o.y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - o.y0;
+  o.D = b->area2 * (1.0f / 65536.0f);
+  return o;
+}
+
 #define ST_RECORD_WORDS 16
 #define ST_PLANE_WORDS 9
-__attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prims, XU keys, XF* col, XI* work) {
+__attribute__((always_inline)) inline void x_record(const SetupBlock* b, const XPlaneBasis* o, XU prims, XU keys,
+                                                    XF* col, XI* work) {
   col[0] = X_AS_FLOAT((b->bx0 & 0xFFFF) | b->by0 << 16); /* bbox: 16-bit pairs, all below 8192 */
   col[1] = X_AS_FLOAT((b->bx1 & 0xFFFF) | b->by1 << 16);
-  XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
-  XF x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - x0, y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - y0;
-  XF x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - x0, y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - y0;
-  XF D = b->area2 * (1.0f / 65536.0f); /* from the exact area: float products cancel on slivers */
-  col[2] = x0;
-  col[3] = y0;
-  x_plane(col + 4, b->z, x10, y10, x20, y20, D);
+  col[2] = o->x0;
+  col[3] = o->y0;
+  x_plane(col + 4, b->z, o->x10, o->y10, o->x20, o->y20, o->D);
   col[7] = X_AS_FLOAT(keys << ST_FLAG_BITS | X_AS_UINT(b->flags));
   XI biases = (XI)0;
   for (int e = 0; e < 3; ++e) {
@@ -580,16 +596,12 @@ __attribute__((always_inline)) inline void x_record(const SetupBlock* b, XU prim
           ((b->by1 >> ST_TILE_SHIFT) - (b->by0 >> ST_TILE_SHIFT) + 1);
 }
 
-/* The barycentric planes of the lanes' records (StTriPlanes, one vector a word): x_record's
- * origin and area, setup_triangle's arithmetic. */
-__attribute__((always_inline)) inline void x_planes(const SetupBlock* b, XF* pl) {
-  XF x0 = X_CONV_FLOAT(b->X[0]) / 256.0f, y0 = X_CONV_FLOAT(b->Y[0]) / 256.0f;
-  XF x10 = X_CONV_FLOAT(b->X[1]) / 256.0f - x0, y10 = X_CONV_FLOAT(b->Y[1]) / 256.0f - y0;
-  XF x20 = X_CONV_FLOAT(b->X[2]) / 256.0f - x0, y20 = X_CONV_FLOAT(b->Y[2]) / 256.0f - y0;
-  XF D = b->area2 * (1.0f / 65536.0f);
-  x_plane(pl, b->iw, x10, y10, x20, y20, D);
-  x_plane(pl + 3, b->uw, x10, y10, x20, y20, D);
-  x_plane(pl + 6, b->vw, x10, y10, x20, y20, D);
+/* The barycentric planes of the lanes' records (StTriPlanes, one vector a word) over the same
+ * basis as the record's depth plane: setup_triangle's arithmetic. */
+__attribute__((always_inline)) inline void x_planes(const SetupBlock* b, const XPlaneBasis* o, XF* pl) {
+  x_plane(pl, b->iw, o->x10, o->y10, o->x20, o->y20, o->D);
+  x_plane(pl + 3, b->uw, o->x10, o->y10, o->x20, o->y20, o->D);
+  x_plane(pl + 6, b->vw, o->x10, o->y10, o->x20, o->y20, o->D);
 }
 
 /* binning.cl's touch bits of each lane's record (bin_count takes them instead of reading the
@@ -745,12 +757,13 @@ __kernel void setup_emit(__global const float4* verts, __global const uint4* cor
   setup_block(verts, at, valid, width, height, sp, &b);
   XF col[ST_RECORD_WORDS];
   XI w;
-  x_record(&b, X_VLOAD(0, p), X_VLOAD(0, key), col, &w);
+  const XPlaneBasis basis = x_plane_basis(&b);
+  x_record(&b, &basis, X_VLOAD(0, p), X_VLOAD(0, key), col, &w);
   XI fast = valid & ~b.slow;
   x_store_records(col, ST_RECORD_WORDS, fast, (__global float*)(out + r0));
   if (with_planes) {
     XF pl[ST_PLANE_WORDS];
-    x_planes(&b, pl);
+    x_planes(&b, &basis, pl);
     x_store_records(pl, ST_PLANE_WORDS, fast, (__global float*)(planes + r0));
   }
   const XI bits = x_touch(&b, sp.sample_margin > 0);
